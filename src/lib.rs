@@ -13,6 +13,7 @@
 pub mod eval;
 pub mod features;
 pub mod formats;
+pub mod ingest;
 pub mod index;
 pub mod segment;
 pub mod skeleton;

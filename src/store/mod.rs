@@ -1,1 +1,192 @@
-//! (in progress)
+//! The database: one SQLite file (WAL) holding collections, takes, standardised
+//! frames, basic motions, feature vectors, the trained model and the
+//! identification dictionary. This is the only module that knows SQL.
+//!
+//! Every write that a user sees as one action (an import, a training, a
+//! segmentation) is one transaction: an error or a kill part-way leaves the file
+//! exactly as it was before.
+
+pub mod blob;
+pub mod error;
+pub mod records;
+pub mod schema;
+mod writes;
+
+pub use error::StoreError;
+pub use records::*;
+
+use rusqlite::{Connection, OptionalExtension, params};
+use std::path::{Path, PathBuf};
+
+/// An open database.
+pub struct Store {
+    conn: Connection,
+    path: PathBuf,
+}
+
+impl std::fmt::Debug for Store {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Store").field("path", &self.path).finish()
+    }
+}
+
+impl Store {
+    /// Opens (creating if needed) the database at `path`, migrating an older
+    /// schema or refusing a newer or foreign one.
+    pub fn open(path: &Path) -> Result<Store, StoreError> {
+        let conn = Connection::open(path).map_err(|e| StoreError::open(path, e))?;
+        Self::init(conn, path.to_path_buf())
+    }
+
+    /// A private in-memory database (tests, evaluation).
+    pub fn open_in_memory() -> Result<Store, StoreError> {
+        let conn = Connection::open_in_memory().map_err(|e| StoreError::open(Path::new(":memory:"), e))?;
+        Self::init(conn, PathBuf::from(":memory:"))
+    }
+
+    fn init(conn: Connection, path: PathBuf) -> Result<Store, StoreError> {
+        conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        conn.pragma_update(None, "foreign_keys", "ON")?;
+        if path.as_os_str() != ":memory:" {
+            let mode: String = conn.query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))?;
+            if !mode.eq_ignore_ascii_case("wal") {
+                return Err(StoreError::Schema { path, message: format!("could not switch to WAL (journal mode is {mode})") });
+            }
+        }
+        conn.pragma_update(None, "synchronous", "NORMAL")?;
+        schema::ensure(&conn, &path)?;
+        Ok(Store { conn, path })
+    }
+
+    /// The file path (`:memory:` for an in-memory store).
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Raw connection, for the modules of this crate that add their own tables
+    /// through `store` functions.
+    pub(crate) fn conn(&self) -> &Connection {
+        &self.conn
+    }
+
+    /// Summaries of every collection (or just `only`).
+    pub fn collections(&self, only: Option<&str>) -> Result<Vec<CollectionSummary>, StoreError> {
+        let mut stmt = self.conn.prepare(
+            "SELECT c.id, c.name,
+                    (SELECT COUNT(*) FROM takes t WHERE t.collection_id = c.id),
+                    (SELECT COUNT(*) FROM motions m JOIN takes t ON m.take_id = t.id WHERE t.collection_id = c.id),
+                    (SELECT COALESCE(SUM(frames), 0) FROM takes t WHERE t.collection_id = c.id)
+             FROM collections c WHERE (?1 IS NULL OR c.name = ?1) ORDER BY c.name",
+        )?;
+        let rows = stmt.query_map(params![only], |r| {
+            Ok(CollectionSummary {
+                id: r.get(0)?,
+                name: r.get(1)?,
+                takes: r.get::<_, i64>(2)? as u64,
+                basic_motions: r.get::<_, i64>(3)? as u64,
+                frames: r.get::<_, i64>(4)? as u64,
+                performers: Vec::new(),
+            })
+        })?;
+        let mut out: Vec<CollectionSummary> = rows.collect::<Result<_, _>>()?;
+        let mut perf = self.conn.prepare(
+            "SELECT DISTINCT performer FROM takes WHERE collection_id = ?1 AND performer IS NOT NULL ORDER BY performer",
+        )?;
+        for c in &mut out {
+            c.performers = perf.query_map(params![c.id], |r| r.get(0))?.collect::<Result<_, _>>()?;
+        }
+        Ok(out)
+    }
+
+    /// The id of a collection by name.
+    pub fn collection_id(&self, name: &str) -> Result<Option<i64>, StoreError> {
+        Ok(self.conn.query_row("SELECT id FROM collections WHERE name = ?1", params![name], |r| r.get(0)).optional()?)
+    }
+
+    /// One take's record.
+    pub fn take(&self, id: i64) -> Result<Option<TakeRecord>, StoreError> {
+        let mut stmt = self.conn.prepare(&format!("{} WHERE t.id = ?1", records::TAKE_SELECT))?;
+        Ok(stmt.query_row(params![id], records::take_from_row).optional()?)
+    }
+
+    /// Every take of the given collections (all when empty), by id.
+    pub fn takes(&self, collections: &[String]) -> Result<Vec<TakeRecord>, StoreError> {
+        let mut stmt = self.conn.prepare(&format!("{} ORDER BY t.id", records::TAKE_SELECT))?;
+        let all: Vec<TakeRecord> = stmt.query_map([], records::take_from_row)?.collect::<Result<_, _>>()?;
+        Ok(all.into_iter().filter(|t| collections.is_empty() || collections.contains(&t.collection)).collect())
+    }
+
+    /// A take's standardised frames.
+    pub fn take_frames(&self, take_id: i64) -> Result<crate::standardise::StandardisedTake, StoreError> {
+        let t = self.take(take_id)?.ok_or(StoreError::NoSuchTake(take_id))?;
+        let (points, rest): (Vec<u8>, Vec<u8>) = self.conn.query_row(
+            "SELECT points, rest FROM take_frames WHERE take_id = ?1",
+            params![take_id],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )?;
+        let points = blob::points_from_bytes(&points).ok_or(StoreError::Corrupt(format!("take {take_id}: frames blob")))?;
+        let rest = blob::points_from_bytes(&rest).ok_or(StoreError::Corrupt(format!("take {take_id}: rest blob")))?;
+        Ok(crate::standardise::StandardisedTake {
+            fps: t.fps,
+            n_frames: t.frames as usize,
+            points,
+            rest,
+            own_leg_m: t.own_leg_m,
+            metres_per_unit: t.metres_per_unit,
+            body_map: t.body_map.clone(),
+        })
+    }
+
+    /// One basic motion.
+    pub fn motion(&self, id: i64) -> Result<Option<MotionRecord>, StoreError> {
+        let mut stmt = self.conn.prepare(&format!("{} WHERE m.id = ?1", records::MOTION_SELECT))?;
+        Ok(stmt.query_row(params![id], records::motion_from_row).optional()?)
+    }
+
+    /// Basic motions matching a filter, by id.
+    pub fn motions(&self, filter: &MotionFilter) -> Result<Vec<MotionRecord>, StoreError> {
+        let mut sql = format!("{} WHERE 1=1", records::MOTION_SELECT);
+        if let Some(s) = filter.source {
+            sql.push_str(&format!(" AND m.source = '{}'", s.as_str()));
+        }
+        if let Some(t) = filter.take {
+            sql.push_str(&format!(" AND m.take_id = {t}"));
+        }
+        sql.push_str(" ORDER BY m.id");
+        let mut stmt = self.conn.prepare(&sql)?;
+        let all: Vec<MotionRecord> = stmt.query_map([], records::motion_from_row)?.collect::<Result<_, _>>()?;
+        Ok(all
+            .into_iter()
+            .filter(|m| filter.collections.is_empty() || filter.collections.contains(&m.collection))
+            .collect())
+    }
+
+    /// Feature vectors of one part for the given motions, in the given order
+    /// (`None` where a motion has none stored).
+    pub fn features(&self, motion_ids: &[i64], part: crate::features::Part) -> Result<Vec<Option<Vec<f32>>>, StoreError> {
+        let mut stmt = self.conn.prepare_cached("SELECT vector FROM features WHERE motion_id = ?1 AND part = ?2")?;
+        motion_ids
+            .iter()
+            .map(|&id| {
+                let b: Option<Vec<u8>> = stmt.query_row(params![id, part.name()], |r| r.get(0)).optional()?;
+                match b {
+                    None => Ok(None),
+                    Some(b) => blob::f32_from_bytes(&b).map(Some).ok_or(StoreError::Corrupt(format!("motion {id}: feature blob"))),
+                }
+            })
+            .collect()
+    }
+
+    /// A value from the `meta` table.
+    pub fn meta(&self, key: &str) -> Result<Option<String>, StoreError> {
+        Ok(self.conn.query_row("SELECT value FROM meta WHERE key = ?1", params![key], |r| r.get(0)).optional()?)
+    }
+
+    /// Database file size in bytes (main file plus WAL), 0 in memory.
+    pub fn file_bytes(&self) -> u64 {
+        let size = |p: &Path| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+        let mut wal = self.path.clone().into_os_string();
+        wal.push("-wal");
+        size(&self.path) + size(Path::new(&wal))
+    }
+}

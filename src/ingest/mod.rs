@@ -1,0 +1,291 @@
+//! Import: files -> parsed takes -> standardised takes -> basic motions with
+//! feature vectors -> one store transaction.
+
+pub mod datasets;
+pub mod discover;
+pub mod labels;
+
+use crate::features::{FeatureParams, Part, PartFrames};
+use crate::formats::{FormatError, ReadOptions};
+use crate::skeleton::body_map::BodyMap;
+use crate::skeleton::Take;
+use crate::standardise::{StandardiseError, StandardiseParams, standardise};
+use crate::store::{ImportSummary, MotionSource, NewMotion, NewTake, Store, StoreError};
+use datasets::{Adapter, Dataset};
+use labels::{Label, Labels, LabelsError};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Errors of an import. Each names the file (and line where one applies).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum IngestError {
+    /// A motion file did not parse.
+    #[error(transparent)]
+    Format(#[from] FormatError),
+    /// A labels file did not parse.
+    #[error(transparent)]
+    Labels(#[from] LabelsError),
+    /// A dataset adapter could not use a file.
+    #[error("{file}: {message}")]
+    Adapter {
+        /// The file.
+        file: String,
+        /// What was expected.
+        message: String,
+    },
+    /// A file could not be read.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// Standardisation failed.
+    #[error("{file}: {source}")]
+    Standardise {
+        /// The file.
+        file: String,
+        /// Why.
+        source: StandardiseError,
+    },
+    /// A label does not fit its take.
+    #[error("{labels}:{line}: frames {start}..={end} of take {take} are outside its {frames} frames (0-based, end inclusive)")]
+    LabelRange {
+        /// Labels file.
+        labels: String,
+        /// Line.
+        line: usize,
+        /// Take file.
+        take: String,
+        /// First frame.
+        start: usize,
+        /// Last frame.
+        end: usize,
+        /// Frames in the take.
+        frames: usize,
+    },
+    /// An AMC file has no skeleton.
+    #[error("{file}: an AMC file needs its ASF skeleton: pass --skeleton FILE.asf (or a --dataset that knows where it is)")]
+    NoSkeleton {
+        /// The AMC file.
+        file: String,
+    },
+    /// Nothing to import.
+    #[error("no .bvh or .amc files found in {0}")]
+    NoInput(String),
+    /// The store refused the batch.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// Options of an import; every field's default is stated.
+#[derive(Debug, Clone)]
+pub struct ImportOptions {
+    /// Collection to add to (default `default`).
+    pub collection: String,
+    /// Dataset conventions (default none).
+    pub dataset: Option<Dataset>,
+    /// Labels files (default none).
+    pub labels: Vec<PathBuf>,
+    /// ASF skeleton for AMC files (default: the dataset's, else a lone `.asf` beside the AMC).
+    pub skeleton: Option<PathBuf>,
+    /// Performer of every take (default: the dataset's, else none).
+    pub performer: Option<String>,
+    /// Body map file (TOML) (default: built-in maps).
+    pub body_map: Option<PathBuf>,
+    /// Reader options (default strict, standard limits, AMC at 120 fps).
+    pub read: ReadOptions,
+    /// Standardisation (default: scale on, detected units).
+    pub standardise: StandardiseParams,
+    /// Features stored per motion (default [`FeatureParams::default`]).
+    pub features: FeatureParams,
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        ImportOptions {
+            collection: "default".into(),
+            dataset: None,
+            labels: Vec::new(),
+            skeleton: None,
+            performer: None,
+            body_map: None,
+            read: ReadOptions::default(),
+            standardise: StandardiseParams::default(),
+            features: FeatureParams::default(),
+        }
+    }
+}
+
+/// One file to read, with what is known of it before parsing.
+#[derive(Debug, Clone)]
+struct Job {
+    path: PathBuf,
+    is_amc: bool,
+    info: datasets::TakeInfo,
+}
+
+/// Splits a name into motion words (see `words`).
+pub fn name_words(name: &str) -> Vec<String> {
+    crate::words::name_words(name)
+}
+
+fn read_take(job: &Job, asfs: &BTreeMap<PathBuf, Arc<crate::formats::asf::AsfSkeleton>>, opts: &ImportOptions) -> Result<Take, IngestError> {
+    if job.is_amc {
+        let sk = job.info.skeleton.as_ref().ok_or_else(|| IngestError::NoSkeleton { file: job.path.display().to_string() })?;
+        let asf = &asfs[sk];
+        Ok(crate::formats::amc::read_amc(&job.path, asf, &opts.read)?)
+    } else {
+        Ok(crate::formats::bvh::read_bvh(&job.path, &opts.read)?)
+    }
+}
+
+fn build_take(
+    job: &Job,
+    take: &Take,
+    labels: &Labels,
+    body_map_text: Option<&(String, String)>,
+    opts: &ImportOptions,
+) -> Result<NewTake, IngestError> {
+    let file = job.path.display().to_string();
+    let st_err = |source| IngestError::Standardise { file: file.clone(), source };
+    let map = match body_map_text {
+        Some((text, name)) => Some(BodyMap::from_toml(&take.skeleton, text, name).map_err(|e| st_err(e.into()))?),
+        None => None,
+    };
+    let frames = standardise(take, &opts.standardise, map.as_ref()).map_err(st_err)?;
+    let stem = job.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let (segments, labels_file): (Vec<Label>, String) = match labels.for_take(&file, &stem) {
+        Some(l) => (l.to_vec(), labels.file.clone()),
+        None => match &job.info.segments {
+            Some(s) => (s.clone(), "dataset segments".to_string()),
+            None => (
+                vec![Label {
+                    start_frame: 0,
+                    end_frame: frames.n_frames - 1,
+                    part: Part::Whole,
+                    name: job.info.whole_name.clone().unwrap_or_default(),
+                    line: 0,
+                }],
+                String::new(),
+            ),
+        },
+    };
+    let part_frames: Vec<PartFrames> = Part::ALL.iter().map(|&p| PartFrames::new(&frames, p, &opts.features)).collect();
+    let mut motions = Vec::with_capacity(segments.len());
+    for s in &segments {
+        if s.end_frame >= frames.n_frames || s.start_frame > s.end_frame {
+            return Err(IngestError::LabelRange {
+                labels: labels_file.clone(),
+                line: s.line,
+                take: file.clone(),
+                start: s.start_frame,
+                end: s.end_frame,
+                frames: frames.n_frames,
+            });
+        }
+        let features = part_frames
+            .iter()
+            .map(|pf| {
+                let mut v = vec![0.0; pf.dim()];
+                pf.vector_into(s.start_frame, s.end_frame, &mut v).map(|_| (pf.part(), v))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| IngestError::Adapter { file: file.clone(), message: e.to_string() })?;
+        let name = if s.name.is_empty() { None } else { Some(s.name.clone()) };
+        motions.push(NewMotion {
+            start_frame: s.start_frame,
+            end_frame: s.end_frame,
+            part: s.part,
+            words: name.as_deref().map(name_words).unwrap_or_default(),
+            name,
+            source: MotionSource::Manual,
+            features,
+        });
+    }
+    Ok(NewTake {
+        source_path: file.clone(),
+        stem,
+        format: take.format.as_str().to_string(),
+        performer: opts.performer.clone().or_else(|| job.info.performer.clone()),
+        skeleton: job.info.skeleton.as_ref().map(|p| p.display().to_string()),
+        frames,
+        motions,
+    })
+}
+
+/// Reads, standardises and cuts every file under `paths` (files or folders,
+/// recursive), in parallel, without touching any store. `progress` is called
+/// once per finished file.
+pub fn prepare(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<NewTake>, IngestError> {
+    let files = discover::motion_files(paths)?;
+    if files.is_empty() {
+        return Err(IngestError::NoInput(paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")));
+    }
+    let mut labels = Labels::default();
+    for l in &opts.labels {
+        let read = Labels::read(l)?;
+        labels.file = read.file.clone();
+        labels.merge(read);
+    }
+    let body_map_text = match &opts.body_map {
+        Some(p) => Some((
+            std::fs::read_to_string(p).map_err(|e| IngestError::Io { file: p.display().to_string(), source: e })?,
+            p.display().to_string(),
+        )),
+        None => None,
+    };
+    let mut adapter = Adapter::new(opts.dataset);
+    let mut jobs = Vec::with_capacity(files.len());
+    for path in files {
+        let mut info = adapter.info(&path)?;
+        let is_amc = discover::is_amc(&path);
+        if is_amc {
+            if let Some(s) = &opts.skeleton {
+                info.skeleton = Some(s.clone());
+            }
+            if info.skeleton.is_none() {
+                info.skeleton = discover::lone_asf_beside(&path);
+            }
+        }
+        jobs.push(Job { path, is_amc, info });
+    }
+    let mut asfs = BTreeMap::new();
+    for j in &jobs {
+        if let Some(sk) = &j.info.skeleton {
+            if !asfs.contains_key(sk) {
+                let a = crate::formats::asf::read_asf(sk, &opts.read)?;
+                asfs.insert(sk.clone(), Arc::new(a));
+            }
+        }
+    }
+    jobs.par_iter()
+        .map(|job| {
+            let take = read_take(job, &asfs, opts)?;
+            let t = build_take(job, &take, &labels, body_map_text.as_ref(), opts);
+            progress();
+            t
+        })
+        .collect()
+}
+
+/// Imports files into `store` in one transaction; nothing is written on error.
+pub fn import(store: &mut Store, paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + Sync)) -> Result<ImportSummary, IngestError> {
+    let mut opts = opts.clone();
+    if let Some(stored) = store.feature_params()? {
+        // Vectors already stored decide: every motion of a database is comparable.
+        opts.features = stored;
+    }
+    let takes = prepare(paths, &opts, progress)?;
+    store.set_feature_params(&opts.features)?;
+    Ok(store.import(&opts.collection, &takes, |_| {})?)
+}
+
+/// Label a path for messages.
+pub fn display(p: &Path) -> String {
+    p.display().to_string()
+}

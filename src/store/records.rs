@@ -1,0 +1,211 @@
+//! Plain records read from and written to the store.
+
+use crate::features::Part;
+use crate::standardise::StandardisedTake;
+
+/// Where a basic motion came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MotionSource {
+    /// Cut by hand (a labels file, a dataset's labels, or a whole labelled take).
+    Manual,
+    /// A candidate found by automatic segmentation.
+    Auto,
+}
+
+impl MotionSource {
+    /// `manual` or `auto`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MotionSource::Manual => "manual",
+            MotionSource::Auto => "auto",
+        }
+    }
+
+    /// Parses `manual` / `auto`.
+    pub fn from_name(s: &str) -> Option<MotionSource> {
+        match s {
+            "manual" => Some(MotionSource::Manual),
+            "auto" => Some(MotionSource::Auto),
+            _ => None,
+        }
+    }
+}
+
+/// One collection's contents.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CollectionSummary {
+    /// Row id.
+    #[serde(skip)]
+    pub id: i64,
+    /// Name.
+    pub name: String,
+    /// Number of takes.
+    pub takes: u64,
+    /// Number of basic motions (manual and auto).
+    pub basic_motions: u64,
+    /// Frames over all takes.
+    pub frames: u64,
+    /// Distinct performers.
+    pub performers: Vec<String>,
+}
+
+/// A stored take.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TakeRecord {
+    /// Row id.
+    pub id: i64,
+    /// Collection name.
+    pub collection: String,
+    /// Source file path as given at import.
+    pub source_path: String,
+    /// File stem (name without folder and extension).
+    pub stem: String,
+    /// `bvh`, `amc` or `sensors`.
+    pub format: String,
+    /// Frames per second.
+    pub fps: f64,
+    /// Number of frames.
+    pub frames: i64,
+    /// Performer, when known.
+    pub performer: Option<String>,
+    /// Skeleton file (ASF) or `None` when the take holds its own.
+    pub skeleton: Option<String>,
+    /// Body map used.
+    pub body_map: String,
+    /// Metres per file unit.
+    pub metres_per_unit: f64,
+    /// Own median leg length, metres.
+    pub own_leg_m: f64,
+}
+
+pub(crate) const TAKE_SELECT: &str = "SELECT t.id, c.name, t.source_path, t.stem, t.format, t.fps, t.frames, t.performer, t.skeleton,
+    t.body_map, t.metres_per_unit, t.own_leg_m FROM takes t JOIN collections c ON c.id = t.collection_id";
+
+pub(crate) fn take_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<TakeRecord> {
+    Ok(TakeRecord {
+        id: r.get(0)?,
+        collection: r.get(1)?,
+        source_path: r.get(2)?,
+        stem: r.get(3)?,
+        format: r.get(4)?,
+        fps: r.get(5)?,
+        frames: r.get(6)?,
+        performer: r.get(7)?,
+        skeleton: r.get(8)?,
+        body_map: r.get(9)?,
+        metres_per_unit: r.get(10)?,
+        own_leg_m: r.get(11)?,
+    })
+}
+
+/// A stored basic motion.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MotionRecord {
+    /// Row id.
+    pub id: i64,
+    /// Take id.
+    pub take: i64,
+    /// Take source path.
+    pub take_path: String,
+    /// Collection name.
+    pub collection: String,
+    /// Performer of the take.
+    pub performer: Option<String>,
+    /// First frame, 0-based.
+    pub start_frame: i64,
+    /// Last frame, inclusive.
+    pub end_frame: i64,
+    /// Part the label is about.
+    pub part: String,
+    /// Name (`None` for auto candidates).
+    pub name: Option<String>,
+    /// Motion words of the name.
+    pub words: Vec<String>,
+    /// `manual` or `auto`.
+    pub source: String,
+}
+
+pub(crate) const MOTION_SELECT: &str = "SELECT m.id, m.take_id, t.source_path, c.name, t.performer, m.start_frame, m.end_frame,
+    m.part, m.name, m.words, m.source FROM motions m JOIN takes t ON t.id = m.take_id JOIN collections c ON c.id = t.collection_id";
+
+pub(crate) fn motion_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<MotionRecord> {
+    let words: String = r.get(9)?;
+    Ok(MotionRecord {
+        id: r.get(0)?,
+        take: r.get(1)?,
+        take_path: r.get(2)?,
+        collection: r.get(3)?,
+        performer: r.get(4)?,
+        start_frame: r.get(5)?,
+        end_frame: r.get(6)?,
+        part: r.get(7)?,
+        name: r.get(8)?,
+        words: serde_json::from_str(&words).unwrap_or_default(),
+        source: r.get(10)?,
+    })
+}
+
+/// Which motions to read.
+#[derive(Debug, Clone, Default)]
+pub struct MotionFilter {
+    /// Only these collections (all when empty).
+    pub collections: Vec<String>,
+    /// Only this source.
+    pub source: Option<MotionSource>,
+    /// Only this take.
+    pub take: Option<i64>,
+}
+
+/// A basic motion to add.
+#[derive(Debug, Clone)]
+pub struct NewMotion {
+    /// First frame, 0-based.
+    pub start_frame: usize,
+    /// Last frame, inclusive.
+    pub end_frame: usize,
+    /// The part the label is about.
+    pub part: Part,
+    /// Its name, when labelled.
+    pub name: Option<String>,
+    /// Motion words of the name.
+    pub words: Vec<String>,
+    /// Manual or auto.
+    pub source: MotionSource,
+    /// Feature vectors per part.
+    pub features: Vec<(Part, Vec<f32>)>,
+}
+
+/// A take to add, with its basic motions.
+#[derive(Debug, Clone)]
+pub struct NewTake {
+    /// Source path as given.
+    pub source_path: String,
+    /// File stem.
+    pub stem: String,
+    /// `bvh`, `amc`, `sensors`.
+    pub format: String,
+    /// Performer.
+    pub performer: Option<String>,
+    /// Skeleton file, for ASF/AMC.
+    pub skeleton: Option<String>,
+    /// Standardised frames.
+    pub frames: StandardisedTake,
+    /// Basic motions.
+    pub motions: Vec<NewMotion>,
+}
+
+/// What an import added.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct ImportSummary {
+    /// Collection name.
+    pub collection: String,
+    /// Takes added.
+    pub takes_added: u64,
+    /// Basic motions added.
+    pub basic_motions_added: u64,
+    /// Frames added.
+    pub frames_added: u64,
+    /// Ids of the new takes.
+    pub take_ids: Vec<i64>,
+}

@@ -1,0 +1,100 @@
+//! Schema creation, versioning and migration.
+
+use super::StoreError;
+use rusqlite::{Connection, OptionalExtension};
+use std::path::Path;
+
+/// The schema version this build writes.
+pub const SCHEMA_VERSION: i64 = 1;
+
+const SCHEMA_V1: &str = "
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE collections (id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE);
+CREATE TABLE takes (
+    id INTEGER PRIMARY KEY,
+    collection_id INTEGER NOT NULL REFERENCES collections(id),
+    source_path TEXT NOT NULL,
+    stem TEXT NOT NULL,
+    format TEXT NOT NULL,
+    fps REAL NOT NULL,
+    frames INTEGER NOT NULL,
+    performer TEXT,
+    skeleton TEXT,
+    body_map TEXT NOT NULL,
+    metres_per_unit REAL NOT NULL,
+    own_leg_m REAL NOT NULL,
+    UNIQUE (collection_id, source_path)
+);
+CREATE INDEX takes_stem ON takes(stem);
+CREATE TABLE take_frames (
+    take_id INTEGER PRIMARY KEY REFERENCES takes(id) ON DELETE CASCADE,
+    points BLOB NOT NULL,
+    rest BLOB NOT NULL
+);
+CREATE TABLE motions (
+    id INTEGER PRIMARY KEY,
+    take_id INTEGER NOT NULL REFERENCES takes(id) ON DELETE CASCADE,
+    start_frame INTEGER NOT NULL,
+    end_frame INTEGER NOT NULL,
+    part TEXT NOT NULL,
+    name TEXT,
+    words TEXT NOT NULL,
+    source TEXT NOT NULL CHECK (source IN ('manual', 'auto'))
+);
+CREATE INDEX motions_take ON motions(take_id);
+CREATE TABLE features (
+    motion_id INTEGER NOT NULL REFERENCES motions(id) ON DELETE CASCADE,
+    part TEXT NOT NULL,
+    vector BLOB NOT NULL,
+    PRIMARY KEY (motion_id, part)
+);
+";
+
+/// Creates the schema in an empty database, migrates an older one, refuses a
+/// newer or foreign one.
+pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
+    let has_meta: bool = conn
+        .query_row("SELECT 1 FROM sqlite_master WHERE type='table' AND name='meta'", [], |_| Ok(true))
+        .optional()?
+        .unwrap_or(false);
+    if !has_meta {
+        let tables: i64 = conn.query_row("SELECT COUNT(*) FROM sqlite_master WHERE type='table'", [], |r| r.get(0))?;
+        if tables > 0 {
+            return Err(StoreError::Schema {
+                path: path.to_path_buf(),
+                message: "is an SQLite file but not a buyofu database (no meta table); choose another --db".into(),
+            });
+        }
+        let tx = conn.unchecked_transaction()?;
+        tx.execute_batch(SCHEMA_V1)?;
+        tx.execute("INSERT INTO meta(key, value) VALUES ('schema_version', ?1)", [SCHEMA_VERSION.to_string()])?;
+        tx.execute("INSERT INTO meta(key, value) VALUES ('created_by', ?1)", [concat!("buyofu ", env!("CARGO_PKG_VERSION"))])?;
+        crate::store::writes::create_later_tables(&tx)?;
+        tx.commit()?;
+        return Ok(());
+    }
+    let version: Option<String> = conn.query_row("SELECT value FROM meta WHERE key='schema_version'", [], |r| r.get(0)).optional()?;
+    let version: i64 = version.and_then(|v| v.parse().ok()).ok_or_else(|| StoreError::Schema {
+        path: path.to_path_buf(),
+        message: "has no readable schema_version in its meta table".into(),
+    })?;
+    if version > SCHEMA_VERSION {
+        return Err(StoreError::Schema {
+            path: path.to_path_buf(),
+            message: format!(
+                "was written by a newer buyofu (schema {version}); this buyofu reads schema {SCHEMA_VERSION} and older: upgrade buyofu"
+            ),
+        });
+    }
+    if version < 1 {
+        return Err(StoreError::Schema {
+            path: path.to_path_buf(),
+            message: format!("has schema {version}, which no buyofu release wrote"),
+        });
+    }
+    // Tables added without a version bump are created when missing.
+    let tx = conn.unchecked_transaction()?;
+    crate::store::writes::create_later_tables(&tx)?;
+    tx.commit()?;
+    Ok(())
+}

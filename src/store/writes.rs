@@ -1,0 +1,95 @@
+//! Transactional writes.
+
+use super::blob;
+use super::records::{ImportSummary, NewTake};
+use super::{Store, StoreError};
+use rusqlite::{OptionalExtension, Transaction, params};
+
+/// Tables that later parts of the pipeline own (model, dictionary); created when
+/// missing so that a version-1 file written before them still opens.
+pub(crate) fn create_later_tables(_tx: &Transaction<'_>) -> Result<(), StoreError> {
+    Ok(())
+}
+
+impl Store {
+    /// The feature parameters of the stored vectors, when any were stored.
+    pub fn feature_params(&self) -> Result<Option<crate::features::FeatureParams>, StoreError> {
+        match self.meta("feature_params")? {
+            None => Ok(None),
+            Some(s) => serde_json::from_str(&s).map(Some).map_err(|e| StoreError::Corrupt(format!("meta feature_params: {e}"))),
+        }
+    }
+
+    /// Records the feature parameters of the stored vectors (first import only).
+    pub fn set_feature_params(&mut self, p: &crate::features::FeatureParams) -> Result<(), StoreError> {
+        let json = serde_json::to_string(p).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+        self.conn.execute("INSERT OR IGNORE INTO meta(key, value) VALUES ('feature_params', ?1)", params![json])?;
+        Ok(())
+    }
+
+    /// Adds takes with their motions and features to a collection (created when
+    /// new), in ONE transaction: on any error nothing is written.
+    ///
+    /// `on_take` is called after each take is written (progress).
+    pub fn import(&mut self, collection: &str, takes: &[NewTake], mut on_take: impl FnMut(usize)) -> Result<ImportSummary, StoreError> {
+        let tx = self.conn.transaction()?;
+        tx.execute("INSERT OR IGNORE INTO collections(name) VALUES (?1)", params![collection])?;
+        let cid: i64 = tx.query_row("SELECT id FROM collections WHERE name = ?1", params![collection], |r| r.get(0))?;
+        let mut summary = ImportSummary { collection: collection.to_string(), ..Default::default() };
+        {
+            let mut dup = tx.prepare("SELECT id FROM takes WHERE collection_id = ?1 AND source_path = ?2")?;
+            let mut ins_take = tx.prepare(
+                "INSERT INTO takes(collection_id, source_path, stem, format, fps, frames, performer, skeleton, body_map, metres_per_unit, own_leg_m)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+            )?;
+            let mut ins_frames = tx.prepare("INSERT INTO take_frames(take_id, points, rest) VALUES (?1, ?2, ?3)")?;
+            let mut ins_motion = tx.prepare(
+                "INSERT INTO motions(take_id, start_frame, end_frame, part, name, words, source) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+            )?;
+            let mut ins_feat = tx.prepare("INSERT INTO features(motion_id, part, vector) VALUES (?1, ?2, ?3)")?;
+            for (i, t) in takes.iter().enumerate() {
+                if let Some(existing) = dup.query_row(params![cid, t.source_path], |r| r.get::<_, i64>(0)).optional()? {
+                    return Err(StoreError::Duplicate { path: t.source_path.clone(), collection: collection.to_string(), take: existing });
+                }
+                let f = &t.frames;
+                ins_take.execute(params![
+                    cid,
+                    t.source_path,
+                    t.stem,
+                    t.format,
+                    f.fps,
+                    f.n_frames as i64,
+                    t.performer,
+                    t.skeleton,
+                    f.body_map,
+                    f.metres_per_unit,
+                    f.own_leg_m
+                ])?;
+                let tid = tx.last_insert_rowid();
+                ins_frames.execute(params![tid, blob::points_to_bytes(&f.points), blob::points_to_bytes(&f.rest)])?;
+                for m in &t.motions {
+                    ins_motion.execute(params![
+                        tid,
+                        m.start_frame as i64,
+                        m.end_frame as i64,
+                        m.part.name(),
+                        m.name,
+                        serde_json::to_string(&m.words).unwrap_or_else(|_| "[]".into()),
+                        m.source.as_str()
+                    ])?;
+                    let mid = tx.last_insert_rowid();
+                    for (part, v) in &m.features {
+                        ins_feat.execute(params![mid, part.name(), blob::f32_to_bytes(v)])?;
+                    }
+                    summary.basic_motions_added += 1;
+                }
+                summary.takes_added += 1;
+                summary.frames_added += f.n_frames as u64;
+                summary.take_ids.push(tid);
+                on_take(i);
+            }
+        }
+        tx.commit()?;
+        Ok(summary)
+    }
+}
