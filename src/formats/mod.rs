@@ -1,1 +1,70 @@
-//! (in progress)
+//! File readers: BVH, ASF/AMC.
+//!
+//! Every reader returns a [`Take`](crate::skeleton::Take) in the file's own units
+//! and axes (see `skeleton`): local joint rotations (parent frame <- joint frame)
+//! and local translations (in the parent's frame, file units) per frame.
+//! Readers work on bytes and never require UTF-8 (names are decoded lossily).
+//! They never panic on any input; every error names file, line and column.
+
+pub mod amc;
+pub mod asf;
+pub mod bvh;
+mod error;
+mod limits;
+mod options;
+pub mod text;
+
+pub use amc::{parse_amc, read_amc};
+pub use asf::{AsfBone, AsfRoot, AsfSkeleton, Dof, parse_asf, read_asf};
+pub use bvh::{parse_bvh, read_bvh};
+pub use error::{FormatError, Pos};
+pub use limits::Limits;
+pub use options::ReadOptions;
+
+use std::path::Path;
+
+/// Reads a whole file after checking its size against `limits.max_file_bytes`.
+pub(crate) fn read_file_limited(path: &Path, limits: &Limits) -> Result<Vec<u8>, FormatError> {
+    let file = path.display().to_string();
+    let io = |source| FormatError::Io {
+        file: file.clone(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if meta.len() > limits.max_file_bytes {
+        return Err(FormatError::Limit {
+            file,
+            pos: Pos { line: 1, column: 1 },
+            limit: "max_file_bytes",
+            max: limits.max_file_bytes,
+            found: meta.len(),
+        });
+    }
+    std::fs::read(path).map_err(io)
+}
+
+/// Checks a byte buffer's size against `limits.max_file_bytes`.
+pub(crate) fn check_size(bytes: &[u8], file: &str, limits: &Limits) -> Result<(), FormatError> {
+    if bytes.len() as u64 > limits.max_file_bytes {
+        return Err(FormatError::Limit {
+            file: file.to_string(),
+            pos: Pos { line: 1, column: 1 },
+            limit: "max_file_bytes",
+            max: limits.max_file_bytes,
+            found: bytes.len() as u64,
+        });
+    }
+    Ok(())
+}
+
+/// Rotation about coordinate axis `axis` (0 = X, 1 = Y, 2 = Z) by `radians`
+/// (right-handed, counter-clockwise looking down the axis).
+pub(crate) fn axis_quat(axis: usize, radians: f64) -> glam::DQuat {
+    match axis {
+        0 => glam::DQuat::from_rotation_x(radians),
+        1 => glam::DQuat::from_rotation_y(radians),
+        _ => glam::DQuat::from_rotation_z(radians),
+    }
+}
+
+pub mod bvh_write;

@@ -1,0 +1,1 @@
+//! BVH writer (another engineer).

@@ -1,0 +1,368 @@
+//! A line/column-tracking tokenizer over bytes, shared by the readers.
+//!
+//! Tokens are runs of bytes other than ASCII whitespace (space, tab, CR, LF,
+//! vertical tab, form feed). Lines end at LF; a CR before it (CRLF) is
+//! whitespace. Nothing is assumed to be UTF-8: token text is bytes, decoded
+//! lossily only for names and error messages. Lines and columns are 1-based,
+//! columns count bytes.
+
+use super::{FormatError, Pos};
+
+/// One token: its bytes and where it starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Token<'a> {
+    /// The token's bytes (never empty).
+    pub text: &'a [u8],
+    /// Where the token starts.
+    pub pos: Pos,
+}
+
+impl<'a> Token<'a> {
+    /// The text, lossily decoded (invalid UTF-8 becomes U+FFFD).
+    pub fn lossy(&self) -> String {
+        String::from_utf8_lossy(self.text).into_owned()
+    }
+
+    /// The text quoted for an error message (shortened beyond 40 bytes).
+    pub fn quoted(&self) -> String {
+        quote(self.text)
+    }
+
+    /// ASCII case-insensitive comparison.
+    pub fn is(&self, word: &str) -> bool {
+        self.text.eq_ignore_ascii_case(word.as_bytes())
+    }
+}
+
+/// Quotes bytes for an error message: `` `text` ``, shortened beyond 40 bytes.
+pub fn quote(text: &[u8]) -> String {
+    let cut = text.len().min(40);
+    let mut s = String::from_utf8_lossy(&text[..cut]).into_owned();
+    if cut < text.len() {
+        s.push_str("...");
+    }
+    format!("`{s}`")
+}
+
+fn is_space(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\r' | b'\n' | 0x0b | 0x0c)
+}
+
+/// The tokenizer. It borrows the file's bytes.
+#[derive(Debug, Clone)]
+pub struct Lexer<'a> {
+    bytes: &'a [u8],
+    i: usize,
+    line: usize,
+    line_start: usize,
+    file: &'a str,
+    max_token_len: usize,
+}
+
+impl<'a> Lexer<'a> {
+    /// A tokenizer over `bytes`; `file` is used in error messages; tokens longer
+    /// than `max_token_len` bytes are an error.
+    pub fn new(bytes: &'a [u8], file: &'a str, max_token_len: usize) -> Self {
+        Lexer {
+            bytes,
+            i: 0,
+            line: 1,
+            line_start: 0,
+            file,
+            max_token_len,
+        }
+    }
+
+    /// The file name given at construction.
+    pub fn file(&self) -> &'a str {
+        self.file
+    }
+
+    /// The current position (of the next unread byte).
+    pub fn pos(&self) -> Pos {
+        Pos {
+            line: self.line,
+            column: self.i - self.line_start + 1,
+        }
+    }
+
+    /// Bytes not yet read.
+    pub fn remaining(&self) -> usize {
+        self.bytes.len() - self.i
+    }
+
+    /// True when every byte has been read.
+    pub fn at_eof(&self) -> bool {
+        self.i >= self.bytes.len()
+    }
+
+    /// Skips spaces, tabs and CRs, but not LF.
+    fn skip_inline_space(&mut self) {
+        while let Some(&b) = self.bytes.get(self.i) {
+            if b != b'\n' && is_space(b) {
+                self.i += 1;
+            } else {
+                break;
+            }
+        }
+    }
+
+    /// Skips all whitespace including line ends.
+    pub fn skip_space(&mut self) {
+        while let Some(&b) = self.bytes.get(self.i) {
+            if !is_space(b) {
+                break;
+            }
+            self.i += 1;
+            if b == b'\n' {
+                self.line += 1;
+                self.line_start = self.i;
+            }
+        }
+    }
+
+    fn take_token(&mut self) -> Result<Option<Token<'a>>, FormatError> {
+        let start = self.i;
+        let pos = self.pos();
+        let rest = &self.bytes[start..];
+        let len = rest.iter().position(|&b| is_space(b)).unwrap_or(rest.len());
+        if len == 0 {
+            return Ok(None);
+        }
+        if len > self.max_token_len {
+            return Err(FormatError::Limit {
+                file: self.file.to_string(),
+                pos,
+                limit: "max_token_len",
+                max: self.max_token_len as u64,
+                found: len as u64,
+            });
+        }
+        self.i += len;
+        Ok(Some(Token {
+            text: &rest[..len],
+            pos,
+        }))
+    }
+
+    /// The next token anywhere (crossing line ends), or `None` at end of file.
+    pub fn next(&mut self) -> Result<Option<Token<'a>>, FormatError> {
+        self.skip_space();
+        self.take_token()
+    }
+
+    /// The next token on the current line, or `None` at the end of the line
+    /// (the line end is not consumed).
+    pub fn next_in_line(&mut self) -> Result<Option<Token<'a>>, FormatError> {
+        self.skip_inline_space();
+        self.take_token()
+    }
+
+    /// Peeks at the next token anywhere without consuming it.
+    pub fn peek(&self) -> Result<Option<Token<'a>>, FormatError> {
+        self.clone().next()
+    }
+
+    /// True if only spaces remain on the current line.
+    pub fn line_is_done(&mut self) -> bool {
+        self.skip_inline_space();
+        matches!(self.bytes.get(self.i), None | Some(b'\n'))
+    }
+
+    /// Skips the rest of the current line, including its LF.
+    pub fn skip_line(&mut self) {
+        let rest = &self.bytes[self.i..];
+        match rest.iter().position(|&b| b == b'\n') {
+            Some(k) => {
+                self.i += k + 1;
+                self.line += 1;
+                self.line_start = self.i;
+            }
+            None => self.i = self.bytes.len(),
+        }
+    }
+
+    /// Skips blank lines and lines whose first non-space byte is `comment`;
+    /// afterwards the lexer is at the first token of a line, or at end of file.
+    pub fn skip_blank_and_comment_lines(&mut self, comment: Option<u8>) {
+        loop {
+            self.skip_space();
+            match (self.bytes.get(self.i), comment) {
+                (Some(&b), Some(c)) if b == c => self.skip_line(),
+                _ => return,
+            }
+        }
+    }
+
+    /// Peeks at the first byte of the next token (after any whitespace).
+    pub fn peek_byte(&self) -> Option<u8> {
+        self.bytes[self.i..].iter().copied().find(|&b| !is_space(b))
+    }
+
+    /// Ends the current line: errors if anything but spaces remains on it.
+    pub fn expect_line_end(&mut self, what: &str) -> Result<(), FormatError> {
+        match self.next_in_line()? {
+            None => {
+                self.skip_line();
+                Ok(())
+            }
+            Some(t) => Err(self.syntax(t.pos, &format!("end of line after {what}"), t.quoted())),
+        }
+    }
+
+    /// The next token anywhere, erroring with "expected `what`" at end of file.
+    pub fn expect_any(&mut self, what: &str) -> Result<Token<'a>, FormatError> {
+        match self.next()? {
+            Some(t) => Ok(t),
+            None => Err(self.syntax(self.pos(), what, "end of file".into())),
+        }
+    }
+
+    /// The next token on this line, erroring with "expected `what`" at end of line.
+    pub fn expect_in_line(&mut self, what: &str) -> Result<Token<'a>, FormatError> {
+        match self.next_in_line()? {
+            Some(t) => Ok(t),
+            None => {
+                let found = if self.at_eof() {
+                    "end of file"
+                } else {
+                    "end of line"
+                };
+                Err(self.syntax(self.pos(), what, found.into()))
+            }
+        }
+    }
+
+    /// The next token anywhere, which must equal `word` (ASCII case-insensitive).
+    pub fn expect_word(&mut self, word: &str) -> Result<Token<'a>, FormatError> {
+        let t = self.expect_any(&format!("`{word}`"))?;
+        if t.is(word) {
+            Ok(t)
+        } else {
+            Err(self.syntax(t.pos, &format!("`{word}`"), t.quoted()))
+        }
+    }
+
+    /// A syntax error at `pos`.
+    pub fn syntax(&self, pos: Pos, expected: &str, found: String) -> FormatError {
+        FormatError::Syntax {
+            file: self.file.to_string(),
+            pos,
+            expected: expected.to_string(),
+            found,
+        }
+    }
+
+    /// An "invalid value" error at `pos`.
+    pub fn invalid(&self, pos: Pos, expected: &str, found: String) -> FormatError {
+        FormatError::Invalid {
+            file: self.file.to_string(),
+            pos,
+            expected: expected.to_string(),
+            found,
+        }
+    }
+
+    /// A limit error at `pos`.
+    pub fn limit(&self, pos: Pos, limit: &'static str, max: usize, found: u64) -> FormatError {
+        FormatError::Limit {
+            file: self.file.to_string(),
+            pos,
+            limit,
+            max: max as u64,
+            found,
+        }
+    }
+
+    /// Parses a token as a finite `f64` (`what` names the value in errors).
+    pub fn number(&self, t: &Token<'_>, what: &str) -> Result<f64, FormatError> {
+        match parse_f64(t.text) {
+            Some(v) if v.is_finite() => Ok(v),
+            Some(_) => Err(FormatError::NonFinite {
+                file: self.file.to_string(),
+                pos: t.pos,
+                found: t.quoted(),
+            }),
+            None => Err(self.syntax(t.pos, &format!("a number ({what})"), t.quoted())),
+        }
+    }
+
+    /// Parses a token as a non-negative integer (`what` names it in errors).
+    pub fn integer(&self, t: &Token<'_>, what: &str) -> Result<u64, FormatError> {
+        parse_u64(t.text).ok_or_else(|| {
+            self.syntax(
+                t.pos,
+                &format!("a non-negative integer ({what})"),
+                t.quoted(),
+            )
+        })
+    }
+
+    /// The next token anywhere as a finite number.
+    pub fn expect_number(&mut self, what: &str) -> Result<f64, FormatError> {
+        let t = self.expect_any(&format!("a number ({what})"))?;
+        self.number(&t, what)
+    }
+
+    /// The next token on this line as a finite number.
+    pub fn expect_number_in_line(&mut self, what: &str) -> Result<f64, FormatError> {
+        let t = self.expect_in_line(&format!("a number ({what})"))?;
+        self.number(&t, what)
+    }
+}
+
+/// Parses ASCII decimal/scientific notation (`1`, `-2.5`, `.5`, `1e-3`, `+4E2`;
+/// also `inf`/`nan`, which callers reject). `None` for anything else.
+pub fn parse_f64(text: &[u8]) -> Option<f64> {
+    let s = std::str::from_utf8(text).ok()?;
+    s.parse::<f64>().ok()
+}
+
+/// Parses a non-negative decimal integer (an optional leading `+` is allowed).
+pub fn parse_u64(text: &[u8]) -> Option<u64> {
+    let digits = text.strip_prefix(b"+").unwrap_or(text);
+    if digits.is_empty() || !digits.iter().all(u8::is_ascii_digit) {
+        return None;
+    }
+    std::str::from_utf8(digits).ok()?.parse::<u64>().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positions_and_lines() {
+        let src = b"ab  c\r\n\td 1e3\n";
+        let mut lx = Lexer::new(src, "f", 100);
+        let t = lx.next().unwrap().unwrap();
+        assert_eq!((t.text, t.pos.line, t.pos.column), (&b"ab"[..], 1, 1));
+        let t = lx.next_in_line().unwrap().unwrap();
+        assert_eq!((t.text, t.pos.column), (&b"c"[..], 5));
+        assert!(lx.next_in_line().unwrap().is_none());
+        lx.skip_line();
+        let t = lx.next_in_line().unwrap().unwrap();
+        assert_eq!((t.text, t.pos.line, t.pos.column), (&b"d"[..], 2, 2));
+        assert_eq!(lx.expect_number_in_line("x").unwrap(), 1000.0);
+        assert!(lx.next().unwrap().is_none());
+        assert!(lx.at_eof());
+    }
+
+    #[test]
+    fn token_limit_and_nonfinite() {
+        let mut lx = Lexer::new(b"abcdef", "f", 3);
+        assert!(matches!(lx.next(), Err(FormatError::Limit { .. })));
+        let lx = Lexer::new(b"", "f", 3);
+        let t = Token {
+            text: b"NaN",
+            pos: Pos { line: 1, column: 1 },
+        };
+        assert!(matches!(
+            lx.number(&t, "x"),
+            Err(FormatError::NonFinite { .. })
+        ));
+        assert_eq!(parse_u64(b"12"), Some(12));
+        assert_eq!(parse_u64(b"-1"), None);
+        assert_eq!(parse_f64(b"1.5e-2"), Some(0.015));
+    }
+}
