@@ -1,0 +1,119 @@
+//! Command-line arguments. Every option's doc states its default.
+
+use buyofu::ingest::datasets::Dataset;
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// buyofu: a motion-capture database that you search with words.
+#[derive(Debug, Parser)]
+#[command(name = "buyofu", version, about)]
+pub struct Cli {
+    /// Database file [default: ./buyofu.db, or $BUYOFU_DB].
+    #[arg(long, global = true, env = "BUYOFU_DB", default_value = "buyofu.db")]
+    pub db: PathBuf,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Import BVH or ASF/AMC takes (files or folders, recursive) in one transaction.
+    Import(ImportArgs),
+    /// List collections and what they hold.
+    List(ListArgs),
+    /// Show one basic motion, its take and its words.
+    Show(ShowArgs),
+    /// Write synthetic performers' BVH takes and their labels.
+    Synth(SynthArgs),
+    /// Synthesise data, import it into buyofu-demo.db and show what it holds.
+    Demo(DemoArgs),
+}
+
+/// `buyofu import`.
+#[derive(Debug, Args)]
+pub struct ImportArgs {
+    /// Collection to add to [default: default].
+    #[arg(long, default_value = "default")]
+    pub collection: String,
+    /// Dataset conventions for names, performers, skeletons and segments [default: none].
+    #[arg(long, value_enum)]
+    pub dataset: Option<Dataset>,
+    /// Labels file(s): take, start_frame, end_frame (0-based, inclusive), part, name [default: none].
+    #[arg(long)]
+    pub labels: Vec<PathBuf>,
+    /// ASF skeleton for AMC files [default: the dataset's, else a lone .asf beside the AMC].
+    #[arg(long)]
+    pub skeleton: Option<PathBuf>,
+    /// Performer of every imported take [default: the dataset's, else none].
+    #[arg(long)]
+    pub performer: Option<String>,
+    /// Body-map TOML file placing the body points in an unknown skeleton [default: built-in maps].
+    #[arg(long)]
+    pub body_map: Option<PathBuf>,
+    /// Length unit of BVH files: m, cm, mm or inch [default: detected from the leg length].
+    #[arg(long)]
+    pub units: Option<String>,
+    /// Accept a frame count that differs from the header (use the frames present) [default: off].
+    #[arg(long)]
+    pub lenient: bool,
+    /// Frame rate of AMC files, which do not state one [default: 120].
+    #[arg(long, default_value_t = 120.0)]
+    pub amc_fps: f64,
+    /// Print a JSON summary instead of text [default: off].
+    #[arg(long)]
+    pub json: bool,
+    /// Files or folders.
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+}
+
+/// `buyofu list`.
+#[derive(Debug, Args)]
+pub struct ListArgs {
+    /// Only this collection [default: all].
+    #[arg(long)]
+    pub collection: Option<String>,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `buyofu show`.
+#[derive(Debug, Args)]
+pub struct ShowArgs {
+    /// Basic motion id.
+    pub motion_id: i64,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `buyofu synth`.
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Random seed [default: 1].
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Number of performers [default: 4].
+    #[arg(long, default_value_t = 4)]
+    pub performers: usize,
+    /// Labelled takes per performer [default: 6].
+    #[arg(long, default_value_t = 6)]
+    pub takes: usize,
+}
+
+/// `buyofu demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Working folder for the synthetic takes and the database [default: ./buyofu-demo].
+    #[arg(long, default_value = "buyofu-demo")]
+    pub dir: PathBuf,
+    /// Random seed [default: 1].
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
