@@ -8,6 +8,7 @@
 
 pub mod blob;
 pub mod error;
+pub mod failpoint;
 pub mod records;
 pub mod schema;
 mod writes;

@@ -32,6 +32,7 @@ impl Store {
     ///
     /// `on_take` is called after each take is written (progress).
     pub fn import(&mut self, collection: &str, takes: &[NewTake], mut on_take: impl FnMut(usize)) -> Result<ImportSummary, StoreError> {
+        let fail = super::failpoint::armed("import-take");
         let tx = self.conn.transaction()?;
         tx.execute("INSERT OR IGNORE INTO collections(name) VALUES (?1)", params![collection])?;
         let cid: i64 = tx.query_row("SELECT id FROM collections WHERE name = ?1", params![collection], |r| r.get(0))?;
@@ -86,6 +87,7 @@ impl Store {
                 summary.takes_added += 1;
                 summary.frames_added += f.n_frames as u64;
                 summary.take_ids.push(tid);
+                super::failpoint::hit(fail, summary.takes_added);
                 on_take(i);
             }
         }

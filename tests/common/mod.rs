@@ -1,0 +1,119 @@
+//! Shared helpers of the integration tests: a tiny humanoid BVH writer (so that
+//! core tests need no licensed data) and a database fingerprint.
+#![allow(dead_code)]
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// (name, parent index or -1, offset in cm) of a Bandai-named humanoid, arms down,
+/// +x = the body's left, facing +z.
+pub const HUMANOID: &[(&str, i32, [f64; 3])] = &[
+    ("Hips", -1, [0.0, 92.0, 0.0]),
+    ("Spine", 0, [0.0, 12.0, 0.0]),
+    ("Chest", 1, [0.0, 20.0, 0.0]),
+    ("Neck", 2, [0.0, 25.0, 0.0]),
+    ("Head", 3, [0.0, 10.0, 0.0]),
+    ("Shoulder_L", 2, [5.0, 20.0, 0.0]),
+    ("UpperArm_L", 5, [14.0, 0.0, 0.0]),
+    ("LowerArm_L", 6, [0.0, -30.0, 0.0]),
+    ("Hand_L", 7, [0.0, -27.0, 0.0]),
+    ("Shoulder_R", 2, [-5.0, 20.0, 0.0]),
+    ("UpperArm_R", 9, [-14.0, 0.0, 0.0]),
+    ("LowerArm_R", 10, [0.0, -30.0, 0.0]),
+    ("Hand_R", 11, [0.0, -27.0, 0.0]),
+    ("UpperLeg_L", 0, [9.5, 0.0, 0.0]),
+    ("LowerLeg_L", 13, [0.0, -42.0, 0.0]),
+    ("Foot_L", 14, [0.0, -42.0, 0.0]),
+    ("Toes_L", 15, [0.0, -5.0, 12.0]),
+    ("UpperLeg_R", 0, [-9.5, 0.0, 0.0]),
+    ("LowerLeg_R", 17, [0.0, -42.0, 0.0]),
+    ("Foot_R", 18, [0.0, -42.0, 0.0]),
+    ("Toes_R", 19, [0.0, -5.0, 12.0]),
+];
+
+fn children(i: i32) -> Vec<usize> {
+    HUMANOID.iter().enumerate().filter(|(_, j)| j.1 == i).map(|(k, _)| k).collect()
+}
+
+fn write_joint(out: &mut String, j: usize, depth: usize) {
+    let ind = "\t".repeat(depth);
+    let (name, parent, o) = HUMANOID[j];
+    let _ = writeln!(out, "{ind}{} {name}", if parent < 0 { "ROOT" } else { "JOINT" });
+    let _ = writeln!(out, "{ind}{{");
+    let _ = writeln!(out, "{ind}\tOFFSET {} {} {}", o[0], o[1], o[2]);
+    if parent < 0 {
+        let _ = writeln!(out, "{ind}\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation");
+    } else {
+        let _ = writeln!(out, "{ind}\tCHANNELS 3 Zrotation Xrotation Yrotation");
+    }
+    let ch = children(j as i32);
+    if ch.is_empty() {
+        let _ = writeln!(out, "{ind}\tEnd Site\n{ind}\t{{\n{ind}\t\tOFFSET 0 -8 0\n{ind}\t}}");
+    }
+    for c in ch {
+        write_joint(out, c, depth + 1);
+    }
+    let _ = writeln!(out, "{ind}}}");
+}
+
+/// A BVH text of `frames` frames at 30 fps; `phase` varies the motion.
+pub fn humanoid_bvh(frames: usize, phase: f64) -> String {
+    let mut s = String::from("HIERARCHY\n");
+    write_joint(&mut s, 0, 0);
+    let _ = writeln!(s, "MOTION\nFrames: {frames}\nFrame Time: 0.0333333");
+    for f in 0..frames {
+        let t = f as f64 / 30.0 + phase;
+        let mut vals = vec![0.0f64; 6 + 3 * (HUMANOID.len() - 1)];
+        vals[0] = 10.0 * t;
+        vals[1] = 92.0;
+        vals[2] = 5.0 * t;
+        // Swing the left upper arm (Z rotation) and the right knee (X rotation).
+        vals[6 + 3 * 5] = 40.0 * (2.0 * t).sin();
+        vals[6 + 3 * 17 + 1] = 30.0 * (1.5 * t).sin().abs();
+        let line: Vec<String> = vals.iter().map(|v| format!("{v:.4}")).collect();
+        let _ = writeln!(s, "{}", line.join(" "));
+    }
+    s
+}
+
+/// Writes `n` small takes into `dir`, returns their paths.
+pub fn write_takes(dir: &Path, n: usize, frames: usize) -> Vec<PathBuf> {
+    std::fs::create_dir_all(dir).unwrap();
+    (0..n)
+        .map(|i| {
+            let p = dir.join(format!("take_{i:03}.bvh"));
+            std::fs::write(&p, humanoid_bvh(frames, i as f64 * 0.37)).unwrap();
+            p
+        })
+        .collect()
+}
+
+/// Everything a user could see in a database: table row counts and a digest of
+/// every row of the main tables.
+pub fn fingerprint(db: &Path) -> String {
+    let conn = rusqlite::Connection::open(db).unwrap();
+    let mut out = String::new();
+    for t in ["collections", "takes", "take_frames", "motions", "features", "meta"] {
+        let n: i64 = conn.query_row(&format!("SELECT COUNT(*) FROM {t}"), [], |r| r.get(0)).unwrap_or(-1);
+        let _ = write!(out, "{t}={n};");
+    }
+    let mut stmt = conn.prepare("SELECT id, source_path, frames FROM takes ORDER BY id").unwrap();
+    let rows: Vec<String> = stmt
+        .query_map([], |r| Ok(format!("{}:{}:{}", r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get::<_, i64>(2)?)))
+        .unwrap()
+        .map(|r| r.unwrap())
+        .collect();
+    out.push_str(&rows.join(","));
+    out
+}
+
+/// `PRAGMA integrity_check` result.
+pub fn integrity(db: &Path) -> String {
+    let conn = rusqlite::Connection::open(db).unwrap();
+    conn.query_row("PRAGMA integrity_check", [], |r| r.get(0)).unwrap()
+}
+
+/// The buyofu binary.
+pub fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_buyofu"))
+}
