@@ -1,1 +1,3 @@
-//! (in progress)
+//! File formats. (Readers are owned elsewhere; this branch adds the BVH writer.)
+
+pub mod bvh_write;
