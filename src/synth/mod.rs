@@ -1,1 +1,4 @@
-//! (in progress)
+//! Synthetic labelled performers for tests and the demo.
+pub mod postures;
+pub mod rng;
+pub mod skeleton;
