@@ -96,7 +96,7 @@ pub fn rest_of(choice: RestChoice, i: usize) -> RestPose {
     match choice {
         RestChoice::AllArmsDown => RestPose::ArmsDown,
         RestChoice::AllTPose => RestPose::TPose,
-        RestChoice::Alternate if i % 2 == 0 => RestPose::ArmsDown,
+        RestChoice::Alternate if i.is_multiple_of(2) => RestPose::ArmsDown,
         RestChoice::Alternate => RestPose::TPose,
     }
 }
