@@ -235,9 +235,9 @@ const fn trunk(flex: f64, yaw: f64, bend: f64) -> Trunk {
 /// Fist pulled back to the hip (the non-striking arm of most techniques).
 const HIKITE_ARM: Arm = arm(0.0, -35.0, 12.0, 10.0, 120.0, 0.0);
 /// Guard: fist forward at chest height.
-const GUARD_FRONT: Arm = arm(3.0, 50.0, 15.0, 30.0, 85.0, 0.0);
+const GUARD_FRONT: Arm = arm(3.0, 50.0, 15.0, 15.0, 85.0, 0.0);
 /// Guard: rear fist near the chin.
-const GUARD_REAR: Arm = arm(3.0, 30.0, 20.0, 40.0, 120.0, 0.0);
+const GUARD_REAR: Arm = arm(3.0, 35.0, 20.0, 15.0, 125.0, 0.0);
 /// Front stance, left foot forward.
 const FRONT_STANCE_L: (Leg, Leg) = (
     leg(30.0, 6.0, 0.0, 40.0, 5.0),
@@ -402,14 +402,14 @@ pub fn posture(name: &str) -> Option<Posture> {
         },
         // Right side kick: leg out to the right, trunk leaning left, eyes right.
         "yoko geri" => Posture {
-            hips: trunk(0.0, 20.0, 20.0),
+            hips: trunk(0.0, 0.0, 20.0),
             spine: trunk(0.0, 0.0, 10.0),
             neck: trunk(0.0, -40.0, -10.0),
             head: trunk(0.0, -30.0, -10.0),
             arm_l: GUARD_REAR,
             arm_r: arm(5.0, 40.0, 60.0, 20.0, 60.0, 0.0),
             leg_l: leg(0.0, 5.0, 10.0, 15.0, 5.0),
-            leg_r: leg(20.0, 60.0, 35.0, 8.0, 0.0),
+            leg_r: leg(5.0, 60.0, 35.0, 8.0, 0.0),
             ..Default::default()
         },
         "yoko geri chamber" => Posture {
@@ -579,6 +579,15 @@ mod tests {
         assert!(tr.x < -50.0, "side kick to the right {tr}");
         let (hl, hr, _, _) = hand_and_foot(&posture("hikite").unwrap());
         assert!(hl.z > 0.0 && hl.y < 25.0 && hr.y < 25.0, "{hl} {hr}");
+    }
+
+    #[test]
+    #[ignore]
+    fn print_hands() {
+        for n in POSTURE_NAMES {
+            let (hl, hr, tl, tr) = hand_and_foot(&posture(n).unwrap());
+            println!("{n:20} L {hl:5.1?} R {hr:5.1?} toes {tl:5.1?} {tr:5.1?}");
+        }
     }
 
     #[test]

@@ -15,7 +15,7 @@
 use glam::{DQuat, DVec3};
 
 use super::performer::{Performer, group_of};
-use super::postures::{POSTURE_NAMES, Posture, TRANSITIONS, posture};
+use super::postures::{Posture, TRANSITIONS, posture};
 use super::rng::Rng;
 use super::skeleton::{self, ANKLE_HEIGHT, N_JOINTS, is_end_site, j};
 use crate::skeleton::{Motion, SourceFormat, Take};
@@ -48,13 +48,19 @@ pub struct SynthTake {
     pub labelled: bool,
 }
 
+/// Standing postures a take may start in, with their weights (`yoi`
+/// transitions only occur at the start of a take).
+pub const START_POSTURES: [(&str, f64); 3] = [("yoi", 2.0), ("kamae", 1.0), ("hikite", 1.0)];
+
 /// Chooses `n_motions` transitions (indices into [`TRANSITIONS`]) forming a walk
-/// on the graph. The start posture is random; each step prefers transitions used
-/// less often so far (`usage`, updated), which balances the labels.
+/// on the graph. The start posture is drawn from [`START_POSTURES`]; each step
+/// prefers transitions used less often so far (`usage`, updated), which
+/// balances the labels.
 pub fn plan_sequence(rng: &mut Rng, n_motions: usize, usage: &mut [usize]) -> Vec<usize> {
     assert_eq!(usage.len(), TRANSITIONS.len());
     let mut out = Vec::with_capacity(n_motions);
-    let mut current = POSTURE_NAMES[rng.index(POSTURE_NAMES.len())];
+    let w: Vec<f64> = START_POSTURES.iter().map(|s| s.1).collect();
+    let mut current = START_POSTURES[rng.weighted(&w)].0;
     for _ in 0..n_motions {
         let options: Vec<usize> = (0..TRANSITIONS.len())
             .filter(|&k| TRANSITIONS[k].from == current)
