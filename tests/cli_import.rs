@@ -175,8 +175,8 @@ fn crash_during_import_keeps_earlier_takes() {
     assert_eq!(integrity(&db), "ok");
     assert_eq!(fingerprint(&db), before);
     // A real SIGKILL at some point of a larger import: all or nothing.
-    let many = write_takes(&dir.path().join("many"), 60, 200);
-    for delay_ms in [30u64, 120, 400] {
+    let many = write_takes(&dir.path().join("many"), 80, 1500);
+    for delay_ms in [20u64, 80, 250, 800] {
         let mut child = bin().arg("--db").arg(&db).arg("import").arg("--collection").arg(format!("k{delay_ms}")).arg(many[0].parent().unwrap()).spawn().unwrap();
         std::thread::sleep(std::time::Duration::from_millis(delay_ms));
         let _ = child.kill();
@@ -187,7 +187,7 @@ fn crash_during_import_keeps_earlier_takes() {
         let n: i64 = conn
             .query_row("SELECT COUNT(*) FROM takes t JOIN collections c ON c.id = t.collection_id WHERE c.name = ?1", [format!("k{delay_ms}")], |r| r.get(0))
             .unwrap();
-        assert!(n == 0 || n == 60, "partial import of {n} takes after kill at {delay_ms} ms");
+        assert!(n == 0 || n == 80, "partial import of {n} takes after kill at {delay_ms} ms");
         assert!(fp.contains(&before[before.find("1:").unwrap()..]), "earlier takes changed");
     }
 }

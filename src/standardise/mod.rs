@@ -11,4 +11,4 @@ pub mod scale;
 pub mod take;
 pub mod units;
 
-pub use take::{StandardiseError, StandardiseParams, StandardisedTake, standardise};
+pub use take::{StandardiseError, StandardiseParams, StandardisedTake, standardise, standardise_points};

@@ -123,35 +123,49 @@ pub fn standardise(take: &Take, params: &StandardiseParams, map: Option<&BodyMap
         .or(take.metres_per_unit)
         .unwrap_or_else(|| units::detect_from_leg_length(scale::leg_length(&rest_raw)));
     let poses = forward_kinematics(&take.skeleton, m, mpu);
-    let mut raw = Vec::with_capacity(m.n_frames);
-    let mut legs = Vec::with_capacity(m.n_frames);
-    for f in 0..m.n_frames {
-        let pts = map.points_at(&poses, f);
+    let raw: Vec<[DVec3; N_POINTS]> = (0..m.n_frames).map(|f| map.points_at(&poses, f)).collect();
+    let rest_m = rest_raw.map(|p| (p - rest_raw[Point::Waist.index()]) * mpu);
+    standardise_points(&raw, &rest_m, take.fps, mpu, &map.name, params)
+}
+
+/// Standardises body points that are already in metres in a y-up world frame
+/// (from forward kinematics, or joint centres estimated from sensors).
+/// `rest` is the body's own rest pose (waist at the origin), for the "own rest
+/// directions" feature option.
+pub fn standardise_points(
+    raw: &[[DVec3; N_POINTS]],
+    rest: &[DVec3; N_POINTS],
+    fps: f64,
+    metres_per_unit: f64,
+    body_map: &str,
+    params: &StandardiseParams,
+) -> Result<StandardisedTake, StandardiseError> {
+    if raw.is_empty() {
+        return Err(StandardiseError::Empty);
+    }
+    let mut legs = Vec::with_capacity(raw.len());
+    for (f, pts) in raw.iter().enumerate() {
         if let Some(i) = pts.iter().position(|p| !p.is_finite()) {
             return Err(StandardiseError::NonFinite { frame: f, point: Point::ALL[i].name() });
         }
-        legs.push(scale::leg_length(&pts));
-        raw.push(pts);
+        legs.push(scale::leg_length(pts));
     }
     legs.sort_by(|a, b| a.total_cmp(b));
     let own_leg_m = legs[legs.len() / 2];
     let waist_scale = scale::waist_scale(own_leg_m);
-    let mut points = Vec::with_capacity(m.n_frames * N_POINTS);
-    for pts in &raw {
+    let mut points = Vec::with_capacity(raw.len() * N_POINTS);
+    for pts in raw {
         let out = if params.scale { scale::rebuild_standard(pts, waist_scale) } else { *pts };
         points.extend(out.iter().map(|&p| to_f32(p)));
     }
-    let mut rest_m = rest_raw.map(|p| (p - rest_raw[Point::Waist.index()]) * mpu);
-    if params.scale {
-        rest_m = scale::rebuild_standard(&rest_m, 1.0);
-    }
+    let rest = if params.scale { scale::rebuild_standard(rest, 1.0) } else { *rest };
     Ok(StandardisedTake {
-        fps: take.fps,
-        n_frames: m.n_frames,
+        fps,
+        n_frames: raw.len(),
         points,
-        rest: rest_m.iter().map(|&p| to_f32(p)).collect(),
+        rest: rest.iter().map(|&p| to_f32(p)).collect(),
         own_leg_m,
-        metres_per_unit: mpu,
-        body_map: map.name.clone(),
+        metres_per_unit,
+        body_map: body_map.to_string(),
     })
 }

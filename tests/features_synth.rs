@@ -1,0 +1,73 @@
+//! Feature invariances on synthetic performers (no licensed data needed).
+
+use buyofu::features::{FeatureParams, Part, PartFrames, feature_vector};
+use buyofu::formats::{ReadOptions, bvh_write::write_bvh, parse_bvh};
+use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
+use buyofu::synth::skeleton::RestPose;
+use buyofu::synth::postures::TRANSITIONS;
+use buyofu::synth::{Performer, rng::Rng, takes};
+
+/// Writes a take as BVH, reads it back and standardises it (the import path).
+fn through_bvh(t: &buyofu::skeleton::Take) -> StandardisedTake {
+    let mut buf = Vec::new();
+    write_bvh(t, &mut buf).unwrap();
+    let back = parse_bvh(&buf, "mem.bvh", &ReadOptions::default()).unwrap();
+    assert_eq!(back.metres_per_unit, None);
+    standardise(&back, &StandardiseParams::default(), None).unwrap()
+}
+
+#[test]
+fn t_pose_and_arms_down_skeletons_give_the_same_features() {
+    let mut r = Rng::new(11);
+    let a = Performer::random("pa", &mut r, RestPose::ArmsDown);
+    let mut t = a.clone();
+    t.rest = RestPose::TPose;
+    let plan = takes::plan_sequence(&mut Rng::new(3), 6, &mut vec![0; TRANSITIONS.len()]);
+    let (ta, segs) = takes::perform(&a, &plan, 30.0, &mut Rng::new(4));
+    let (tt, _) = takes::perform(&t, &plan, 30.0, &mut Rng::new(4));
+    let (sa, st) = (through_bvh(&ta), through_bvh(&tt));
+    assert!((sa.metres_per_unit - 0.01).abs() < 1e-12, "synthetic BVH is in cm");
+    let params = FeatureParams::default();
+    let mut worst = 0.0f32;
+    for s in &segs {
+        for part in Part::ALL {
+            let va = feature_vector(&sa, s.start_frame, s.end_frame, part, &params).unwrap();
+            let vt = feature_vector(&st, s.start_frame, s.end_frame, part, &params).unwrap();
+            for (x, y) in va.iter().zip(&vt) {
+                worst = worst.max((x - y).abs());
+            }
+        }
+    }
+    // Tolerance: BVH text keeps 6 decimals of degrees and centimetres; velocities
+    // (m/s) amplify that rounding by the frame rate.
+    assert!(worst < 2e-3, "largest feature difference {worst}");
+}
+
+#[test]
+fn after_normalisation_the_waist_faces_plus_z() {
+    let mut r = Rng::new(5);
+    let a = Performer::random("pa", &mut r, RestPose::ArmsDown);
+    let plan = takes::plan_sequence(&mut Rng::new(8), 5, &mut vec![0; TRANSITIONS.len()]);
+    let (take, _) = takes::perform(&a, &plan, 30.0, &mut Rng::new(2));
+    let st = through_bvh(&take);
+    let params = FeatureParams::paper();
+    let chest = PartFrames::new(&st, Part::Chest, &params);
+    let n = params.points;
+    let mut v = vec![0.0; chest.dim()];
+    for s in (0..st.n_frames - 20).step_by(17) {
+        chest.vector_into(s, s + 19, &mut v).unwrap();
+        for k in 0..n {
+            let c = &v[k * 12..(k + 1) * 12];
+            // Waist position: above the origin horizontally.
+            assert!(c[0].abs() < 1e-5 && c[2].abs() < 1e-5, "waist at {c:?}");
+            // The forward column (r02, r12, r22) of the waist frame points to +z
+            // horizontally; hip roll times spine lean may leave a fraction of a degree.
+            let yaw = (c[3 + 2] as f64).atan2(c[3 + 8] as f64);
+            assert!(yaw.abs() < 2f64.to_radians(), "waist forward {:?}", [c[5], c[8], c[11]]);
+        }
+    }
+    // Without normalisation the facing (the performer's random yaw) shows.
+    let raw = FeatureParams { normalise: false, ..FeatureParams::paper() };
+    let v = feature_vector(&st, 0, 20, Part::Chest, &raw).unwrap();
+    assert!(v[5].abs() > 1e-3 || v[0].abs() > 1e-3, "expected a non-zero yaw or offset in synthetic takes");
+}
