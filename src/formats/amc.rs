@@ -238,3 +238,106 @@ pub fn parse_amc(
         format: SourceFormat::Amc,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formats::parse_asf;
+
+    fn asf_with(axis: &str, dof: &str) -> String {
+        format!(
+            "# test\n:version 1.10\n:name T\n:units\n  mass 1.0\n  length 0.5\n  angle deg\n:documentation\n  any text: here\n:root\n   order TX TY TZ RX RY RZ\n   axis XYZ\n   position 1 2 3\n   orientation 0 0 0\n:bonedata\n  begin\n     id 1\n     name b\n     direction 1 0 0\n     length 2\n     axis {axis}\n     dof {dof}\n     limits (-180.0 180.0)\n            (-inf inf)\n  end\n  begin\n     id 2\n     name c\n     direction 0 1 0\n     length 3\n     axis 0 0 0 XYZ\n  end\n:hierarchy\n  begin\n    root b\n    b c\n  end\n"
+        )
+    }
+
+    fn close(a: DVec3, b: [f64; 3]) -> bool {
+        (a - DVec3::from_array(b)).length() < 1e-9
+    }
+
+    fn opts() -> ReadOptions {
+        ReadOptions::default()
+    }
+
+    #[test]
+    fn asf_fields_and_skeleton() {
+        let asf = parse_asf(asf_with("0 0 90 XYZ", "rx rz").as_bytes(), "t.asf", &opts()).unwrap();
+        assert_eq!(asf.bones.len(), 2);
+        assert!((asf.metres_per_unit - 0.0508).abs() < 1e-15);
+        assert_eq!(asf.bones[0].limits[1], (f64::NEG_INFINITY, f64::INFINITY));
+        assert_eq!(asf.bones[1].parent, Some(0));
+        let s = asf.to_skeleton();
+        let names: Vec<&str> = s.joints.iter().map(|j| j.name.as_str()).collect();
+        assert_eq!(names, ["root", "b", "c", "c_end"]);
+        assert_eq!(s.joints[0].offset, DVec3::new(1.0, 2.0, 3.0));
+        assert_eq!(s.joints[1].offset, DVec3::ZERO);
+        assert_eq!(s.joints[2].offset, DVec3::new(2.0, 0.0, 0.0));
+        assert_eq!(s.joints[3].offset, DVec3::new(0.0, 3.0, 0.0));
+        assert!(s.joints[3].is_end_site);
+    }
+
+    /// axis angles (90, 90, 90) about X, Y, Z applied in the given order, to
+    /// (1, 2, 3). XYZ: C = Rz·Ry·Rx: Rx (1,2,3) -> (1,-3,2), Ry -> (2,-3,-1), Rz -> (3,2,-1).
+    #[test]
+    fn asf_axis_all_six_orders() {
+        let cases = [
+            ("XYZ", [3.0, 2.0, -1.0]),
+            ("XZY", [2.0, 1.0, -3.0]),
+            ("YXZ", [-1.0, 3.0, 2.0]),
+            ("YZX", [-2.0, 1.0, 3.0]),
+            ("ZXY", [1.0, -3.0, 2.0]),
+            ("ZYX", [3.0, -2.0, 1.0]),
+        ];
+        for (order, want) in cases {
+            let src = asf_with(&format!("90 90 90 {order}"), "rx rz");
+            let asf = parse_asf(src.as_bytes(), "t.asf", &opts()).unwrap();
+            let got = asf.axis_rotation(0) * DVec3::new(1.0, 2.0, 3.0);
+            assert!(close(got, want), "{order}: {got}");
+        }
+    }
+
+    /// Bone b: axis Rz(90), dof rx = 90. Local rotation C·Rx(90)·C⁻¹ is a 90°
+    /// turn about C·X = +Y, so the bone vector (2,0,0) goes to (0,0,-2): the
+    /// joint `c` (at b's end) lands at root + (0,0,-2).
+    #[test]
+    fn amc_bone_rotation_c_m_cinv() {
+        let asf = parse_asf(asf_with("0 0 90 XYZ", "rx rz").as_bytes(), "t.asf", &opts()).unwrap();
+        let amc = b"#!OML:ASF \xfcber\r\n:FULLY-SPECIFIED\r\n:DEGREES\r\n1\r\nroot 10 20 30 0 0 0\r\nb 90 0\r\n";
+        let t = parse_amc(amc, "t.amc", &asf, &opts()).unwrap();
+        assert_eq!(t.motion.n_frames, 1);
+        assert_eq!(t.fps, 120.0);
+        assert_eq!(t.metres_per_unit, Some(0.0254 / 0.5));
+        assert_eq!(t.motion.translations[0], DVec3::new(11.0, 22.0, 33.0));
+        let r_b = t.motion.rotations[1];
+        assert!(close(r_b * DVec3::new(2.0, 0.0, 0.0), [0.0, 0.0, -2.0]));
+        assert!(close(r_b * DVec3::Y, [0.0, 1.0, 0.0]));
+    }
+
+    /// dof order `rz rx` applies rz first: M = Rx(b)·Rz(a). With rz = 90, rx = 90:
+    /// Rz (1,2,3) -> (-2,1,3), Rx -> (-2,-3,1). The root RX RY RZ = (90, 90, 0):
+    /// Rz·Ry·Rx: Rx (1,2,3) -> (1,-3,2), Ry -> (2,-3,-1).
+    #[test]
+    fn amc_dof_order_and_root() {
+        let asf = parse_asf(asf_with("0 0 0 XYZ", "rz rx").as_bytes(), "t.asf", &opts()).unwrap();
+        let amc = ":DEGREES\n1\nroot 0 0 0 90 90 0\nb 90 90\n";
+        let t = parse_amc(amc.as_bytes(), "t.amc", &asf, &opts()).unwrap();
+        let v = DVec3::new(1.0, 2.0, 3.0);
+        assert!(close(t.motion.rotations[1] * v, [-2.0, -3.0, 1.0]));
+        assert!(close(t.motion.rotations[0] * v, [2.0, -3.0, -1.0]));
+    }
+
+    /// Absent bones keep their previous values (zeros at first); `:RADIANS`
+    /// overrides the ASF degrees.
+    #[test]
+    fn amc_absent_bones_and_radians() {
+        let asf = parse_asf(asf_with("0 0 0 XYZ", "rx rz").as_bytes(), "t.asf", &opts()).unwrap();
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let amc = format!(":RADIANS\n7\nroot 0 0 0 0 0 0\n8\nb {half_pi} 0\nroot 1 0 0 0 0 0\n9\n");
+        let t = parse_amc(amc.as_bytes(), "t.amc", &asf, &opts()).unwrap();
+        assert_eq!(t.motion.n_frames, 3);
+        let n = t.motion.n_joints;
+        assert_eq!(t.motion.rotations[1], DQuat::IDENTITY);
+        assert!(close(t.motion.rotations[n + 1] * DVec3::Y, [0.0, 0.0, 1.0]));
+        assert!(close(t.motion.rotations[2 * n + 1] * DVec3::Y, [0.0, 0.0, 1.0]));
+        assert_eq!(t.motion.translations[2 * n], DVec3::new(2.0, 2.0, 3.0));
+    }
+}

@@ -450,4 +450,75 @@ mod tests {
         let v = t.motion.rotations[0] * DVec3::Y;
         assert!((v - DVec3::new(-1.0, 0.0, 0.0)).length() < 1e-12);
     }
+
+    fn one_joint(channels: &str, values: &str) -> Take {
+        let n = channels.split_whitespace().count();
+        let src = format!(
+            "HIERARCHY\r\nROOT r\r\n{{\r\n\tOFFSET 0 0 0\r\n\tCHANNELS {n} {channels}\r\n}}\r\nMOTION\r\nFrames:\t1\r\nFrame Time:  0.008333333\r\n{values}\r\n"
+        );
+        parse_bvh(src.as_bytes(), "t.bvh", &ReadOptions::default()).unwrap()
+    }
+
+    fn close(a: DVec3, b: [f64; 3]) -> bool {
+        (a - DVec3::from_array(b)).length() < 1e-9
+    }
+
+    /// R = R1(a1)·R2(a2)·R3(a3) for channels listed 1, 2, 3; every order with
+    /// 90° each, applied to (1, 2, 3). Hand values: e.g. ZXY: Ry takes (1,2,3)
+    /// to (3,2,-1), Rx to (3,1,2), Rz to (-1,3,2).
+    #[test]
+    fn all_six_rotation_orders() {
+        let cases = [
+            ("XYZ", [3.0, -2.0, 1.0]),
+            ("XZY", [-2.0, 1.0, 3.0]),
+            ("YXZ", [1.0, -3.0, 2.0]),
+            ("YZX", [2.0, 1.0, -3.0]),
+            ("ZXY", [-1.0, 3.0, 2.0]),
+            ("ZYX", [3.0, 2.0, -1.0]),
+        ];
+        for (order, want) in cases {
+            let ch: Vec<String> = order.chars().map(|c| format!("{c}rotation")).collect();
+            let t = one_joint(&ch.join(" "), "90 90 90");
+            let got = t.motion.rotations[0] * DVec3::new(1.0, 2.0, 3.0);
+            assert!(close(got, want), "{order}: {got} != {want:?}");
+            assert_eq!(t.fps, 120.0);
+        }
+    }
+
+    /// Distinct angles catch a value landing on the wrong axis: Bandai order
+    /// Zrotation Xrotation Yrotation with (90, -90, 180): Ry(180) (1,2,3) ->
+    /// (-1,2,-3); Rx(-90) (x,y,z) -> (x,z,-y) = (-1,-3,-2); Rz(90) -> (3,-1,-2).
+    #[test]
+    fn distinct_angles_and_positions() {
+        let t = one_joint(
+            "Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+            "1.5e1  -2 3E0\t90 -90 180",
+        );
+        let got = t.motion.rotations[0] * DVec3::new(1.0, 2.0, 3.0);
+        assert!(close(got, [3.0, -1.0, -2.0]), "{got}");
+        assert_eq!(t.motion.translations[0], DVec3::new(15.0, -2.0, 3.0));
+    }
+
+    /// Position channels on a non-root joint replace the matching OFFSET
+    /// components; missing ones keep the OFFSET.
+    #[test]
+    fn child_position_channels_override_offset() {
+        let src = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 1 Yrotation\nJOINT b\n{\nOFFSET 5 6 7\nCHANNELS 2 Yposition Xrotation\nEnd Site\n{\nOFFSET 0 0 1\n}\n}\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n90 100 0\n0 6 90\n";
+        let t = parse_bvh(src.as_bytes(), "c.bvh", &ReadOptions::default()).unwrap();
+        assert_eq!(t.motion.n_frames, 2);
+        assert_eq!(t.fps, 10.0);
+        assert_eq!(t.motion.translations[1], DVec3::new(5.0, 100.0, 7.0));
+        assert_eq!(t.motion.translations[3 + 1], DVec3::new(5.0, 6.0, 7.0));
+        assert_eq!(t.skeleton.joints[2].name, "b_end");
+        // Frame 1: b rotated Rx(90): its End Site offset (0,0,1) -> (0,-1,0).
+        let got = t.motion.rotations[3 + 1] * DVec3::Z;
+        assert!(close(got, [0.0, -1.0, 0.0]));
+    }
+
+    #[test]
+    fn fps_snapping() {
+        assert_eq!(snap_fps(0.0333333), 30.0);
+        assert_eq!(snap_fps(0.008333), 120.0);
+        assert!((snap_fps(0.3) - 1.0 / 0.3).abs() < 1e-12);
+    }
 }
