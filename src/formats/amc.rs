@@ -140,7 +140,7 @@ pub fn parse_amc(
 
     loop {
         lx.skip_blank_and_comment_lines(Some(b'#'));
-        let Some(t) = lx.next()? else { break };
+        let Some(t) = lx.next_token()? else { break };
         if let Some(num) = super::text::parse_u64(t.text) {
             // A frame number line.
             lx.expect_line_end("a frame number")?;
@@ -337,7 +337,10 @@ mod tests {
         let n = t.motion.n_joints;
         assert_eq!(t.motion.rotations[1], DQuat::IDENTITY);
         assert!(close(t.motion.rotations[n + 1] * DVec3::Y, [0.0, 0.0, 1.0]));
-        assert!(close(t.motion.rotations[2 * n + 1] * DVec3::Y, [0.0, 0.0, 1.0]));
+        assert!(close(
+            t.motion.rotations[2 * n + 1] * DVec3::Y,
+            [0.0, 0.0, 1.0]
+        ));
         assert_eq!(t.motion.translations[2 * n], DVec3::new(2.0, 2.0, 3.0));
     }
 }

@@ -328,7 +328,7 @@ pub fn parse_asf(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<AsfSkel
 
     loop {
         lx.skip_blank_and_comment_lines(Some(b'#'));
-        let Some(t) = lx.next()? else { break };
+        let Some(t) = lx.next_token()? else { break };
         if t.text.first() != Some(&b':') {
             return Err(lx.syntax(
                 t.pos,
@@ -539,7 +539,7 @@ fn parse_bone(lx: &mut Lexer<'_>, begin: Pos) -> Result<AsfBone, FormatError> {
                     break;
                 }
             }
-            if nums.len() % 2 != 0 {
+            if !nums.len().is_multiple_of(2) {
                 return Err(lx.syntax(
                     limits_pos,
                     "limits as `(min max)` pairs",

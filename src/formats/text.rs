@@ -34,14 +34,13 @@ impl<'a> Token<'a> {
     }
 }
 
-/// Quotes bytes for an error message: `` `text` ``, shortened beyond 40 bytes.
+/// Quotes bytes for an error message: `` `text` ``, shortened beyond 40 bytes,
+/// invalid UTF-8 shown as U+FFFD and control characters escaped.
 pub fn quote(text: &[u8]) -> String {
     let cut = text.len().min(40);
-    let mut s = String::from_utf8_lossy(&text[..cut]).into_owned();
-    if cut < text.len() {
-        s.push_str("...");
-    }
-    format!("`{s}`")
+    let s = String::from_utf8_lossy(&text[..cut]);
+    let more = if cut < text.len() { "..." } else { "" };
+    format!("`{}{more}`", s.escape_debug())
 }
 
 fn is_space(b: u8) -> bool {
@@ -146,7 +145,7 @@ impl<'a> Lexer<'a> {
     }
 
     /// The next token anywhere (crossing line ends), or `None` at end of file.
-    pub fn next(&mut self) -> Result<Option<Token<'a>>, FormatError> {
+    pub fn next_token(&mut self) -> Result<Option<Token<'a>>, FormatError> {
         self.skip_space();
         self.take_token()
     }
@@ -160,7 +159,7 @@ impl<'a> Lexer<'a> {
 
     /// Peeks at the next token anywhere without consuming it.
     pub fn peek(&self) -> Result<Option<Token<'a>>, FormatError> {
-        self.clone().next()
+        self.clone().next_token()
     }
 
     /// True if only spaces remain on the current line.
@@ -212,7 +211,7 @@ impl<'a> Lexer<'a> {
 
     /// The next token anywhere, erroring with "expected `what`" at end of file.
     pub fn expect_any(&mut self, what: &str) -> Result<Token<'a>, FormatError> {
-        match self.next()? {
+        match self.next_token()? {
             Some(t) => Ok(t),
             None => Err(self.syntax(self.pos(), what, "end of file".into())),
         }
@@ -335,7 +334,7 @@ mod tests {
     fn positions_and_lines() {
         let src = b"ab  c\r\n\td 1e3\n";
         let mut lx = Lexer::new(src, "f", 100);
-        let t = lx.next().unwrap().unwrap();
+        let t = lx.next_token().unwrap().unwrap();
         assert_eq!((t.text, t.pos.line, t.pos.column), (&b"ab"[..], 1, 1));
         let t = lx.next_in_line().unwrap().unwrap();
         assert_eq!((t.text, t.pos.column), (&b"c"[..], 5));
@@ -344,14 +343,14 @@ mod tests {
         let t = lx.next_in_line().unwrap().unwrap();
         assert_eq!((t.text, t.pos.line, t.pos.column), (&b"d"[..], 2, 2));
         assert_eq!(lx.expect_number_in_line("x").unwrap(), 1000.0);
-        assert!(lx.next().unwrap().is_none());
+        assert!(lx.next_token().unwrap().is_none());
         assert!(lx.at_eof());
     }
 
     #[test]
     fn token_limit_and_nonfinite() {
         let mut lx = Lexer::new(b"abcdef", "f", 3);
-        assert!(matches!(lx.next(), Err(FormatError::Limit { .. })));
+        assert!(matches!(lx.next_token(), Err(FormatError::Limit { .. })));
         let lx = Lexer::new(b"", "f", 3);
         let t = Token {
             text: b"NaN",
