@@ -226,7 +226,7 @@ pub fn parse_amc(
         n_frames += 1;
     }
     Ok(Take {
-        skeleton: skeleton.clone(),
+        skeleton,
         motion: Motion {
             n_frames,
             n_joints,

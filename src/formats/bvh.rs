@@ -331,8 +331,11 @@ fn parse_motion(
 
     let n_values: usize = defs.iter().map(|d| d.channels.len()).sum();
     // Never reserve from the claim beyond what the bytes left could hold
-    // (each value needs at least two bytes).
-    let cap = declared.min(lx.remaining() / (2 * n_values.max(1)) + 1);
+    // (each value needs at least two bytes), nor more samples than bytes left
+    // (joints without channels cost memory but no bytes).
+    let cap = declared
+        .min(lx.remaining() / (2 * n_values.max(1)) + 1)
+        .min(lx.remaining() / n_joints.max(1) + 1);
     let mut rotations: Vec<DQuat> = Vec::with_capacity(cap * n_joints);
     let mut translations: Vec<DVec3> = Vec::with_capacity(cap * n_joints);
     let mut row = vec![0.0f64; n_values];
