@@ -70,20 +70,33 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Median speed (m/s, measured over 0.1 s so marker jitter does not count) of
-/// joint `j` over the frames where it is within `band` metres of its lowest
-/// height (y-up): the stance of a foot.
-fn stance_speed(take: &Take, pos: &[DVec3], j: usize, metres: f64, band: f64) -> f64 {
+/// joint `j` over its stance: the windows where it stays within `band` metres
+/// of its lowest height (y-up) while the pelvis `hips` moves faster than
+/// 0.3 m/s (so standing still at the start or end of a clip does not count).
+fn stance_speed(
+    take: &Take,
+    pos: &[DVec3],
+    j: usize,
+    hips: usize,
+    metres: f64,
+    band: f64,
+) -> Option<f64> {
     let n = take.motion.n_joints;
     let nf = take.motion.n_frames;
     let w = ((take.fps / 10.0).round() as usize).max(1);
     let min_y = (0..nf)
         .map(|f| pos[f * n + j].y * metres)
         .fold(f64::INFINITY, f64::min);
-    let speeds = (w..nf)
+    let speed = |k: usize, f: usize| {
+        (pos[f * n + k] - pos[(f - w) * n + k]).length() * metres * take.fps / w as f64
+    };
+    let speeds: Vec<f64> = (w..nf)
         .filter(|&f| pos[f * n + j].y.max(pos[(f - w) * n + j].y) * metres < min_y + band)
-        .map(|f| (pos[f * n + j] - pos[(f - w) * n + j]).length() * metres * take.fps / w as f64)
+        .filter(|&f| speed(hips, f) > 0.3)
+        .map(|f| speed(j, f))
         .collect();
-    median(speeds)
+    // A stance needs at least 0.2 s of such windows.
+    (speeds.len() as f64 >= 0.2 * take.fps).then(|| median(speeds))
 }
 
 fn check_lengths_constant(take: &Take, pos: &[DVec3], name: &str) {
@@ -138,7 +151,8 @@ fn bandai_dataset2_all() {
         if name.starts_with("dataset-2_walk_") {
             for foot in ["Toes_L", "Toes_R"] {
                 let j = take.skeleton.find(foot).unwrap();
-                walk_speeds.push(stance_speed(&take, &pos, j, 0.01, 0.03));
+                let s = stance_speed(&take, &pos, j, 1, 0.01, 0.03);
+                walk_speeds.push(s.unwrap_or_else(|| panic!("{name}: no stance for {foot}")));
             }
         }
     }
@@ -204,7 +218,8 @@ fn hdm05_all() {
             // may lift in a deep squat, so the ankle is not used.
             for foot in ["ltoes", "rtoes"] {
                 let j = take.skeleton.find(foot).unwrap();
-                squat.push(stance_speed(take, &pos, j, m, 0.03));
+                let s = stance_speed(take, &pos, j, 0, m, 0.03);
+                squat.push(s.unwrap_or_else(|| panic!("{name}: no stance for {foot}")));
             }
         }
     }
