@@ -1,1 +1,1 @@
-//! (in progress)
+pub mod metrics;

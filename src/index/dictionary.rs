@@ -1,0 +1,319 @@
+//! The identification dictionary (paper eq 10): one row per registered motion, one column
+//! per class, `S_ij = S_j(x_i) = sum_k (x_i^T u_jk)^2` (eq 9).
+//!
+//! Rows are computed in blocks as one f32 matrix product `X (rows x dim) * U (dim x sum d)`
+//! (faer), then squared and summed per class. The result is stored column-major (one
+//! contiguous `Vec<f32>` per class) because a query reads only its own few columns.
+//! With unit-length scaling each row is divided by `|x|^2` after the product, which is the
+//! same as normalising x first.
+
+use super::model::Model;
+use super::{IndexError, check_rows};
+use crate::subspace::Scaling;
+use crate::words::ClassMode;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use rayon::prelude::*;
+
+/// Rows per block of the product; the projection scratch is `BLOCK x total_d` f32.
+pub const BLOCK: usize = 512;
+
+/// Per-row statistics of the Z-normed similarities over one mode's T-norm cohort
+/// (classes with >= `min_tnorm_count` training motions). A query removes its own classes
+/// from these exactly (see [`super::znorm::tnorm_excluding`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RowStats {
+    /// Number of cohort classes.
+    pub cohort: usize,
+    /// Mean of the row's Z-values over the cohort.
+    pub mean: Vec<f32>,
+    /// Sum of squared deviations from that mean (M2), so variance = m2 / cohort.
+    pub m2: Vec<f32>,
+}
+
+/// Caller-owned scratch for [`similarities_into`], reused across calls in a hot loop.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    proj: Vec<f32>,
+    inv_norm2: Vec<f32>,
+}
+
+impl Scratch {
+    /// Empty scratch; it grows on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// Low-level hot-loop call: similarities of the `n = features.len() / dim` rows of
+/// `features` (row-major) to every class, written column-major into `out`
+/// (class j, row i at `out[j * stride + i]`; `stride >= n`). Single-threaded, so callers
+/// can parallelise over blocks; keep `n` around a few hundred rows for cache reuse.
+pub fn similarities_into(
+    model: &Model,
+    features: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    scratch: &mut Scratch,
+) -> Result<(), IndexError> {
+    let dim = model.dim;
+    let n = check_rows(features, dim)?;
+    let cols = model.classes.len();
+    if stride < n || out.len() < cols.saturating_sub(1) * stride + n {
+        return Err(IndexError::Config("output buffer too small"));
+    }
+    if n == 0 {
+        return Ok(());
+    }
+    let td = model.total_d;
+    scratch.proj.resize(n * td, 0.0);
+    scratch.inv_norm2.resize(n, 1.0);
+    match model.config.clafic.scaling {
+        Scaling::Raw => scratch.inv_norm2.fill(1.0),
+        Scaling::UnitLength => {
+            for (r, s) in features.chunks_exact(dim).zip(scratch.inv_norm2.iter_mut()) {
+                let n2: f64 = r.iter().map(|&a| a as f64 * a as f64).sum();
+                *s = if n2 > 0.0 { (1.0 / n2) as f32 } else { 0.0 };
+            }
+        }
+    }
+    let x = MatRef::from_row_major_slice(features, n, dim);
+    let u = MatRef::from_column_major_slice(&model.basis, dim, td);
+    let p = MatMut::from_column_major_slice_mut(&mut scratch.proj, n, td);
+    matmul(p, Accum::Replace, x, u, 1.0f32, Par::Seq);
+    for (j, c) in model.classes.iter().enumerate() {
+        let o = &mut out[j * stride..j * stride + n];
+        o.fill(0.0);
+        let a = c.offset as usize;
+        for k in a..a + c.d as usize {
+            let pc = &scratch.proj[k * n..(k + 1) * n];
+            for (oi, &v) in o.iter_mut().zip(pc) {
+                *oi += v * v;
+            }
+        }
+        for (oi, &s) in o.iter_mut().zip(&scratch.inv_norm2) {
+            *oi *= s;
+        }
+    }
+    Ok(())
+}
+
+/// Similarity dictionary: `rows x classes`, column-major, plus per-row T-norm statistics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dictionary {
+    rows: usize,
+    columns: Vec<Vec<f32>>,
+    /// Indexed by `ClassMode::code()`.
+    stats: [RowStats; 3],
+    with_stats: bool,
+}
+
+struct BlockOut {
+    n: usize,
+    sims: Vec<f32>,
+    stats: [(Vec<f32>, Vec<f32>); 3],
+}
+
+fn block_stats(model: &Model, sims: &[f32], n: usize, stride: usize) -> [(Vec<f32>, Vec<f32>); 3] {
+    let mut out: [(Vec<f32>, Vec<f32>); 3] = Default::default();
+    for (code, slot) in out.iter_mut().enumerate() {
+        let cohort = &model.cohorts[code];
+        if cohort.is_empty() {
+            continue;
+        }
+        let mut sum = vec![0f64; n];
+        for &j in cohort {
+            let c = &model.classes[j as usize];
+            let (mu, inv) = (c.z_mean as f64, 1.0 / c.z_std as f64);
+            let col = &sims[j as usize * stride..j as usize * stride + n];
+            for (s, &v) in sum.iter_mut().zip(col) {
+                *s += (v as f64 - mu) * inv;
+            }
+        }
+        let k = cohort.len() as f64;
+        let mean: Vec<f64> = sum.iter().map(|s| s / k).collect();
+        let mut m2 = vec![0f64; n];
+        for &j in cohort {
+            let c = &model.classes[j as usize];
+            let (mu, inv) = (c.z_mean as f64, 1.0 / c.z_std as f64);
+            let col = &sims[j as usize * stride..j as usize * stride + n];
+            for ((m, &v), &me) in m2.iter_mut().zip(col).zip(&mean) {
+                let d = (v as f64 - mu) * inv - me;
+                *m += d * d;
+            }
+        }
+        *slot = (
+            mean.iter().map(|&v| v as f32).collect(),
+            m2.iter().map(|&v| v as f32).collect(),
+        );
+    }
+    out
+}
+
+impl Dictionary {
+    /// An empty dictionary for `model` (append rows with [`Dictionary::append`]).
+    pub fn empty(model: &Model) -> Self {
+        let mut stats: [RowStats; 3] = Default::default();
+        for (code, s) in stats.iter_mut().enumerate() {
+            s.cohort = model.cohorts[code].len();
+        }
+        Dictionary {
+            rows: 0,
+            columns: vec![Vec::new(); model.classes.len()],
+            stats,
+            with_stats: true,
+        }
+    }
+
+    /// Rows of every motion in `features` (row-major, `dim` per row), in parallel.
+    pub fn compute(model: &Model, features: &[f32], dim: usize) -> Result<Self, IndexError> {
+        let mut d = Self::empty(model);
+        d.append(model, features, dim)?;
+        Ok(d)
+    }
+
+    /// Without T-norm statistics (used in training before Z-norm stats exist).
+    pub(crate) fn compute_raw(
+        model: &Model,
+        features: &[f32],
+        dim: usize,
+    ) -> Result<Self, IndexError> {
+        let mut d = Self::empty(model);
+        d.with_stats = false;
+        d.append(model, features, dim)?;
+        Ok(d)
+    }
+
+    /// Register more motions: compute and append their rows (automatic indexing).
+    pub fn append(
+        &mut self,
+        model: &Model,
+        features: &[f32],
+        dim: usize,
+    ) -> Result<(), IndexError> {
+        if dim != model.dim {
+            return Err(IndexError::Dimension {
+                expected: model.dim,
+                got: dim,
+            });
+        }
+        if self.columns.len() != model.classes.len() {
+            return Err(IndexError::Columns {
+                expected: model.classes.len(),
+                got: self.columns.len(),
+            });
+        }
+        let n = check_rows(features, dim)?;
+        if self.rows + n > u32::MAX as usize {
+            return Err(IndexError::TooLarge("dictionary rows (u32 row ids)"));
+        }
+        let cols = model.classes.len();
+        for c in &mut self.columns {
+            c.reserve(n);
+        }
+        for s in &mut self.stats {
+            if s.cohort > 0 && self.with_stats {
+                s.mean.reserve(n);
+                s.m2.reserve(n);
+            }
+        }
+        let with_stats = self.with_stats;
+        // Groups of blocks bound the temporary memory to GROUP * BLOCK rows.
+        const GROUP: usize = 64;
+        for group in features.chunks(GROUP * BLOCK * dim) {
+            let outs: Vec<Result<BlockOut, IndexError>> = group
+                .par_chunks(BLOCK * dim)
+                .map_init(Scratch::new, |scratch, blk| {
+                    let n = blk.len() / dim;
+                    let mut sims = vec![0f32; n * cols];
+                    similarities_into(model, blk, &mut sims, n, scratch)?;
+                    let stats = if with_stats {
+                        block_stats(model, &sims, n, n)
+                    } else {
+                        Default::default()
+                    };
+                    Ok(BlockOut { n, sims, stats })
+                })
+                .collect();
+            for o in outs {
+                let o = o?;
+                for (j, col) in self.columns.iter_mut().enumerate() {
+                    col.extend_from_slice(&o.sims[j * o.n..(j + 1) * o.n]);
+                }
+                for (s, (m, q)) in self.stats.iter_mut().zip(o.stats) {
+                    s.mean.extend(m);
+                    s.m2.extend(q);
+                }
+                self.rows += o.n;
+            }
+        }
+        Ok(())
+    }
+
+    /// Build from precomputed similarity columns (e.g. synthetic benchmarks, or rows
+    /// computed elsewhere with [`similarities_into`]); computes the T-norm statistics.
+    pub fn from_columns(model: &Model, columns: Vec<Vec<f32>>) -> Result<Self, IndexError> {
+        if columns.len() != model.classes.len() {
+            return Err(IndexError::Columns {
+                expected: model.classes.len(),
+                got: columns.len(),
+            });
+        }
+        let rows = columns.first().map_or(0, |c| c.len());
+        if columns.iter().any(|c| c.len() != rows) {
+            return Err(IndexError::Config("columns differ in length"));
+        }
+        if columns.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(IndexError::NonFinite { row: 0 });
+        }
+        let mut d = Self::empty(model);
+        // Statistics block by block through a temporary column-major buffer.
+        let mut buf = Vec::new();
+        for start in (0..rows).step_by(BLOCK) {
+            let n = BLOCK.min(rows - start);
+            buf.clear();
+            for c in &columns {
+                buf.extend_from_slice(&c[start..start + n]);
+            }
+            let st = block_stats(model, &buf, n, n);
+            for (s, (m, q)) in d.stats.iter_mut().zip(st) {
+                s.mean.extend(m);
+                s.m2.extend(q);
+            }
+        }
+        d.columns = columns;
+        d.rows = rows;
+        Ok(d)
+    }
+
+    /// Number of rows (registered motions).
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// Number of columns (classes).
+    pub fn cols(&self) -> usize {
+        self.columns.len()
+    }
+    /// Column j: similarity of every row to class j.
+    pub fn column(&self, j: usize) -> &[f32] {
+        &self.columns[j]
+    }
+    /// Row i as a vector (a copy; rows are not contiguous).
+    pub fn row(&self, i: usize) -> Option<Vec<f32>> {
+        (i < self.rows).then(|| self.columns.iter().map(|c| c[i]).collect())
+    }
+    /// T-norm statistics of `mode`'s cohort (empty vectors when the cohort is empty or
+    /// the dictionary was built without statistics).
+    pub fn stats(&self, mode: ClassMode) -> &RowStats {
+        &self.stats[mode.code() as usize]
+    }
+    /// Bytes held by the similarity cells and the row statistics.
+    pub fn memory_bytes(&self) -> usize {
+        self.rows * self.columns.len() * 4
+            + self
+                .stats
+                .iter()
+                .map(|s| (s.mean.len() + s.m2.len()) * 4)
+                .sum::<usize>()
+    }
+}

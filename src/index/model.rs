@@ -1,0 +1,588 @@
+//! The trained model: vocabulary, classes with P(w), CLAFIC bases and Z-norm statistics.
+
+use super::dictionary::Dictionary;
+use super::{IndexError, check_rows};
+use crate::subspace::{ClaficParams, DimRule, Scaling};
+use crate::words::{ClassKey, ClassMode, Side, Term, Vocabulary, classes_of, tokenize_with};
+use std::collections::{BTreeMap, HashMap};
+
+/// Weight of a class in the query score (eq 11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Weighting {
+    /// Every class weighs 1.
+    None,
+    /// `-ln P(w)`: rare pairs say more (the paper).
+    NegLogP,
+}
+
+/// Everything that shapes training and the default query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// CLAFIC hyper-parameters (kappa, d rule, scaling of x).
+    pub clafic: ClaficParams,
+    /// Default query mode (pairs, single words, direction-aware pairs).
+    /// Single-word and pair classes are always trained; direction-aware pairs only
+    /// when this is `DirectedPairs` or `train_directed` is set.
+    pub mode: ClassMode,
+    /// Also train direction-aware pair classes.
+    pub train_directed: bool,
+    /// Default class weighting.
+    pub weighting: Weighting,
+    /// Default: ZT-normalise scores (method.md section 12).
+    pub zt_norm: bool,
+    /// A class joins the T-norm cohort when it has at least this many training motions.
+    pub min_tnorm_count: usize,
+    /// Classes with fewer training motions are not trained at all.
+    pub min_class_count: usize,
+}
+
+impl Config {
+    /// Configuration "V", the best measured one (method.md section 12): unit-length x,
+    /// smallest d with a(d) >= 0.95, pairs, -log P weights, ZT-norm.
+    pub fn default_v() -> Self {
+        Self {
+            clafic: ClaficParams::new()
+                .kappa(0.95)
+                .rule(DimRule::SmallestAbove)
+                .scaling(Scaling::UnitLength),
+            mode: ClassMode::Pairs,
+            train_directed: false,
+            weighting: Weighting::NegLogP,
+            zt_norm: true,
+            min_tnorm_count: 5,
+            min_class_count: 1,
+        }
+    }
+
+    /// The paper's literal method: raw x, largest d with a(d) <= 0.9, pairs, -log P,
+    /// no ZT-norm.
+    pub fn paper() -> Self {
+        Self {
+            clafic: ClaficParams::paper(),
+            zt_norm: false,
+            ..Self::default_v()
+        }
+    }
+
+    fn check(&self) -> Result<(), IndexError> {
+        self.clafic.check()?;
+        if self.min_class_count == 0 {
+            return Err(IndexError::Config("min_class_count must be >= 1"));
+        }
+        Ok(())
+    }
+
+    fn directed(&self) -> bool {
+        self.train_directed || self.mode == ClassMode::DirectedPairs
+    }
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self::default_v()
+    }
+}
+
+/// One class of the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClassInfo {
+    /// The word, pair or directed pair.
+    pub key: ClassKey,
+    /// Training motions whose name contains the class.
+    pub count: u32,
+    /// `P(w) = count / training motions`.
+    pub prob: f64,
+    /// Subspace size d_j.
+    pub d: u32,
+    /// First column of this class's basis in [`Model::basis`].
+    pub offset: u32,
+    /// Mean of this class's similarity over the training motions (Z-norm).
+    pub z_mean: f32,
+    /// Standard deviation of the same (population; floored at [`Z_STD_FLOOR`]).
+    pub z_std: f32,
+}
+
+/// Smallest Z-norm standard deviation used (similarity units), so a class whose
+/// similarity is constant over the training set does not divide by zero.
+pub const Z_STD_FLOOR: f32 = 1e-6;
+
+/// A trained model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub(crate) config: Config,
+    pub(crate) vocabulary: Vocabulary,
+    pub(crate) n_train: usize,
+    pub(crate) dim: usize,
+    pub(crate) classes: Vec<ClassInfo>,
+    pub(crate) index: HashMap<ClassKey, usize>,
+    /// dim x total_d, column-major (basis vector c is `basis[c*dim..(c+1)*dim]`).
+    pub(crate) basis: Vec<f32>,
+    pub(crate) total_d: usize,
+    /// For each mode code: classes of that mode with count >= min_tnorm_count.
+    pub(crate) cohorts: [Vec<u32>; 3],
+}
+
+impl Model {
+    /// Train on `names[i]` with feature row i of `features` (row-major, `dim` per row).
+    pub fn train(
+        config: &Config,
+        names: &[&str],
+        features: &[f32],
+        dim: usize,
+    ) -> Result<Model, IndexError> {
+        config.check()?;
+        let rows = check_rows(features, dim)?;
+        if rows != names.len() {
+            return Err(IndexError::NameCount {
+                names: names.len(),
+                rows,
+            });
+        }
+        if rows == 0 {
+            return Err(IndexError::Empty("no training motion"));
+        }
+        if rows > u32::MAX as usize {
+            return Err(IndexError::TooLarge("training rows"));
+        }
+        let vocabulary = Vocabulary::learn(names.iter().copied());
+        let mut members: BTreeMap<ClassKey, Vec<usize>> = BTreeMap::new();
+        let mut modes = vec![ClassMode::Words, ClassMode::Pairs];
+        if config.directed() {
+            modes.push(ClassMode::DirectedPairs);
+        }
+        for (i, name) in names.iter().enumerate() {
+            let words = tokenize_with(name, Some(&vocabulary));
+            for &mode in &modes {
+                for key in classes_of(&words, mode) {
+                    members.entry(key).or_default().push(i);
+                }
+            }
+        }
+        members.retain(|_, m| m.len() >= config.min_class_count);
+        if members.is_empty() {
+            return Err(IndexError::Empty("no class (all names empty?)"));
+        }
+        let keys: Vec<ClassKey> = members.keys().cloned().collect();
+        let lists: Vec<Vec<usize>> = members.into_values().collect();
+        let subspaces = config.clafic.fit(features, dim, &lists)?;
+        let total_d: usize = subspaces.iter().map(|s| s.d()).sum();
+        let mut basis = Vec::with_capacity(total_d * dim);
+        let mut classes = Vec::with_capacity(keys.len());
+        let mut offset = 0usize;
+        for ((key, list), s) in keys.into_iter().zip(&lists).zip(&subspaces) {
+            basis.extend_from_slice(&s.basis);
+            classes.push(ClassInfo {
+                key,
+                count: list.len() as u32,
+                prob: list.len() as f64 / rows as f64,
+                d: s.d() as u32,
+                offset: offset as u32,
+                z_mean: 0.0,
+                z_std: 1.0,
+            });
+            offset += s.d();
+        }
+        let mut model = Model::assemble(*config, vocabulary, rows, dim, classes, basis)?;
+        // Z-norm statistics: each class's similarity over the training motions.
+        let train = Dictionary::compute_raw(&model, features, dim)?;
+        for (j, c) in model.classes.iter_mut().enumerate() {
+            let col = train.column(j);
+            let n = col.len() as f64;
+            let mean = col.iter().map(|&v| v as f64).sum::<f64>() / n;
+            let var = col.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n;
+            c.z_mean = mean as f32;
+            c.z_std = (var.sqrt() as f32).max(Z_STD_FLOOR);
+        }
+        Ok(model)
+    }
+
+    /// Build the derived tables (index, cohorts) and validate offsets.
+    pub(crate) fn assemble(
+        config: Config,
+        vocabulary: Vocabulary,
+        n_train: usize,
+        dim: usize,
+        classes: Vec<ClassInfo>,
+        basis: Vec<f32>,
+    ) -> Result<Model, IndexError> {
+        let mut index = HashMap::with_capacity(classes.len());
+        let mut cohorts: [Vec<u32>; 3] = Default::default();
+        let mut expect = 0usize;
+        for (j, c) in classes.iter().enumerate() {
+            if c.offset as usize != expect {
+                return Err(IndexError::Corrupt("class offsets not contiguous".into()));
+            }
+            expect += c.d as usize;
+            if index.insert(c.key.clone(), j).is_some() {
+                return Err(IndexError::Corrupt("duplicate class".into()));
+            }
+            if c.count as usize >= config.min_tnorm_count {
+                cohorts[c.key.mode().code() as usize].push(j as u32);
+            }
+        }
+        if expect.checked_mul(dim) != Some(basis.len()) {
+            return Err(IndexError::Corrupt(
+                "basis size does not match classes".into(),
+            ));
+        }
+        if classes.len() > u32::MAX as usize {
+            return Err(IndexError::TooLarge("classes"));
+        }
+        Ok(Model {
+            config,
+            vocabulary,
+            n_train,
+            dim,
+            classes,
+            index,
+            basis,
+            total_d: expect,
+            cohorts,
+        })
+    }
+
+    /// The configuration trained with.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+    /// Vocabulary learned from the training names.
+    pub fn vocabulary(&self) -> &Vocabulary {
+        &self.vocabulary
+    }
+    /// Number of training motions.
+    pub fn n_train(&self) -> usize {
+        self.n_train
+    }
+    /// Feature dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+    /// All classes (dictionary columns), sorted: words, pairs, directed pairs.
+    pub fn classes(&self) -> &[ClassInfo] {
+        &self.classes
+    }
+    /// Column of a class.
+    pub fn class_index(&self, key: &ClassKey) -> Option<usize> {
+        self.index.get(key).copied()
+    }
+    /// Concatenated bases, `dim x total_d` column-major.
+    pub fn basis(&self) -> &[f32] {
+        &self.basis
+    }
+    /// Sum of all d_j.
+    pub fn total_d(&self) -> usize {
+        self.total_d
+    }
+    /// Classes of `mode` with at least `min_tnorm_count` training motions.
+    pub fn cohort(&self, mode: ClassMode) -> &[u32] {
+        &self.cohorts[mode.code() as usize]
+    }
+    /// Basis of class j, `dim x d_j` column-major.
+    pub fn class_basis(&self, j: usize) -> &[f32] {
+        let c = &self.classes[j];
+        let a = c.offset as usize * self.dim;
+        &self.basis[a..a + c.d as usize * self.dim]
+    }
+
+    /// Serialise: a versioned little-endian binary with a trailing FNV-1a checksum.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut w = Vec::new();
+        w.extend_from_slice(MAGIC);
+        put_u32(&mut w, VERSION);
+        let c = &self.config;
+        put_f64(&mut w, c.clafic.kappa);
+        w.push(match c.clafic.rule {
+            DimRule::LargestBelow => 0,
+            DimRule::SmallestAbove => 1,
+        });
+        w.push(match c.clafic.scaling {
+            Scaling::Raw => 0,
+            Scaling::UnitLength => 1,
+        });
+        put_u64(&mut w, c.clafic.max_dim.map(|m| m as u64).unwrap_or(0));
+        put_f64(&mut w, c.clafic.rel_floor);
+        w.push(c.mode.code());
+        w.push(c.train_directed as u8);
+        w.push(match c.weighting {
+            Weighting::None => 0,
+            Weighting::NegLogP => 1,
+        });
+        w.push(c.zt_norm as u8);
+        put_u64(&mut w, c.min_tnorm_count as u64);
+        put_u64(&mut w, c.min_class_count as u64);
+        put_u64(&mut w, self.n_train as u64);
+        put_u64(&mut w, self.dim as u64);
+        put_u64(&mut w, self.vocabulary.len() as u64);
+        for (word, count) in self.vocabulary.iter() {
+            put_str(&mut w, word);
+            put_u32(&mut w, count);
+        }
+        put_u64(&mut w, self.classes.len() as u64);
+        for c in &self.classes {
+            match &c.key {
+                ClassKey::Word(a) => {
+                    w.push(0);
+                    put_str(&mut w, a);
+                }
+                ClassKey::Pair(a, b) => {
+                    w.push(1);
+                    put_str(&mut w, a);
+                    put_str(&mut w, b);
+                }
+                ClassKey::DirectedPair(a, b) => {
+                    w.push(2);
+                    put_str(&mut w, &a.word);
+                    w.push(a.side.code());
+                    put_str(&mut w, &b.word);
+                    w.push(b.side.code());
+                }
+            }
+            put_u32(&mut w, c.count);
+            put_f64(&mut w, c.prob);
+            put_u32(&mut w, c.d);
+            put_u32(&mut w, c.offset);
+            put_f32(&mut w, c.z_mean);
+            put_f32(&mut w, c.z_std);
+        }
+        put_u64(&mut w, self.basis.len() as u64);
+        for &v in &self.basis {
+            put_f32(&mut w, v);
+        }
+        let h = fnv1a(&w);
+        put_u64(&mut w, h);
+        w
+    }
+
+    /// Parse bytes written by [`Model::to_bytes`]. Validates everything; never panics.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Model, IndexError> {
+        let bad = |s: &str| IndexError::Corrupt(s.to_string());
+        if bytes.len() < MAGIC.len() + 4 + 8 {
+            return Err(bad("too short"));
+        }
+        let (body, tail) = bytes.split_at(bytes.len() - 8);
+        let stored = u64::from_le_bytes(tail.try_into().map_err(|_| bad("tail"))?);
+        if &body[..MAGIC.len()] != MAGIC {
+            return Err(bad("bad magic"));
+        }
+        if fnv1a(body) != stored {
+            return Err(bad("checksum mismatch"));
+        }
+        let mut r = Reader {
+            buf: body,
+            pos: MAGIC.len(),
+        };
+        let version = r.u32()?;
+        if version != VERSION {
+            return Err(IndexError::Corrupt(format!(
+                "unsupported version {version}"
+            )));
+        }
+        let kappa = r.f64()?;
+        let rule = match r.u8()? {
+            0 => DimRule::LargestBelow,
+            1 => DimRule::SmallestAbove,
+            _ => return Err(bad("rule")),
+        };
+        let scaling = match r.u8()? {
+            0 => Scaling::Raw,
+            1 => Scaling::UnitLength,
+            _ => return Err(bad("scaling")),
+        };
+        let max_dim = match r.u64()? {
+            0 => None,
+            m => Some(usize::try_from(m).map_err(|_| bad("max_dim"))?),
+        };
+        let rel_floor = r.f64()?;
+        let mode = ClassMode::from_code(r.u8()?).ok_or_else(|| bad("mode"))?;
+        let train_directed = r.bool()?;
+        let weighting = match r.u8()? {
+            0 => Weighting::None,
+            1 => Weighting::NegLogP,
+            _ => return Err(bad("weighting")),
+        };
+        let zt_norm = r.bool()?;
+        let min_tnorm_count = r.usize()?;
+        let min_class_count = r.usize()?;
+        let config = Config {
+            clafic: ClaficParams {
+                kappa,
+                rule,
+                scaling,
+                max_dim,
+                rel_floor,
+            },
+            mode,
+            train_directed,
+            weighting,
+            zt_norm,
+            min_tnorm_count,
+            min_class_count,
+        };
+        config
+            .check()
+            .map_err(|_| bad("configuration out of range"))?;
+        let n_train = r.usize()?;
+        let dim = r.usize()?;
+        if dim == 0 || n_train == 0 {
+            return Err(bad("zero dim or training size"));
+        }
+        let nv = r.len(5)?;
+        let mut vocab = Vec::with_capacity(nv);
+        for _ in 0..nv {
+            let w = r.string()?;
+            let c = r.u32()?;
+            vocab.push((w, c));
+        }
+        let nc = r.len(1 + 4 + 4 + 8 + 4 + 4 + 4 + 4)?;
+        let mut classes = Vec::with_capacity(nc);
+        for _ in 0..nc {
+            let key = match r.u8()? {
+                0 => ClassKey::Word(r.string()?),
+                1 => ClassKey::Pair(r.string()?, r.string()?),
+                2 => {
+                    let a = r.string()?;
+                    let sa = Side::from_code(r.u8()?).ok_or_else(|| bad("side"))?;
+                    let b = r.string()?;
+                    let sb = Side::from_code(r.u8()?).ok_or_else(|| bad("side"))?;
+                    ClassKey::DirectedPair(Term { word: a, side: sa }, Term { word: b, side: sb })
+                }
+                _ => return Err(bad("class kind")),
+            };
+            let count = r.u32()?;
+            let prob = r.f64()?;
+            let d = r.u32()?;
+            let offset = r.u32()?;
+            let z_mean = r.f32()?;
+            let z_std = r.f32()?;
+            if !(prob.is_finite() && prob > 0.0 && prob <= 1.0)
+                || count == 0
+                || d == 0
+                || !z_mean.is_finite()
+                || !(z_std.is_finite() && z_std > 0.0)
+            {
+                return Err(bad("class values out of range"));
+            }
+            classes.push(ClassInfo {
+                key,
+                count,
+                prob,
+                d,
+                offset,
+                z_mean,
+                z_std,
+            });
+        }
+        let nb = r.len(4)?;
+        let mut basis = Vec::with_capacity(nb);
+        for _ in 0..nb {
+            let v = r.f32()?;
+            if !v.is_finite() {
+                return Err(bad("non-finite basis value"));
+            }
+            basis.push(v);
+        }
+        if r.pos != r.buf.len() {
+            return Err(bad("trailing bytes"));
+        }
+        Model::assemble(
+            config,
+            Vocabulary::from_counts(vocab),
+            n_train,
+            dim,
+            classes,
+            basis,
+        )
+    }
+}
+
+const MAGIC: &[u8; 8] = b"BUYOFUMD";
+const VERSION: u32 = 1;
+
+fn fnv1a(b: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for &x in b {
+        h ^= x as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+fn put_u32(w: &mut Vec<u8>, v: u32) {
+    w.extend_from_slice(&v.to_le_bytes());
+}
+fn put_u64(w: &mut Vec<u8>, v: u64) {
+    w.extend_from_slice(&v.to_le_bytes());
+}
+fn put_f32(w: &mut Vec<u8>, v: f32) {
+    w.extend_from_slice(&v.to_le_bytes());
+}
+fn put_f64(w: &mut Vec<u8>, v: f64) {
+    w.extend_from_slice(&v.to_le_bytes());
+}
+fn put_str(w: &mut Vec<u8>, s: &str) {
+    put_u32(w, s.len() as u32);
+    w.extend_from_slice(s.as_bytes());
+}
+
+struct Reader<'a> {
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], IndexError> {
+        let end = self
+            .pos
+            .checked_add(n)
+            .filter(|&e| e <= self.buf.len())
+            .ok_or_else(|| IndexError::Corrupt("unexpected end".into()))?;
+        let s = &self.buf[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+    fn arr<const N: usize>(&mut self) -> Result<[u8; N], IndexError> {
+        let s = self.take(N)?;
+        let mut a = [0u8; N];
+        a.copy_from_slice(s);
+        Ok(a)
+    }
+    fn u8(&mut self) -> Result<u8, IndexError> {
+        Ok(self.arr::<1>()?[0])
+    }
+    fn bool(&mut self) -> Result<bool, IndexError> {
+        match self.u8()? {
+            0 => Ok(false),
+            1 => Ok(true),
+            _ => Err(IndexError::Corrupt("bool".into())),
+        }
+    }
+    fn u32(&mut self) -> Result<u32, IndexError> {
+        Ok(u32::from_le_bytes(self.arr()?))
+    }
+    fn u64(&mut self) -> Result<u64, IndexError> {
+        Ok(u64::from_le_bytes(self.arr()?))
+    }
+    fn usize(&mut self) -> Result<usize, IndexError> {
+        usize::try_from(self.u64()?).map_err(|_| IndexError::Corrupt("size".into()))
+    }
+    fn f32(&mut self) -> Result<f32, IndexError> {
+        Ok(f32::from_le_bytes(self.arr()?))
+    }
+    fn f64(&mut self) -> Result<f64, IndexError> {
+        Ok(f64::from_le_bytes(self.arr()?))
+    }
+    /// A count of items of at least `min_item` bytes each, checked against what is left,
+    /// so a corrupt count cannot trigger a huge allocation.
+    fn len(&mut self, min_item: usize) -> Result<usize, IndexError> {
+        let n = self.usize()?;
+        if n.saturating_mul(min_item) > self.buf.len() - self.pos {
+            return Err(IndexError::Corrupt("count exceeds data".into()));
+        }
+        Ok(n)
+    }
+    fn string(&mut self) -> Result<String, IndexError> {
+        let n = self.u32()? as usize;
+        let s = self.take(n)?;
+        String::from_utf8(s.to_vec()).map_err(|_| IndexError::Corrupt("utf-8".into()))
+    }
+}

@@ -1,0 +1,558 @@
+//! Word queries (paper eq 11), tantivy style: text -> [`Weight`] (classes, weights,
+//! normalisation constants) -> a fused scan over the query's columns -> exact top-k.
+//!
+//! Score of motion i: `Q_i = (1/|W|) sum_{j in W} w_j v_ij` where W are the query's known
+//! classes, `w_j = -ln P(w_j)` (or 1) and `v_ij` is `S_ij`, or with ZT-norm the T-normed
+//! Z-value (see [`super::znorm`]). Unknown words and pairs are reported, not fatal.
+//!
+//! The scan reads only the |W| columns (plus two per-row statistics with ZT-norm) once,
+//! in chunks of [`LANES`] rows with fixed-size arrays so the loops vectorise; it is
+//! compiled for AVX-512 / AVX2 and picked at run time. Arithmetic is plain f32 without
+//! fused multiply-add, so the vector, scalar and filtered paths give identical scores.
+//! Memory beyond the dictionary: O(|W| + k).
+
+use super::IndexError;
+use super::dictionary::Dictionary;
+use super::model::{Config, Model, Weighting};
+use super::topk::TopK;
+use super::znorm::{T_STD_FLOOR, tnorm_excluding, znorm};
+use crate::words::{ClassKey, ClassMode, Word, query_classes, tokenize_with};
+
+/// Rows per chunk of the scan.
+pub const LANES: usize = 32;
+
+/// Query-time options; defaults come from the model's [`Config`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QueryOptions {
+    /// Pairs, single words or direction-aware pairs.
+    pub mode: ClassMode,
+    /// `-ln P(w)` or no weighting.
+    pub weighting: Weighting,
+    /// ZT-normalise.
+    pub zt_norm: bool,
+}
+
+impl QueryOptions {
+    /// The model's defaults.
+    pub fn from_config(c: &Config) -> Self {
+        Self {
+            mode: c.mode,
+            weighting: c.weighting,
+            zt_norm: c.zt_norm,
+        }
+    }
+    /// Set the mode.
+    pub fn mode(mut self, mode: ClassMode) -> Self {
+        self.mode = mode;
+        self
+    }
+    /// Set the weighting.
+    pub fn weighting(mut self, w: Weighting) -> Self {
+        self.weighting = w;
+        self
+    }
+    /// Switch ZT-norm.
+    pub fn zt_norm(mut self, on: bool) -> Self {
+        self.zt_norm = on;
+        self
+    }
+}
+
+/// One ranked motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Dictionary row.
+    pub row: u32,
+    /// Q_i (eq 11).
+    pub score: f32,
+}
+
+/// Rows a search may return.
+#[derive(Debug, Clone, Copy)]
+pub enum RowFilter<'a> {
+    /// Every row.
+    All,
+    /// Only these rows; strictly ascending.
+    Sorted(&'a [u32]),
+    /// Bit i of word i/64 set = row i allowed (rows past the bitmap are excluded).
+    Bitmap(&'a [u64]),
+}
+
+/// One class of a parsed query.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QueryClass {
+    /// Dictionary column.
+    pub column: usize,
+    /// The class.
+    pub key: ClassKey,
+    /// w_j: `-ln P(w_j)` or 1.
+    pub weight: f32,
+    /// Member of the T-norm cohort (then removed from the row's cohort statistics).
+    pub in_cohort: bool,
+    z_mean: f32,
+    z_std: f32,
+}
+
+/// How one class contributed to a hit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExplainPart {
+    /// The class.
+    pub key: ClassKey,
+    /// Its weight w_j.
+    pub weight: f64,
+    /// Raw similarity S_ij (eq 9).
+    pub similarity: f64,
+    /// Z-normed similarity (ZT-norm only).
+    pub z: Option<f64>,
+    /// T-normed value (ZT-norm only); the score averages `weight * value`.
+    pub value: f64,
+}
+
+/// Why a row scored what it did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Explanation {
+    /// Row.
+    pub row: u32,
+    /// Score recomputed in f64.
+    pub score: f64,
+    /// Per class.
+    pub parts: Vec<ExplainPart>,
+    /// T-norm mean and standard deviation used for this row (ZT-norm only).
+    pub tnorm: Option<(f64, f64)>,
+}
+
+/// Hits plus what the query could not use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchResult {
+    /// Best first.
+    pub hits: Vec<Hit>,
+    /// Query words with no single-word class in the model.
+    pub unknown_words: Vec<String>,
+    /// Query classes (pairs) not in the model; skipped.
+    pub unknown_classes: Vec<ClassKey>,
+}
+
+/// A parsed query, ready to score a dictionary of the same model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Weight {
+    /// Options used.
+    pub options: QueryOptions,
+    /// Words of the query text.
+    pub words: Vec<Word>,
+    /// Known classes W.
+    pub classes: Vec<QueryClass>,
+    /// Words not known to the model.
+    pub unknown_words: Vec<String>,
+    /// Classes not known to the model.
+    pub unknown_classes: Vec<ClassKey>,
+    cohort_mode: ClassMode,
+    cohort_n: usize,
+    n_cols: usize,
+}
+
+/// Constants of the fused scan.
+struct Kernel<'a> {
+    cols: Vec<&'a [f32]>,
+    w: Vec<f32>,
+    /// z = s * alpha + beta.
+    alpha: Vec<f32>,
+    beta: Vec<f32>,
+    /// 1.0 if in the cohort.
+    c: Vec<f32>,
+    inv_nw: f32,
+    zt: Option<Zt<'a>>,
+}
+
+struct Zt<'a> {
+    mean: &'a [f32],
+    m2: &'a [f32],
+    n: f32,
+    np: f32,
+    inv_np: f32,
+    sum_w: f32,
+    /// No cohort left: plain Z-norm.
+    plain: bool,
+}
+
+impl Weight {
+    /// Parse `text` against `model`.
+    pub fn new(model: &Model, text: &str, options: &QueryOptions) -> Self {
+        let words = tokenize_with(text, Some(model.vocabulary()));
+        let mut unknown_words: Vec<String> = words
+            .iter()
+            .filter(|w| model.class_index(&ClassKey::Word(w.text.clone())).is_none())
+            .map(|w| w.text.clone())
+            .collect();
+        unknown_words.sort();
+        unknown_words.dedup();
+        let keys = query_classes(&words, options.mode);
+        let cohort_mode = keys.first().map_or(options.mode, |k| k.mode());
+        let cohort = model.cohort(cohort_mode);
+        let mut classes = Vec::new();
+        let mut unknown_classes = Vec::new();
+        for key in keys {
+            match model.class_index(&key) {
+                Some(j) => {
+                    let c = &model.classes()[j];
+                    let weight = match options.weighting {
+                        Weighting::None => 1.0,
+                        Weighting::NegLogP => -(c.prob.ln()) as f32,
+                    };
+                    classes.push(QueryClass {
+                        column: j,
+                        key,
+                        weight,
+                        in_cohort: cohort.binary_search(&(j as u32)).is_ok(),
+                        z_mean: c.z_mean,
+                        z_std: c.z_std,
+                    });
+                }
+                None => unknown_classes.push(key),
+            }
+        }
+        Weight {
+            options: *options,
+            words,
+            classes,
+            unknown_words,
+            unknown_classes,
+            cohort_mode,
+            cohort_n: cohort.len(),
+            n_cols: model.classes().len(),
+        }
+    }
+
+    fn check(&self, dict: &Dictionary) -> Result<(), IndexError> {
+        if dict.cols() != self.n_cols {
+            return Err(IndexError::Columns {
+                expected: self.n_cols,
+                got: dict.cols(),
+            });
+        }
+        if self.options.zt_norm && self.cohort_n > 0 {
+            let s = dict.stats(self.cohort_mode);
+            if s.cohort != self.cohort_n || s.mean.len() != dict.rows() || s.m2.len() != dict.rows()
+            {
+                return Err(IndexError::Config("dictionary lacks T-norm statistics"));
+            }
+        }
+        Ok(())
+    }
+
+    fn kernel<'a>(&self, dict: &'a Dictionary) -> Kernel<'a> {
+        let zt = self.options.zt_norm;
+        let mut k = Kernel {
+            cols: self.classes.iter().map(|c| dict.column(c.column)).collect(),
+            w: self.classes.iter().map(|c| c.weight).collect(),
+            alpha: self
+                .classes
+                .iter()
+                .map(|c| if zt { 1.0 / c.z_std } else { 1.0 })
+                .collect(),
+            beta: self
+                .classes
+                .iter()
+                .map(|c| if zt { -c.z_mean / c.z_std } else { 0.0 })
+                .collect(),
+            c: self
+                .classes
+                .iter()
+                .map(|c| c.in_cohort as u8 as f32)
+                .collect(),
+            inv_nw: 1.0 / self.classes.len().max(1) as f32,
+            zt: None,
+        };
+        if zt {
+            let o = self.classes.iter().filter(|c| c.in_cohort).count();
+            let s = dict.stats(self.cohort_mode);
+            let plain = o >= self.cohort_n;
+            let np = self.cohort_n.saturating_sub(o).max(1) as f32;
+            k.zt = Some(Zt {
+                mean: &s.mean,
+                m2: &s.m2,
+                n: self.cohort_n as f32,
+                np,
+                inv_np: 1.0 / np,
+                sum_w: k.w.iter().sum(),
+                plain,
+            });
+        }
+        k
+    }
+
+    /// Exact top-k rows by Q (eq 11), best first; ties by lower row.
+    pub fn search(
+        &self,
+        dict: &Dictionary,
+        k: usize,
+        filter: &RowFilter<'_>,
+    ) -> Result<Vec<Hit>, IndexError> {
+        self.check(dict)?;
+        let rows = dict.rows();
+        let mut top = TopK::new(k);
+        if self.classes.is_empty() || k == 0 {
+            return Ok(Vec::new());
+        }
+        let kern = self.kernel(dict);
+        match *filter {
+            RowFilter::All => scan(&kern, 0, rows, &mut top),
+            RowFilter::Sorted(ids) => {
+                if ids.windows(2).any(|w| w[0] >= w[1]) {
+                    return Err(IndexError::Filter("row ids not strictly ascending"));
+                }
+                if ids.last().is_some_and(|&r| r as usize >= rows) {
+                    return Err(IndexError::Filter("row id past the end"));
+                }
+                for &r in ids {
+                    top.push(r, kern.score_one(r as usize));
+                }
+            }
+            RowFilter::Bitmap(bits) => {
+                for (b, &word) in bits.iter().enumerate() {
+                    let base = b * 64;
+                    if word == 0 || base >= rows {
+                        continue;
+                    }
+                    if word == u64::MAX && base + 64 <= rows {
+                        scan(&kern, base, base + 64, &mut top);
+                        continue;
+                    }
+                    let mut m = word;
+                    while m != 0 {
+                        let i = base + m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        if i < rows {
+                            top.push(i as u32, kern.score_one(i));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(top
+            .into_sorted()
+            .into_iter()
+            .map(|(score, row)| Hit { row, score })
+            .collect())
+    }
+
+    /// Score of one row with the same f32 arithmetic as the scan.
+    pub fn score_row(&self, dict: &Dictionary, row: usize) -> Result<f32, IndexError> {
+        self.check(dict)?;
+        if row >= dict.rows() {
+            return Err(IndexError::Filter("row id past the end"));
+        }
+        if self.classes.is_empty() {
+            return Ok(0.0);
+        }
+        Ok(self.kernel(dict).score_one(row))
+    }
+
+    /// Per-class weights, similarities and normalised values of one row, in f64.
+    pub fn explain(&self, dict: &Dictionary, row: usize) -> Result<Explanation, IndexError> {
+        self.check(dict)?;
+        if row >= dict.rows() {
+            return Err(IndexError::Filter("row id past the end"));
+        }
+        let zt = self.options.zt_norm;
+        let zs: Vec<f64> = self
+            .classes
+            .iter()
+            .map(|c| znorm(dict.column(c.column)[row], c.z_mean, c.z_std))
+            .collect();
+        let tnorm = if zt {
+            if self.cohort_n == 0 {
+                Some((0.0, 1.0))
+            } else {
+                let s = dict.stats(self.cohort_mode);
+                let own: Vec<f64> = self
+                    .classes
+                    .iter()
+                    .zip(&zs)
+                    .filter(|(c, _)| c.in_cohort)
+                    .map(|(_, &z)| z)
+                    .collect();
+                Some(tnorm_excluding(self.cohort_n, s.mean[row], s.m2[row], &own))
+            }
+        } else {
+            None
+        };
+        let mut parts = Vec::new();
+        let mut total = 0.0;
+        for (c, &z) in self.classes.iter().zip(&zs) {
+            let s = dict.column(c.column)[row] as f64;
+            let value = match tnorm {
+                Some((m, sd)) => (z - m) / sd,
+                None => s,
+            };
+            total += c.weight as f64 * value;
+            parts.push(ExplainPart {
+                key: c.key.clone(),
+                weight: c.weight as f64,
+                similarity: s,
+                z: zt.then_some(z),
+                value,
+            });
+        }
+        let score = if parts.is_empty() {
+            0.0
+        } else {
+            total / parts.len() as f64
+        };
+        Ok(Explanation {
+            row: row as u32,
+            score,
+            parts,
+            tnorm,
+        })
+    }
+}
+
+/// Parse, search and report in one call.
+pub fn search(
+    model: &Model,
+    dict: &Dictionary,
+    text: &str,
+    options: &QueryOptions,
+    k: usize,
+    filter: &RowFilter<'_>,
+) -> Result<SearchResult, IndexError> {
+    let w = Weight::new(model, text, options);
+    let hits = w.search(dict, k, filter)?;
+    Ok(SearchResult {
+        hits,
+        unknown_words: w.unknown_words,
+        unknown_classes: w.unknown_classes,
+    })
+}
+
+impl Kernel<'_> {
+    /// One row, scalar; the same operation order as one lane of [`Kernel::chunk`].
+    #[inline(always)]
+    fn score_one(&self, i: usize) -> f32 {
+        match &self.zt {
+            None => {
+                let mut acc = 0.0f32;
+                for (col, &w) in self.cols.iter().zip(&self.w) {
+                    acc += w * col[i];
+                }
+                acc * self.inv_nw
+            }
+            Some(zt) => {
+                let m = zt.mean.get(i).copied().unwrap_or(0.0);
+                let m2 = zt.m2.get(i).copied().unwrap_or(0.0);
+                let (mut wz, mut sz, mut sq) = (0.0f32, 0.0f32, 0.0f32);
+                for j in 0..self.cols.len() {
+                    let z = self.cols[j][i] * self.alpha[j] + self.beta[j];
+                    wz += self.w[j] * z;
+                    let cz = self.c[j] * z;
+                    sz += cz;
+                    let d = z - m;
+                    sq += self.c[j] * (d * d);
+                }
+                finish_zt(zt, wz, sz, sq, m, m2, self.inv_nw)
+            }
+        }
+    }
+
+    /// `LANES` rows starting at `start` (all in range).
+    #[inline(always)]
+    fn chunk(&self, start: usize, out: &mut [f32; LANES]) {
+        match &self.zt {
+            None => {
+                let mut acc = [0.0f32; LANES];
+                for (col, &w) in self.cols.iter().zip(&self.w) {
+                    let s: &[f32; LANES] = col[start..start + LANES].try_into().unwrap();
+                    for l in 0..LANES {
+                        acc[l] += w * s[l];
+                    }
+                }
+                for l in 0..LANES {
+                    out[l] = acc[l] * self.inv_nw;
+                }
+            }
+            Some(zt) => {
+                let m: &[f32; LANES] = zt.mean[start..start + LANES].try_into().unwrap();
+                let m2: &[f32; LANES] = zt.m2[start..start + LANES].try_into().unwrap();
+                let mut wz = [0.0f32; LANES];
+                let mut sz = [0.0f32; LANES];
+                let mut sq = [0.0f32; LANES];
+                for j in 0..self.cols.len() {
+                    let s: &[f32; LANES] = self.cols[j][start..start + LANES].try_into().unwrap();
+                    let (a, b, w, c) = (self.alpha[j], self.beta[j], self.w[j], self.c[j]);
+                    for l in 0..LANES {
+                        let z = s[l] * a + b;
+                        wz[l] += w * z;
+                        sz[l] += c * z;
+                        let d = z - m[l];
+                        sq[l] += c * (d * d);
+                    }
+                }
+                for l in 0..LANES {
+                    out[l] = finish_zt(zt, wz[l], sz[l], sq[l], m[l], m2[l], self.inv_nw);
+                }
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn finish_zt(zt: &Zt<'_>, wz: f32, sz: f32, sq: f32, m: f32, m2: f32, inv_nw: f32) -> f32 {
+    if zt.plain {
+        return wz * inv_nw;
+    }
+    let mp = (zt.n * m - sz) * zt.inv_np;
+    let dm = mp - m;
+    let m2p = m2 - sq - zt.np * (dm * dm);
+    let var = if m2p > 0.0 { m2p * zt.inv_np } else { 0.0 };
+    let sd = var.sqrt().max(T_STD_FLOOR as f32);
+    (wz - mp * zt.sum_w) * inv_nw / sd
+}
+
+#[inline(always)]
+fn scan_generic(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
+    let mut i = from;
+    let mut buf = [0.0f32; LANES];
+    while i + LANES <= to {
+        k.chunk(i, &mut buf);
+        let mx = buf.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        if !top.is_full() || mx > top.threshold() {
+            for (l, &s) in buf.iter().enumerate() {
+                top.push((i + l) as u32, s);
+            }
+        }
+        i += LANES;
+    }
+    while i < to {
+        top.push(i as u32, k.score_one(i));
+        i += 1;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn scan_avx512(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
+    scan_generic(k, from, to, top)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn scan_avx2(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
+    scan_generic(k, from, to, top)
+}
+
+/// Scan rows `from..to` with the widest vector unit available.
+fn scan(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { scan_avx512(k, from, to, top) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            return unsafe { scan_avx2(k, from, to, top) };
+        }
+    }
+    scan_generic(k, from, to, top)
+}
