@@ -131,7 +131,7 @@ struct Job {
 
 /// Splits a name into motion words (see `words`).
 pub fn name_words(name: &str) -> Vec<String> {
-    crate::words::name_words(name)
+    crate::words::tokenize(name).into_iter().map(|w| w.text).collect()
 }
 
 fn read_take(job: &Job, asfs: &BTreeMap<PathBuf, Arc<crate::formats::asf::AsfSkeleton>>, opts: &ImportOptions) -> Result<Take, IngestError> {
