@@ -29,6 +29,38 @@ pub enum Command {
     Synth(SynthArgs),
     /// Synthesise data, import it into buyofu-demo.db and show what it holds.
     Demo(DemoArgs),
+    /// Reproduce the paper's experiments on a data folder (Markdown on stdout).
+    Eval(EvalArgs),
+}
+
+/// `buyofu eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Protocol.
+    #[arg(long, value_enum)]
+    pub dataset: buyofu::eval::Protocol,
+    /// Data folder laid out like ../shared/data/... (the dataset's folder or its parent)
+    /// [default: required, except for synthetic, which synthesises its own].
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Parts to evaluate (repeatable) [default: all six].
+    #[arg(long)]
+    pub part: Vec<buyofu::features::Part>,
+    /// Write the JSON report here [default: none].
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Minimum training count of each query pair [default: 5; 1 for mocap6].
+    #[arg(long)]
+    pub min_pair_count: Option<usize>,
+    /// Baseline variance threshold: a number or a percentile like p50 [default: p50].
+    #[arg(long, default_value = "p50")]
+    pub threshold: String,
+    /// Only baseline, paper and default (no ablation rows) [default: off].
+    #[arg(long)]
+    pub quick: bool,
+    /// Seed for synthetic data and concatenation order [default: 1].
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 /// `buyofu import`.

@@ -2,6 +2,7 @@
 //! work failed (a bad file, an unknown id), 2 a usage error (as clap reports it).
 
 mod args;
+mod cmd_eval;
 mod cmd_import;
 mod cmd_list;
 mod output;
@@ -36,5 +37,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Show(a) => cmd_list::show(&db, a),
         Command::Synth(a) => cmd_import::synth(a),
         Command::Demo(a) => cmd_import::demo(a),
+        Command::Eval(a) => cmd_eval::run(a),
     }
 }

@@ -1,0 +1,127 @@
+//! The evaluation protocols: which clips, which folds, what a query is, what is relevant.
+
+use super::clips::{Clip, EvalSet};
+use crate::ingest::{IngestError, datasets::Dataset};
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+/// A protocol (`buyofu eval --dataset NAME`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Protocol {
+    /// HDM05: 5 folds by actor; query = class words; relevant = same class.
+    Hdm05,
+    /// Bandai dataset-2: 3 folds by performer group; query = content words.
+    BandaiPerformer,
+    /// Bandai dataset-2: 3 folds by take number; query = content and style words.
+    BandaiTake,
+    /// CMU mocap6: train on one subject's segments, search the other's candidates.
+    Mocap6,
+    /// Held-out HDM05 clips joined into long takes, then the candidates protocol.
+    ConcatHdm05,
+    /// Held-out Bandai clips joined into long takes, then the candidates protocol.
+    ConcatBandai,
+    /// buyofu's synthetic performers: folds by performer.
+    Synthetic,
+}
+
+impl Protocol {
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Protocol::Hdm05 => "hdm05",
+            Protocol::BandaiPerformer => "bandai-performer",
+            Protocol::BandaiTake => "bandai-take",
+            Protocol::Mocap6 => "mocap6",
+            Protocol::ConcatHdm05 => "concat-hdm05",
+            Protocol::ConcatBandai => "concat-bandai",
+            Protocol::Synthetic => "synthetic",
+        }
+    }
+
+    /// True for the protocols that search automatic candidates.
+    pub fn is_candidates(self) -> bool {
+        matches!(self, Protocol::Mocap6 | Protocol::ConcatHdm05 | Protocol::ConcatBandai)
+    }
+
+    /// The clip protocol whose folds a candidates protocol reuses.
+    pub fn clip_base(self) -> Protocol {
+        match self {
+            Protocol::ConcatHdm05 => Protocol::Hdm05,
+            Protocol::ConcatBandai => Protocol::BandaiPerformer,
+            p => p,
+        }
+    }
+
+    /// The query text of a clip name, which is also its relevance key.
+    pub fn query_key(self, name: &str) -> String {
+        match self.clip_base() {
+            // Names are `content style`: the query is the content.
+            Protocol::BandaiPerformer => name.rsplit_once(' ').map(|(c, _)| c.to_string()).unwrap_or_else(|| name.to_string()),
+            _ => name.to_string(),
+        }
+    }
+}
+
+/// A train/test split of clip indices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fold {
+    /// Name of the held-out group.
+    pub name: String,
+    /// Training clips.
+    pub train: Vec<usize>,
+    /// Held-out clips.
+    pub test: Vec<usize>,
+}
+
+fn pick(data: &Path, sub: &str) -> PathBuf {
+    let d = data.join(sub);
+    if d.exists() { d } else { data.to_path_buf() }
+}
+
+/// Loads a protocol's clips from a data folder (the dataset's own folder, or a
+/// folder holding it like `shared/data`).
+pub fn load(protocol: Protocol, data: &Path) -> Result<EvalSet, IngestError> {
+    match protocol.clip_base() {
+        Protocol::Hdm05 => EvalSet::load(&[pick(&pick(data, "hdm05"), "amc")], Some(Dataset::Hdm05)),
+        Protocol::BandaiPerformer | Protocol::BandaiTake => {
+            let root = pick(data, "bandai-namco");
+            EvalSet::load(&[pick(&root, "dataset-2")], Some(Dataset::Bandai))
+        }
+        Protocol::Mocap6 => EvalSet::load(&[pick(&pick(data, "cmu-mocap6"), "amc")], Some(Dataset::Mocap6)),
+        Protocol::Synthetic => EvalSet::load(&[data.to_path_buf()], Some(Dataset::Synth)),
+        _ => unreachable!("clip_base returns a clip protocol"),
+    }
+}
+
+fn take_number(stem: &str) -> String {
+    stem.rsplit('_').next().unwrap_or("").to_string()
+}
+
+/// The folds of a protocol over `set`.
+pub fn folds(protocol: Protocol, set: &EvalSet) -> Vec<Fold> {
+    let group_of = |c: &Clip| -> String {
+        match protocol {
+            Protocol::BandaiTake => take_number(&set.takes[c.take].stem),
+            _ => set.performer(c).to_string(),
+        }
+    };
+    let groups: BTreeSet<String> = set.clips.iter().map(group_of).collect();
+    let groups: Vec<String> = groups.into_iter().collect();
+    // bandai-take: three folds of consecutive take numbers ({001,002},{003,004},{005,006}).
+    let fold_sets: Vec<Vec<String>> = if protocol == Protocol::BandaiTake {
+        let k = 3.min(groups.len()).max(1);
+        let per = groups.len().div_ceil(k);
+        groups.chunks(per.max(1)).map(|c| c.to_vec()).collect()
+    } else {
+        groups.iter().map(|g| vec![g.clone()]).collect()
+    };
+    fold_sets
+        .into_iter()
+        .map(|held| {
+            let (test, train): (Vec<usize>, Vec<usize>) = (0..set.clips.len()).partition(|&i| held.contains(&group_of(&set.clips[i])));
+            Fold { name: held.join("+"), train, test }
+        })
+        .filter(|f| !f.test.is_empty() && !f.train.is_empty())
+        .collect()
+}

@@ -1,0 +1,239 @@
+//! Running a clip protocol: per method, part and fold, train on the training
+//! clips, rank the held-out clips for every selected query, score the rankings.
+
+use super::clips::{Clip, EvalSet};
+use super::methods::{Algo, MethodSpec};
+use super::metrics::{QueryMetrics, evaluate, median};
+use super::protocols::{Fold, Protocol};
+use crate::features::Part;
+use crate::index::baseline::Baseline;
+use crate::index::dictionary::Dictionary;
+use crate::index::model::Model;
+use crate::index::query::{QueryOptions, RowFilter, Weight};
+use crate::index::IndexError;
+use crate::words::{ClassKey, ClassMode, classes_of, tokenize};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+/// Options of an evaluation run; every default is stated.
+#[derive(Debug, Clone)]
+pub struct EvalParams {
+    /// A query's pairs must each occur this often in the training names (default 5).
+    pub min_pair_count: usize,
+    /// Clips shorter than this many frames are neither queries nor searched (default 10).
+    pub min_frames: usize,
+    /// Parts to evaluate (default: whole only).
+    pub parts: Vec<Part>,
+}
+
+impl Default for EvalParams {
+    fn default() -> Self {
+        EvalParams { min_pair_count: 5, min_frames: 10, parts: vec![Part::Whole] }
+    }
+}
+
+/// One row of results.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ResultRow {
+    /// `default`, `paper`, `baseline` or `ablation`.
+    pub method: String,
+    /// Human label.
+    pub label: String,
+    /// What the configuration changes.
+    pub options: serde_json::Value,
+    /// Body part.
+    pub part: String,
+    /// Mean average precision (queries, then folds).
+    pub ap: f64,
+    /// Mean reciprocal rank.
+    pub rr: f64,
+    /// Share of queries with a relevant hit first.
+    pub r_at_1: f64,
+    /// ... in the top 5.
+    pub r_at_5: f64,
+    /// ... in the top 10.
+    pub r_at_10: f64,
+    /// Median rank of the first relevant hit over all queries.
+    pub median_rank: f64,
+    /// Number of queries over all folds.
+    pub queries: usize,
+    /// Mean number of relevant items per query.
+    pub relevant_per_query: f64,
+    /// Candidates protocols: mean agreement (eq 15) of the relevant hits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub agreement: Option<f64>,
+    /// Candidates protocols: mean candidates per test take.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub candidates_per_take: Option<f64>,
+    /// Candidates protocols: median query time, milliseconds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub query_ms: Option<f64>,
+}
+
+/// Per-fold metrics of one configuration, before averaging.
+#[derive(Debug, Clone, Default)]
+pub struct FoldMetrics {
+    /// Per-query metrics.
+    pub queries: Vec<QueryMetrics>,
+    /// |D| per query.
+    pub relevant: Vec<usize>,
+}
+
+/// Averages per query, then per fold (the paper's order).
+pub fn aggregate(spec: &MethodSpec, part: Part, folds: &[FoldMetrics]) -> ResultRow {
+    let used: Vec<&FoldMetrics> = folds.iter().filter(|f| !f.queries.is_empty()).collect();
+    let nf = used.len().max(1) as f64;
+    let fold_mean = |g: &dyn Fn(&QueryMetrics) -> f64| {
+        used.iter().map(|f| f.queries.iter().map(g).sum::<f64>() / f.queries.len() as f64).sum::<f64>() / nf
+    };
+    let all: Vec<&QueryMetrics> = used.iter().flat_map(|f| f.queries.iter()).collect();
+    let ranks: Vec<f64> = all.iter().map(|q| q.first_rank.map(|r| r as f64).unwrap_or(f64::INFINITY)).collect();
+    let rel: Vec<usize> = used.iter().flat_map(|f| f.relevant.iter().copied()).collect();
+    ResultRow {
+        method: spec.method.clone(),
+        label: spec.label.clone(),
+        options: spec.options.clone(),
+        part: part.name().to_string(),
+        ap: fold_mean(&|q| q.ap),
+        rr: fold_mean(&|q| q.rr),
+        r_at_1: fold_mean(&|q| q.r1 as u8 as f64),
+        r_at_5: fold_mean(&|q| q.r5 as u8 as f64),
+        r_at_10: fold_mean(&|q| q.r10 as u8 as f64),
+        median_rank: median(&ranks).unwrap_or(f64::NAN),
+        queries: all.len(),
+        relevant_per_query: if rel.is_empty() { 0.0 } else { rel.iter().sum::<usize>() as f64 / rel.len() as f64 },
+        agreement: None,
+        candidates_per_take: None,
+        query_ms: None,
+    }
+}
+
+/// How often each word and word pair occurs in a list of names (each name counts once).
+pub fn class_counts<'a>(names: impl Iterator<Item = &'a str>) -> HashMap<ClassKey, usize> {
+    let mut counts = HashMap::new();
+    for n in names {
+        let words = tokenize(n);
+        let mut seen = BTreeSet::new();
+        for mode in [ClassMode::Words, ClassMode::Pairs] {
+            for k in classes_of(&words, mode) {
+                seen.insert(k);
+            }
+        }
+        for k in seen {
+            *counts.entry(k).or_insert(0) += 1;
+        }
+    }
+    counts
+}
+
+/// The paper's query rule: every pair of the query (its word when it has one
+/// word) occurs at least `min` times in the training names.
+pub fn query_allowed(query: &str, counts: &HashMap<ClassKey, usize>, min: usize) -> bool {
+    let words = tokenize(query);
+    let mut keys = classes_of(&words, ClassMode::Pairs);
+    if keys.is_empty() {
+        keys = classes_of(&words, ClassMode::Words);
+    }
+    !keys.is_empty() && keys.iter().all(|k| counts.get(k).copied().unwrap_or(0) >= min)
+}
+
+/// A trained ranker of one fold.
+pub enum Ranker {
+    /// CLAFIC model and options.
+    Clafic(Box<Model>, QueryOptions),
+    /// Baseline.
+    Baseline(Box<Baseline>),
+}
+
+impl Ranker {
+    /// Trains on row-major features of named clips.
+    pub fn train(algo: &Algo, names: &[&str], feats: &[f32], dim: usize) -> Result<Ranker, IndexError> {
+        Ok(match algo {
+            Algo::Clafic(cfg) => {
+                let m = Model::train(cfg, names, feats, dim)?;
+                let o = QueryOptions::from_config(cfg);
+                Ranker::Clafic(Box::new(m), o)
+            }
+            Algo::Baseline(p) => Ranker::Baseline(Box::new(Baseline::train(p, names, feats, dim)?)),
+        })
+    }
+
+    /// Index of registered rows (CLAFIC dictionary; the baseline keeps the features).
+    pub fn index(&self, feats: &[f32], dim: usize) -> Result<Option<Dictionary>, IndexError> {
+        match self {
+            Ranker::Clafic(m, _) => Ok(Some(Dictionary::compute(m, feats, dim)?)),
+            Ranker::Baseline(_) => Ok(None),
+        }
+    }
+
+    /// Rows ranked best first (at most k).
+    pub fn rank(&self, query: &str, dict: Option<&Dictionary>, feats: &[f32], dim: usize, k: usize) -> Result<Vec<u32>, IndexError> {
+        Ok(match (self, dict) {
+            (Ranker::Clafic(m, o), Some(d)) => Weight::new(m, query, o).search(d, k, &RowFilter::All)?.into_iter().map(|h| h.row).collect(),
+            (Ranker::Baseline(b), _) => b.rank(query, feats, dim, k)?.into_iter().map(|h| h.row).collect(),
+            (Ranker::Clafic(..), None) => Vec::new(),
+        })
+    }
+}
+
+/// Runs one method and part of a clip protocol.
+pub fn run_clip_protocol(
+    protocol: Protocol,
+    set: &EvalSet,
+    folds: &[Fold],
+    spec: &MethodSpec,
+    part: Part,
+    params: &EvalParams,
+    cache: &mut FeatureCache,
+) -> Result<ResultRow, IndexError> {
+    let (all, dim) = cache.get(set, part, spec);
+    let mut per_fold = Vec::new();
+    for fold in folds {
+        let names: Vec<&str> = fold.train.iter().map(|&i| set.clips[i].name.as_str()).collect();
+        let train: Vec<f32> = fold.train.iter().flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied()).collect();
+        let test_idx: Vec<usize> = fold.test.iter().copied().filter(|&i| set.clips[i].frames() >= params.min_frames).collect();
+        let test: Vec<f32> = test_idx.iter().flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied()).collect();
+        let counts = class_counts(names.iter().copied());
+        let mut queries: BTreeMap<String, usize> = BTreeMap::new();
+        for &i in &test_idx {
+            *queries.entry(protocol.query_key(&set.clips[i].name)).or_insert(0) += 1;
+        }
+        queries.retain(|q, _| query_allowed(q, &counts, params.min_pair_count));
+        let mut fm = FoldMetrics::default();
+        if queries.is_empty() || test_idx.is_empty() {
+            per_fold.push(fm);
+            continue;
+        }
+        let ranker = Ranker::train(&spec.algo, &names, &train, dim)?;
+        let dict = ranker.index(&test, dim)?;
+        for (q, n_rel) in &queries {
+            let order = ranker.rank(q, dict.as_ref(), &test, dim, test_idx.len())?;
+            let flags: Vec<bool> = order.iter().map(|&r| protocol.query_key(&set.clips[test_idx[r as usize]].name) == *q).collect();
+            if let Some(m) = evaluate(&flags, *n_rel) {
+                fm.queries.push(m);
+                fm.relevant.push(*n_rel);
+            }
+        }
+        per_fold.push(fm);
+    }
+    Ok(aggregate(spec, part, &per_fold))
+}
+
+/// Feature matrices of every clip, per part and feature parameters.
+#[derive(Default)]
+pub struct FeatureCache {
+    map: HashMap<(String, Part), (Vec<f32>, usize)>,
+}
+
+impl FeatureCache {
+    /// Features of all clips of `set` for `part` under `spec`'s parameters.
+    pub fn get(&mut self, set: &EvalSet, part: Part, spec: &MethodSpec) -> (&[f32], usize) {
+        let key = (serde_json::to_string(&spec.features).unwrap_or_default(), part);
+        let e = self.map.entry(key).or_insert_with(|| set.features(&set.clips, part, &spec.features));
+        (&e.0, e.1)
+    }
+}
+
+/// Clips of a set, by index.
+pub fn clips_of<'a>(set: &'a EvalSet, idx: &[usize]) -> Vec<&'a Clip> {
+    idx.iter().map(|&i| &set.clips[i]).collect()
+}
