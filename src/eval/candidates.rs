@@ -182,7 +182,7 @@ fn judge(c: &Candidate, segs: &[(usize, usize, String)]) -> Option<(usize, f64)>
 /// Runs a candidates protocol for every method and part.
 pub fn run(protocol: Protocol, data: &Path, specs: &[MethodSpec], params: &EvalParams, seed: u64) -> Result<Report, IngestError> {
     let set = protocols::load(protocol, data)?;
-    let seg = SegmentParams::default();
+    let seg = params.segment.clone();
     let mut results = Vec::new();
     let mut n_folds = 0;
     for &part in &params.parts {

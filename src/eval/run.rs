@@ -23,11 +23,13 @@ pub struct EvalParams {
     pub min_frames: usize,
     /// Parts to evaluate (default: whole only).
     pub parts: Vec<Part>,
+    /// Segmentation of the candidates protocols (default [`SegmentParams::default`]).
+    pub segment: crate::segment::SegmentParams,
 }
 
 impl Default for EvalParams {
     fn default() -> Self {
-        EvalParams { min_pair_count: 5, min_frames: 10, parts: vec![Part::Whole] }
+        EvalParams { min_pair_count: 5, min_frames: 10, parts: vec![Part::Whole], segment: Default::default() }
     }
 }
 

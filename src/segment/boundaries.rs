@@ -6,13 +6,30 @@ use crate::features::rotation::{swing, waist_frame};
 use crate::skeleton::standard_body::Point;
 use crate::standardise::StandardisedTake;
 
-/// The focused joint's world rotation per frame, row-major 3x3.
-pub fn focus_rotation_series(take: &StandardisedTake, part: Part) -> Vec<[f64; 9]> {
-    let p = part.focus_point();
+/// The joints whose rotations give a part's boundaries: the part's focus joint
+/// ([`Part::focus_point`]); with `multi_focus`, the whole body also follows both
+/// wrists and both ankles, so that arm-only and leg-only motions get boundaries.
+pub fn focus_points(part: Part, multi_focus: bool) -> Vec<Point> {
+    if multi_focus && part == Part::Whole {
+        vec![Point::Waist, Point::RWrist, Point::LWrist, Point::RAnkle, Point::LAnkle]
+    } else {
+        vec![part.focus_point()]
+    }
+}
+
+/// A joint's world rotation per frame, row-major 3x3 (the waist: its full frame;
+/// other joints: the swing of their bone from the standard rest direction).
+pub fn focus_rotation_series(take: &StandardisedTake, p: Point) -> Vec<[f64; 9]> {
     let child = match p {
         Point::Head => Some(Point::HeadTop),
         Point::RWrist => Some(Point::RHand),
         Point::LWrist => Some(Point::LHand),
+        Point::RAnkle => Some(Point::RToe),
+        Point::LAnkle => Some(Point::LToe),
+        Point::RElbow => Some(Point::RWrist),
+        Point::LElbow => Some(Point::LWrist),
+        Point::RKnee => Some(Point::RAnkle),
+        Point::LKnee => Some(Point::LAnkle),
         _ => None,
     };
     (0..take.n_frames)
@@ -76,8 +93,8 @@ pub fn extrema(x: &[f64]) -> Vec<usize> {
     out
 }
 
-/// Sorted, de-duplicated boundaries with neighbours closer than `t_min` frames
-/// merged into their mean (repeated until no two are that close).
+/// Sorted, de-duplicated boundaries; runs spanning less than `t_min` frames
+/// merge into their mean (repeated until no two are that close).
 pub fn merge_close(mut b: Vec<usize>, t_min: f64) -> Vec<usize> {
     b.sort_unstable();
     b.dedup();
@@ -87,7 +104,9 @@ pub fn merge_close(mut b: Vec<usize>, t_min: f64) -> Vec<usize> {
         let mut i = 0;
         while i < b.len() {
             let mut j = i;
-            while j + 1 < b.len() && ((b[j + 1] - b[j]) as f64) < t_min {
+            // A cluster spans less than t_min from its first member (no chaining:
+            // dense boundaries must not collapse into one).
+            while j + 1 < b.len() && ((b[j + 1] - b[i]) as f64) < t_min {
                 j += 1;
             }
             if j > i {
@@ -109,12 +128,14 @@ pub fn merge_close(mut b: Vec<usize>, t_min: f64) -> Vec<usize> {
 
 /// The boundary set B of a take for one part.
 pub fn boundaries(take: &StandardisedTake, part: Part, params: &SegmentParams) -> Vec<usize> {
-    let series = focus_rotation_series(take, part);
     let sigma = SegmentParams::scaled(params.sigma, take.fps);
     let mut b = Vec::new();
-    for e in 0..9 {
-        let x: Vec<f64> = series.iter().map(|m| m[e]).collect();
-        b.extend(extrema(&gaussian_smooth(&x, sigma)));
+    for p in focus_points(part, params.multi_focus) {
+        let series = focus_rotation_series(take, p);
+        for e in 0..9 {
+            let x: Vec<f64> = series.iter().map(|m| m[e]).collect();
+            b.extend(extrema(&gaussian_smooth(&x, sigma)));
+        }
     }
     if params.take_ends && take.n_frames > 0 {
         b.push(0);
@@ -138,7 +159,9 @@ mod tests {
     #[test]
     fn close_boundaries_merge() {
         assert_eq!(merge_close(vec![10, 12, 11, 40, 40, 90], 5.0), vec![11, 40, 90]);
-        assert_eq!(merge_close(vec![0, 4, 8, 12], 5.0), vec![6]);
+        // No chaining: evenly dense boundaries stay t_min apart.
+        let m = merge_close((0..100).step_by(2).collect(), 5.0);
+        assert!(m.len() > 10 && m.windows(2).all(|w| w[1] - w[0] >= 5), "{m:?}");
     }
 
     #[test]

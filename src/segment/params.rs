@@ -13,11 +13,13 @@ pub struct SegmentParams {
     pub f_max: f64,
     /// Also use the take's first and last frames as boundaries (default true).
     pub take_ends: bool,
+    /// For the whole body, also follow both wrists and ankles (default true).
+    pub multi_focus: bool,
 }
 
 impl Default for SegmentParams {
     fn default() -> Self {
-        SegmentParams { sigma: 2.0, t_min: 5.0, f_min: 18.0, f_max: 180.0, take_ends: true }
+        SegmentParams { sigma: 2.0, t_min: 5.0, f_min: 18.0, f_max: 180.0, take_ends: true, multi_focus: true }
     }
 }
 

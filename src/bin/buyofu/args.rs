@@ -61,6 +61,15 @@ pub struct EvalArgs {
     /// Seed for synthetic data and concatenation order [default: 1].
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Candidates protocols: Gaussian sigma of the segmenter, frames at 30 fps [default: 2].
+    #[arg(long, default_value_t = 2.0)]
+    pub sigma: f64,
+    /// Candidates protocols: boundary merge distance t_min, frames at 30 fps [default: 5].
+    #[arg(long, default_value_t = 5.0)]
+    pub t_min: f64,
+    /// Candidates protocols: follow only the part's focus joint, not also wrists and ankles [default: off].
+    #[arg(long)]
+    pub single_focus: bool,
 }
 
 /// `buyofu import`.

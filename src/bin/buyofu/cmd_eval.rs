@@ -14,7 +14,9 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let specs = if a.quick { methods::main_methods(baseline) } else { methods::all_methods(baseline) };
     let parts: Vec<Part> = if a.part.is_empty() { Part::ALL.to_vec() } else { a.part.clone() };
     let min_pair_count = a.min_pair_count.unwrap_or(if a.dataset == Protocol::Mocap6 { 1 } else { 5 });
-    let params = EvalParams { min_pair_count, parts: parts.clone(), ..Default::default() };
+    let segment = buyofu::segment::SegmentParams { sigma: a.sigma, t_min: a.t_min, multi_focus: !a.single_focus, ..Default::default() };
+    segment.check()?;
+    let params = EvalParams { min_pair_count, parts: parts.clone(), segment, ..Default::default() };
     let data = if a.dataset == Protocol::Synthetic && a.data.is_none() {
         let dir = std::env::temp_dir().join(format!("buyofu-eval-synth-{}", std::process::id()));
         let set = buyofu::synth::generate(&buyofu::synth::SynthParams { seed: a.seed, ..Default::default() });
