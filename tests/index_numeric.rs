@@ -10,7 +10,7 @@ use buyofu::words::{ClassKey, ClassMode};
 /// SplitMix64: a tiny seeded generator for reproducible synthetic data.
 struct Rng(u64);
 impl Rng {
-    fn next(&mut self) -> u64 {
+    fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
@@ -18,7 +18,7 @@ impl Rng {
         z ^ (z >> 31)
     }
     fn unif(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
     fn gauss(&mut self) -> f64 {
         let (u, v) = (self.unif().max(1e-300), self.unif());
@@ -106,7 +106,8 @@ fn random_class(rng: &mut Rng, n: usize, dim: usize, rank: usize) -> Vec<f32> {
     for _ in 0..n {
         let coef: Vec<f64> = (0..rank).map(|k| rng.gauss() * (rank - k) as f64).collect();
         for e in 0..dim {
-            let v: f64 = (0..rank).map(|k| coef[k] * basis[k][e]).sum::<f64>() + 0.05 * rng.gauss();
+            let v: f64 =
+                coef.iter().zip(&basis).map(|(c, b)| c * b[e]).sum::<f64>() + 0.05 * rng.gauss();
             x.push(v as f32);
         }
     }
@@ -224,8 +225,10 @@ fn random_model(seed: u64, zt: bool, mode: ClassMode) -> (Model, Dictionary, Vec
     ];
     let mut names = Vec::new();
     for _ in 0..120 {
-        let k = 1 + (rng.next() % 4) as usize;
-        let mut w: Vec<&str> = (0..k).map(|_| vocab[(rng.next() % 8) as usize]).collect();
+        let k = 1 + (rng.next_u64() % 4) as usize;
+        let mut w: Vec<&str> = (0..k)
+            .map(|_| vocab[(rng.next_u64() % 8) as usize])
+            .collect();
         if k >= 2 {
             w.insert(1, "->");
         }
@@ -363,7 +366,7 @@ fn model_bytes_round_trip_and_corruption() {
     }
     let mut rng = Rng(3);
     for len in [0usize, 8, 20, 100, 5000] {
-        let b: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+        let b: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
         assert!(Model::from_bytes(&b).is_err());
     }
 }

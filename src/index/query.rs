@@ -157,9 +157,12 @@ struct Kernel<'a> {
     /// z = s * alpha + beta.
     alpha: Vec<f32>,
     beta: Vec<f32>,
-    /// 1.0 if in the cohort.
-    c: Vec<f32>,
+    /// Columns `0..n_cohort` are in the T-norm cohort.
+    n_cohort: usize,
     inv_nw: f32,
+    /// Linear path (no T-norm): score = (sum lw_j s_j) * inv_nw + loff.
+    lw: Vec<f32>,
+    loff: f32,
     zt: Option<Zt<'a>>,
 }
 
@@ -170,8 +173,6 @@ struct Zt<'a> {
     np: f32,
     inv_np: f32,
     sum_w: f32,
-    /// No cohort left: plain Z-norm.
-    plain: bool,
 }
 
 impl Weight {
@@ -241,32 +242,31 @@ impl Weight {
 
     fn kernel<'a>(&self, dict: &'a Dictionary) -> Kernel<'a> {
         let zt = self.options.zt_norm;
+        // Cohort members first, so the scan's cohort loop needs no 0/1 factor.
+        let mut order: Vec<&QueryClass> = self.classes.iter().collect();
+        order.sort_by_key(|c| !c.in_cohort);
+        let classes = order;
         let mut k = Kernel {
-            cols: self.classes.iter().map(|c| dict.column(c.column)).collect(),
-            w: self.classes.iter().map(|c| c.weight).collect(),
-            alpha: self
-                .classes
+            n_cohort: classes.iter().filter(|c| c.in_cohort).count(),
+            cols: classes.iter().map(|c| dict.column(c.column)).collect(),
+            w: classes.iter().map(|c| c.weight).collect(),
+            alpha: classes
                 .iter()
                 .map(|c| if zt { 1.0 / c.z_std } else { 1.0 })
                 .collect(),
-            beta: self
-                .classes
+            beta: classes
                 .iter()
                 .map(|c| if zt { -c.z_mean / c.z_std } else { 0.0 })
                 .collect(),
-            c: self
-                .classes
-                .iter()
-                .map(|c| c.in_cohort as u8 as f32)
-                .collect(),
             inv_nw: 1.0 / self.classes.len().max(1) as f32,
+            lw: classes.iter().map(|c| c.weight).collect(),
+            loff: 0.0,
             zt: None,
         };
-        if zt {
-            let o = self.classes.iter().filter(|c| c.in_cohort).count();
+        let o = classes.iter().filter(|c| c.in_cohort).count();
+        if zt && o < self.cohort_n {
             let s = dict.stats(self.cohort_mode);
-            let plain = o >= self.cohort_n;
-            let np = self.cohort_n.saturating_sub(o).max(1) as f32;
+            let np = (self.cohort_n - o) as f32;
             k.zt = Some(Zt {
                 mean: &s.mean,
                 m2: &s.m2,
@@ -274,8 +274,11 @@ impl Weight {
                 np,
                 inv_np: 1.0 / np,
                 sum_w: k.w.iter().sum(),
-                plain,
             });
+        } else if zt {
+            // No cohort class left: Z-norm only, which is linear in S.
+            k.lw = k.w.iter().zip(&k.alpha).map(|(w, a)| w * a).collect();
+            k.loff = k.w.iter().zip(&k.beta).map(|(w, b)| w * b).sum::<f32>() * k.inv_nw;
         }
         k
     }
@@ -432,22 +435,26 @@ impl Kernel<'_> {
         match &self.zt {
             None => {
                 let mut acc = 0.0f32;
-                for (col, &w) in self.cols.iter().zip(&self.w) {
+                for (col, &w) in self.cols.iter().zip(&self.lw) {
                     acc += w * col[i];
                 }
-                acc * self.inv_nw
+                acc * self.inv_nw + self.loff
             }
             Some(zt) => {
                 let m = zt.mean.get(i).copied().unwrap_or(0.0);
                 let m2 = zt.m2.get(i).copied().unwrap_or(0.0);
                 let (mut wz, mut sz, mut sq) = (0.0f32, 0.0f32, 0.0f32);
-                for j in 0..self.cols.len() {
+                let nc = self.n_cohort;
+                for j in 0..nc {
                     let z = self.cols[j][i] * self.alpha[j] + self.beta[j];
                     wz += self.w[j] * z;
-                    let cz = self.c[j] * z;
-                    sz += cz;
+                    sz += z;
                     let d = z - m;
-                    sq += self.c[j] * (d * d);
+                    sq += d * d;
+                }
+                for j in nc..self.cols.len() {
+                    let z = self.cols[j][i] * self.alpha[j] + self.beta[j];
+                    wz += self.w[j] * z;
                 }
                 finish_zt(zt, wz, sz, sq, m, m2, self.inv_nw)
             }
@@ -460,14 +467,14 @@ impl Kernel<'_> {
         match &self.zt {
             None => {
                 let mut acc = [0.0f32; LANES];
-                for (col, &w) in self.cols.iter().zip(&self.w) {
+                for (col, &w) in self.cols.iter().zip(&self.lw) {
                     let s: &[f32; LANES] = col[start..start + LANES].try_into().unwrap();
                     for l in 0..LANES {
                         acc[l] += w * s[l];
                     }
                 }
                 for l in 0..LANES {
-                    out[l] = acc[l] * self.inv_nw;
+                    out[l] = acc[l] * self.inv_nw + self.loff;
                 }
             }
             Some(zt) => {
@@ -476,15 +483,24 @@ impl Kernel<'_> {
                 let mut wz = [0.0f32; LANES];
                 let mut sz = [0.0f32; LANES];
                 let mut sq = [0.0f32; LANES];
-                for j in 0..self.cols.len() {
+                let nc = self.n_cohort;
+                for j in 0..nc {
                     let s: &[f32; LANES] = self.cols[j][start..start + LANES].try_into().unwrap();
-                    let (a, b, w, c) = (self.alpha[j], self.beta[j], self.w[j], self.c[j]);
+                    let (a, b, w) = (self.alpha[j], self.beta[j], self.w[j]);
                     for l in 0..LANES {
                         let z = s[l] * a + b;
                         wz[l] += w * z;
-                        sz[l] += c * z;
+                        sz[l] += z;
                         let d = z - m[l];
-                        sq[l] += c * (d * d);
+                        sq[l] += d * d;
+                    }
+                }
+                for j in nc..self.cols.len() {
+                    let s: &[f32; LANES] = self.cols[j][start..start + LANES].try_into().unwrap();
+                    let (a, b, w) = (self.alpha[j], self.beta[j], self.w[j]);
+                    for l in 0..LANES {
+                        let z = s[l] * a + b;
+                        wz[l] += w * z;
                     }
                 }
                 for l in 0..LANES {
@@ -497,13 +513,10 @@ impl Kernel<'_> {
 
 #[inline(always)]
 fn finish_zt(zt: &Zt<'_>, wz: f32, sz: f32, sq: f32, m: f32, m2: f32, inv_nw: f32) -> f32 {
-    if zt.plain {
-        return wz * inv_nw;
-    }
     let mp = (zt.n * m - sz) * zt.inv_np;
     let dm = mp - m;
     let m2p = m2 - sq - zt.np * (dm * dm);
-    let var = if m2p > 0.0 { m2p * zt.inv_np } else { 0.0 };
+    let var = (m2p * zt.inv_np).max(0.0);
     let sd = var.sqrt().max(T_STD_FLOOR as f32);
     (wz - mp * zt.sum_w) * inv_nw / sd
 }
@@ -514,8 +527,13 @@ fn scan_generic(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
     let mut buf = [0.0f32; LANES];
     while i + LANES <= to {
         k.chunk(i, &mut buf);
-        let mx = buf.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        if !top.is_full() || mx > top.threshold() {
+        // Branch-free "any lane beats the threshold" (vectorises, unlike a NaN-aware max).
+        let thr = top.threshold();
+        let mut any = false;
+        for &s in &buf {
+            any |= s > thr;
+        }
+        if any || !top.is_full() {
             for (l, &s) in buf.iter().enumerate() {
                 top.push((i + l) as u32, s);
             }

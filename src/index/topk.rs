@@ -106,7 +106,7 @@ mod tests {
         #[test]
         fn equals_sort_and_truncate(scores in proptest::collection::vec(-4i8..4, 0..300), k in 0usize..40, nan_at in proptest::option::of(0usize..300)) {
             let mut v: Vec<(f32, u32)> = scores.iter().enumerate().map(|(i, &s)| (s as f32 * 0.5, i as u32)).collect();
-            if let Some(i) = nan_at { if i < v.len() { v[i].0 = f32::NAN; } }
+            if let Some(i) = nan_at.filter(|&i| i < v.len()) { v[i].0 = f32::NAN; }
             let mut t = TopK::new(k);
             for &(s, r) in &v { t.push(r, s); }
             let got = t.into_sorted();

@@ -1,0 +1,61 @@
+//! Dictionary rows per second (eq 10 as one GEMM), and this machine's f32 GEMM peak.
+use buyofu::index::{Config, Dictionary, Model};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
+use std::time::Instant;
+
+mod common;
+
+fn gemm_gflops(n: usize, par: Par) -> f64 {
+    let a = Mat::<f32>::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f32 * 0.1);
+    let b = Mat::<f32>::from_fn(n, n, |i, j| ((i * 5 + j) % 13) as f32 * 0.1);
+    let mut c = Mat::<f32>::zeros(n, n);
+    matmul(&mut c, Accum::Replace, &a, &b, 1.0, par);
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        matmul(&mut c, Accum::Replace, &a, &b, 1.0, par);
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    2.0 * (n as f64).powi(3) / best / 1e9
+}
+
+fn bench(c: &mut Criterion) {
+    let threads = rayon::current_num_threads();
+    let peak = gemm_gflops(2048, Par::rayon(threads));
+    eprintln!("f32 GEMM 2048^3 on {threads} threads: {peak:.1} GFLOP/s");
+    let mut g = c.benchmark_group("dictionary");
+    g.sample_size(10);
+    for (label, cfg) in [("v", Config::default_v()), ("paper", Config::paper())] {
+        let dim = 1750;
+        let (names, x) = common::training_set(2, 250, dim, 30);
+        let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+        let model = Model::train(&cfg, &refs, &x, dim).unwrap();
+        let rows = 40_000;
+        let (_, probe) = common::training_set(3, rows, dim, 30);
+        let flops_per_row = 2.0 * dim as f64 * model.total_d() as f64;
+        // Direct timing for the report line.
+        let _ = Dictionary::compute(&model, &probe, dim).unwrap();
+        let t = Instant::now();
+        let _ = Dictionary::compute(&model, &probe, dim).unwrap();
+        let s = t.elapsed().as_secs_f64();
+        let rps = rows as f64 / s;
+        eprintln!(
+            "dictionary[{label}]: {} classes, sum d = {}, {:.0} rows/s, {:.1} GFLOP/s = {:.0}% of GEMM peak",
+            model.classes().len(),
+            model.total_d(),
+            rps,
+            rps * flops_per_row / 1e9,
+            100.0 * rps * flops_per_row / 1e9 / peak
+        );
+        g.throughput(Throughput::Elements(rows as u64));
+        g.bench_function(format!("rows_{label}_dim{dim}"), |b| {
+            b.iter(|| Dictionary::compute(&model, &probe, dim).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
