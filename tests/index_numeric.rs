@@ -398,3 +398,57 @@ fn bad_inputs_are_errors() {
     assert!(w.search(&d, 5, &RowFilter::Sorted(&[99])).is_err());
     assert!(w.search(&d, 0, &RowFilter::All).unwrap().is_empty());
 }
+
+#[test]
+fn factored_rows_equal_direct_similarities() {
+    // 40 training motions in 300 dims with many pair classes: rows go through x^T B C.
+    let mut rng = Rng(21);
+    let dim = 300;
+    let vocab = ["aa", "bb", "cc", "dd", "ee", "ff", "gg"];
+    let names: Vec<String> = (0..40)
+        .map(|i| {
+            format!(
+                "{} {} {}",
+                vocab[i % 7],
+                vocab[(i / 7) % 7],
+                vocab[(i * 3 + 1) % 7]
+            )
+        })
+        .collect();
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let x: Vec<f32> = (0..40 * dim).map(|_| rng.gauss() as f32).collect();
+    for cfg in [Config::default_v(), Config::paper()] {
+        let model = Model::train(&cfg, &refs, &x, dim).unwrap();
+        assert!(model.factor_rank().is_some(), "sum d = {}", model.total_d());
+        let probe: Vec<f32> = (0..50 * dim).map(|_| rng.gauss() as f32).collect();
+        let dict = Dictionary::compute(&model, &probe, dim).unwrap();
+        for (i, p) in probe.chunks_exact(dim).enumerate().step_by(7) {
+            let n2: f64 = p.iter().map(|&a| a as f64 * a as f64).sum();
+            let scale = if cfg.clafic.scaling == Scaling::UnitLength {
+                1.0 / n2
+            } else {
+                1.0
+            };
+            for j in 0..model.classes().len() {
+                let want: f64 = model
+                    .class_basis(j)
+                    .chunks_exact(dim)
+                    .map(|u| {
+                        u.iter()
+                            .zip(p)
+                            .map(|(&a, &b)| a as f64 * b as f64)
+                            .sum::<f64>()
+                            .powi(2)
+                    })
+                    .sum::<f64>()
+                    * scale;
+                let got = dict.column(j)[i] as f64;
+                assert!(
+                    (got - want).abs() < 1e-4 * (1.0 + want.abs()),
+                    "{got} {want}"
+                );
+            }
+        }
+        assert_eq!(Model::from_bytes(&model.to_bytes()).unwrap(), model);
+    }
+}

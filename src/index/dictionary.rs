@@ -35,6 +35,7 @@ pub struct RowStats {
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     proj: Vec<f32>,
+    y: Vec<f32>,
     inv_norm2: Vec<f32>,
 }
 
@@ -78,9 +79,24 @@ pub fn similarities_into(
         }
     }
     let x = MatRef::from_row_major_slice(features, n, dim);
-    let u = MatRef::from_column_major_slice(&model.basis, dim, td);
-    let p = MatMut::from_column_major_slice_mut(&mut scratch.proj, n, td);
-    matmul(p, Accum::Replace, x, u, 1.0f32, Par::Seq);
+    match &model.factored {
+        None => {
+            let u = MatRef::from_column_major_slice(&model.basis, dim, td);
+            let p = MatMut::from_column_major_slice_mut(&mut scratch.proj, n, td);
+            matmul(p, Accum::Replace, x, u, 1.0f32, Par::Seq);
+        }
+        Some(f) => {
+            // (x^T B) C: two smaller products (see `model::Factored`).
+            scratch.y.resize(n * f.r, 0.0);
+            let b = MatRef::from_column_major_slice(&f.b, dim, f.r);
+            let y = MatMut::from_column_major_slice_mut(&mut scratch.y, n, f.r);
+            matmul(y, Accum::Replace, x, b, 1.0f32, Par::Seq);
+            let y = MatRef::from_column_major_slice(&scratch.y, n, f.r);
+            let c = MatRef::from_column_major_slice(&f.c, f.r, td);
+            let p = MatMut::from_column_major_slice_mut(&mut scratch.proj, n, td);
+            matmul(p, Accum::Replace, y, c, 1.0f32, Par::Seq);
+        }
+    }
     for (j, c) in model.classes.iter().enumerate() {
         let o = &mut out[j * stride..j * stride + n];
         o.fill(0.0);

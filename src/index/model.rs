@@ -120,6 +120,104 @@ pub struct Model {
     pub(crate) total_d: usize,
     /// For each mode code: classes of that mode with count >= min_tnorm_count.
     pub(crate) cohorts: [Vec<u32>; 3],
+    /// Optional factorisation `U = B C` used to compute dictionary rows faster.
+    pub(crate) factored: Option<Factored>,
+}
+
+/// Every basis vector lies in the span of the (scaled) training vectors, whose rank r is
+/// at most the number of training motions. With B (dim x r, orthonormal) spanning it and
+/// `C = B^T U` (r x sum d), `x^T U = (x^T B) C` costs `dim r + r sum d` multiply-adds per
+/// row instead of `dim sum d`: about 3x fewer for 250 motions, 1750 dims, sum d ~ 1500.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Factored {
+    pub r: usize,
+    /// dim x r, column-major.
+    pub b: Vec<f32>,
+    /// r x total_d, column-major.
+    pub c: Vec<f32>,
+}
+
+/// Largest |U - B C| entry accepted for the factored route (basis vectors are unit length).
+const FACTOR_TOL: f64 = 1e-4;
+
+fn factorise(
+    features: &[f32],
+    dim: usize,
+    rows: usize,
+    scaling: Scaling,
+    basis: &[f32],
+    total_d: usize,
+) -> Option<Factored> {
+    use faer::linalg::matmul::matmul;
+    use faer::{Accum, Mat, MatRef, Par, Side};
+    // Worth it only when it saves at least 20 % of the multiply-adds.
+    let r_max = rows.min(dim);
+    if (dim * r_max + r_max * total_d) as f64 > 0.8 * (dim * total_d) as f64 {
+        return None;
+    }
+    let mut x = Vec::with_capacity(rows * dim);
+    for row in features.chunks_exact(dim) {
+        let sc = match scaling {
+            Scaling::Raw => 1.0,
+            Scaling::UnitLength => {
+                let n2: f64 = row.iter().map(|&a| a as f64 * a as f64).sum();
+                if n2 > 0.0 { 1.0 / n2.sqrt() } else { 0.0 }
+            }
+        };
+        x.extend(row.iter().map(|&a| a as f64 * sc));
+    }
+    let xm = MatRef::from_row_major_slice(&x, rows, dim);
+    let xt = MatRef::from_column_major_slice(&x, dim, rows);
+    let mut g = Mat::<f64>::zeros(rows, rows);
+    matmul(&mut g, Accum::Replace, xm, xt, 1.0, Par::rayon(0));
+    let evd = g.self_adjoint_eigen(Side::Lower).ok()?;
+    let sv = evd.S().column_vector();
+    let top = sv[rows - 1];
+    if !(top.is_finite() && top > 0.0) {
+        return None;
+    }
+    let keep: Vec<usize> = (0..rows).rev().filter(|&i| sv[i] > 1e-12 * top).collect();
+    let r = keep.len();
+    let mut vs = Mat::<f64>::zeros(rows, r);
+    for (k, &i) in keep.iter().enumerate() {
+        let s = 1.0 / sv[i].sqrt();
+        for a in 0..rows {
+            vs[(a, k)] = evd.U()[(a, i)] * s;
+        }
+    }
+    let mut b = Mat::<f64>::zeros(dim, r);
+    matmul(&mut b, Accum::Replace, xt, vs.as_ref(), 1.0, Par::rayon(0));
+    let u64v: Vec<f64> = basis.iter().map(|&v| v as f64).collect();
+    let u = MatRef::from_column_major_slice(&u64v, dim, total_d);
+    let mut c = Mat::<f64>::zeros(r, total_d);
+    matmul(&mut c, Accum::Replace, b.transpose(), u, 1.0, Par::rayon(0));
+    let mut back = Mat::<f64>::zeros(dim, total_d);
+    matmul(
+        &mut back,
+        Accum::Replace,
+        b.as_ref(),
+        c.as_ref(),
+        1.0,
+        Par::rayon(0),
+    );
+    let mut err = 0.0f64;
+    for j in 0..total_d {
+        for i in 0..dim {
+            err = err.max((back[(i, j)] - u[(i, j)]).abs());
+        }
+    }
+    if !(err <= FACTOR_TOL) {
+        return None;
+    }
+    let bf: Vec<f32> = (0..r)
+        .flat_map(|k| (0..dim).map(move |i| (k, i)))
+        .map(|(k, i)| b[(i, k)] as f32)
+        .collect();
+    let cf: Vec<f32> = (0..total_d)
+        .flat_map(|j| (0..r).map(move |k| (j, k)))
+        .map(|(j, k)| c[(k, j)] as f32)
+        .collect();
+    Some(Factored { r, b: bf, c: cf })
 }
 
 impl Model {
@@ -182,7 +280,9 @@ impl Model {
             });
             offset += s.d();
         }
+        let factored = factorise(features, dim, rows, config.clafic.scaling, &basis, total_d);
         let mut model = Model::assemble(*config, vocabulary, rows, dim, classes, basis)?;
+        model.factored = factored;
         // Z-norm statistics: each class's similarity over the training motions.
         let train = Dictionary::compute_raw(&model, features, dim)?;
         for (j, c) in model.classes.iter_mut().enumerate() {
@@ -238,6 +338,7 @@ impl Model {
             basis,
             total_d: expect,
             cohorts,
+            factored: None,
         })
     }
 
@@ -268,6 +369,10 @@ impl Model {
     /// Concatenated bases, `dim x total_d` column-major.
     pub fn basis(&self) -> &[f32] {
         &self.basis
+    }
+    /// Rank r of the factored route (`None` when rows use U directly).
+    pub fn factor_rank(&self) -> Option<usize> {
+        self.factored.as_ref().map(|f| f.r)
     }
     /// Sum of all d_j.
     pub fn total_d(&self) -> usize {
@@ -347,6 +452,16 @@ impl Model {
         put_u64(&mut w, self.basis.len() as u64);
         for &v in &self.basis {
             put_f32(&mut w, v);
+        }
+        match &self.factored {
+            None => w.push(0),
+            Some(f) => {
+                w.push(1);
+                put_u64(&mut w, f.r as u64);
+                for &v in f.b.iter().chain(&f.c) {
+                    put_f32(&mut w, v);
+                }
+            }
         }
         let h = fnv1a(&w);
         put_u64(&mut w, h);
@@ -481,17 +596,42 @@ impl Model {
             }
             basis.push(v);
         }
+        let factored = if r.bool()? {
+            let rank = r.len(4)?;
+            let total_d: usize = classes.iter().map(|c| c.d as usize).sum();
+            let nb = rank.checked_mul(dim).ok_or_else(|| bad("factor size"))?;
+            let nc = rank
+                .checked_mul(total_d)
+                .ok_or_else(|| bad("factor size"))?;
+            if nb.saturating_add(nc).saturating_mul(4) > r.buf.len() - r.pos {
+                return Err(bad("factor exceeds data"));
+            }
+            let mut v = Vec::with_capacity(nb + nc);
+            for _ in 0..nb + nc {
+                let x = r.f32()?;
+                if !x.is_finite() {
+                    return Err(bad("non-finite factor value"));
+                }
+                v.push(x);
+            }
+            let c = v.split_off(nb);
+            Some(Factored { r: rank, b: v, c })
+        } else {
+            None
+        };
         if r.pos != r.buf.len() {
             return Err(bad("trailing bytes"));
         }
-        Model::assemble(
+        let mut m = Model::assemble(
             config,
             Vocabulary::from_counts(vocab),
             n_train,
             dim,
             classes,
             basis,
-        )
+        )?;
+        m.factored = factored;
+        Ok(m)
     }
 }
 
