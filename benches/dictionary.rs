@@ -34,7 +34,12 @@ fn bench(c: &mut Criterion) {
         let model = Model::train(&cfg, &refs, &x, dim).unwrap();
         let rows = 40_000;
         let (_, probe) = common::training_set(3, rows, dim, 30);
-        let flops_per_row = 2.0 * dim as f64 * model.total_d() as f64;
+        // Useful work as the direct product would do it, and what the chosen route does.
+        let td = model.total_d() as f64;
+        let flops_per_row = match model.factor_rank() {
+            None => 2.0 * dim as f64 * td,
+            Some(r) => 2.0 * r as f64 * (dim as f64 + td),
+        };
         // Direct timing for the report line.
         let _ = Dictionary::compute(&model, &probe, dim).unwrap();
         let t = Instant::now();
@@ -42,9 +47,10 @@ fn bench(c: &mut Criterion) {
         let s = t.elapsed().as_secs_f64();
         let rps = rows as f64 / s;
         eprintln!(
-            "dictionary[{label}]: {} classes, sum d = {}, {:.0} rows/s, {:.1} GFLOP/s = {:.0}% of GEMM peak",
+            "dictionary[{label}]: {} classes, sum d = {}, factor rank {:?}, {:.0} rows/s, {:.1} GFLOP/s = {:.0}% of GEMM peak",
             model.classes().len(),
             model.total_d(),
+            model.factor_rank(),
             rps,
             rps * flops_per_row / 1e9,
             100.0 * rps * flops_per_row / 1e9 / peak

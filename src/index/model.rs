@@ -206,7 +206,7 @@ fn factorise(
             err = err.max((back[(i, j)] - u[(i, j)]).abs());
         }
     }
-    if !(err <= FACTOR_TOL) {
+    if err.is_nan() || err > FACTOR_TOL {
         return None;
     }
     let bf: Vec<f32> = (0..r)
