@@ -10,7 +10,7 @@ use buyofu::words::{ClassKey, ClassMode};
 /// SplitMix64: a tiny seeded generator for reproducible synthetic data.
 struct Rng(u64);
 impl Rng {
-    fn next(&mut self) -> u64 {
+    fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
@@ -18,7 +18,7 @@ impl Rng {
         z ^ (z >> 31)
     }
     fn unif(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
     fn gauss(&mut self) -> f64 {
         let (u, v) = (self.unif().max(1e-300), self.unif());
@@ -106,7 +106,8 @@ fn random_class(rng: &mut Rng, n: usize, dim: usize, rank: usize) -> Vec<f32> {
     for _ in 0..n {
         let coef: Vec<f64> = (0..rank).map(|k| rng.gauss() * (rank - k) as f64).collect();
         for e in 0..dim {
-            let v: f64 = (0..rank).map(|k| coef[k] * basis[k][e]).sum::<f64>() + 0.05 * rng.gauss();
+            let v: f64 =
+                coef.iter().zip(&basis).map(|(c, b)| c * b[e]).sum::<f64>() + 0.05 * rng.gauss();
             x.push(v as f32);
         }
     }
@@ -224,8 +225,10 @@ fn random_model(seed: u64, zt: bool, mode: ClassMode) -> (Model, Dictionary, Vec
     ];
     let mut names = Vec::new();
     for _ in 0..120 {
-        let k = 1 + (rng.next() % 4) as usize;
-        let mut w: Vec<&str> = (0..k).map(|_| vocab[(rng.next() % 8) as usize]).collect();
+        let k = 1 + (rng.next_u64() % 4) as usize;
+        let mut w: Vec<&str> = (0..k)
+            .map(|_| vocab[(rng.next_u64() % 8) as usize])
+            .collect();
         if k >= 2 {
             w.insert(1, "->");
         }
@@ -363,7 +366,7 @@ fn model_bytes_round_trip_and_corruption() {
     }
     let mut rng = Rng(3);
     for len in [0usize, 8, 20, 100, 5000] {
-        let b: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+        let b: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
         assert!(Model::from_bytes(&b).is_err());
     }
 }
@@ -394,4 +397,58 @@ fn bad_inputs_are_errors() {
     assert!(w.search(&d, 5, &RowFilter::Sorted(&[2, 1])).is_err());
     assert!(w.search(&d, 5, &RowFilter::Sorted(&[99])).is_err());
     assert!(w.search(&d, 0, &RowFilter::All).unwrap().is_empty());
+}
+
+#[test]
+fn factored_rows_equal_direct_similarities() {
+    // 40 training motions in 300 dims with many pair classes: rows go through x^T B C.
+    let mut rng = Rng(21);
+    let dim = 300;
+    let vocab = ["aa", "bb", "cc", "dd", "ee", "ff", "gg"];
+    let names: Vec<String> = (0..40)
+        .map(|i| {
+            format!(
+                "{} {} {}",
+                vocab[i % 7],
+                vocab[(i / 7) % 7],
+                vocab[(i * 3 + 1) % 7]
+            )
+        })
+        .collect();
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let x: Vec<f32> = (0..40 * dim).map(|_| rng.gauss() as f32).collect();
+    for cfg in [Config::default_v(), Config::paper()] {
+        let model = Model::train(&cfg, &refs, &x, dim).unwrap();
+        assert!(model.factor_rank().is_some(), "sum d = {}", model.total_d());
+        let probe: Vec<f32> = (0..50 * dim).map(|_| rng.gauss() as f32).collect();
+        let dict = Dictionary::compute(&model, &probe, dim).unwrap();
+        for (i, p) in probe.chunks_exact(dim).enumerate().step_by(7) {
+            let n2: f64 = p.iter().map(|&a| a as f64 * a as f64).sum();
+            let scale = if cfg.clafic.scaling == Scaling::UnitLength {
+                1.0 / n2
+            } else {
+                1.0
+            };
+            for j in 0..model.classes().len() {
+                let want: f64 = model
+                    .class_basis(j)
+                    .chunks_exact(dim)
+                    .map(|u| {
+                        u.iter()
+                            .zip(p)
+                            .map(|(&a, &b)| a as f64 * b as f64)
+                            .sum::<f64>()
+                            .powi(2)
+                    })
+                    .sum::<f64>()
+                    * scale;
+                let got = dict.column(j)[i] as f64;
+                assert!(
+                    (got - want).abs() < 1e-4 * (1.0 + want.abs()),
+                    "{got} {want}"
+                );
+            }
+        }
+        assert_eq!(Model::from_bytes(&model.to_bytes()).unwrap(), model);
+    }
 }
