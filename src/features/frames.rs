@@ -40,18 +40,18 @@ fn direction_child(p: Point) -> Option<Point> {
 /// Channels of one part of one take; see the module doc.
 #[derive(Debug, Clone)]
 pub struct PartFrames {
-    part: Part,
-    n_frames: usize,
-    points: usize,
-    channels: usize,
-    mix: f64,
-    normalise: bool,
+    pub(crate) part: Part,
+    pub(crate) n_frames: usize,
+    pub(crate) points: usize,
+    pub(crate) channels: usize,
+    pub(crate) mix: f64,
+    pub(crate) normalise: bool,
     /// `data[(f * blocks + b) * channels + c]`.
-    data: Vec<f32>,
+    pub(crate) data: Vec<f32>,
     /// Per frame: yaw, waist x, waist z (for first-frame blocks).
-    facing: Vec<[f64; 3]>,
+    pub(crate) facing: Vec<[f64; 3]>,
     /// Cumulative pose arc length per frame, metres.
-    arc: Vec<f32>,
+    pub(crate) arc: Vec<f32>,
 }
 
 impl PartFrames {
