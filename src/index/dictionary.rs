@@ -117,11 +117,11 @@ pub fn similarities_into(
 /// Similarity dictionary: `rows x classes`, column-major, plus per-row T-norm statistics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dictionary {
-    rows: usize,
-    columns: Vec<Vec<f32>>,
+    pub(crate) rows: usize,
+    pub(crate) columns: Vec<Vec<f32>>,
     /// Indexed by `ClassMode::code()`.
-    stats: [RowStats; 3],
-    with_stats: bool,
+    pub(crate) stats: [RowStats; 3],
+    pub(crate) with_stats: bool,
 }
 
 struct BlockOut {

@@ -20,6 +20,7 @@ pub mod baseline;
 pub mod dictionary;
 pub mod model;
 pub mod query;
+pub mod stored;
 pub mod topk;
 pub mod znorm;
 

@@ -9,11 +9,13 @@
 pub mod blob;
 pub mod error;
 pub mod failpoint;
+pub mod index_tables;
 pub mod records;
 pub mod schema;
 mod writes;
 
 pub use error::StoreError;
+pub use index_tables::StoredIndex;
 pub use records::*;
 
 use rusqlite::{Connection, OptionalExtension, params};

@@ -7,7 +7,8 @@ use rusqlite::{OptionalExtension, Transaction, params};
 
 /// Tables that later parts of the pipeline own (model, dictionary); created when
 /// missing so that a version-1 file written before them still opens.
-pub(crate) fn create_later_tables(_tx: &Transaction<'_>) -> Result<(), StoreError> {
+pub(crate) fn create_later_tables(tx: &Transaction<'_>) -> Result<(), StoreError> {
+    tx.execute_batch(super::index_tables::INDEX_TABLES)?;
     Ok(())
 }
 
