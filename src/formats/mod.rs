@@ -1,4 +1,4 @@
-//! File readers: BVH, ASF/AMC.
+//! File readers: BVH, ASF/AMC, and the 6-DOF sensor text format (`sensors`).
 //!
 //! Every reader returns a [`Take`](crate::skeleton::Take) in the file's own units
 //! and axes (see `skeleton`): local joint rotations (parent frame <- joint frame)
@@ -12,6 +12,7 @@ pub mod bvh;
 mod error;
 mod limits;
 mod options;
+pub mod sensors;
 pub mod text;
 
 pub use amc::{parse_amc, read_amc};

@@ -5,8 +5,11 @@
 //! points, and `scale` gives every bone the standard body's length along its
 //! current direction. Swing rotations against the standard rest directions and
 //! facing normalisation depend on the basic motion's frames, so they live in
-//! `features`. The result, [`StandardisedTake`], is what the store keeps.
+//! `features`. Sensor takes (`formats::sensors`) get their joint centres from
+//! `joint_centres` (eqs 1-4) and their body points from `from_sensors`. The result, [`StandardisedTake`], is what the store keeps.
 
+pub mod from_sensors;
+pub mod joint_centres;
 pub mod scale;
 pub mod take;
 pub mod units;

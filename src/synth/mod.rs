@@ -20,6 +20,7 @@ pub mod labels;
 pub mod performer;
 pub mod postures;
 pub mod rng;
+pub mod sensors;
 pub mod skeleton;
 pub mod takes;
 
