@@ -4,6 +4,7 @@
 pub mod datasets;
 pub mod discover;
 pub mod labels;
+pub mod sensors;
 
 use crate::features::{FeatureParams, Part, PartFrames};
 use crate::formats::{FormatError, ReadOptions};
@@ -103,6 +104,20 @@ pub struct ImportOptions {
     pub standardise: StandardiseParams,
     /// Features stored per motion (default [`FeatureParams::default`]).
     pub features: FeatureParams,
+    /// Input format (default [`InputFormat::Skeletal`]: `.bvh` and `.amc`).
+    pub format: InputFormat,
+    /// Sensor-map TOML renaming sensors onto the 15 segments (default none).
+    pub sensor_map: Option<PathBuf>,
+}
+
+/// Which files an import reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum InputFormat {
+    /// BVH and ASF/AMC files (default).
+    #[default]
+    Skeletal,
+    /// buyofu 6-DOF sensor files (`.tsv`, `.sensors`); see `formats::sensors`.
+    Sensors,
 }
 
 impl Default for ImportOptions {
@@ -117,6 +132,8 @@ impl Default for ImportOptions {
             read: ReadOptions::default(),
             standardise: StandardiseParams::default(),
             features: FeatureParams::default(),
+            format: InputFormat::Skeletal,
+            sensor_map: None,
         }
     }
 }
@@ -158,6 +175,20 @@ fn build_take(
         None => None,
     };
     let frames = standardise(take, &opts.standardise, map.as_ref()).map_err(st_err)?;
+    cut_take(&job.path, &job.info, take.format.as_str(), frames, labels, opts)
+}
+
+/// Cuts a standardised take into its labelled basic motions with features.
+pub(crate) fn cut_take(
+    path: &Path,
+    info: &datasets::TakeInfo,
+    format: &str,
+    frames: crate::standardise::StandardisedTake,
+    labels: &Labels,
+    opts: &ImportOptions,
+) -> Result<NewTake, IngestError> {
+    let file = path.display().to_string();
+    let job = Job { path: path.to_path_buf(), is_amc: false, info: info.clone() };
     let stem = job.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let (segments, labels_file): (Vec<Label>, String) = match labels.for_take(&file, &stem) {
         Some(l) => (l.to_vec(), labels.file.clone()),
@@ -210,7 +241,7 @@ fn build_take(
     Ok(NewTake {
         source_path: file.clone(),
         stem,
-        format: take.format.as_str().to_string(),
+        format: format.to_string(),
         performer: opts.performer.clone().or_else(|| job.info.performer.clone()),
         skeleton: job.info.skeleton.as_ref().map(|p| p.display().to_string()),
         frames,
@@ -222,6 +253,9 @@ fn build_take(
 /// recursive), in parallel, without touching any store. `progress` is called
 /// once per finished file.
 pub fn prepare(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<NewTake>, IngestError> {
+    if opts.format == InputFormat::Sensors {
+        return sensors::prepare_sensors(paths, opts, progress).map(|(t, _)| t);
+    }
     let files = discover::motion_files(paths)?;
     if files.is_empty() {
         return Err(IngestError::NoInput(paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")));

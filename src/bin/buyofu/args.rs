@@ -19,7 +19,7 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Import BVH or ASF/AMC takes (files or folders, recursive) in one transaction.
+    /// Import BVH or ASF/AMC takes, or 6-DOF sensor files with --format sensors (files or folders, recursive) in one transaction.
     Import(ImportArgs),
     /// List collections and what they hold.
     List(ListArgs),
@@ -29,6 +29,10 @@ pub enum Command {
     Synth(SynthArgs),
     /// Synthesise data, import it into buyofu-demo.db and show what it holds.
     Demo(DemoArgs),
+    /// Print the estimated joint centres of an imported sensor take (JSON, metres).
+    Joints(crate::cmd_sensors::JointsArgs),
+    /// Attach virtual 6-DOF sensors to a BVH or AMC take and write a sensor file.
+    SensorsSim(crate::cmd_sensors::SensorsSimArgs),
 }
 
 /// `buyofu import`.
@@ -64,6 +68,12 @@ pub struct ImportArgs {
     /// Print a JSON summary instead of text [default: off].
     #[arg(long)]
     pub json: bool,
+    /// Input format: skeletal (.bvh, .amc) or sensors (.tsv, .sensors 6-DOF sensor files) [default: skeletal].
+    #[arg(long, value_enum, default_value = "skeletal")]
+    pub format: buyofu::ingest::InputFormat,
+    /// Sensor-map TOML (`[sensors] their_name = "r_forearm"`) for --format sensors [default: none].
+    #[arg(long)]
+    pub sensor_map: Option<PathBuf>,
     /// Files or folders.
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,

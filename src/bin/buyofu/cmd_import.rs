@@ -27,6 +27,11 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
         opts.standardise.metres_per_unit =
             Some(unit_by_name(u).with_context(|| format!("--units: expected m, cm, mm or inch, got `{u}`"))?);
     }
+    opts.format = a.format;
+    opts.sensor_map = a.sensor_map.clone();
+    if a.format == ingest::InputFormat::Sensors {
+        return crate::cmd_sensors::import(db, &a, &opts);
+    }
     let n = ingest::discover::motion_files(&a.paths).map(|f| f.len()).unwrap_or(0);
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;

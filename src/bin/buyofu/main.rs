@@ -4,6 +4,7 @@
 mod args;
 mod cmd_import;
 mod cmd_list;
+mod cmd_sensors;
 mod output;
 
 use args::{Cli, Command};
@@ -36,5 +37,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Show(a) => cmd_list::show(&db, a),
         Command::Synth(a) => cmd_import::synth(a),
         Command::Demo(a) => cmd_import::demo(a),
+        Command::Joints(a) => cmd_sensors::joints(&db, a),
+        Command::SensorsSim(a) => cmd_sensors::sim(a),
     }
 }

@@ -1,0 +1,150 @@
+//! `import --format sensors`, `joints` and `sensors-sim`.
+
+use crate::args::ImportArgs;
+use crate::output;
+use anyhow::{Context, bail};
+use buyofu::formats::ReadOptions;
+use buyofu::formats::sensors::{SensorMap, read_sensors, write_sensors};
+use buyofu::ingest::{self, ImportOptions};
+use buyofu::standardise::joint_centres::{SensorJoint, estimate_joint_centres};
+use buyofu::store::Store;
+use buyofu::synth::sensors::{SimParams, simulate};
+use clap::Args;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// `buyofu joints`.
+#[derive(Debug, Args)]
+pub struct JointsArgs {
+    /// Take id (a take imported with --format sensors).
+    pub take_id: i64,
+    /// Sensor-map TOML used when the take was imported [default: none].
+    #[arg(long)]
+    pub sensor_map: Option<PathBuf>,
+    /// Print JSON (the only output format; accepted for symmetry) [default: on].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `buyofu sensors-sim`.
+#[derive(Debug, Args)]
+pub struct SensorsSimArgs {
+    /// The skeletal take: a .bvh or .amc file.
+    #[arg(long)]
+    pub from: PathBuf,
+    /// ASF skeleton of an AMC take [default: a lone .asf beside the AMC].
+    #[arg(long)]
+    pub skeleton: Option<PathBuf>,
+    /// Output sensor file (.tsv).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Random seed of the attachments and noise [default: 1].
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Position noise, standard deviation per axis, mm [default: 0].
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_mm: f64,
+    /// Orientation noise, standard deviation per axis, degrees [default: 0].
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_deg: f64,
+    /// Radius of the random sensor attachment offsets, metres [default: 0.03].
+    #[arg(long, default_value_t = 0.03)]
+    pub offset_m: f64,
+    /// Probability of dropping a frame from the file [default: 0].
+    #[arg(long, default_value_t = 0.0)]
+    pub dropout: f64,
+    /// Frame rate of an AMC take [default: 120].
+    #[arg(long, default_value_t = 120.0)]
+    pub amc_fps: f64,
+}
+
+pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result<()> {
+    let n = ingest::sensors::sensor_files(&a.paths).map(|f| f.len()).unwrap_or(0);
+    let pb = output::progress(n as u64, "importing");
+    let mut store = Store::open(db)?;
+    let t0 = std::time::Instant::now();
+    let summary = ingest::sensors::import_sensors(&mut store, &a.paths, opts, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    if a.json {
+        output::json(&summary)?;
+    } else {
+        let s = &summary.summary;
+        println!(
+            "imported {} sensor takes, {} basic motions, {} frames into collection `{}` of {} in {:.1} s",
+            s.takes_added,
+            s.basic_motions_added,
+            s.frames_added,
+            s.collection,
+            db.display(),
+            t0.elapsed().as_secs_f64()
+        );
+        let r: Vec<String> = summary.joint_residuals_mm.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
+        println!("joint residuals (mm, mean over takes): {}", r.join(", "));
+    }
+    Ok(())
+}
+
+pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
+    let store = Store::open(db)?;
+    let t = store.take(a.take_id)?.with_context(|| format!("no take with id {}", a.take_id))?;
+    if t.format != "sensors" {
+        bail!("take {} ({}) is a {} take, not a sensor take: joint centres are estimated only for takes imported with --format sensors", t.id, t.source_path, t.format);
+    }
+    let map = match &a.sensor_map {
+        None => SensorMap::default(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            SensorMap::from_toml(&text, &p.display().to_string()).map_err(anyhow::Error::msg)?
+        }
+    };
+    let path = PathBuf::from(&t.source_path);
+    let take = read_sensors(&path, &map, &ReadOptions::default()).with_context(|| format!("re-reading the source file of take {}", t.id))?;
+    let c = estimate_joint_centres(&take).with_context(|| t.source_path.clone())?;
+    let mut out = String::with_capacity(c.n_frames * 14 * 40 + 64);
+    let _ = write!(out, "{{\"fps\":{},\"joints\":{{", serde_json::to_string(&c.fps)?);
+    for (k, j) in SensorJoint::ALL.iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        let _ = write!(out, "\"{}\":[", j.name());
+        for f in 0..c.n_frames {
+            let p = c.position(f, *j);
+            if f > 0 {
+                out.push(',');
+            }
+            let _ = write!(out, "[{:.6},{:.6},{:.6}]", p.x, p.y, p.z);
+        }
+        out.push(']');
+    }
+    out.push_str("}}\n");
+    use std::io::Write as _;
+    match std::io::stdout().lock().write_all(out.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
+    let opts = ReadOptions { amc_fps: a.amc_fps, ..Default::default() };
+    if !(a.amc_fps.is_finite() && a.amc_fps > 0.0) {
+        bail!("--amc-fps must be a positive number, got {}", a.amc_fps);
+    }
+    let is_amc = a.from.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("amc"));
+    let take = if is_amc {
+        let asf_path = a
+            .skeleton
+            .clone()
+            .or_else(|| ingest::discover::lone_asf_beside(&a.from))
+            .with_context(|| format!("{}: an AMC file needs its ASF skeleton: pass --skeleton FILE.asf", a.from.display()))?;
+        let asf = buyofu::formats::read_asf(&asf_path, &opts)?;
+        buyofu::formats::read_amc(&a.from, &asf, &opts)?
+    } else {
+        buyofu::formats::read_bvh(&a.from, &opts)?
+    };
+    let params = SimParams { seed: a.seed, offset_m: a.offset_m, noise_mm: a.noise_mm, noise_deg: a.noise_deg, dropout: a.dropout, metres_per_unit: None };
+    let s = simulate(&take, None, &params).with_context(|| a.from.display().to_string())?;
+    std::fs::write(&a.out, write_sensors(&s.sensors)).with_context(|| format!("writing {}", a.out.display()))?;
+    let dropped = s.sensors.interpolated.iter().filter(|d| **d).count();
+    println!("wrote {} frames ({} dropped) of 15 sensors to {}", s.sensors.n_frames - dropped, dropped, a.out.display());
+    Ok(())
+}
