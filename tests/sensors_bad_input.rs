@@ -12,7 +12,10 @@ fn rows(frame: u64, skip: &[&str]) -> String {
         if skip.contains(&seg.name()) {
             continue;
         }
-        s.push_str(&format!("{frame}\t{}\t0.1\t1.0\t0.2\t10\t-5\t2\n", seg.name()));
+        s.push_str(&format!(
+            "{frame}\t{}\t0.1\t1.0\t0.2\t10\t-5\t2\n",
+            seg.name()
+        ));
     }
     s
 }
@@ -22,7 +25,12 @@ fn good() -> String {
 }
 
 fn parse(text: &str) -> Result<buyofu::formats::sensors::SensorTake, FormatError> {
-    parse_sensors(text.as_bytes(), "bad.tsv", &SensorMap::default(), &ReadOptions::default())
+    parse_sensors(
+        text.as_bytes(),
+        "bad.tsv",
+        &SensorMap::default(),
+        &ReadOptions::default(),
+    )
 }
 
 fn err(text: &str) -> String {
@@ -44,26 +52,49 @@ fn good_file_reads() {
 
 #[test]
 fn missing_sensors_are_named() {
-    let text = format!("{HEADER}{}{}", rows(0, &["l_hand", "r_foot"]), rows(1, &["l_hand", "r_foot"]));
+    let text = format!(
+        "{HEADER}{}{}",
+        rows(0, &["l_hand", "r_foot"]),
+        rows(1, &["l_hand", "r_foot"])
+    );
     let e = err(&text);
-    assert!(e.contains("l_hand") && e.contains("r_foot") && e.contains("whole file"), "{e}");
+    assert!(
+        e.contains("l_hand") && e.contains("r_foot") && e.contains("whole file"),
+        "{e}"
+    );
 }
 
 #[test]
 fn frame_missing_a_sensor() {
-    let text = format!("{HEADER}{}{}{}", rows(0, &[]), rows(1, &["chest"]), rows(2, &[]));
+    let text = format!(
+        "{HEADER}{}{}{}",
+        rows(0, &[]),
+        rows(1, &["chest"]),
+        rows(2, &[])
+    );
     let e = err(&text);
-    assert!(e.contains("line 21") && e.contains("frame 1") && e.contains("no row for chest"), "{e}");
+    assert!(
+        e.contains("line 21") && e.contains("frame 1") && e.contains("no row for chest"),
+        "{e}"
+    );
 }
 
 #[test]
 fn frames_out_of_order_and_duplicates() {
     let text = format!("{HEADER}{}{}{}", rows(0, &[]), rows(2, &[]), rows(1, &[]));
     let e = err(&text);
-    assert!(e.contains("line 36, column 1") && e.contains("increasing order") && e.contains("frame 1"), "{e}");
+    assert!(
+        e.contains("line 36, column 1") && e.contains("increasing order") && e.contains("frame 1"),
+        "{e}"
+    );
     let text = format!("{HEADER}{}0\thead\t0\t0\t0\t0\t0\t0\n", rows(0, &[]));
     let e = err(&text);
-    assert!(e.contains("line 21, column 3") && e.contains("duplicate") && e.contains("frame 0, sensor head"), "{e}");
+    assert!(
+        e.contains("line 21, column 3")
+            && e.contains("duplicate")
+            && e.contains("frame 0, sensor head"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -71,7 +102,10 @@ fn non_finite_values() {
     for bad in ["nan", "inf", "-inf", "1e999"] {
         let text = good().replacen("\t0.2\t", &format!("\t{bad}\t"), 1);
         let e = err(&text);
-        assert!(e.contains("line 6, column") && e.contains("finite"), "{bad}: {e}");
+        assert!(
+            e.contains("line 6, column") && e.contains("finite"),
+            "{bad}: {e}"
+        );
     }
     let e = err(&good().replacen("\t0.2\t", "\tabc\t", 1));
     assert!(e.contains("a number (z)") && e.contains("`abc`"), "{e}");
@@ -80,19 +114,31 @@ fn non_finite_values() {
 #[test]
 fn bad_headers() {
     let e = err(&good().replace("# buyofu sensors 1", "# buyofu sensors 2"));
-    assert!(e.contains("line 1, column 1") && e.contains("`# buyofu sensors 1`"), "{e}");
+    assert!(
+        e.contains("line 1, column 1") && e.contains("`# buyofu sensors 1`"),
+        "{e}"
+    );
     let e = err(&good().replace("# fps: 30\n", ""));
     assert!(e.contains("# fps: N"), "{e}");
     let e = err(&good().replace("# fps: 30", "# fps: 0"));
-    assert!(e.contains("line 2, column 8") && e.contains("frame rate"), "{e}");
+    assert!(
+        e.contains("line 2, column 8") && e.contains("frame rate"),
+        "{e}"
+    );
     let e = err(&good().replace("# units: m", "# units: inch"));
-    assert!(e.contains("line 3, column 10") && e.contains("`m`, `cm` or `mm`"), "{e}");
+    assert!(
+        e.contains("line 3, column 10") && e.contains("`m`, `cm` or `mm`"),
+        "{e}"
+    );
     let e = err(&good().replace("ZYX deg", "ZZX deg"));
     assert!(e.contains("line 4") && e.contains("axis order"), "{e}");
     let e = err(&good().replace("ZYX deg", "ZYX grad"));
     assert!(e.contains("`deg` or `rad`"), "{e}");
     let e = err(&good().replace("azimuth", "heading"));
-    assert!(e.contains("line 5") && e.contains("column `azimuth`"), "{e}");
+    assert!(
+        e.contains("line 5") && e.contains("column `azimuth`"),
+        "{e}"
+    );
     let e = err("");
     assert!(e.contains("end of file"), "{e}");
 }
@@ -100,17 +146,27 @@ fn bad_headers() {
 #[test]
 fn wrong_column_count_and_unknown_sensor() {
     let e = err(&good().replacen("\t2\n", "\n", 1));
-    assert!(e.contains("line 6, column 1") && e.contains("expected 8 values") && e.contains("found 7"), "{e}");
+    assert!(
+        e.contains("line 6, column 1") && e.contains("expected 8 values") && e.contains("found 7"),
+        "{e}"
+    );
     let e = err(&good().replacen("\t2\n", "\t2\t9\n", 1));
     assert!(e.contains("line 6, column") && e.contains("found 9"), "{e}");
     let e = err(&good().replace("\tr_forearm\t", "\tright_forearm\t"));
-    assert!(e.contains("unknown sensor `right_forearm`") && e.contains("--sensor-map"), "{e}");
+    assert!(
+        e.contains("unknown sensor `right_forearm`") && e.contains("--sensor-map"),
+        "{e}"
+    );
     // A sensor map renames it.
-    let map = SensorMap::from_toml("[sensors]\nright_forearm = \"r_forearm\"\n", "map.toml").unwrap();
+    let map =
+        SensorMap::from_toml("[sensors]\nright_forearm = \"r_forearm\"\n", "map.toml").unwrap();
     let text = good().replace("\tr_forearm\t", "\tright_forearm\t");
     assert!(parse_sensors(text.as_bytes(), "x", &map, &ReadOptions::default()).is_ok());
     let e = SensorMap::from_toml("[sensors]\na = \"elbow\"\n", "map.toml").unwrap_err();
-    assert!(e.contains("map.toml") && e.contains("r_forearm") && e.contains("`elbow`"), "{e}");
+    assert!(
+        e.contains("map.toml") && e.contains("r_forearm") && e.contains("`elbow`"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -119,10 +175,24 @@ fn limits_and_gaps() {
     let text = format!("{HEADER}{}{}", rows(0, &[]), rows(4_000_000_000, &[]));
     let e = err(&text);
     assert!(e.contains("missing frames"), "{e}");
-    let opts = ReadOptions { limits: Limits { max_frames: 2, ..Limits::default() }, ..ReadOptions::default() };
-    let e = parse_sensors(good().as_bytes(), "bad.tsv", &SensorMap::default(), &opts).unwrap_err().to_string();
+    let opts = ReadOptions {
+        limits: Limits {
+            max_frames: 2,
+            ..Limits::default()
+        },
+        ..ReadOptions::default()
+    };
+    let e = parse_sensors(good().as_bytes(), "bad.tsv", &SensorMap::default(), &opts)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("max_frames"), "{e}");
-    let e = read_sensors(std::path::Path::new("/nonexistent/x.tsv"), &SensorMap::default(), &ReadOptions::default()).unwrap_err().to_string();
+    let e = read_sensors(
+        std::path::Path::new("/nonexistent/x.tsv"),
+        &SensorMap::default(),
+        &ReadOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("cannot read"), "{e}");
 }
 
@@ -131,7 +201,12 @@ fn never_panics_on_truncations_and_garbage() {
     let g = good();
     let bytes = g.as_bytes();
     for cut in 0..bytes.len() {
-        let _ = parse_sensors(&bytes[..cut], "t", &SensorMap::default(), &ReadOptions::default());
+        let _ = parse_sensors(
+            &bytes[..cut],
+            "t",
+            &SensorMap::default(),
+            &ReadOptions::default(),
+        );
     }
     let mut junk = bytes.to_vec();
     for i in (0..junk.len()).step_by(7) {

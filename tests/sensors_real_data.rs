@@ -59,7 +59,11 @@ fn takes(d: &Path) -> Vec<(String, Take)> {
         "dataset-2_walk_elderly_004",
     ] {
         let set = &name[..9];
-        let p = d.join("bandai-namco").join(set).join("data").join(format!("{name}.bvh"));
+        let p = d
+            .join("bandai-namco")
+            .join(set)
+            .join("data")
+            .join(format!("{name}.bvh"));
         match read_bvh(&p, &opts) {
             Ok(t) => out.push((name.to_string(), t)),
             Err(e) => eprintln!("skipping {}: {e}", p.display()),
@@ -68,7 +72,11 @@ fn takes(d: &Path) -> Vec<(String, Take)> {
     let asf = read_asf(&d.join("hdm05/asf/HDM_bd.asf"), &opts);
     match asf {
         Ok(asf) => {
-            for name in ["HDM_bd_rotateArmsBothBackward1Reps_001_120", "HDM_bd_kickLFront1Reps_001_120", "HDM_bd_jogLeftCircle4StepsRstart_001_120"] {
+            for name in [
+                "HDM_bd_rotateArmsBothBackward1Reps_001_120",
+                "HDM_bd_kickLFront1Reps_001_120",
+                "HDM_bd_jogLeftCircle4StepsRstart_001_120",
+            ] {
                 let p = d.join("hdm05/amc").join(format!("{name}.amc"));
                 match read_amc(&p, &asf, &opts) {
                     Ok(t) => out.push((name.to_string(), t)),
@@ -94,21 +102,40 @@ fn run(take: &Take, sim: &SimParams, mode: ExtremityAxes) -> Measured {
     let s = simulate(take, None, sim).expect("simulate");
     let text = write_sensors(&s.sensors);
     let t0 = Instant::now();
-    let read = parse_sensors(text.as_bytes(), "sim.tsv", &SensorMap::default(), &ReadOptions::default()).expect("read back");
+    let read = parse_sensors(
+        text.as_bytes(),
+        "sim.tsv",
+        &SensorMap::default(),
+        &ReadOptions::default(),
+    )
+    .expect("read back");
     let st = standardise_sensors(&read, &StandardiseParams::default(), mode).expect("standardise");
     let secs = t0.elapsed().as_secs_f64();
     let mut err = [0.0; N_JOINTS];
     let nf = read.n_frames;
     for f in 0..nf {
         for j in SensorJoint::ALL {
-            err[j.index()] += (st.centres.position(f, j) - s.truth[f * N_JOINTS + j.index()]).length() * 1000.0 / nf as f64;
+            err[j.index()] +=
+                (st.centres.position(f, j) - s.truth[f * N_JOINTS + j.index()]).length() * 1000.0
+                    / nf as f64;
         }
     }
-    Measured { err_mm: err, residual_mm: st.centres.fits.map(|f| f.residual_mm), observability: st.centres.fits.map(|f| f.observability), std: st.take, secs }
+    Measured {
+        err_mm: err,
+        residual_mm: st.centres.fits.map(|f| f.residual_mm),
+        observability: st.centres.fits.map(|f| f.observability),
+        std: st.take,
+        secs,
+    }
 }
 
 fn rel(a: &[f32], b: &[f32]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| ((x - y) as f64).powi(2)).sum::<f64>().sqrt();
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| ((x - y) as f64).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let den: f64 = a.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt();
     num / den.max(1e-12)
 }
@@ -140,21 +167,43 @@ fn joint_centres_and_features_match_the_skeleton() {
         eprintln!("skipping: none of the chosen takes could be read");
         return;
     }
-    let clean = SimParams { seed: 7, ..Default::default() };
-    let noisy = SimParams { seed: 7, noise_mm: 5.0, noise_deg: 1.0, ..Default::default() };
+    let clean = SimParams {
+        seed: 7,
+        ..Default::default()
+    };
+    let noisy = SimParams {
+        seed: 7,
+        noise_mm: 5.0,
+        noise_deg: 1.0,
+        ..Default::default()
+    };
     let mut first_skeletal: Option<Vec<f32>> = None;
     let mut failures = Vec::new();
-    eprintln!("joint-centre error, mean over frames, mm (clean / 5 mm + 1 deg noise); residual mm (clean / noisy)");
-    eprintln!("{:44} {}", "take", SensorJoint::ALL.map(|j| format!("{:>11}", j.name())).join(""));
+    eprintln!(
+        "joint-centre error, mean over frames, mm (clean / 5 mm + 1 deg noise); residual mm (clean / noisy)"
+    );
+    eprintln!(
+        "{:44} {}",
+        "take",
+        SensorJoint::ALL
+            .map(|j| format!("{:>11}", j.name()))
+            .join("")
+    );
     for (name, take) in &all {
         let a = run(take, &clean, ExtremityAxes::Calibrated);
         let b = run(take, &noisy, ExtremityAxes::Calibrated);
         let c = run(take, &clean, ExtremityAxes::TowardSensor);
-        let cells: Vec<String> = (0..N_JOINTS).map(|i| format!("{:>5.1}/{:<5.1}", a.err_mm[i], b.err_mm[i])).collect();
+        let cells: Vec<String> = (0..N_JOINTS)
+            .map(|i| format!("{:>5.1}/{:<5.1}", a.err_mm[i], b.err_mm[i]))
+            .collect();
         eprintln!("{name:44} {}", cells.join(""));
-        let cells: Vec<String> = (0..N_JOINTS).map(|i| format!("{:>5.1}/{:<5.1}", a.residual_mm[i], b.residual_mm[i])).collect();
+        let cells: Vec<String> = (0..N_JOINTS)
+            .map(|i| format!("{:>5.1}/{:<5.1}", a.residual_mm[i], b.residual_mm[i]))
+            .collect();
         eprintln!("{:44} {}", "  residual", cells.join(""));
-        let cells: Vec<String> = (0..N_JOINTS).map(|i| format!("{:>11.3}", a.observability[i])).collect();
+        let cells: Vec<String> = (0..N_JOINTS)
+            .map(|i| format!("{:>11.3}", a.observability[i]))
+            .collect();
         eprintln!("{:44} {}", "  observability (rad)", cells.join(""));
         // Features.
         let sk = standardise(take, &StandardiseParams::default(), None).expect("skeletal");
@@ -172,8 +221,13 @@ fn joint_centres_and_features_match_the_skeleton() {
         let fs = whole(&sk, Part::Whole);
         let other = first_skeletal.get_or_insert_with(|| fs.clone());
         let between = rel(&fs, other);
-        eprintln!("  feature rel. L2 diff (calibrated clean/noisy/toward-sensor clean):{line}; vs first take's skeleton {between:.3}");
-        eprintln!("  speed: read + estimate + standardise {} frames in {:.3} s", take.motion.n_frames, a.secs);
+        eprintln!(
+            "  feature rel. L2 diff (calibrated clean/noisy/toward-sensor clean):{line}; vs first take's skeleton {between:.3}"
+        );
+        eprintln!(
+            "  speed: read + estimate + standardise {} frames in {:.3} s",
+            take.motion.n_frames, a.secs
+        );
         for j in LIMBS {
             let i = j.index();
             let shoulder = matches!(j, SensorJoint::RShoulder | SensorJoint::LShoulder);
@@ -184,10 +238,18 @@ fn joint_centres_and_features_match_the_skeleton() {
                 continue; // hinge or barely moving: the centre is not observable along the axis
             }
             if a.err_mm[i] >= clean_tol {
-                failures.push(format!("{name}: {} clean error {:.2} mm", j.name(), a.err_mm[j.index()]));
+                failures.push(format!(
+                    "{name}: {} clean error {:.2} mm",
+                    j.name(),
+                    a.err_mm[j.index()]
+                ));
             }
             if a.observability[i] >= 0.1 && b.err_mm[i] >= noisy_tol {
-                failures.push(format!("{name}: {} noisy error {:.2} mm", j.name(), b.err_mm[j.index()]));
+                failures.push(format!(
+                    "{name}: {} noisy error {:.2} mm",
+                    j.name(),
+                    b.err_mm[j.index()]
+                ));
             }
         }
         let d = rel(&fs, &whole(&a.std, Part::Whole));

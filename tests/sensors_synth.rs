@@ -13,24 +13,70 @@ use buyofu::synth::{SynthParams, generate};
 
 #[test]
 fn synthetic_take_round_trip() {
-    let set = generate(&SynthParams { performers: 1, takes_per_performer: 1, unlabelled_takes_per_performer: 0, ..Default::default() });
+    let set = generate(&SynthParams {
+        performers: 1,
+        takes_per_performer: 1,
+        unlabelled_takes_per_performer: 0,
+        ..Default::default()
+    });
     let take = &set.takes[0].take;
     for (noise_mm, noise_deg, dropout) in [(0.0, 0.0, 0.0), (5.0, 1.0, 0.05)] {
-        let sim = simulate(take, None, &SimParams { seed: 3, noise_mm, noise_deg, dropout, ..Default::default() }).unwrap();
+        let sim = simulate(
+            take,
+            None,
+            &SimParams {
+                seed: 3,
+                noise_mm,
+                noise_deg,
+                dropout,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let text = write_sensors(&sim.sensors);
-        let read = parse_sensors(text.as_bytes(), "synth.tsv", &SensorMap::default(), &ReadOptions::default()).unwrap();
+        let read = parse_sensors(
+            text.as_bytes(),
+            "synth.tsv",
+            &SensorMap::default(),
+            &ReadOptions::default(),
+        )
+        .unwrap();
         assert_eq!(read.n_frames, take.motion.n_frames);
-        let st = standardise_sensors(&read, &StandardiseParams::default(), ExtremityAxes::Calibrated).unwrap();
+        let st = standardise_sensors(
+            &read,
+            &StandardiseParams::default(),
+            ExtremityAxes::Calibrated,
+        )
+        .unwrap();
         let nf = read.n_frames;
         let mut line = String::new();
         for j in SensorJoint::ALL {
-            let err: f64 = (0..nf).map(|f| (st.centres.position(f, j) - sim.truth[f * N_JOINTS + j.index()]).length()).sum::<f64>() * 1000.0 / nf as f64;
+            let err: f64 = (0..nf)
+                .map(|f| (st.centres.position(f, j) - sim.truth[f * N_JOINTS + j.index()]).length())
+                .sum::<f64>()
+                * 1000.0
+                / nf as f64;
             let fit = st.centres.fits[j.index()];
-            line.push_str(&format!(" {}={err:.1}mm(res {:.1}, obs {:.2})", j.name(), fit.residual_mm, fit.observability));
-            let limb = !matches!(j, SensorJoint::Neck | SensorJoint::Spine | SensorJoint::RShoulder | SensorJoint::LShoulder);
+            line.push_str(&format!(
+                " {}={err:.1}mm(res {:.1}, obs {:.2})",
+                j.name(),
+                fit.residual_mm,
+                fit.observability
+            ));
+            let limb = !matches!(
+                j,
+                SensorJoint::Neck
+                    | SensorJoint::Spine
+                    | SensorJoint::RShoulder
+                    | SensorJoint::LShoulder
+            );
             if limb && fit.observability >= 0.1 {
                 let tol = if noise_mm == 0.0 { 5.0 } else { 20.0 };
-                assert!(err < tol, "noise {noise_mm} mm: {} error {err:.2} mm", j.name());
+                assert!(
+                    err < tol,
+                    "noise {noise_mm} mm: {} error {err:.2} mm",
+                    j.name()
+                );
             }
         }
         eprintln!("noise {noise_mm} mm / {noise_deg} deg, dropout {dropout}:{line}");
@@ -38,7 +84,12 @@ fn synthetic_take_round_trip() {
         let p = FeatureParams::default();
         let a = feature_vector(&sk, 0, nf - 1, Part::Whole, &p).unwrap();
         let b = feature_vector(&st.take, 0, nf - 1, Part::Whole, &p).unwrap();
-        let num: f64 = a.iter().zip(&b).map(|(x, y)| ((x - y) as f64).powi(2)).sum::<f64>().sqrt();
+        let num: f64 = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| ((x - y) as f64).powi(2))
+            .sum::<f64>()
+            .sqrt();
         let den: f64 = a.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt();
         eprintln!("  whole-body feature relative difference {:.3}", num / den);
         assert!(num / den < 0.3, "{}", num / den);

@@ -6,9 +6,11 @@
 //! # fps: 30
 //! # units: m
 //! # euler: ZYX deg
-//! frame	sensor	x	y	z	azimuth	elevation	roll
-//! 0	waist	0.012	0.951	0.020	12.5	-3.0	0.4
+//! frame  sensor  x  y  z  azimuth  elevation  roll
+//! 0  waist  0.012  0.951  0.020  12.5  -3.0  0.4
 //! ```
+//!
+//! (columns separated by tabs)
 //!
 //! - The first line must be `# buyofu sensors 1`. Further `# key: value` lines
 //!   before the column line set `fps` (required, > 0), `units` (`m`, `cm` or `mm`;
@@ -131,11 +133,18 @@ impl Segment {
 
     /// The segment with this name (ASCII case-insensitive).
     pub fn from_name(name: &str) -> Option<Segment> {
-        Segment::ALL.iter().copied().find(|s| s.name().eq_ignore_ascii_case(name))
+        Segment::ALL
+            .iter()
+            .copied()
+            .find(|s| s.name().eq_ignore_ascii_case(name))
     }
 
     fn all_names() -> String {
-        Segment::ALL.iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")
+        Segment::ALL
+            .iter()
+            .map(|s| s.name())
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 
@@ -152,16 +161,25 @@ impl SensorMap {
     /// Parses a sensor-map TOML text; `file` names it in errors. Errors say what
     /// was expected (a `[sensors]` table of strings that are segment names).
     pub fn from_toml(text: &str, file: &str) -> Result<SensorMap, String> {
-        let value: toml::Table = text.parse().map_err(|e: toml::de::Error| format!("{file}: {e}"))?;
+        let value: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| format!("{file}: {e}"))?;
         let table = value
             .get("sensors")
             .and_then(|v| v.as_table())
-            .ok_or_else(|| format!("{file}: expected a [sensors] table (their_name = \"segment\")"))?;
+            .ok_or_else(|| {
+                format!("{file}: expected a [sensors] table (their_name = \"segment\")")
+            })?;
         let mut names = BTreeMap::new();
         for (k, v) in table {
-            let s = v.as_str().ok_or_else(|| format!("{file}: sensor `{k}`: expected a segment name string"))?;
+            let s = v
+                .as_str()
+                .ok_or_else(|| format!("{file}: sensor `{k}`: expected a segment name string"))?;
             let seg = Segment::from_name(s).ok_or_else(|| {
-                format!("{file}: sensor `{k}`: expected one of {}, found `{s}`", Segment::all_names())
+                format!(
+                    "{file}: sensor `{k}`: expected one of {}, found `{s}`",
+                    Segment::all_names()
+                )
             })?;
             names.insert(k.to_ascii_lowercase(), seg);
         }
@@ -170,7 +188,10 @@ impl SensorMap {
 
     /// The segment a file's sensor name stands for.
     pub fn resolve(&self, name: &str) -> Option<Segment> {
-        self.names.get(&name.to_ascii_lowercase()).copied().or_else(|| Segment::from_name(name))
+        self.names
+            .get(&name.to_ascii_lowercase())
+            .copied()
+            .or_else(|| Segment::from_name(name))
     }
 }
 
@@ -186,14 +207,21 @@ pub struct EulerSpec {
 
 impl Default for EulerSpec {
     fn default() -> Self {
-        EulerSpec { axes: [2, 1, 0], degrees: true }
+        EulerSpec {
+            axes: [2, 1, 0],
+            degrees: true,
+        }
     }
 }
 
 impl EulerSpec {
     /// The rotation (sensor -> world) of three angles in this spec.
     pub fn rotation(&self, a: [f64; 3]) -> DQuat {
-        let k = if self.degrees { std::f64::consts::PI / 180.0 } else { 1.0 };
+        let k = if self.degrees {
+            std::f64::consts::PI / 180.0
+        } else {
+            1.0
+        };
         (super::axis_quat(self.axes[0], a[0] * k)
             * super::axis_quat(self.axes[1], a[1] * k)
             * super::axis_quat(self.axes[2], a[2] * k))
@@ -239,7 +267,11 @@ impl SensorTake {
 }
 
 /// Reads a sensor file after checking its size.
-pub fn read_sensors(path: &Path, map: &SensorMap, opts: &ReadOptions) -> Result<SensorTake, FormatError> {
+pub fn read_sensors(
+    path: &Path,
+    map: &SensorMap,
+    opts: &ReadOptions,
+) -> Result<SensorTake, FormatError> {
     let bytes = super::read_file_limited(path, &opts.limits)?;
     parse_sensors(&bytes, &path.display().to_string(), map, opts)
 }
@@ -260,10 +292,19 @@ fn parse_header(lx: &mut Lexer<'_>) -> Result<Header, FormatError> {
         }
     }
     let texts: Vec<&[u8]> = words.iter().map(|t| t.text).collect();
-    let ok = texts == [&b"#"[..], b"buyofu", b"sensors", b"1"] || texts == [&b"#buyofu"[..], b"sensors", b"1"];
+    let ok = texts == [&b"#"[..], b"buyofu", b"sensors", b"1"]
+        || texts == [&b"#buyofu"[..], b"sensors", b"1"];
     if !ok || magic.pos.line != 1 {
-        let found = words.iter().map(|t| t.lossy()).collect::<Vec<_>>().join(" ");
-        return Err(lx.syntax(magic.pos, "the first line `# buyofu sensors 1`", format!("`{found}`")));
+        let found = words
+            .iter()
+            .map(|t| t.lossy())
+            .collect::<Vec<_>>()
+            .join(" ");
+        return Err(lx.syntax(
+            magic.pos,
+            "the first line `# buyofu sensors 1`",
+            format!("`{found}`"),
+        ));
     }
     lx.skip_line();
     let mut fps: Option<f64> = None;
@@ -286,17 +327,34 @@ fn parse_header(lx: &mut Lexer<'_>) -> Result<Header, FormatError> {
         let mut first = toks[0];
         first.text = &first.text[1..];
         first.pos.column += 1;
-        let rest: Vec<Token<'_>> = if first.text.is_empty() { toks[1..].to_vec() } else { std::iter::once(first).chain(toks[1..].iter().copied()).collect() };
+        let rest: Vec<Token<'_>> = if first.text.is_empty() {
+            toks[1..].to_vec()
+        } else {
+            std::iter::once(first)
+                .chain(toks[1..].iter().copied())
+                .collect()
+        };
         let Some(key) = rest.first() else { continue };
-        let Some(name) = key.text.strip_suffix(b":") else { continue };
+        let Some(name) = key.text.strip_suffix(b":") else {
+            continue;
+        };
         let values = &rest[1..];
-        let end_pos = Pos { line: key.pos.line, column: key.pos.column + key.text.len() };
+        let end_pos = Pos {
+            line: key.pos.line,
+            column: key.pos.column + key.text.len(),
+        };
         match name.to_ascii_lowercase().as_slice() {
             b"fps" => {
-                let t = values.first().ok_or_else(|| lx.syntax(end_pos, "a frame rate after `fps:`", "end of line".into()))?;
+                let t = values.first().ok_or_else(|| {
+                    lx.syntax(end_pos, "a frame rate after `fps:`", "end of line".into())
+                })?;
                 let v = lx.number(t, "fps")?;
                 if v <= 0.0 || v > 1e6 {
-                    return Err(lx.invalid(t.pos, "a frame rate above 0 and at most 1e6 frames per second", t.quoted()));
+                    return Err(lx.invalid(
+                        t.pos,
+                        "a frame rate above 0 and at most 1e6 frames per second",
+                        t.quoted(),
+                    ));
                 }
                 fps = Some(v);
                 if let Some(x) = values.get(1) {
@@ -304,7 +362,13 @@ fn parse_header(lx: &mut Lexer<'_>) -> Result<Header, FormatError> {
                 }
             }
             b"units" => {
-                let t = values.first().ok_or_else(|| lx.syntax(end_pos, "`m`, `cm` or `mm` after `units:`", "end of line".into()))?;
+                let t = values.first().ok_or_else(|| {
+                    lx.syntax(
+                        end_pos,
+                        "`m`, `cm` or `mm` after `units:`",
+                        "end of line".into(),
+                    )
+                })?;
                 mpu = match t.text.to_ascii_lowercase().as_slice() {
                     b"m" => 1.0,
                     b"cm" => 0.01,
@@ -316,8 +380,11 @@ fn parse_header(lx: &mut Lexer<'_>) -> Result<Header, FormatError> {
                 }
             }
             b"euler" => {
-                let expected = "an axis order of three letters X, Y, Z (no letter twice in a row), e.g. `ZYX`";
-                let t = values.first().ok_or_else(|| lx.syntax(end_pos, expected, "end of line".into()))?;
+                let expected =
+                    "an axis order of three letters X, Y, Z (no letter twice in a row), e.g. `ZYX`";
+                let t = values
+                    .first()
+                    .ok_or_else(|| lx.syntax(end_pos, expected, "end of line".into()))?;
                 let mut axes = [0usize; 3];
                 let letters = t.text.to_ascii_uppercase();
                 if letters.len() != 3 {
@@ -338,7 +405,13 @@ fn parse_header(lx: &mut Lexer<'_>) -> Result<Header, FormatError> {
                     None => true,
                     Some(u) if u.is("deg") => true,
                     Some(u) if u.is("rad") => false,
-                    Some(u) => return Err(lx.syntax(u.pos, "`deg` or `rad` after the axis order", u.quoted())),
+                    Some(u) => {
+                        return Err(lx.syntax(
+                            u.pos,
+                            "`deg` or `rad` after the axis order",
+                            u.quoted(),
+                        ));
+                    }
                 };
                 if let Some(x) = values.get(2) {
                     return Err(lx.syntax(x.pos, "end of line after the angle unit", x.quoted()));
@@ -349,14 +422,31 @@ fn parse_header(lx: &mut Lexer<'_>) -> Result<Header, FormatError> {
         }
     }
     let Some(fps) = fps else {
-        return Err(FormatError::Missing { file: file.to_string(), pos: lx.pos(), expected: "a `# fps: N` header line".into() });
+        return Err(FormatError::Missing {
+            file: file.to_string(),
+            pos: lx.pos(),
+            expected: "a `# fps: N` header line".into(),
+        });
     };
     // The column line.
-    const COLUMNS: [&str; 8] = ["frame", "sensor", "x", "y", "z", "azimuth", "elevation", "roll"];
+    const COLUMNS: [&str; 8] = [
+        "frame",
+        "sensor",
+        "x",
+        "y",
+        "z",
+        "azimuth",
+        "elevation",
+        "roll",
+    ];
     let line_pos = lx.pos();
     for (i, c) in COLUMNS.iter().enumerate() {
         let what = format!("the column line `{}` (column `{c}`)", COLUMNS.join(" "));
-        let t = if i == 0 { lx.expect_any(&what)? } else { lx.expect_in_line(&what)? };
+        let t = if i == 0 {
+            lx.expect_any(&what)?
+        } else {
+            lx.expect_in_line(&what)?
+        };
         if !t.is(c) {
             return Err(lx.syntax(t.pos, &what, t.quoted()));
         }
@@ -383,12 +473,21 @@ struct FrameRows {
 }
 
 /// Parses a sensor file's bytes; `file` names it in errors. Never panics.
-pub fn parse_sensors(bytes: &[u8], file: &str, map: &SensorMap, opts: &ReadOptions) -> Result<SensorTake, FormatError> {
+pub fn parse_sensors(
+    bytes: &[u8],
+    file: &str,
+    map: &SensorMap,
+    opts: &ReadOptions,
+) -> Result<SensorTake, FormatError> {
     super::check_size(bytes, file, &opts.limits)?;
     let limits = &opts.limits;
     let mut lx = Lexer::new(bytes, file, limits.max_token_len);
     let h = parse_header(&mut lx)?;
-    let mut take = SensorTake { fps: h.fps, metres_per_unit: h.mpu, ..Default::default() };
+    let mut take = SensorTake {
+        fps: h.fps,
+        metres_per_unit: h.mpu,
+        ..Default::default()
+    };
     let mut seen = [false; N_SEGMENTS];
     let mut current: Option<FrameRows> = None;
     let mut first_incomplete: Option<FormatError> = None;
@@ -396,13 +495,24 @@ pub fn parse_sensors(bytes: &[u8], file: &str, map: &SensorMap, opts: &ReadOptio
     let max_frames = limits.max_frames.min(limits.max_samples / N_SEGMENTS) as u64;
 
     // Appends a complete frame (filling any gap before it).
-    let push_frame = |take: &mut SensorTake, fr: &FrameRows, lx: &Lexer<'_>, first_incomplete: &mut Option<FormatError>| -> Result<(), FormatError> {
-        let missing: Vec<&str> = Segment::ALL.iter().filter(|s| fr.poses[s.index()].is_none()).map(|s| s.name()).collect();
+    let push_frame = |take: &mut SensorTake,
+                      fr: &FrameRows,
+                      lx: &Lexer<'_>,
+                      first_incomplete: &mut Option<FormatError>|
+     -> Result<(), FormatError> {
+        let missing: Vec<&str> = Segment::ALL
+            .iter()
+            .filter(|s| fr.poses[s.index()].is_none())
+            .map(|s| s.name())
+            .collect();
         if !missing.is_empty() {
             if first_incomplete.is_none() {
                 *first_incomplete = Some(lx.invalid(
                     fr.pos,
-                    &format!("a row for every sensor in frame {} (rows of a frame are contiguous)", fr.number),
+                    &format!(
+                        "a row for every sensor in frame {} (rows of a frame are contiguous)",
+                        fr.number
+                    ),
                     format!("no row for {}", missing.join(", ")),
                 ));
             }
@@ -420,7 +530,9 @@ pub fn parse_sensors(bytes: &[u8], file: &str, map: &SensorMap, opts: &ReadOptio
             if gap > MAX_GAP_FRAMES {
                 return Err(lx.invalid(
                     fr.pos,
-                    &format!("at most {MAX_GAP_FRAMES} missing frames between frame {prev} and the next"),
+                    &format!(
+                        "at most {MAX_GAP_FRAMES} missing frames between frame {prev} and the next"
+                    ),
                     format!("frame {} ({gap} frames missing)", fr.number),
                 ));
             }
@@ -485,36 +597,52 @@ pub fn parse_sensors(bytes: &[u8], file: &str, map: &SensorMap, opts: &ReadOptio
             pos: toks[1].pos,
             kind: "sensor",
             name: name.clone(),
-            expected: format!("a sensor name ({}) or one renamed by --sensor-map", Segment::all_names()),
+            expected: format!(
+                "a sensor name ({}) or one renamed by --sensor-map",
+                Segment::all_names()
+            ),
         })?;
         let mut v = [0.0f64; 6];
         const WHAT: [&str; 6] = ["x", "y", "z", "azimuth", "elevation", "roll"];
         for k in 0..6 {
             v[k] = lx.number(&toks[k + 2], WHAT[k])?;
         }
-        if let Some(last) = last_number {
-            if number < last {
-                return Err(lx.invalid(
-                    toks[0].pos,
-                    &format!("frame numbers in increasing order, rows of a frame together (after frame {last})"),
-                    format!("frame {number}"),
-                ));
-            }
+        if let Some(last) = last_number
+            && number < last
+        {
+            return Err(lx.invalid(
+                toks[0].pos,
+                &format!("frame numbers in increasing order, rows of a frame together (after frame {last})"),
+                format!("frame {number}"),
+            ));
         }
         last_number = Some(number);
         let position = DVec3::new(v[0], v[1], v[2]) * h.mpu;
         let rotation = h.euler.rotation([v[3], v[4], v[5]]);
         if !position.is_finite() || !rotation.is_finite() {
-            return Err(FormatError::NonFinite { file: file.to_string(), pos: toks[2].pos, found: "a pose too large to represent".into() });
+            return Err(FormatError::NonFinite {
+                file: file.to_string(),
+                pos: toks[2].pos,
+                found: "a pose too large to represent".into(),
+            });
         }
-        if current.as_ref().is_some_and(|c| c.number != number) {
-            if let Some(fr) = current.take() {
-                push_frame(&mut take, &fr, &lx, &mut first_incomplete)?;
-            }
+        if current.as_ref().is_some_and(|c| c.number != number)
+            && let Some(fr) = current.take()
+        {
+            push_frame(&mut take, &fr, &lx, &mut first_incomplete)?;
         }
-        let fr = current.get_or_insert_with(|| FrameRows { number, pos: line_pos, poses: [None; N_SEGMENTS] });
+        let fr = current.get_or_insert(FrameRows {
+            number,
+            pos: line_pos,
+            poses: [None; N_SEGMENTS],
+        });
         if fr.poses[seg.index()].is_some() {
-            return Err(FormatError::Duplicate { file: file.to_string(), pos: toks[1].pos, kind: "(frame, sensor) row", name: format!("frame {number}, sensor {}", seg.name()) });
+            return Err(FormatError::Duplicate {
+                file: file.to_string(),
+                pos: toks[1].pos,
+                kind: "(frame, sensor) row",
+                name: format!("frame {number}, sensor {}", seg.name()),
+            });
         }
         fr.poses[seg.index()] = Some((position, rotation));
         seen[seg.index()] = true;
@@ -522,14 +650,25 @@ pub fn parse_sensors(bytes: &[u8], file: &str, map: &SensorMap, opts: &ReadOptio
     if let Some(fr) = current.take() {
         push_frame(&mut take, &fr, &lx, &mut first_incomplete)?;
     }
-    let never: Vec<&str> = Segment::ALL.iter().filter(|s| !seen[s.index()]).map(|s| s.name()).collect();
+    let never: Vec<&str> = Segment::ALL
+        .iter()
+        .filter(|s| !seen[s.index()])
+        .map(|s| s.name())
+        .collect();
     if !never.is_empty() {
         let expected = if never.len() == N_SEGMENTS {
             "sensor rows (one per frame and sensor)".to_string()
         } else {
-            format!("rows for every sensor; missing from the whole file: {}", never.join(", "))
+            format!(
+                "rows for every sensor; missing from the whole file: {}",
+                never.join(", ")
+            )
         };
-        return Err(FormatError::Missing { file: file.to_string(), pos: lx.pos(), expected });
+        return Err(FormatError::Missing {
+            file: file.to_string(),
+            pos: lx.pos(),
+            expected,
+        });
     }
     if let Some(e) = first_incomplete {
         return Err(e);
@@ -544,7 +683,9 @@ pub fn write_sensors(take: &SensorTake) -> String {
     let mut out = String::with_capacity(take.n_frames * N_SEGMENTS * 64 + 128);
     out.push_str("# buyofu sensors 1\n");
     let _ = writeln!(out, "# fps: {}", take.fps);
-    out.push_str("# units: m\n# euler: ZYX deg\nframe\tsensor\tx\ty\tz\tazimuth\televation\troll\n");
+    out.push_str(
+        "# units: m\n# euler: ZYX deg\nframe\tsensor\tx\ty\tz\tazimuth\televation\troll\n",
+    );
     for f in 0..take.n_frames {
         if take.interpolated.get(f).copied().unwrap_or(false) {
             continue;
@@ -574,11 +715,22 @@ mod tests {
     use super::*;
 
     fn tiny(frames: &[u64]) -> String {
-        let mut t = SensorTake { fps: 30.0, metres_per_unit: 1.0, ..Default::default() };
+        let mut t = SensorTake {
+            fps: 30.0,
+            metres_per_unit: 1.0,
+            ..Default::default()
+        };
         for (k, _) in frames.iter().enumerate() {
             for s in Segment::ALL {
-                t.positions.push(DVec3::new(s.index() as f64 * 0.1, 1.0 + k as f64 * 0.01, 0.0));
-                t.orientations.push(DQuat::from_rotation_y(0.1 * s.index() as f64 + 0.01 * k as f64) * DQuat::from_rotation_x(0.2));
+                t.positions.push(DVec3::new(
+                    s.index() as f64 * 0.1,
+                    1.0 + k as f64 * 0.01,
+                    0.0,
+                ));
+                t.orientations.push(
+                    DQuat::from_rotation_y(0.1 * s.index() as f64 + 0.01 * k as f64)
+                        * DQuat::from_rotation_x(0.2),
+                );
             }
             t.interpolated.push(false);
         }
@@ -589,21 +741,35 @@ mod tests {
     #[test]
     fn round_trip_and_euler_convention() {
         let text = tiny(&[0, 1, 2]);
-        let t = parse_sensors(text.as_bytes(), "t.tsv", &SensorMap::default(), &ReadOptions::default()).unwrap();
+        let t = parse_sensors(
+            text.as_bytes(),
+            "t.tsv",
+            &SensorMap::default(),
+            &ReadOptions::default(),
+        )
+        .unwrap();
         assert_eq!(t.n_frames, 3);
         let q = t.orientation(2, Segment::LFoot);
         let want = DQuat::from_rotation_y(0.1 * 14.0 + 0.02) * DQuat::from_rotation_x(0.2);
         assert!(q.angle_between(want) < 1e-6, "{q:?} {want:?}");
         // Explicit ZYX: Rz(a) Ry(b) Rx(c).
         let e = EulerSpec::default().rotation([30.0, 20.0, 10.0]);
-        let m = DQuat::from_rotation_z(30f64.to_radians()) * DQuat::from_rotation_y(20f64.to_radians()) * DQuat::from_rotation_x(10f64.to_radians());
+        let m = DQuat::from_rotation_z(30f64.to_radians())
+            * DQuat::from_rotation_y(20f64.to_radians())
+            * DQuat::from_rotation_x(10f64.to_radians());
         assert!(e.angle_between(m) < 1e-12);
     }
 
     #[test]
     fn gaps_are_interpolated() {
         let text = tiny(&[0, 1]).replace("\n1\t", "\n3\t");
-        let t = parse_sensors(text.as_bytes(), "t.tsv", &SensorMap::default(), &ReadOptions::default()).unwrap();
+        let t = parse_sensors(
+            text.as_bytes(),
+            "t.tsv",
+            &SensorMap::default(),
+            &ReadOptions::default(),
+        )
+        .unwrap();
         assert_eq!(t.n_frames, 4);
         assert_eq!(t.interpolated, vec![false, true, true, false]);
         let y = t.position(1, Segment::Head).y;

@@ -6,7 +6,9 @@ use super::datasets::{Adapter, TakeInfo};
 use super::labels::Labels;
 use super::{ImportOptions, IngestError, cut_take};
 use crate::formats::sensors::{SensorMap, read_sensors};
-use crate::standardise::from_sensors::{ExtremityAxes, SensorStandardiseError, standardise_sensors};
+use crate::standardise::from_sensors::{
+    ExtremityAxes, SensorStandardiseError, standardise_sensors,
+};
 use crate::standardise::joint_centres::SensorJoint;
 use crate::store::{ImportSummary, NewTake, Store};
 use rayon::prelude::*;
@@ -31,14 +33,19 @@ pub struct SensorImportSummary {
 }
 
 fn is_sensor_file(p: &Path) -> bool {
-    p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("tsv") || e.eq_ignore_ascii_case("sensors"))
+    p.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("tsv") || e.eq_ignore_ascii_case("sensors"))
 }
 
 /// Every `.tsv` and `.sensors` file under `paths` (folders recursively, sorted).
 /// A file named explicitly must have one of those extensions.
 pub fn sensor_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IngestError> {
-        let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io { file: dir.display().to_string(), source: e })?;
+        let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io {
+            file: dir.display().to_string(),
+            source: e,
+        })?;
         let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
         entries.sort();
         for e in entries {
@@ -52,7 +59,10 @@ pub fn sensor_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
     }
     let mut out = Vec::new();
     for p in paths {
-        let md = std::fs::metadata(p).map_err(|e| IngestError::Io { file: p.display().to_string(), source: e })?;
+        let md = std::fs::metadata(p).map_err(|e| IngestError::Io {
+            file: p.display().to_string(),
+            source: e,
+        })?;
         if md.is_dir() {
             walk(p, &mut out)?;
         } else if is_sensor_file(p) {
@@ -73,27 +83,45 @@ pub fn load_sensor_map(opts: &ImportOptions) -> Result<SensorMap, IngestError> {
         None => Ok(SensorMap::default()),
         Some(p) => {
             let file = p.display().to_string();
-            let text = std::fs::read_to_string(p).map_err(|e| IngestError::Io { file: file.clone(), source: e })?;
-            SensorMap::from_toml(&text, &file).map_err(|message| IngestError::Adapter { file, message })
+            let text = std::fs::read_to_string(p).map_err(|e| IngestError::Io {
+                file: file.clone(),
+                source: e,
+            })?;
+            SensorMap::from_toml(&text, &file)
+                .map_err(|message| IngestError::Adapter { file, message })
         }
     }
 }
 
 fn standardise_error(file: &str, e: SensorStandardiseError) -> IngestError {
     match e {
-        SensorStandardiseError::Standardise(source) => IngestError::Standardise { file: file.to_string(), source },
-        other => IngestError::Adapter { file: file.to_string(), message: other.to_string() },
+        SensorStandardiseError::Standardise(source) => IngestError::Standardise {
+            file: file.to_string(),
+            source,
+        },
+        other => IngestError::Adapter {
+            file: file.to_string(),
+            message: other.to_string(),
+        },
     }
 }
 
 /// Reads, estimates, standardises and cuts every sensor file under `paths`, in
 /// parallel, without touching a store. Returns the takes and each take's joint
 /// residuals (mm).
-pub fn prepare_sensors(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + Sync)) -> Result<(Vec<NewTake>, Vec<Residuals>), IngestError> {
+pub fn prepare_sensors(
+    paths: &[PathBuf],
+    opts: &ImportOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(Vec<NewTake>, Vec<Residuals>), IngestError> {
     let files = sensor_files(paths)?;
     if files.is_empty() {
         return Err(IngestError::Adapter {
-            file: paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+            file: paths
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
             message: "no .tsv or .sensors files found".into(),
         });
     }
@@ -107,7 +135,11 @@ pub fn prepare_sensors(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn 
     let mut adapter = Adapter::new(opts.dataset);
     let mut infos = Vec::with_capacity(files.len());
     for f in &files {
-        let mut info = if opts.dataset.is_some() { adapter.info(f)? } else { TakeInfo::default() };
+        let mut info = if opts.dataset.is_some() {
+            adapter.info(f)?
+        } else {
+            TakeInfo::default()
+        };
         info.skeleton = None;
         infos.push(info);
     }
@@ -117,8 +149,14 @@ pub fn prepare_sensors(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn 
         .map(|(path, info)| {
             let file = path.display().to_string();
             let take = read_sensors(path, &map, &opts.read)?;
-            let st = standardise_sensors(&take, &opts.standardise, ExtremityAxes::Calibrated).map_err(|e| standardise_error(&file, e))?;
-            let residuals: Residuals = st.centres.fits.iter().map(|f| (f.joint.name().to_string(), f.residual_mm)).collect();
+            let st = standardise_sensors(&take, &opts.standardise, ExtremityAxes::Calibrated)
+                .map_err(|e| standardise_error(&file, e))?;
+            let residuals: Residuals = st
+                .centres
+                .fits
+                .iter()
+                .map(|f| (f.joint.name().to_string(), f.residual_mm))
+                .collect();
             let t = cut_take(path, info, "sensors", st.take, &labels, opts)?;
             progress();
             Ok((t, residuals))
@@ -128,7 +166,12 @@ pub fn prepare_sensors(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn 
 }
 
 /// Imports sensor files into `store` in one transaction; nothing is written on error.
-pub fn import_sensors(store: &mut Store, paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + Sync)) -> Result<SensorImportSummary, IngestError> {
+pub fn import_sensors(
+    store: &mut Store,
+    paths: &[PathBuf],
+    opts: &ImportOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<SensorImportSummary, IngestError> {
     let mut opts = opts.clone();
     if let Some(stored) = store.feature_params()? {
         opts.features = stored;
@@ -138,10 +181,17 @@ pub fn import_sensors(store: &mut Store, paths: &[PathBuf], opts: &ImportOptions
     let summary = store.import(&opts.collection, &takes, |_| {})?;
     let mut mean = Residuals::new();
     for j in SensorJoint::ALL {
-        let v: Vec<f64> = residuals.iter().filter_map(|r| r.get(j.name()).copied()).collect();
+        let v: Vec<f64> = residuals
+            .iter()
+            .filter_map(|r| r.get(j.name()).copied())
+            .collect();
         if !v.is_empty() {
             mean.insert(j.name().to_string(), v.iter().sum::<f64>() / v.len() as f64);
         }
     }
-    Ok(SensorImportSummary { summary, joint_residuals_mm: mean, take_residuals_mm: residuals })
+    Ok(SensorImportSummary {
+        summary,
+        joint_residuals_mm: mean,
+        take_residuals_mm: residuals,
+    })
 }

@@ -84,8 +84,12 @@ fn unit_or(v: DVec3, fallback: DVec3) -> DVec3 {
 fn size_factor(c: &JointCentres) -> f64 {
     let mut legs: Vec<f64> = (0..c.n_frames)
         .map(|f| {
-            let side = |h, k, a| (c.position(f, k) - c.position(f, h)).length() + (c.position(f, a) - c.position(f, k)).length();
-            0.5 * (side(SensorJoint::RHip, SensorJoint::RKnee, SensorJoint::RAnkle) + side(SensorJoint::LHip, SensorJoint::LKnee, SensorJoint::LAnkle))
+            let side = |h, k, a| {
+                (c.position(f, k) - c.position(f, h)).length()
+                    + (c.position(f, a) - c.position(f, k)).length()
+            };
+            0.5 * (side(SensorJoint::RHip, SensorJoint::RKnee, SensorJoint::RAnkle)
+                + side(SensorJoint::LHip, SensorJoint::LKnee, SensorJoint::LAnkle))
         })
         .filter(|v| v.is_finite())
         .collect();
@@ -98,7 +102,11 @@ fn size_factor(c: &JointCentres) -> f64 {
 }
 
 /// Finds the extremity axes of a take (see the module doc).
-pub fn extremity_axes(take: &SensorTake, c: &JointCentres, mode: ExtremityAxes) -> ExtremityAxesFit {
+pub fn extremity_axes(
+    take: &SensorTake,
+    c: &JointCentres,
+    mode: ExtremityAxes,
+) -> ExtremityAxesFit {
     use SensorJoint as J;
     let toward = |j: J, fallback: DVec3| unit_or(-c.fits[j.index()].l, fallback);
     match mode {
@@ -117,14 +125,24 @@ pub fn extremity_axes(take: &SensorTake, c: &JointCentres, mode: ExtremityAxes) 
                 let waist = 0.5 * (p(J::RHip) + p(J::LHip));
                 let up = p(J::Neck) - waist;
                 sums[0] += inv(Segment::Head, up.normalize_or_zero());
-                sums[1] += inv(Segment::RHand, (p(J::RWrist) - p(J::RElbow)).normalize_or_zero());
-                sums[2] += inv(Segment::LHand, (p(J::LWrist) - p(J::LElbow)).normalize_or_zero());
+                sums[1] += inv(
+                    Segment::RHand,
+                    (p(J::RWrist) - p(J::RElbow)).normalize_or_zero(),
+                );
+                sums[2] += inv(
+                    Segment::LHand,
+                    (p(J::LWrist) - p(J::LElbow)).normalize_or_zero(),
+                );
                 let fwd = (p(J::LHip) - p(J::RHip)).cross(up).normalize_or_zero();
                 for (k, (knee, ankle)) in [(3, (J::RKnee, J::RAnkle)), (4, (J::LKnee, J::LAnkle))] {
                     let down = (p(ankle) - p(knee)).normalize_or_zero();
                     let fwd_o = (fwd - fwd.dot(down) * down).normalize_or_zero();
                     let t = (0.12 * fwd_o + 0.045 * down).normalize_or_zero();
-                    let seg = if k == 3 { Segment::RFoot } else { Segment::LFoot };
+                    let seg = if k == 3 {
+                        Segment::RFoot
+                    } else {
+                        Segment::LFoot
+                    };
                     sums[k] += inv(seg, t);
                 }
             }
@@ -137,7 +155,10 @@ pub fn extremity_axes(take: &SensorTake, c: &JointCentres, mode: ExtremityAxes) 
             };
             // Non-finite sensor data cannot reach here (the reader refuses it),
             // but keep the axes usable whatever the input.
-            if [fit.head, fit.r_hand, fit.l_hand, fit.r_foot, fit.l_foot].iter().all(|v| v.is_finite()) {
+            if [fit.head, fit.r_hand, fit.l_hand, fit.r_foot, fit.l_foot]
+                .iter()
+                .all(|v| v.is_finite())
+            {
                 fit
             } else {
                 extremity_axes(take, c, ExtremityAxes::TowardSensor)
@@ -147,7 +168,11 @@ pub fn extremity_axes(take: &SensorTake, c: &JointCentres, mode: ExtremityAxes) 
 }
 
 /// The 20 body points per frame, metres, world frame (see the module doc).
-pub fn body_points(take: &SensorTake, c: &JointCentres, axes: &ExtremityAxesFit) -> Vec<[DVec3; N_POINTS]> {
+pub fn body_points(
+    take: &SensorTake,
+    c: &JointCentres,
+    axes: &ExtremityAxesFit,
+) -> Vec<[DVec3; N_POINTS]> {
     use SensorJoint as J;
     let s = size_factor(c);
     let len = |p: Point| p.standard_bone_length() * s;
@@ -204,13 +229,29 @@ pub struct SensorStandardised {
 
 /// Joint centres -> body points -> [`standardise_points`], exactly as for
 /// skeletal data. `params.metres_per_unit` is ignored: the file states its unit.
-pub fn standardise_sensors(take: &SensorTake, params: &StandardiseParams, mode: ExtremityAxes) -> Result<SensorStandardised, SensorStandardiseError> {
+pub fn standardise_sensors(
+    take: &SensorTake,
+    params: &StandardiseParams,
+    mode: ExtremityAxes,
+) -> Result<SensorStandardised, SensorStandardiseError> {
     let centres = estimate_joint_centres(take)?;
     let axes = extremity_axes(take, &centres, mode);
     let raw = body_points(take, &centres, &axes);
     let s = size_factor(&centres);
     let w = Point::Waist.standard_position();
-    let rest: [DVec3; N_POINTS] = std::array::from_fn(|i| (Point::ALL[i].standard_position() - w) * s);
-    let st = standardise_points(&raw, &rest, take.fps, take.metres_per_unit, SENSOR_BODY_MAP, params)?;
-    Ok(SensorStandardised { take: st, centres, axes })
+    let rest: [DVec3; N_POINTS] =
+        std::array::from_fn(|i| (Point::ALL[i].standard_position() - w) * s);
+    let st = standardise_points(
+        &raw,
+        &rest,
+        take.fps,
+        take.metres_per_unit,
+        SENSOR_BODY_MAP,
+        params,
+    )?;
+    Ok(SensorStandardised {
+        take: st,
+        centres,
+        axes,
+    })
 }

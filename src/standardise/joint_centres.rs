@@ -166,6 +166,7 @@ impl JointCentres {
 }
 
 /// Solves a symmetric positive definite 6x6 system by Cholesky; `None` if not SPD.
+#[allow(clippy::needless_range_loop)]
 fn cholesky_solve(a: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
     let mut l = [[0.0f64; 6]; 6];
     for i in 0..6 {
@@ -175,7 +176,7 @@ fn cholesky_solve(a: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
                 s -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(s > 0.0) {
+                if s.is_nan() || s <= 0.0 {
                     return None;
                 }
                 l[i][i] = s.sqrt();
@@ -204,6 +205,7 @@ fn cholesky_solve(a: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
 }
 
 /// Smallest eigenvalue of the symmetric 6x6 matrix (Jacobi sweeps).
+#[allow(clippy::needless_range_loop)]
 fn min_eigenvalue(m: &[[f64; 6]; 6]) -> f64 {
     let mut a = *m;
     for _ in 0..30 {
@@ -293,7 +295,13 @@ pub fn fit_joint(take: &SensorTake, joint: SensorJoint) -> Option<JointFit> {
         sq += (a - b).length_squared();
     }
     let residual_mm = (sq / kf).sqrt() * 1000.0;
-    residual_mm.is_finite().then_some(JointFit { joint, c, l, residual_mm, observability })
+    residual_mm.is_finite().then_some(JointFit {
+        joint,
+        c,
+        l,
+        residual_mm,
+        observability,
+    })
 }
 
 /// Errors of joint-centre estimation.
@@ -304,7 +312,9 @@ pub enum JointCentreError {
     #[error("the sensor take has no frames")]
     Empty,
     /// The least-squares system of a joint could not be solved (non-finite data).
-    #[error("joint {0}: the least-squares system could not be solved (non-finite or degenerate sensor data)")]
+    #[error(
+        "joint {0}: the least-squares system could not be solved (non-finite or degenerate sensor data)"
+    )]
     Degenerate(&'static str),
 }
 
@@ -327,7 +337,12 @@ pub fn estimate_joint_centres(take: &SensorTake) -> Result<JointCentres, JointCe
             positions.push((a + b) * 0.5);
         }
     }
-    Ok(JointCentres { fps: take.fps, n_frames: take.n_frames, fits, positions })
+    Ok(JointCentres {
+        fps: take.fps,
+        n_frames: take.n_frames,
+        fits,
+        positions,
+    })
 }
 
 #[cfg(test)]
@@ -339,14 +354,22 @@ mod tests {
     #[test]
     fn recovers_a_ball_joint_exactly() {
         let n = 200;
-        let mut take = SensorTake { fps: 30.0, metres_per_unit: 1.0, n_frames: n, ..Default::default() };
+        let mut take = SensorTake {
+            fps: 30.0,
+            metres_per_unit: 1.0,
+            n_frames: n,
+            ..Default::default()
+        };
         let c_true = DVec3::new(0.05, -0.20, 0.03);
         let l_true = DVec3::new(-0.02, 0.15, 0.04);
         for f in 0..n {
             let t = f as f64 * 0.05;
             for s in Segment::ALL {
                 let (p, q) = match s {
-                    Segment::Chest => (DVec3::new(0.1 * t.sin(), 1.2, 0.0), DQuat::from_rotation_y(0.3 * t) * DQuat::from_rotation_x(0.2 * t.cos())),
+                    Segment::Chest => (
+                        DVec3::new(0.1 * t.sin(), 1.2, 0.0),
+                        DQuat::from_rotation_y(0.3 * t) * DQuat::from_rotation_x(0.2 * t.cos()),
+                    ),
                     _ => (DVec3::ZERO, DQuat::IDENTITY),
                 };
                 take.positions.push(p);
@@ -359,7 +382,8 @@ mod tests {
             let t = f as f64 * 0.05;
             let qi = take.orientation(f, Segment::Chest);
             let centre = qi * c_true + take.position(f, Segment::Chest);
-            let qj = DQuat::from_rotation_z(0.8 * (1.3 * t).sin()) * DQuat::from_rotation_x(0.6 * (0.7 * t).cos());
+            let qj = DQuat::from_rotation_z(0.8 * (1.3 * t).sin())
+                * DQuat::from_rotation_x(0.6 * (0.7 * t).cos());
             take.orientations[f * N_SEGMENTS + Segment::Head.index()] = qj;
             take.positions[f * N_SEGMENTS + Segment::Head.index()] = centre - qj * l_true;
         }

@@ -46,7 +46,14 @@ pub struct SimParams {
 
 impl Default for SimParams {
     fn default() -> Self {
-        SimParams { seed: 1, offset_m: 0.03, noise_mm: 0.0, noise_deg: 0.0, dropout: 0.0, metres_per_unit: None }
+        SimParams {
+            seed: 1,
+            offset_m: 0.03,
+            noise_mm: 0.0,
+            noise_deg: 0.0,
+            dropout: 0.0,
+            metres_per_unit: None,
+        }
     }
 }
 
@@ -132,7 +139,12 @@ fn segment_joint(take: &Take, map: &BodyMap, s: Segment) -> Option<(usize, Optio
         S::Waist => (P::Waist, None),
         S::Chest => {
             let neck = joint_of(map, P::NeckBase)?;
-            return take.skeleton.joints.get(neck)?.parent.map(|j| (j, Some(P::NeckBase)));
+            return take
+                .skeleton
+                .joints
+                .get(neck)?
+                .parent
+                .map(|j| (j, Some(P::NeckBase)));
         }
         S::Head => (P::Head, Some(P::HeadTop)),
         S::RUpperArm => (P::RShoulder, Some(P::RElbow)),
@@ -162,7 +174,11 @@ fn random_unit_quat(rng: &mut Rng) -> DQuat {
 
 fn random_in_ball(rng: &mut Rng, r: f64) -> DVec3 {
     loop {
-        let v = DVec3::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0));
+        let v = DVec3::new(
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+        );
         if v.length_squared() <= 1.0 {
             return v * r;
         }
@@ -195,18 +211,35 @@ fn truth_at(points: &[DVec3; N_POINTS], chest: DVec3) -> [DVec3; N_JOINTS] {
 
 /// Attaches virtual sensors to `take` (body points from `map`, or the built-in
 /// maps) and records them for every frame.
-pub fn simulate(take: &Take, map: Option<&BodyMap>, params: &SimParams) -> Result<Simulated, SimError> {
-    for (name, v) in [("offset_m", params.offset_m), ("noise_mm", params.noise_mm), ("noise_deg", params.noise_deg)] {
+pub fn simulate(
+    take: &Take,
+    map: Option<&BodyMap>,
+    params: &SimParams,
+) -> Result<Simulated, SimError> {
+    for (name, v) in [
+        ("offset_m", params.offset_m),
+        ("noise_mm", params.noise_mm),
+        ("noise_deg", params.noise_deg),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(SimError::Param(format!("{name} must be a finite number >= 0, got {v}")));
+            return Err(SimError::Param(format!(
+                "{name} must be a finite number >= 0, got {v}"
+            )));
         }
     }
     if !(0.0..1.0).contains(&params.dropout) {
-        return Err(SimError::Param(format!("dropout must be in 0..1, got {}", params.dropout)));
+        return Err(SimError::Param(format!(
+            "dropout must be in 0..1, got {}",
+            params.dropout
+        )));
     }
     let m = &take.motion;
     let nj = take.skeleton.joints.len();
-    if m.n_frames == 0 || m.n_joints != nj || m.rotations.len() != m.n_frames * nj || m.translations.len() != m.n_frames * nj {
+    if m.n_frames == 0
+        || m.n_joints != nj
+        || m.rotations.len() != m.n_frames * nj
+        || m.translations.len() != m.n_frames * nj
+    {
         return Err(SimError::Empty);
     }
     let detected;
@@ -219,7 +252,8 @@ pub fn simulate(take: &Take, map: Option<&BodyMap>, params: &SimParams) -> Resul
     };
     let mpu = take_metres_per_unit(take, map, params.metres_per_unit);
     let poses: GlobalPoses = forward_kinematics(&take.skeleton, m, mpu);
-    let points: Vec<[DVec3; N_POINTS]> = (0..m.n_frames).map(|f| map.points_at(&poses, f)).collect();
+    let points: Vec<[DVec3; N_POINTS]> =
+        (0..m.n_frames).map(|f| map.points_at(&poses, f)).collect();
     let mut rng = Rng::derive(params.seed, &[0x5e45_0125]);
     let mut attachments = Vec::with_capacity(N_SEGMENTS);
     for s in Segment::ALL {
@@ -230,7 +264,12 @@ pub fn simulate(take: &Take, map: Option<&BodyMap>, params: &SimParams) -> Resul
             None => DVec3::ZERO,
         };
         let offset = mid + random_in_ball(&mut rng, params.offset_m);
-        attachments.push(Attachment { segment: s, joint: j, offset, rotation: random_unit_quat(&mut rng) });
+        attachments.push(Attachment {
+            segment: s,
+            joint: j,
+            offset,
+            rotation: random_unit_quat(&mut rng),
+        });
     }
     let chest_joint = attachments[Segment::Chest.index()].joint;
     let mut noise = Rng::derive(params.seed, &[0x5e45_0125, 1]);
@@ -248,7 +287,7 @@ pub fn simulate(take: &Take, map: Option<&BodyMap>, params: &SimParams) -> Resul
     };
     let mut truth = Vec::with_capacity(nf * N_JOINTS);
     let mut run = 0u64;
-    for f in 0..nf {
+    for (f, pts) in points.iter().enumerate() {
         for a in &attachments {
             let g = poses.orientation(f, a.joint);
             let mut p = poses.position(f, a.joint) + g * a.offset;
@@ -263,10 +302,20 @@ pub fn simulate(take: &Take, map: Option<&BodyMap>, params: &SimParams) -> Resul
             sensors.positions.push(p);
             sensors.orientations.push(q);
         }
-        let drop = params.dropout > 0.0 && f > 0 && f + 1 < nf && run < MAX_GAP_FRAMES && noise.f64() < params.dropout;
+        let drop = params.dropout > 0.0
+            && f > 0
+            && f + 1 < nf
+            && run < MAX_GAP_FRAMES
+            && noise.f64() < params.dropout;
         run = if drop { run + 1 } else { 0 };
         sensors.interpolated.push(drop);
-        truth.extend(truth_at(&points[f], poses.position(f, chest_joint)));
+        truth.extend(truth_at(pts, poses.position(f, chest_joint)));
     }
-    Ok(Simulated { sensors, attachments, truth, points, metres_per_unit: mpu })
+    Ok(Simulated {
+        sensors,
+        attachments,
+        truth,
+        points,
+        metres_per_unit: mpu,
+    })
 }

@@ -59,7 +59,9 @@ pub struct SensorsSimArgs {
 }
 
 pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result<()> {
-    let n = ingest::sensors::sensor_files(&a.paths).map(|f| f.len()).unwrap_or(0);
+    let n = ingest::sensors::sensor_files(&a.paths)
+        .map(|f| f.len())
+        .unwrap_or(0);
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;
     let t0 = std::time::Instant::now();
@@ -78,7 +80,11 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
             db.display(),
             t0.elapsed().as_secs_f64()
         );
-        let r: Vec<String> = summary.joint_residuals_mm.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
+        let r: Vec<String> = summary
+            .joint_residuals_mm
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.1}"))
+            .collect();
         println!("joint residuals (mm, mean over takes): {}", r.join(", "));
     }
     Ok(())
@@ -86,22 +92,35 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
 
 pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
     let store = Store::open(db)?;
-    let t = store.take(a.take_id)?.with_context(|| format!("no take with id {}", a.take_id))?;
+    let t = store
+        .take(a.take_id)?
+        .with_context(|| format!("no take with id {}", a.take_id))?;
     if t.format != "sensors" {
-        bail!("take {} ({}) is a {} take, not a sensor take: joint centres are estimated only for takes imported with --format sensors", t.id, t.source_path, t.format);
+        bail!(
+            "take {} ({}) is a {} take, not a sensor take: joint centres are estimated only for takes imported with --format sensors",
+            t.id,
+            t.source_path,
+            t.format
+        );
     }
     let map = match &a.sensor_map {
         None => SensorMap::default(),
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             SensorMap::from_toml(&text, &p.display().to_string()).map_err(anyhow::Error::msg)?
         }
     };
     let path = PathBuf::from(&t.source_path);
-    let take = read_sensors(&path, &map, &ReadOptions::default()).with_context(|| format!("re-reading the source file of take {}", t.id))?;
+    let take = read_sensors(&path, &map, &ReadOptions::default())
+        .with_context(|| format!("re-reading the source file of take {}", t.id))?;
     let c = estimate_joint_centres(&take).with_context(|| t.source_path.clone())?;
     let mut out = String::with_capacity(c.n_frames * 14 * 40 + 64);
-    let _ = write!(out, "{{\"fps\":{},\"joints\":{{", serde_json::to_string(&c.fps)?);
+    let _ = write!(
+        out,
+        "{{\"fps\":{},\"joints\":{{",
+        serde_json::to_string(&c.fps)?
+    );
     for (k, j) in SensorJoint::ALL.iter().enumerate() {
         if k > 0 {
             out.push(',');
@@ -125,26 +144,51 @@ pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
 }
 
 pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
-    let opts = ReadOptions { amc_fps: a.amc_fps, ..Default::default() };
+    let opts = ReadOptions {
+        amc_fps: a.amc_fps,
+        ..Default::default()
+    };
     if !(a.amc_fps.is_finite() && a.amc_fps > 0.0) {
         bail!("--amc-fps must be a positive number, got {}", a.amc_fps);
     }
-    let is_amc = a.from.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("amc"));
+    let is_amc = a
+        .from
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("amc"));
     let take = if is_amc {
         let asf_path = a
             .skeleton
             .clone()
             .or_else(|| ingest::discover::lone_asf_beside(&a.from))
-            .with_context(|| format!("{}: an AMC file needs its ASF skeleton: pass --skeleton FILE.asf", a.from.display()))?;
+            .with_context(|| {
+                format!(
+                    "{}: an AMC file needs its ASF skeleton: pass --skeleton FILE.asf",
+                    a.from.display()
+                )
+            })?;
         let asf = buyofu::formats::read_asf(&asf_path, &opts)?;
         buyofu::formats::read_amc(&a.from, &asf, &opts)?
     } else {
         buyofu::formats::read_bvh(&a.from, &opts)?
     };
-    let params = SimParams { seed: a.seed, offset_m: a.offset_m, noise_mm: a.noise_mm, noise_deg: a.noise_deg, dropout: a.dropout, metres_per_unit: None };
+    let params = SimParams {
+        seed: a.seed,
+        offset_m: a.offset_m,
+        noise_mm: a.noise_mm,
+        noise_deg: a.noise_deg,
+        dropout: a.dropout,
+        metres_per_unit: None,
+    };
     let s = simulate(&take, None, &params).with_context(|| a.from.display().to_string())?;
-    std::fs::write(&a.out, write_sensors(&s.sensors)).with_context(|| format!("writing {}", a.out.display()))?;
+    std::fs::write(&a.out, write_sensors(&s.sensors))
+        .with_context(|| format!("writing {}", a.out.display()))?;
     let dropped = s.sensors.interpolated.iter().filter(|d| **d).count();
-    println!("wrote {} frames ({} dropped) of 15 sensors to {}", s.sensors.n_frames - dropped, dropped, a.out.display());
+    println!(
+        "wrote {} frames ({} dropped) of 15 sensors to {}",
+        s.sensors.n_frames - dropped,
+        dropped,
+        a.out.display()
+    );
     Ok(())
 }
