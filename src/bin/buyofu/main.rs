@@ -5,6 +5,7 @@ mod args;
 mod cmd_eval;
 mod cmd_import;
 mod cmd_list;
+mod cmd_sensors;
 mod output;
 
 use args::{Cli, Command};
@@ -38,5 +39,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Synth(a) => cmd_import::synth(a),
         Command::Demo(a) => cmd_import::demo(a),
         Command::Eval(a) => cmd_eval::run(a),
+        Command::Joints(a) => cmd_sensors::joints(&db, a),
+        Command::SensorsSim(a) => cmd_sensors::sim(a),
     }
 }
