@@ -12,6 +12,7 @@
 
 pub mod eval;
 pub mod features;
+pub mod engine;
 pub mod formats;
 pub mod ingest;
 pub mod index;

@@ -154,10 +154,39 @@ fn mixamo(p: Point) -> &'static [&'static str] {
     }
 }
 
-const BUILT_IN: [NamedMap; 3] = [
+/// buyofu's own standard skeleton (written by `buyofu export`): joints named as
+/// the points; leaf points are End Sites of their bone joints.
+fn buyofu_map(p: Point) -> &'static [&'static str] {
+    use Point::*;
+    match p {
+        Waist => &["waist"],
+        NeckBase => &["neckbase"],
+        Head => &["head"],
+        HeadTop => &["headtop", "headtoheadtopend"],
+        RShoulder => &["rshoulder"],
+        RElbow => &["relbow"],
+        RWrist => &["rwrist"],
+        RHand => &["rhand", "rwristtorhandend"],
+        LShoulder => &["lshoulder"],
+        LElbow => &["lelbow"],
+        LWrist => &["lwrist"],
+        LHand => &["lhand", "lwristtolhandend"],
+        RHip => &["rhip"],
+        RKnee => &["rknee"],
+        RAnkle => &["rankle"],
+        RToe => &["rtoe", "rankletortoeend"],
+        LHip => &["lhip"],
+        LKnee => &["lknee"],
+        LAnkle => &["lankle"],
+        LToe => &["ltoe", "lankletoltoeend"],
+    }
+}
+
+const BUILT_IN: [NamedMap; 4] = [
     NamedMap { name: "bandai", candidates: bandai },
     NamedMap { name: "vicon", candidates: vicon },
     NamedMap { name: "mixamo", candidates: mixamo },
+    NamedMap { name: "buyofu", candidates: buyofu_map },
 ];
 
 /// Folds a joint name for matching: lower case, prefix up to `:` dropped,

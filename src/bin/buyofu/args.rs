@@ -29,6 +29,14 @@ pub enum Command {
     Synth(SynthArgs),
     /// Synthesise data, import it into buyofu-demo.db and show what it holds.
     Demo(DemoArgs),
+    /// Learn every part's CLAFIC word-pair subspaces from the labelled motions and index all motions.
+    Train(TrainArgs),
+    /// Search basic motions with words, e.g. `buyofu search "left arm middle block"`.
+    Search(SearchArgs),
+    /// Find candidate basic motions in long takes and index them (source `auto`).
+    Segment(SegmentArgs),
+    /// Write a basic motion (a search hit) as a BVH clip.
+    Export(ExportArgs),
     /// Reproduce the paper's experiments on a data folder (Markdown on stdout).
     Eval(EvalArgs),
     /// Print the estimated joint centres of an imported sensor take (JSON, metres).
@@ -167,4 +175,158 @@ pub struct DemoArgs {
     /// Random seed [default: 1].
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+}
+
+/// Configuration presets for training.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Preset {
+    /// buyofu's measured best: velocity + arc-length features, unit-length x,
+    /// smallest d with a(d) >= 0.95, pairs, -log P weights, ZT-norm.
+    Default,
+    /// The paper as written: raw x, largest d with a(d) <= 0.9, pairs, -log P weights.
+    Paper,
+}
+
+/// Subspace-size rules.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RuleArg {
+    /// Smallest d with a(d) >= kappa.
+    SmallestAbove,
+    /// Largest d with a(d) <= kappa (the paper).
+    LargestBelow,
+}
+
+/// Scalings of x.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ScalingArg {
+    /// Unit-length x (classic CLAFIC).
+    Unit,
+    /// Raw x (the paper).
+    Raw,
+}
+
+/// `buyofu train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Train on the labelled motions of these collections (repeatable) [default: all].
+    #[arg(long = "from")]
+    pub from: Vec<String>,
+    /// Configuration preset [default: default].
+    #[arg(long, value_enum, default_value = "default")]
+    pub preset: Preset,
+    /// Cumulative contribution kappa [default: 0.95 for the default preset, 0.9 for paper].
+    #[arg(long)]
+    pub kappa: Option<f64>,
+    /// Resampled points n per motion [default: 9].
+    #[arg(long, default_value_t = 9)]
+    pub points: usize,
+    /// Subspace-size rule [default: the preset's].
+    #[arg(long, value_enum)]
+    pub rule: Option<RuleArg>,
+    /// Scaling of x [default: the preset's].
+    #[arg(long, value_enum)]
+    pub scaling: Option<ScalingArg>,
+    /// Parts to train (repeatable) [default: all six].
+    #[arg(long)]
+    pub part: Vec<buyofu::features::Part>,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Class kinds for a query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ClassesArg {
+    /// Word pairs (the paper).
+    Pairs,
+    /// Single words.
+    Words,
+    /// Direction-aware pairs (start/end side of the arrow); needs a model trained on them.
+    Directed,
+}
+
+/// `buyofu search`.
+#[derive(Debug, Args)]
+pub struct SearchArgs {
+    /// The words.
+    pub query: String,
+    /// Only motions of these collections (repeatable) [default: all].
+    #[arg(long = "in")]
+    pub collections: Vec<String>,
+    /// Body part [default: whole].
+    #[arg(long, default_value = "whole")]
+    pub part: buyofu::features::Part,
+    /// Number of hits [default: 10].
+    #[arg(long, default_value_t = 10)]
+    pub top: usize,
+    /// Ranking method [default: clafic].
+    #[arg(long, value_enum, default_value = "clafic")]
+    pub method: buyofu::engine::SearchMethod,
+    /// Only manual, only auto, or all motions [default: all].
+    #[arg(long, default_value = "all")]
+    pub source: String,
+    /// Class kind [default: the model's (pairs)].
+    #[arg(long, value_enum)]
+    pub classes: Option<ClassesArg>,
+    /// Turn off the -log P weights [default: on].
+    #[arg(long)]
+    pub no_weighting: bool,
+    /// Turn off ZT-norm [default: the model's].
+    #[arg(long)]
+    pub no_zt_norm: bool,
+    /// Suppress auto candidates that overlap a better hit of the same take by more
+    /// than this eq 15 agreement; 1 turns it off [default: 0.5].
+    #[arg(long, default_value_t = 0.5)]
+    pub suppress: f64,
+    /// Baseline variance threshold: a number or a percentile like p50 [default: p50].
+    #[arg(long, default_value = "p50")]
+    pub threshold: String,
+    /// Add each hit's per-pair weight and similarity [default: off].
+    #[arg(long)]
+    pub explain: bool,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `buyofu segment`.
+#[derive(Debug, Args)]
+pub struct SegmentArgs {
+    /// Segment the takes of these collections (repeatable) [default: all].
+    #[arg(long = "in")]
+    pub collections: Vec<String>,
+    /// Parts whose focus joint cuts candidates (repeatable) [default: whole].
+    #[arg(long)]
+    pub part: Vec<buyofu::features::Part>,
+    /// Gaussian smoothing sigma, frames at 30 fps [default: 2].
+    #[arg(long, default_value_t = 2.0)]
+    pub sigma: f64,
+    /// Merge boundaries closer than this, frames at 30 fps [default: 5].
+    #[arg(long, default_value_t = 5.0)]
+    pub t_min: f64,
+    /// Shortest candidate, frames at 30 fps [default: 18].
+    #[arg(long, default_value_t = 18.0)]
+    pub f_min: f64,
+    /// Longest candidate, frames at 30 fps [default: 180].
+    #[arg(long, default_value_t = 180.0)]
+    pub f_max: f64,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `buyofu export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// Basic motion id (a search hit's `motion`).
+    pub motion_id: i64,
+    /// Output BVH file.
+    pub out: PathBuf,
+    /// Re-read the source file and keep its skeleton (also for AMC takes)
+    /// [default: off: BVH takes keep their skeleton, others get the standard one].
+    #[arg(long)]
+    pub from_source: bool,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
 }

@@ -36,7 +36,7 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;
     let t0 = std::time::Instant::now();
-    let summary = ingest::import(&mut store, &a.paths, &opts, &|| pb.inc(1))?;
+    let summary = buyofu::engine::register::import_and_index(&mut store, &a.paths, &opts, &|| pb.inc(1))?;
     pb.finish_and_clear();
     if a.json {
         output::json(&summary)?;
@@ -68,14 +68,14 @@ pub fn synth(a: SynthArgs) -> anyhow::Result<()> {
 }
 
 pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
+    use buyofu::engine::{self, SearchOptions, SegmentOptions, TrainOptions};
+    use buyofu::store::MotionSource;
     let data = a.dir.join("data");
     let db = a.dir.join("buyofu-demo.db");
-    if db.exists() {
-        for suffix in ["", "-wal", "-shm"] {
-            let mut p = db.clone().into_os_string();
-            p.push(suffix);
-            let _ = std::fs::remove_file(PathBuf::from(p));
-        }
+    for suffix in ["", "-wal", "-shm"] {
+        let mut p = db.clone().into_os_string();
+        p.push(suffix);
+        let _ = std::fs::remove_file(PathBuf::from(p));
     }
     let params = buyofu::synth::SynthParams { seed: a.seed, ..Default::default() };
     let set = buyofu::synth::generate(&params);
@@ -83,7 +83,15 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
         std::fs::remove_dir_all(&data).with_context(|| format!("clearing {}", data.display()))?;
     }
     buyofu::synth::write_set(&set, &data).with_context(|| format!("writing {}", data.display()))?;
-    println!("1. synthesised {} takes of {} performers in {}", set.takes.len(), params.performers, data.display());
+    let labelled = set.takes.iter().filter(|t| t.labelled).count();
+    println!(
+        "1. synthesised {} takes of {} performers in {} ({} labelled, {} long unlabelled)",
+        set.takes.len(),
+        params.performers,
+        data.display(),
+        labelled,
+        set.takes.len() - labelled
+    );
     let mut store = Store::open(&db)?;
     let opts = ImportOptions { collection: "demo".into(), dataset: Some(Dataset::Synth), ..Default::default() };
     let s = ingest::import(&mut store, &[data.clone()], &opts, &|| {})?;
@@ -91,13 +99,30 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     for c in store.collections(None)? {
         println!("   collection `{}`: {} takes, {} basic motions, {} frames, performers {}", c.name, c.takes, c.basic_motions, c.frames, c.performers.join(", "));
     }
-    let motions = store.motions(&Default::default())?;
-    let mut names: Vec<&str> = motions.iter().filter_map(|m| m.name.as_deref()).collect();
-    names.sort();
-    names.dedup();
-    println!("   {} distinct basic-motion names, e.g.:", names.len());
-    for n in names.iter().take(6) {
-        println!("     {n}");
+    let t = engine::train(&mut store, &TrainOptions::default())?;
+    println!("3. trained on {} labelled motions: {} word pairs, {} words ({:.0} ms)", t.training_motions, t.pairs, t.words, t.took_ms);
+    let seg = engine::segment(&mut store, &SegmentOptions::default())?;
+    println!("4. segmented {} takes into {} candidates ({:.0} ms)", seg.takes, seg.candidates, seg.took_ms);
+    for q in ["hikite chudan tsuki", "jodan uke", "mae geri", "gedan barai"] {
+        let out = engine::search(&store, q, &SearchOptions { top: 3, source: Some(MotionSource::Auto), ..Default::default() })?;
+        println!("   search `{q}` over auto candidates ({:.3} ms):", out.took_ms);
+        for h in &out.hits {
+            let stem = std::path::Path::new(&h.take_path).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let truth = set
+                .takes
+                .iter()
+                .find(|t| t.name == stem)
+                .and_then(|t| {
+                    t.segments
+                        .iter()
+                        .map(|sg| (buyofu::segment::agreement((sg.start_frame, sg.end_frame), (h.start_frame as usize, h.end_frame as usize)), &sg.name))
+                        .max_by(|x, y| x.0.total_cmp(&y.0))
+                })
+                .map(|(a, n)| format!("true motion `{n}`, agreement {a:.2}"))
+                .unwrap_or_default();
+            println!("     {}. {} frames {}..={} score {:.3}  ({truth})", h.rank, stem, h.start_frame, h.end_frame, h.score);
+        }
     }
+    println!("   try: buyofu --db {} search \"chudan tsuki\" --explain", db.display());
     Ok(())
 }

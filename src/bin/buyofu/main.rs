@@ -5,6 +5,7 @@ mod args;
 mod cmd_eval;
 mod cmd_import;
 mod cmd_list;
+mod cmd_search;
 mod cmd_sensors;
 mod output;
 
@@ -39,6 +40,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Synth(a) => cmd_import::synth(a),
         Command::Demo(a) => cmd_import::demo(a),
         Command::Eval(a) => cmd_eval::run(a),
+        Command::Train(a) => cmd_search::train(&db, a),
+        Command::Search(a) => cmd_search::search(&db, a),
+        Command::Segment(a) => cmd_search::segment(&db, a),
+        Command::Export(a) => cmd_search::export(&db, a),
         Command::Joints(a) => cmd_sensors::joints(&db, a),
         Command::SensorsSim(a) => cmd_sensors::sim(a),
     }

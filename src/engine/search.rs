@@ -1,0 +1,280 @@
+//! Word queries over a store: eq 11 (or the baseline), exact top-k, filters,
+//! temporal suppression of near-copy candidates, and explanations.
+
+use super::register::{dictionary_motions, motion_features};
+use super::EngineError;
+use crate::features::{FeatureParams, Part};
+use crate::index::baseline::{Baseline, BaselineParams};
+use crate::index::model::Weighting;
+use crate::index::query::{QueryOptions, RowFilter, Weight};
+use crate::segment::suppress_overlaps;
+use crate::store::{MotionFilter, MotionRecord, MotionSource, Store};
+use crate::words::{ClassKey, ClassMode};
+
+/// Ranking method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SearchMethod {
+    /// CLAFIC word-pair subspaces (eq 11).
+    Clafic,
+    /// The authors' earlier method (mean and variance per word).
+    Baseline,
+}
+
+/// Query options; every default is stated.
+#[derive(Debug, Clone)]
+pub struct SearchOptions {
+    /// Body part (default `whole`).
+    pub part: Part,
+    /// Hits to return (default 10).
+    pub top: usize,
+    /// Method (default CLAFIC).
+    pub method: SearchMethod,
+    /// Only these collections (default: all).
+    pub collections: Vec<String>,
+    /// Only this source (default: both).
+    pub source: Option<MotionSource>,
+    /// Classes: words, pairs or direction-aware pairs (default: the model's).
+    pub mode: Option<ClassMode>,
+    /// -log P weighting (default: the model's, which is on).
+    pub weighting: Option<bool>,
+    /// ZT-norm (default: the model's, which is on for the default configuration).
+    pub zt_norm: Option<bool>,
+    /// Temporal suppression of auto candidates: drop a hit whose eq 15 agreement
+    /// with a better hit of the same take exceeds this (default 0.5; `None` off).
+    pub suppress: Option<f64>,
+    /// Add each hit's per-class explanation (default off).
+    pub explain: bool,
+    /// Baseline variance threshold (default p50).
+    pub baseline: BaselineParams,
+}
+
+impl Default for SearchOptions {
+    fn default() -> Self {
+        SearchOptions {
+            part: Part::Whole,
+            top: 10,
+            method: SearchMethod::Clafic,
+            collections: Vec::new(),
+            source: None,
+            mode: None,
+            weighting: None,
+            zt_norm: None,
+            suppress: Some(0.5),
+            explain: false,
+            baseline: BaselineParams::default(),
+        }
+    }
+}
+
+/// One pair's share of a hit's score.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ExplainItem {
+    /// The class: two words (or one for a single-word class).
+    pub pair: Vec<String>,
+    /// Its weight (-log P, or 1).
+    pub weight: f64,
+    /// Its similarity S (eq 9).
+    pub similarity: f64,
+    /// Its normalised value after ZT-norm, when on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normalised: Option<f64>,
+}
+
+/// A hit (the JSON contract of `buyofu search`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SearchHit {
+    /// 1-based rank.
+    pub rank: usize,
+    /// Basic motion id.
+    pub motion: i64,
+    /// Take id.
+    pub take: i64,
+    /// Take source path.
+    pub take_path: String,
+    /// Collection.
+    pub collection: String,
+    /// Performer.
+    pub performer: Option<String>,
+    /// First frame.
+    pub start_frame: i64,
+    /// Last frame, inclusive.
+    pub end_frame: i64,
+    /// Part of the motion's label.
+    pub part: String,
+    /// Name (null for auto candidates).
+    pub name: Option<String>,
+    /// `manual` or `auto`.
+    pub source: String,
+    /// Score (eq 11, higher is better; the baseline: minus the distance).
+    pub score: f64,
+    /// Per-class shares, with `--explain`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub explain: Option<Vec<ExplainItem>>,
+}
+
+/// A query's answer.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SearchOutput {
+    /// The query text.
+    pub query: String,
+    /// Its words.
+    pub words: Vec<String>,
+    /// The classes used (pairs; single words for a one-word query).
+    pub pairs: Vec<Vec<String>>,
+    /// Words the model does not know.
+    pub unknown_words: Vec<String>,
+    /// Milliseconds spent on the query itself (database opening and column loading excluded).
+    pub took_ms: f64,
+    /// Milliseconds spent loading the query's columns from the database.
+    pub load_ms: f64,
+    /// Hits, best first.
+    pub hits: Vec<SearchHit>,
+}
+
+fn key_words(k: &ClassKey) -> Vec<String> {
+    match k {
+        ClassKey::Word(w) => vec![w.clone()],
+        ClassKey::Pair(a, b) => vec![a.clone(), b.clone()],
+        ClassKey::DirectedPair(a, b) => vec![format!("{}:{:?}", a.word, a.side).to_lowercase(), format!("{}:{:?}", b.word, b.side).to_lowercase()],
+    }
+}
+
+fn allowed_ids(store: &Store, opts: &SearchOptions) -> Result<Option<Vec<i64>>, EngineError> {
+    if opts.collections.is_empty() && opts.source.is_none() {
+        return Ok(None);
+    }
+    let f = MotionFilter { collections: opts.collections.clone(), source: opts.source, take: None };
+    Ok(Some(store.motions(&f)?.into_iter().map(|m| m.id).collect()))
+}
+
+fn finish(store: &Store, ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>, opts: &SearchOptions) -> Result<Vec<SearchHit>, EngineError> {
+    let mut recs: Vec<(MotionRecord, f64, Option<Vec<ExplainItem>>)> = Vec::new();
+    for (id, score, ex) in ranked {
+        if let Some(m) = store.motion(id)? {
+            recs.push((m, score, ex));
+        }
+    }
+    // Near-copy suppression among auto candidates; manual motions always stay.
+    let keep: Vec<usize> = match opts.suppress {
+        Some(t) => {
+            let spans: Vec<(i64, usize, usize)> = recs
+                .iter()
+                .map(|(m, _, _)| if m.source == "auto" { (m.take, m.start_frame as usize, m.end_frame as usize) } else { (-m.id - 1, 0, 0) })
+                .collect();
+            suppress_overlaps(&spans, t, opts.top)
+        }
+        None => (0..recs.len().min(opts.top)).collect(),
+    };
+    Ok(keep
+        .into_iter()
+        .enumerate()
+        .map(|(r, i)| {
+            let (m, score, ex) = recs[i].clone();
+            SearchHit {
+                rank: r + 1,
+                motion: m.id,
+                take: m.take,
+                take_path: m.take_path,
+                collection: m.collection,
+                performer: m.performer,
+                start_frame: m.start_frame,
+                end_frame: m.end_frame,
+                part: m.part,
+                name: m.name,
+                source: m.source,
+                score,
+                explain: ex,
+            }
+        })
+        .collect())
+}
+
+/// Answers a word query.
+pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<SearchOutput, EngineError> {
+    if opts.top == 0 {
+        return Err(EngineError::Params("--top must be at least 1".into()));
+    }
+    let (model, info) = store.model(opts.part)?.ok_or_else(|| EngineError::NoModel(opts.part.name().into()))?;
+    let mut qo = QueryOptions::from_config(model.config());
+    if let Some(m) = opts.mode {
+        qo = qo.mode(m);
+    }
+    if let Some(w) = opts.weighting {
+        qo = qo.weighting(if w { Weighting::NegLogP } else { Weighting::None });
+    }
+    if let Some(z) = opts.zt_norm {
+        qo = qo.zt_norm(z);
+    }
+    let weight = Weight::new(&model, query, &qo);
+    let words: Vec<String> = weight.words.iter().map(|w| w.text.clone()).collect();
+    let pairs: Vec<Vec<String>> = weight.classes.iter().map(|c| key_words(&c.key)).collect();
+    let fetch = if opts.suppress.is_some() { (opts.top * 20).max(100) } else { opts.top };
+    let t_load = std::time::Instant::now();
+    let allowed = allowed_ids(store, opts)?;
+    let (ranked, load_ms, took_ms) = match opts.method {
+        SearchMethod::Clafic => {
+            let cols: Vec<usize> = weight.classes.iter().map(|c| c.column).collect();
+            let (dict, ids) = store.dictionary(opts.part, &model, Some(&cols))?;
+            let rows: Option<Vec<u32>> = allowed.map(|a| {
+                let set: std::collections::HashSet<i64> = a.into_iter().collect();
+                ids.iter().enumerate().filter(|(_, id)| set.contains(id)).map(|(r, _)| r as u32).collect()
+            });
+            let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
+            let t0 = std::time::Instant::now();
+            let filter = match &rows {
+                Some(r) => RowFilter::Sorted(r),
+                None => RowFilter::All,
+            };
+            let hits = weight.search(&dict, fetch, &filter)?;
+            let took = t0.elapsed().as_secs_f64() * 1e3;
+            let mut ranked = Vec::with_capacity(hits.len());
+            for h in hits {
+                let ex = if opts.explain {
+                    let e = weight.explain(&dict, h.row as usize)?;
+                    Some(
+                        e.parts
+                            .iter()
+                            .map(|p| ExplainItem { pair: key_words(&p.key), weight: p.weight, similarity: p.similarity, normalised: p.z.map(|_| p.value) })
+                            .collect(),
+                    )
+                } else {
+                    None
+                };
+                ranked.push((ids[h.row as usize], h.score as f64, ex));
+            }
+            (ranked, load_ms, took)
+        }
+        SearchMethod::Baseline => {
+            let params: FeatureParams = FeatureParams { normalise: false, ..FeatureParams::paper() };
+            let from: Vec<String> = serde_json::from_value(info["from"].clone()).unwrap_or_default();
+            let all = store.motions(&MotionFilter::default())?;
+            let training: Vec<&MotionRecord> = all
+                .iter()
+                .filter(|m| m.source == "manual" && m.name.is_some() && (from.is_empty() || from.contains(&m.collection)))
+                .collect();
+            let names: Vec<&str> = training.iter().map(|m| m.name.as_deref().unwrap_or("")).collect();
+            let (tf, dim) = motion_features(store, &training, opts.part, &params)?;
+            let mut cands = dictionary_motions(&all, opts.part);
+            if let Some(a) = &allowed {
+                let set: std::collections::HashSet<&i64> = a.iter().collect();
+                cands.retain(|m| set.contains(&m.id));
+            }
+            let (cf, _) = motion_features(store, &cands, opts.part, &params)?;
+            let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
+            let t0 = std::time::Instant::now();
+            let b = Baseline::train(&BaselineParams { pairs: qo.mode != ClassMode::Words, ..opts.baseline }, &names, &tf, dim)?;
+            let hits = b.rank(query, &cf, dim, fetch)?;
+            let took = t0.elapsed().as_secs_f64() * 1e3;
+            (hits.into_iter().map(|h| (cands[h.row as usize].id, -(h.score as f64), None)).collect(), load_ms, took)
+        }
+    };
+    Ok(SearchOutput {
+        query: query.to_string(),
+        words,
+        pairs,
+        unknown_words: weight.unknown_words.clone(),
+        took_ms,
+        load_ms,
+        hits: finish(store, ranked, opts)?,
+    })
+}

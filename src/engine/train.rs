@@ -1,0 +1,89 @@
+//! Training every part's model from the labelled basic motions of a database.
+
+use super::register::{build_dictionary, dictionary_motions, motion_features};
+use super::EngineError;
+use crate::features::{FeatureParams, Part};
+use crate::index::model::{Config, Model};
+use crate::store::{MotionFilter, MotionSource, Store, StoredIndex};
+use serde_json::json;
+
+/// What to train; every default is stated.
+#[derive(Debug, Clone)]
+pub struct TrainOptions {
+    /// Collections whose labelled motions train the model (default: all).
+    pub from: Vec<String>,
+    /// CLAFIC, class and ranking configuration (default [`Config::default_v`]).
+    pub config: Config,
+    /// Feature parameters (default [`FeatureParams::default`]).
+    pub features: FeatureParams,
+    /// Parts to train (default: all six).
+    pub parts: Vec<Part>,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        TrainOptions { from: Vec::new(), config: Config::default_v(), features: FeatureParams::default(), parts: Part::ALL.to_vec() }
+    }
+}
+
+/// What training produced (the `whole` part's counts when it was trained).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TrainSummary {
+    /// Word-pair classes of the model.
+    pub pairs: usize,
+    /// Vocabulary size.
+    pub words: usize,
+    /// Labelled motions trained on.
+    pub training_motions: usize,
+    /// Motions indexed (dictionary rows of the reported part).
+    pub indexed_motions: usize,
+    /// Wall time, milliseconds.
+    pub took_ms: f64,
+}
+
+/// Trains every requested part and re-indexes every motion, replacing any
+/// earlier model, in one transaction.
+pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, EngineError> {
+    let t0 = std::time::Instant::now();
+    opts.features.check().map_err(|e| EngineError::Params(e.to_string()))?;
+    let all = store.motions(&MotionFilter::default())?;
+    let training: Vec<&crate::store::MotionRecord> = all
+        .iter()
+        .filter(|m| m.source == MotionSource::Manual.as_str() && m.name.as_deref().is_some_and(|n| !n.is_empty()))
+        .filter(|m| opts.from.is_empty() || opts.from.contains(&m.collection))
+        .collect();
+    if training.is_empty() {
+        let which = if opts.from.is_empty() { String::new() } else { format!(" in {}", opts.from.join(", ")) };
+        return Err(EngineError::NoTraining(which));
+    }
+    let names: Vec<&str> = training.iter().map(|m| m.name.as_deref().unwrap_or("")).collect();
+    let mut indexes = Vec::new();
+    let mut summary = TrainSummary { pairs: 0, words: 0, training_motions: training.len(), indexed_motions: 0, took_ms: 0.0 };
+    for &part in &opts.parts {
+        let (feats, dim) = motion_features(store, &training, part, &opts.features)?;
+        let model = Model::train(&opts.config, &names, &feats, dim)?;
+        let motions = dictionary_motions(&all, part);
+        let dictionary = build_dictionary(store, &model, &motions, part, &opts.features)?;
+        let pairs = model.classes().iter().filter(|c| matches!(c.key, crate::words::ClassKey::Pair(..) | crate::words::ClassKey::DirectedPair(..))).count();
+        if part == Part::Whole || summary.pairs == 0 {
+            summary.pairs = pairs;
+            summary.words = model.vocabulary().len();
+            summary.indexed_motions = motions.len();
+        }
+        let info = json!({
+            "features": opts.features,
+            "config": format!("{:?}", opts.config),
+            "from": opts.from,
+            "training_motions": training.len(),
+            "pairs": pairs,
+            "classes": model.classes().len(),
+            "words": model.vocabulary().len(),
+            "dim": dim,
+            "total_d": model.total_d(),
+        });
+        indexes.push(StoredIndex { part, info, model, ids: motions.iter().map(|m| m.id).collect(), dictionary });
+    }
+    store.replace_indexes(&indexes)?;
+    summary.took_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(summary)
+}
