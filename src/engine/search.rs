@@ -189,6 +189,20 @@ fn finish(store: &Store, ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>, opts
         .collect())
 }
 
+/// How many of `hits` survive suppression (cheap: only auto spans are looked up).
+fn surviving(store: &Store, hits: &[crate::index::query::Hit], ids: &[i64], opts: &SearchOptions) -> Result<usize, EngineError> {
+    let mut spans = Vec::with_capacity(hits.len());
+    for h in hits {
+        let id = ids[h.row as usize];
+        let m = store.motion(id)?;
+        spans.push(match m {
+            Some(m) if m.source == "auto" => (m.take, m.start_frame as usize, m.end_frame as usize),
+            _ => (-id - 1, 0, 0),
+        });
+    }
+    Ok(suppress_overlaps(&spans, opts.suppress.unwrap_or(1.0), opts.top).len())
+}
+
 /// Answers a word query.
 pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<SearchOutput, EngineError> {
     if opts.top == 0 {
@@ -225,7 +239,16 @@ pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<Search
                 Some(r) => RowFilter::Sorted(r),
                 None => RowFilter::All,
             };
-            let hits = weight.search(&dict, fetch, &filter)?;
+            // Suppression may drop many near-copies: widen the fetch until enough survive.
+            let total = rows.as_ref().map(|r| r.len()).unwrap_or(dict.rows());
+            let mut fetch = fetch;
+            let hits = loop {
+                let hits = weight.search(&dict, fetch, &filter)?;
+                if opts.suppress.is_none() || fetch >= total || surviving(store, &hits, &ids, opts)? >= opts.top {
+                    break hits;
+                }
+                fetch = (fetch * 4).min(total);
+            };
             let took = t0.elapsed().as_secs_f64() * 1e3;
             let mut ranked = Vec::with_capacity(hits.len());
             for h in hits {
