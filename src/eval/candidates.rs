@@ -90,6 +90,11 @@ pub fn join_clips(set: &EvalSet, clips: &[&Clip]) -> LongTake {
 }
 
 /// What one fold of a candidates protocol searches and trains on.
+///
+/// Training units: mocap6 trains on the candidates that lie inside a labelled
+/// segment and cover at least `EvalParams::inside_min_frac` of it (labelled with
+/// it), so that training and search units are alike (a segment holds many
+/// repetitions); the concat protocols train on the clips plus those candidates.
 struct CandidateFold {
     /// Training units: (take frames, start, end, name); takes by index into `train_takes`.
     train_units: Vec<(usize, usize, usize, String)>,
@@ -97,7 +102,7 @@ struct CandidateFold {
     test: Vec<LongTake>,
 }
 
-fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, part: Part) -> Vec<CandidateFold> {
+fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, part: Part, inside_min_frac: f64) -> Vec<CandidateFold> {
     let mut out = Vec::new();
     if protocol == Protocol::Mocap6 {
         let mut performers: Vec<String> = set.takes.iter().map(|t| t.performer.clone()).collect();
@@ -114,8 +119,10 @@ fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, 
                     let k = f.train_takes.len();
                     f.train_takes.push(t.frames.clone());
                     let cands = segment_take(&t.frames, part, seg);
+                    let min_frac = inside_min_frac;
                     for c in segs {
-                        for cand in cands.iter().filter(|x| x.start >= c.start && x.end <= c.end) {
+                        let len = (c.end - c.start) as f64;
+                        for cand in cands.iter().filter(|x| x.start >= c.start && x.end <= c.end && (x.end - x.start) as f64 >= min_frac * len) {
                             f.train_units.push((k, cand.start, cand.end, c.name.clone()));
                         }
                     }
@@ -136,6 +143,20 @@ fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, 
                 f.train_takes.len() - 1
             });
             f.train_units.push((k, c.start, c.end, c.name.clone()));
+        }
+        let min_frac = inside_min_frac;
+        if min_frac <= 1.0 {
+            let mut extra = Vec::new();
+            for &i in &fold.train {
+                let c = &set.clips[i];
+                let k = take_index[&c.take];
+                let cands = segment_take(&set.takes[c.take].frames, part, seg);
+                let len = (c.end - c.start) as f64;
+                for cand in cands.iter().filter(|x| x.start >= c.start && x.end <= c.end && (x.end - x.start) as f64 >= min_frac * len) {
+                    extra.push((k, cand.start, cand.end, c.name.clone()));
+                }
+            }
+            f.train_units.extend(extra);
         }
         let mut test: Vec<&Clip> = fold.test.iter().map(|&i| &set.clips[i]).collect();
         let mut rng = Rng::derive(seed, &[fi as u64]);
@@ -186,7 +207,7 @@ pub fn run(protocol: Protocol, data: &Path, specs: &[MethodSpec], params: &EvalP
     let mut results = Vec::new();
     let mut n_folds = 0;
     for &part in &params.parts {
-        let folds = fold_sets(protocol, &set, seed, &seg, part);
+        let folds = fold_sets(protocol, &set, seed, &seg, part, params.inside_min_frac);
         n_folds = folds.len();
         // Candidates of every test take, judged once.
         let cands: Vec<Vec<Vec<Candidate>>> =

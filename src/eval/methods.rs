@@ -93,7 +93,31 @@ pub fn all_methods(baseline: BaselineParams) -> Vec<MethodSpec> {
     out.push(proposed(ClassMode::Pairs, Weighting::None, false, "proposed + pairs", json!({"base": "paper", "pairs": true, "weighting": false, "normalisation": false})));
     out.push(proposed(ClassMode::Words, Weighting::None, true, "proposed + normalisation", json!({"base": "paper", "pairs": false, "weighting": false, "normalisation": true})));
     out.push(paper_method());
-    out.push(default_method());
+    let d = default_method();
+    if let Algo::Clafic(cfg) = &d.algo {
+        out.push(MethodSpec {
+            method: "ablation".into(),
+            label: "default without ZT-norm".into(),
+            options: json!({"base": "default", "zt_norm": false}),
+            features: d.features.clone(),
+            algo: Algo::Clafic(Config { zt_norm: false, ..*cfg }),
+        });
+    }
+    out.push(MethodSpec {
+        method: "ablation".into(),
+        label: "default without velocity".into(),
+        options: json!({"base": "default", "velocity": false}),
+        features: FeatureParams { velocity: false, ..d.features.clone() },
+        algo: d.algo.clone(),
+    });
+    out.push(MethodSpec {
+        method: "ablation".into(),
+        label: "default with time resampling".into(),
+        options: json!({"base": "default", "arc_length_mix": 0.0}),
+        features: FeatureParams { arc_length_mix: 0.0, ..d.features.clone() },
+        algo: d.algo.clone(),
+    });
+    out.push(d);
     out
 }
 

@@ -25,11 +25,14 @@ pub struct EvalParams {
     pub parts: Vec<Part>,
     /// Segmentation of the candidates protocols (default [`SegmentParams::default`]).
     pub segment: crate::segment::SegmentParams,
+    /// Candidates protocols: also train on the candidates inside a labelled unit
+    /// that cover at least this share of it (default 0.9; above 1 turns it off).
+    pub inside_min_frac: f64,
 }
 
 impl Default for EvalParams {
     fn default() -> Self {
-        EvalParams { min_pair_count: 5, min_frames: 10, parts: vec![Part::Whole], segment: Default::default() }
+        EvalParams { min_pair_count: 5, min_frames: 10, parts: vec![Part::Whole], segment: Default::default(), inside_min_frac: 0.9 }
     }
 }
 

@@ -82,6 +82,10 @@ pub struct EvalArgs {
     /// Candidates protocols: follow only the part's focus joint, not also wrists and ankles [default: off].
     #[arg(long)]
     pub single_focus: bool,
+    /// Candidates protocols: also train on candidates covering at least this share of a
+    /// labelled unit; above 1 turns it off [default: 0.9].
+    #[arg(long, default_value_t = 0.9)]
+    pub inside_min_frac: f64,
 }
 
 /// `buyofu import`.

@@ -16,7 +16,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let min_pair_count = a.min_pair_count.unwrap_or(if a.dataset == Protocol::Mocap6 { 1 } else { 5 });
     let segment = buyofu::segment::SegmentParams { sigma: a.sigma, t_min: a.t_min, multi_focus: !a.single_focus, ..Default::default() };
     segment.check()?;
-    let params = EvalParams { min_pair_count, parts: parts.clone(), segment, ..Default::default() };
+    let params = EvalParams { min_pair_count, parts: parts.clone(), segment, inside_min_frac: a.inside_min_frac, ..Default::default() };
     let data = if a.dataset == Protocol::Synthetic && a.data.is_none() {
         let dir = std::env::temp_dir().join(format!("buyofu-eval-synth-{}", std::process::id()));
         let set = buyofu::synth::generate(&buyofu::synth::SynthParams { seed: a.seed, ..Default::default() });
