@@ -8,7 +8,7 @@
 //! counted). |D| = the test takes' segments of that name. Agreement is eq 15
 //! between each relevant hit and its segment.
 
-use super::clips::{Clip, EvalSet, EvalTake};
+use super::clips::{Clip, EvalSet};
 use super::methods::MethodSpec;
 use super::metrics::{evaluate, median};
 use super::protocols::{self, Protocol};

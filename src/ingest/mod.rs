@@ -290,11 +290,11 @@ pub fn prepare(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + S
     }
     let mut asfs = BTreeMap::new();
     for j in &jobs {
-        if let Some(sk) = &j.info.skeleton {
-            if !asfs.contains_key(sk) {
-                let a = crate::formats::asf::read_asf(sk, &opts.read)?;
-                asfs.insert(sk.clone(), Arc::new(a));
-            }
+        if let Some(sk) = &j.info.skeleton
+            && !asfs.contains_key(sk)
+        {
+            let a = crate::formats::asf::read_asf(sk, &opts.read)?;
+            asfs.insert(sk.clone(), Arc::new(a));
         }
     }
     jobs.par_iter()

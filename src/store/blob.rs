@@ -11,7 +11,7 @@ pub fn f32_to_bytes(v: &[f32]) -> Vec<u8> {
 
 /// Decodes little-endian f32 values; `None` when the length is not a multiple of 4.
 pub fn f32_from_bytes(b: &[u8]) -> Option<Vec<f32>> {
-    if b.len() % 4 != 0 {
+    if !b.len().is_multiple_of(4) {
         return None;
     }
     Some(b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
@@ -26,7 +26,7 @@ pub fn points_to_bytes(v: &[[f32; 3]]) -> Vec<u8> {
 /// Decodes f32 triples.
 pub fn points_from_bytes(b: &[u8]) -> Option<Vec<[f32; 3]>> {
     let flat = f32_from_bytes(b)?;
-    if flat.len() % 3 != 0 {
+    if !flat.len().is_multiple_of(3) {
         return None;
     }
     Some(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())

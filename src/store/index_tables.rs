@@ -51,7 +51,7 @@ fn i64s_to_bytes(v: &[i64]) -> Vec<u8> {
 }
 
 fn i64s_from_bytes(b: &[u8]) -> Option<Vec<i64>> {
-    if b.len() % 8 != 0 {
+    if !b.len().is_multiple_of(8) {
         return None;
     }
     Some(b.chunks_exact(8).map(|c| i64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect())
@@ -177,11 +177,5 @@ impl Store {
         write_dictionary(&tx, part, &ids, &d)?;
         tx.commit()?;
         Ok(())
-    }
-
-    /// Removes the auto candidates of the given takes from the motions table and
-    /// from every dictionary, in one transaction together with `insert`'s rows.
-    pub(crate) fn conn_mut(&mut self) -> &mut rusqlite::Connection {
-        &mut self.conn
     }
 }

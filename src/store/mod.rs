@@ -66,12 +66,6 @@ impl Store {
         &self.path
     }
 
-    /// Raw connection, for the modules of this crate that add their own tables
-    /// through `store` functions.
-    pub(crate) fn conn(&self) -> &Connection {
-        &self.conn
-    }
-
     /// Summaries of every collection (or just `only`).
     pub fn collections(&self, only: Option<&str>) -> Result<Vec<CollectionSummary>, StoreError> {
         let mut stmt = self.conn.prepare(

@@ -94,7 +94,7 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     );
     let mut store = Store::open(&db)?;
     let opts = ImportOptions { collection: "demo".into(), dataset: Some(Dataset::Synth), ..Default::default() };
-    let s = ingest::import(&mut store, &[data.clone()], &opts, &|| {})?;
+    let s = ingest::import(&mut store, std::slice::from_ref(&data), &opts, &|| {})?;
     println!("2. imported {} takes, {} basic motions, {} frames into {}", s.takes_added, s.basic_motions_added, s.frames_added, db.display());
     for c in store.collections(None)? {
         println!("   collection `{}`: {} takes, {} basic motions, {} frames, performers {}", c.name, c.takes, c.basic_motions, c.frames, c.performers.join(", "));

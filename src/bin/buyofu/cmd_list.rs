@@ -9,10 +9,10 @@ use std::path::Path;
 pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
     let store = Store::open(db)?;
     let cols = store.collections(a.collection.as_deref())?;
-    if let Some(name) = &a.collection {
-        if cols.is_empty() {
-            anyhow::bail!("no collection named `{name}` in {}", db.display());
-        }
+    if let Some(name) = &a.collection
+        && cols.is_empty()
+    {
+        anyhow::bail!("no collection named `{name}` in {}", db.display());
     }
     if a.json {
         return output::json(&serde_json::json!({ "collections": cols }));
