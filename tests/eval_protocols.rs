@@ -1,10 +1,12 @@
 //! The evaluation harness: the synthetic protocol (always) and the real-data
 //! targets of the evaluation issue (skipped with a reason when the data is absent).
 
+mod common;
+
 use buyofu::eval::{EvalParams, Protocol, methods, protocols, run};
 use buyofu::features::Part;
 use buyofu::index::baseline::BaselineParams;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn rows(protocol: Protocol, data: &Path, parts: &[Part]) -> Vec<buyofu::eval::ResultRow> {
     let specs = methods::main_methods(BaselineParams::default());
@@ -40,20 +42,11 @@ fn synthetic_protocol_full_method_beats_baseline() {
     assert!(d.ap > b.ap + 0.1 && p.ap > b.ap, "default {} paper {} baseline {}", d.ap, p.ap, b.ap);
 }
 
-fn data() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipped: {} is absent (real-data tests need the shared data sets)", d.display());
-        None
-    }
-}
 
 /// Targets: AP >= 0.95 on hdm05, >= 0.88 on bandai-performer, >= 0.82 on bandai-take.
 #[test]
 fn clip_protocol_targets_on_real_data() {
-    let Some(d) = data() else { return };
+    let Some(d) = common::shared_data() else { return };
     for (p, target, queries) in [(Protocol::Hdm05, 0.95, 55), (Protocol::BandaiPerformer, 0.88, 30), (Protocol::BandaiTake, 0.82, 189)] {
         let r = rows(p, &d, &[Part::Whole]);
         let (b, d0) = (get(&r, "baseline"), get(&r, "default"));

@@ -8,6 +8,8 @@
 //! (p_j = p_parent + G_parent·t_j, G_j = G_parent·R_j) and check that planted
 //! feet stay put: with a wrong rotation convention the feet slide at 0.6-3 m/s.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -15,15 +17,6 @@ use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
 use buyofu::skeleton::Take;
 use glam::{DQuat, DVec3};
 
-fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: real data directory {} is absent", d.display());
-        None
-    }
-}
 
 fn files(dir: &Path, ext: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -120,7 +113,7 @@ fn check_lengths_constant(take: &Take, pos: &[DVec3], name: &str) {
 
 #[test]
 fn bandai_dataset2_all() {
-    let Some(d) = data_dir() else { return };
+    let Some(d) = common::shared_data() else { return };
     let dir = d.join("bandai-namco/dataset-2/data");
     let paths = files(&dir, "bvh");
     if paths.is_empty() {
@@ -170,7 +163,7 @@ fn bandai_dataset2_all() {
 
 #[test]
 fn hdm05_all() {
-    let Some(d) = data_dir() else { return };
+    let Some(d) = common::shared_data() else { return };
     let d = d.join("hdm05");
     let paths = files(&d.join("amc"), "amc");
     if paths.is_empty() {
@@ -234,7 +227,7 @@ fn hdm05_all() {
 
 #[test]
 fn cmu_mocap6_all() {
-    let Some(d) = data_dir() else { return };
+    let Some(d) = common::shared_data() else { return };
     let d = d.join("cmu-mocap6");
     let opts = ReadOptions::default();
     let asf_path = d.join("asf/stand-in-vicon.asf");

@@ -1,22 +1,14 @@
 //! Importing all of `../shared/data` (skipped with a reason when it is absent).
 
+mod common;
+
 use buyofu::ingest::{ImportOptions, datasets::Dataset, import};
 use buyofu::store::Store;
-use std::path::{Path, PathBuf};
 
-fn data() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipped: {} is absent (real-data tests need the shared data sets)", d.display());
-        None
-    }
-}
 
 #[test]
 fn import_all_shared_data_with_expected_counts() {
-    let Some(d) = data() else { return };
+    let Some(d) = common::shared_data() else { return };
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("all.db");
     let mut store = Store::open(&db).unwrap();

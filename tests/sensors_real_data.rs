@@ -24,6 +24,8 @@
 //!
 //! Run with `--nocapture` to see the measured table.
 
+mod common;
+
 use buyofu::features::{FeatureParams, Part, feature_vector};
 use buyofu::formats::sensors::{SensorMap, parse_sensors, write_sensors};
 use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
@@ -32,22 +34,13 @@ use buyofu::standardise::from_sensors::{ExtremityAxes, standardise_sensors};
 use buyofu::standardise::joint_centres::{N_JOINTS, SensorJoint};
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
 use buyofu::synth::sensors::{SimParams, simulate};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// Relative L2 difference allowed between the whole-body feature vectors of the
 /// skeletal and the sensor import (noise-free sensors).
 const FEATURE_REL_TOL: f64 = 0.30;
 
-fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: real data directory {} is absent", d.display());
-        None
-    }
-}
 
 fn takes(d: &Path) -> Vec<(String, Take)> {
     let opts = ReadOptions::default();
@@ -161,7 +154,7 @@ const LIMBS: [SensorJoint; 12] = [
 
 #[test]
 fn joint_centres_and_features_match_the_skeleton() {
-    let Some(d) = data_dir() else { return };
+    let Some(d) = common::shared_data() else { return };
     let all = takes(&d);
     if all.is_empty() {
         eprintln!("skipping: none of the chosen takes could be read");

@@ -4,20 +4,12 @@
 //! a planted foot hardly moves (0.02-0.12 m/s); with a wrong rotation order it
 //! slides at 0.6-3 m/s.
 
+mod common;
+
 use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
 use buyofu::skeleton::standard_body::Point;
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
-use std::path::{Path, PathBuf};
 
-fn data() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipped: {} is absent (real-data tests need the shared data sets)", d.display());
-        None
-    }
-}
 
 /// The 10th percentile over frames of the slower ankle's speed, m/s.
 fn planted_foot_speed(t: &StandardisedTake) -> f64 {
@@ -45,7 +37,7 @@ fn check_bones(t: &StandardisedTake) {
 
 #[test]
 fn bandai_walk_foot_is_planted_and_bones_are_standard() {
-    let Some(d) = data() else { return };
+    let Some(d) = common::shared_data() else { return };
     let dir = d.join("bandai-namco/dataset-2/data");
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
@@ -68,7 +60,7 @@ fn bandai_walk_foot_is_planted_and_bones_are_standard() {
 
 #[test]
 fn hdm05_jog_foot_is_planted_and_bones_are_standard() {
-    let Some(d) = data() else { return };
+    let Some(d) = common::shared_data() else { return };
     let dir = d.join("hdm05/amc");
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {

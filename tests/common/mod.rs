@@ -117,3 +117,15 @@ pub fn integrity(db: &Path) -> String {
 pub fn bin() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_buyofu"))
 }
+
+/// `../shared/data` beside the checkout, or `None` after printing why the
+/// calling real-data test skips.
+pub fn shared_data() -> Option<PathBuf> {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if d.is_dir() {
+        Some(d)
+    } else {
+        eprintln!("skipped: {} is absent (real-data tests need the shared data sets)", d.display());
+        None
+    }
+}
