@@ -102,6 +102,13 @@ pub fn all_methods(baseline: BaselineParams) -> Vec<MethodSpec> {
             features: d.features.clone(),
             algo: Algo::Clafic(Config { zt_norm: false, ..*cfg }),
         });
+        out.push(MethodSpec {
+            method: "ablation".into(),
+            label: "default with Z-norm only".into(),
+            options: json!({"base": "default", "t_norm": false}),
+            features: d.features.clone(),
+            algo: Algo::Clafic(Config { min_tnorm_count: usize::MAX, ..*cfg }),
+        });
     }
     out.push(MethodSpec {
         method: "ablation".into(),
