@@ -14,6 +14,7 @@
 //! `index = (block * n + sample) * channels + channel`.
 
 pub mod frames;
+pub mod frames_linear;
 pub mod params;
 pub mod part;
 pub mod resample;
