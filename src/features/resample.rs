@@ -27,14 +27,30 @@ pub fn sample_times(start: usize, end: usize, arc: &[f32], mix: f64, out: &mut [
         }
         return;
     }
-    let clock = |f: usize| (1.0 - mix) * (f - start) as f64 / span + mix * (arc[f] as f64 - a0) / total;
+    // Multiplications by precomputed factors: the clock is evaluated O(n log len) times
+    // per motion, and segmentation cuts thousands of motions per take.
+    let (ct, ca) = ((1.0 - mix) / span, mix / total);
+    let clock = |f: usize| ct * (f - start) as f64 + ca * (arc[f] as f64 - a0);
     let mut f = start;
     let mut uf = 0.0;
     for (k, o) in out.iter_mut().enumerate() {
         let target = k as f64 / (n - 1) as f64;
-        // Advance to the frame interval [f, f+1] whose clock spans the target.
-        while f + 1 < end && clock(f + 1) < target {
-            f += 1;
+        // Advance to the frame interval [f, f+1] whose clock spans the target: the
+        // smallest g in f+1..=end-1 with clock(g) >= target (else end), minus one. The
+        // clock is monotone (every rounding step is), so a binary search finds the same
+        // frame as a linear scan in O(log) clock evaluations instead of O(end - start).
+        if f + 1 < end && clock(f + 1) < target {
+            let (mut lo, mut hi) = (f + 1, end);
+            // Invariant: clock(lo) < target; hi == end or clock(hi) >= target.
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if clock(mid) < target {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            f = lo;
             uf = clock(f);
         }
         let un = clock(f + 1);
@@ -47,6 +63,55 @@ pub fn sample_times(start: usize, end: usize, arc: &[f32], mix: f64, out: &mut [
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The linear scan the binary search replaced.
+    fn reference(start: usize, end: usize, arc: &[f32], mix: f64, out: &mut [f64]) {
+        let n = out.len();
+        let span = (end - start) as f64;
+        let a0 = arc[start] as f64;
+        let total = arc[end] as f64 - a0;
+        let mix = if total > 1e-9 { mix } else { 0.0 };
+        if mix == 0.0 {
+            // Same closed form as `sample_times` (no scan at all).
+            return sample_times(start, end, arc, 0.0, out);
+        }
+        let (ct, ca) = ((1.0 - mix) / span, mix / total);
+        let clock = |f: usize| ct * (f - start) as f64 + ca * (arc[f] as f64 - a0);
+        let (mut f, mut uf) = (start, 0.0);
+        for (k, o) in out.iter_mut().enumerate() {
+            let target = k as f64 / (n - 1) as f64;
+            while f + 1 < end && clock(f + 1) < target {
+                f += 1;
+                uf = clock(f);
+            }
+            let un = clock(f + 1);
+            let frac = if un > uf { ((target - uf) / (un - uf)).clamp(0.0, 1.0) } else { 0.0 };
+            *o = f as f64 + frac;
+        }
+        out[n - 1] = end as f64;
+    }
+
+    #[test]
+    fn binary_search_equals_linear_scan() {
+        let mut s = 12345u64;
+        let mut arc = vec![0.0f32];
+        for _ in 0..400 {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            // Bursts of movement and still stretches.
+            let step = if (s >> 40) % 3 == 0 { 0.0 } else { ((s >> 33) % 1000) as f32 * 1e-3 };
+            arc.push(arc.last().unwrap() + step);
+        }
+        for (start, end) in [(0, 399), (10, 28), (100, 280), (5, 6), (200, 230)] {
+            for mix in [0.0, 0.3, 0.5, 1.0] {
+                for n in [2, 5, 9, 15] {
+                    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                    sample_times(start, end, &arc, mix, &mut a);
+                    reference(start, end, &arc, mix, &mut b);
+                    assert_eq!(a, b, "{start}..{end} mix {mix} n {n}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn even_in_time_without_arc() {

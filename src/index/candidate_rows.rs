@@ -39,7 +39,7 @@ use rayon::prelude::*;
 pub const CHUNK: usize = 256;
 
 /// Frames per parallel unit of the per-frame projection.
-const FRAME_CHUNK: usize = 128;
+const FRAME_CHUNK: usize = 256;
 
 /// Which projection W the per-frame tables use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -62,6 +62,9 @@ pub struct CandidatePlan {
     n: usize,
     /// Width of one projection (sum d, or the factor rank r).
     m: usize,
+    /// `m` rounded up to whole 16-float vectors: the table's row width per variant (the
+    /// extra columns of W are zero), so the interpolation needs no scalar tail.
+    mp: usize,
     factored: bool,
     /// Variants per frame and sample: 1, or 3 with turned first-frame blocks.
     variants: usize,
@@ -92,12 +95,12 @@ impl CandidatePlan {
             (Route::Direct, _) | (_, None) => false,
             (Route::Factored, Some(_)) => true,
             (Route::Auto, Some(f)) => {
-                // Per frame: one GEMM row; per candidate: the interpolation (memory bound,
-                // counted 4x) plus, factored, the r x sum d product. Assumes ~2 candidates
-                // per frame (a typical arm take).
+                // Multiply-adds per candidate, assuming ~2.3 candidates per frame (synthetic
+                // arm takes): the per-frame projection (dim m / 2.3), the interpolation
+                // (~2 n V m, memory bound so counted twice) and, factored, r sum d.
                 let v = if layout.turned { 3.0 } else { 1.0 };
-                let cost = |m: f64, extra: f64| 0.5 * 2.0 * dim as f64 * v * m + 4.0 * 4.0 * n as f64 * v * m + extra;
-                cost(f.r as f64, 2.0 * f.r as f64 * td as f64) < cost(td as f64, 0.0)
+                let cost = |m: f64, extra: f64| dim as f64 * v * m / 2.3 + 4.0 * n as f64 * v * m + extra;
+                cost(f.r as f64, f.r as f64 * td as f64) < cost(td as f64, 0.0)
             }
         };
         let (m, w): (usize, &[f32]) = match (&model.factored, factored) {
@@ -106,34 +109,37 @@ impl CandidatePlan {
         };
         // W is dim x m column-major: entry (row, col) at w[col * dim + row].
         let row_of = |b: usize, k: usize, c: usize| (b * n + k) * ch + c;
-        let nm = n * m;
+        let mp = m.div_ceil(16) * 16;
+        let nm = n * mp;
         let mut wa = vec![0.0f32; layout.fixed.len() * nm];
         for (r, &(b, c)) in layout.fixed.iter().enumerate() {
             for k in 0..n {
                 let src = row_of(b, k, c);
-                let dst = &mut wa[r * nm + k * m..r * nm + (k + 1) * m];
+                let dst = &mut wa[r * nm + k * mp..r * nm + k * mp + m];
                 for (i, d) in dst.iter_mut().enumerate() {
                     *d = w[i * dim + src];
                 }
             }
         }
+        // Columns of wq: sample k, then cos part | sin part, then i.
         let mut wq = vec![0.0f32; 2 * layout.pairs.len() * 2 * nm];
         for (pi, &(b, p, q)) in layout.pairs.iter().enumerate() {
             let (rp, rq) = (2 * pi * 2 * nm, (2 * pi + 1) * 2 * nm);
             for k in 0..n {
                 let (sp, sq) = (row_of(b, k, p), row_of(b, k, q));
+                let (cc, sc) = (2 * k * mp, 2 * k * mp + mp);
                 for i in 0..m {
                     let (ux, uz) = (w[i * dim + sp], w[i * dim + sq]);
                     // cos part: ux p + uz q; sin part: uz p - ux q.
-                    wq[rp + k * m + i] = ux;
-                    wq[rq + k * m + i] = uz;
-                    wq[rp + nm + k * m + i] = uz;
-                    wq[rq + nm + k * m + i] = -ux;
+                    wq[rp + cc + i] = ux;
+                    wq[rq + cc + i] = uz;
+                    wq[rp + sc + i] = uz;
+                    wq[rq + sc + i] = -ux;
                 }
             }
         }
-        let mut gx = vec![0.0f32; m];
-        let mut gz = vec![0.0f32; m];
+        let mut gx = vec![0.0f32; mp];
+        let mut gz = vec![0.0f32; mp];
         for &b in &layout.first_frame_blocks {
             for k in 0..n {
                 let (sx, sz) = (row_of(b, k, 0), row_of(b, k, 2));
@@ -148,6 +154,7 @@ impl CandidatePlan {
             layout,
             n,
             m,
+            mp,
             factored,
             wa,
             wq,
@@ -168,11 +175,6 @@ impl CandidatePlan {
         self.m
     }
 
-    /// Floats in the per-frame table of a take of `n_frames` frames.
-    pub fn table_len(&self, n_frames: usize) -> usize {
-        n_frames * self.variants * self.n * self.m
-    }
-
     fn check_frames(&self, frames: &PartFrames) -> Result<(), IndexError> {
         if frames.dim() != self.dim || frames.linear_layout() != self.layout {
             return Err(IndexError::Config("frames do not match the candidate plan's layout"));
@@ -180,65 +182,131 @@ impl CandidatePlan {
         Ok(())
     }
 
-    /// Per-frame projections of one take: `table[f * V n m + v n m + k m + i]`, with
-    /// `v` = fixed part, cos part, sin part. Parallel over frame chunks when `par`.
-    pub fn project_frames(&self, lin: &LinearFrames, table: &mut Vec<f32>, par: bool) {
-        let nf = lin.n_frames;
-        let nm = self.n * self.m;
-        let rs = self.variants * nm;
-        table.resize(nf * rs, 0.0);
-        let (ca, cq) = (self.layout.fixed.len(), 2 * self.layout.pairs.len());
-        let wa = MatRef::from_row_major_slice(&self.wa, ca, nm);
-        let wq = MatRef::from_row_major_slice(&self.wq, cq, 2 * nm);
-        let job = |(ci, t): (usize, &mut [f32])| {
-            let f0 = ci * FRAME_CHUNK;
-            let rows = t.len() / rs;
-            let p = MatMut::from_row_major_slice_mut(t, rows, rs);
-            let (pa, pq) = p.split_at_col_mut(nm);
-            let a = MatRef::from_row_major_slice(&lin.a[f0 * ca..(f0 + rows) * ca], rows, ca);
-            matmul(pa, Accum::Replace, a, wa, 1.0f32, Par::Seq);
-            if cq > 0 {
-                let q = MatRef::from_row_major_slice(&lin.q[f0 * cq..(f0 + rows) * cq], rows, cq);
-                matmul(pq, Accum::Replace, q, wq, 1.0f32, Par::Seq);
+    /// Per-take work shared by all of its candidates: sample weights of every candidate,
+    /// and for each sample k the projections of exactly the frames some candidate reads at
+    /// sample k (samples 0 and n-1 sit on boundaries, so their tables are small). Parallel
+    /// over candidate chunks and (sample, frame chunk) GEMMs when `par`.
+    pub fn prepare(&self, frames: &PartFrames, candidates: &[Candidate], par: bool, t: &mut TakeTables) -> Result<(), IndexError> {
+        self.check_frames(frames)?;
+        let nf = frames.n_frames();
+        if candidates.iter().any(|c| c.start > c.end || c.end >= nf) {
+            return Err(IndexError::Config("candidate outside the take"));
+        }
+        let n = self.n;
+        let nc = candidates.len();
+        t.lin = frames.linear_frames(&self.layout);
+        t.n_frames = nf;
+        t.starts.clear();
+        t.starts.extend(candidates.iter().map(|c| c.start as u32));
+        t.weights.resize(nc * n, (0, 0, 0.0));
+        let fill = |(cs, ws): (&[Candidate], &mut [(u32, u32, f32)])| {
+            let mut times = vec![0.0f64; n];
+            let mut tmp = vec![(0usize, 0usize, 0.0f32); n];
+            for (c, w) in cs.iter().zip(ws.chunks_exact_mut(n)) {
+                frames.sample_weights(c.start, c.end, &mut times, &mut tmp);
+                for (o, &(f0, f1, a)) in w.iter_mut().zip(&tmp) {
+                    *o = (f0 as u32, if a == 0.0 { f0 as u32 } else { f1 as u32 }, a);
+                }
             }
         };
         if par {
-            table[..nf * rs].par_chunks_mut(FRAME_CHUNK * rs).enumerate().for_each(job);
+            candidates.par_chunks(CHUNK).zip(t.weights.par_chunks_mut(CHUNK * n)).for_each(fill);
         } else {
-            table[..nf * rs].chunks_mut(FRAME_CHUNK * rs).enumerate().for_each(job);
+            candidates.chunks(CHUNK).zip(t.weights.chunks_mut(CHUNK * n)).for_each(fill);
         }
+        // Which frames each sample reads, then compact slots in frame order.
+        t.slot.clear();
+        t.slot.resize(n * nf, u32::MAX);
+        for w in t.weights.chunks_exact(n) {
+            for (k, &(f0, f1, _)) in w.iter().enumerate() {
+                t.slot[k * nf + f0 as usize] = 0;
+                t.slot[k * nf + f1 as usize] = 0;
+            }
+        }
+        let rs = self.variants * self.mp;
+        t.rows.clear();
+        t.base.clear();
+        let mut total = 0usize;
+        for k in 0..n {
+            t.base.push(total * rs);
+            for f in 0..nf {
+                if t.slot[k * nf + f] == 0 {
+                    t.slot[k * nf + f] = (t.rows.len() - total_rows_before(&t.base, rs)) as u32;
+                    t.rows.push(f as u32);
+                }
+            }
+            total = t.rows.len();
+        }
+        t.table.resize(total * rs, 0.0);
+        // Units of work: (sample, first compact row, rows), each with its own table slice.
+        let mut units: Vec<(usize, usize, &mut [f32])> = Vec::new();
+        let mut rest: &mut [f32] = &mut t.table;
+        for k in 0..n {
+            let len = if k + 1 < n { t.base[k + 1] / rs } else { total } - t.base[k] / rs;
+            let mut r0 = 0;
+            while r0 < len {
+                let r = FRAME_CHUNK.min(len - r0);
+                let (head, tail) = std::mem::take(&mut rest).split_at_mut(r * rs);
+                units.push((k, t.base[k] / rs + r0, head));
+                rest = tail;
+                r0 += r;
+            }
+        }
+        let (ca, cq, m, nm) = (self.layout.fixed.len(), 2 * self.layout.pairs.len(), self.mp, n * self.mp);
+        let wa = MatRef::from_row_major_slice(&self.wa, ca, nm);
+        let wq = MatRef::from_row_major_slice(&self.wq, cq, 2 * nm);
+        let (lin, rows) = (&t.lin, &t.rows);
+        let job = |(k, r0, out): (usize, usize, &mut [f32])| {
+            let nr = out.len() / rs;
+            let frames_of = &rows[r0..r0 + nr];
+            let mut ga = Vec::with_capacity(nr * ca);
+            for &f in frames_of {
+                ga.extend_from_slice(&lin.a[f as usize * ca..(f as usize + 1) * ca]);
+            }
+            let p = MatMut::from_row_major_slice_mut(out, nr, rs);
+            let (pa, pq) = p.split_at_col_mut(m);
+            let a = MatRef::from_row_major_slice(&ga, nr, ca);
+            matmul(pa, Accum::Replace, a, wa.subcols(k * m, m), 1.0f32, Par::Seq);
+            if cq > 0 {
+                let mut gq = Vec::with_capacity(nr * cq);
+                for &f in frames_of {
+                    gq.extend_from_slice(&lin.q[f as usize * cq..(f as usize + 1) * cq]);
+                }
+                let q = MatRef::from_row_major_slice(&gq, nr, cq);
+                matmul(pq, Accum::Replace, q, wq.subcols(2 * k * m, 2 * m), 1.0f32, Par::Seq);
+            }
+        };
+        if par {
+            units.into_par_iter().for_each(job);
+        } else {
+            units.into_iter().for_each(job);
+        }
+        Ok(())
     }
 
-    /// Rows of `candidates` (at most [`CHUNK`] recommended) from a take's tables, written
-    /// column-major into `out` (class j, candidate i at `out[j * stride + i]`).
-    /// Single-threaded.
-    #[allow(clippy::too_many_arguments)]
-    pub fn rows_from_table(
+    /// Rows of candidates `range` of a prepared take, written column-major into `out`
+    /// (class j, candidate `range.start + i` at `out[j * stride + i]`). Single-threaded.
+    pub fn rows_from_tables(
         &self,
         model: &Model,
         frames: &PartFrames,
-        lin: &LinearFrames,
-        table: &[f32],
-        candidates: &[Candidate],
+        t: &TakeTables,
+        range: std::ops::Range<usize>,
         out: &mut [f32],
         stride: usize,
         scratch: &mut CandidateScratch,
     ) -> Result<(), IndexError> {
-        let nc = candidates.len();
+        let nc = range.len();
         let cols = model.classes.len();
         if stride < nc || out.len() < cols.saturating_sub(1) * stride + nc {
             return Err(IndexError::Config("output buffer too small"));
         }
-        if table.len() < self.table_len(lin.n_frames) || lin.n_frames != frames.n_frames() {
-            return Err(IndexError::Config("frame table does not match the take"));
+        if range.end > t.starts.len() || t.n_frames != frames.n_frames() {
+            return Err(IndexError::Config("tables do not match the take or candidates"));
         }
-        if let Some(c) = candidates.iter().find(|c| c.start > c.end || c.end >= frames.n_frames()) {
-            let _ = c;
-            return Err(IndexError::Config("candidate outside the take"));
-        }
-        for sub in (0..nc).step_by(CHUNK) {
-            let part = &candidates[sub..nc.min(sub + CHUNK)];
-            self.chunk(model, frames, lin, table, part, &mut out[sub..], stride, scratch);
+        for sub in range.clone().step_by(CHUNK) {
+            let r = sub..range.end.min(sub + CHUNK);
+            self.chunk(model, frames, t, r, &mut out[sub - range.start..], stride, scratch);
         }
         Ok(())
     }
@@ -248,57 +316,55 @@ impl CandidatePlan {
         &self,
         model: &Model,
         frames: &PartFrames,
-        lin: &LinearFrames,
-        table: &[f32],
-        candidates: &[Candidate],
+        t: &TakeTables,
+        range: std::ops::Range<usize>,
         out: &mut [f32],
         stride: usize,
         s: &mut CandidateScratch,
     ) {
-        let (n, m, nc) = (self.n, self.m, candidates.len());
-        let nm = n * m;
-        let rs = self.variants * nm;
-        s.times.resize(n, 0.0);
-        s.weights.resize(n, (0, 0, 0.0));
-        s.y.resize(nc * m, 0.0);
+        let (n, m, mp, nc) = (self.n, self.m, self.mp, range.len());
+        let rs = self.variants * mp;
+        let nf = t.n_frames;
+        let lin = &t.lin;
+        s.y.resize(nc * mp, 0.0);
         s.inv.resize(nc, 1.0);
         let n_ff = self.layout.first_frame_blocks.len() as f64;
-        for (ci, c) in candidates.iter().enumerate() {
-            frames.sample_weights(c.start, c.end, &mut s.times, &mut s.weights);
+        for (ci, cand) in range.enumerate() {
+            let weights = &t.weights[cand * n..(cand + 1) * n];
             s.list.clear();
-            let ff = self.layout.turned.then(|| frames.first_frame(c.start, lin.origin));
+            let ff = self.layout.turned.then(|| frames.first_frame(t.starts[cand] as usize, lin.origin));
             let mut n2 = 0.0f64;
             let mut sxz = [0.0f64; 2];
-            for (k, &(f0, f1, a)) in s.weights.iter().enumerate() {
+            for (k, &(f0, f1, a)) in weights.iter().enumerate() {
+                let (f0, f1) = (f0 as usize, f1 as usize);
                 let a64 = a as f64;
                 let b64 = 1.0 - a64;
-                if f1 == f0 || a == 0.0 {
+                if a == 0.0 {
                     n2 += lin.norm2[f0];
                 } else {
                     n2 += b64 * b64 * lin.norm2[f0] + 2.0 * a64 * b64 * lin.dot_next[f0] + a64 * a64 * lin.norm2[f1];
                 }
-                for (f, wt) in [(f0, 1.0 - a), (f1, a)] {
+                for (f, wt, w64) in [(f0, 1.0 - a, b64), (f1, a, a64)] {
                     if wt == 0.0 {
                         continue;
                     }
-                    let o = f * rs + k * m;
+                    let o = t.base[k] + t.slot[k * nf + f] as usize * rs;
                     s.list.push((wt, o));
-                    if let Some(t) = ff {
-                        s.list.push((wt * t.c as f32, o + nm));
-                        s.list.push((wt * t.s as f32, o + 2 * nm));
-                        let w = if f == f0 { b64 } else { a64 };
-                        sxz[0] += w * lin.sum_xz[f][0];
-                        sxz[1] += w * lin.sum_xz[f][1];
+                    if let Some(ft) = ff {
+                        s.list.push((wt * ft.c as f32, o + mp));
+                        s.list.push((wt * ft.s as f32, o + 2 * mp));
+                        sxz[0] += w64 * lin.sum_xz[f][0];
+                        sxz[1] += w64 * lin.sum_xz[f][1];
                     }
                 }
             }
-            let y = &mut s.y[ci * m..(ci + 1) * m];
-            accumulate(table, &s.list, y);
-            if let Some(t) = ff {
-                let [wx, wz] = t.w;
+            let y = &mut s.y[ci * mp..(ci + 1) * mp];
+            accumulate(&t.table, &s.list, y);
+            if let Some(ft) = ff {
+                let [wx, wz] = ft.w;
                 // -R w projected: -(c wx - s wz) Gx - (s wx + c wz) Gz.
-                let ax = -(t.c * wx - t.s * wz) as f32;
-                let az = -(t.s * wx + t.c * wz) as f32;
+                let ax = -(ft.c * wx - ft.s * wz) as f32;
+                let az = -(ft.s * wx + ft.c * wz) as f32;
                 for ((yi, &gx), &gz) in y.iter_mut().zip(&self.gx).zip(&self.gz) {
                     *yi += ax * gx + az * gz;
                 }
@@ -314,7 +380,7 @@ impl CandidatePlan {
             let f = model.factored.as_ref().expect("factored plan needs a factored model");
             let td = model.total_d;
             s.z.resize(nc * td, 0.0);
-            let y = MatRef::from_row_major_slice(&s.y[..nc * m], nc, m);
+            let y = MatRef::from_row_major_slice_with_stride(&s.y[..nc * mp], nc, m, mp);
             let cm = MatRef::from_column_major_slice(&f.c, f.r, td);
             let z = MatMut::from_column_major_slice_mut(&mut s.z[..nc * td], nc, td);
             matmul(z, Accum::Replace, y, cm, 1.0f32, Par::Seq);
@@ -333,7 +399,7 @@ impl CandidatePlan {
             }
         } else {
             for ci in 0..nc {
-                let y = &s.y[ci * m..(ci + 1) * m];
+                let y = &s.y[ci * mp..(ci + 1) * mp];
                 let inv = s.inv[ci];
                 for (j, cl) in model.classes.iter().enumerate() {
                     let a = cl.offset as usize;
@@ -346,47 +412,127 @@ impl CandidatePlan {
     }
 }
 
-/// `y = sum (w * table[o..o + y.len()])` over `list`, 16 lanes at a time so the
-/// accumulators stay in registers while all rows stream past.
-#[inline(always)]
+fn total_rows_before(base: &[usize], rs: usize) -> usize {
+    base.last().map_or(0, |b| b / rs)
+}
+
+/// A prepared take: see [`CandidatePlan::prepare`]. Reusable across takes.
+#[derive(Debug, Clone, Default)]
+pub struct TakeTables {
+    lin: LinearFrames,
+    n_frames: usize,
+    starts: Vec<u32>,
+    /// Per candidate and sample: (f0, f1, a); `f1 == f0` when `a == 0`.
+    weights: Vec<(u32, u32, f32)>,
+    /// `slot[k * n_frames + f]`: row of frame f in sample k's table (u32::MAX: unused).
+    slot: Vec<u32>,
+    /// Frames of every sample's table rows, sample after sample.
+    rows: Vec<u32>,
+    /// Offset of sample k's table in `table`.
+    base: Vec<usize>,
+    /// Rows of `V m` floats: fixed part, cos part, sin part.
+    table: Vec<f32>,
+}
+
+impl TakeTables {
+    /// Empty tables.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Floats held by the projection tables (for reports).
+    pub fn table_len(&self) -> usize {
+        self.table.len()
+    }
+}
+
+/// `y = sum (w * table[o..o + y.len()])` over `list` (portable fallback).
 fn accumulate_generic(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
-    const L: usize = 16;
     let m = y.len();
-    let mut i = 0;
-    while i + 2 * L <= m {
-        let mut acc0 = [0.0f32; L];
-        let mut acc1 = [0.0f32; L];
-        for &(w, o) in list {
-            let r: &[f32; 2 * L] = table[o + i..o + i + 2 * L].try_into().unwrap();
-            for l in 0..L {
-                acc0[l] += w * r[l];
-                acc1[l] += w * r[L + l];
-            }
+    y.fill(0.0);
+    for &(w, o) in list {
+        for (yi, &r) in y.iter_mut().zip(&table[o..o + m]) {
+            *yi += w * r;
         }
-        y[i..i + L].copy_from_slice(&acc0);
-        y[i + L..i + 2 * L].copy_from_slice(&acc1);
-        i += 2 * L;
-    }
-    while i < m {
-        let mut acc = 0.0f32;
-        for &(w, o) in list {
-            acc += w * table[o + i];
-        }
-        y[i] = acc;
-        i += 1;
     }
 }
 
+/// The same with explicit AVX-512 vectors (the compiler otherwise vectorises across
+/// `list` with gathers): up to 8 independent accumulators per pass over the rows.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
+#[target_feature(enable = "avx512f")]
 fn accumulate_avx512(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
-    accumulate_generic(table, list, y)
+    use std::arch::x86_64::*;
+    let m = y.len();
+    assert!(m % 16 == 0, "row width must be whole vectors");
+    assert!(list.iter().all(|&(_, o)| o + m <= table.len()), "table offsets out of range");
+    let base = table.as_ptr();
+    let mut i = 0;
+    macro_rules! block {
+        ($b:literal) => {{
+            let mut acc = [_mm512_setzero_ps(); $b];
+            for &(w, o) in list {
+                let wv = _mm512_set1_ps(w);
+                for (b, a) in acc.iter_mut().enumerate() {
+                    // SAFETY: o + i + 16 (b + 1) <= o + m <= table.len() (asserted above).
+                    let r = unsafe { _mm512_loadu_ps(base.add(o + i + 16 * b)) };
+                    *a = _mm512_fmadd_ps(wv, r, *a);
+                }
+            }
+            for (b, a) in acc.iter().enumerate() {
+                // SAFETY: i + 16 (b + 1) <= m = y.len().
+                unsafe { _mm512_storeu_ps(y.as_mut_ptr().add(i + 16 * b), *a) };
+            }
+            i += 16 * $b;
+        }};
+    }
+    while i + 128 <= m {
+        block!(8);
+    }
+    while i + 64 <= m {
+        block!(4);
+    }
+    while i + 32 <= m {
+        block!(2);
+    }
+    if i < m {
+        block!(1);
+    }
 }
 
+/// AVX2 version of [`accumulate_avx512`] (8-float vectors, 64 floats per pass).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn accumulate_avx2(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
-    accumulate_generic(table, list, y)
+    use std::arch::x86_64::*;
+    let m = y.len();
+    assert!(m % 16 == 0, "row width must be whole vectors");
+    assert!(list.iter().all(|&(_, o)| o + m <= table.len()), "table offsets out of range");
+    let base = table.as_ptr();
+    let mut i = 0;
+    macro_rules! block {
+        ($b:literal) => {{
+            let mut acc = [_mm256_setzero_ps(); $b];
+            for &(w, o) in list {
+                let wv = _mm256_set1_ps(w);
+                for (b, a) in acc.iter_mut().enumerate() {
+                    // SAFETY: o + i + 8 (b + 1) <= o + m <= table.len() (asserted above).
+                    let r = unsafe { _mm256_loadu_ps(base.add(o + i + 8 * b)) };
+                    *a = _mm256_fmadd_ps(wv, r, *a);
+                }
+            }
+            for (b, a) in acc.iter().enumerate() {
+                // SAFETY: i + 8 (b + 1) <= m = y.len().
+                unsafe { _mm256_storeu_ps(y.as_mut_ptr().add(i + 8 * b), *a) };
+            }
+            i += 8 * $b;
+        }};
+    }
+    while i + 64 <= m {
+        block!(8);
+    }
+    while i + 16 <= m {
+        block!(2);
+    }
 }
 
 fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
@@ -404,13 +550,10 @@ fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
     accumulate_generic(table, list, y)
 }
 
-/// Caller-owned scratch for [`candidate_rows`] and [`CandidatePlan::rows_from_table`].
+/// Caller-owned scratch for [`candidate_rows`] and [`CandidatePlan::rows_from_tables`].
 #[derive(Debug, Clone, Default)]
 pub struct CandidateScratch {
-    lin: LinearFrames,
-    table: Vec<f32>,
-    times: Vec<f64>,
-    weights: Vec<(usize, usize, f32)>,
+    tables: TakeTables,
     list: Vec<(f32, usize)>,
     y: Vec<f32>,
     z: Vec<f32>,
@@ -427,8 +570,8 @@ impl CandidateScratch {
 /// Low-level call: dictionary rows of `candidates` of one take, column-major into
 /// `out` (`out.len() == classes * candidates.len()`, class j and candidate i at
 /// `out[j * candidates.len() + i]`). Single-threaded; builds a [`CandidatePlan`] each
-/// call (for many takes build one plan and use [`CandidatePlan::rows_from_table`], or
-/// call [`candidate_columns`]).
+/// call (for many takes build one plan and use [`plan_rows`], or call
+/// [`candidate_columns`]).
 pub fn candidate_rows(
     model: &Model,
     frames: &PartFrames,
@@ -449,27 +592,21 @@ pub fn plan_rows(
     out: &mut [f32],
     scratch: &mut CandidateScratch,
 ) -> Result<(), IndexError> {
-    plan.check_frames(frames)?;
     let nc = candidates.len();
     if out.len() != model.classes.len() * nc {
         return Err(IndexError::Config("output buffer must be classes x candidates"));
     }
-    if nc == 0 {
-        return Ok(());
-    }
-    scratch.lin = frames.linear_frames(&plan.layout);
-    let mut table = std::mem::take(&mut scratch.table);
-    plan.project_frames(&scratch.lin, &mut table, false);
-    let lin = std::mem::take(&mut scratch.lin);
-    let r = plan.rows_from_table(model, frames, &lin, &table, candidates, out, nc, scratch);
-    scratch.table = table;
-    scratch.lin = lin;
+    let mut t = std::mem::take(&mut scratch.tables);
+    let r = plan
+        .prepare(frames, candidates, false, &mut t)
+        .and_then(|()| plan.rows_from_tables(model, frames, &t, 0..nc, out, nc, scratch));
+    scratch.tables = t;
     r
 }
 
 /// The simple parallel call: rows of every take's candidates, concatenated in take order,
 /// as dictionary columns (`columns[j][i]`, ready for [`super::Dictionary::from_columns`]).
-/// Parallel over takes, frame chunks and candidate chunks.
+/// Parallel over takes, sample tables and candidate chunks.
 pub fn candidate_columns(
     model: &Model,
     takes: &[(&PartFrames, &[Candidate])],
@@ -480,31 +617,43 @@ pub fn candidate_columns(
         return Ok(vec![Vec::new(); cols]);
     };
     let plan = CandidatePlan::new(model, first, route)?;
-    let per_take: Vec<Result<Vec<(usize, Vec<f32>)>, IndexError>> = takes
+    let total: usize = takes.iter().map(|t| t.1.len()).sum();
+    let mut columns: Vec<Vec<f32>> = (0..cols).map(|_| vec![0.0; total]).collect();
+    // Column-major blocks per take, then one copy into the columns.
+    let per_take: Vec<Result<Vec<f32>, IndexError>> = takes
         .par_iter()
         .map(|&(frames, cands)| {
-            plan.check_frames(frames)?;
-            let lin = frames.linear_frames(&plan.layout);
-            let mut table = Vec::new();
-            plan.project_frames(&lin, &mut table, true);
-            cands
-                .par_chunks(CHUNK)
-                .map_init(CandidateScratch::new, |s, ch| {
-                    let mut buf = vec![0.0f32; cols * ch.len()];
-                    plan.rows_from_table(model, frames, &lin, &table, ch, &mut buf, ch.len(), s)?;
-                    Ok((ch.len(), buf))
+            let mut t = TakeTables::new();
+            plan.prepare(frames, cands, true, &mut t)?;
+            let nc = cands.len();
+            let mut buf = vec![0.0f32; cols * nc];
+            let mut chunks: Vec<(usize, Vec<f32>)> = (0..nc)
+                .step_by(CHUNK)
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map_init(CandidateScratch::new, |s, c0| {
+                    let len = CHUNK.min(nc - c0);
+                    let mut o = vec![0.0f32; cols * len];
+                    plan.rows_from_tables(model, frames, &t, c0..c0 + len, &mut o, len, s).map(|()| (c0, o))
                 })
-                .collect()
+                .collect::<Result<_, _>>()?;
+            for (c0, o) in chunks.drain(..) {
+                let len = o.len() / cols.max(1);
+                for j in 0..cols {
+                    buf[j * nc + c0..j * nc + c0 + len].copy_from_slice(&o[j * len..(j + 1) * len]);
+                }
+            }
+            Ok(buf)
         })
         .collect();
-    let total: usize = takes.iter().map(|t| t.1.len()).sum();
-    let mut columns: Vec<Vec<f32>> = (0..cols).map(|_| Vec::with_capacity(total)).collect();
-    for t in per_take {
-        for (len, buf) in t? {
-            for (j, c) in columns.iter_mut().enumerate() {
-                c.extend_from_slice(&buf[j * len..(j + 1) * len]);
-            }
+    let mut at = 0;
+    for (t, &(_, cands)) in per_take.into_iter().zip(takes) {
+        let buf = t?;
+        let nc = cands.len();
+        for (j, c) in columns.iter_mut().enumerate() {
+            c[at..at + nc].copy_from_slice(&buf[j * nc..(j + 1) * nc]);
         }
+        at += nc;
     }
     Ok(columns)
 }

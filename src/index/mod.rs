@@ -25,7 +25,7 @@ pub mod topk;
 pub mod znorm;
 
 pub use baseline::{Baseline, BaselineParams, VarThreshold};
-pub use candidate_rows::{CandidatePlan, CandidateScratch, Route, candidate_columns, candidate_rows};
+pub use candidate_rows::{CandidatePlan, CandidateScratch, Route, TakeTables, candidate_columns, candidate_rows};
 pub use dictionary::{Dictionary, RowStats, Scratch};
 pub use model::{ClassInfo, Config, Model, Weighting};
 pub use query::{ExplainPart, Explanation, Hit, QueryOptions, RowFilter, SearchResult, Weight};
