@@ -35,15 +35,23 @@ fn bench(c: &mut Criterion) {
         motions_per_unlabelled_take: 40,
         ..Default::default()
     });
-    let st: Vec<StandardisedTake> =
-        set.takes.iter().map(|t| standardise(&t.take, &StandardiseParams::default(), None).unwrap()).collect();
+    let st: Vec<StandardisedTake> = set
+        .takes
+        .iter()
+        .map(|t| standardise(&t.take, &StandardiseParams::default(), None).unwrap())
+        .collect();
     let params = FeatureParams::default();
     let seg = SegmentParams::default();
-    let long: Vec<usize> = (0..set.takes.len()).filter(|&i| !set.takes[i].labelled).collect();
+    let long: Vec<usize> = (0..set.takes.len())
+        .filter(|&i| !set.takes[i].labelled)
+        .collect();
     let mut g = c.benchmark_group("candidates");
     g.sample_size(10);
     for part in [Part::RightArm, Part::Whole] {
-        let frames: Vec<PartFrames> = st.iter().map(|t| PartFrames::new(t, part, &params)).collect();
+        let frames: Vec<PartFrames> = st
+            .iter()
+            .map(|t| PartFrames::new(t, part, &params))
+            .collect();
         let dim = frames[0].dim();
         let (mut names, mut x) = (Vec::new(), Vec::new());
         for (t, f) in set.takes.iter().zip(&frames).filter(|(t, _)| t.labelled) {
@@ -55,18 +63,30 @@ fn bench(c: &mut Criterion) {
             }
         }
         let model = Model::train(&Config::default_v(), &names, &x, dim).unwrap();
-        let cands: Vec<Vec<Candidate>> = long.iter().map(|&i| segment_take(&st[i], part, &seg)).collect();
+        let cands: Vec<Vec<Candidate>> = long
+            .iter()
+            .map(|&i| segment_take(&st[i], part, &seg))
+            .collect();
         let n: usize = cands.iter().map(|c| c.len()).sum();
-        let takes: Vec<(&PartFrames, &[Candidate])> =
-            long.iter().zip(&cands).map(|(&i, c)| (&frames[i], &c[..])).collect();
+        let takes: Vec<(&PartFrames, &[Candidate])> = long
+            .iter()
+            .zip(&cands)
+            .map(|(&i, c)| (&frames[i], &c[..]))
+            .collect();
         let frames_total: usize = long.iter().map(|&i| st[i].n_frames).sum();
         // Everything from the standardised take: per-frame channels, segmentation, rows.
         let pipeline = || {
             let per: Vec<(PartFrames, Vec<Candidate>)> = long
                 .par_iter()
-                .map(|&i| (PartFrames::new(&st[i], part, &params), segment_take(&st[i], part, &seg)))
+                .map(|&i| {
+                    (
+                        PartFrames::new(&st[i], part, &params),
+                        segment_take(&st[i], part, &seg),
+                    )
+                })
                 .collect();
-            let t: Vec<(&PartFrames, &[Candidate])> = per.iter().map(|(f, c)| (f, &c[..])).collect();
+            let t: Vec<(&PartFrames, &[Candidate])> =
+                per.iter().map(|(f, c)| (f, &c[..])).collect();
             candidate_columns(&model, &t, Route::Auto).unwrap()
         };
         let old = || {
@@ -81,9 +101,15 @@ fn bench(c: &mut Criterion) {
         };
         let runs = 15;
         let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-        let t_rows = median_s(runs, || drop(candidate_columns(&model, &takes, Route::Auto).unwrap()));
-        let t_direct = median_s(runs, || drop(candidate_columns(&model, &takes, Route::Direct).unwrap()));
-        let t_fact = median_s(runs, || drop(candidate_columns(&model, &takes, Route::Factored).unwrap()));
+        let t_rows = median_s(runs, || {
+            drop(candidate_columns(&model, &takes, Route::Auto).unwrap())
+        });
+        let t_direct = median_s(runs, || {
+            drop(candidate_columns(&model, &takes, Route::Direct).unwrap())
+        });
+        let t_fact = median_s(runs, || {
+            drop(candidate_columns(&model, &takes, Route::Factored).unwrap())
+        });
         let t_pipe = median_s(runs, || drop(pipeline()));
         let t_old = median_s(5, || drop(old()));
         eprintln!(
@@ -103,7 +129,9 @@ fn bench(c: &mut Criterion) {
             load.trim()
         );
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_function(format!("rows_{part}"), |b| b.iter(|| candidate_columns(&model, &takes, Route::Auto).unwrap()));
+        g.bench_function(format!("rows_{part}"), |b| {
+            b.iter(|| candidate_columns(&model, &takes, Route::Auto).unwrap())
+        });
         g.bench_function(format!("pipeline_{part}"), |b| b.iter(pipeline));
     }
     g.finish();

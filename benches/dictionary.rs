@@ -1,4 +1,8 @@
-//! Dictionary rows per second (eq 10 as one GEMM), and this machine's f32 GEMM peak.
+//! Dictionary rows per second (eq 10 as one GEMM), and this machine's f32 GEMM peak:
+//! synthetic 1750-dim rows, and the whole body on the real HDM05 clips (skipped with a
+//! printed reason when `../shared/data/hdm05` is absent).
+use buyofu::eval::protocols::{self, Protocol};
+use buyofu::features::{FeatureParams, Part};
 use buyofu::index::{Config, Dictionary, Model};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use faer::linalg::matmul::matmul;
@@ -21,12 +25,89 @@ fn gemm_gflops(n: usize, par: Par) -> f64 {
     2.0 * (n as f64).powi(3) / best / 1e9
 }
 
+fn median_s(runs: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[runs / 2]
+}
+
+/// Whole-body rows on HDM05, model trained on the first four-performer fold; the 287
+/// clips are tiled to `ROWS` rows so a run lasts long enough to time.
+fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, peak: f64) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hdm05");
+    if !path.exists() {
+        eprintln!("dictionary[hdm05]: skipped, {} not found", path.display());
+        return;
+    }
+    let set = match protocols::load(Protocol::Hdm05, &path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("dictionary[hdm05]: skipped, loading failed: {e}");
+            return;
+        }
+    };
+    let folds = protocols::folds(Protocol::Hdm05, &set);
+    let Some(fold) = folds.first() else {
+        eprintln!("dictionary[hdm05]: skipped, no fold");
+        return;
+    };
+    const ROWS: usize = 30_000;
+    for (label, cfg, params) in [
+        ("paper", Config::paper(), FeatureParams::paper()),
+        ("v", Config::default_v(), FeatureParams::default()),
+    ] {
+        let train: Vec<_> = fold.train.iter().map(|&i| set.clips[i].clone()).collect();
+        let (x, dim) = set.features(&train, Part::Whole, &params);
+        let names: Vec<&str> = train.iter().map(|c| c.name.as_str()).collect();
+        let model = Model::train(&cfg, &names, &x, dim).unwrap();
+        let (all, _) = set.features(&set.clips, Part::Whole, &params);
+        let mut probe = Vec::with_capacity(ROWS * dim);
+        while probe.len() < ROWS * dim {
+            let take = (ROWS * dim - probe.len()).min(all.len());
+            probe.extend_from_slice(&all[..take]);
+        }
+        let td = model.total_d() as f64;
+        let flops_per_row = match model.factor_rank() {
+            None => 2.0 * dim as f64 * td,
+            Some(r) => 2.0 * r as f64 * (dim as f64 + td),
+        };
+        let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+        let s = median_s(7, || {
+            drop(Dictionary::compute(&model, &probe, dim).unwrap())
+        });
+        let rps = ROWS as f64 / s;
+        eprintln!(
+            "dictionary[hdm05 {label}]: whole body dim {dim}, {} train clips, {} classes, sum d = {}, factor rank {:?}: median of 7 {:.0} rows/s, {:.1} GFLOP/s = {:.0}% of GEMM peak; loadavg {}",
+            train.len(),
+            model.classes().len(),
+            model.total_d(),
+            model.factor_rank(),
+            rps,
+            rps * flops_per_row / 1e9,
+            100.0 * rps * flops_per_row / 1e9 / peak,
+            load.trim()
+        );
+        g.throughput(Throughput::Elements(ROWS as u64));
+        g.bench_function(format!("hdm05_whole_{label}"), |b| {
+            b.iter(|| Dictionary::compute(&model, &probe, dim).unwrap())
+        });
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let threads = rayon::current_num_threads();
     let peak = gemm_gflops(2048, Par::rayon(threads));
     eprintln!("f32 GEMM 2048^3 on {threads} threads: {peak:.1} GFLOP/s");
     let mut g = c.benchmark_group("dictionary");
     g.sample_size(10);
+    hdm05(&mut g, peak);
     for (label, cfg) in [("v", Config::default_v()), ("paper", Config::paper())] {
         let dim = 1750;
         let (names, x) = common::training_set(2, 250, dim, 30);

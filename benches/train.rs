@@ -1,4 +1,7 @@
-//! CLAFIC training: all subspaces for ~250 motions, whole body and part sizes.
+//! CLAFIC training: all subspaces for ~250 motions, whole body and part sizes; and every
+//! subspace of the real HDM05 four-performer fold (skipped when the data is absent).
+use buyofu::eval::protocols::{self, Protocol};
+use buyofu::features::{FeatureParams, Part};
 use buyofu::index::{Config, Model};
 use buyofu::words::{ClassMode, classes_of, tokenize};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -16,9 +19,57 @@ fn class_lists(names: &[String], mode: ClassMode) -> Vec<Vec<usize>> {
     m.into_values().collect()
 }
 
+fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hdm05");
+    if !path.exists() {
+        eprintln!("train[hdm05]: skipped, {} not found", path.display());
+        return;
+    }
+    let set = match protocols::load(Protocol::Hdm05, &path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("train[hdm05]: skipped, loading failed: {e}");
+            return;
+        }
+    };
+    let folds = protocols::folds(Protocol::Hdm05, &set);
+    let Some(fold) = folds.first() else {
+        eprintln!("train[hdm05]: skipped, no fold");
+        return;
+    };
+    let train: Vec<_> = fold.train.iter().map(|&i| set.clips[i].clone()).collect();
+    let names: Vec<String> = train.iter().map(|c| c.name.clone()).collect();
+    for (label, cfg, params) in [
+        ("v", Config::default_v(), FeatureParams::default()),
+        ("paper", Config::paper(), FeatureParams::paper()),
+    ] {
+        let (x, dim) = set.features(&train, Part::Whole, &params);
+        let mut all = class_lists(&names, ClassMode::Pairs);
+        all.extend(class_lists(&names, ClassMode::Words));
+        let subs = cfg.clafic.fit(&x, dim, &all).unwrap();
+        let td: usize = subs.iter().map(|s| s.d()).sum();
+        let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+        eprintln!(
+            "train[hdm05 {label}]: fold without {}, {} clips, dim {dim}, {} classes, sum d = {td}; loadavg {}",
+            fold.name,
+            train.len(),
+            all.len(),
+            load.trim()
+        );
+        g.bench_function(format!("hdm05_subspaces_all_{label}"), |b| {
+            b.iter(|| cfg.clafic.fit(&x, dim, &all).unwrap())
+        });
+        let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+        g.bench_function(format!("hdm05_model_train_{label}"), |b| {
+            b.iter(|| Model::train(&cfg, &refs, &x, dim).unwrap())
+        });
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("train");
     g.sample_size(20);
+    hdm05(&mut g);
     for dim in [1750usize, 540, 108] {
         let (names, x) = common::training_set(1, 250, dim, 30);
         let pairs = class_lists(&names, ClassMode::Pairs);

@@ -2,7 +2,9 @@
 
 use buyofu::features::{FeatureParams, Part, PartFrames};
 use buyofu::index::candidate_rows::plan_rows;
-use buyofu::index::{CandidatePlan, CandidateScratch, Config, Dictionary, Model, Route, candidate_columns};
+use buyofu::index::{
+    CandidatePlan, CandidateScratch, Config, Dictionary, Model, Route, candidate_columns,
+};
 use buyofu::segment::{Candidate, SegmentParams, segment_take};
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
 use buyofu::synth::{SynthParams, SynthSet, generate};
@@ -17,7 +19,11 @@ fn set() -> (SynthSet, Vec<StandardisedTake>) {
         motions_per_unlabelled_take: 10,
         ..Default::default()
     });
-    let st = set.takes.iter().map(|t| standardise(&t.take, &StandardiseParams::default(), None).unwrap()).collect();
+    let st = set
+        .takes
+        .iter()
+        .map(|t| standardise(&t.take, &StandardiseParams::default(), None).unwrap())
+        .collect();
     (set, st)
 }
 
@@ -25,7 +31,9 @@ fn set() -> (SynthSet, Vec<StandardisedTake>) {
 fn worst(a: &[f32], b: &[f32], n: usize, cols: usize) -> f32 {
     let mut w = 0.0f32;
     for i in 0..n {
-        let scale = (0..cols).map(|j| b[j * n + i].abs()).fold(1e-6f32, f32::max);
+        let scale = (0..cols)
+            .map(|j| b[j * n + i].abs())
+            .fold(1e-6f32, f32::max);
         for j in 0..cols {
             w = w.max((a[j * n + i] - b[j * n + i]).abs() / scale);
         }
@@ -36,16 +44,45 @@ fn worst(a: &[f32], b: &[f32], n: usize, cols: usize) -> f32 {
 #[test]
 fn candidate_rows_equal_dictionary_rows_for_every_part() {
     let (set, st) = set();
-    let no_norm = FeatureParams { normalise: false, ..FeatureParams::default() };
+    let no_norm = FeatureParams {
+        normalise: false,
+        ..FeatureParams::default()
+    };
     let configs = [
         ("v", Config::default_v(), FeatureParams::default()),
         ("paper", Config::paper(), FeatureParams::paper()),
-        ("v-raw-arc", Config { clafic: Config::paper().clafic, ..Config::default_v() }, FeatureParams::default()),
-        ("paper-unit-nonorm", Config { clafic: Config::default_v().clafic, ..Config::paper() }, no_norm),
+        (
+            "v-raw-arc",
+            Config {
+                clafic: Config::paper().clafic,
+                ..Config::default_v()
+            },
+            FeatureParams::default(),
+        ),
+        (
+            "paper-unit-nonorm",
+            Config {
+                clafic: Config::default_v().clafic,
+                ..Config::paper()
+            },
+            no_norm,
+        ),
+        // Exact factor: the direct route projects on U itself.
+        (
+            "v-exact",
+            Config {
+                factor_tol: 0.0,
+                ..Config::default_v()
+            },
+            FeatureParams::default(),
+        ),
     ];
     for part in Part::ALL {
         for (label, cfg, params) in &configs {
-            let frames: Vec<PartFrames> = st.iter().map(|t| PartFrames::new(t, part, params)).collect();
+            let frames: Vec<PartFrames> = st
+                .iter()
+                .map(|t| PartFrames::new(t, part, params))
+                .collect();
             let dim = frames[0].dim();
             let (mut names, mut x) = (Vec::new(), Vec::new());
             for (t, f) in set.takes.iter().zip(&frames).filter(|(t, _)| t.labelled) {
@@ -77,11 +114,25 @@ fn candidate_rows_equal_dictionary_rows_for_every_part() {
                 for route in [Route::Direct, Route::Factored, Route::Auto] {
                     let plan = CandidatePlan::new(&model, &frames[ti], route).unwrap();
                     let mut got = vec![0.0f32; n * cols];
-                    plan_rows(&plan, &model, &frames[ti], &cands, &mut got, &mut CandidateScratch::new()).unwrap();
+                    plan_rows(
+                        &plan,
+                        &model,
+                        &frames[ti],
+                        &cands,
+                        &mut got,
+                        &mut CandidateScratch::new(),
+                    )
+                    .unwrap();
                     let w = worst(&got, &want, n, cols);
-                    assert!(w < 5e-5, "{part} {label} {} {route:?} (factored {}): relative error {w}", t.name, plan.is_factored());
+                    assert!(
+                        w < 5e-5,
+                        "{part} {label} {} {route:?} (factored {}): relative error {w}",
+                        t.name,
+                        plan.is_factored()
+                    );
                 }
-                let columns = candidate_columns(&model, &[(&frames[ti], &cands[..])], Route::Auto).unwrap();
+                let columns =
+                    candidate_columns(&model, &[(&frames[ti], &cands[..])], Route::Auto).unwrap();
                 let got: Vec<f32> = columns.concat();
                 let w = worst(&got, &want, n, cols);
                 assert!(w < 5e-5, "{part} {label} parallel: relative error {w}");
@@ -99,9 +150,21 @@ fn candidates_outside_the_take_are_rejected() {
     let mut x = vec![0.0; dim * 2];
     f.vector_into(0, 30, &mut x[..dim]).unwrap();
     f.vector_into(30, 60, &mut x[dim..]).unwrap();
-    let model = Model::train(&Config::default_v(), &["yoi -> kamae", "kamae -> yoi"], &x, dim).unwrap();
-    let bad = [Candidate { start: 0, end: st[0].n_frames }];
+    let model = Model::train(
+        &Config::default_v(),
+        &["yoi -> kamae", "kamae -> yoi"],
+        &x,
+        dim,
+    )
+    .unwrap();
+    let bad = [Candidate {
+        start: 0,
+        end: st[0].n_frames,
+    }];
     let mut out = vec![0.0; model.classes().len()];
-    assert!(buyofu::index::candidate_rows(&model, &f, &bad, &mut out, &mut CandidateScratch::new()).is_err());
+    assert!(
+        buyofu::index::candidate_rows(&model, &f, &bad, &mut out, &mut CandidateScratch::new())
+            .is_err()
+    );
     let _ = set;
 }

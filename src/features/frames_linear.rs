@@ -114,7 +114,14 @@ impl PartFrames {
                 fixed.extend((0..ch).map(|c| (b, c)));
             }
         }
-        LinearLayout { points: self.points, channels: ch, turned, fixed, pairs, first_frame_blocks }
+        LinearLayout {
+            points: self.points,
+            channels: ch,
+            turned,
+            fixed,
+            pairs,
+            first_frame_blocks,
+        }
     }
 
     /// Per-frame matrices and norm terms of the linear route.
@@ -123,7 +130,10 @@ impl PartFrames {
         let nb = self.part.blocks().len();
         let ch = self.channels;
         let origin = if layout.turned && nf > 0 {
-            let (sx, sz) = self.facing.iter().fold((0.0, 0.0), |(x, z), f| (x + f[1], z + f[2]));
+            let (sx, sz) = self
+                .facing
+                .iter()
+                .fold((0.0, 0.0), |(x, z), f| (x + f[1], z + f[2]));
             [sx / nf as f64, sz / nf as f64]
         } else {
             [0.0, 0.0]
@@ -152,7 +162,8 @@ impl PartFrames {
                 sxz[0] += row[b * ch];
                 sxz[1] += row[b * ch + 2];
             }
-            out.a.extend(layout.fixed.iter().map(|&(b, c)| row[b * ch + c] as f32));
+            out.a
+                .extend(layout.fixed.iter().map(|&(b, c)| row[b * ch + c] as f32));
             for &(b, p, q) in &layout.pairs {
                 out.q.push(row[b * ch + p] as f32);
                 out.q.push(row[b * ch + q] as f32);
@@ -170,12 +181,22 @@ impl PartFrames {
     /// Sample k of `start..=end` as `(f0, f1, a)`: the value is `(1 - a) F[f0] + a F[f1]`,
     /// exactly the frames and fraction [`PartFrames::vector_into`] uses (`f1 == f0`
     /// gives `a = 0`). `out.len()` must be the number of points.
-    pub fn sample_weights(&self, start: usize, end: usize, times: &mut [f64], out: &mut [(usize, usize, f32)]) {
+    pub fn sample_weights(
+        &self,
+        start: usize,
+        end: usize,
+        times: &mut [f64],
+        out: &mut [(usize, usize, f32)],
+    ) {
         sample_times(start, end, &self.arc, self.mix, times);
         for (o, &t) in out.iter_mut().zip(times.iter()) {
             let f0 = (t.floor() as usize).min(self.n_frames - 1);
             let f1 = (f0 + 1).min(end);
-            let a = if f1 == f0 { 0.0 } else { (t - f0 as f64) as f32 };
+            let a = if f1 == f0 {
+                0.0
+            } else {
+                (t - f0 as f64) as f32
+            };
             *o = (f0, f1, a);
         }
     }
@@ -183,9 +204,17 @@ impl PartFrames {
     /// The first-frame transform of a motion starting at `start`.
     pub fn first_frame(&self, start: usize, origin: [f64; 2]) -> FirstFrame {
         if !self.normalise {
-            return FirstFrame { c: 1.0, s: 0.0, w: [-origin[0], -origin[1]] };
+            return FirstFrame {
+                c: 1.0,
+                s: 0.0,
+                w: [-origin[0], -origin[1]],
+            };
         }
         let [yaw, wx, wz] = self.facing[start];
-        FirstFrame { c: yaw.cos(), s: yaw.sin(), w: [wx - origin[0], wz - origin[1]] }
+        FirstFrame {
+            c: yaw.cos(),
+            s: yaw.sin(),
+            w: [wx - origin[0], wz - origin[1]],
+        }
     }
 }

@@ -54,7 +54,11 @@ pub fn sample_times(start: usize, end: usize, arc: &[f32], mix: f64, out: &mut [
             uf = clock(f);
         }
         let un = clock(f + 1);
-        let frac = if un > uf { ((target - uf) / (un - uf)).clamp(0.0, 1.0) } else { 0.0 };
+        let frac = if un > uf {
+            ((target - uf) / (un - uf)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         *o = f as f64 + frac;
     }
     out[n - 1] = end as f64;
@@ -85,7 +89,11 @@ mod tests {
                 uf = clock(f);
             }
             let un = clock(f + 1);
-            let frac = if un > uf { ((target - uf) / (un - uf)).clamp(0.0, 1.0) } else { 0.0 };
+            let frac = if un > uf {
+                ((target - uf) / (un - uf)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             *o = f as f64 + frac;
         }
         out[n - 1] = end as f64;
@@ -96,9 +104,15 @@ mod tests {
         let mut s = 12345u64;
         let mut arc = vec![0.0f32];
         for _ in 0..400 {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             // Bursts of movement and still stretches.
-            let step = if (s >> 40) % 3 == 0 { 0.0 } else { ((s >> 33) % 1000) as f32 * 1e-3 };
+            let step = if (s >> 40).is_multiple_of(3) {
+                0.0
+            } else {
+                ((s >> 33) % 1000) as f32 * 1e-3
+            };
             arc.push(arc.last().unwrap() + step);
         }
         for (start, end) in [(0, 399), (10, 28), (100, 280), (5, 6), (200, 230)] {

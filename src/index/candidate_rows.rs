@@ -84,7 +84,10 @@ impl CandidatePlan {
     /// feature parameters).
     pub fn new(model: &Model, frames: &PartFrames, route: Route) -> Result<Self, IndexError> {
         if frames.dim() != model.dim {
-            return Err(IndexError::Dimension { expected: model.dim, got: frames.dim() });
+            return Err(IndexError::Dimension {
+                expected: model.dim,
+                got: frames.dim(),
+            });
         }
         let layout = frames.linear_layout();
         let n = layout.points;
@@ -99,13 +102,22 @@ impl CandidatePlan {
                 // arm takes): the per-frame projection (dim m / 2.3), the interpolation
                 // (~2 n V m, memory bound so counted twice) and, factored, r sum d.
                 let v = if layout.turned { 3.0 } else { 1.0 };
-                let cost = |m: f64, extra: f64| dim as f64 * v * m / 2.3 + 4.0 * n as f64 * v * m + extra;
+                let cost =
+                    |m: f64, extra: f64| dim as f64 * v * m / 2.3 + 4.0 * n as f64 * v * m + extra;
                 cost(f.r as f64, f.r as f64 * td as f64) < cost(td as f64, 0.0)
             }
         };
+        // With a factor the dictionary computes `x^T (B C)`, which may be a truncation of U
+        // (`Config::factor_tol`); the direct route then uses `B C` too, so every route
+        // gives the dictionary's rows.
+        let owned: Vec<f32>;
         let (m, w): (usize, &[f32]) = match (&model.factored, factored) {
             (Some(f), true) => (f.r, &f.b),
-            _ => (td, &model.basis),
+            (Some(f), false) => {
+                owned = f.product(dim, td);
+                (td, &owned)
+            }
+            (None, _) => (td, &model.basis),
         };
         // W is dim x m column-major: entry (row, col) at w[col * dim + row].
         let row_of = |b: usize, k: usize, c: usize| (b * n + k) * ch + c;
@@ -177,7 +189,9 @@ impl CandidatePlan {
 
     fn check_frames(&self, frames: &PartFrames) -> Result<(), IndexError> {
         if frames.dim() != self.dim || frames.linear_layout() != self.layout {
-            return Err(IndexError::Config("frames do not match the candidate plan's layout"));
+            return Err(IndexError::Config(
+                "frames do not match the candidate plan's layout",
+            ));
         }
         Ok(())
     }
@@ -186,7 +200,13 @@ impl CandidatePlan {
     /// and for each sample k the projections of exactly the frames some candidate reads at
     /// sample k (samples 0 and n-1 sit on boundaries, so their tables are small). Parallel
     /// over candidate chunks and (sample, frame chunk) GEMMs when `par`.
-    pub fn prepare(&self, frames: &PartFrames, candidates: &[Candidate], par: bool, t: &mut TakeTables) -> Result<(), IndexError> {
+    pub fn prepare(
+        &self,
+        frames: &PartFrames,
+        candidates: &[Candidate],
+        par: bool,
+        t: &mut TakeTables,
+    ) -> Result<(), IndexError> {
         self.check_frames(frames)?;
         let nf = frames.n_frames();
         if candidates.iter().any(|c| c.start > c.end || c.end >= nf) {
@@ -210,9 +230,15 @@ impl CandidatePlan {
             }
         };
         if par {
-            candidates.par_chunks(CHUNK).zip(t.weights.par_chunks_mut(CHUNK * n)).for_each(fill);
+            candidates
+                .par_chunks(CHUNK)
+                .zip(t.weights.par_chunks_mut(CHUNK * n))
+                .for_each(fill);
         } else {
-            candidates.chunks(CHUNK).zip(t.weights.chunks_mut(CHUNK * n)).for_each(fill);
+            candidates
+                .chunks(CHUNK)
+                .zip(t.weights.chunks_mut(CHUNK * n))
+                .for_each(fill);
         }
         // Which frames each sample reads, then compact slots in frame order.
         t.slot.clear();
@@ -252,7 +278,12 @@ impl CandidatePlan {
                 r0 += r;
             }
         }
-        let (ca, cq, m, nm) = (self.layout.fixed.len(), 2 * self.layout.pairs.len(), self.mp, n * self.mp);
+        let (ca, cq, m, nm) = (
+            self.layout.fixed.len(),
+            2 * self.layout.pairs.len(),
+            self.mp,
+            n * self.mp,
+        );
         let wa = MatRef::from_row_major_slice(&self.wa, ca, nm);
         let wq = MatRef::from_row_major_slice(&self.wq, cq, 2 * nm);
         let (lin, rows) = (&t.lin, &t.rows);
@@ -266,14 +297,28 @@ impl CandidatePlan {
             let p = MatMut::from_row_major_slice_mut(out, nr, rs);
             let (pa, pq) = p.split_at_col_mut(m);
             let a = MatRef::from_row_major_slice(&ga, nr, ca);
-            matmul(pa, Accum::Replace, a, wa.subcols(k * m, m), 1.0f32, Par::Seq);
+            matmul(
+                pa,
+                Accum::Replace,
+                a,
+                wa.subcols(k * m, m),
+                1.0f32,
+                Par::Seq,
+            );
             if cq > 0 {
                 let mut gq = Vec::with_capacity(nr * cq);
                 for &f in frames_of {
                     gq.extend_from_slice(&lin.q[f as usize * cq..(f as usize + 1) * cq]);
                 }
                 let q = MatRef::from_row_major_slice(&gq, nr, cq);
-                matmul(pq, Accum::Replace, q, wq.subcols(2 * k * m, 2 * m), 1.0f32, Par::Seq);
+                matmul(
+                    pq,
+                    Accum::Replace,
+                    q,
+                    wq.subcols(2 * k * m, 2 * m),
+                    1.0f32,
+                    Par::Seq,
+                );
             }
         };
         if par {
@@ -286,6 +331,7 @@ impl CandidatePlan {
 
     /// Rows of candidates `range` of a prepared take, written column-major into `out`
     /// (class j, candidate `range.start + i` at `out[j * stride + i]`). Single-threaded.
+    #[allow(clippy::too_many_arguments)]
     pub fn rows_from_tables(
         &self,
         model: &Model,
@@ -302,11 +348,21 @@ impl CandidatePlan {
             return Err(IndexError::Config("output buffer too small"));
         }
         if range.end > t.starts.len() || t.n_frames != frames.n_frames() {
-            return Err(IndexError::Config("tables do not match the take or candidates"));
+            return Err(IndexError::Config(
+                "tables do not match the take or candidates",
+            ));
         }
         for sub in range.clone().step_by(CHUNK) {
             let r = sub..range.end.min(sub + CHUNK);
-            self.chunk(model, frames, t, r, &mut out[sub - range.start..], stride, scratch);
+            self.chunk(
+                model,
+                frames,
+                t,
+                r,
+                &mut out[sub - range.start..],
+                stride,
+                scratch,
+            );
         }
         Ok(())
     }
@@ -332,7 +388,10 @@ impl CandidatePlan {
         for (ci, cand) in range.enumerate() {
             let weights = &t.weights[cand * n..(cand + 1) * n];
             s.list.clear();
-            let ff = self.layout.turned.then(|| frames.first_frame(t.starts[cand] as usize, lin.origin));
+            let ff = self
+                .layout
+                .turned
+                .then(|| frames.first_frame(t.starts[cand] as usize, lin.origin));
             let mut n2 = 0.0f64;
             let mut sxz = [0.0f64; 2];
             for (k, &(f0, f1, a)) in weights.iter().enumerate() {
@@ -342,7 +401,9 @@ impl CandidatePlan {
                 if a == 0.0 {
                     n2 += lin.norm2[f0];
                 } else {
-                    n2 += b64 * b64 * lin.norm2[f0] + 2.0 * a64 * b64 * lin.dot_next[f0] + a64 * a64 * lin.norm2[f1];
+                    n2 += b64 * b64 * lin.norm2[f0]
+                        + 2.0 * a64 * b64 * lin.dot_next[f0]
+                        + a64 * a64 * lin.norm2[f1];
                 }
                 for (f, wt, w64) in [(f0, 1.0 - a, b64), (f1, a, a64)] {
                     if wt == 0.0 {
@@ -377,7 +438,10 @@ impl CandidatePlan {
             };
         }
         if self.factored {
-            let f = model.factored.as_ref().expect("factored plan needs a factored model");
+            let f = model
+                .factored
+                .as_ref()
+                .expect("factored plan needs a factored model");
             let td = model.total_d;
             s.z.resize(nc * td, 0.0);
             let y = MatRef::from_row_major_slice_with_stride(&s.y[..nc * mp], nc, m, mp);
@@ -460,11 +524,15 @@ fn accumulate_generic(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
 /// `list` with gathers): up to 8 independent accumulators per pass over the rows.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
+#[allow(unused_assignments)] // the last block's `i +=` is never read
 fn accumulate_avx512(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
     use std::arch::x86_64::*;
     let m = y.len();
-    assert!(m % 16 == 0, "row width must be whole vectors");
-    assert!(list.iter().all(|&(_, o)| o + m <= table.len()), "table offsets out of range");
+    assert!(m.is_multiple_of(16), "row width must be whole vectors");
+    assert!(
+        list.iter().all(|&(_, o)| o + m <= table.len()),
+        "table offsets out of range"
+    );
     let base = table.as_ptr();
     let mut i = 0;
     macro_rules! block {
@@ -502,11 +570,15 @@ fn accumulate_avx512(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
 /// AVX2 version of [`accumulate_avx512`] (8-float vectors, 64 floats per pass).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
+#[allow(unused_assignments)] // the last block's `i +=` is never read
 fn accumulate_avx2(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
     use std::arch::x86_64::*;
     let m = y.len();
-    assert!(m % 16 == 0, "row width must be whole vectors");
-    assert!(list.iter().all(|&(_, o)| o + m <= table.len()), "table offsets out of range");
+    assert!(m.is_multiple_of(16), "row width must be whole vectors");
+    assert!(
+        list.iter().all(|&(_, o)| o + m <= table.len()),
+        "table offsets out of range"
+    );
     let base = table.as_ptr();
     let mut i = 0;
     macro_rules! block {
@@ -542,7 +614,8 @@ fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
             // SAFETY: the CPU supports AVX-512F (checked just above).
             return unsafe { accumulate_avx512(table, list, y) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
             return unsafe { accumulate_avx2(table, list, y) };
         }
@@ -594,7 +667,9 @@ pub fn plan_rows(
 ) -> Result<(), IndexError> {
     let nc = candidates.len();
     if out.len() != model.classes.len() * nc {
-        return Err(IndexError::Config("output buffer must be classes x candidates"));
+        return Err(IndexError::Config(
+            "output buffer must be classes x candidates",
+        ));
     }
     let mut t = std::mem::take(&mut scratch.tables);
     let r = plan
@@ -634,7 +709,8 @@ pub fn candidate_columns(
                 .map_init(CandidateScratch::new, |s, c0| {
                     let len = CHUNK.min(nc - c0);
                     let mut o = vec![0.0f32; cols * len];
-                    plan.rows_from_tables(model, frames, &t, c0..c0 + len, &mut o, len, s).map(|()| (c0, o))
+                    plan.rows_from_tables(model, frames, &t, c0..c0 + len, &mut o, len, s)
+                        .map(|()| (c0, o))
                 })
                 .collect::<Result<_, _>>()?;
             for (c0, o) in chunks.drain(..) {

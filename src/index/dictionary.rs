@@ -57,8 +57,21 @@ pub fn similarities_into(
     stride: usize,
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
+    check_rows(features, model.dim)?;
+    similarities_checked(model, features, out, stride, scratch)
+}
+
+/// [`similarities_into`] for features already checked with `check_rows` (the dictionary
+/// checks once for all blocks instead of once per block).
+fn similarities_checked(
+    model: &Model,
+    features: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    scratch: &mut Scratch,
+) -> Result<(), IndexError> {
     let dim = model.dim;
-    let n = check_rows(features, dim)?;
+    let n = features.len() / dim;
     let cols = model.classes.len();
     if stride < n || out.len() < cols.saturating_sub(1) * stride + n {
         return Err(IndexError::Config("output buffer too small"));
@@ -73,7 +86,7 @@ pub fn similarities_into(
         Scaling::Raw => scratch.inv_norm2.fill(1.0),
         Scaling::UnitLength => {
             for (r, s) in features.chunks_exact(dim).zip(scratch.inv_norm2.iter_mut()) {
-                let n2: f64 = r.iter().map(|&a| a as f64 * a as f64).sum();
+                let n2 = super::norm2_f64(r);
                 *s = if n2 > 0.0 { (1.0 / n2) as f32 } else { 0.0 };
             }
         }
@@ -219,7 +232,28 @@ impl Dictionary {
                 got: self.columns.len(),
             });
         }
-        let n = check_rows(features, dim)?;
+        // Checked up front (so a bad row appends nothing) and in parallel: the check
+        // streams all features once, which single-threaded cost as much as a GEMM pass.
+        let n = check_rows(&[], dim).map(|_| features.len() / dim)?;
+        if !features.len().is_multiple_of(dim) {
+            return Err(IndexError::Ragged {
+                len: features.len(),
+                dim,
+            });
+        }
+        let bad = features
+            .par_chunks(BLOCK * dim)
+            .enumerate()
+            .filter_map(|(b, blk)| check_rows(blk, dim).err().map(|e| (b, e)))
+            .min_by_key(|(b, _)| *b);
+        if let Some((b, e)) = bad {
+            return Err(match e {
+                IndexError::NonFinite { row } => IndexError::NonFinite {
+                    row: b * BLOCK + row,
+                },
+                e => e,
+            });
+        }
         if self.rows + n > u32::MAX as usize {
             return Err(IndexError::TooLarge("dictionary rows (u32 row ids)"));
         }
@@ -242,7 +276,7 @@ impl Dictionary {
                 .map_init(Scratch::new, |scratch, blk| {
                     let n = blk.len() / dim;
                     let mut sims = vec![0f32; n * cols];
-                    similarities_into(model, blk, &mut sims, n, scratch)?;
+                    similarities_checked(model, blk, &mut sims, n, scratch)?;
                     let stats = if with_stats {
                         block_stats(model, &sims, n, n)
                     } else {

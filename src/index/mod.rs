@@ -25,7 +25,9 @@ pub mod topk;
 pub mod znorm;
 
 pub use baseline::{Baseline, BaselineParams, VarThreshold};
-pub use candidate_rows::{CandidatePlan, CandidateScratch, Route, TakeTables, candidate_columns, candidate_rows};
+pub use candidate_rows::{
+    CandidatePlan, CandidateScratch, Route, TakeTables, candidate_columns, candidate_rows,
+};
 pub use dictionary::{Dictionary, RowStats, Scratch};
 pub use model::{ClassInfo, Config, Model, Weighting};
 pub use query::{ExplainPart, Explanation, Hit, QueryOptions, RowFilter, SearchResult, Weight};
@@ -107,10 +109,48 @@ pub(crate) fn check_rows(features: &[f32], dim: usize) -> Result<usize, IndexErr
             dim,
         });
     }
-    for (row, r) in features.chunks_exact(dim).enumerate() {
-        if !r.iter().all(|v| v.is_finite()) {
-            return Err(IndexError::NonFinite { row });
-        }
+    // A branch-free integer OR over the exponent bits vectorises; the early-exit
+    // `all(is_finite)` did not and cost a third of the dictionary's time.
+    if any_non_finite(features) {
+        let row = features
+            .chunks_exact(dim)
+            .position(any_non_finite)
+            .unwrap_or(0);
+        return Err(IndexError::NonFinite { row });
     }
     Ok(features.len() / dim)
+}
+
+/// True when some value is NaN or infinite: the largest `|bits|` reaches the all-ones
+/// exponent. An unsigned max over 16 lanes vectorises.
+pub(crate) fn any_non_finite(v: &[f32]) -> bool {
+    const EXP: u32 = 0x7f80_0000;
+    let mut acc = [0u32; 16];
+    let mut chunks = v.chunks_exact(16);
+    for c in &mut chunks {
+        let c: &[f32; 16] = c.try_into().expect("chunk of 16");
+        for l in 0..16 {
+            acc[l] = acc[l].max(c[l].to_bits() & 0x7fff_ffff);
+        }
+    }
+    let tail = chunks.remainder().iter().any(|x| !x.is_finite());
+    tail || acc.iter().any(|&a| a >= EXP)
+}
+
+/// `sum v^2` in f64 with independent lanes (vectorises; a single running sum is
+/// latency-bound at one add per 4 cycles).
+pub(crate) fn norm2_f64(v: &[f32]) -> f64 {
+    let mut acc = [0f64; 8];
+    let mut chunks = v.chunks_exact(8);
+    for c in &mut chunks {
+        for (a, &x) in acc.iter_mut().zip(c) {
+            *a += x as f64 * x as f64;
+        }
+    }
+    let tail: f64 = chunks
+        .remainder()
+        .iter()
+        .map(|&x| x as f64 * x as f64)
+        .sum();
+    acc.iter().sum::<f64>() + tail
 }

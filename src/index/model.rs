@@ -34,6 +34,13 @@ pub struct Config {
     pub min_tnorm_count: usize,
     /// Classes with fewer training motions are not trained at all.
     pub min_class_count: usize,
+    /// Largest similarity error accepted from truncating the factor `U = B C` to its
+    /// leading directions (relative to each training row's largest similarity, measured
+    /// on the training set). 0 keeps the factor exact. Rows cost `2 r (dim + sum d)`
+    /// flops on the factored route, and r = the number of training motions is far more
+    /// directions than the data needs: on HDM05 whole-body the default keeps about half
+    /// of the 225 (see the dictionary bench and the README for the AP check).
+    pub factor_tol: f64,
 }
 
 impl Config {
@@ -51,6 +58,7 @@ impl Config {
             zt_norm: true,
             min_tnorm_count: 5,
             min_class_count: 1,
+            factor_tol: FACTOR_TOL_DEFAULT,
         }
     }
 
@@ -68,6 +76,9 @@ impl Config {
         self.clafic.check()?;
         if self.min_class_count == 0 {
             return Err(IndexError::Config("min_class_count must be >= 1"));
+        }
+        if !(self.factor_tol.is_finite() && (0.0..1.0).contains(&self.factor_tol)) {
+            return Err(IndexError::Config("factor_tol must be in [0, 1)"));
         }
         Ok(())
     }
@@ -137,9 +148,35 @@ pub(crate) struct Factored {
     pub c: Vec<f32>,
 }
 
-/// Largest |U - B C| entry accepted for the factored route (basis vectors are unit length).
+impl Factored {
+    /// `B C`, `dim x total_d` column-major: the basis the factored route really uses.
+    pub(crate) fn product(&self, dim: usize, total_d: usize) -> Vec<f32> {
+        use faer::linalg::matmul::matmul;
+        use faer::{Accum, MatMut, MatRef, Par};
+        let mut out = vec![0.0f32; dim * total_d];
+        let b = MatRef::from_column_major_slice(&self.b, dim, self.r);
+        let c = MatRef::from_column_major_slice(&self.c, self.r, total_d);
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut out, dim, total_d),
+            Accum::Replace,
+            b,
+            c,
+            1.0f32,
+            Par::Seq,
+        );
+        out
+    }
+}
+
+/// Largest |U - B C| entry accepted for the exact factored route (basis vectors are unit
+/// length).
 const FACTOR_TOL: f64 = 1e-4;
 
+/// Default [`Config::factor_tol`]: AP on hdm05, bandai-performer and bandai-take is
+/// unchanged to three decimals (0.03 costs up to 0.017 on bandai-take).
+pub const FACTOR_TOL_DEFAULT: f64 = 3e-3;
+
+#[allow(clippy::too_many_arguments)]
 fn factorise(
     features: &[f32],
     dim: usize,
@@ -147,12 +184,14 @@ fn factorise(
     scaling: Scaling,
     basis: &[f32],
     total_d: usize,
+    classes: &[ClassInfo],
+    tol: f64,
 ) -> Option<Factored> {
     use faer::linalg::matmul::matmul;
     use faer::{Accum, Mat, MatRef, Par, Side};
     // Worth it only when it saves at least 20 % of the multiply-adds.
     let r_max = rows.min(dim);
-    if (dim * r_max + r_max * total_d) as f64 > 0.8 * (dim * total_d) as f64 {
+    if tol == 0.0 && (dim * r_max + r_max * total_d) as f64 > 0.8 * (dim * total_d) as f64 {
         return None;
     }
     let mut x = Vec::with_capacity(rows * dim);
@@ -209,6 +248,14 @@ fn factorise(
     if err.is_nan() || err > FACTOR_TOL {
         return None;
     }
+    let r = if tol > 0.0 {
+        truncated_rank(xm, &b, &c, u, classes, tol)
+    } else {
+        r
+    };
+    if (dim * r + r * total_d) as f64 > 0.8 * (dim * total_d) as f64 {
+        return None;
+    }
     let bf: Vec<f32> = (0..r)
         .flat_map(|k| (0..dim).map(move |i| (k, i)))
         .map(|(k, i)| b[(i, k)] as f32)
@@ -218,6 +265,73 @@ fn factorise(
         .map(|(j, k)| c[(k, j)] as f32)
         .collect();
     Some(Factored { r, b: bf, c: cf })
+}
+
+/// Smallest rank r' (a multiple of 16, or the full r) whose truncated factor
+/// `B[:, :r'] C[:r', :]` reproduces every training row's similarities within `tol` of that
+/// row's largest similarity. B's columns come in descending eigenvalue order, so the
+/// leading ones carry most of the training data.
+fn truncated_rank(
+    x: faer::MatRef<'_, f64>,
+    b: &faer::Mat<f64>,
+    c: &faer::Mat<f64>,
+    u: faer::MatRef<'_, f64>,
+    classes: &[ClassInfo],
+    tol: f64,
+) -> usize {
+    use faer::linalg::matmul::matmul;
+    use faer::{Accum, Mat, Par};
+    let (rows, r, td) = (x.nrows(), b.ncols(), u.ncols());
+    let mut exact = Mat::<f64>::zeros(rows, td);
+    matmul(&mut exact, Accum::Replace, x, u, 1.0, Par::rayon(0));
+    let mut xb = Mat::<f64>::zeros(rows, r);
+    matmul(&mut xb, Accum::Replace, x, b.as_ref(), 1.0, Par::rayon(0));
+    let sims = |p: &Mat<f64>| -> Vec<f64> {
+        let mut s = vec![0.0; rows * classes.len()];
+        for (j, cl) in classes.iter().enumerate() {
+            for k in cl.offset as usize..(cl.offset + cl.d) as usize {
+                for i in 0..rows {
+                    s[i * classes.len() + j] += p[(i, k)] * p[(i, k)];
+                }
+            }
+        }
+        s
+    };
+    let want = sims(&exact);
+    let nc = classes.len().max(1);
+    let scale: Vec<f64> = want
+        .chunks(nc)
+        .map(|row| row.iter().cloned().fold(1e-300, f64::max))
+        .collect();
+    let mut approx = Mat::<f64>::zeros(rows, td);
+    let mut fits = |rr: usize| -> bool {
+        matmul(
+            &mut approx,
+            Accum::Replace,
+            xb.as_ref().subcols(0, rr),
+            c.as_ref().subrows(0, rr),
+            1.0,
+            Par::rayon(0),
+        );
+        let got = sims(&approx);
+        got.chunks(nc)
+            .zip(want.chunks(nc))
+            .zip(&scale)
+            .all(|((g, w), &sc)| g.iter().zip(w).all(|(a, b)| (a - b).abs() <= tol * sc))
+    };
+    // The error shrinks as directions are added (not strictly, but near enough that a
+    // binary search over multiples of 16 finds a rank that fits, in log steps).
+    let (mut lo, mut hi) = (0usize, r.div_ceil(16));
+    // Invariant: rank 16 lo does not fit (or lo == 0); rank min(16 hi, r) fits.
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if fits(16 * mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    (16 * hi).min(r)
 }
 
 impl Model {
@@ -280,7 +394,16 @@ impl Model {
             });
             offset += s.d();
         }
-        let factored = factorise(features, dim, rows, config.clafic.scaling, &basis, total_d);
+        let factored = factorise(
+            features,
+            dim,
+            rows,
+            config.clafic.scaling,
+            &basis,
+            total_d,
+            &classes,
+            config.factor_tol,
+        );
         let mut model = Model::assemble(*config, vocabulary, rows, dim, classes, basis)?;
         model.factored = factored;
         // Z-norm statistics: each class's similarity over the training motions.
@@ -415,6 +538,7 @@ impl Model {
         w.push(c.zt_norm as u8);
         put_u64(&mut w, c.min_tnorm_count as u64);
         put_u64(&mut w, c.min_class_count as u64);
+        put_f64(&mut w, c.factor_tol);
         put_u64(&mut w, self.n_train as u64);
         put_u64(&mut w, self.dim as u64);
         put_u64(&mut w, self.vocabulary.len() as u64);
@@ -487,7 +611,7 @@ impl Model {
             pos: MAGIC.len(),
         };
         let version = r.u32()?;
-        if version != VERSION {
+        if version != VERSION && version != 1 {
             return Err(IndexError::Corrupt(format!(
                 "unsupported version {version}"
             )));
@@ -518,6 +642,8 @@ impl Model {
         let zt_norm = r.bool()?;
         let min_tnorm_count = r.usize()?;
         let min_class_count = r.usize()?;
+        // Version 1 had no truncation: its factor is exact.
+        let factor_tol = if version >= 2 { r.f64()? } else { 0.0 };
         let config = Config {
             clafic: ClaficParams {
                 kappa,
@@ -532,6 +658,7 @@ impl Model {
             zt_norm,
             min_tnorm_count,
             min_class_count,
+            factor_tol,
         };
         config
             .check()
@@ -636,7 +763,7 @@ impl Model {
 }
 
 const MAGIC: &[u8; 8] = b"BUYOFUMD";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 fn fnv1a(b: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;

@@ -558,10 +558,105 @@ fn scan_avx2(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
     scan_generic(k, from, to, top)
 }
 
+/// The ZT-norm scan with explicit AVX-512 vectors: 32 rows per step with every
+/// accumulator in a register (the array-based generic chunk spilled its accumulators to
+/// the stack on every column). Same operations in the same order as
+/// [`Kernel::score_one`] (separate multiply and add, IEEE sqrt and division, and
+/// `max` that maps NaN to the other operand like `f32::max`), so scores are identical.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn scan_zt_avx512(k: &Kernel<'_>, zt: &Zt<'_>, from: usize, to: usize, top: &mut TopK) {
+    use std::arch::x86_64::*;
+    const W: usize = 16;
+    let nc = k.n_cohort;
+    let cols: Vec<*const f32> = k.cols.iter().map(|c| c.as_ptr()).collect();
+    assert!(k.cols.iter().all(|c| c.len() >= to) && zt.mean.len() >= to && zt.m2.len() >= to);
+    let n = _mm512_set1_ps(zt.n);
+    let np = _mm512_set1_ps(zt.np);
+    let inv_np = _mm512_set1_ps(zt.inv_np);
+    let sum_w = _mm512_set1_ps(zt.sum_w);
+    let inv_nw = _mm512_set1_ps(k.inv_nw);
+    let zero = _mm512_setzero_ps();
+    let floor = _mm512_set1_ps(T_STD_FLOOR as f32);
+    let mut buf = [0.0f32; 2 * W];
+    let mut i = from;
+    while i + 2 * W <= to {
+        // SAFETY (all loads below): i + 2W <= to <= every column's length (asserted).
+        let (m0, m1, q0, q1) = unsafe {
+            (
+                _mm512_loadu_ps(zt.mean.as_ptr().add(i)),
+                _mm512_loadu_ps(zt.mean.as_ptr().add(i + W)),
+                _mm512_loadu_ps(zt.m2.as_ptr().add(i)),
+                _mm512_loadu_ps(zt.m2.as_ptr().add(i + W)),
+            )
+        };
+        let (mut wz0, mut wz1, mut sz0, mut sz1, mut sq0, mut sq1) =
+            (zero, zero, zero, zero, zero, zero);
+        for (j, &c) in cols.iter().enumerate() {
+            let (a, b, w) = (
+                _mm512_set1_ps(k.alpha[j]),
+                _mm512_set1_ps(k.beta[j]),
+                _mm512_set1_ps(k.w[j]),
+            );
+            let (s0, s1) = unsafe { (_mm512_loadu_ps(c.add(i)), _mm512_loadu_ps(c.add(i + W))) };
+            let z0 = _mm512_add_ps(_mm512_mul_ps(s0, a), b);
+            let z1 = _mm512_add_ps(_mm512_mul_ps(s1, a), b);
+            wz0 = _mm512_add_ps(wz0, _mm512_mul_ps(w, z0));
+            wz1 = _mm512_add_ps(wz1, _mm512_mul_ps(w, z1));
+            if j < nc {
+                sz0 = _mm512_add_ps(sz0, z0);
+                sz1 = _mm512_add_ps(sz1, z1);
+                let d0 = _mm512_sub_ps(z0, m0);
+                let d1 = _mm512_sub_ps(z1, m1);
+                sq0 = _mm512_add_ps(sq0, _mm512_mul_ps(d0, d0));
+                sq1 = _mm512_add_ps(sq1, _mm512_mul_ps(d1, d1));
+            }
+        }
+        let finish = |wz: __m512, sz: __m512, sq: __m512, m: __m512, m2: __m512| {
+            let mp = _mm512_mul_ps(_mm512_sub_ps(_mm512_mul_ps(n, m), sz), inv_np);
+            let dm = _mm512_sub_ps(mp, m);
+            let m2p = _mm512_sub_ps(
+                _mm512_sub_ps(m2, sq),
+                _mm512_mul_ps(np, _mm512_mul_ps(dm, dm)),
+            );
+            let var = _mm512_max_ps(_mm512_mul_ps(m2p, inv_np), zero);
+            let sd = _mm512_max_ps(_mm512_sqrt_ps(var), floor);
+            _mm512_div_ps(
+                _mm512_mul_ps(_mm512_sub_ps(wz, _mm512_mul_ps(mp, sum_w)), inv_nw),
+                sd,
+            )
+        };
+        let o0 = finish(wz0, sz0, sq0, m0, q0);
+        let o1 = finish(wz1, sz1, sq1, m1, q1);
+        let thr = _mm512_set1_ps(top.threshold());
+        let hit =
+            _mm512_cmp_ps_mask::<_CMP_GT_OQ>(o0, thr) | _mm512_cmp_ps_mask::<_CMP_GT_OQ>(o1, thr);
+        if hit != 0 || !top.is_full() {
+            // SAFETY: buf holds 2W floats.
+            unsafe {
+                _mm512_storeu_ps(buf.as_mut_ptr(), o0);
+                _mm512_storeu_ps(buf.as_mut_ptr().add(W), o1);
+            }
+            for (l, &s) in buf.iter().enumerate() {
+                top.push((i + l) as u32, s);
+            }
+        }
+        i += 2 * W;
+    }
+    while i < to {
+        top.push(i as u32, k.score_one(i));
+        i += 1;
+    }
+}
+
 /// Scan rows `from..to` with the widest vector unit available.
 fn scan(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
     #[cfg(target_arch = "x86_64")]
     {
+        if let (Some(zt), true) = (&k.zt, std::arch::is_x86_feature_detected!("avx512f")) {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { scan_zt_avx512(k, zt, from, to, top) };
+        }
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
             return unsafe { scan_avx512(k, from, to, top) };

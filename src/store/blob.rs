@@ -11,10 +11,14 @@ pub fn f32_to_bytes(v: &[f32]) -> Vec<u8> {
 
 /// Decodes little-endian f32 values; `None` when the length is not a multiple of 4.
 pub fn f32_from_bytes(b: &[u8]) -> Option<Vec<f32>> {
-    if b.len() % 4 != 0 {
+    if !b.len().is_multiple_of(4) {
         return None;
     }
-    Some(b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+    Some(
+        b.chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect(),
+    )
 }
 
 /// Encodes points (x, y, z) as f32 triples.

@@ -24,10 +24,14 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
     }
     opts.read.amc_fps = a.amc_fps;
     if let Some(u) = &a.units {
-        opts.standardise.metres_per_unit =
-            Some(unit_by_name(u).with_context(|| format!("--units: expected m, cm, mm or inch, got `{u}`"))?);
+        opts.standardise.metres_per_unit = Some(
+            unit_by_name(u)
+                .with_context(|| format!("--units: expected m, cm, mm or inch, got `{u}`"))?,
+        );
     }
-    let n = ingest::discover::motion_files(&a.paths).map(|f| f.len()).unwrap_or(0);
+    let n = ingest::discover::motion_files(&a.paths)
+        .map(|f| f.len())
+        .unwrap_or(0);
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;
     let t0 = std::time::Instant::now();
@@ -57,7 +61,8 @@ pub fn synth(a: SynthArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let set = buyofu::synth::generate(&params);
-    buyofu::synth::write_set(&set, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    buyofu::synth::write_set(&set, &a.out)
+        .with_context(|| format!("writing {}", a.out.display()))?;
     println!("wrote {} takes to {}", set.takes.len(), a.out.display());
     Ok(())
 }
@@ -72,19 +77,44 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
             let _ = std::fs::remove_file(PathBuf::from(p));
         }
     }
-    let params = buyofu::synth::SynthParams { seed: a.seed, ..Default::default() };
+    let params = buyofu::synth::SynthParams {
+        seed: a.seed,
+        ..Default::default()
+    };
     let set = buyofu::synth::generate(&params);
     if data.exists() {
         std::fs::remove_dir_all(&data).with_context(|| format!("clearing {}", data.display()))?;
     }
     buyofu::synth::write_set(&set, &data).with_context(|| format!("writing {}", data.display()))?;
-    println!("1. synthesised {} takes of {} performers in {}", set.takes.len(), params.performers, data.display());
+    println!(
+        "1. synthesised {} takes of {} performers in {}",
+        set.takes.len(),
+        params.performers,
+        data.display()
+    );
     let mut store = Store::open(&db)?;
-    let opts = ImportOptions { collection: "demo".into(), dataset: Some(Dataset::Synth), ..Default::default() };
-    let s = ingest::import(&mut store, &[data.clone()], &opts, &|| {})?;
-    println!("2. imported {} takes, {} basic motions, {} frames into {}", s.takes_added, s.basic_motions_added, s.frames_added, db.display());
+    let opts = ImportOptions {
+        collection: "demo".into(),
+        dataset: Some(Dataset::Synth),
+        ..Default::default()
+    };
+    let s = ingest::import(&mut store, std::slice::from_ref(&data), &opts, &|| {})?;
+    println!(
+        "2. imported {} takes, {} basic motions, {} frames into {}",
+        s.takes_added,
+        s.basic_motions_added,
+        s.frames_added,
+        db.display()
+    );
     for c in store.collections(None)? {
-        println!("   collection `{}`: {} takes, {} basic motions, {} frames, performers {}", c.name, c.takes, c.basic_motions, c.frames, c.performers.join(", "));
+        println!(
+            "   collection `{}`: {} takes, {} basic motions, {} frames, performers {}",
+            c.name,
+            c.takes,
+            c.basic_motions,
+            c.frames,
+            c.performers.join(", ")
+        );
     }
     let motions = store.motions(&Default::default())?;
     let mut names: Vec<&str> = motions.iter().filter_map(|m| m.name.as_deref()).collect();

@@ -9,16 +9,19 @@ use std::path::Path;
 pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
     let store = Store::open(db)?;
     let cols = store.collections(a.collection.as_deref())?;
-    if let Some(name) = &a.collection {
-        if cols.is_empty() {
-            anyhow::bail!("no collection named `{name}` in {}", db.display());
-        }
+    if let Some(name) = &a.collection
+        && cols.is_empty()
+    {
+        anyhow::bail!("no collection named `{name}` in {}", db.display());
     }
     if a.json {
         return output::json(&serde_json::json!({ "collections": cols }));
     }
     if cols.is_empty() {
-        println!("{} holds no collections yet (buyofu import PATH...)", db.display());
+        println!(
+            "{} holds no collections yet (buyofu import PATH...)",
+            db.display()
+        );
     }
     for c in cols {
         println!(
@@ -27,7 +30,11 @@ pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
             c.takes,
             c.basic_motions,
             c.frames,
-            if c.performers.is_empty() { "-".to_string() } else { c.performers.join(", ") }
+            if c.performers.is_empty() {
+                "-".to_string()
+            } else {
+                c.performers.join(", ")
+            }
         );
     }
     Ok(())
@@ -35,15 +42,47 @@ pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
 
 pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
     let store = Store::open(db)?;
-    let m = store.motion(a.motion_id)?.with_context(|| format!("no basic motion with id {} in {}", a.motion_id, db.display()))?;
-    let t = store.take(m.take)?.with_context(|| format!("take {} of motion {} is missing", m.take, m.id))?;
+    let m = store.motion(a.motion_id)?.with_context(|| {
+        format!(
+            "no basic motion with id {} in {}",
+            a.motion_id,
+            db.display()
+        )
+    })?;
+    let t = store
+        .take(m.take)?
+        .with_context(|| format!("take {} of motion {} is missing", m.take, m.id))?;
     if a.json {
         return output::json(&serde_json::json!({ "motion": m, "take": t }));
     }
-    println!("motion {} ({}): {}", m.id, m.source, m.name.as_deref().unwrap_or("(unnamed)"));
-    println!("  words: {}", if m.words.is_empty() { "-".into() } else { m.words.join(" ") });
-    println!("  frames {}..={} of take {} ({} frames at {} fps), part {}", m.start_frame, m.end_frame, t.id, t.frames, t.fps, m.part);
-    println!("  take: {} [{}], collection {}, performer {}", t.source_path, t.format, t.collection, t.performer.as_deref().unwrap_or("-"));
-    println!("  body map {}, {:.4} m per file unit, own leg {:.3} m", t.body_map, t.metres_per_unit, t.own_leg_m);
+    println!(
+        "motion {} ({}): {}",
+        m.id,
+        m.source,
+        m.name.as_deref().unwrap_or("(unnamed)")
+    );
+    println!(
+        "  words: {}",
+        if m.words.is_empty() {
+            "-".into()
+        } else {
+            m.words.join(" ")
+        }
+    );
+    println!(
+        "  frames {}..={} of take {} ({} frames at {} fps), part {}",
+        m.start_frame, m.end_frame, t.id, t.frames, t.fps, m.part
+    );
+    println!(
+        "  take: {} [{}], collection {}, performer {}",
+        t.source_path,
+        t.format,
+        t.collection,
+        t.performer.as_deref().unwrap_or("-")
+    );
+    println!(
+        "  body map {}, {:.4} m per file unit, own leg {:.3} m",
+        t.body_map, t.metres_per_unit, t.own_leg_m
+    );
     Ok(())
 }
