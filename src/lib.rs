@@ -13,8 +13,8 @@
 pub mod eval;
 pub mod features;
 pub mod formats;
-pub mod ingest;
 pub mod index;
+pub mod ingest;
 pub mod segment;
 pub mod skeleton;
 pub mod standardise;

@@ -7,7 +7,13 @@ use common::*;
 use std::path::Path;
 
 fn import(db: &Path, args: &[&str]) -> std::process::Output {
-    bin().arg("--db").arg(db).arg("import").args(args).output().unwrap()
+    bin()
+        .arg("--db")
+        .arg(db)
+        .arg("import")
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 #[test]
@@ -15,25 +21,59 @@ fn import_json_contract_and_list() {
     let dir = tempfile::tempdir().unwrap();
     let takes = write_takes(&dir.path().join("in"), 3, 40);
     let db = dir.path().join("t.db");
-    let out = import(&db, &["--json", "--collection", "c1", "--performer", "p1", takes[0].parent().unwrap().to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = import(
+        &db,
+        &[
+            "--json",
+            "--collection",
+            "c1",
+            "--performer",
+            "p1",
+            takes[0].parent().unwrap().to_str().unwrap(),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["collection"], "c1");
     assert_eq!(v["takes_added"], 3);
     assert_eq!(v["basic_motions_added"], 3);
     assert_eq!(v["frames_added"], 120);
     assert_eq!(v["take_ids"].as_array().unwrap().len(), 3);
-    let out = bin().arg("--db").arg(&db).args(["list", "--json"]).output().unwrap();
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["list", "--json"])
+        .output()
+        .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["collections"][0]["name"], "c1");
     assert_eq!(v["collections"][0]["takes"], 3);
     assert_eq!(v["collections"][0]["frames"], 120);
     assert_eq!(v["collections"][0]["performers"][0], "p1");
-    let out = bin().arg("--db").arg(&db).args(["show", "1", "--json"]).output().unwrap();
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["show", "1", "--json"])
+        .output()
+        .unwrap();
     assert!(out.status.success());
-    let out = bin().arg("--db").arg(&db).args(["show", "999"]).output().unwrap();
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["show", "999"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
-    let out = bin().arg("--db").arg(&db).args(["import", "--no-such-flag"]).output().unwrap();
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["import", "--no-such-flag"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
 
@@ -44,22 +84,53 @@ fn labels_file_cuts_named_motions() {
     let labels = dir.path().join("labels.tsv");
     std::fs::write(&labels, "take_000\t0\t39\twhole\thikite -> chudan tsuki\ntake_000\t40\t89\tright-arm\tchudan tsuki -> jodan uke\n").unwrap();
     let db = dir.path().join("t.db");
-    let out = import(&db, &["--json", "--labels", labels.to_str().unwrap(), takes[0].to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = import(
+        &db,
+        &[
+            "--json",
+            "--labels",
+            labels.to_str().unwrap(),
+            takes[0].to_str().unwrap(),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["basic_motions_added"], 2);
-    let out = bin().arg("--db").arg(&db).args(["show", "2", "--json"]).output().unwrap();
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["show", "2", "--json"])
+        .output()
+        .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["motion"]["name"], "chudan tsuki -> jodan uke");
     assert_eq!(v["motion"]["part"], "right-arm");
     assert_eq!(v["motion"]["start_frame"], 40);
     // A label past the end of the take names the labels file and line.
-    std::fs::write(&labels, "take_000\t0\t39\twhole\ta -> b\ntake_000\t50\t95\twhole\tb -> c\n").unwrap();
+    std::fs::write(
+        &labels,
+        "take_000\t0\t39\twhole\ta -> b\ntake_000\t50\t95\twhole\tb -> c\n",
+    )
+    .unwrap();
     let db2 = dir.path().join("t2.db");
-    let out = import(&db2, &["--labels", labels.to_str().unwrap(), takes[0].to_str().unwrap()]);
+    let out = import(
+        &db2,
+        &[
+            "--labels",
+            labels.to_str().unwrap(),
+            takes[0].to_str().unwrap(),
+        ],
+    );
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("labels.tsv:2") && err.contains("90 frames"), "{err}");
+    assert!(
+        err.contains("labels.tsv:2") && err.contains("90 frames"),
+        "{err}"
+    );
 }
 
 /// Malformed inputs: each must fail with exit 1, name the file and say what was
@@ -78,14 +149,33 @@ fn bad_inputs_leave_database_unchanged() {
         ("empty", String::new()),
         ("no_motion", valid[..motion_at].to_string()),
         ("truncated_hierarchy", valid[..200].to_string()),
-        ("bad_channel", valid.replacen("Zrotation Xrotation Yrotation", "Zrotation Xrotation Wrotation", 1)),
+        (
+            "bad_channel",
+            valid.replacen(
+                "Zrotation Xrotation Yrotation",
+                "Zrotation Xrotation Wrotation",
+                1,
+            ),
+        ),
         ("nan_value", valid.replacen("92.0000", "NaN", 1)),
         ("inf_value", valid.replacen("92.0000", "inf", 1)),
         ("word_value", valid.replacen("92.0000", "abc", 1)),
-        ("frames_mismatch", valid.replacen("Frames: 5", "Frames: 7", 1)),
-        ("hostile_frames", valid.replacen("Frames: 5", "Frames: 999999999", 1)),
-        ("negative_frame_time", valid.replacen("Frame Time: 0.0333333", "Frame Time: -1", 1)),
-        ("zero_frame_time", valid.replacen("Frame Time: 0.0333333", "Frame Time: 0", 1)),
+        (
+            "frames_mismatch",
+            valid.replacen("Frames: 5", "Frames: 7", 1),
+        ),
+        (
+            "hostile_frames",
+            valid.replacen("Frames: 5", "Frames: 999999999", 1),
+        ),
+        (
+            "negative_frame_time",
+            valid.replacen("Frame Time: 0.0333333", "Frame Time: -1", 1),
+        ),
+        (
+            "zero_frame_time",
+            valid.replacen("Frame Time: 0.0333333", "Frame Time: 0", 1),
+        ),
         ("missing_brace", valid.replacen("}\n", "\n", 1)),
         ("short_frame_line", {
             let mut v = valid.trim_end().to_string();
@@ -93,17 +183,39 @@ fn bad_inputs_leave_database_unchanged() {
             v.truncate(cut);
             v + "\n"
         }),
-        ("binary_garbage", String::from_utf8_lossy(&[0u8, 159, 146, 150, 1, 2, 3, 255]).into_owned()),
-        ("offset_missing_value", valid.replacen("OFFSET 0 92 0", "OFFSET 0 92", 1)),
-        ("channels_count_wrong", valid.replacen("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation", 1)),
+        (
+            "binary_garbage",
+            String::from_utf8_lossy(&[0u8, 159, 146, 150, 1, 2, 3, 255]).into_owned(),
+        ),
+        (
+            "offset_missing_value",
+            valid.replacen("OFFSET 0 92 0", "OFFSET 0 92", 1),
+        ),
+        (
+            "channels_count_wrong",
+            valid.replacen("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation", 1),
+        ),
         ("no_root", valid.replacen("ROOT Hips", "JOINT Hips", 1)),
-        ("frames_not_number", valid.replacen("Frames: 5", "Frames: five", 1)),
-        ("unmappable_skeleton", valid.replace("Hand_L", "Paw_L").replace("UpperLeg_R", "Thigh_R")),
+        (
+            "frames_not_number",
+            valid.replacen("Frames: 5", "Frames: five", 1),
+        ),
+        (
+            "unmappable_skeleton",
+            valid
+                .replace("Hand_L", "Paw_L")
+                .replace("UpperLeg_R", "Thigh_R"),
+        ),
     ];
     // A hierarchy claiming a million joints (generated, not stored).
-    let mut big = String::from("HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n");
+    let mut big = String::from(
+        "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n",
+    );
     for i in 0..1_000_000 {
-        let _ = std::fmt::Write::write_fmt(&mut big, format_args!("JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n"));
+        let _ = std::fmt::Write::write_fmt(
+            &mut big,
+            format_args!("JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n"),
+        );
     }
     cases.push(("million_joints", big));
     assert!(cases.len() >= 20);
@@ -115,10 +227,19 @@ fn bad_inputs_leave_database_unchanged() {
         let out = import(&db, &[fresh[0].to_str().unwrap(), p.to_str().unwrap()]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{name}: {err}");
-        assert!(err.contains(&format!("{name}.bvh")), "{name}: error does not name the file: {err}");
-        assert!(err.len() < 2000 || *name == "unmappable_skeleton", "{name}: error too long");
+        assert!(
+            err.contains(&format!("{name}.bvh")),
+            "{name}: error does not name the file: {err}"
+        );
+        assert!(
+            err.len() < 2000 || *name == "unmappable_skeleton",
+            "{name}: error too long"
+        );
         assert_eq!(fingerprint(&db), before, "{name}: database changed");
-        eprintln!("{name}: {}", err.trim().chars().take(200).collect::<String>());
+        eprintln!(
+            "{name}: {}",
+            err.trim().chars().take(200).collect::<String>()
+        );
     }
     // Line numbers where the problem is on a line.
     for name in ["nan_value", "bad_channel", "word_value", "short_frame_line"] {
@@ -131,7 +252,8 @@ fn bad_inputs_leave_database_unchanged() {
     let foreign = dir.path().join("foreign.db");
     {
         let c = rusqlite::Connection::open(&foreign).unwrap();
-        c.execute_batch("CREATE TABLE x(a); INSERT INTO x VALUES (1);").unwrap();
+        c.execute_batch("CREATE TABLE x(a); INSERT INTO x VALUES (1);")
+            .unwrap();
     }
     let out = import(&foreign, &[good[0].to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
@@ -146,7 +268,11 @@ fn newer_schema_is_refused() {
     assert!(import(&db, &[good[0].to_str().unwrap()]).status.success());
     {
         let c = rusqlite::Connection::open(&db).unwrap();
-        c.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'", []).unwrap();
+        c.execute(
+            "UPDATE meta SET value = '99' WHERE key = 'schema_version'",
+            [],
+        )
+        .unwrap();
     }
     let out = bin().arg("--db").arg(&db).arg("list").output().unwrap();
     assert_eq!(out.status.code(), Some(1));
@@ -160,7 +286,11 @@ fn crash_during_import_keeps_earlier_takes() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("t.db");
     let first = write_takes(&dir.path().join("first"), 2, 30);
-    assert!(import(&db, &[first[0].parent().unwrap().to_str().unwrap()]).status.success());
+    assert!(
+        import(&db, &[first[0].parent().unwrap().to_str().unwrap()])
+            .status
+            .success()
+    );
     let before = fingerprint(&db);
     let second = write_takes(&dir.path().join("second"), 6, 30);
     let out = bin()
@@ -177,7 +307,15 @@ fn crash_during_import_keeps_earlier_takes() {
     // A real SIGKILL at some point of a larger import: all or nothing.
     let many = write_takes(&dir.path().join("many"), 80, 1500);
     for delay_ms in [20u64, 80, 250, 800] {
-        let mut child = bin().arg("--db").arg(&db).arg("import").arg("--collection").arg(format!("k{delay_ms}")).arg(many[0].parent().unwrap()).spawn().unwrap();
+        let mut child = bin()
+            .arg("--db")
+            .arg(&db)
+            .arg("import")
+            .arg("--collection")
+            .arg(format!("k{delay_ms}"))
+            .arg(many[0].parent().unwrap())
+            .spawn()
+            .unwrap();
         std::thread::sleep(std::time::Duration::from_millis(delay_ms));
         let _ = child.kill();
         let _ = child.wait();
@@ -187,7 +325,13 @@ fn crash_during_import_keeps_earlier_takes() {
         let n: i64 = conn
             .query_row("SELECT COUNT(*) FROM takes t JOIN collections c ON c.id = t.collection_id WHERE c.name = ?1", [format!("k{delay_ms}")], |r| r.get(0))
             .unwrap();
-        assert!(n == 0 || n == 80, "partial import of {n} takes after kill at {delay_ms} ms");
-        assert!(fp.contains(&before[before.find("1:").unwrap()..]), "earlier takes changed");
+        assert!(
+            n == 0 || n == 80,
+            "partial import of {n} takes after kill at {delay_ms} ms"
+        );
+        assert!(
+            fp.contains(&before[before.find("1:").unwrap()..]),
+            "earlier takes changed"
+        );
     }
 }

@@ -3,8 +3,8 @@
 use buyofu::features::{FeatureParams, Part, PartFrames, feature_vector};
 use buyofu::formats::{ReadOptions, bvh_write::write_bvh, parse_bvh};
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
-use buyofu::synth::skeleton::RestPose;
 use buyofu::synth::postures::TRANSITIONS;
+use buyofu::synth::skeleton::RestPose;
 use buyofu::synth::{Performer, rng::Rng, takes};
 
 /// Writes a take as BVH, reads it back and standardises it (the import path).
@@ -26,7 +26,10 @@ fn t_pose_and_arms_down_skeletons_give_the_same_features() {
     let (ta, segs) = takes::perform(&a, &plan, 30.0, &mut Rng::new(4));
     let (tt, _) = takes::perform(&t, &plan, 30.0, &mut Rng::new(4));
     let (sa, st) = (through_bvh(&ta), through_bvh(&tt));
-    assert!((sa.metres_per_unit - 0.01).abs() < 1e-12, "synthetic BVH is in cm");
+    assert!(
+        (sa.metres_per_unit - 0.01).abs() < 1e-12,
+        "synthetic BVH is in cm"
+    );
     let params = FeatureParams::default();
     let mut worst = 0.0f32;
     for s in &segs {
@@ -63,11 +66,21 @@ fn after_normalisation_the_waist_faces_plus_z() {
             // The forward column (r02, r12, r22) of the waist frame points to +z
             // horizontally; hip roll times spine lean may leave a fraction of a degree.
             let yaw = (c[3 + 2] as f64).atan2(c[3 + 8] as f64);
-            assert!(yaw.abs() < 2f64.to_radians(), "waist forward {:?}", [c[5], c[8], c[11]]);
+            assert!(
+                yaw.abs() < 2f64.to_radians(),
+                "waist forward {:?}",
+                [c[5], c[8], c[11]]
+            );
         }
     }
     // Without normalisation the facing (the performer's random yaw) shows.
-    let raw = FeatureParams { normalise: false, ..FeatureParams::paper() };
+    let raw = FeatureParams {
+        normalise: false,
+        ..FeatureParams::paper()
+    };
     let v = feature_vector(&st, 0, 20, Part::Chest, &raw).unwrap();
-    assert!(v[5].abs() > 1e-3 || v[0].abs() > 1e-3, "expected a non-zero yaw or offset in synthetic takes");
+    assert!(
+        v[5].abs() > 1e-3 || v[0].abs() > 1e-3,
+        "expected a non-zero yaw or offset in synthetic takes"
+    );
 }

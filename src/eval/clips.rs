@@ -1,7 +1,7 @@
 //! Evaluation data: standardised takes and the labelled clips cut from them.
 
 use crate::features::{FeatureParams, Part, PartFrames};
-use crate::ingest::{self, IngestError, ImportOptions, datasets::Dataset};
+use crate::ingest::{self, ImportOptions, IngestError, datasets::Dataset};
 use crate::standardise::StandardisedTake;
 use std::path::PathBuf;
 
@@ -48,17 +48,34 @@ pub struct EvalSet {
 impl EvalSet {
     /// Loads a folder with a dataset adapter (the import path, without a store).
     pub fn load(paths: &[PathBuf], dataset: Option<Dataset>) -> Result<EvalSet, IngestError> {
-        let opts = ImportOptions { dataset, features: FeatureParams { points: 2, velocity: false, ..FeatureParams::paper() }, ..Default::default() };
+        let opts = ImportOptions {
+            dataset,
+            features: FeatureParams {
+                points: 2,
+                velocity: false,
+                ..FeatureParams::paper()
+            },
+            ..Default::default()
+        };
         let prepared = ingest::prepare(paths, &opts, &|| {})?;
         let mut set = EvalSet::default();
         for t in prepared {
             let ti = set.takes.len();
             for m in &t.motions {
                 if let Some(name) = &m.name {
-                    set.clips.push(Clip { take: ti, start: m.start_frame, end: m.end_frame, name: name.clone() });
+                    set.clips.push(Clip {
+                        take: ti,
+                        start: m.start_frame,
+                        end: m.end_frame,
+                        name: name.clone(),
+                    });
                 }
             }
-            set.takes.push(EvalTake { stem: t.stem, performer: t.performer.unwrap_or_default(), frames: t.frames });
+            set.takes.push(EvalTake {
+                stem: t.stem,
+                performer: t.performer.unwrap_or_default(),
+                frames: t.frames,
+            });
         }
         Ok(set)
     }
@@ -69,12 +86,18 @@ impl EvalSet {
     }
 
     /// Row-major feature vectors of `clips` for one part and parameter set.
-    pub fn features(&self, clips: &[Clip], part: Part, params: &FeatureParams) -> (Vec<f32>, usize) {
+    pub fn features(
+        &self,
+        clips: &[Clip],
+        part: Part,
+        params: &FeatureParams,
+    ) -> (Vec<f32>, usize) {
         let mut frames: Vec<Option<PartFrames>> = vec![None; self.takes.len()];
         let mut out = Vec::new();
         let mut dim = 0;
         for c in clips {
-            let pf = frames[c.take].get_or_insert_with(|| PartFrames::new(&self.takes[c.take].frames, part, params));
+            let pf = frames[c.take]
+                .get_or_insert_with(|| PartFrames::new(&self.takes[c.take].frames, part, params));
             dim = pf.dim();
             let at = out.len();
             out.resize(at + dim, 0.0);

@@ -32,7 +32,10 @@ pub struct MethodSpec {
 }
 
 fn no_norm(p: FeatureParams) -> FeatureParams {
-    FeatureParams { normalise: false, ..p }
+    FeatureParams {
+        normalise: false,
+        ..p
+    }
 }
 
 /// buyofu's shipped default ("V" of method.md section 12).
@@ -64,19 +67,30 @@ pub fn baseline_method(params: BaselineParams) -> MethodSpec {
         label: "baseline".into(),
         options: json!({"pairs": false, "normalisation": false, "threshold": format!("{:?}", params.threshold)}),
         features: no_norm(FeatureParams::paper()),
-        algo: Algo::Baseline(BaselineParams { pairs: false, ..params }),
+        algo: Algo::Baseline(BaselineParams {
+            pairs: false,
+            ..params
+        }),
     }
 }
 
 /// Every row of the ablation tables, then the default.
 pub fn all_methods(baseline: BaselineParams) -> Vec<MethodSpec> {
     let mut out = vec![baseline_method(baseline)];
-    for (label, pairs, norm) in [("baseline + pairs", true, false), ("baseline + normalisation", false, true), ("baseline + both", true, true)] {
+    for (label, pairs, norm) in [
+        ("baseline + pairs", true, false),
+        ("baseline + normalisation", false, true),
+        ("baseline + both", true, true),
+    ] {
         out.push(MethodSpec {
             method: "ablation".into(),
             label: label.into(),
             options: json!({"base": "baseline", "pairs": pairs, "normalisation": norm}),
-            features: if norm { FeatureParams::paper() } else { no_norm(FeatureParams::paper()) },
+            features: if norm {
+                FeatureParams::paper()
+            } else {
+                no_norm(FeatureParams::paper())
+            },
             algo: Algo::Baseline(BaselineParams { pairs, ..baseline }),
         });
     }
@@ -85,13 +99,45 @@ pub fn all_methods(baseline: BaselineParams) -> Vec<MethodSpec> {
         method: "ablation".into(),
         label: label.into(),
         options: opts,
-        features: if norm { FeatureParams::paper() } else { no_norm(FeatureParams::paper()) },
-        algo: Algo::Clafic(Config { mode, weighting, ..paper }),
+        features: if norm {
+            FeatureParams::paper()
+        } else {
+            no_norm(FeatureParams::paper())
+        },
+        algo: Algo::Clafic(Config {
+            mode,
+            weighting,
+            ..paper
+        }),
     };
-    out.push(proposed(ClassMode::Words, Weighting::None, false, "proposed (words)", json!({"base": "paper", "pairs": false, "weighting": false, "normalisation": false})));
-    out.push(proposed(ClassMode::Words, Weighting::NegLogP, false, "proposed + weighting", json!({"base": "paper", "pairs": false, "weighting": true, "normalisation": false})));
-    out.push(proposed(ClassMode::Pairs, Weighting::None, false, "proposed + pairs", json!({"base": "paper", "pairs": true, "weighting": false, "normalisation": false})));
-    out.push(proposed(ClassMode::Words, Weighting::None, true, "proposed + normalisation", json!({"base": "paper", "pairs": false, "weighting": false, "normalisation": true})));
+    out.push(proposed(
+        ClassMode::Words,
+        Weighting::None,
+        false,
+        "proposed (words)",
+        json!({"base": "paper", "pairs": false, "weighting": false, "normalisation": false}),
+    ));
+    out.push(proposed(
+        ClassMode::Words,
+        Weighting::NegLogP,
+        false,
+        "proposed + weighting",
+        json!({"base": "paper", "pairs": false, "weighting": true, "normalisation": false}),
+    ));
+    out.push(proposed(
+        ClassMode::Pairs,
+        Weighting::None,
+        false,
+        "proposed + pairs",
+        json!({"base": "paper", "pairs": true, "weighting": false, "normalisation": false}),
+    ));
+    out.push(proposed(
+        ClassMode::Words,
+        Weighting::None,
+        true,
+        "proposed + normalisation",
+        json!({"base": "paper", "pairs": false, "weighting": false, "normalisation": true}),
+    ));
     out.push(paper_method());
     out.push(default_method());
     out

@@ -41,7 +41,10 @@ impl Protocol {
 
     /// True for the protocols that search automatic candidates.
     pub fn is_candidates(self) -> bool {
-        matches!(self, Protocol::Mocap6 | Protocol::ConcatHdm05 | Protocol::ConcatBandai)
+        matches!(
+            self,
+            Protocol::Mocap6 | Protocol::ConcatHdm05 | Protocol::ConcatBandai
+        )
     }
 
     /// The clip protocol whose folds a candidates protocol reuses.
@@ -57,7 +60,10 @@ impl Protocol {
     pub fn query_key(self, name: &str) -> String {
         match self.clip_base() {
             // Names are `content style`: the query is the content.
-            Protocol::BandaiPerformer => name.rsplit_once(' ').map(|(c, _)| c.to_string()).unwrap_or_else(|| name.to_string()),
+            Protocol::BandaiPerformer => name
+                .rsplit_once(' ')
+                .map(|(c, _)| c.to_string())
+                .unwrap_or_else(|| name.to_string()),
             _ => name.to_string(),
         }
     }
@@ -83,12 +89,17 @@ fn pick(data: &Path, sub: &str) -> PathBuf {
 /// folder holding it like `shared/data`).
 pub fn load(protocol: Protocol, data: &Path) -> Result<EvalSet, IngestError> {
     match protocol.clip_base() {
-        Protocol::Hdm05 => EvalSet::load(&[pick(&pick(data, "hdm05"), "amc")], Some(Dataset::Hdm05)),
+        Protocol::Hdm05 => {
+            EvalSet::load(&[pick(&pick(data, "hdm05"), "amc")], Some(Dataset::Hdm05))
+        }
         Protocol::BandaiPerformer | Protocol::BandaiTake => {
             let root = pick(data, "bandai-namco");
             EvalSet::load(&[pick(&root, "dataset-2")], Some(Dataset::Bandai))
         }
-        Protocol::Mocap6 => EvalSet::load(&[pick(&pick(data, "cmu-mocap6"), "amc")], Some(Dataset::Mocap6)),
+        Protocol::Mocap6 => EvalSet::load(
+            &[pick(&pick(data, "cmu-mocap6"), "amc")],
+            Some(Dataset::Mocap6),
+        ),
         Protocol::Synthetic => EvalSet::load(&[data.to_path_buf()], Some(Dataset::Synth)),
         _ => unreachable!("clip_base returns a clip protocol"),
     }
@@ -119,8 +130,13 @@ pub fn folds(protocol: Protocol, set: &EvalSet) -> Vec<Fold> {
     fold_sets
         .into_iter()
         .map(|held| {
-            let (test, train): (Vec<usize>, Vec<usize>) = (0..set.clips.len()).partition(|&i| held.contains(&group_of(&set.clips[i])));
-            Fold { name: held.join("+"), train, test }
+            let (test, train): (Vec<usize>, Vec<usize>) =
+                (0..set.clips.len()).partition(|&i| held.contains(&group_of(&set.clips[i])));
+            Fold {
+                name: held.join("+"),
+                train,
+                test,
+            }
         })
         .filter(|f| !f.test.is_empty() && !f.train.is_empty())
         .collect()

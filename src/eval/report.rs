@@ -21,7 +21,11 @@ impl Report {
     /// several parts were run (and their mean), then the full metrics of `whole`.
     pub fn markdown(&self) -> String {
         let mut s = String::new();
-        let _ = writeln!(s, "### {} ({} folds, {:.1} s)\n", self.dataset, self.folds, self.seconds);
+        let _ = writeln!(
+            s,
+            "### {} ({} folds, {:.1} s)\n",
+            self.dataset, self.folds, self.seconds
+        );
         let mut parts: Vec<String> = Vec::new();
         for r in &self.results {
             if !parts.contains(&r.part) {
@@ -41,22 +45,41 @@ impl Report {
             for l in &labels {
                 let vals: Vec<Option<f64>> = parts
                     .iter()
-                    .map(|p| self.results.iter().find(|r| &r.label == l && &r.part == p).map(|r| r.ap))
+                    .map(|p| {
+                        self.results
+                            .iter()
+                            .find(|r| &r.label == l && &r.part == p)
+                            .map(|r| r.ap)
+                    })
                     .collect();
                 let got: Vec<f64> = vals.iter().flatten().copied().collect();
-                let mean = if got.is_empty() { f64::NAN } else { got.iter().sum::<f64>() / got.len() as f64 };
-                let cells: Vec<String> = vals.iter().map(|v| v.map(|x| format!("{x:.3}")).unwrap_or("-".into())).collect();
+                let mean = if got.is_empty() {
+                    f64::NAN
+                } else {
+                    got.iter().sum::<f64>() / got.len() as f64
+                };
+                let cells: Vec<String> = vals
+                    .iter()
+                    .map(|v| v.map(|x| format!("{x:.3}")).unwrap_or("-".into()))
+                    .collect();
                 let _ = writeln!(s, "| {l} | {} | {mean:.3} |", cells.join(" | "));
             }
             let _ = writeln!(s);
         }
         let cand = self.results.iter().any(|r| r.agreement.is_some());
-        let _ = write!(s, "| configuration | part | AP | RR | R@1 | R@5 | R@10 | median rank | queries | relevant/query |");
+        let _ = write!(
+            s,
+            "| configuration | part | AP | RR | R@1 | R@5 | R@10 | median rank | queries | relevant/query |"
+        );
         if cand {
             let _ = write!(s, " agreement | candidates/take | query ms |");
         }
         let _ = writeln!(s);
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|{}", if cand { "---|---|---|" } else { "" });
+        let _ = writeln!(
+            s,
+            "|---|---|---|---|---|---|---|---|---|---|{}",
+            if cand { "---|---|---|" } else { "" }
+        );
         for r in &self.results {
             if parts.len() > 1 && r.part != "whole" {
                 continue;
@@ -64,7 +87,16 @@ impl Report {
             let _ = write!(
                 s,
                 "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {:.1} |",
-                r.label, r.part, r.ap, r.rr, r.r_at_1, r.r_at_5, r.r_at_10, r.median_rank, r.queries, r.relevant_per_query
+                r.label,
+                r.part,
+                r.ap,
+                r.rr,
+                r.r_at_1,
+                r.r_at_5,
+                r.r_at_10,
+                r.median_rank,
+                r.queries,
+                r.relevant_per_query
             );
             if cand {
                 let _ = write!(

@@ -7,11 +7,11 @@
 //! in the frame data, so cutting is interpolation plus, for the legs, one 3x3
 //! rotation per sample.
 
+use super::FeatureError;
 use super::params::{FeatureParams, RestDirections};
 use super::part::{NormMode, Part};
 use super::resample::sample_times;
 use super::rotation::{facing_yaw, swing, waist_frame};
-use super::FeatureError;
 use crate::skeleton::standard_body::{N_POINTS, Point};
 use crate::standardise::StandardisedTake;
 use glam::{DMat3, DVec3};
@@ -65,14 +65,26 @@ impl PartFrames {
             RestDirections::Own => {
                 let a = take.rest[p.index()];
                 let b = take.rest[c.index()];
-                DVec3::new((b[0] - a[0]) as f64, (b[1] - a[1]) as f64, (b[2] - a[2]) as f64)
+                DVec3::new(
+                    (b[0] - a[0]) as f64,
+                    (b[1] - a[1]) as f64,
+                    (b[2] - a[2]) as f64,
+                )
             }
         };
         let mut facing = Vec::with_capacity(nf);
         for f in 0..nf {
             let w = take.point(f, Point::Waist);
-            let yaw = if params.normalise { facing_yaw(take.point(f, Point::LHip), take.point(f, Point::RHip)) } else { 0.0 };
-            facing.push(if params.normalise { [yaw, w.x, w.z] } else { [0.0, 0.0, 0.0] });
+            let yaw = if params.normalise {
+                facing_yaw(take.point(f, Point::LHip), take.point(f, Point::RHip))
+            } else {
+                0.0
+            };
+            facing.push(if params.normalise {
+                [yaw, w.x, w.z]
+            } else {
+                [0.0, 0.0, 0.0]
+            });
         }
         // Positions and rotations per block and frame, in the block's frame.
         let mut pos = vec![DVec3::ZERO; nf * blocks.len()];
@@ -92,7 +104,9 @@ impl PartFrames {
                     ),
                 };
                 let (x, r) = match block.norm {
-                    NormMode::PerFrame => (to_facing * (pts[p.index()] - shift), to_facing * rot_world),
+                    NormMode::PerFrame => {
+                        (to_facing * (pts[p.index()] - shift), to_facing * rot_world)
+                    }
                     NormMode::FirstFrame => (pts[p.index()], rot_world),
                 };
                 pos[f * blocks.len() + b] = x;
@@ -110,7 +124,9 @@ impl PartFrames {
             }
         }
         if params.velocity {
-            let half = ((params.velocity_window_s * take.fps) / 2.0).round().max(0.0) as usize;
+            let half = ((params.velocity_window_s * take.fps) / 2.0)
+                .round()
+                .max(0.0) as usize;
             let nb = blocks.len();
             // Box-filtered positions, then central differences, m/s.
             let mut smooth = vec![DVec3::ZERO; nf * nb];
@@ -124,7 +140,11 @@ impl PartFrames {
                 for f in 0..nf {
                     let a = f.saturating_sub(1);
                     let c = (f + 1).min(nf - 1);
-                    let v = if c > a { (smooth[c * nb + b] - smooth[a * nb + b]) * (take.fps / (c - a) as f64) } else { DVec3::ZERO };
+                    let v = if c > a {
+                        (smooth[c * nb + b] - smooth[a * nb + b]) * (take.fps / (c - a) as f64)
+                    } else {
+                        DVec3::ZERO
+                    };
                     let v = v * params.velocity_weight;
                     let o = (f * nb + b) * ch + 12;
                     data[o] = v.x as f32;
@@ -139,7 +159,9 @@ impl PartFrames {
         let mut acc = 0.0f64;
         for f in 0..nf {
             if f > 0 {
-                let d2: f64 = (0..nb).map(|b| (pos[f * nb + b] - pos[(f - 1) * nb + b]).length_squared()).sum();
+                let d2: f64 = (0..nb)
+                    .map(|b| (pos[f * nb + b] - pos[(f - 1) * nb + b]).length_squared())
+                    .sum();
                 acc += d2.sqrt();
             }
             arc.push(acc as f32);
@@ -174,12 +196,24 @@ impl PartFrames {
 
     /// Writes the feature vector of frames `start..=end` into `out` (the low-level
     /// call for hot loops: no allocation).
-    pub fn vector_into(&self, start: usize, end: usize, out: &mut [f32]) -> Result<(), FeatureError> {
+    pub fn vector_into(
+        &self,
+        start: usize,
+        end: usize,
+        out: &mut [f32],
+    ) -> Result<(), FeatureError> {
         if start > end || end >= self.n_frames {
-            return Err(FeatureError::Range { start, end, n_frames: self.n_frames });
+            return Err(FeatureError::Range {
+                start,
+                end,
+                n_frames: self.n_frames,
+            });
         }
         if out.len() != self.dim() {
-            return Err(FeatureError::Buffer { expected: self.dim(), found: out.len() });
+            return Err(FeatureError::Buffer {
+                expected: self.dim(),
+                found: out.len(),
+            });
         }
         let n = self.points;
         let mut times = [0.0f64; 64];
@@ -195,7 +229,11 @@ impl PartFrames {
         let nb = blocks.len();
         let ch = self.channels;
         let [yaw, wx, wz] = self.facing[start];
-        let first = if self.normalise { Some((DMat3::from_rotation_y(-yaw), DVec3::new(wx, 0.0, wz))) } else { None };
+        let first = if self.normalise {
+            Some((DMat3::from_rotation_y(-yaw), DVec3::new(wx, 0.0, wz)))
+        } else {
+            None
+        };
         for (k, &t) in times.iter().enumerate() {
             let f0 = (t.floor() as usize).min(self.n_frames - 1);
             let f1 = (f0 + 1).min(end);

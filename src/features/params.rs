@@ -68,7 +68,11 @@ pub enum FeatureParamsError {
 impl FeatureParams {
     /// The paper's features: n = 9, time resampling, no velocity.
     pub fn paper() -> Self {
-        FeatureParams { velocity: false, arc_length_mix: 0.0, ..FeatureParams::default() }
+        FeatureParams {
+            velocity: false,
+            arc_length_mix: 0.0,
+            ..FeatureParams::default()
+        }
     }
 
     /// Checks every field.
@@ -76,10 +80,35 @@ impl FeatureParams {
         if !(2..=1000).contains(&self.points) {
             return Err(FeatureParamsError::Points(self.points));
         }
-        let range = |name, ok: bool, expected, value| if ok { Ok(()) } else { Err(FeatureParamsError::Range { name, expected, value }) };
-        range("velocity_weight", self.velocity_weight.is_finite() && self.velocity_weight >= 0.0, ">= 0", self.velocity_weight)?;
-        range("velocity_window_s", self.velocity_window_s.is_finite() && (0.0..=2.0).contains(&self.velocity_window_s), "in 0..=2 s", self.velocity_window_s)?;
-        range("arc_length_mix", (0.0..=1.0).contains(&self.arc_length_mix), "in 0..=1", self.arc_length_mix)?;
+        let range = |name, ok: bool, expected, value| {
+            if ok {
+                Ok(())
+            } else {
+                Err(FeatureParamsError::Range {
+                    name,
+                    expected,
+                    value,
+                })
+            }
+        };
+        range(
+            "velocity_weight",
+            self.velocity_weight.is_finite() && self.velocity_weight >= 0.0,
+            ">= 0",
+            self.velocity_weight,
+        )?;
+        range(
+            "velocity_window_s",
+            self.velocity_window_s.is_finite() && (0.0..=2.0).contains(&self.velocity_window_s),
+            "in 0..=2 s",
+            self.velocity_window_s,
+        )?;
+        range(
+            "arc_length_mix",
+            (0.0..=1.0).contains(&self.arc_length_mix),
+            "in 0..=1",
+            self.arc_length_mix,
+        )?;
         Ok(())
     }
 

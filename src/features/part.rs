@@ -21,7 +21,9 @@ pub struct Block {
 }
 
 /// A body part (the paper's five plus `whole`, our addition).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum Part {
     /// Head (skull base).
     #[serde(rename = "head")]
@@ -44,17 +46,29 @@ pub enum Part {
 }
 
 const fn pf(point: Point) -> Block {
-    Block { point, norm: NormMode::PerFrame }
+    Block {
+        point,
+        norm: NormMode::PerFrame,
+    }
 }
 const fn ff(point: Point) -> Block {
-    Block { point, norm: NormMode::FirstFrame }
+    Block {
+        point,
+        norm: NormMode::FirstFrame,
+    }
 }
 
 const HEAD: [Block; 1] = [pf(Point::Head)];
 const RIGHT_ARM: [Block; 3] = [pf(Point::RWrist), pf(Point::RElbow), pf(Point::RShoulder)];
 const LEFT_ARM: [Block; 3] = [pf(Point::LWrist), pf(Point::LElbow), pf(Point::LShoulder)];
 const CHEST: [Block; 1] = [pf(Point::Waist)];
-const LEGS: [Block; 5] = [ff(Point::LAnkle), ff(Point::RAnkle), ff(Point::LKnee), ff(Point::RKnee), ff(Point::Waist)];
+const LEGS: [Block; 5] = [
+    ff(Point::LAnkle),
+    ff(Point::RAnkle),
+    ff(Point::LKnee),
+    ff(Point::RKnee),
+    ff(Point::Waist),
+];
 const WHOLE: [Block; 13] = [
     pf(Point::Head),
     pf(Point::RWrist),
@@ -73,7 +87,14 @@ const WHOLE: [Block; 13] = [
 
 impl Part {
     /// Every part, `whole` last.
-    pub const ALL: [Part; 6] = [Part::Head, Part::RightArm, Part::LeftArm, Part::Chest, Part::Legs, Part::Whole];
+    pub const ALL: [Part; 6] = [
+        Part::Head,
+        Part::RightArm,
+        Part::LeftArm,
+        Part::Chest,
+        Part::Legs,
+        Part::Whole,
+    ];
 
     /// The CLI/JSON name: `head`, `right-arm`, `left-arm`, `chest`, `legs`, `whole`.
     pub fn name(self) -> &'static str {
@@ -133,6 +154,8 @@ impl std::fmt::Display for Part {
 impl std::str::FromStr for Part {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Part::from_name(s).ok_or_else(|| format!("unknown part `{s}`; expected head, right-arm, left-arm, chest, legs or whole"))
+        Part::from_name(s).ok_or_else(|| {
+            format!("unknown part `{s}`; expected head, right-arm, left-arm, chest, legs or whole")
+        })
     }
 }

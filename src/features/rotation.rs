@@ -16,8 +16,12 @@ pub fn swing(q: DVec3, v: DVec3) -> DMat3 {
 /// spine (`up` = neck base - waist) and the hip axis (`left` = left hip - right hip).
 /// The standard body at rest gives nearly the identity.
 pub fn waist_frame(up: DVec3, left: DVec3) -> DMat3 {
-    let Some(u) = up.try_normalize() else { return DMat3::IDENTITY };
-    let Some(l) = (left - u * left.dot(u)).try_normalize() else { return DMat3::IDENTITY };
+    let Some(u) = up.try_normalize() else {
+        return DMat3::IDENTITY;
+    };
+    let Some(l) = (left - u * left.dot(u)).try_normalize() else {
+        return DMat3::IDENTITY;
+    };
     DMat3::from_cols(l, u, l.cross(u))
 }
 
@@ -25,7 +29,11 @@ pub fn waist_frame(up: DVec3, left: DVec3) -> DMat3 {
 /// `Ry(-yaw)` turns the body to face +z. 0 when the hips are vertical.
 pub fn facing_yaw(left_hip: DVec3, right_hip: DVec3) -> f64 {
     let f = (left_hip - right_hip).cross(DVec3::Y);
-    if f.x == 0.0 && f.z == 0.0 { 0.0 } else { f.x.atan2(f.z) }
+    if f.x == 0.0 && f.z == 0.0 {
+        0.0
+    } else {
+        f.x.atan2(f.z)
+    }
 }
 
 #[cfg(test)]

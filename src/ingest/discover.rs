@@ -4,7 +4,9 @@ use super::IngestError;
 use std::path::{Path, PathBuf};
 
 fn has_ext(p: &Path, ext: &str) -> bool {
-    p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case(ext))
+    p.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
 /// True for `.amc` files.
@@ -17,7 +19,10 @@ pub fn is_amc(p: &Path) -> bool {
 pub fn motion_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
     let mut out = Vec::new();
     for p in paths {
-        let md = std::fs::metadata(p).map_err(|e| IngestError::Io { file: p.display().to_string(), source: e })?;
+        let md = std::fs::metadata(p).map_err(|e| IngestError::Io {
+            file: p.display().to_string(),
+            source: e,
+        })?;
         if md.is_dir() {
             walk(p, &mut out)?;
         } else if has_ext(p, "bvh") || has_ext(p, "amc") {
@@ -33,7 +38,10 @@ pub fn motion_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
 }
 
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IngestError> {
-    let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io { file: dir.display().to_string(), source: e })?;
+    let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io {
+        file: dir.display().to_string(),
+        source: e,
+    })?;
     let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
     entries.sort();
     for e in entries {
@@ -49,9 +57,16 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IngestError> {
 /// The only `.asf` file in the AMC's folder or a sibling `asf` folder, if exactly one.
 pub fn lone_asf_beside(amc: &Path) -> Option<PathBuf> {
     let dir = amc.parent()?;
-    for d in [dir.to_path_buf(), dir.parent().map(|p| p.join("asf")).unwrap_or_default()] {
+    for d in [
+        dir.to_path_buf(),
+        dir.parent().map(|p| p.join("asf")).unwrap_or_default(),
+    ] {
         if let Ok(rd) = std::fs::read_dir(&d) {
-            let asfs: Vec<PathBuf> = rd.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| has_ext(p, "asf")).collect();
+            let asfs: Vec<PathBuf> = rd
+                .filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| has_ext(p, "asf"))
+                .collect();
             if asfs.len() == 1 {
                 return asfs.into_iter().next();
             }

@@ -55,7 +55,11 @@ impl Labels {
             if l.trim().is_empty() || l.starts_with('#') {
                 continue;
             }
-            let err = |message: String| LabelsError { file: file.to_string(), line, message };
+            let err = |message: String| LabelsError {
+                file: file.to_string(),
+                line,
+                message,
+            };
             let cols: Vec<&str> = l.split('\t').collect();
             if cols[0] == "take" {
                 continue;
@@ -67,40 +71,61 @@ impl Labels {
                 )));
             }
             let num = |s: &str, what: &str| {
-                s.trim().parse::<usize>().map_err(|_| err(format!("{what}: expected a frame number (0-based integer), found `{s}`")))
+                s.trim().parse::<usize>().map_err(|_| {
+                    err(format!(
+                        "{what}: expected a frame number (0-based integer), found `{s}`"
+                    ))
+                })
             };
             let start_frame = num(cols[1], "start_frame")?;
             let end_frame = num(cols[2], "end_frame")?;
             if end_frame < start_frame {
-                return Err(err(format!("end_frame {end_frame} is before start_frame {start_frame}")));
+                return Err(err(format!(
+                    "end_frame {end_frame} is before start_frame {start_frame}"
+                )));
             }
             let part = cols[3].trim().parse::<Part>().map_err(err)?;
             let name = cols[4].trim();
             if name.is_empty() {
-                return Err(err("expected a motion name in column 5, found nothing".into()));
+                return Err(err(
+                    "expected a motion name in column 5, found nothing".into()
+                ));
             }
-            by_take.entry(cols[0].trim().to_string()).or_default().push(Label {
-                start_frame,
-                end_frame,
-                part,
-                name: name.to_string(),
-                line,
-            });
+            by_take
+                .entry(cols[0].trim().to_string())
+                .or_default()
+                .push(Label {
+                    start_frame,
+                    end_frame,
+                    part,
+                    name: name.to_string(),
+                    line,
+                });
         }
-        Ok(Labels { file: file.to_string(), by_take })
+        Ok(Labels {
+            file: file.to_string(),
+            by_take,
+        })
     }
 
     /// Reads a labels file.
     pub fn read(path: &Path) -> Result<Labels, LabelsError> {
         let file = path.display().to_string();
-        let text = std::fs::read(path).map_err(|e| LabelsError { file: file.clone(), line: 0, message: format!("cannot read: {e}") })?;
+        let text = std::fs::read(path).map_err(|e| LabelsError {
+            file: file.clone(),
+            line: 0,
+            message: format!("cannot read: {e}"),
+        })?;
         let text = String::from_utf8_lossy(&text);
         Labels::parse(&text, &file)
     }
 
     /// The labels of a take, looked up by its path as given, then by its stem.
     pub fn for_take(&self, path: &str, stem: &str) -> Option<&[Label]> {
-        self.by_take.get(path).or_else(|| self.by_take.get(stem)).map(|v| v.as_slice())
+        self.by_take
+            .get(path)
+            .or_else(|| self.by_take.get(stem))
+            .map(|v| v.as_slice())
     }
 
     /// Adds another file's labels.
@@ -122,9 +147,13 @@ mod tests {
         assert_eq!(l.for_take("x/a.bvh", "a").unwrap()[0].end_frame, 10);
         let e = Labels::parse("a\t5\t2\twhole\tx\n", "l.tsv").unwrap_err();
         assert_eq!(e.line, 1);
-        let e = Labels::parse("\na\t1\tx\twhole\tn\n", "l.tsv").unwrap_err().to_string();
+        let e = Labels::parse("\na\t1\tx\twhole\tn\n", "l.tsv")
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("l.tsv:2:") && e.contains("end_frame"), "{e}");
-        let e = Labels::parse("a\t1\t2\tarm\tn\n", "l.tsv").unwrap_err().to_string();
+        let e = Labels::parse("a\t1\t2\tarm\tn\n", "l.tsv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown part"), "{e}");
     }
 }

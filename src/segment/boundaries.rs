@@ -11,7 +11,13 @@ use crate::standardise::StandardisedTake;
 /// wrists and both ankles, so that arm-only and leg-only motions get boundaries.
 pub fn focus_points(part: Part, multi_focus: bool) -> Vec<Point> {
     if multi_focus && part == Part::Whole {
-        vec![Point::Waist, Point::RWrist, Point::LWrist, Point::RAnkle, Point::LAnkle]
+        vec![
+            Point::Waist,
+            Point::RWrist,
+            Point::LWrist,
+            Point::RAnkle,
+            Point::LAnkle,
+        ]
     } else {
         vec![part.focus_point()]
     }
@@ -35,14 +41,20 @@ pub fn focus_rotation_series(take: &StandardisedTake, p: Point) -> Vec<[f64; 9]>
     (0..take.n_frames)
         .map(|f| {
             let m = match child {
-                Some(c) => swing(c.standard_position() - p.standard_position(), take.point(f, c) - take.point(f, p)),
+                Some(c) => swing(
+                    c.standard_position() - p.standard_position(),
+                    take.point(f, c) - take.point(f, p),
+                ),
                 None => waist_frame(
                     take.point(f, Point::NeckBase) - take.point(f, Point::Waist),
                     take.point(f, Point::LHip) - take.point(f, Point::RHip),
                 ),
             };
             let r = m.transpose();
-            [r.x_axis.x, r.x_axis.y, r.x_axis.z, r.y_axis.x, r.y_axis.y, r.y_axis.z, r.z_axis.x, r.z_axis.y, r.z_axis.z]
+            [
+                r.x_axis.x, r.x_axis.y, r.x_axis.z, r.y_axis.x, r.y_axis.y, r.y_axis.z, r.z_axis.x,
+                r.z_axis.y, r.z_axis.z,
+            ]
         })
         .collect()
 }
@@ -53,7 +65,9 @@ pub fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
         return x.to_vec();
     }
     let half = (3.0 * sigma).ceil() as isize;
-    let w: Vec<f64> = (-half..=half).map(|k| (-0.5 * (k as f64 / sigma).powi(2)).exp()).collect();
+    let w: Vec<f64> = (-half..=half)
+        .map(|k| (-0.5 * (k as f64 / sigma).powi(2)).exp())
+        .collect();
     let sum: f64 = w.iter().sum();
     let n = x.len() as isize;
     (0..n)
@@ -80,7 +94,13 @@ pub fn extrema(x: &[f64]) -> Vec<usize> {
     let mut plateau_start = 0usize;
     for i in 1..n {
         let d = x[i] - x[i - 1];
-        let s = if d > eps { 1 } else if d < -eps { -1 } else { 0 };
+        let s = if d > eps {
+            1
+        } else if d < -eps {
+            -1
+        } else {
+            0
+        };
         if s == 0 {
             continue;
         }
@@ -150,7 +170,9 @@ mod tests {
 
     #[test]
     fn extrema_of_a_sine() {
-        let x: Vec<f64> = (0..100).map(|i| (i as f64 * std::f64::consts::PI / 25.0).sin()).collect();
+        let x: Vec<f64> = (0..100)
+            .map(|i| (i as f64 * std::f64::consts::PI / 25.0).sin())
+            .collect();
         let e = extrema(&x);
         assert_eq!(e.len(), 4, "{e:?}");
         assert!((e[0] as i64 - 12).abs() <= 1);
@@ -158,10 +180,16 @@ mod tests {
 
     #[test]
     fn close_boundaries_merge() {
-        assert_eq!(merge_close(vec![10, 12, 11, 40, 40, 90], 5.0), vec![11, 40, 90]);
+        assert_eq!(
+            merge_close(vec![10, 12, 11, 40, 40, 90], 5.0),
+            vec![11, 40, 90]
+        );
         // No chaining: evenly dense boundaries stay t_min apart.
         let m = merge_close((0..100).step_by(2).collect(), 5.0);
-        assert!(m.len() > 10 && m.windows(2).all(|w| w[1] - w[0] >= 5), "{m:?}");
+        assert!(
+            m.len() > 10 && m.windows(2).all(|w| w[1] - w[0] >= 5),
+            "{m:?}"
+        );
     }
 
     #[test]

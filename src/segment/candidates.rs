@@ -37,11 +37,32 @@ mod tests {
 
     #[test]
     fn pairs_within_length_limits() {
-        let p = SegmentParams { f_min: 10.0, f_max: 30.0, ..Default::default() };
+        let p = SegmentParams {
+            f_min: 10.0,
+            f_max: 30.0,
+            ..Default::default()
+        };
         let c = candidates(&[0, 5, 20, 40, 100], 30.0, &p);
-        assert_eq!(c, vec![Candidate { start: 0, end: 20 }, Candidate { start: 5, end: 20 }, Candidate { start: 20, end: 40 }]);
+        assert_eq!(
+            c,
+            vec![
+                Candidate { start: 0, end: 20 },
+                Candidate { start: 5, end: 20 },
+                Candidate { start: 20, end: 40 }
+            ]
+        );
         // At 120 fps the limits are four times as many frames.
         let c = candidates(&[0, 50, 100], 120.0, &p);
-        assert_eq!(c, vec![Candidate { start: 0, end: 50 }, Candidate { start: 0, end: 100 }, Candidate { start: 50, end: 100 }]);
+        assert_eq!(
+            c,
+            vec![
+                Candidate { start: 0, end: 50 },
+                Candidate { start: 0, end: 100 },
+                Candidate {
+                    start: 50,
+                    end: 100
+                }
+            ]
+        );
     }
 }

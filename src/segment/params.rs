@@ -19,7 +19,14 @@ pub struct SegmentParams {
 
 impl Default for SegmentParams {
     fn default() -> Self {
-        SegmentParams { sigma: 2.0, t_min: 5.0, f_min: 18.0, f_max: 180.0, take_ends: true, multi_focus: true }
+        SegmentParams {
+            sigma: 2.0,
+            t_min: 5.0,
+            f_min: 18.0,
+            f_max: 180.0,
+            take_ends: true,
+            multi_focus: true,
+        }
     }
 }
 
@@ -42,11 +49,41 @@ pub enum SegmentParamsError {
 impl SegmentParams {
     /// Checks every field.
     pub fn check(&self) -> Result<(), SegmentParamsError> {
-        let r = |name, ok: bool, expected, value| if ok { Ok(()) } else { Err(SegmentParamsError::Range { name, expected, value }) };
-        r("sigma", self.sigma.is_finite() && (0.0..=100.0).contains(&self.sigma), "in 0..=100", self.sigma)?;
-        r("t_min", self.t_min.is_finite() && self.t_min >= 0.0, ">= 0", self.t_min)?;
-        r("f_min", self.f_min.is_finite() && self.f_min >= 1.0, ">= 1", self.f_min)?;
-        r("f_max", self.f_max.is_finite() && self.f_max >= self.f_min, ">= f_min", self.f_max)?;
+        let r = |name, ok: bool, expected, value| {
+            if ok {
+                Ok(())
+            } else {
+                Err(SegmentParamsError::Range {
+                    name,
+                    expected,
+                    value,
+                })
+            }
+        };
+        r(
+            "sigma",
+            self.sigma.is_finite() && (0.0..=100.0).contains(&self.sigma),
+            "in 0..=100",
+            self.sigma,
+        )?;
+        r(
+            "t_min",
+            self.t_min.is_finite() && self.t_min >= 0.0,
+            ">= 0",
+            self.t_min,
+        )?;
+        r(
+            "f_min",
+            self.f_min.is_finite() && self.f_min >= 1.0,
+            ">= 1",
+            self.f_min,
+        )?;
+        r(
+            "f_max",
+            self.f_max.is_finite() && self.f_max >= self.f_min,
+            ">= f_min",
+            self.f_max,
+        )?;
         Ok(())
     }
 

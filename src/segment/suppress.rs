@@ -26,7 +26,13 @@ mod tests {
 
     #[test]
     fn near_copies_are_dropped() {
-        let hits = [(1, 0, 100), (1, 2, 98), (2, 0, 100), (1, 200, 300), (1, 0, 20)];
+        let hits = [
+            (1, 0, 100),
+            (1, 2, 98),
+            (2, 0, 100),
+            (1, 200, 300),
+            (1, 0, 20),
+        ];
         assert_eq!(suppress_overlaps(&hits, 0.5, 10), vec![0, 2, 3, 4]);
         assert_eq!(suppress_overlaps(&hits, 0.5, 2), vec![0, 2]);
     }

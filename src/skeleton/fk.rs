@@ -40,7 +40,11 @@ impl GlobalPoses {
 /// `metres_per_unit`. The skeleton must be topologically ordered (parents first),
 /// which every reader guarantees; a joint whose parent index is not smaller than
 /// its own is treated as a root.
-pub fn forward_kinematics(skeleton: &Skeleton, motion: &Motion, metres_per_unit: f64) -> GlobalPoses {
+pub fn forward_kinematics(
+    skeleton: &Skeleton,
+    motion: &Motion,
+    metres_per_unit: f64,
+) -> GlobalPoses {
     let nj = skeleton.joints.len().min(motion.n_joints);
     let nf = motion.n_frames;
     let mut positions = Vec::with_capacity(nf * nj);
@@ -63,7 +67,12 @@ pub fn forward_kinematics(skeleton: &Skeleton, motion: &Motion, metres_per_unit:
             orientations.push(g.normalize());
         }
     }
-    GlobalPoses { n_frames: nf, n_joints: nj, positions, orientations }
+    GlobalPoses {
+        n_frames: nf,
+        n_joints: nj,
+        positions,
+        orientations,
+    }
 }
 
 /// Forward kinematics of a whole take with a known length unit.
@@ -79,9 +88,24 @@ mod tests {
     fn chain() -> Skeleton {
         Skeleton {
             joints: vec![
-                Joint { name: "root".into(), parent: None, offset: DVec3::ZERO, is_end_site: false },
-                Joint { name: "a".into(), parent: Some(0), offset: DVec3::new(1.0, 0.0, 0.0), is_end_site: false },
-                Joint { name: "a_end".into(), parent: Some(1), offset: DVec3::new(0.0, 2.0, 0.0), is_end_site: true },
+                Joint {
+                    name: "root".into(),
+                    parent: None,
+                    offset: DVec3::ZERO,
+                    is_end_site: false,
+                },
+                Joint {
+                    name: "a".into(),
+                    parent: Some(0),
+                    offset: DVec3::new(1.0, 0.0, 0.0),
+                    is_end_site: false,
+                },
+                Joint {
+                    name: "a_end".into(),
+                    parent: Some(1),
+                    offset: DVec3::new(0.0, 2.0, 0.0),
+                    is_end_site: true,
+                },
             ],
         }
     }
@@ -96,7 +120,11 @@ mod tests {
             n_frames: 1,
             n_joints: 3,
             rotations: vec![rz, rx, DQuat::IDENTITY],
-            translations: vec![DVec3::new(0.0, 10.0, 0.0), sk.joints[1].offset, sk.joints[2].offset],
+            translations: vec![
+                DVec3::new(0.0, 10.0, 0.0),
+                sk.joints[1].offset,
+                sk.joints[2].offset,
+            ],
         };
         let g = forward_kinematics(&sk, &motion, 0.01);
         assert!((g.position(0, 0) - DVec3::new(0.0, 0.1, 0.0)).length() < 1e-12);

@@ -193,7 +193,8 @@ pub fn standard_leg_length() -> f64 {
         (k.standard_position() - h.standard_position()).length()
             + (a.standard_position() - k.standard_position()).length()
     };
-    0.5 * (side(Point::RHip, Point::RKnee, Point::RAnkle) + side(Point::LHip, Point::LKnee, Point::LAnkle))
+    0.5 * (side(Point::RHip, Point::RKnee, Point::RAnkle)
+        + side(Point::LHip, Point::LKnee, Point::LAnkle))
 }
 
 #[cfg(test)]

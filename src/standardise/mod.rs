@@ -11,4 +11,6 @@ pub mod scale;
 pub mod take;
 pub mod units;
 
-pub use take::{StandardiseError, StandardiseParams, StandardisedTake, standardise, standardise_points};
+pub use take::{
+    StandardiseError, StandardiseParams, StandardisedTake, standardise, standardise_points,
+};

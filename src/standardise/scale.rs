@@ -11,9 +11,11 @@ use glam::DVec3;
 /// Own leg length of one frame: hip-knee-ankle path, mean of both sides, metres.
 pub fn leg_length(points: &[DVec3; N_POINTS]) -> f64 {
     let side = |h: Point, k: Point, a: Point| {
-        (points[k.index()] - points[h.index()]).length() + (points[a.index()] - points[k.index()]).length()
+        (points[k.index()] - points[h.index()]).length()
+            + (points[a.index()] - points[k.index()]).length()
     };
-    0.5 * (side(Point::RHip, Point::RKnee, Point::RAnkle) + side(Point::LHip, Point::LKnee, Point::LAnkle))
+    0.5 * (side(Point::RHip, Point::RKnee, Point::RAnkle)
+        + side(Point::LHip, Point::LKnee, Point::LAnkle))
 }
 
 /// Rebuilds one frame on the standard body. `waist_scale` multiplies the waist
@@ -38,7 +40,11 @@ pub fn rebuild_standard(points: &[DVec3; N_POINTS], waist_scale: f64) -> [DVec3;
 
 /// Waist scale for a take whose median leg length is `own_leg_m`.
 pub fn waist_scale(own_leg_m: f64) -> f64 {
-    if own_leg_m.is_finite() && own_leg_m > 1e-6 { standard_leg_length() / own_leg_m } else { 1.0 }
+    if own_leg_m.is_finite() && own_leg_m > 1e-6 {
+        standard_leg_length() / own_leg_m
+    } else {
+        1.0
+    }
 }
 
 #[cfg(test)]
@@ -56,7 +62,10 @@ mod tests {
         assert!((s - 0.5).abs() < 1e-12);
         let out = rebuild_standard(&big, s);
         for p in Point::ALL {
-            assert!((out[p.index()] - p.standard_position()).length() < 1e-9, "{p:?}");
+            assert!(
+                (out[p.index()] - p.standard_position()).length() < 1e-9,
+                "{p:?}"
+            );
         }
     }
 }

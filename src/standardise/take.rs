@@ -19,7 +19,10 @@ pub struct StandardiseParams {
 
 impl Default for StandardiseParams {
     fn default() -> Self {
-        StandardiseParams { scale: true, metres_per_unit: None }
+        StandardiseParams {
+            scale: true,
+            metres_per_unit: None,
+        }
     }
 }
 
@@ -84,7 +87,11 @@ impl StandardisedTake {
 
     /// Duration in seconds (frames - 1) / fps.
     pub fn duration_s(&self) -> f64 {
-        if self.n_frames > 1 { (self.n_frames - 1) as f64 / self.fps } else { 0.0 }
+        if self.n_frames > 1 {
+            (self.n_frames - 1) as f64 / self.fps
+        } else {
+            0.0
+        }
     }
 }
 
@@ -93,14 +100,24 @@ fn to_f32(v: DVec3) -> [f32; 3] {
 }
 
 /// Standardises a take with the built-in body maps (or `map` when given).
-pub fn standardise(take: &Take, params: &StandardiseParams, map: Option<&BodyMap>) -> Result<StandardisedTake, StandardiseError> {
+pub fn standardise(
+    take: &Take,
+    params: &StandardiseParams,
+    map: Option<&BodyMap>,
+) -> Result<StandardisedTake, StandardiseError> {
     let m = &take.motion;
     if m.n_frames == 0 {
         return Err(StandardiseError::Empty);
     }
     let nj = take.skeleton.joints.len();
-    if m.n_joints != nj || m.rotations.len() != m.n_frames * nj || m.translations.len() != m.n_frames * nj {
-        return Err(StandardiseError::Shape { expected: nj, found: m.n_joints });
+    if m.n_joints != nj
+        || m.rotations.len() != m.n_frames * nj
+        || m.translations.len() != m.n_frames * nj
+    {
+        return Err(StandardiseError::Shape {
+            expected: nj,
+            found: m.n_joints,
+        });
     }
     let detected;
     let map = match map {
@@ -146,7 +163,10 @@ pub fn standardise_points(
     let mut legs = Vec::with_capacity(raw.len());
     for (f, pts) in raw.iter().enumerate() {
         if let Some(i) = pts.iter().position(|p| !p.is_finite()) {
-            return Err(StandardiseError::NonFinite { frame: f, point: Point::ALL[i].name() });
+            return Err(StandardiseError::NonFinite {
+                frame: f,
+                point: Point::ALL[i].name(),
+            });
         }
         legs.push(scale::leg_length(pts));
     }
@@ -155,10 +175,18 @@ pub fn standardise_points(
     let waist_scale = scale::waist_scale(own_leg_m);
     let mut points = Vec::with_capacity(raw.len() * N_POINTS);
     for pts in raw {
-        let out = if params.scale { scale::rebuild_standard(pts, waist_scale) } else { *pts };
+        let out = if params.scale {
+            scale::rebuild_standard(pts, waist_scale)
+        } else {
+            *pts
+        };
         points.extend(out.iter().map(|&p| to_f32(p)));
     }
-    let rest = if params.scale { scale::rebuild_standard(rest, 1.0) } else { *rest };
+    let rest = if params.scale {
+        scale::rebuild_standard(rest, 1.0)
+    } else {
+        *rest
+    };
     Ok(StandardisedTake {
         fps,
         n_frames: raw.len(),

@@ -35,7 +35,9 @@ pub enum StoreError {
     #[error("no basic motion with id {0}")]
     NoSuchMotion(i64),
     /// A take is already in the collection.
-    #[error("{path} is already in collection `{collection}` (take {take}); remove it first or import into another collection")]
+    #[error(
+        "{path} is already in collection `{collection}` (take {take}); remove it first or import into another collection"
+    )]
     Duplicate {
         /// Source path.
         path: String,
@@ -48,6 +50,9 @@ pub enum StoreError {
 
 impl StoreError {
     pub(crate) fn open(path: &Path, source: rusqlite::Error) -> Self {
-        StoreError::Open { path: path.to_path_buf(), source }
+        StoreError::Open {
+            path: path.to_path_buf(),
+            source,
+        }
     }
 }

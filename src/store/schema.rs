@@ -54,11 +54,19 @@ CREATE TABLE features (
 /// newer or foreign one.
 pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
     let has_meta: bool = conn
-        .query_row("SELECT 1 FROM sqlite_master WHERE type='table' AND name='meta'", [], |_| Ok(true))
+        .query_row(
+            "SELECT 1 FROM sqlite_master WHERE type='table' AND name='meta'",
+            [],
+            |_| Ok(true),
+        )
         .optional()?
         .unwrap_or(false);
     if !has_meta {
-        let tables: i64 = conn.query_row("SELECT COUNT(*) FROM sqlite_master WHERE type='table'", [], |r| r.get(0))?;
+        let tables: i64 = conn.query_row(
+            "SELECT COUNT(*) FROM sqlite_master WHERE type='table'",
+            [],
+            |r| r.get(0),
+        )?;
         if tables > 0 {
             return Err(StoreError::Schema {
                 path: path.to_path_buf(),
@@ -67,17 +75,31 @@ pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
         }
         let tx = conn.unchecked_transaction()?;
         tx.execute_batch(SCHEMA_V1)?;
-        tx.execute("INSERT INTO meta(key, value) VALUES ('schema_version', ?1)", [SCHEMA_VERSION.to_string()])?;
-        tx.execute("INSERT INTO meta(key, value) VALUES ('created_by', ?1)", [concat!("buyofu ", env!("CARGO_PKG_VERSION"))])?;
+        tx.execute(
+            "INSERT INTO meta(key, value) VALUES ('schema_version', ?1)",
+            [SCHEMA_VERSION.to_string()],
+        )?;
+        tx.execute(
+            "INSERT INTO meta(key, value) VALUES ('created_by', ?1)",
+            [concat!("buyofu ", env!("CARGO_PKG_VERSION"))],
+        )?;
         crate::store::writes::create_later_tables(&tx)?;
         tx.commit()?;
         return Ok(());
     }
-    let version: Option<String> = conn.query_row("SELECT value FROM meta WHERE key='schema_version'", [], |r| r.get(0)).optional()?;
-    let version: i64 = version.and_then(|v| v.parse().ok()).ok_or_else(|| StoreError::Schema {
-        path: path.to_path_buf(),
-        message: "has no readable schema_version in its meta table".into(),
-    })?;
+    let version: Option<String> = conn
+        .query_row(
+            "SELECT value FROM meta WHERE key='schema_version'",
+            [],
+            |r| r.get(0),
+        )
+        .optional()?;
+    let version: i64 = version
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| StoreError::Schema {
+            path: path.to_path_buf(),
+            message: "has no readable schema_version in its meta table".into(),
+        })?;
     if version > SCHEMA_VERSION {
         return Err(StoreError::Schema {
             path: path.to_path_buf(),

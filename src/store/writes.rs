@@ -16,14 +16,22 @@ impl Store {
     pub fn feature_params(&self) -> Result<Option<crate::features::FeatureParams>, StoreError> {
         match self.meta("feature_params")? {
             None => Ok(None),
-            Some(s) => serde_json::from_str(&s).map(Some).map_err(|e| StoreError::Corrupt(format!("meta feature_params: {e}"))),
+            Some(s) => serde_json::from_str(&s)
+                .map(Some)
+                .map_err(|e| StoreError::Corrupt(format!("meta feature_params: {e}"))),
         }
     }
 
     /// Records the feature parameters of the stored vectors (first import only).
-    pub fn set_feature_params(&mut self, p: &crate::features::FeatureParams) -> Result<(), StoreError> {
+    pub fn set_feature_params(
+        &mut self,
+        p: &crate::features::FeatureParams,
+    ) -> Result<(), StoreError> {
         let json = serde_json::to_string(p).map_err(|e| StoreError::Corrupt(e.to_string()))?;
-        self.conn.execute("INSERT OR IGNORE INTO meta(key, value) VALUES ('feature_params', ?1)", params![json])?;
+        self.conn.execute(
+            "INSERT OR IGNORE INTO meta(key, value) VALUES ('feature_params', ?1)",
+            params![json],
+        )?;
         Ok(())
     }
 
@@ -31,26 +39,51 @@ impl Store {
     /// new), in ONE transaction: on any error nothing is written.
     ///
     /// `on_take` is called after each take is written (progress).
-    pub fn import(&mut self, collection: &str, takes: &[NewTake], mut on_take: impl FnMut(usize)) -> Result<ImportSummary, StoreError> {
+    pub fn import(
+        &mut self,
+        collection: &str,
+        takes: &[NewTake],
+        mut on_take: impl FnMut(usize),
+    ) -> Result<ImportSummary, StoreError> {
         let fail = super::failpoint::armed("import-take");
         let tx = self.conn.transaction()?;
-        tx.execute("INSERT OR IGNORE INTO collections(name) VALUES (?1)", params![collection])?;
-        let cid: i64 = tx.query_row("SELECT id FROM collections WHERE name = ?1", params![collection], |r| r.get(0))?;
-        let mut summary = ImportSummary { collection: collection.to_string(), ..Default::default() };
+        tx.execute(
+            "INSERT OR IGNORE INTO collections(name) VALUES (?1)",
+            params![collection],
+        )?;
+        let cid: i64 = tx.query_row(
+            "SELECT id FROM collections WHERE name = ?1",
+            params![collection],
+            |r| r.get(0),
+        )?;
+        let mut summary = ImportSummary {
+            collection: collection.to_string(),
+            ..Default::default()
+        };
         {
-            let mut dup = tx.prepare("SELECT id FROM takes WHERE collection_id = ?1 AND source_path = ?2")?;
+            let mut dup =
+                tx.prepare("SELECT id FROM takes WHERE collection_id = ?1 AND source_path = ?2")?;
             let mut ins_take = tx.prepare(
                 "INSERT INTO takes(collection_id, source_path, stem, format, fps, frames, performer, skeleton, body_map, metres_per_unit, own_leg_m)
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
             )?;
-            let mut ins_frames = tx.prepare("INSERT INTO take_frames(take_id, points, rest) VALUES (?1, ?2, ?3)")?;
+            let mut ins_frames =
+                tx.prepare("INSERT INTO take_frames(take_id, points, rest) VALUES (?1, ?2, ?3)")?;
             let mut ins_motion = tx.prepare(
                 "INSERT INTO motions(take_id, start_frame, end_frame, part, name, words, source) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
             )?;
-            let mut ins_feat = tx.prepare("INSERT INTO features(motion_id, part, vector) VALUES (?1, ?2, ?3)")?;
+            let mut ins_feat =
+                tx.prepare("INSERT INTO features(motion_id, part, vector) VALUES (?1, ?2, ?3)")?;
             for (i, t) in takes.iter().enumerate() {
-                if let Some(existing) = dup.query_row(params![cid, t.source_path], |r| r.get::<_, i64>(0)).optional()? {
-                    return Err(StoreError::Duplicate { path: t.source_path.clone(), collection: collection.to_string(), take: existing });
+                if let Some(existing) = dup
+                    .query_row(params![cid, t.source_path], |r| r.get::<_, i64>(0))
+                    .optional()?
+                {
+                    return Err(StoreError::Duplicate {
+                        path: t.source_path.clone(),
+                        collection: collection.to_string(),
+                        take: existing,
+                    });
                 }
                 let f = &t.frames;
                 ins_take.execute(params![
@@ -67,7 +100,11 @@ impl Store {
                     f.own_leg_m
                 ])?;
                 let tid = tx.last_insert_rowid();
-                ins_frames.execute(params![tid, blob::points_to_bytes(&f.points), blob::points_to_bytes(&f.rest)])?;
+                ins_frames.execute(params![
+                    tid,
+                    blob::points_to_bytes(&f.points),
+                    blob::points_to_bytes(&f.rest)
+                ])?;
                 for m in &t.motions {
                     ins_motion.execute(params![
                         tid,

@@ -32,23 +32,38 @@ pub const HUMANOID: &[(&str, i32, [f64; 3])] = &[
 ];
 
 fn children(i: i32) -> Vec<usize> {
-    HUMANOID.iter().enumerate().filter(|(_, j)| j.1 == i).map(|(k, _)| k).collect()
+    HUMANOID
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.1 == i)
+        .map(|(k, _)| k)
+        .collect()
 }
 
 fn write_joint(out: &mut String, j: usize, depth: usize) {
     let ind = "\t".repeat(depth);
     let (name, parent, o) = HUMANOID[j];
-    let _ = writeln!(out, "{ind}{} {name}", if parent < 0 { "ROOT" } else { "JOINT" });
+    let _ = writeln!(
+        out,
+        "{ind}{} {name}",
+        if parent < 0 { "ROOT" } else { "JOINT" }
+    );
     let _ = writeln!(out, "{ind}{{");
     let _ = writeln!(out, "{ind}\tOFFSET {} {} {}", o[0], o[1], o[2]);
     if parent < 0 {
-        let _ = writeln!(out, "{ind}\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation");
+        let _ = writeln!(
+            out,
+            "{ind}\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+        );
     } else {
         let _ = writeln!(out, "{ind}\tCHANNELS 3 Zrotation Xrotation Yrotation");
     }
     let ch = children(j as i32);
     if ch.is_empty() {
-        let _ = writeln!(out, "{ind}\tEnd Site\n{ind}\t{{\n{ind}\t\tOFFSET 0 -8 0\n{ind}\t}}");
+        let _ = writeln!(
+            out,
+            "{ind}\tEnd Site\n{ind}\t{{\n{ind}\t\tOFFSET 0 -8 0\n{ind}\t}}"
+        );
     }
     for c in ch {
         write_joint(out, c, depth + 1);
@@ -93,13 +108,31 @@ pub fn write_takes(dir: &Path, n: usize, frames: usize) -> Vec<PathBuf> {
 pub fn fingerprint(db: &Path) -> String {
     let conn = rusqlite::Connection::open(db).unwrap();
     let mut out = String::new();
-    for t in ["collections", "takes", "take_frames", "motions", "features", "meta"] {
-        let n: i64 = conn.query_row(&format!("SELECT COUNT(*) FROM {t}"), [], |r| r.get(0)).unwrap_or(-1);
+    for t in [
+        "collections",
+        "takes",
+        "take_frames",
+        "motions",
+        "features",
+        "meta",
+    ] {
+        let n: i64 = conn
+            .query_row(&format!("SELECT COUNT(*) FROM {t}"), [], |r| r.get(0))
+            .unwrap_or(-1);
         let _ = write!(out, "{t}={n};");
     }
-    let mut stmt = conn.prepare("SELECT id, source_path, frames FROM takes ORDER BY id").unwrap();
+    let mut stmt = conn
+        .prepare("SELECT id, source_path, frames FROM takes ORDER BY id")
+        .unwrap();
     let rows: Vec<String> = stmt
-        .query_map([], |r| Ok(format!("{}:{}:{}", r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get::<_, i64>(2)?)))
+        .query_map([], |r| {
+            Ok(format!(
+                "{}:{}:{}",
+                r.get::<_, i64>(0)?,
+                r.get::<_, String>(1)?,
+                r.get::<_, i64>(2)?
+            ))
+        })
         .unwrap()
         .map(|r| r.unwrap())
         .collect();
@@ -110,7 +143,8 @@ pub fn fingerprint(db: &Path) -> String {
 /// `PRAGMA integrity_check` result.
 pub fn integrity(db: &Path) -> String {
     let conn = rusqlite::Connection::open(db).unwrap();
-    conn.query_row("PRAGMA integrity_check", [], |r| r.get(0)).unwrap()
+    conn.query_row("PRAGMA integrity_check", [], |r| r.get(0))
+        .unwrap()
 }
 
 /// The buyofu binary.
