@@ -232,28 +232,16 @@ impl Dictionary {
                 got: self.columns.len(),
             });
         }
-        // Checked up front (so a bad row appends nothing) and in parallel: the check
-        // streams all features once, which single-threaded cost as much as a GEMM pass.
-        let n = check_rows(&[], dim).map(|_| features.len() / dim)?;
+        if dim == 0 {
+            return Err(IndexError::Config("feature dimension must be >= 1"));
+        }
         if !features.len().is_multiple_of(dim) {
             return Err(IndexError::Ragged {
                 len: features.len(),
                 dim,
             });
         }
-        let bad = features
-            .par_chunks(BLOCK * dim)
-            .enumerate()
-            .filter_map(|(b, blk)| check_rows(blk, dim).err().map(|e| (b, e)))
-            .min_by_key(|(b, _)| *b);
-        if let Some((b, e)) = bad {
-            return Err(match e {
-                IndexError::NonFinite { row } => IndexError::NonFinite {
-                    row: b * BLOCK + row,
-                },
-                e => e,
-            });
-        }
+        let n = features.len() / dim;
         if self.rows + n > u32::MAX as usize {
             return Err(IndexError::TooLarge("dictionary rows (u32 row ids)"));
         }
@@ -270,11 +258,22 @@ impl Dictionary {
         let with_stats = self.with_stats;
         // Groups of blocks bound the temporary memory to GROUP * BLOCK rows.
         const GROUP: usize = 64;
-        for group in features.chunks(GROUP * BLOCK * dim) {
+        // Each block is checked for non-finite values right before its product, while
+        // it is in cache (a separate pass over all features cost a tenth of the time);
+        // on an error everything appended so far is rolled back.
+        let before = self.rows;
+        for (gi, group) in features.chunks(GROUP * BLOCK * dim).enumerate() {
             let outs: Vec<Result<BlockOut, IndexError>> = group
                 .par_chunks(BLOCK * dim)
-                .map_init(Scratch::new, |scratch, blk| {
+                .enumerate()
+                .map_init(Scratch::new, |scratch, (bi, blk)| {
                     let n = blk.len() / dim;
+                    check_rows(blk, dim).map_err(|e| match e {
+                        IndexError::NonFinite { row } => IndexError::NonFinite {
+                            row: (gi * GROUP + bi) * BLOCK + row,
+                        },
+                        e => e,
+                    })?;
                     let mut sims = vec![0f32; n * cols];
                     similarities_checked(model, blk, &mut sims, n, scratch)?;
                     let stats = if with_stats {
@@ -285,6 +284,11 @@ impl Dictionary {
                     Ok(BlockOut { n, sims, stats })
                 })
                 .collect();
+            if let Some(e) = outs.iter().find_map(|o| o.as_ref().err()) {
+                let e = e.clone();
+                self.truncate(before);
+                return Err(e);
+            }
             for o in outs {
                 let o = o?;
                 for (j, col) in self.columns.iter_mut().enumerate() {
@@ -298,6 +302,18 @@ impl Dictionary {
             }
         }
         Ok(())
+    }
+
+    /// Drop rows from `rows` on (rollback of a failed append).
+    fn truncate(&mut self, rows: usize) {
+        for c in &mut self.columns {
+            c.truncate(rows);
+        }
+        for s in &mut self.stats {
+            s.mean.truncate(rows);
+            s.m2.truncate(rows);
+        }
+        self.rows = rows;
     }
 
     /// Build from precomputed similarity columns (e.g. synthetic benchmarks, or rows
@@ -365,5 +381,35 @@ impl Dictionary {
                 .iter()
                 .map(|s| (s.mean.len() + s.m2.len()) * 4)
                 .sum::<usize>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::index::Config;
+
+    #[test]
+    fn a_non_finite_row_far_in_appends_nothing_and_names_the_row() {
+        let dim = 4;
+        let names = ["a b", "b c", "c a"];
+        let x = [
+            1.0f32, 0.0, 0.2, 0.1, 0.0, 1.0, 0.1, 0.3, 0.2, 0.1, 1.0, 0.0,
+        ];
+        let model = Model::train(&Config::default_v(), &names, &x, dim).unwrap();
+        let mut d = Dictionary::compute(&model, &x, dim).unwrap();
+        let before = d.clone();
+        // Past the first group of blocks, so earlier groups were already appended.
+        let rows = 64 * BLOCK + 10;
+        let mut more: Vec<f32> = x.iter().cycle().take(rows * dim).copied().collect();
+        more[(64 * BLOCK + 3) * dim + 2] = f32::NAN;
+        let e = d.append(&model, &more, dim).unwrap_err();
+        assert_eq!(
+            e,
+            IndexError::NonFinite {
+                row: 64 * BLOCK + 3
+            }
+        );
+        assert_eq!(d, before);
     }
 }
