@@ -57,8 +57,21 @@ pub fn similarities_into(
     stride: usize,
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
+    check_rows(features, model.dim)?;
+    similarities_checked(model, features, out, stride, scratch)
+}
+
+/// [`similarities_into`] for features already checked with `check_rows` (the dictionary
+/// checks once for all blocks instead of once per block).
+fn similarities_checked(
+    model: &Model,
+    features: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    scratch: &mut Scratch,
+) -> Result<(), IndexError> {
     let dim = model.dim;
-    let n = check_rows(features, dim)?;
+    let n = features.len() / dim;
     let cols = model.classes.len();
     if stride < n || out.len() < cols.saturating_sub(1) * stride + n {
         return Err(IndexError::Config("output buffer too small"));
@@ -73,7 +86,7 @@ pub fn similarities_into(
         Scaling::Raw => scratch.inv_norm2.fill(1.0),
         Scaling::UnitLength => {
             for (r, s) in features.chunks_exact(dim).zip(scratch.inv_norm2.iter_mut()) {
-                let n2: f64 = r.iter().map(|&a| a as f64 * a as f64).sum();
+                let n2 = super::norm2_f64(r);
                 *s = if n2 > 0.0 { (1.0 / n2) as f32 } else { 0.0 };
             }
         }
@@ -219,7 +232,16 @@ impl Dictionary {
                 got: self.columns.len(),
             });
         }
-        let n = check_rows(features, dim)?;
+        if dim == 0 {
+            return Err(IndexError::Config("feature dimension must be >= 1"));
+        }
+        if !features.len().is_multiple_of(dim) {
+            return Err(IndexError::Ragged {
+                len: features.len(),
+                dim,
+            });
+        }
+        let n = features.len() / dim;
         if self.rows + n > u32::MAX as usize {
             return Err(IndexError::TooLarge("dictionary rows (u32 row ids)"));
         }
@@ -236,13 +258,24 @@ impl Dictionary {
         let with_stats = self.with_stats;
         // Groups of blocks bound the temporary memory to GROUP * BLOCK rows.
         const GROUP: usize = 64;
-        for group in features.chunks(GROUP * BLOCK * dim) {
+        // Each block is checked for non-finite values right before its product, while
+        // it is in cache (a separate pass over all features cost a tenth of the time);
+        // on an error everything appended so far is rolled back.
+        let before = self.rows;
+        for (gi, group) in features.chunks(GROUP * BLOCK * dim).enumerate() {
             let outs: Vec<Result<BlockOut, IndexError>> = group
                 .par_chunks(BLOCK * dim)
-                .map_init(Scratch::new, |scratch, blk| {
+                .enumerate()
+                .map_init(Scratch::new, |scratch, (bi, blk)| {
                     let n = blk.len() / dim;
+                    check_rows(blk, dim).map_err(|e| match e {
+                        IndexError::NonFinite { row } => IndexError::NonFinite {
+                            row: (gi * GROUP + bi) * BLOCK + row,
+                        },
+                        e => e,
+                    })?;
                     let mut sims = vec![0f32; n * cols];
-                    similarities_into(model, blk, &mut sims, n, scratch)?;
+                    similarities_checked(model, blk, &mut sims, n, scratch)?;
                     let stats = if with_stats {
                         block_stats(model, &sims, n, n)
                     } else {
@@ -251,6 +284,11 @@ impl Dictionary {
                     Ok(BlockOut { n, sims, stats })
                 })
                 .collect();
+            if let Some(e) = outs.iter().find_map(|o| o.as_ref().err()) {
+                let e = e.clone();
+                self.truncate(before);
+                return Err(e);
+            }
             for o in outs {
                 let o = o?;
                 for (j, col) in self.columns.iter_mut().enumerate() {
@@ -264,6 +302,18 @@ impl Dictionary {
             }
         }
         Ok(())
+    }
+
+    /// Drop rows from `rows` on (rollback of a failed append).
+    fn truncate(&mut self, rows: usize) {
+        for c in &mut self.columns {
+            c.truncate(rows);
+        }
+        for s in &mut self.stats {
+            s.mean.truncate(rows);
+            s.m2.truncate(rows);
+        }
+        self.rows = rows;
     }
 
     /// Build from precomputed similarity columns (e.g. synthetic benchmarks, or rows
@@ -331,5 +381,35 @@ impl Dictionary {
                 .iter()
                 .map(|s| (s.mean.len() + s.m2.len()) * 4)
                 .sum::<usize>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::index::Config;
+
+    #[test]
+    fn a_non_finite_row_far_in_appends_nothing_and_names_the_row() {
+        let dim = 4;
+        let names = ["a b", "b c", "c a"];
+        let x = [
+            1.0f32, 0.0, 0.2, 0.1, 0.0, 1.0, 0.1, 0.3, 0.2, 0.1, 1.0, 0.0,
+        ];
+        let model = Model::train(&Config::default_v(), &names, &x, dim).unwrap();
+        let mut d = Dictionary::compute(&model, &x, dim).unwrap();
+        let before = d.clone();
+        // Past the first group of blocks, so earlier groups were already appended.
+        let rows = 64 * BLOCK + 10;
+        let mut more: Vec<f32> = x.iter().cycle().take(rows * dim).copied().collect();
+        more[(64 * BLOCK + 3) * dim + 2] = f32::NAN;
+        let e = d.append(&model, &more, dim).unwrap_err();
+        assert_eq!(
+            e,
+            IndexError::NonFinite {
+                row: 64 * BLOCK + 3
+            }
+        );
+        assert_eq!(d, before);
     }
 }
