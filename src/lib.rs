@@ -10,9 +10,9 @@
 //!
 //! Method: Yukawa & Tamamoto, IPSJ Journal 2009; see `docs` in the README.
 
+pub mod engine;
 pub mod eval;
 pub mod features;
-pub mod engine;
 pub mod formats;
 pub mod index;
 pub mod ingest;

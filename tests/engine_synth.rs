@@ -11,11 +11,18 @@ use buyofu::synth::{SynthParams, generate, write_set};
 use common::bin;
 
 fn synth_db(dir: &std::path::Path) -> (std::path::PathBuf, buyofu::synth::SynthSet) {
-    let set = generate(&SynthParams { seed: 3, ..Default::default() });
+    let set = generate(&SynthParams {
+        seed: 3,
+        ..Default::default()
+    });
     write_set(&set, &dir.join("data")).unwrap();
     let db = dir.join("s.db");
     let mut store = Store::open(&db).unwrap();
-    let opts = ImportOptions { collection: "synth".into(), dataset: Some(Dataset::Synth), ..Default::default() };
+    let opts = ImportOptions {
+        collection: "synth".into(),
+        dataset: Some(Dataset::Synth),
+        ..Default::default()
+    };
     buyofu::ingest::import(&mut store, &[dir.join("data")], &opts, &|| {}).unwrap();
     (db, set)
 }
@@ -24,61 +31,158 @@ fn synth_db(dir: &std::path::Path) -> (std::path::PathBuf, buyofu::synth::SynthS
 fn search_json_contract_and_ranking() {
     let dir = tempfile::tempdir().unwrap();
     let (db, _) = synth_db(dir.path());
-    let out = bin().arg("--db").arg(&db).args(["train", "--json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["train", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let t: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(t["pairs"].as_u64().unwrap() > 10 && t["words"].as_u64().unwrap() >= 10);
     assert_eq!(t["training_motions"], 120);
     assert!(t["took_ms"].as_f64().unwrap() > 0.0);
-    let out = bin().arg("--db").arg(&db).args(["search", "mae geri kamae xyzzy", "--json", "--explain", "--top", "5"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args([
+            "search",
+            "mae geri kamae xyzzy",
+            "--json",
+            "--explain",
+            "--top",
+            "5",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["query"], "mae geri kamae xyzzy");
     assert_eq!(v["unknown_words"][0], "xyzzy");
-    assert!(v["pairs"].as_array().unwrap().iter().any(|p| p == &serde_json::json!(["geri", "mae"])));
+    assert!(
+        v["pairs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p == &serde_json::json!(["geri", "mae"]))
+    );
     let hits = v["hits"].as_array().unwrap();
     assert_eq!(hits.len(), 5);
     for (i, h) in hits.iter().enumerate() {
         assert_eq!(h["rank"], i + 1);
-        for k in ["motion", "take", "take_path", "collection", "performer", "start_frame", "end_frame", "part", "name", "source", "score", "explain"] {
+        for k in [
+            "motion",
+            "take",
+            "take_path",
+            "collection",
+            "performer",
+            "start_frame",
+            "end_frame",
+            "part",
+            "name",
+            "source",
+            "score",
+            "explain",
+        ] {
             assert!(h.get(k).is_some(), "hit lacks {k}");
         }
         assert_eq!(h["source"], "manual");
         assert!(h["explain"][0]["weight"].as_f64().unwrap() > 0.0);
     }
     // The best hit is a kick, and scores descend.
-    assert!(hits[0]["name"].as_str().unwrap().contains("mae geri"), "{}", hits[0]["name"]);
+    assert!(
+        hits[0]["name"].as_str().unwrap().contains("mae geri"),
+        "{}",
+        hits[0]["name"]
+    );
     let scores: Vec<f64> = hits.iter().map(|h| h["score"].as_f64().unwrap()).collect();
     assert!(scores.windows(2).all(|w| w[0] >= w[1]));
     // Baseline method and a part.
-    let out = bin().arg("--db").arg(&db).args(["search", "jodan uke", "--method", "baseline", "--part", "right-arm", "--json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args([
+            "search",
+            "jodan uke",
+            "--method",
+            "baseline",
+            "--part",
+            "right-arm",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // Usage errors exit 2, work errors 1.
-    let out = bin().arg("--db").arg(&db).args(["search", "x", "--part", "tail"]).output().unwrap();
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["search", "x", "--part", "tail"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let empty = dir.path().join("empty.db");
-    let out = bin().arg("--db").arg(&empty).args(["search", "x"]).output().unwrap();
+    let out = bin()
+        .arg("--db")
+        .arg(&empty)
+        .args(["search", "x"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("buyofu train"));
 }
 
 #[test]
 fn segmentation_finds_true_boundaries_on_synthetic_takes() {
-    let set = generate(&SynthParams { seed: 5, ..Default::default() });
+    let set = generate(&SynthParams {
+        seed: 5,
+        ..Default::default()
+    });
     let dir = tempfile::tempdir().unwrap();
     write_set(&set, dir.path()).unwrap();
-    let prepared = buyofu::ingest::prepare(&[dir.path().to_path_buf()], &ImportOptions { dataset: Some(Dataset::Synth), ..Default::default() }, &|| {}).unwrap();
+    let prepared = buyofu::ingest::prepare(
+        &[dir.path().to_path_buf()],
+        &ImportOptions {
+            dataset: Some(Dataset::Synth),
+            ..Default::default()
+        },
+        &|| {},
+    )
+    .unwrap();
     let mut best = Vec::new();
     for t in &prepared {
-        let truth = &set.takes.iter().find(|s| s.name == t.stem).unwrap().segments;
+        let truth = &set
+            .takes
+            .iter()
+            .find(|s| s.name == t.stem)
+            .unwrap()
+            .segments;
         let cands = segment_take(&t.frames, Part::Whole, &SegmentParams::default());
         for s in truth {
-            let b = cands.iter().map(|c| agreement((c.start, c.end), (s.start_frame, s.end_frame))).fold(f64::MIN, f64::max);
+            let b = cands
+                .iter()
+                .map(|c| agreement((c.start, c.end), (s.start_frame, s.end_frame)))
+                .fold(f64::MIN, f64::max);
             best.push(b);
         }
     }
     let mean = best.iter().sum::<f64>() / best.len() as f64;
-    eprintln!("best-candidate agreement over {} true motions: mean {mean:.3}", best.len());
+    eprintln!(
+        "best-candidate agreement over {} true motions: mean {mean:.3}",
+        best.len()
+    );
     assert!(mean >= 0.8, "mean best agreement {mean}");
 }
 
@@ -87,24 +191,48 @@ fn segment_search_export_reimport() {
     let dir = tempfile::tempdir().unwrap();
     let (db, _) = synth_db(dir.path());
     let mut store = Store::open(&db).unwrap();
-    engine::train(&mut store, &TrainOptions { parts: vec![Part::Whole, Part::RightArm], ..Default::default() }).unwrap();
+    engine::train(
+        &mut store,
+        &TrainOptions {
+            parts: vec![Part::Whole, Part::RightArm],
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let s = engine::segment(&mut store, &SegmentOptions::default()).unwrap();
     assert_eq!(s.takes, 28);
     assert!(s.candidates > 1000);
     // Running it again replaces the candidates.
     let again = engine::segment(&mut store, &SegmentOptions::default()).unwrap();
     assert_eq!(again.candidates, s.candidates);
-    let n_auto = store.motions(&buyofu::store::MotionFilter { source: Some(MotionSource::Auto), ..Default::default() }).unwrap().len();
+    let n_auto = store
+        .motions(&buyofu::store::MotionFilter {
+            source: Some(MotionSource::Auto),
+            ..Default::default()
+        })
+        .unwrap()
+        .len();
     assert_eq!(n_auto, s.candidates);
-    let opts = SearchOptions { source: Some(MotionSource::Auto), top: 5, ..Default::default() };
+    let opts = SearchOptions {
+        source: Some(MotionSource::Auto),
+        top: 5,
+        ..Default::default()
+    };
     let out = engine::search(&store, "mae geri", &opts).unwrap();
     assert_eq!(out.hits.len(), 5);
-    assert!(out.hits.iter().all(|h| h.source == "auto" && h.name.is_none()));
+    assert!(
+        out.hits
+            .iter()
+            .all(|h| h.source == "auto" && h.name.is_none())
+    );
     // Suppression: no two hits of one take overlap by more than the threshold.
     for (i, a) in out.hits.iter().enumerate() {
         for b in &out.hits[i + 1..] {
             if a.take == b.take {
-                let g = agreement((a.start_frame as usize, a.end_frame as usize), (b.start_frame as usize, b.end_frame as usize));
+                let g = agreement(
+                    (a.start_frame as usize, a.end_frame as usize),
+                    (b.start_frame as usize, b.end_frame as usize),
+                );
                 assert!(g <= 0.5, "near copies {a:?} {b:?}");
             }
         }
@@ -118,7 +246,8 @@ fn segment_search_export_reimport() {
     let back = buyofu::formats::read_bvh(&src, &Default::default()).unwrap();
     assert_eq!(back.motion.n_frames as i64, h.end_frame - h.start_frame + 1);
     let frames = store.take_frames(h.take).unwrap();
-    let std_take = engine::export::standard_take(&frames, h.start_frame as usize, h.end_frame as usize);
+    let std_take =
+        engine::export::standard_take(&frames, h.start_frame as usize, h.end_frame as usize);
     let path = dir.path().join("std.bvh");
     let mut f = std::fs::File::create(&path).unwrap();
     buyofu::formats::bvh_write::write_bvh(&std_take, &mut f).unwrap();
@@ -129,10 +258,29 @@ fn segment_search_export_reimport() {
     let mut worst = 0.0f64;
     for fr in 0..st.n_frames {
         for p in buyofu::skeleton::standard_body::Point::ALL {
-            worst = worst.max((st.point(fr, p) - frames.point(h.start_frame as usize + fr, p)).length());
+            worst = worst
+                .max((st.point(fr, p) - frames.point(h.start_frame as usize + fr, p)).length());
         }
     }
-    assert!(worst < 2e-3, "standard-skeleton export moved a point by {worst} m");
-    let out = bin().arg("--db").arg(&db).args(["import", "--collection", "clips", src.to_str().unwrap(), path.to_str().unwrap()]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        worst < 2e-3,
+        "standard-skeleton export moved a point by {worst} m"
+    );
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args([
+            "import",
+            "--collection",
+            "clips",
+            src.to_str().unwrap(),
+            path.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -10,9 +10,15 @@ use std::path::Path;
 
 fn rows(protocol: Protocol, data: &Path, parts: &[Part]) -> Vec<buyofu::eval::ResultRow> {
     let specs = methods::main_methods(BaselineParams::default());
-    let params = EvalParams { parts: parts.to_vec(), min_pair_count: if protocol == Protocol::Mocap6 { 1 } else { 5 }, ..Default::default() };
+    let params = EvalParams {
+        parts: parts.to_vec(),
+        min_pair_count: if protocol == Protocol::Mocap6 { 1 } else { 5 },
+        ..Default::default()
+    };
     if protocol.is_candidates() {
-        return buyofu::eval::candidates::run(protocol, data, &specs, &params, 1).unwrap().results;
+        return buyofu::eval::candidates::run(protocol, data, &specs, &params, 1)
+            .unwrap()
+            .results;
     }
     let set = protocols::load(protocol, data).unwrap();
     let folds = protocols::folds(protocol, &set);
@@ -20,7 +26,9 @@ fn rows(protocol: Protocol, data: &Path, parts: &[Part]) -> Vec<buyofu::eval::Re
     let mut out = Vec::new();
     for s in &specs {
         for &p in parts {
-            out.push(run::run_clip_protocol(protocol, &set, &folds, s, p, &params, &mut cache).unwrap());
+            out.push(
+                run::run_clip_protocol(protocol, &set, &folds, s, p, &params, &mut cache).unwrap(),
+            );
         }
     }
     out
@@ -33,24 +41,47 @@ fn get<'a>(rows: &'a [buyofu::eval::ResultRow], method: &str) -> &'a buyofu::eva
 #[test]
 fn synthetic_protocol_full_method_beats_baseline() {
     let dir = tempfile::tempdir().unwrap();
-    let set = buyofu::synth::generate(&buyofu::synth::SynthParams { seed: 1, ..Default::default() });
+    let set = buyofu::synth::generate(&buyofu::synth::SynthParams {
+        seed: 1,
+        ..Default::default()
+    });
     buyofu::synth::write_set(&set, dir.path()).unwrap();
     let r = rows(Protocol::Synthetic, dir.path(), &[Part::Whole]);
     let (b, p, d) = (get(&r, "baseline"), get(&r, "paper"), get(&r, "default"));
-    eprintln!("synthetic AP: baseline {:.3}, paper {:.3}, default {:.3} ({} queries)", b.ap, p.ap, d.ap, d.queries);
+    eprintln!(
+        "synthetic AP: baseline {:.3}, paper {:.3}, default {:.3} ({} queries)",
+        b.ap, p.ap, d.ap, d.queries
+    );
     assert!(d.queries > 20);
-    assert!(d.ap > b.ap + 0.1 && p.ap > b.ap, "default {} paper {} baseline {}", d.ap, p.ap, b.ap);
+    assert!(
+        d.ap > b.ap + 0.1 && p.ap > b.ap,
+        "default {} paper {} baseline {}",
+        d.ap,
+        p.ap,
+        b.ap
+    );
 }
-
 
 /// Targets: AP >= 0.95 on hdm05, >= 0.88 on bandai-performer, >= 0.82 on bandai-take.
 #[test]
 fn clip_protocol_targets_on_real_data() {
-    let Some(d) = common::shared_data() else { return };
-    for (p, target, queries) in [(Protocol::Hdm05, 0.95, 55), (Protocol::BandaiPerformer, 0.88, 30), (Protocol::BandaiTake, 0.82, 189)] {
+    let Some(d) = common::shared_data() else {
+        return;
+    };
+    for (p, target, queries) in [
+        (Protocol::Hdm05, 0.95, 55),
+        (Protocol::BandaiPerformer, 0.88, 30),
+        (Protocol::BandaiTake, 0.82, 189),
+    ] {
         let r = rows(p, &d, &[Part::Whole]);
         let (b, d0) = (get(&r, "baseline"), get(&r, "default"));
-        eprintln!("{}: default AP {:.3} RR {:.3}; baseline AP {:.3}", p.name(), d0.ap, d0.rr, b.ap);
+        eprintln!(
+            "{}: default AP {:.3} RR {:.3}; baseline AP {:.3}",
+            p.name(),
+            d0.ap,
+            d0.rr,
+            b.ap
+        );
         assert_eq!(d0.queries, queries, "{}", p.name());
         assert!(d0.ap >= target, "{}: AP {} below {target}", p.name(), d0.ap);
         assert!(d0.ap > b.ap && d0.rr > b.rr);

@@ -17,7 +17,6 @@ use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
 use buyofu::skeleton::Take;
 use glam::{DQuat, DVec3};
 
-
 fn files(dir: &Path, ext: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|rd| {
@@ -113,7 +112,9 @@ fn check_lengths_constant(take: &Take, pos: &[DVec3], name: &str) {
 
 #[test]
 fn bandai_dataset2_all() {
-    let Some(d) = common::shared_data() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let dir = d.join("bandai-namco/dataset-2/data");
     let paths = files(&dir, "bvh");
     if paths.is_empty() {
@@ -163,7 +164,9 @@ fn bandai_dataset2_all() {
 
 #[test]
 fn hdm05_all() {
-    let Some(d) = common::shared_data() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let d = d.join("hdm05");
     let paths = files(&d.join("amc"), "amc");
     if paths.is_empty() {
@@ -227,7 +230,9 @@ fn hdm05_all() {
 
 #[test]
 fn cmu_mocap6_all() {
-    let Some(d) = common::shared_data() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let d = d.join("cmu-mocap6");
     let opts = ReadOptions::default();
     let asf_path = d.join("asf/stand-in-vicon.asf");

@@ -41,7 +41,6 @@ use std::time::Instant;
 /// skeletal and the sensor import (noise-free sensors).
 const FEATURE_REL_TOL: f64 = 0.30;
 
-
 fn takes(d: &Path) -> Vec<(String, Take)> {
     let opts = ReadOptions::default();
     let mut out = Vec::new();
@@ -154,7 +153,9 @@ const LIMBS: [SensorJoint; 12] = [
 
 #[test]
 fn joint_centres_and_features_match_the_skeleton() {
-    let Some(d) = common::shared_data() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let all = takes(&d);
     if all.is_empty() {
         eprintln!("skipping: none of the chosen takes could be read");

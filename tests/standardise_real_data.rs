@@ -10,7 +10,6 @@ use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
 use buyofu::skeleton::standard_body::Point;
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
 
-
 /// The 10th percentile over frames of the slower ankle's speed, m/s.
 fn planted_foot_speed(t: &StandardisedTake) -> f64 {
     // Speed over 0.1 s, so that 120 fps jitter does not dominate.
@@ -29,7 +28,10 @@ fn check_bones(t: &StandardisedTake) {
         for p in Point::ALL {
             if let Some(q) = p.parent() {
                 let l = (t.point(f, p) - t.point(f, q)).length();
-                assert!((l - p.standard_bone_length()).abs() < 1e-4, "{p:?} frame {f}: {l}");
+                assert!(
+                    (l - p.standard_bone_length()).abs() < 1e-4,
+                    "{p:?} frame {f}: {l}"
+                );
             }
         }
     }
@@ -37,7 +39,9 @@ fn check_bones(t: &StandardisedTake) {
 
 #[test]
 fn bandai_walk_foot_is_planted_and_bones_are_standard() {
-    let Some(d) = common::shared_data() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let dir = d.join("bandai-namco/dataset-2/data");
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
@@ -51,7 +55,10 @@ fn bandai_walk_foot_is_planted_and_bones_are_standard() {
         assert!((st.metres_per_unit - 0.01).abs() < 1e-12, "Bandai is in cm");
         check_bones(&st);
         let v = planted_foot_speed(&st);
-        eprintln!("{name}: planted foot {v:.3} m/s, own leg {:.3} m", st.own_leg_m);
+        eprintln!(
+            "{name}: planted foot {v:.3} m/s, own leg {:.3} m",
+            st.own_leg_m
+        );
         assert!(v < 0.2, "{name}: planted foot slides at {v} m/s");
         n += 1;
     }
@@ -60,7 +67,9 @@ fn bandai_walk_foot_is_planted_and_bones_are_standard() {
 
 #[test]
 fn hdm05_jog_foot_is_planted_and_bones_are_standard() {
-    let Some(d) = common::shared_data() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let dir = d.join("hdm05/amc");
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
@@ -70,14 +79,25 @@ fn hdm05_jog_foot_is_planted_and_bones_are_standard() {
             continue;
         }
         let actor = name.split('_').nth(1).unwrap();
-        let asf = read_asf(&d.join(format!("hdm05/asf/HDM_{actor}.asf")), &ReadOptions::default()).unwrap();
+        let asf = read_asf(
+            &d.join(format!("hdm05/asf/HDM_{actor}.asf")),
+            &ReadOptions::default(),
+        )
+        .unwrap();
         let take = read_amc(&p, &asf, &ReadOptions::default()).unwrap();
         let st = standardise(&take, &StandardiseParams::default(), None).unwrap();
         check_bones(&st);
         let v = planted_foot_speed(&st);
-        eprintln!("{name}: planted foot {v:.3} m/s, own leg {:.3} m", st.own_leg_m);
+        eprintln!(
+            "{name}: planted foot {v:.3} m/s, own leg {:.3} m",
+            st.own_leg_m
+        );
         assert!(v < 0.3, "{name}: planted foot slides at {v} m/s");
-        assert!((0.7..0.95).contains(&st.own_leg_m), "{name}: leg {}", st.own_leg_m);
+        assert!(
+            (0.7..0.95).contains(&st.own_leg_m),
+            "{name}: leg {}",
+            st.own_leg_m
+        );
         n += 1;
     }
     assert!(n > 0);

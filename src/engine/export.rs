@@ -35,15 +35,30 @@ fn is_leaf(p: Point) -> bool {
 
 /// The standard-skeleton take of frames `start..=end`.
 pub fn standard_take(frames: &StandardisedTake, start: usize, end: usize) -> Take {
-    let mut joints = vec![Joint { name: "waist".into(), parent: None, offset: DVec3::ZERO, is_end_site: false }];
+    let mut joints = vec![Joint {
+        name: "waist".into(),
+        parent: None,
+        offset: DVec3::ZERO,
+        is_end_site: false,
+    }];
     let mut point_joint = [0usize; N_POINTS];
     let mut bone_joint = [0usize; N_POINTS];
     for c in Point::ALL.iter().copied().skip(1) {
         let p = c.parent().unwrap_or(Point::Waist);
-        joints.push(Joint { name: format!("{}_to_{}", p.name(), c.name()), parent: Some(point_joint[p.index()]), offset: DVec3::ZERO, is_end_site: false });
+        joints.push(Joint {
+            name: format!("{}_to_{}", p.name(), c.name()),
+            parent: Some(point_joint[p.index()]),
+            offset: DVec3::ZERO,
+            is_end_site: false,
+        });
         bone_joint[c.index()] = joints.len() - 1;
         let rest = c.standard_position() - p.standard_position();
-        joints.push(Joint { name: c.name().into(), parent: Some(joints.len() - 1), offset: rest, is_end_site: is_leaf(c) });
+        joints.push(Joint {
+            name: c.name().into(),
+            parent: Some(joints.len() - 1),
+            offset: rest,
+            is_end_site: is_leaf(c),
+        });
         point_joint[c.index()] = joints.len() - 1;
     }
     let nj = joints.len();
@@ -61,16 +76,30 @@ pub fn standard_take(frames: &StandardisedTake, start: usize, end: usize) -> Tak
         let base = (f - start) * nj;
         for c in Point::ALL.iter().copied().skip(1) {
             let p = c.parent().unwrap_or(Point::Waist);
-            let parent_g = if p == Point::Waist { DQuat::IDENTITY } else { global[p.index()] };
-            rotations[base + bone_joint[c.index()]] = (parent_g.inverse() * global[c.index()]).normalize();
+            let parent_g = if p == Point::Waist {
+                DQuat::IDENTITY
+            } else {
+                global[p.index()]
+            };
+            rotations[base + bone_joint[c.index()]] =
+                (parent_g.inverse() * global[c.index()]).normalize();
         }
         for (j, joint) in joints.iter().enumerate() {
-            translations.push(if j == 0 { frames.point(f, Point::Waist) } else { joint.offset });
+            translations.push(if j == 0 {
+                frames.point(f, Point::Waist)
+            } else {
+                joint.offset
+            });
         }
     }
     Take {
         skeleton: Skeleton { joints },
-        motion: Motion { n_frames: n, n_joints: nj, rotations, translations },
+        motion: Motion {
+            n_frames: n,
+            n_joints: nj,
+            rotations,
+            translations,
+        },
         fps: frames.fps,
         metres_per_unit: Some(1.0),
         format: SourceFormat::Bvh,
@@ -78,34 +107,78 @@ pub fn standard_take(frames: &StandardisedTake, start: usize, end: usize) -> Tak
 }
 
 /// Writes motion `motion_id` to `out` as BVH.
-pub fn export(store: &Store, motion_id: i64, out: &Path, from_source: bool) -> Result<ExportSummary, EngineError> {
-    let m = store.motion(motion_id)?.ok_or(crate::store::StoreError::NoSuchMotion(motion_id))?;
-    let t = store.take(m.take)?.ok_or(crate::store::StoreError::NoSuchTake(m.take))?;
+pub fn export(
+    store: &Store,
+    motion_id: i64,
+    out: &Path,
+    from_source: bool,
+) -> Result<ExportSummary, EngineError> {
+    let m = store
+        .motion(motion_id)?
+        .ok_or(crate::store::StoreError::NoSuchMotion(motion_id))?;
+    let t = store
+        .take(m.take)?
+        .ok_or(crate::store::StoreError::NoSuchTake(m.take))?;
     let (start, end) = (m.start_frame.max(0) as usize, m.end_frame.max(0) as usize);
-    let file_err = |message: String| EngineError::File { file: out.display().to_string(), message };
+    let file_err = |message: String| EngineError::File {
+        file: out.display().to_string(),
+        message,
+    };
     let use_source = from_source || (t.format == "bvh" && Path::new(&t.source_path).is_file());
-    let read = ReadOptions { lenient: true, amc_fps: t.fps, ..Default::default() };
-    let src_err = |e: crate::formats::FormatError| EngineError::File { file: t.source_path.clone(), message: e.to_string() };
+    let read = ReadOptions {
+        lenient: true,
+        amc_fps: t.fps,
+        ..Default::default()
+    };
+    let src_err = |e: crate::formats::FormatError| EngineError::File {
+        file: t.source_path.clone(),
+        message: e.to_string(),
+    };
     let (take, kind) = if use_source {
         let take = match t.format.as_str() {
             "bvh" => read_bvh(Path::new(&t.source_path), &read).map_err(src_err)?,
             "amc" => {
-                let sk = t.skeleton.as_deref().ok_or_else(|| EngineError::File { file: t.source_path.clone(), message: "no ASF skeleton recorded for this take".into() })?;
+                let sk = t.skeleton.as_deref().ok_or_else(|| EngineError::File {
+                    file: t.source_path.clone(),
+                    message: "no ASF skeleton recorded for this take".into(),
+                })?;
                 let asf = read_asf(Path::new(sk), &read).map_err(src_err)?;
                 read_amc(Path::new(&t.source_path), &asf, &read).map_err(src_err)?
             }
-            other => return Err(EngineError::File { file: t.source_path.clone(), message: format!("--from-source cannot re-read a `{other}` take; export without it for the standard skeleton") }),
+            other => {
+                return Err(EngineError::File {
+                    file: t.source_path.clone(),
+                    message: format!(
+                        "--from-source cannot re-read a `{other}` take; export without it for the standard skeleton"
+                    ),
+                });
+            }
         };
         if end >= take.motion.n_frames {
-            return Err(EngineError::File { file: t.source_path.clone(), message: format!("the source file now has {} frames, the motion ends at frame {end}", take.motion.n_frames) });
+            return Err(EngineError::File {
+                file: t.source_path.clone(),
+                message: format!(
+                    "the source file now has {} frames, the motion ends at frame {end}",
+                    take.motion.n_frames
+                ),
+            });
         }
         (take, "source")
     } else {
         let frames = store.take_frames(t.id)?;
         (standard_take(&frames, start, end), "standard")
     };
-    let range = if kind == "source" { start..end + 1 } else { 0..end + 1 - start };
+    let range = if kind == "source" {
+        start..end + 1
+    } else {
+        0..end + 1 - start
+    };
     let f = std::fs::File::create(out).map_err(|e| file_err(e.to_string()))?;
-    write_bvh_frames(&take, range, std::io::BufWriter::new(f)).map_err(|e| file_err(e.to_string()))?;
-    Ok(ExportSummary { file: out.display().to_string(), frames: end + 1 - start, skeleton: kind.into() })
+    write_bvh_frames(&take, range, std::io::BufWriter::new(f))
+        .map_err(|e| file_err(e.to_string()))?;
+    Ok(ExportSummary {
+        file: out.display().to_string(),
+        frames: end + 1 - start,
+        skeleton: kind.into(),
+    })
 }

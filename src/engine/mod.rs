@@ -30,7 +30,9 @@ pub enum EngineError {
     #[error(transparent)]
     Index(#[from] IndexError),
     /// Nothing to train on.
-    #[error("no labelled basic motions to train on{0}; import takes with names (a --dataset or --labels) first")]
+    #[error(
+        "no labelled basic motions to train on{0}; import takes with names (a --dataset or --labels) first"
+    )]
     NoTraining(String),
     /// No model for the part.
     #[error("no trained model for part `{0}`; run `buyofu train` first")]

@@ -10,7 +10,12 @@ use std::collections::BTreeMap;
 
 /// Row-major feature vectors of `motions` for one part, computed from their
 /// takes' standardised frames (each take read once).
-pub fn motion_features(store: &Store, motions: &[&MotionRecord], part: Part, params: &FeatureParams) -> Result<(Vec<f32>, usize), EngineError> {
+pub fn motion_features(
+    store: &Store,
+    motions: &[&MotionRecord],
+    part: Part,
+    params: &FeatureParams,
+) -> Result<(Vec<f32>, usize), EngineError> {
     let mut by_take: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
     for (i, m) in motions.iter().enumerate() {
         by_take.entry(m.take).or_default().push(i);
@@ -22,8 +27,12 @@ pub fn motion_features(store: &Store, motions: &[&MotionRecord], part: Part, par
         let pf = PartFrames::new(&frames, part, params);
         for i in idx {
             let m = motions[i];
-            pf.vector_into(m.start_frame.max(0) as usize, m.end_frame.max(0) as usize, &mut out[i * dim..(i + 1) * dim])
-                .map_err(|e| EngineError::Params(format!("motion {}: {e}", m.id)))?;
+            pf.vector_into(
+                m.start_frame.max(0) as usize,
+                m.end_frame.max(0) as usize,
+                &mut out[i * dim..(i + 1) * dim],
+            )
+            .map_err(|e| EngineError::Params(format!("motion {}: {e}", m.id)))?;
         }
     }
     Ok((out, dim))
@@ -32,11 +41,19 @@ pub fn motion_features(store: &Store, motions: &[&MotionRecord], part: Part, par
 /// The motions that belong in a part's dictionary: every manual motion, and the
 /// auto candidates found for that part.
 pub fn dictionary_motions(all: &[MotionRecord], part: Part) -> Vec<&MotionRecord> {
-    all.iter().filter(|m| m.source == "manual" || m.part == part.name()).collect()
+    all.iter()
+        .filter(|m| m.source == "manual" || m.part == part.name())
+        .collect()
 }
 
 /// Computes a dictionary over `motions` in take-sized chunks (bounded memory).
-pub fn build_dictionary(store: &Store, model: &Model, motions: &[&MotionRecord], part: Part, params: &FeatureParams) -> Result<Dictionary, EngineError> {
+pub fn build_dictionary(
+    store: &Store,
+    model: &Model,
+    motions: &[&MotionRecord],
+    part: Part,
+    params: &FeatureParams,
+) -> Result<Dictionary, EngineError> {
     let mut dict = Dictionary::empty(model);
     const CHUNK: usize = 4096;
     for chunk in motions.chunks(CHUNK) {
@@ -53,12 +70,21 @@ pub fn reindex(store: &mut Store) -> Result<usize, EngineError> {
     let mut n = 0;
     let mut indexes = Vec::new();
     for part in store.indexed_parts()? {
-        let Some((model, info)) = store.model(part)? else { continue };
-        let params: FeatureParams = serde_json::from_value(info["features"].clone()).unwrap_or_default();
+        let Some((model, info)) = store.model(part)? else {
+            continue;
+        };
+        let params: FeatureParams =
+            serde_json::from_value(info["features"].clone()).unwrap_or_default();
         let motions = dictionary_motions(&all, part);
         let dictionary = build_dictionary(store, &model, &motions, part, &params)?;
         n += motions.len();
-        indexes.push(crate::store::StoredIndex { part, info, model, ids: motions.iter().map(|m| m.id).collect(), dictionary });
+        indexes.push(crate::store::StoredIndex {
+            part,
+            info,
+            model,
+            ids: motions.iter().map(|m| m.id).collect(),
+            dictionary,
+        });
     }
     if !indexes.is_empty() {
         store.replace_indexes(&indexes)?;
@@ -76,7 +102,10 @@ pub fn import_and_index(
 ) -> Result<crate::store::ImportSummary, crate::ingest::IngestError> {
     let summary = crate::ingest::import(store, paths, opts, progress)?;
     if !store.indexed_parts()?.is_empty() {
-        reindex(store).map_err(|e| crate::ingest::IngestError::Adapter { file: store.path().display().to_string(), message: format!("indexing the new motions: {e}") })?;
+        reindex(store).map_err(|e| crate::ingest::IngestError::Adapter {
+            file: store.path().display().to_string(),
+            message: format!("indexing the new motions: {e}"),
+        })?;
     }
     Ok(summary)
 }

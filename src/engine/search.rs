@@ -1,8 +1,8 @@
 //! Word queries over a store: eq 11 (or the baseline), exact top-k, filters,
 //! temporal suppression of near-copy candidates, and explanations.
 
-use super::register::{dictionary_motions, motion_features};
 use super::EngineError;
+use super::register::{dictionary_motions, motion_features};
 use crate::features::{FeatureParams, Part};
 use crate::index::baseline::{Baseline, BaselineParams};
 use crate::index::model::Weighting;
@@ -135,7 +135,10 @@ fn key_words(k: &ClassKey) -> Vec<String> {
     match k {
         ClassKey::Word(w) => vec![w.clone()],
         ClassKey::Pair(a, b) => vec![a.clone(), b.clone()],
-        ClassKey::DirectedPair(a, b) => vec![format!("{}:{:?}", a.word, a.side).to_lowercase(), format!("{}:{:?}", b.word, b.side).to_lowercase()],
+        ClassKey::DirectedPair(a, b) => vec![
+            format!("{}:{:?}", a.word, a.side).to_lowercase(),
+            format!("{}:{:?}", b.word, b.side).to_lowercase(),
+        ],
     }
 }
 
@@ -143,11 +146,19 @@ fn allowed_ids(store: &Store, opts: &SearchOptions) -> Result<Option<Vec<i64>>, 
     if opts.collections.is_empty() && opts.source.is_none() {
         return Ok(None);
     }
-    let f = MotionFilter { collections: opts.collections.clone(), source: opts.source, take: None };
+    let f = MotionFilter {
+        collections: opts.collections.clone(),
+        source: opts.source,
+        take: None,
+    };
     Ok(Some(store.motions(&f)?.into_iter().map(|m| m.id).collect()))
 }
 
-fn finish(store: &Store, ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>, opts: &SearchOptions) -> Result<Vec<SearchHit>, EngineError> {
+fn finish(
+    store: &Store,
+    ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>,
+    opts: &SearchOptions,
+) -> Result<Vec<SearchHit>, EngineError> {
     let mut recs: Vec<(MotionRecord, f64, Option<Vec<ExplainItem>>)> = Vec::new();
     for (id, score, ex) in ranked {
         if let Some(m) = store.motion(id)? {
@@ -159,7 +170,13 @@ fn finish(store: &Store, ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>, opts
         Some(t) => {
             let spans: Vec<(i64, usize, usize)> = recs
                 .iter()
-                .map(|(m, _, _)| if m.source == "auto" { (m.take, m.start_frame as usize, m.end_frame as usize) } else { (-m.id - 1, 0, 0) })
+                .map(|(m, _, _)| {
+                    if m.source == "auto" {
+                        (m.take, m.start_frame as usize, m.end_frame as usize)
+                    } else {
+                        (-m.id - 1, 0, 0)
+                    }
+                })
                 .collect();
             suppress_overlaps(&spans, t, opts.top)
         }
@@ -190,7 +207,12 @@ fn finish(store: &Store, ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>, opts
 }
 
 /// How many of `hits` survive suppression (cheap: only auto spans are looked up).
-fn surviving(store: &Store, hits: &[crate::index::query::Hit], ids: &[i64], opts: &SearchOptions) -> Result<usize, EngineError> {
+fn surviving(
+    store: &Store,
+    hits: &[crate::index::query::Hit],
+    ids: &[i64],
+    opts: &SearchOptions,
+) -> Result<usize, EngineError> {
     let mut spans = Vec::with_capacity(hits.len());
     for h in hits {
         let id = ids[h.row as usize];
@@ -204,17 +226,27 @@ fn surviving(store: &Store, hits: &[crate::index::query::Hit], ids: &[i64], opts
 }
 
 /// Answers a word query.
-pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<SearchOutput, EngineError> {
+pub fn search(
+    store: &Store,
+    query: &str,
+    opts: &SearchOptions,
+) -> Result<SearchOutput, EngineError> {
     if opts.top == 0 {
         return Err(EngineError::Params("--top must be at least 1".into()));
     }
-    let (model, info) = store.model(opts.part)?.ok_or_else(|| EngineError::NoModel(opts.part.name().into()))?;
+    let (model, info) = store
+        .model(opts.part)?
+        .ok_or_else(|| EngineError::NoModel(opts.part.name().into()))?;
     let mut qo = QueryOptions::from_config(model.config());
     if let Some(m) = opts.mode {
         qo = qo.mode(m);
     }
     if let Some(w) = opts.weighting {
-        qo = qo.weighting(if w { Weighting::NegLogP } else { Weighting::None });
+        qo = qo.weighting(if w {
+            Weighting::NegLogP
+        } else {
+            Weighting::None
+        });
     }
     if let Some(z) = opts.zt_norm {
         qo = qo.zt_norm(z);
@@ -222,7 +254,11 @@ pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<Search
     let weight = Weight::new(&model, query, &qo);
     let words: Vec<String> = weight.words.iter().map(|w| w.text.clone()).collect();
     let pairs: Vec<Vec<String>> = weight.classes.iter().map(|c| key_words(&c.key)).collect();
-    let fetch = if opts.suppress.is_some() { (opts.top * 20).max(100) } else { opts.top };
+    let fetch = if opts.suppress.is_some() {
+        (opts.top * 20).max(100)
+    } else {
+        opts.top
+    };
     let t_load = std::time::Instant::now();
     let allowed = allowed_ids(store, opts)?;
     let (ranked, load_ms, took_ms) = match opts.method {
@@ -231,7 +267,11 @@ pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<Search
             let (dict, ids) = store.dictionary(opts.part, &model, Some(&cols))?;
             let rows: Option<Vec<u32>> = allowed.map(|a| {
                 let set: std::collections::HashSet<i64> = a.into_iter().collect();
-                ids.iter().enumerate().filter(|(_, id)| set.contains(id)).map(|(r, _)| r as u32).collect()
+                ids.iter()
+                    .enumerate()
+                    .filter(|(_, id)| set.contains(id))
+                    .map(|(r, _)| r as u32)
+                    .collect()
             });
             let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
             let t0 = std::time::Instant::now();
@@ -244,7 +284,10 @@ pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<Search
             let mut fetch = fetch;
             let hits = loop {
                 let hits = weight.search(&dict, fetch, &filter)?;
-                if opts.suppress.is_none() || fetch >= total || surviving(store, &hits, &ids, opts)? >= opts.top {
+                if opts.suppress.is_none()
+                    || fetch >= total
+                    || surviving(store, &hits, &ids, opts)? >= opts.top
+                {
                     break hits;
                 }
                 fetch = (fetch * 4).min(total);
@@ -257,7 +300,12 @@ pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<Search
                     Some(
                         e.parts
                             .iter()
-                            .map(|p| ExplainItem { pair: key_words(&p.key), weight: p.weight, similarity: p.similarity, normalised: p.z.map(|_| p.value) })
+                            .map(|p| ExplainItem {
+                                pair: key_words(&p.key),
+                                weight: p.weight,
+                                similarity: p.similarity,
+                                normalised: p.z.map(|_| p.value),
+                            })
                             .collect(),
                     )
                 } else {
@@ -268,14 +316,25 @@ pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<Search
             (ranked, load_ms, took)
         }
         SearchMethod::Baseline => {
-            let params: FeatureParams = FeatureParams { normalise: false, ..FeatureParams::paper() };
-            let from: Vec<String> = serde_json::from_value(info["from"].clone()).unwrap_or_default();
+            let params: FeatureParams = FeatureParams {
+                normalise: false,
+                ..FeatureParams::paper()
+            };
+            let from: Vec<String> =
+                serde_json::from_value(info["from"].clone()).unwrap_or_default();
             let all = store.motions(&MotionFilter::default())?;
             let training: Vec<&MotionRecord> = all
                 .iter()
-                .filter(|m| m.source == "manual" && m.name.is_some() && (from.is_empty() || from.contains(&m.collection)))
+                .filter(|m| {
+                    m.source == "manual"
+                        && m.name.is_some()
+                        && (from.is_empty() || from.contains(&m.collection))
+                })
                 .collect();
-            let names: Vec<&str> = training.iter().map(|m| m.name.as_deref().unwrap_or("")).collect();
+            let names: Vec<&str> = training
+                .iter()
+                .map(|m| m.name.as_deref().unwrap_or(""))
+                .collect();
             let (tf, dim) = motion_features(store, &training, opts.part, &params)?;
             let mut cands = dictionary_motions(&all, opts.part);
             if let Some(a) = &allowed {
@@ -285,10 +344,24 @@ pub fn search(store: &Store, query: &str, opts: &SearchOptions) -> Result<Search
             let (cf, _) = motion_features(store, &cands, opts.part, &params)?;
             let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
             let t0 = std::time::Instant::now();
-            let b = Baseline::train(&BaselineParams { pairs: qo.mode != ClassMode::Words, ..opts.baseline }, &names, &tf, dim)?;
+            let b = Baseline::train(
+                &BaselineParams {
+                    pairs: qo.mode != ClassMode::Words,
+                    ..opts.baseline
+                },
+                &names,
+                &tf,
+                dim,
+            )?;
             let hits = b.rank(query, &cf, dim, fetch)?;
             let took = t0.elapsed().as_secs_f64() * 1e3;
-            (hits.into_iter().map(|h| (cands[h.row as usize].id, -(h.score as f64), None)).collect(), load_ms, took)
+            (
+                hits.into_iter()
+                    .map(|h| (cands[h.row as usize].id, -(h.score as f64), None))
+                    .collect(),
+                load_ms,
+                took,
+            )
         }
     };
     Ok(SearchOutput {

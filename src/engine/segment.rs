@@ -18,7 +18,11 @@ pub struct SegmentOptions {
 
 impl Default for SegmentOptions {
     fn default() -> Self {
-        SegmentOptions { collections: Vec::new(), parts: vec![Part::Whole], params: SegmentParams::default() }
+        SegmentOptions {
+            collections: Vec::new(),
+            parts: vec![Part::Whole],
+            params: SegmentParams::default(),
+        }
     }
 }
 
@@ -50,7 +54,9 @@ pub struct TakeCandidates {
 /// every trained part, in one transaction for the candidates.
 pub fn segment(store: &mut Store, opts: &SegmentOptions) -> Result<SegmentSummary, EngineError> {
     let t0 = std::time::Instant::now();
-    opts.params.check().map_err(|e| EngineError::Params(e.to_string()))?;
+    opts.params
+        .check()
+        .map_err(|e| EngineError::Params(e.to_string()))?;
     let takes = store.takes(&opts.collections)?;
     let mut rows = Vec::new();
     let mut per_take = Vec::new();
@@ -63,10 +69,19 @@ pub fn segment(store: &mut Store, opts: &SegmentOptions) -> Result<SegmentSummar
                 n += 1;
             }
         }
-        per_take.push(TakeCandidates { take: t.id, path: t.source_path.clone(), candidates: n });
+        per_take.push(TakeCandidates {
+            take: t.id,
+            path: t.source_path.clone(),
+            candidates: n,
+        });
     }
     let ids: Vec<i64> = takes.iter().map(|t| t.id).collect();
     store.replace_auto_motions(&ids, &rows)?;
     super::register::reindex(store)?;
-    Ok(SegmentSummary { takes: takes.len(), candidates: rows.len(), took_ms: t0.elapsed().as_secs_f64() * 1e3, per_take })
+    Ok(SegmentSummary {
+        takes: takes.len(),
+        candidates: rows.len(),
+        took_ms: t0.elapsed().as_secs_f64() * 1e3,
+        per_take,
+    })
 }

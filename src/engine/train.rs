@@ -1,7 +1,7 @@
 //! Training every part's model from the labelled basic motions of a database.
 
-use super::register::{build_dictionary, dictionary_motions, motion_features};
 use super::EngineError;
+use super::register::{build_dictionary, dictionary_motions, motion_features};
 use crate::features::{FeatureParams, Part};
 use crate::index::model::{Config, Model};
 use crate::store::{MotionFilter, MotionSource, Store, StoredIndex};
@@ -22,7 +22,12 @@ pub struct TrainOptions {
 
 impl Default for TrainOptions {
     fn default() -> Self {
-        TrainOptions { from: Vec::new(), config: Config::default_v(), features: FeatureParams::default(), parts: Part::ALL.to_vec() }
+        TrainOptions {
+            from: Vec::new(),
+            config: Config::default_v(),
+            features: FeatureParams::default(),
+            parts: Part::ALL.to_vec(),
+        }
     }
 }
 
@@ -45,26 +50,53 @@ pub struct TrainSummary {
 /// earlier model, in one transaction.
 pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, EngineError> {
     let t0 = std::time::Instant::now();
-    opts.features.check().map_err(|e| EngineError::Params(e.to_string()))?;
+    opts.features
+        .check()
+        .map_err(|e| EngineError::Params(e.to_string()))?;
     let all = store.motions(&MotionFilter::default())?;
     let training: Vec<&crate::store::MotionRecord> = all
         .iter()
-        .filter(|m| m.source == MotionSource::Manual.as_str() && m.name.as_deref().is_some_and(|n| !n.is_empty()))
+        .filter(|m| {
+            m.source == MotionSource::Manual.as_str()
+                && m.name.as_deref().is_some_and(|n| !n.is_empty())
+        })
         .filter(|m| opts.from.is_empty() || opts.from.contains(&m.collection))
         .collect();
     if training.is_empty() {
-        let which = if opts.from.is_empty() { String::new() } else { format!(" in {}", opts.from.join(", ")) };
+        let which = if opts.from.is_empty() {
+            String::new()
+        } else {
+            format!(" in {}", opts.from.join(", "))
+        };
         return Err(EngineError::NoTraining(which));
     }
-    let names: Vec<&str> = training.iter().map(|m| m.name.as_deref().unwrap_or("")).collect();
+    let names: Vec<&str> = training
+        .iter()
+        .map(|m| m.name.as_deref().unwrap_or(""))
+        .collect();
     let mut indexes = Vec::new();
-    let mut summary = TrainSummary { pairs: 0, words: 0, training_motions: training.len(), indexed_motions: 0, took_ms: 0.0 };
+    let mut summary = TrainSummary {
+        pairs: 0,
+        words: 0,
+        training_motions: training.len(),
+        indexed_motions: 0,
+        took_ms: 0.0,
+    };
     for &part in &opts.parts {
         let (feats, dim) = motion_features(store, &training, part, &opts.features)?;
         let model = Model::train(&opts.config, &names, &feats, dim)?;
         let motions = dictionary_motions(&all, part);
         let dictionary = build_dictionary(store, &model, &motions, part, &opts.features)?;
-        let pairs = model.classes().iter().filter(|c| matches!(c.key, crate::words::ClassKey::Pair(..) | crate::words::ClassKey::DirectedPair(..))).count();
+        let pairs = model
+            .classes()
+            .iter()
+            .filter(|c| {
+                matches!(
+                    c.key,
+                    crate::words::ClassKey::Pair(..) | crate::words::ClassKey::DirectedPair(..)
+                )
+            })
+            .count();
         if part == Part::Whole || summary.pairs == 0 {
             summary.pairs = pairs;
             summary.words = model.vocabulary().len();
@@ -81,7 +113,13 @@ pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, Eng
             "dim": dim,
             "total_d": model.total_d(),
         });
-        indexes.push(StoredIndex { part, info, model, ids: motions.iter().map(|m| m.id).collect(), dictionary });
+        indexes.push(StoredIndex {
+            part,
+            info,
+            model,
+            ids: motions.iter().map(|m| m.id).collect(),
+            dictionary,
+        });
     }
     store.replace_indexes(&indexes)?;
     summary.took_ms = t0.elapsed().as_secs_f64() * 1e3;

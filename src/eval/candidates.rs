@@ -46,7 +46,10 @@ fn yaw_at(t: &StandardisedTake, f: usize) -> f64 {
 /// floor position (heights are kept).
 pub fn join_clips(set: &EvalSet, clips: &[&Clip]) -> LongTake {
     use crate::skeleton::standard_body::Point;
-    let fps = clips.first().map(|c| set.takes[c.take].frames.fps).unwrap_or(30.0);
+    let fps = clips
+        .first()
+        .map(|c| set.takes[c.take].frames.fps)
+        .unwrap_or(30.0);
     let mut points: Vec<[f32; 3]> = Vec::new();
     let mut segments = Vec::new();
     let mut prev: Option<(f64, DVec3)> = None;
@@ -72,7 +75,10 @@ pub fn join_clips(set: &EvalSet, clips: &[&Clip]) -> LongTake {
             DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
         };
         let lw = last(Point::Waist);
-        prev = Some((crate::features::rotation::facing_yaw(last(Point::LHip), last(Point::RHip)), DVec3::new(lw.x, 0.0, lw.z)));
+        prev = Some((
+            crate::features::rotation::facing_yaw(last(Point::LHip), last(Point::RHip)),
+            DVec3::new(lw.x, 0.0, lw.z),
+        ));
     }
     let first = &set.takes[clips[0].take].frames;
     LongTake {
@@ -102,18 +108,35 @@ struct CandidateFold {
     test: Vec<LongTake>,
 }
 
-fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, part: Part, inside_min_frac: f64) -> Vec<CandidateFold> {
+fn fold_sets(
+    protocol: Protocol,
+    set: &EvalSet,
+    seed: u64,
+    seg: &SegmentParams,
+    part: Part,
+    inside_min_frac: f64,
+) -> Vec<CandidateFold> {
     let mut out = Vec::new();
     if protocol == Protocol::Mocap6 {
         let mut performers: Vec<String> = set.takes.iter().map(|t| t.performer.clone()).collect();
         performers.sort();
         performers.dedup();
         for held in &performers {
-            let mut f = CandidateFold { train_units: Vec::new(), train_takes: Vec::new(), test: Vec::new() };
+            let mut f = CandidateFold {
+                train_units: Vec::new(),
+                train_takes: Vec::new(),
+                test: Vec::new(),
+            };
             for (ti, t) in set.takes.iter().enumerate() {
                 let segs: Vec<&Clip> = set.clips.iter().filter(|c| c.take == ti).collect();
                 if &t.performer == held {
-                    f.test.push(LongTake { frames: t.frames.clone(), segments: segs.iter().map(|c| (c.start, c.end, c.name.clone())).collect() });
+                    f.test.push(LongTake {
+                        frames: t.frames.clone(),
+                        segments: segs
+                            .iter()
+                            .map(|c| (c.start, c.end, c.name.clone()))
+                            .collect(),
+                    });
                 } else {
                     // Train on the candidates inside each labelled segment (like the search units).
                     let k = f.train_takes.len();
@@ -122,8 +145,13 @@ fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, 
                     let min_frac = inside_min_frac;
                     for c in segs {
                         let len = (c.end - c.start) as f64;
-                        for cand in cands.iter().filter(|x| x.start >= c.start && x.end <= c.end && (x.end - x.start) as f64 >= min_frac * len) {
-                            f.train_units.push((k, cand.start, cand.end, c.name.clone()));
+                        for cand in cands.iter().filter(|x| {
+                            x.start >= c.start
+                                && x.end <= c.end
+                                && (x.end - x.start) as f64 >= min_frac * len
+                        }) {
+                            f.train_units
+                                .push((k, cand.start, cand.end, c.name.clone()));
                         }
                     }
                 }
@@ -134,7 +162,11 @@ fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, 
     }
     let base = protocol.clip_base();
     for (fi, fold) in protocols::folds(base, set).into_iter().enumerate() {
-        let mut f = CandidateFold { train_units: Vec::new(), train_takes: Vec::new(), test: Vec::new() };
+        let mut f = CandidateFold {
+            train_units: Vec::new(),
+            train_takes: Vec::new(),
+            test: Vec::new(),
+        };
         let mut take_index = BTreeMap::new();
         for &i in &fold.train {
             let c = &set.clips[i];
@@ -152,7 +184,11 @@ fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, 
                 let k = take_index[&c.take];
                 let cands = segment_take(&set.takes[c.take].frames, part, seg);
                 let len = (c.end - c.start) as f64;
-                for cand in cands.iter().filter(|x| x.start >= c.start && x.end <= c.end && (x.end - x.start) as f64 >= min_frac * len) {
+                for cand in cands.iter().filter(|x| {
+                    x.start >= c.start
+                        && x.end <= c.end
+                        && (x.end - x.start) as f64 >= min_frac * len
+                }) {
                     extra.push((k, cand.start, cand.end, c.name.clone()));
                 }
             }
@@ -172,12 +208,23 @@ fn fold_sets(protocol: Protocol, set: &EvalSet, seed: u64, seg: &SegmentParams, 
     out
 }
 
-fn features_of(takes: &[&StandardisedTake], units: &[(usize, usize, usize)], part: Part, params: &FeatureParams) -> (Vec<f32>, usize) {
-    let frames: Vec<PartFrames> = takes.iter().map(|t| PartFrames::new(t, part, params)).collect();
+fn features_of(
+    takes: &[&StandardisedTake],
+    units: &[(usize, usize, usize)],
+    part: Part,
+    params: &FeatureParams,
+) -> (Vec<f32>, usize) {
+    let frames: Vec<PartFrames> = takes
+        .iter()
+        .map(|t| PartFrames::new(t, part, params))
+        .collect();
     let dim = frames.first().map(|f| f.dim()).unwrap_or(0);
     let mut out = vec![0.0f32; units.len() * dim];
     for (u, &(t, s, e)) in units.iter().enumerate() {
-        if frames[t].vector_into(s, e, &mut out[u * dim..(u + 1) * dim]).is_err() {
+        if frames[t]
+            .vector_into(s, e, &mut out[u * dim..(u + 1) * dim])
+            .is_err()
+        {
             out[u * dim..(u + 1) * dim].fill(0.0);
         }
     }
@@ -201,7 +248,13 @@ fn judge(c: &Candidate, segs: &[(usize, usize, String)]) -> Option<(usize, f64)>
 }
 
 /// Runs a candidates protocol for every method and part.
-pub fn run(protocol: Protocol, data: &Path, specs: &[MethodSpec], params: &EvalParams, seed: u64) -> Result<Report, IngestError> {
+pub fn run(
+    protocol: Protocol,
+    data: &Path,
+    specs: &[MethodSpec],
+    params: &EvalParams,
+    seed: u64,
+) -> Result<Report, IngestError> {
     let set = protocols::load(protocol, data)?;
     let seg = params.segment.clone();
     let mut results = Vec::new();
@@ -210,8 +263,15 @@ pub fn run(protocol: Protocol, data: &Path, specs: &[MethodSpec], params: &EvalP
         let folds = fold_sets(protocol, &set, seed, &seg, part, params.inside_min_frac);
         n_folds = folds.len();
         // Candidates of every test take, judged once.
-        let cands: Vec<Vec<Vec<Candidate>>> =
-            folds.iter().map(|f| f.test.iter().map(|t| segment_take(&t.frames, part, &seg)).collect()).collect();
+        let cands: Vec<Vec<Vec<Candidate>>> = folds
+            .iter()
+            .map(|f| {
+                f.test
+                    .iter()
+                    .map(|t| segment_take(&t.frames, part, &seg))
+                    .collect()
+            })
+            .collect();
         for spec in specs {
             let mut per_fold = Vec::new();
             let mut agreements = Vec::new();
@@ -221,7 +281,8 @@ pub fn run(protocol: Protocol, data: &Path, specs: &[MethodSpec], params: &EvalP
                 let mut fm = FoldMetrics::default();
                 let names: Vec<&str> = f.train_units.iter().map(|u| u.3.as_str()).collect();
                 let train_takes: Vec<&StandardisedTake> = f.train_takes.iter().collect();
-                let units: Vec<(usize, usize, usize)> = f.train_units.iter().map(|u| (u.0, u.1, u.2)).collect();
+                let units: Vec<(usize, usize, usize)> =
+                    f.train_units.iter().map(|u| (u.0, u.1, u.2)).collect();
                 let (train, dim) = features_of(&train_takes, &units, part, &spec.features);
                 let test_takes: Vec<&StandardisedTake> = f.test.iter().map(|t| &t.frames).collect();
                 let mut test_units = Vec::new();
@@ -246,18 +307,31 @@ pub fn run(protocol: Protocol, data: &Path, specs: &[MethodSpec], params: &EvalP
                     per_fold.push(fm);
                     continue;
                 }
-                let ranker = Ranker::train(&spec.algo, &names, &train, dim).map_err(|e| IngestError::Adapter { file: protocol.name().into(), message: e.to_string() })?;
-                let dict = ranker.index(&test, dim).map_err(|e| IngestError::Adapter { file: protocol.name().into(), message: e.to_string() })?;
+                let ranker = Ranker::train(&spec.algo, &names, &train, dim).map_err(|e| {
+                    IngestError::Adapter {
+                        file: protocol.name().into(),
+                        message: e.to_string(),
+                    }
+                })?;
+                let dict = ranker.index(&test, dim).map_err(|e| IngestError::Adapter {
+                    file: protocol.name().into(),
+                    message: e.to_string(),
+                })?;
                 for (q, n_rel) in &queries {
                     let t0 = std::time::Instant::now();
                     let order = ranker
                         .rank(q, dict.as_ref(), &test, dim, test_units.len())
-                        .map_err(|e| IngestError::Adapter { file: protocol.name().into(), message: e.to_string() })?;
+                        .map_err(|e| IngestError::Adapter {
+                            file: protocol.name().into(),
+                            message: e.to_string(),
+                        })?;
                     times.push(t0.elapsed().as_secs_f64() * 1e3);
                     let mut reached = std::collections::HashSet::new();
                     let mut flags = Vec::new();
                     for &r in &order {
-                        let Some((ti, si, a)) = judged[r as usize] else { continue };
+                        let Some((ti, si, a)) = judged[r as usize] else {
+                            continue;
+                        };
                         if !reached.insert((ti, si)) {
                             continue;
                         }
@@ -275,11 +349,24 @@ pub fn run(protocol: Protocol, data: &Path, specs: &[MethodSpec], params: &EvalP
                 per_fold.push(fm);
             }
             let mut row = aggregate(spec, part, &per_fold);
-            row.agreement = Some(if agreements.is_empty() { f64::NAN } else { agreements.iter().sum::<f64>() / agreements.len() as f64 });
-            row.candidates_per_take = Some(if n_cands.is_empty() { 0.0 } else { n_cands.iter().sum::<f64>() / n_cands.len() as f64 });
+            row.agreement = Some(if agreements.is_empty() {
+                f64::NAN
+            } else {
+                agreements.iter().sum::<f64>() / agreements.len() as f64
+            });
+            row.candidates_per_take = Some(if n_cands.is_empty() {
+                0.0
+            } else {
+                n_cands.iter().sum::<f64>() / n_cands.len() as f64
+            });
             row.query_ms = median(&times);
             results.push(row);
         }
     }
-    Ok(Report { dataset: protocol.name().into(), folds: n_folds, results, seconds: 0.0 })
+    Ok(Report {
+        dataset: protocol.name().into(),
+        folds: n_folds,
+        results,
+        seconds: 0.0,
+    })
 }

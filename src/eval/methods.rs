@@ -146,28 +146,40 @@ pub fn all_methods(baseline: BaselineParams) -> Vec<MethodSpec> {
             label: "default without ZT-norm".into(),
             options: json!({"base": "default", "zt_norm": false}),
             features: d.features.clone(),
-            algo: Algo::Clafic(Config { zt_norm: false, ..*cfg }),
+            algo: Algo::Clafic(Config {
+                zt_norm: false,
+                ..*cfg
+            }),
         });
         out.push(MethodSpec {
             method: "ablation".into(),
             label: "default with Z-norm only".into(),
             options: json!({"base": "default", "t_norm": false}),
             features: d.features.clone(),
-            algo: Algo::Clafic(Config { min_tnorm_count: usize::MAX, ..*cfg }),
+            algo: Algo::Clafic(Config {
+                min_tnorm_count: usize::MAX,
+                ..*cfg
+            }),
         });
     }
     out.push(MethodSpec {
         method: "ablation".into(),
         label: "default without velocity".into(),
         options: json!({"base": "default", "velocity": false}),
-        features: FeatureParams { velocity: false, ..d.features.clone() },
+        features: FeatureParams {
+            velocity: false,
+            ..d.features.clone()
+        },
         algo: d.algo.clone(),
     });
     out.push(MethodSpec {
         method: "ablation".into(),
         label: "default with time resampling".into(),
         options: json!({"base": "default", "arc_length_mix": 0.0}),
-        features: FeatureParams { arc_length_mix: 0.0, ..d.features.clone() },
+        features: FeatureParams {
+            arc_length_mix: 0.0,
+            ..d.features.clone()
+        },
         algo: d.algo.clone(),
     });
     out.push(d);

@@ -6,11 +6,11 @@ use super::methods::{Algo, MethodSpec};
 use super::metrics::{QueryMetrics, evaluate, median};
 use super::protocols::{Fold, Protocol};
 use crate::features::Part;
+use crate::index::IndexError;
 use crate::index::baseline::Baseline;
 use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
 use crate::index::query::{QueryOptions, RowFilter, Weight};
-use crate::index::IndexError;
 use crate::words::{ClassKey, ClassMode, classes_of, tokenize};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -32,7 +32,13 @@ pub struct EvalParams {
 
 impl Default for EvalParams {
     fn default() -> Self {
-        EvalParams { min_pair_count: 5, min_frames: 10, parts: vec![Part::Whole], segment: Default::default(), inside_min_frac: 0.9 }
+        EvalParams {
+            min_pair_count: 5,
+            min_frames: 10,
+            parts: vec![Part::Whole],
+            segment: Default::default(),
+            inside_min_frac: 0.9,
+        }
     }
 }
 
@@ -88,11 +94,20 @@ pub fn aggregate(spec: &MethodSpec, part: Part, folds: &[FoldMetrics]) -> Result
     let used: Vec<&FoldMetrics> = folds.iter().filter(|f| !f.queries.is_empty()).collect();
     let nf = used.len().max(1) as f64;
     let fold_mean = |g: &dyn Fn(&QueryMetrics) -> f64| {
-        used.iter().map(|f| f.queries.iter().map(g).sum::<f64>() / f.queries.len() as f64).sum::<f64>() / nf
+        used.iter()
+            .map(|f| f.queries.iter().map(g).sum::<f64>() / f.queries.len() as f64)
+            .sum::<f64>()
+            / nf
     };
     let all: Vec<&QueryMetrics> = used.iter().flat_map(|f| f.queries.iter()).collect();
-    let ranks: Vec<f64> = all.iter().map(|q| q.first_rank.map(|r| r as f64).unwrap_or(f64::INFINITY)).collect();
-    let rel: Vec<usize> = used.iter().flat_map(|f| f.relevant.iter().copied()).collect();
+    let ranks: Vec<f64> = all
+        .iter()
+        .map(|q| q.first_rank.map(|r| r as f64).unwrap_or(f64::INFINITY))
+        .collect();
+    let rel: Vec<usize> = used
+        .iter()
+        .flat_map(|f| f.relevant.iter().copied())
+        .collect();
     ResultRow {
         method: spec.method.clone(),
         label: spec.label.clone(),
@@ -105,7 +120,11 @@ pub fn aggregate(spec: &MethodSpec, part: Part, folds: &[FoldMetrics]) -> Result
         r_at_10: fold_mean(&|q| q.r10 as u8 as f64),
         median_rank: median(&ranks).unwrap_or(f64::NAN),
         queries: all.len(),
-        relevant_per_query: if rel.is_empty() { 0.0 } else { rel.iter().sum::<usize>() as f64 / rel.len() as f64 },
+        relevant_per_query: if rel.is_empty() {
+            0.0
+        } else {
+            rel.iter().sum::<usize>() as f64 / rel.len() as f64
+        },
         agreement: None,
         candidates_per_take: None,
         query_ms: None,
@@ -138,7 +157,10 @@ pub fn query_allowed(query: &str, counts: &HashMap<ClassKey, usize>, min: usize)
     if keys.is_empty() {
         keys = classes_of(&words, ClassMode::Words);
     }
-    !keys.is_empty() && keys.iter().all(|k| counts.get(k).copied().unwrap_or(0) >= min)
+    !keys.is_empty()
+        && keys
+            .iter()
+            .all(|k| counts.get(k).copied().unwrap_or(0) >= min)
 }
 
 /// A trained ranker of one fold.
@@ -151,7 +173,12 @@ pub enum Ranker {
 
 impl Ranker {
     /// Trains on row-major features of named clips.
-    pub fn train(algo: &Algo, names: &[&str], feats: &[f32], dim: usize) -> Result<Ranker, IndexError> {
+    pub fn train(
+        algo: &Algo,
+        names: &[&str],
+        feats: &[f32],
+        dim: usize,
+    ) -> Result<Ranker, IndexError> {
         Ok(match algo {
             Algo::Clafic(cfg) => {
                 let m = Model::train(cfg, names, feats, dim)?;
@@ -171,10 +198,25 @@ impl Ranker {
     }
 
     /// Rows ranked best first (at most k).
-    pub fn rank(&self, query: &str, dict: Option<&Dictionary>, feats: &[f32], dim: usize, k: usize) -> Result<Vec<u32>, IndexError> {
+    pub fn rank(
+        &self,
+        query: &str,
+        dict: Option<&Dictionary>,
+        feats: &[f32],
+        dim: usize,
+        k: usize,
+    ) -> Result<Vec<u32>, IndexError> {
         Ok(match (self, dict) {
-            (Ranker::Clafic(m, o), Some(d)) => Weight::new(m, query, o).search(d, k, &RowFilter::All)?.into_iter().map(|h| h.row).collect(),
-            (Ranker::Baseline(b), _) => b.rank(query, feats, dim, k)?.into_iter().map(|h| h.row).collect(),
+            (Ranker::Clafic(m, o), Some(d)) => Weight::new(m, query, o)
+                .search(d, k, &RowFilter::All)?
+                .into_iter()
+                .map(|h| h.row)
+                .collect(),
+            (Ranker::Baseline(b), _) => b
+                .rank(query, feats, dim, k)?
+                .into_iter()
+                .map(|h| h.row)
+                .collect(),
             (Ranker::Clafic(..), None) => Vec::new(),
         })
     }
@@ -193,14 +235,32 @@ pub fn run_clip_protocol(
     let (all, dim) = cache.get(set, part, spec);
     let mut per_fold = Vec::new();
     for fold in folds {
-        let names: Vec<&str> = fold.train.iter().map(|&i| set.clips[i].name.as_str()).collect();
-        let train: Vec<f32> = fold.train.iter().flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied()).collect();
-        let test_idx: Vec<usize> = fold.test.iter().copied().filter(|&i| set.clips[i].frames() >= params.min_frames).collect();
-        let test: Vec<f32> = test_idx.iter().flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied()).collect();
+        let names: Vec<&str> = fold
+            .train
+            .iter()
+            .map(|&i| set.clips[i].name.as_str())
+            .collect();
+        let train: Vec<f32> = fold
+            .train
+            .iter()
+            .flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied())
+            .collect();
+        let test_idx: Vec<usize> = fold
+            .test
+            .iter()
+            .copied()
+            .filter(|&i| set.clips[i].frames() >= params.min_frames)
+            .collect();
+        let test: Vec<f32> = test_idx
+            .iter()
+            .flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied())
+            .collect();
         let counts = class_counts(names.iter().copied());
         let mut queries: BTreeMap<String, usize> = BTreeMap::new();
         for &i in &test_idx {
-            *queries.entry(protocol.query_key(&set.clips[i].name)).or_insert(0) += 1;
+            *queries
+                .entry(protocol.query_key(&set.clips[i].name))
+                .or_insert(0) += 1;
         }
         queries.retain(|q, _| query_allowed(q, &counts, params.min_pair_count));
         let mut fm = FoldMetrics::default();
@@ -212,7 +272,10 @@ pub fn run_clip_protocol(
         let dict = ranker.index(&test, dim)?;
         for (q, n_rel) in &queries {
             let order = ranker.rank(q, dict.as_ref(), &test, dim, test_idx.len())?;
-            let flags: Vec<bool> = order.iter().map(|&r| protocol.query_key(&set.clips[test_idx[r as usize]].name) == *q).collect();
+            let flags: Vec<bool> = order
+                .iter()
+                .map(|&r| protocol.query_key(&set.clips[test_idx[r as usize]].name) == *q)
+                .collect();
             if let Some(m) = evaluate(&flags, *n_rel) {
                 fm.queries.push(m);
                 fm.relevant.push(*n_rel);
@@ -232,8 +295,14 @@ pub struct FeatureCache {
 impl FeatureCache {
     /// Features of all clips of `set` for `part` under `spec`'s parameters.
     pub fn get(&mut self, set: &EvalSet, part: Part, spec: &MethodSpec) -> (&[f32], usize) {
-        let key = (serde_json::to_string(&spec.features).unwrap_or_default(), part);
-        let e = self.map.entry(key).or_insert_with(|| set.features(&set.clips, part, &spec.features));
+        let key = (
+            serde_json::to_string(&spec.features).unwrap_or_default(),
+            part,
+        );
+        let e = self
+            .map
+            .entry(key)
+            .or_insert_with(|| set.features(&set.clips, part, &spec.features));
         (&e.0, e.1)
     }
 }

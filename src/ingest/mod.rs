@@ -8,8 +8,8 @@ pub mod sensors;
 
 use crate::features::{FeatureParams, Part, PartFrames};
 use crate::formats::{FormatError, ReadOptions};
-use crate::skeleton::body_map::BodyMap;
 use crate::skeleton::Take;
+use crate::skeleton::body_map::BodyMap;
 use crate::standardise::{StandardiseError, StandardiseParams, standardise};
 use crate::store::{ImportSummary, MotionSource, NewMotion, NewTake, Store, StoreError};
 use datasets::{Adapter, Dataset};
@@ -54,7 +54,9 @@ pub enum IngestError {
         source: StandardiseError,
     },
     /// A label does not fit its take.
-    #[error("{labels}:{line}: frames {start}..={end} of take {take} are outside its {frames} frames (0-based, end inclusive)")]
+    #[error(
+        "{labels}:{line}: frames {start}..={end} of take {take} are outside its {frames} frames (0-based, end inclusive)"
+    )]
     LabelRange {
         /// Labels file.
         labels: String,
@@ -70,7 +72,9 @@ pub enum IngestError {
         frames: usize,
     },
     /// An AMC file has no skeleton.
-    #[error("{file}: an AMC file needs its ASF skeleton: pass --skeleton FILE.asf (or a --dataset that knows where it is)")]
+    #[error(
+        "{file}: an AMC file needs its ASF skeleton: pass --skeleton FILE.asf (or a --dataset that knows where it is)"
+    )]
     NoSkeleton {
         /// The AMC file.
         file: String,
@@ -148,12 +152,25 @@ struct Job {
 
 /// Splits a name into motion words (see `words`).
 pub fn name_words(name: &str) -> Vec<String> {
-    crate::words::tokenize(name).into_iter().map(|w| w.text).collect()
+    crate::words::tokenize(name)
+        .into_iter()
+        .map(|w| w.text)
+        .collect()
 }
 
-fn read_take(job: &Job, asfs: &BTreeMap<PathBuf, Arc<crate::formats::asf::AsfSkeleton>>, opts: &ImportOptions) -> Result<Take, IngestError> {
+fn read_take(
+    job: &Job,
+    asfs: &BTreeMap<PathBuf, Arc<crate::formats::asf::AsfSkeleton>>,
+    opts: &ImportOptions,
+) -> Result<Take, IngestError> {
     if job.is_amc {
-        let sk = job.info.skeleton.as_ref().ok_or_else(|| IngestError::NoSkeleton { file: job.path.display().to_string() })?;
+        let sk = job
+            .info
+            .skeleton
+            .as_ref()
+            .ok_or_else(|| IngestError::NoSkeleton {
+                file: job.path.display().to_string(),
+            })?;
         let asf = &asfs[sk];
         Ok(crate::formats::amc::read_amc(&job.path, asf, &opts.read)?)
     } else {
@@ -169,13 +186,25 @@ fn build_take(
     opts: &ImportOptions,
 ) -> Result<NewTake, IngestError> {
     let file = job.path.display().to_string();
-    let st_err = |source| IngestError::Standardise { file: file.clone(), source };
+    let st_err = |source| IngestError::Standardise {
+        file: file.clone(),
+        source,
+    };
     let map = match body_map_text {
-        Some((text, name)) => Some(BodyMap::from_toml(&take.skeleton, text, name).map_err(|e| st_err(e.into()))?),
+        Some((text, name)) => {
+            Some(BodyMap::from_toml(&take.skeleton, text, name).map_err(|e| st_err(e.into()))?)
+        }
         None => None,
     };
     let frames = standardise(take, &opts.standardise, map.as_ref()).map_err(st_err)?;
-    cut_take(&job.path, &job.info, take.format.as_str(), frames, labels, opts)
+    cut_take(
+        &job.path,
+        &job.info,
+        take.format.as_str(),
+        frames,
+        labels,
+        opts,
+    )
 }
 
 /// Cuts a standardised take into its labelled basic motions with features.
@@ -188,8 +217,16 @@ pub(crate) fn cut_take(
     opts: &ImportOptions,
 ) -> Result<NewTake, IngestError> {
     let file = path.display().to_string();
-    let job = Job { path: path.to_path_buf(), is_amc: false, info: info.clone() };
-    let stem = job.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let job = Job {
+        path: path.to_path_buf(),
+        is_amc: false,
+        info: info.clone(),
+    };
+    let stem = job
+        .path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let (segments, labels_file): (Vec<Label>, String) = match labels.for_take(&file, &stem) {
         Some(l) => (l.to_vec(), labels.file.clone()),
         None => match &job.info.segments {
@@ -206,7 +243,10 @@ pub(crate) fn cut_take(
             ),
         },
     };
-    let part_frames: Vec<PartFrames> = Part::ALL.iter().map(|&p| PartFrames::new(&frames, p, &opts.features)).collect();
+    let part_frames: Vec<PartFrames> = Part::ALL
+        .iter()
+        .map(|&p| PartFrames::new(&frames, p, &opts.features))
+        .collect();
     let mut motions = Vec::with_capacity(segments.len());
     for s in &segments {
         if s.end_frame >= frames.n_frames || s.start_frame > s.end_frame {
@@ -223,11 +263,19 @@ pub(crate) fn cut_take(
             .iter()
             .map(|pf| {
                 let mut v = vec![0.0; pf.dim()];
-                pf.vector_into(s.start_frame, s.end_frame, &mut v).map(|_| (pf.part(), v))
+                pf.vector_into(s.start_frame, s.end_frame, &mut v)
+                    .map(|_| (pf.part(), v))
             })
             .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| IngestError::Adapter { file: file.clone(), message: e.to_string() })?;
-        let name = if s.name.is_empty() { None } else { Some(s.name.clone()) };
+            .map_err(|e| IngestError::Adapter {
+                file: file.clone(),
+                message: e.to_string(),
+            })?;
+        let name = if s.name.is_empty() {
+            None
+        } else {
+            Some(s.name.clone())
+        };
         motions.push(NewMotion {
             start_frame: s.start_frame,
             end_frame: s.end_frame,
@@ -242,7 +290,10 @@ pub(crate) fn cut_take(
         source_path: file.clone(),
         stem,
         format: format.to_string(),
-        performer: opts.performer.clone().or_else(|| job.info.performer.clone()),
+        performer: opts
+            .performer
+            .clone()
+            .or_else(|| job.info.performer.clone()),
         skeleton: job.info.skeleton.as_ref().map(|p| p.display().to_string()),
         frames,
         motions,
@@ -252,13 +303,23 @@ pub(crate) fn cut_take(
 /// Reads, standardises and cuts every file under `paths` (files or folders,
 /// recursive), in parallel, without touching any store. `progress` is called
 /// once per finished file.
-pub fn prepare(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<NewTake>, IngestError> {
+pub fn prepare(
+    paths: &[PathBuf],
+    opts: &ImportOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<NewTake>, IngestError> {
     if opts.format == InputFormat::Sensors {
         return sensors::prepare_sensors(paths, opts, progress).map(|(t, _)| t);
     }
     let files = discover::motion_files(paths)?;
     if files.is_empty() {
-        return Err(IngestError::NoInput(paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")));
+        return Err(IngestError::NoInput(
+            paths
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+        ));
     }
     let mut labels = Labels::default();
     for l in &opts.labels {
@@ -268,7 +329,10 @@ pub fn prepare(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + S
     }
     let body_map_text = match &opts.body_map {
         Some(p) => Some((
-            std::fs::read_to_string(p).map_err(|e| IngestError::Io { file: p.display().to_string(), source: e })?,
+            std::fs::read_to_string(p).map_err(|e| IngestError::Io {
+                file: p.display().to_string(),
+                source: e,
+            })?,
             p.display().to_string(),
         )),
         None => None,
@@ -308,7 +372,12 @@ pub fn prepare(paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + S
 }
 
 /// Imports files into `store` in one transaction; nothing is written on error.
-pub fn import(store: &mut Store, paths: &[PathBuf], opts: &ImportOptions, progress: &(dyn Fn() + Sync)) -> Result<ImportSummary, IngestError> {
+pub fn import(
+    store: &mut Store,
+    paths: &[PathBuf],
+    opts: &ImportOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<ImportSummary, IngestError> {
     let mut opts = opts.clone();
     if let Some(stored) = store.feature_params()? {
         // Vectors already stored decide: every motion of a database is comparable.

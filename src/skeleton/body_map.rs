@@ -11,9 +11,9 @@
 //! with `len` 0.10 m for the head top, 0.07 m for a hand and 0.10 m otherwise. Only
 //! the direction matters once bones are given standard lengths.
 
+use super::Skeleton;
 use super::fk::GlobalPoses;
 use super::standard_body::{N_POINTS, Point};
-use super::Skeleton;
 use glam::DVec3;
 use std::collections::BTreeMap;
 
@@ -183,10 +183,22 @@ fn buyofu_map(p: Point) -> &'static [&'static str] {
 }
 
 const BUILT_IN: [NamedMap; 4] = [
-    NamedMap { name: "bandai", candidates: bandai },
-    NamedMap { name: "vicon", candidates: vicon },
-    NamedMap { name: "mixamo", candidates: mixamo },
-    NamedMap { name: "buyofu", candidates: buyofu_map },
+    NamedMap {
+        name: "bandai",
+        candidates: bandai,
+    },
+    NamedMap {
+        name: "vicon",
+        candidates: vicon,
+    },
+    NamedMap {
+        name: "mixamo",
+        candidates: mixamo,
+    },
+    NamedMap {
+        name: "buyofu",
+        candidates: buyofu_map,
+    },
 ];
 
 /// Folds a joint name for matching: lower case, prefix up to `:` dropped,
@@ -220,19 +232,29 @@ fn source_for(skeleton: &Skeleton, p: Point, j: usize) -> PointSource {
             if axis == DVec3::ZERO {
                 PointSource::Joint(j)
             } else {
-                PointSource::Extrapolate { joint: pj, axis, length_m: extrapolation_length(p) }
+                PointSource::Extrapolate {
+                    joint: pj,
+                    axis,
+                    length_m: extrapolation_length(p),
+                }
             }
         }
         None => PointSource::Joint(j),
     }
 }
 
-fn apply_map(skeleton: &Skeleton, index: &BTreeMap<String, usize>, map: &NamedMap) -> (Vec<Option<PointSource>>, usize) {
+fn apply_map(
+    skeleton: &Skeleton,
+    index: &BTreeMap<String, usize>,
+    map: &NamedMap,
+) -> (Vec<Option<PointSource>>, usize) {
     let mut placed = 0;
     let sources: Vec<Option<PointSource>> = Point::ALL
         .iter()
         .map(|&p| {
-            let found = (map.candidates)(p).iter().find_map(|c| index.get(*c).copied());
+            let found = (map.candidates)(p)
+                .iter()
+                .find_map(|c| index.get(*c).copied());
             if found.is_some() {
                 placed += 1;
             }
@@ -260,7 +282,10 @@ impl BodyMap {
             let (sources, placed) = apply_map(skeleton, &index, map);
             if placed == N_POINTS {
                 let sources: Vec<PointSource> = sources.into_iter().flatten().collect();
-                return Ok(BodyMap { name: map.name.to_string(), sources: sources.try_into().expect("all placed") });
+                return Ok(BodyMap {
+                    name: map.name.to_string(),
+                    sources: sources.try_into().expect("all placed"),
+                });
             }
             if best.as_ref().is_none_or(|b| placed > b.2) {
                 best = Some((map.name, sources, placed));
@@ -283,8 +308,13 @@ impl BodyMap {
     /// point, e.g. `waist = "pelvis"`, `head_top = "head_end"`. Points left out
     /// fall back to the built-in maps.
     pub fn from_toml(skeleton: &Skeleton, text: &str, file: &str) -> Result<BodyMap, BodyMapError> {
-        let bad = |message: String| BodyMapError::BadMapFile { file: file.to_string(), message };
-        let value: toml::Table = text.parse().map_err(|e: toml::de::Error| bad(e.to_string()))?;
+        let bad = |message: String| BodyMapError::BadMapFile {
+            file: file.to_string(),
+            message,
+        };
+        let value: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| bad(e.to_string()))?;
         let points = value
             .get("points")
             .and_then(|v| v.as_table())
@@ -295,14 +325,21 @@ impl BodyMap {
             let p = Point::from_name(key).ok_or_else(|| {
                 bad(format!(
                     "unknown point `{key}`; expected one of {}",
-                    Point::ALL.iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
+                    Point::ALL
+                        .iter()
+                        .map(|p| p.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ))
             })?;
-            let joint = v.as_str().ok_or_else(|| bad(format!("point `{key}`: expected a joint name string")))?;
-            let j = index
-                .get(&fold_name(joint))
-                .copied()
-                .ok_or_else(|| bad(format!("point `{key}`: no joint named `{joint}` in the skeleton")))?;
+            let joint = v
+                .as_str()
+                .ok_or_else(|| bad(format!("point `{key}`: expected a joint name string")))?;
+            let j = index.get(&fold_name(joint)).copied().ok_or_else(|| {
+                bad(format!(
+                    "point `{key}`: no joint named `{joint}` in the skeleton"
+                ))
+            })?;
             chosen[p.index()] = Some(source_for(skeleton, p, j));
         }
         // Fill the rest from the best built-in map.
@@ -329,7 +366,10 @@ impl BodyMap {
             });
         }
         let sources: Vec<PointSource> = chosen.into_iter().flatten().collect();
-        Ok(BodyMap { name: "user".into(), sources: sources.try_into().expect("all placed") })
+        Ok(BodyMap {
+            name: "user".into(),
+            sources: sources.try_into().expect("all placed"),
+        })
     }
 
     /// Positions of every point at frame `f`, metres, world frame.
@@ -338,9 +378,11 @@ impl BodyMap {
         for (o, s) in out.iter_mut().zip(self.sources.iter()) {
             *o = match *s {
                 PointSource::Joint(j) => poses.position(f, j),
-                PointSource::Extrapolate { joint, axis, length_m } => {
-                    poses.position(f, joint) + poses.orientation(f, joint) * axis * length_m
-                }
+                PointSource::Extrapolate {
+                    joint,
+                    axis,
+                    length_m,
+                } => poses.position(f, joint) + poses.orientation(f, joint) * axis * length_m,
             };
         }
         out
@@ -384,11 +426,26 @@ mod tests {
     #[test]
     fn mixamo_names_map() {
         let names = [
-            "mixamorig:Hips", "mixamorig:Neck", "mixamorig:Head", "mixamorig:HeadTop_End",
-            "mixamorig:RightArm", "mixamorig:RightForeArm", "mixamorig:RightHand", "mixamorig:RightHandMiddle1",
-            "mixamorig:LeftArm", "mixamorig:LeftForeArm", "mixamorig:LeftHand", "mixamorig:LeftHandMiddle1",
-            "mixamorig:RightUpLeg", "mixamorig:RightLeg", "mixamorig:RightFoot", "mixamorig:RightToeBase",
-            "mixamorig:LeftUpLeg", "mixamorig:LeftLeg", "mixamorig:LeftFoot", "mixamorig:LeftToeBase",
+            "mixamorig:Hips",
+            "mixamorig:Neck",
+            "mixamorig:Head",
+            "mixamorig:HeadTop_End",
+            "mixamorig:RightArm",
+            "mixamorig:RightForeArm",
+            "mixamorig:RightHand",
+            "mixamorig:RightHandMiddle1",
+            "mixamorig:LeftArm",
+            "mixamorig:LeftForeArm",
+            "mixamorig:LeftHand",
+            "mixamorig:LeftHandMiddle1",
+            "mixamorig:RightUpLeg",
+            "mixamorig:RightLeg",
+            "mixamorig:RightFoot",
+            "mixamorig:RightToeBase",
+            "mixamorig:LeftUpLeg",
+            "mixamorig:LeftLeg",
+            "mixamorig:LeftFoot",
+            "mixamorig:LeftToeBase",
         ];
         let m = BodyMap::detect(&named(&names)).unwrap();
         assert_eq!(m.name, "mixamo");
@@ -398,9 +455,13 @@ mod tests {
     #[test]
     fn user_map_names_joints() {
         let sk = named(&["pelvis", "a", "b"]);
-        let err = BodyMap::from_toml(&sk, "[points]\nwaist = \"pelvis\"\n", "map.toml").unwrap_err().to_string();
+        let err = BodyMap::from_toml(&sk, "[points]\nwaist = \"pelvis\"\n", "map.toml")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("neck_base"), "{err}");
-        let err = BodyMap::from_toml(&sk, "[points]\nwaste = \"pelvis\"\n", "map.toml").unwrap_err().to_string();
+        let err = BodyMap::from_toml(&sk, "[points]\nwaste = \"pelvis\"\n", "map.toml")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("unknown point `waste`"), "{err}");
     }
 }

@@ -54,25 +54,49 @@ fn i64s_from_bytes(b: &[u8]) -> Option<Vec<i64>> {
     if !b.len().is_multiple_of(8) {
         return None;
     }
-    Some(b.chunks_exact(8).map(|c| i64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect())
+    Some(
+        b.chunks_exact(8)
+            .map(|c| i64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+            .collect(),
+    )
 }
 
 /// Stats columns: -1 - 2*mode is the mean, -2 - 2*mode is M2; -100 - mode the cohort size.
-fn write_dictionary(tx: &Transaction<'_>, part: Part, ids: &[i64], dict: &Dictionary) -> Result<(), StoreError> {
-    tx.execute("DELETE FROM dict_columns WHERE part = ?1", params![part.name()])?;
+fn write_dictionary(
+    tx: &Transaction<'_>,
+    part: Part,
+    ids: &[i64],
+    dict: &Dictionary,
+) -> Result<(), StoreError> {
+    tx.execute(
+        "DELETE FROM dict_columns WHERE part = ?1",
+        params![part.name()],
+    )?;
     tx.execute(
         "INSERT OR REPLACE INTO dict_rows(part, rows, ids) VALUES (?1, ?2, ?3)",
         params![part.name(), ids.len() as i64, i64s_to_bytes(ids)],
     )?;
     let mut ins = tx.prepare("INSERT INTO dict_columns(part, col, data) VALUES (?1, ?2, ?3)")?;
     for j in 0..dict.cols() {
-        ins.execute(params![part.name(), j as i64, blob::f32_to_bytes(dict.column(j))])?;
+        ins.execute(params![
+            part.name(),
+            j as i64,
+            blob::f32_to_bytes(dict.column(j))
+        ])?;
     }
     for (mode, s) in dict.all_stats().iter().enumerate() {
         let m = mode as i64;
-        ins.execute(params![part.name(), -1 - 2 * m, blob::f32_to_bytes(&s.mean)])?;
+        ins.execute(params![
+            part.name(),
+            -1 - 2 * m,
+            blob::f32_to_bytes(&s.mean)
+        ])?;
         ins.execute(params![part.name(), -2 - 2 * m, blob::f32_to_bytes(&s.m2)])?;
-        ins.execute(params![part.name(), -100 - m, (s.cohort as u64).to_le_bytes().to_vec()])?;
+        ins.execute(params![
+            part.name(),
+            -100 - m,
+            (s.cohort as u64).to_le_bytes().to_vec()
+        ])?;
     }
     Ok(())
 }
@@ -99,7 +123,9 @@ impl Store {
     /// The parts that have a trained model.
     pub fn indexed_parts(&self) -> Result<Vec<Part>, StoreError> {
         let mut stmt = self.conn.prepare("SELECT part FROM models ORDER BY part")?;
-        let names: Vec<String> = stmt.query_map([], |r| r.get(0))?.collect::<Result<_, _>>()?;
+        let names: Vec<String> = stmt
+            .query_map([], |r| r.get(0))?
+            .collect::<Result<_, _>>()?;
         Ok(names.iter().filter_map(|n| Part::from_name(n)).collect())
     }
 
@@ -107,34 +133,59 @@ impl Store {
     pub fn model(&self, part: Part) -> Result<Option<(Model, serde_json::Value)>, StoreError> {
         let row: Option<(String, Vec<u8>)> = self
             .conn
-            .query_row("SELECT info, blob FROM models WHERE part = ?1", params![part.name()], |r| Ok((r.get(0)?, r.get(1)?)))
+            .query_row(
+                "SELECT info, blob FROM models WHERE part = ?1",
+                params![part.name()],
+                |r| Ok((r.get(0)?, r.get(1)?)),
+            )
             .optional()?;
-        let Some((info, b)) = row else { return Ok(None) };
-        let model = Model::from_bytes(&b).map_err(|e| StoreError::Corrupt(format!("model of part {part}: {e}")))?;
-        let info = serde_json::from_str(&info).map_err(|e| StoreError::Corrupt(format!("model info of part {part}: {e}")))?;
+        let Some((info, b)) = row else {
+            return Ok(None);
+        };
+        let model = Model::from_bytes(&b)
+            .map_err(|e| StoreError::Corrupt(format!("model of part {part}: {e}")))?;
+        let info = serde_json::from_str(&info)
+            .map_err(|e| StoreError::Corrupt(format!("model info of part {part}: {e}")))?;
         Ok(Some((model, info)))
     }
 
     /// The row -> motion id map of a part's dictionary.
     pub fn dictionary_ids(&self, part: Part) -> Result<Vec<i64>, StoreError> {
-        let b: Option<Vec<u8>> =
-            self.conn.query_row("SELECT ids FROM dict_rows WHERE part = ?1", params![part.name()], |r| r.get(0)).optional()?;
+        let b: Option<Vec<u8>> = self
+            .conn
+            .query_row(
+                "SELECT ids FROM dict_rows WHERE part = ?1",
+                params![part.name()],
+                |r| r.get(0),
+            )
+            .optional()?;
         match b {
             None => Ok(Vec::new()),
-            Some(b) => i64s_from_bytes(&b).ok_or_else(|| StoreError::Corrupt(format!("dictionary ids of part {part}"))),
+            Some(b) => i64s_from_bytes(&b)
+                .ok_or_else(|| StoreError::Corrupt(format!("dictionary ids of part {part}"))),
         }
     }
 
     fn column_blob(&self, part: Part, col: i64) -> Result<Option<Vec<u8>>, StoreError> {
-        let mut stmt = self.conn.prepare_cached("SELECT data FROM dict_columns WHERE part = ?1 AND col = ?2")?;
-        Ok(stmt.query_row(params![part.name(), col], |r| r.get(0)).optional()?)
+        let mut stmt = self
+            .conn
+            .prepare_cached("SELECT data FROM dict_columns WHERE part = ?1 AND col = ?2")?;
+        Ok(stmt
+            .query_row(params![part.name(), col], |r| r.get(0))
+            .optional()?)
     }
 
     /// Loads a part's dictionary with only the columns `needed` (all when `None`).
-    pub fn dictionary(&self, part: Part, model: &Model, needed: Option<&[usize]>) -> Result<(Dictionary, Vec<i64>), StoreError> {
+    pub fn dictionary(
+        &self,
+        part: Part,
+        model: &Model,
+        needed: Option<&[usize]>,
+    ) -> Result<(Dictionary, Vec<i64>), StoreError> {
         let ids = self.dictionary_ids(part)?;
         let rows = ids.len();
-        let corrupt = |what: &str| StoreError::Corrupt(format!("dictionary of part {part}: {what}"));
+        let corrupt =
+            |what: &str| StoreError::Corrupt(format!("dictionary of part {part}: {what}"));
         let n = model.classes().len();
         let mut columns: Vec<Option<Vec<f32>>> = vec![None; n];
         for (j, slot) in columns.iter_mut().enumerate() {
@@ -145,7 +196,9 @@ impl Store {
                 *slot = Some(Vec::new());
                 continue;
             }
-            let b = self.column_blob(part, j as i64)?.ok_or_else(|| corrupt("missing column"))?;
+            let b = self
+                .column_blob(part, j as i64)?
+                .ok_or_else(|| corrupt("missing column"))?;
             *slot = Some(blob::f32_from_bytes(&b).ok_or_else(|| corrupt("column blob"))?);
         }
         let mut stats: [RowStats; 3] = Default::default();
@@ -160,18 +213,30 @@ impl Store {
             s.mean = get(-1 - 2 * m)?;
             s.m2 = get(-2 - 2 * m)?;
             s.cohort = match self.column_blob(part, -100 - m)? {
-                Some(b) if b.len() == 8 => u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as usize,
+                Some(b) if b.len() == 8 => {
+                    u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as usize
+                }
                 _ => 0,
             };
         }
-        let d = Dictionary::from_stored(model, rows, columns, stats).map_err(|e| corrupt(&e.to_string()))?;
+        let d = Dictionary::from_stored(model, rows, columns, stats)
+            .map_err(|e| corrupt(&e.to_string()))?;
         Ok((d, ids))
     }
 
     /// Appends rows to a part's stored dictionary (registering new motions), in one transaction.
-    pub fn append_dictionary(&mut self, part: Part, model: &Model, new_ids: &[i64], features: &[f32], dim: usize) -> Result<(), StoreError> {
+    pub fn append_dictionary(
+        &mut self,
+        part: Part,
+        model: &Model,
+        new_ids: &[i64],
+        features: &[f32],
+        dim: usize,
+    ) -> Result<(), StoreError> {
         let (mut d, mut ids) = self.dictionary(part, model, None)?;
-        d.append(model, features, dim).map_err(|e| StoreError::Corrupt(format!("appending to the dictionary of part {part}: {e}")))?;
+        d.append(model, features, dim).map_err(|e| {
+            StoreError::Corrupt(format!("appending to the dictionary of part {part}: {e}"))
+        })?;
         ids.extend_from_slice(new_ids);
         let tx = self.conn.transaction()?;
         write_dictionary(&tx, part, &ids, &d)?;

@@ -43,7 +43,8 @@ impl Store {
 
     /// A private in-memory database (tests, evaluation).
     pub fn open_in_memory() -> Result<Store, StoreError> {
-        let conn = Connection::open_in_memory().map_err(|e| StoreError::open(Path::new(":memory:"), e))?;
+        let conn =
+            Connection::open_in_memory().map_err(|e| StoreError::open(Path::new(":memory:"), e))?;
         Self::init(conn, PathBuf::from(":memory:"))
     }
 
@@ -53,7 +54,10 @@ impl Store {
         if path.as_os_str() != ":memory:" {
             let mode: String = conn.query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))?;
             if !mode.eq_ignore_ascii_case("wal") {
-                return Err(StoreError::Schema { path, message: format!("could not switch to WAL (journal mode is {mode})") });
+                return Err(StoreError::Schema {
+                    path,
+                    message: format!("could not switch to WAL (journal mode is {mode})"),
+                });
             }
         }
         conn.pragma_update(None, "synchronous", "NORMAL")?;
@@ -90,39 +94,64 @@ impl Store {
             "SELECT DISTINCT performer FROM takes WHERE collection_id = ?1 AND performer IS NOT NULL ORDER BY performer",
         )?;
         for c in &mut out {
-            c.performers = perf.query_map(params![c.id], |r| r.get(0))?.collect::<Result<_, _>>()?;
+            c.performers = perf
+                .query_map(params![c.id], |r| r.get(0))?
+                .collect::<Result<_, _>>()?;
         }
         Ok(out)
     }
 
     /// The id of a collection by name.
     pub fn collection_id(&self, name: &str) -> Result<Option<i64>, StoreError> {
-        Ok(self.conn.query_row("SELECT id FROM collections WHERE name = ?1", params![name], |r| r.get(0)).optional()?)
+        Ok(self
+            .conn
+            .query_row(
+                "SELECT id FROM collections WHERE name = ?1",
+                params![name],
+                |r| r.get(0),
+            )
+            .optional()?)
     }
 
     /// One take's record.
     pub fn take(&self, id: i64) -> Result<Option<TakeRecord>, StoreError> {
-        let mut stmt = self.conn.prepare(&format!("{} WHERE t.id = ?1", records::TAKE_SELECT))?;
-        Ok(stmt.query_row(params![id], records::take_from_row).optional()?)
+        let mut stmt = self
+            .conn
+            .prepare(&format!("{} WHERE t.id = ?1", records::TAKE_SELECT))?;
+        Ok(stmt
+            .query_row(params![id], records::take_from_row)
+            .optional()?)
     }
 
     /// Every take of the given collections (all when empty), by id.
     pub fn takes(&self, collections: &[String]) -> Result<Vec<TakeRecord>, StoreError> {
-        let mut stmt = self.conn.prepare(&format!("{} ORDER BY t.id", records::TAKE_SELECT))?;
-        let all: Vec<TakeRecord> = stmt.query_map([], records::take_from_row)?.collect::<Result<_, _>>()?;
-        Ok(all.into_iter().filter(|t| collections.is_empty() || collections.contains(&t.collection)).collect())
+        let mut stmt = self
+            .conn
+            .prepare(&format!("{} ORDER BY t.id", records::TAKE_SELECT))?;
+        let all: Vec<TakeRecord> = stmt
+            .query_map([], records::take_from_row)?
+            .collect::<Result<_, _>>()?;
+        Ok(all
+            .into_iter()
+            .filter(|t| collections.is_empty() || collections.contains(&t.collection))
+            .collect())
     }
 
     /// A take's standardised frames.
-    pub fn take_frames(&self, take_id: i64) -> Result<crate::standardise::StandardisedTake, StoreError> {
+    pub fn take_frames(
+        &self,
+        take_id: i64,
+    ) -> Result<crate::standardise::StandardisedTake, StoreError> {
         let t = self.take(take_id)?.ok_or(StoreError::NoSuchTake(take_id))?;
         let (points, rest): (Vec<u8>, Vec<u8>) = self.conn.query_row(
             "SELECT points, rest FROM take_frames WHERE take_id = ?1",
             params![take_id],
             |r| Ok((r.get(0)?, r.get(1)?)),
         )?;
-        let points = blob::points_from_bytes(&points).ok_or(StoreError::Corrupt(format!("take {take_id}: frames blob")))?;
-        let rest = blob::points_from_bytes(&rest).ok_or(StoreError::Corrupt(format!("take {take_id}: rest blob")))?;
+        let points = blob::points_from_bytes(&points)
+            .ok_or(StoreError::Corrupt(format!("take {take_id}: frames blob")))?;
+        let rest = blob::points_from_bytes(&rest)
+            .ok_or(StoreError::Corrupt(format!("take {take_id}: rest blob")))?;
         Ok(crate::standardise::StandardisedTake {
             fps: t.fps,
             n_frames: t.frames as usize,
@@ -136,8 +165,12 @@ impl Store {
 
     /// One basic motion.
     pub fn motion(&self, id: i64) -> Result<Option<MotionRecord>, StoreError> {
-        let mut stmt = self.conn.prepare(&format!("{} WHERE m.id = ?1", records::MOTION_SELECT))?;
-        Ok(stmt.query_row(params![id], records::motion_from_row).optional()?)
+        let mut stmt = self
+            .conn
+            .prepare(&format!("{} WHERE m.id = ?1", records::MOTION_SELECT))?;
+        Ok(stmt
+            .query_row(params![id], records::motion_from_row)
+            .optional()?)
     }
 
     /// Basic motions matching a filter, by id.
@@ -151,7 +184,9 @@ impl Store {
         }
         sql.push_str(" ORDER BY m.id");
         let mut stmt = self.conn.prepare(&sql)?;
-        let all: Vec<MotionRecord> = stmt.query_map([], records::motion_from_row)?.collect::<Result<_, _>>()?;
+        let all: Vec<MotionRecord> = stmt
+            .query_map([], records::motion_from_row)?
+            .collect::<Result<_, _>>()?;
         Ok(all
             .into_iter()
             .filter(|m| filter.collections.is_empty() || filter.collections.contains(&m.collection))
@@ -160,15 +195,25 @@ impl Store {
 
     /// Feature vectors of one part for the given motions, in the given order
     /// (`None` where a motion has none stored).
-    pub fn features(&self, motion_ids: &[i64], part: crate::features::Part) -> Result<Vec<Option<Vec<f32>>>, StoreError> {
-        let mut stmt = self.conn.prepare_cached("SELECT vector FROM features WHERE motion_id = ?1 AND part = ?2")?;
+    pub fn features(
+        &self,
+        motion_ids: &[i64],
+        part: crate::features::Part,
+    ) -> Result<Vec<Option<Vec<f32>>>, StoreError> {
+        let mut stmt = self
+            .conn
+            .prepare_cached("SELECT vector FROM features WHERE motion_id = ?1 AND part = ?2")?;
         motion_ids
             .iter()
             .map(|&id| {
-                let b: Option<Vec<u8>> = stmt.query_row(params![id, part.name()], |r| r.get(0)).optional()?;
+                let b: Option<Vec<u8>> = stmt
+                    .query_row(params![id, part.name()], |r| r.get(0))
+                    .optional()?;
                 match b {
                     None => Ok(None),
-                    Some(b) => blob::f32_from_bytes(&b).map(Some).ok_or(StoreError::Corrupt(format!("motion {id}: feature blob"))),
+                    Some(b) => blob::f32_from_bytes(&b)
+                        .map(Some)
+                        .ok_or(StoreError::Corrupt(format!("motion {id}: feature blob"))),
                 }
             })
             .collect()
@@ -176,7 +221,12 @@ impl Store {
 
     /// A value from the `meta` table.
     pub fn meta(&self, key: &str) -> Result<Option<String>, StoreError> {
-        Ok(self.conn.query_row("SELECT value FROM meta WHERE key = ?1", params![key], |r| r.get(0)).optional()?)
+        Ok(self
+            .conn
+            .query_row("SELECT value FROM meta WHERE key = ?1", params![key], |r| {
+                r.get(0)
+            })
+            .optional()?)
     }
 
     /// Database file size in bytes (main file plus WAL), 0 in memory.

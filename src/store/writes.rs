@@ -137,11 +137,16 @@ impl Store {
 impl Store {
     /// Deletes every auto candidate of `take_ids` and inserts `rows`
     /// (take, start, end inclusive, part) as new auto candidates, in one transaction.
-    pub fn replace_auto_motions(&mut self, take_ids: &[i64], rows: &[(i64, usize, usize, crate::features::Part)]) -> Result<usize, StoreError> {
+    pub fn replace_auto_motions(
+        &mut self,
+        take_ids: &[i64],
+        rows: &[(i64, usize, usize, crate::features::Part)],
+    ) -> Result<usize, StoreError> {
         let tx = self.conn.transaction()?;
         {
             let mut del_f = tx.prepare("DELETE FROM features WHERE motion_id IN (SELECT id FROM motions WHERE take_id = ?1 AND source = 'auto')")?;
-            let mut del = tx.prepare("DELETE FROM motions WHERE take_id = ?1 AND source = 'auto'")?;
+            let mut del =
+                tx.prepare("DELETE FROM motions WHERE take_id = ?1 AND source = 'auto'")?;
             for t in take_ids {
                 del_f.execute(params![t])?;
                 del.execute(params![t])?;

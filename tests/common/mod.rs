@@ -159,7 +159,10 @@ pub fn shared_data() -> Option<PathBuf> {
     if d.is_dir() {
         Some(d)
     } else {
-        eprintln!("skipped: {} is absent (real-data tests need the shared data sets)", d.display());
+        eprintln!(
+            "skipped: {} is absent (real-data tests need the shared data sets)",
+            d.display()
+        );
         None
     }
 }

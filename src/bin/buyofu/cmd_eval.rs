@@ -9,21 +9,53 @@ use buyofu::index::baseline::{BaselineParams, VarThreshold};
 
 pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
-    let threshold: VarThreshold = a.threshold.parse().map_err(|e| anyhow::anyhow!("--threshold: {e}"))?;
-    let baseline = BaselineParams { threshold, ..Default::default() };
-    let specs = if a.quick { methods::main_methods(baseline) } else { methods::all_methods(baseline) };
-    let parts: Vec<Part> = if a.part.is_empty() { Part::ALL.to_vec() } else { a.part.clone() };
-    let min_pair_count = a.min_pair_count.unwrap_or(if a.dataset == Protocol::Mocap6 { 1 } else { 5 });
-    let segment = buyofu::segment::SegmentParams { sigma: a.sigma, t_min: a.t_min, multi_focus: !a.single_focus, ..Default::default() };
+    let threshold: VarThreshold = a
+        .threshold
+        .parse()
+        .map_err(|e| anyhow::anyhow!("--threshold: {e}"))?;
+    let baseline = BaselineParams {
+        threshold,
+        ..Default::default()
+    };
+    let specs = if a.quick {
+        methods::main_methods(baseline)
+    } else {
+        methods::all_methods(baseline)
+    };
+    let parts: Vec<Part> = if a.part.is_empty() {
+        Part::ALL.to_vec()
+    } else {
+        a.part.clone()
+    };
+    let min_pair_count = a
+        .min_pair_count
+        .unwrap_or(if a.dataset == Protocol::Mocap6 { 1 } else { 5 });
+    let segment = buyofu::segment::SegmentParams {
+        sigma: a.sigma,
+        t_min: a.t_min,
+        multi_focus: !a.single_focus,
+        ..Default::default()
+    };
     segment.check()?;
-    let params = EvalParams { min_pair_count, parts: parts.clone(), segment, inside_min_frac: a.inside_min_frac, ..Default::default() };
+    let params = EvalParams {
+        min_pair_count,
+        parts: parts.clone(),
+        segment,
+        inside_min_frac: a.inside_min_frac,
+        ..Default::default()
+    };
     let data = if a.dataset == Protocol::Synthetic && a.data.is_none() {
         let dir = std::env::temp_dir().join(format!("buyofu-eval-synth-{}", std::process::id()));
-        let set = buyofu::synth::generate(&buyofu::synth::SynthParams { seed: a.seed, ..Default::default() });
+        let set = buyofu::synth::generate(&buyofu::synth::SynthParams {
+            seed: a.seed,
+            ..Default::default()
+        });
         buyofu::synth::write_set(&set, &dir)?;
         dir
     } else {
-        a.data.clone().context("--data DIR is required for this dataset")?
+        a.data
+            .clone()
+            .context("--data DIR is required for this dataset")?
     };
     let report = if a.dataset.is_candidates() {
         buyofu::eval::candidates::run(a.dataset, &data, &specs, &params, a.seed)?
@@ -34,15 +66,26 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         let mut results = Vec::new();
         for spec in &specs {
             for &part in &parts {
-                results.push(run::run_clip_protocol(a.dataset, &set, &folds, spec, part, &params, &mut cache)?);
+                results.push(run::run_clip_protocol(
+                    a.dataset, &set, &folds, spec, part, &params, &mut cache,
+                )?);
             }
         }
-        Report { dataset: a.dataset.name().into(), folds: folds.len(), results, seconds: 0.0 }
+        Report {
+            dataset: a.dataset.name().into(),
+            folds: folds.len(),
+            results,
+            seconds: 0.0,
+        }
     };
-    let report = Report { seconds: t0.elapsed().as_secs_f64(), ..report };
+    let report = Report {
+        seconds: t0.elapsed().as_secs_f64(),
+        ..report
+    };
     print!("{}", report.markdown());
     if let Some(f) = &a.json {
-        std::fs::write(f, serde_json::to_string_pretty(&report)?).with_context(|| format!("writing {}", f.display()))?;
+        std::fs::write(f, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("writing {}", f.display()))?;
     }
     Ok(())
 }

@@ -24,19 +24,24 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
     }
     opts.read.amc_fps = a.amc_fps;
     if let Some(u) = &a.units {
-        opts.standardise.metres_per_unit =
-            Some(unit_by_name(u).with_context(|| format!("--units: expected m, cm, mm or inch, got `{u}`"))?);
+        opts.standardise.metres_per_unit = Some(
+            unit_by_name(u)
+                .with_context(|| format!("--units: expected m, cm, mm or inch, got `{u}`"))?,
+        );
     }
     opts.format = a.format;
     opts.sensor_map = a.sensor_map.clone();
     if a.format == ingest::InputFormat::Sensors {
         return crate::cmd_sensors::import(db, &a, &opts);
     }
-    let n = ingest::discover::motion_files(&a.paths).map(|f| f.len()).unwrap_or(0);
+    let n = ingest::discover::motion_files(&a.paths)
+        .map(|f| f.len())
+        .unwrap_or(0);
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;
     let t0 = std::time::Instant::now();
-    let summary = buyofu::engine::register::import_and_index(&mut store, &a.paths, &opts, &|| pb.inc(1))?;
+    let summary =
+        buyofu::engine::register::import_and_index(&mut store, &a.paths, &opts, &|| pb.inc(1))?;
     pb.finish_and_clear();
     if a.json {
         output::json(&summary)?;
@@ -62,7 +67,8 @@ pub fn synth(a: SynthArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let set = buyofu::synth::generate(&params);
-    buyofu::synth::write_set(&set, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    buyofu::synth::write_set(&set, &a.out)
+        .with_context(|| format!("writing {}", a.out.display()))?;
     println!("wrote {} takes to {}", set.takes.len(), a.out.display());
     Ok(())
 }
@@ -77,7 +83,10 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
         p.push(suffix);
         let _ = std::fs::remove_file(PathBuf::from(p));
     }
-    let params = buyofu::synth::SynthParams { seed: a.seed, ..Default::default() };
+    let params = buyofu::synth::SynthParams {
+        seed: a.seed,
+        ..Default::default()
+    };
     let set = buyofu::synth::generate(&params);
     if data.exists() {
         std::fs::remove_dir_all(&data).with_context(|| format!("clearing {}", data.display()))?;
@@ -93,21 +102,63 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
         set.takes.len() - labelled
     );
     let mut store = Store::open(&db)?;
-    let opts = ImportOptions { collection: "demo".into(), dataset: Some(Dataset::Synth), ..Default::default() };
+    let opts = ImportOptions {
+        collection: "demo".into(),
+        dataset: Some(Dataset::Synth),
+        ..Default::default()
+    };
     let s = ingest::import(&mut store, std::slice::from_ref(&data), &opts, &|| {})?;
-    println!("2. imported {} takes, {} basic motions, {} frames into {}", s.takes_added, s.basic_motions_added, s.frames_added, db.display());
+    println!(
+        "2. imported {} takes, {} basic motions, {} frames into {}",
+        s.takes_added,
+        s.basic_motions_added,
+        s.frames_added,
+        db.display()
+    );
     for c in store.collections(None)? {
-        println!("   collection `{}`: {} takes, {} basic motions, {} frames, performers {}", c.name, c.takes, c.basic_motions, c.frames, c.performers.join(", "));
+        println!(
+            "   collection `{}`: {} takes, {} basic motions, {} frames, performers {}",
+            c.name,
+            c.takes,
+            c.basic_motions,
+            c.frames,
+            c.performers.join(", ")
+        );
     }
     let t = engine::train(&mut store, &TrainOptions::default())?;
-    println!("3. trained on {} labelled motions: {} word pairs, {} words ({:.0} ms)", t.training_motions, t.pairs, t.words, t.took_ms);
+    println!(
+        "3. trained on {} labelled motions: {} word pairs, {} words ({:.0} ms)",
+        t.training_motions, t.pairs, t.words, t.took_ms
+    );
     let seg = engine::segment(&mut store, &SegmentOptions::default())?;
-    println!("4. segmented {} takes into {} candidates ({:.0} ms)", seg.takes, seg.candidates, seg.took_ms);
-    for q in ["hikite chudan tsuki", "jodan uke", "mae geri", "gedan barai"] {
-        let out = engine::search(&store, q, &SearchOptions { top: 3, source: Some(MotionSource::Auto), ..Default::default() })?;
-        println!("   search `{q}` over auto candidates ({:.3} ms):", out.took_ms);
+    println!(
+        "4. segmented {} takes into {} candidates ({:.0} ms)",
+        seg.takes, seg.candidates, seg.took_ms
+    );
+    for q in [
+        "hikite chudan tsuki",
+        "jodan uke",
+        "mae geri",
+        "gedan barai",
+    ] {
+        let out = engine::search(
+            &store,
+            q,
+            &SearchOptions {
+                top: 3,
+                source: Some(MotionSource::Auto),
+                ..Default::default()
+            },
+        )?;
+        println!(
+            "   search `{q}` over auto candidates ({:.3} ms):",
+            out.took_ms
+        );
         for h in &out.hits {
-            let stem = std::path::Path::new(&h.take_path).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let stem = std::path::Path::new(&h.take_path)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
             let truth = set
                 .takes
                 .iter()
@@ -115,14 +166,28 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
                 .and_then(|t| {
                     t.segments
                         .iter()
-                        .map(|sg| (buyofu::segment::agreement((sg.start_frame, sg.end_frame), (h.start_frame as usize, h.end_frame as usize)), &sg.name))
+                        .map(|sg| {
+                            (
+                                buyofu::segment::agreement(
+                                    (sg.start_frame, sg.end_frame),
+                                    (h.start_frame as usize, h.end_frame as usize),
+                                ),
+                                &sg.name,
+                            )
+                        })
                         .max_by(|x, y| x.0.total_cmp(&y.0))
                 })
                 .map(|(a, n)| format!("true motion `{n}`, agreement {a:.2}"))
                 .unwrap_or_default();
-            println!("     {}. {} frames {}..={} score {:.3}  ({truth})", h.rank, stem, h.start_frame, h.end_frame, h.score);
+            println!(
+                "     {}. {} frames {}..={} score {:.3}  ({truth})",
+                h.rank, stem, h.start_frame, h.end_frame, h.score
+            );
         }
     }
-    println!("   try: buyofu --db {} search \"chudan tsuki\" --explain", db.display());
+    println!(
+        "   try: buyofu --db {} search \"chudan tsuki\" --explain",
+        db.display()
+    );
     Ok(())
 }

@@ -1,6 +1,8 @@
 //! `train`, `search`, `segment` and `export`.
 
-use crate::args::{ClassesArg, ExportArgs, Preset, RuleArg, ScalingArg, SearchArgs, SegmentArgs, TrainArgs};
+use crate::args::{
+    ClassesArg, ExportArgs, Preset, RuleArg, ScalingArg, SearchArgs, SegmentArgs, TrainArgs,
+};
 use crate::output;
 use anyhow::{Context, bail};
 use buyofu::engine::{self, SearchOptions, SegmentOptions, TrainOptions};
@@ -37,8 +39,17 @@ pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
             ScalingArg::Raw => Scaling::Raw,
         });
     }
-    let parts = if a.part.is_empty() { Part::ALL.to_vec() } else { a.part.clone() };
-    let opts = TrainOptions { from: a.from.clone(), config, features, parts };
+    let parts = if a.part.is_empty() {
+        Part::ALL.to_vec()
+    } else {
+        a.part.clone()
+    };
+    let opts = TrainOptions {
+        from: a.from.clone(),
+        config,
+        features,
+        parts,
+    };
     let s = engine::train(&mut store, &opts)?;
     if a.json {
         return output::json(&serde_json::json!({
@@ -62,12 +73,18 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
     let store = Store::open(db)?;
     let source = match a.source.as_str() {
         "all" => None,
-        s => Some(MotionSource::from_name(s).with_context(|| format!("--source: expected manual, auto or all, got `{s}`"))?),
+        s => Some(
+            MotionSource::from_name(s)
+                .with_context(|| format!("--source: expected manual, auto or all, got `{s}`"))?,
+        ),
     };
     if !(0.0..=1.0).contains(&a.suppress) {
         bail!("--suppress must be in 0..=1, got {}", a.suppress);
     }
-    let threshold = a.threshold.parse().map_err(|e| anyhow::anyhow!("--threshold: {e}"))?;
+    let threshold = a
+        .threshold
+        .parse()
+        .map_err(|e| anyhow::anyhow!("--threshold: {e}"))?;
     let opts = SearchOptions {
         part: a.part,
         top: a.top,
@@ -81,9 +98,16 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         }),
         weighting: if a.no_weighting { Some(false) } else { None },
         zt_norm: if a.no_zt_norm { Some(false) } else { None },
-        suppress: if a.suppress >= 1.0 { None } else { Some(a.suppress) },
+        suppress: if a.suppress >= 1.0 {
+            None
+        } else {
+            Some(a.suppress)
+        },
         explain: a.explain,
-        baseline: buyofu::index::baseline::BaselineParams { threshold, ..Default::default() },
+        baseline: buyofu::index::baseline::BaselineParams {
+            threshold,
+            ..Default::default()
+        },
     };
     let out = engine::search(&store, &a.query, &opts)?;
     if a.json {
@@ -93,7 +117,17 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         eprintln!("unknown words (ignored): {}", out.unknown_words.join(", "));
     }
     let pairs: Vec<String> = out.pairs.iter().map(|p| p.join("+")).collect();
-    println!("query `{}`: {} (part {}, {:.3} ms)", out.query, if pairs.is_empty() { "no known word pairs".into() } else { pairs.join(", ") }, a.part, out.took_ms);
+    println!(
+        "query `{}`: {} (part {}, {:.3} ms)",
+        out.query,
+        if pairs.is_empty() {
+            "no known word pairs".into()
+        } else {
+            pairs.join(", ")
+        },
+        a.part,
+        out.took_ms
+    );
     for h in &out.hits {
         println!(
             "{:>3}. motion {:<6} score {:>8.4}  {} frames {}..={}  {}  [{}; {}]",
@@ -109,7 +143,12 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         );
         if let Some(ex) = &h.explain {
             for e in ex {
-                println!("       {:<24} weight {:.3} similarity {:.4}", e.pair.join("+"), e.weight, e.similarity);
+                println!(
+                    "       {:<24} weight {:.3} similarity {:.4}",
+                    e.pair.join("+"),
+                    e.weight,
+                    e.similarity
+                );
             }
         }
     }
@@ -118,16 +157,36 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
 
 pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
     let mut store = Store::open(db)?;
-    let params = SegmentParams { sigma: a.sigma, t_min: a.t_min, f_min: a.f_min, f_max: a.f_max, ..Default::default() };
-    let parts = if a.part.is_empty() { vec![Part::Whole] } else { a.part.clone() };
-    let opts = SegmentOptions { collections: a.collections.clone(), parts, params };
+    let params = SegmentParams {
+        sigma: a.sigma,
+        t_min: a.t_min,
+        f_min: a.f_min,
+        f_max: a.f_max,
+        ..Default::default()
+    };
+    let parts = if a.part.is_empty() {
+        vec![Part::Whole]
+    } else {
+        a.part.clone()
+    };
+    let opts = SegmentOptions {
+        collections: a.collections.clone(),
+        parts,
+        params,
+    };
     let s = engine::segment(&mut store, &opts)?;
     if a.json {
         return output::json(&s);
     }
-    println!("segmented {} takes into {} candidates in {:.0} ms", s.takes, s.candidates, s.took_ms);
+    println!(
+        "segmented {} takes into {} candidates in {:.0} ms",
+        s.takes, s.candidates, s.took_ms
+    );
     for t in &s.per_take {
-        println!("  take {:<5} {:>6} candidates  {}", t.take, t.candidates, t.path);
+        println!(
+            "  take {:<5} {:>6} candidates  {}",
+            t.take, t.candidates, t.path
+        );
     }
     Ok(())
 }
@@ -138,6 +197,9 @@ pub fn export(db: &Path, a: ExportArgs) -> anyhow::Result<()> {
     if a.json {
         return output::json(&s);
     }
-    println!("wrote {} frames of motion {} to {} ({} skeleton)", s.frames, a.motion_id, s.file, s.skeleton);
+    println!(
+        "wrote {} frames of motion {} to {} ({} skeleton)",
+        s.frames, a.motion_id, s.file, s.skeleton
+    );
     Ok(())
 }
