@@ -4,7 +4,9 @@
 use super::EngineError;
 use crate::features::{FeatureParams, Part, PartFrames};
 use crate::index::dictionary::Dictionary;
+use crate::index::candidate_rows::{Route, candidate_columns};
 use crate::index::model::Model;
+use crate::segment::Candidate;
 use crate::store::{MotionRecord, Store};
 use std::collections::BTreeMap;
 
@@ -46,21 +48,45 @@ pub fn dictionary_motions(all: &[MotionRecord], part: Part) -> Vec<&MotionRecord
         .collect()
 }
 
-/// Computes a dictionary over `motions` in take-sized chunks (bounded memory).
+/// Computes a dictionary over `motions`: manual motions from their cut feature
+/// vectors (in chunks, bounded memory), auto candidates through the shared
+/// per-frame projections of `index::candidate_rows` (one take at a time).
+/// Returns the dictionary and the motion id of each of its rows.
 pub fn build_dictionary(
     store: &Store,
     model: &Model,
     motions: &[&MotionRecord],
     part: Part,
     params: &FeatureParams,
-) -> Result<Dictionary, EngineError> {
+) -> Result<(Dictionary, Vec<i64>), EngineError> {
+    let manual: Vec<&MotionRecord> = motions.iter().copied().filter(|m| m.source != "auto").collect();
+    let mut by_take: BTreeMap<i64, Vec<&MotionRecord>> = BTreeMap::new();
+    for m in motions.iter().copied().filter(|m| m.source == "auto") {
+        by_take.entry(m.take).or_default().push(m);
+    }
     let mut dict = Dictionary::empty(model);
+    let mut ids: Vec<i64> = Vec::with_capacity(motions.len());
     const CHUNK: usize = 4096;
-    for chunk in motions.chunks(CHUNK) {
+    for chunk in manual.chunks(CHUNK) {
         let (f, dim) = motion_features(store, chunk, part, params)?;
         dict.append(model, &f, dim)?;
+        ids.extend(chunk.iter().map(|m| m.id));
     }
-    Ok(dict)
+    if by_take.is_empty() {
+        return Ok((dict, ids));
+    }
+    let (_, mut columns, _) = dict.into_columns();
+    for (take, ms) in by_take {
+        let frames = store.take_frames(take)?;
+        let pf = PartFrames::new(&frames, part, params);
+        let cands: Vec<Candidate> = ms.iter().map(|m| Candidate { start: m.start_frame.max(0) as usize, end: m.end_frame.max(0) as usize }).collect();
+        let cols = candidate_columns(model, &[(&pf, cands.as_slice())], Route::Auto)?;
+        for (c, add) in columns.iter_mut().zip(cols) {
+            c.extend(add);
+        }
+        ids.extend(ms.iter().map(|m| m.id));
+    }
+    Ok((Dictionary::from_columns(model, columns)?, ids))
 }
 
 /// Rebuilds the dictionary of every trained part over all current motions (after
@@ -76,13 +102,13 @@ pub fn reindex(store: &mut Store) -> Result<usize, EngineError> {
         let params: FeatureParams =
             serde_json::from_value(info["features"].clone()).unwrap_or_default();
         let motions = dictionary_motions(&all, part);
-        let dictionary = build_dictionary(store, &model, &motions, part, &params)?;
+        let (dictionary, ids) = build_dictionary(store, &model, &motions, part, &params)?;
         n += motions.len();
         indexes.push(crate::store::StoredIndex {
             part,
             info,
             model,
-            ids: motions.iter().map(|m| m.id).collect(),
+            ids,
             dictionary,
         });
     }

@@ -86,7 +86,7 @@ pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, Eng
         let (feats, dim) = motion_features(store, &training, part, &opts.features)?;
         let model = Model::train(&opts.config, &names, &feats, dim)?;
         let motions = dictionary_motions(&all, part);
-        let dictionary = build_dictionary(store, &model, &motions, part, &opts.features)?;
+        let (dictionary, ids) = build_dictionary(store, &model, &motions, part, &opts.features)?;
         let pairs = model
             .classes()
             .iter()
@@ -117,7 +117,7 @@ pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, Eng
             part,
             info,
             model,
-            ids: motions.iter().map(|m| m.id).collect(),
+            ids,
             dictionary,
         });
     }
