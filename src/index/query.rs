@@ -578,6 +578,9 @@ fn scan_zt_avx512(k: &Kernel<'_>, zt: &Zt<'_>, from: usize, to: usize, top: &mut
     let inv_nw = _mm512_set1_ps(k.inv_nw);
     let zero = _mm512_setzero_ps();
     let floor = _mm512_set1_ps(T_STD_FLOOR as f32);
+    // Slightly below floor^2 so that rsqrt never exceeds 1 / floor by more than its error.
+    let floor2 = _mm512_set1_ps((T_STD_FLOOR * T_STD_FLOOR) as f32 * (1.0 - 1e-6));
+    let margin = _mm512_set1_ps(1.0 / 4096.0);
     let mut buf = [0.0f32; 2 * W];
     let mut i = from;
     while i + 2 * W <= to {
@@ -612,7 +615,8 @@ fn scan_zt_avx512(k: &Kernel<'_>, zt: &Zt<'_>, from: usize, to: usize, top: &mut
                 sq1 = _mm512_add_ps(sq1, _mm512_mul_ps(d1, d1));
             }
         }
-        let finish = |wz: __m512, sz: __m512, sq: __m512, m: __m512, m2: __m512| {
+        // Numerator and variance of the T-norm, exactly as `finish_zt`.
+        let parts = |wz: __m512, sz: __m512, sq: __m512, m: __m512, m2: __m512| {
             let mp = _mm512_mul_ps(_mm512_sub_ps(_mm512_mul_ps(n, m), sz), inv_np);
             let dm = _mm512_sub_ps(mp, m);
             let m2p = _mm512_sub_ps(
@@ -620,17 +624,31 @@ fn scan_zt_avx512(k: &Kernel<'_>, zt: &Zt<'_>, from: usize, to: usize, top: &mut
                 _mm512_mul_ps(np, _mm512_mul_ps(dm, dm)),
             );
             let var = _mm512_max_ps(_mm512_mul_ps(m2p, inv_np), zero);
-            let sd = _mm512_max_ps(_mm512_sqrt_ps(var), floor);
-            _mm512_div_ps(
-                _mm512_mul_ps(_mm512_sub_ps(wz, _mm512_mul_ps(mp, sum_w)), inv_nw),
-                sd,
-            )
+            let num = _mm512_mul_ps(_mm512_sub_ps(wz, _mm512_mul_ps(mp, sum_w)), inv_nw);
+            (num, var)
         };
-        let o0 = finish(wz0, sz0, sq0, m0, q0);
-        let o1 = finish(wz1, sz1, sq1, m1, q1);
-        let thr = _mm512_set1_ps(top.threshold());
-        let hit =
-            _mm512_cmp_ps_mask::<_CMP_GT_OQ>(o0, thr) | _mm512_cmp_ps_mask::<_CMP_GT_OQ>(o1, thr);
+        let (n0, v0) = parts(wz0, sz0, sq0, m0, q0);
+        let (n1, v1) = parts(wz1, sz1, sq1, m1, q1);
+        let thr = top.threshold();
+        let t = _mm512_set1_ps(thr);
+        if top.is_full() {
+            // Cheap screen before the exact sqrt and division (about half of the step):
+            // `num * rsqrt14(max(var, floor^2))` is within 2^-14 of the exact score, so a
+            // lane whose estimate plus a 2^-12 relative margin stays below the threshold
+            // cannot enter the top k (NaN lanes compare false, like -inf in `TopK`).
+            let screen = |num: __m512, var: __m512| {
+                let est = _mm512_mul_ps(num, _mm512_rsqrt14_ps(_mm512_max_ps(var, floor2)));
+                let up = _mm512_add_ps(est, _mm512_mul_ps(_mm512_abs_ps(est), margin));
+                _mm512_cmp_ps_mask::<_CMP_GE_OQ>(up, t)
+            };
+            if screen(n0, v0) | screen(n1, v1) == 0 {
+                i += 2 * W;
+                continue;
+            }
+        }
+        let o0 = _mm512_div_ps(n0, _mm512_max_ps(_mm512_sqrt_ps(v0), floor));
+        let o1 = _mm512_div_ps(n1, _mm512_max_ps(_mm512_sqrt_ps(v1), floor));
+        let hit = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(o0, t) | _mm512_cmp_ps_mask::<_CMP_GT_OQ>(o1, t);
         if hit != 0 || !top.is_full() {
             // SAFETY: buf holds 2W floats.
             unsafe {
