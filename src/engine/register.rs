@@ -3,8 +3,8 @@
 
 use super::EngineError;
 use crate::features::{FeatureParams, Part, PartFrames};
-use crate::index::dictionary::Dictionary;
 use crate::index::candidate_rows::{Route, candidate_columns};
+use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
 use crate::segment::Candidate;
 use crate::store::{MotionRecord, Store};
@@ -59,7 +59,11 @@ pub fn build_dictionary(
     part: Part,
     params: &FeatureParams,
 ) -> Result<(Dictionary, Vec<i64>), EngineError> {
-    let manual: Vec<&MotionRecord> = motions.iter().copied().filter(|m| m.source != "auto").collect();
+    let manual: Vec<&MotionRecord> = motions
+        .iter()
+        .copied()
+        .filter(|m| m.source != "auto")
+        .collect();
     let mut by_take: BTreeMap<i64, Vec<&MotionRecord>> = BTreeMap::new();
     for m in motions.iter().copied().filter(|m| m.source == "auto") {
         by_take.entry(m.take).or_default().push(m);
@@ -79,7 +83,13 @@ pub fn build_dictionary(
     for (take, ms) in by_take {
         let frames = store.take_frames(take)?;
         let pf = PartFrames::new(&frames, part, params);
-        let cands: Vec<Candidate> = ms.iter().map(|m| Candidate { start: m.start_frame.max(0) as usize, end: m.end_frame.max(0) as usize }).collect();
+        let cands: Vec<Candidate> = ms
+            .iter()
+            .map(|m| Candidate {
+                start: m.start_frame.max(0) as usize,
+                end: m.end_frame.max(0) as usize,
+            })
+            .collect();
         let cols = candidate_columns(model, &[(&pf, cands.as_slice())], Route::Auto)?;
         for (c, add) in columns.iter_mut().zip(cols) {
             c.extend(add);
