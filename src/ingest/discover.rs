@@ -14,9 +14,28 @@ pub fn is_amc(p: &Path) -> bool {
     has_ext(p, "amc")
 }
 
+fn is_motion_file(p: &Path) -> bool {
+    has_ext(p, "bvh") || has_ext(p, "amc")
+}
+
 /// Every `.bvh` and `.amc` file under `paths` (folders recursively), sorted per
 /// folder. A file named explicitly must have one of those extensions.
 pub fn motion_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
+    files_matching(
+        paths,
+        &is_motion_file,
+        "expected a .bvh or .amc file (or a folder of them)",
+    )
+}
+
+/// Every file under `paths` that `wanted` accepts (folders recursively, sorted
+/// per folder); a file named explicitly that `wanted` refuses is an error saying
+/// `expected`.
+pub fn files_matching(
+    paths: &[PathBuf],
+    wanted: &dyn Fn(&Path) -> bool,
+    expected: &str,
+) -> Result<Vec<PathBuf>, IngestError> {
     let mut out = Vec::new();
     for p in paths {
         let md = std::fs::metadata(p).map_err(|e| IngestError::Io {
@@ -24,20 +43,24 @@ pub fn motion_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
             source: e,
         })?;
         if md.is_dir() {
-            walk(p, &mut out)?;
-        } else if has_ext(p, "bvh") || has_ext(p, "amc") {
+            walk(p, wanted, &mut out)?;
+        } else if wanted(p) {
             out.push(p.clone());
         } else {
             return Err(IngestError::Adapter {
                 file: p.display().to_string(),
-                message: "expected a .bvh or .amc file (or a folder of them)".into(),
+                message: expected.into(),
             });
         }
     }
     Ok(out)
 }
 
-fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IngestError> {
+fn walk(
+    dir: &Path,
+    wanted: &dyn Fn(&Path) -> bool,
+    out: &mut Vec<PathBuf>,
+) -> Result<(), IngestError> {
     let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io {
         file: dir.display().to_string(),
         source: e,
@@ -46,8 +69,8 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IngestError> {
     entries.sort();
     for e in entries {
         if e.is_dir() {
-            walk(&e, out)?;
-        } else if has_ext(&e, "bvh") || has_ext(&e, "amc") {
+            walk(&e, wanted, out)?;
+        } else if wanted(&e) {
             out.push(e);
         }
     }

@@ -41,40 +41,11 @@ fn is_sensor_file(p: &Path) -> bool {
 /// Every `.tsv` and `.sensors` file under `paths` (folders recursively, sorted).
 /// A file named explicitly must have one of those extensions.
 pub fn sensor_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IngestError> {
-        let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io {
-            file: dir.display().to_string(),
-            source: e,
-        })?;
-        let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
-        entries.sort();
-        for e in entries {
-            if e.is_dir() {
-                walk(&e, out)?;
-            } else if is_sensor_file(&e) {
-                out.push(e);
-            }
-        }
-        Ok(())
-    }
-    let mut out = Vec::new();
-    for p in paths {
-        let md = std::fs::metadata(p).map_err(|e| IngestError::Io {
-            file: p.display().to_string(),
-            source: e,
-        })?;
-        if md.is_dir() {
-            walk(p, &mut out)?;
-        } else if is_sensor_file(p) {
-            out.push(p.clone());
-        } else {
-            return Err(IngestError::Adapter {
-                file: p.display().to_string(),
-                message: "expected a .tsv or .sensors sensor file (or a folder of them) with --format sensors".into(),
-            });
-        }
-    }
-    Ok(out)
+    super::discover::files_matching(
+        paths,
+        &is_sensor_file,
+        "expected a .tsv or .sensors sensor file (or a folder of them) with --format sensors",
+    )
 }
 
 /// Reads the sensor map of `opts` (an empty map when none is given).
