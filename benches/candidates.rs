@@ -9,22 +9,8 @@ use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
 use buyofu::synth::{SynthParams, generate};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
-use std::time::Instant;
 
 mod common;
-
-fn median_s(runs: usize, mut f: impl FnMut()) -> f64 {
-    f();
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[runs / 2]
-}
 
 fn bench(c: &mut Criterion) {
     let set = generate(&SynthParams {
@@ -101,17 +87,17 @@ fn bench(c: &mut Criterion) {
         };
         let runs = 15;
         let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-        let t_rows = median_s(runs, || {
+        let t_rows = common::median_s(runs, || {
             drop(candidate_columns(&model, &takes, Route::Auto).unwrap())
         });
-        let t_direct = median_s(runs, || {
+        let t_direct = common::median_s(runs, || {
             drop(candidate_columns(&model, &takes, Route::Direct).unwrap())
         });
-        let t_fact = median_s(runs, || {
+        let t_fact = common::median_s(runs, || {
             drop(candidate_columns(&model, &takes, Route::Factored).unwrap())
         });
-        let t_pipe = median_s(runs, || drop(pipeline()));
-        let t_old = median_s(5, || drop(old()));
+        let t_pipe = common::median_s(runs, || drop(pipeline()));
+        let t_old = common::median_s(5, || drop(old()));
         eprintln!(
             "candidates[{part}]: {} takes, {frames_total} frames, {n} candidates, dim {dim}, {} classes, sum d {}, factor rank {:?}",
             long.len(),

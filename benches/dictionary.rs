@@ -25,19 +25,6 @@ fn gemm_gflops(n: usize, par: Par) -> f64 {
     2.0 * (n as f64).powi(3) / best / 1e9
 }
 
-fn median_s(runs: usize, mut f: impl FnMut()) -> f64 {
-    f();
-    let mut t: Vec<f64> = (0..runs)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[runs / 2]
-}
-
 /// Whole-body rows on HDM05, model trained on the first four-performer fold; the 287
 /// clips are tiled to `ROWS` rows so a run lasts long enough to time.
 fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, peak: f64) {
@@ -79,7 +66,7 @@ fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>
             Some(r) => 2.0 * r as f64 * (dim as f64 + td),
         };
         let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-        let s = median_s(7, || {
+        let s = common::median_s(7, || {
             drop(Dictionary::compute(&model, &probe, dim).unwrap())
         });
         let rps = ROWS as f64 / s;

@@ -136,20 +136,9 @@ fn whole(t: &StandardisedTake, part: Part) -> Vec<f32> {
     feature_vector(t, 0, t.n_frames - 1, part, &FeatureParams::default()).expect("features")
 }
 
-const LIMBS: [SensorJoint; 12] = [
-    SensorJoint::RShoulder,
-    SensorJoint::RElbow,
-    SensorJoint::RWrist,
-    SensorJoint::LShoulder,
-    SensorJoint::LElbow,
-    SensorJoint::LWrist,
-    SensorJoint::RHip,
-    SensorJoint::RKnee,
-    SensorJoint::RAnkle,
-    SensorJoint::LHip,
-    SensorJoint::LKnee,
-    SensorJoint::LAnkle,
-];
+/// The limb joints: every joint but the neck and spine, which span several
+/// skeleton joints and have no single true centre.
+const LIMBS: &[SensorJoint] = SensorJoint::ALL.split_at(2).1;
 
 #[test]
 fn joint_centres_and_features_match_the_skeleton() {
@@ -222,7 +211,7 @@ fn joint_centres_and_features_match_the_skeleton() {
             "  speed: read + estimate + standardise {} frames in {:.3} s",
             take.motion.n_frames, a.secs
         );
-        for j in LIMBS {
+        for &j in LIMBS {
             let i = j.index();
             let shoulder = matches!(j, SensorJoint::RShoulder | SensorJoint::LShoulder);
             // Shoulders: the clavicle moves between the chest and the humerus, so

@@ -64,3 +64,18 @@ pub fn word(i: usize) -> String {
         (b'a' + (i % 26) as u8) as char
     )
 }
+
+/// Median wall time of `runs` calls of `f` (after one warm-up call), seconds;
+/// used where a bench reports a derived rate (rows/s, fraction of peak).
+pub fn median_s(runs: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let s = std::time::Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[runs / 2]
+}
