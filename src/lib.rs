@@ -15,6 +15,7 @@ pub mod eval;
 pub mod features;
 pub mod formats;
 pub mod index;
+pub mod linalg;
 pub mod ingest;
 pub mod segment;
 pub mod skeleton;

@@ -11,6 +11,8 @@ use super::model::Model;
 use super::{IndexError, check_rows};
 use crate::subspace::Scaling;
 use crate::words::ClassMode;
+use super::tile_route::TileRoute;
+use crate::linalg::{TileScratch, tile_gemm};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
@@ -37,6 +39,7 @@ pub struct Scratch {
     proj: Vec<f32>,
     y: Vec<f32>,
     inv_norm2: Vec<f32>,
+    tiles: TileScratch,
 }
 
 impl Scratch {
@@ -91,6 +94,10 @@ fn similarities_checked(
             }
         }
     }
+    if let Some(route) = model.tiles.get(model) {
+        tile_similarities(model, route, features, n, out, stride, scratch);
+        return Ok(());
+    }
     let x = MatRef::from_row_major_slice(features, n, dim);
     match &model.factored {
         None => {
@@ -125,6 +132,40 @@ fn similarities_checked(
         }
     }
     Ok(())
+}
+
+/// The AMX route of [`similarities_checked`]: the product lands row-major (`n x total_d`
+/// padded), so each row's classes are contiguous runs to square and sum.
+fn tile_similarities(
+    model: &Model,
+    route: &TileRoute,
+    features: &[f32],
+    n: usize,
+    out: &mut [f32],
+    stride: usize,
+    scratch: &mut Scratch,
+) {
+    let dim = model.dim;
+    let ldc = match route {
+        TileRoute::Direct(u) => {
+            tile_gemm(features, n, dim, u, &mut scratch.proj, &mut scratch.tiles);
+            u.out_stride()
+        }
+        TileRoute::Factored { b, c } => {
+            tile_gemm(features, n, dim, b, &mut scratch.y, &mut scratch.tiles);
+            tile_gemm(&scratch.y, n, b.out_stride(), c, &mut scratch.proj, &mut scratch.tiles);
+            c.out_stride()
+        }
+    };
+    for i in 0..n {
+        let row = &scratch.proj[i * ldc..i * ldc + model.total_d];
+        let s = scratch.inv_norm2[i];
+        for (j, c) in model.classes.iter().enumerate() {
+            let a = c.offset as usize;
+            let e: f32 = row[a..a + c.d as usize].iter().map(|v| v * v).sum();
+            out[j * stride + i] = e * s;
+        }
+    }
 }
 
 /// Similarity dictionary: `rows x classes`, column-major, plus per-row T-norm statistics.

@@ -22,6 +22,7 @@ pub mod dictionary;
 pub mod model;
 pub mod query;
 pub mod stored;
+mod tile_route;
 pub mod topk;
 pub mod znorm;
 

@@ -133,6 +133,8 @@ pub struct Model {
     pub(crate) cohorts: [Vec<u32>; 3],
     /// Optional factorisation `U = B C` used to compute dictionary rows faster.
     pub(crate) factored: Option<Factored>,
+    /// The bases packed for the AMX route, built on first use.
+    pub(crate) tiles: super::tile_route::TileCache,
 }
 
 /// Every basis vector lies in the span of the (scaled) training vectors, whose rank r is
@@ -462,6 +464,7 @@ impl Model {
             total_d: expect,
             cohorts,
             factored: None,
+            tiles: Default::default(),
         })
     }
 

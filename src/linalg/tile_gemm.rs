@@ -1,0 +1,276 @@
+//! `C = A B` with f32 inputs and outputs on AMX bf16 tiles, about 16-bit accurate
+//! ("bf16x3": `A_hi B_hi + A_hi B_lo + A_lo B_hi`, written as one product over a
+//! tripled inner dimension: `[A_hi | A_hi | A_lo] [B_hi; B_lo; B_hi]`).
+//!
+//! The right operand is packed once ([`PackedRhs`], the model's side); the left one is
+//! packed per call into caller-owned scratch ([`TileScratch`]). The kernel keeps a 32 x
+//! 32 block of C in four accumulator tiles and walks the inner dimension 32 at a time.
+
+use super::{amx, bf16};
+
+/// Inner-dimension granule: one bf16 operand tile row holds 32 values.
+const KG: usize = 32;
+/// Columns per accumulator tile (16 f32 = 64 bytes).
+const NT: usize = 16;
+/// Rows per accumulator tile.
+const MT: usize = 16;
+
+/// A right operand (`k x m`) split into bf16 parts in the tiles' pair-interleaved
+/// ("VNNI") layout: column tile `t`, row pair `p`, column `j`, element `e` at
+/// `data[t * ka * 16 + p * 32 + j * 2 + e]`, where `ka = 3 kp` and `kp` is `k` rounded
+/// up to 32. Only built where AMX runs: holding one proves the route is usable.
+#[derive(Debug, Clone)]
+pub struct PackedRhs {
+    k: usize,
+    kp: usize,
+    m: usize,
+    m_tiles: usize,
+    data: Vec<u16>,
+}
+
+impl PackedRhs {
+    /// Packs `b`, `k x m` column-major (`b[j * k + i]`). `None` when AMX is not
+    /// available here, or the shapes do not match.
+    pub fn from_column_major(b: &[f32], k: usize, m: usize) -> Option<Self> {
+        if !amx::available() || k == 0 || m == 0 || b.len() != k * m {
+            return None;
+        }
+        let kp = k.div_ceil(KG) * KG;
+        let ka = 3 * kp;
+        let m_tiles = m.div_ceil(NT);
+        let mut data = vec![0u16; m_tiles * ka * NT];
+        for j in 0..m {
+            let (t, jj) = (j / NT, j % NT);
+            let col = &b[j * k..(j + 1) * k];
+            for (i, &x) in col.iter().enumerate() {
+                let (hi, lo) = bf16::split(x);
+                for (q, v) in [(i, hi), (kp + i, lo), (2 * kp + i, hi)] {
+                    data[t * ka * NT + (q / 2) * 2 * NT + jj * 2 + (q % 2)] = v;
+                }
+            }
+        }
+        Some(Self {
+            k,
+            kp,
+            m,
+            m_tiles,
+            data,
+        })
+    }
+
+    /// Inner dimension k.
+    pub fn k(&self) -> usize {
+        self.k
+    }
+
+    /// Output columns m.
+    pub fn m(&self) -> usize {
+        self.m
+    }
+
+    /// Row stride of the product written by [`tile_gemm`]: m rounded up to 16.
+    pub fn out_stride(&self) -> usize {
+        self.m_tiles * NT
+    }
+}
+
+/// Caller-owned scratch for [`tile_gemm`] (the packed left operand).
+#[derive(Debug, Clone, Default)]
+pub struct TileScratch {
+    lhs: Vec<u16>,
+}
+
+/// Rows of the product that [`tile_gemm`] writes for `n` input rows: n rounded up to 32.
+pub fn padded_rows(n: usize) -> usize {
+    n.div_ceil(2 * MT) * 2 * MT
+}
+
+/// `out = A B`: A is `n x rhs.k()` row-major with row stride `lda >= k`; `out` becomes
+/// `padded_rows(n) x rhs.out_stride()` row-major (rows past n and columns past m are
+/// zero-padding products). Panics if `a` is shorter than its shape says (callers own
+/// the shapes; this is not an input-validation boundary).
+pub fn tile_gemm(
+    a: &[f32],
+    n: usize,
+    lda: usize,
+    rhs: &PackedRhs,
+    out: &mut Vec<f32>,
+    scratch: &mut TileScratch,
+) {
+    let (k, kp) = (rhs.k, rhs.kp);
+    let ka = 3 * kp;
+    assert!(lda >= k && (n == 0 || a.len() >= (n - 1) * lda + k));
+    let np = padded_rows(n);
+    let ldc = rhs.out_stride();
+    scratch.lhs.resize(np * ka, 0);
+    for i in 0..n {
+        bf16::pack_lhs_row(
+            &a[i * lda..i * lda + k],
+            kp,
+            &mut scratch.lhs[i * ka..(i + 1) * ka],
+        );
+    }
+    scratch.lhs[n * ka..].fill(0);
+    out.resize(np * ldc, 0.0);
+    if np == 0 {
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a PackedRhs exists only where `amx::available()`; every tile address
+    // below stays inside `scratch.lhs` (np x ka u16), `rhs.data` (m_tiles x ka x 16)
+    // and `out` (np x ldc f32), as the loop bounds show.
+    unsafe {
+        kernel(
+            scratch.lhs.as_ptr(),
+            ka * 2,
+            np,
+            rhs.data.as_ptr(),
+            ka,
+            rhs.m_tiles,
+            out.as_mut_ptr(),
+            ldc * 4,
+        )
+    };
+}
+
+/// The tile loop. `a`: `np x ka` u16 rows of `a_stride` bytes; `b`: packed right operand;
+/// `c`: `np x (m_tiles 16)` f32 rows of `c_stride` bytes.
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel(
+    a: *const u16,
+    a_stride: usize,
+    np: usize,
+    b: *const u16,
+    ka: usize,
+    m_tiles: usize,
+    c: *mut f32,
+    c_stride: usize,
+) {
+    use std::arch::asm;
+    let cfg = amx::TileConfig::full();
+    // SAFETY (whole body): see `tile_gemm`; pointers are offset within their buffers.
+    unsafe {
+        amx::configure(&cfg);
+        let b_tile_bytes = ka * NT * 2; // one column tile of the packed rhs
+        let chunks = ka / KG;
+        for rb in (0..np).step_by(2 * MT) {
+            let a0 = (a as *const u8).add(rb * a_stride);
+            let a1 = a0.add(MT * a_stride);
+            let c0 = (c as *mut u8).add(rb * c_stride);
+            let c1 = c0.add(MT * c_stride);
+            let mut t = 0;
+            while t < m_tiles {
+                let pair = t + 1 < m_tiles;
+                let b0 = (b as *const u8).add(t * b_tile_bytes);
+                asm!("tilezero tmm0", "tilezero tmm1", "tilezero tmm2", "tilezero tmm3", options(nostack));
+                if pair {
+                    let b1 = b0.add(b_tile_bytes);
+                    for kc in 0..chunks {
+                        asm!(
+                            "tileloadd tmm4, [{a0} + {sa} * 1]",
+                            "tileloadd tmm5, [{a1} + {sa} * 1]",
+                            "tileloadd tmm6, [{b0} + {sb} * 1]",
+                            "tileloadd tmm7, [{b1} + {sb} * 1]",
+                            "tdpbf16ps tmm0, tmm4, tmm6",
+                            "tdpbf16ps tmm1, tmm4, tmm7",
+                            "tdpbf16ps tmm2, tmm5, tmm6",
+                            "tdpbf16ps tmm3, tmm5, tmm7",
+                            a0 = in(reg) a0.add(kc * 64),
+                            a1 = in(reg) a1.add(kc * 64),
+                            b0 = in(reg) b0.add(kc * 1024),
+                            b1 = in(reg) b1.add(kc * 1024),
+                            sa = in(reg) a_stride,
+                            sb = in(reg) 64usize,
+                            options(nostack, readonly)
+                        );
+                    }
+                    asm!(
+                        "tilestored [{c0} + {sc} * 1], tmm0",
+                        "tilestored [{c0b} + {sc} * 1], tmm1",
+                        "tilestored [{c1} + {sc} * 1], tmm2",
+                        "tilestored [{c1b} + {sc} * 1], tmm3",
+                        c0 = in(reg) c0.add(t * 64),
+                        c0b = in(reg) c0.add(t * 64 + 64),
+                        c1 = in(reg) c1.add(t * 64),
+                        c1b = in(reg) c1.add(t * 64 + 64),
+                        sc = in(reg) c_stride,
+                        options(nostack)
+                    );
+                    t += 2;
+                } else {
+                    for kc in 0..chunks {
+                        asm!(
+                            "tileloadd tmm4, [{a0} + {sa} * 1]",
+                            "tileloadd tmm5, [{a1} + {sa} * 1]",
+                            "tileloadd tmm6, [{b0} + {sb} * 1]",
+                            "tdpbf16ps tmm0, tmm4, tmm6",
+                            "tdpbf16ps tmm2, tmm5, tmm6",
+                            a0 = in(reg) a0.add(kc * 64),
+                            a1 = in(reg) a1.add(kc * 64),
+                            b0 = in(reg) b0.add(kc * 1024),
+                            sa = in(reg) a_stride,
+                            sb = in(reg) 64usize,
+                            options(nostack, readonly)
+                        );
+                    }
+                    asm!(
+                        "tilestored [{c0} + {sc} * 1], tmm0",
+                        "tilestored [{c1} + {sc} * 1], tmm2",
+                        c0 = in(reg) c0.add(t * 64),
+                        c1 = in(reg) c1.add(t * 64),
+                        sc = in(reg) c_stride,
+                        options(nostack)
+                    );
+                    t += 1;
+                }
+            }
+        }
+        amx::release();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> f32 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((*seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+    }
+
+    /// Seeded random shapes (odd sizes exercise every padding path) against an f64
+    /// reference; tolerance 2^-14 of `|a_i| |b_j|`, the scale a dot product's rounding
+    /// is measured against.
+    #[test]
+    fn tile_product_matches_f64_reference() {
+        let mut seed = 7u64;
+        for &(n, k, m, lda) in &[(1, 1, 1, 1), (33, 45, 17, 50), (70, 1755, 144, 1755), (5, 144, 744, 160)] {
+            let a: Vec<f32> = (0..n * lda).map(|_| lcg(&mut seed)).collect();
+            let b: Vec<f32> = (0..k * m).map(|_| lcg(&mut seed)).collect();
+            let Some(rhs) = PackedRhs::from_column_major(&b, k, m) else {
+                eprintln!("tile_product_matches_f64_reference: skipped, AMX is not available here");
+                return;
+            };
+            let mut out = Vec::new();
+            tile_gemm(&a, n, lda, &rhs, &mut out, &mut TileScratch::default());
+            let ldc = rhs.out_stride();
+            assert_eq!(out.len(), padded_rows(n) * ldc);
+            for i in 0..n {
+                let ai = &a[i * lda..i * lda + k];
+                let na = ai.iter().map(|&v| (v as f64).powi(2)).sum::<f64>().sqrt();
+                for j in 0..m {
+                    let bj = &b[j * k..(j + 1) * k];
+                    let nb = bj.iter().map(|&v| (v as f64).powi(2)).sum::<f64>().sqrt();
+                    let exact: f64 = ai.iter().zip(bj).map(|(&x, &y)| x as f64 * y as f64).sum();
+                    let err = (out[i * ldc + j] as f64 - exact).abs();
+                    assert!(
+                        err <= 2f64.powi(-14) * na * nb,
+                        "n {n} k {k} m {m}: C[{i}][{j}] = {} vs {exact}",
+                        out[i * ldc + j]
+                    );
+                }
+            }
+        }
+    }
+}
