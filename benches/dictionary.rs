@@ -1,6 +1,10 @@
 //! Dictionary rows per second (eq 10 as one GEMM), and this machine's f32 GEMM peak:
 //! synthetic 1750-dim rows, and the whole body on the real HDM05 clips (skipped with a
 //! printed reason when `../shared/data/hdm05` is absent).
+//!
+//! The rows take the AMX bf16x3 tile route where the CPU has it (`buyofu::linalg`);
+//! run with `BUYOFU_NO_AMX=1` for faer's f32 route. GFLOP/s count the useful f32 work
+//! (the tile route does three bf16 products per f32 one), against the f32 GEMM peak.
 use buyofu::eval::protocols::{self, Protocol};
 use buyofu::features::{FeatureParams, Part};
 use buyofu::index::{Config, Dictionary, Model};
@@ -88,8 +92,17 @@ fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>
     }
 }
 
+fn route() -> &'static str {
+    if buyofu::linalg::amx::available() {
+        "AMX bf16x3 route"
+    } else {
+        "f32 route"
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let threads = rayon::current_num_threads();
+    eprintln!("dictionary rows: {}", route());
     let peak = gemm_gflops(2048, Par::rayon(threads));
     eprintln!("f32 GEMM 2048^3 on {threads} threads: {peak:.1} GFLOP/s");
     let mut g = c.benchmark_group("dictionary");

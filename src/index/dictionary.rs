@@ -8,11 +8,11 @@
 //! same as normalising x first.
 
 use super::model::Model;
+use super::tile_route::TileRoute;
 use super::{IndexError, check_rows};
+use crate::linalg::{TileScratch, tile_gemm};
 use crate::subspace::Scaling;
 use crate::words::ClassMode;
-use super::tile_route::TileRoute;
-use crate::linalg::{TileScratch, tile_gemm};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
@@ -153,7 +153,14 @@ fn tile_similarities(
         }
         TileRoute::Factored { b, c } => {
             tile_gemm(features, n, dim, b, &mut scratch.y, &mut scratch.tiles);
-            tile_gemm(&scratch.y, n, b.out_stride(), c, &mut scratch.proj, &mut scratch.tiles);
+            tile_gemm(
+                &scratch.y,
+                n,
+                b.out_stride(),
+                c,
+                &mut scratch.proj,
+                &mut scratch.tiles,
+            );
             c.out_stride()
         }
     };

@@ -21,8 +21,8 @@ pub fn split(x: f32) -> (u16, u16) {
     (hi, to_bf16(x - from_bf16(hi)))
 }
 
-/// Writes one packed left-operand row: `[hi | hi | lo]`, each part `kp` long (zero past
-/// `src.len()`), into `dst` (`3 kp` long).
+/// Writes one packed left-operand row: `[hi | lo]`, each part `kp` long (zero past
+/// `src.len()`), into `dst` (`2 kp` long). The product reads the `hi` half twice.
 pub fn pack_lhs_row(src: &[f32], kp: usize, dst: &mut [u16]) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -43,8 +43,7 @@ fn pack_lhs_row_avx512(src: &[f32], kp: usize, dst: &mut [u16]) {
 #[inline(always)]
 fn pack_lhs_row_portable(src: &[f32], kp: usize, dst: &mut [u16]) {
     let k = src.len();
-    let (hi, rest) = dst.split_at_mut(kp);
-    let (hi2, lo) = rest.split_at_mut(kp);
+    let (hi, lo) = dst.split_at_mut(kp);
     for ((h, l), &x) in hi.iter_mut().zip(lo.iter_mut()).zip(src) {
         let b = x.to_bits();
         let hb = b.wrapping_add(0x7fff + ((b >> 16) & 1)) & 0xffff_0000;
@@ -54,7 +53,6 @@ fn pack_lhs_row_portable(src: &[f32], kp: usize, dst: &mut [u16]) {
     }
     hi[k..].fill(0);
     lo[k..kp].fill(0);
-    hi2.copy_from_slice(hi);
 }
 
 #[cfg(test)]
@@ -79,14 +77,13 @@ mod tests {
     fn packed_row_matches_scalar_split_and_pads_with_zeros() {
         let src: Vec<f32> = (0..45).map(|i| (i as f32 * 0.37).cos() * 3.0).collect();
         let kp = 64;
-        let mut dst = vec![7u16; 3 * kp];
+        let mut dst = vec![7u16; 2 * kp];
         pack_lhs_row(&src, kp, &mut dst);
         for (i, &x) in src.iter().enumerate() {
             let (h, l) = split(x);
-            assert_eq!((dst[i], dst[kp + i], dst[2 * kp + i]), (h, h, l), "element {i}");
+            assert_eq!((dst[i], dst[kp + i]), (h, l), "element {i}");
         }
         assert!(dst[45..kp].iter().all(|&v| v == 0));
-        assert!(dst[kp + 45..2 * kp].iter().all(|&v| v == 0));
-        assert!(dst[2 * kp + 45..].iter().all(|&v| v == 0));
+        assert!(dst[kp + 45..].iter().all(|&v| v == 0));
     }
 }

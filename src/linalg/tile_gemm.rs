@@ -74,10 +74,13 @@ impl PackedRhs {
     }
 }
 
-/// Caller-owned scratch for [`tile_gemm`] (the packed left operand).
+/// Caller-owned scratch for [`tile_gemm`]: the packed left operand `[A_hi | A_lo]`,
+/// tile-major (row tile, inner chunk, then the 16 x 32 bf16 of that tile), so every
+/// tile load reads one contiguous KiB.
 #[derive(Debug, Clone, Default)]
 pub struct TileScratch {
     lhs: Vec<u16>,
+    row: Vec<u16>,
 }
 
 /// Rows of the product that [`tile_gemm`] writes for `n` input rows: n rounded up to 32.
@@ -98,34 +101,38 @@ pub fn tile_gemm(
     scratch: &mut TileScratch,
 ) {
     let (k, kp) = (rhs.k, rhs.kp);
-    let ka = 3 * kp;
+    let packed_chunks = 2 * kp / KG;
     assert!(lda >= k && (n == 0 || a.len() >= (n - 1) * lda + k));
     let np = padded_rows(n);
     let ldc = rhs.out_stride();
-    scratch.lhs.resize(np * ka, 0);
-    for i in 0..n {
-        bf16::pack_lhs_row(
-            &a[i * lda..i * lda + k],
-            kp,
-            &mut scratch.lhs[i * ka..(i + 1) * ka],
-        );
+    scratch.lhs.resize(np * 2 * kp, 0);
+    scratch.row.resize(2 * kp, 0);
+    for i in 0..np {
+        if i < n {
+            bf16::pack_lhs_row(&a[i * lda..i * lda + k], kp, &mut scratch.row);
+        } else {
+            scratch.row.fill(0);
+        }
+        let (rt, r) = (i / MT, i % MT);
+        for kc in 0..packed_chunks {
+            let at = (rt * packed_chunks + kc) * MT * KG + r * KG;
+            scratch.lhs[at..at + KG].copy_from_slice(&scratch.row[kc * KG..(kc + 1) * KG]);
+        }
     }
-    scratch.lhs[n * ka..].fill(0);
     out.resize(np * ldc, 0.0);
     if np == 0 {
         return;
     }
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a PackedRhs exists only where `amx::available()`; every tile address
-    // below stays inside `scratch.lhs` (np x ka u16), `rhs.data` (m_tiles x ka x 16)
+    // below stays inside `scratch.lhs` (np x 2kp u16), `rhs.data` (m_tiles x 3kp x 16)
     // and `out` (np x ldc f32), as the loop bounds show.
     unsafe {
         kernel(
             scratch.lhs.as_ptr(),
-            ka * 2,
             np,
             rhs.data.as_ptr(),
-            ka,
+            kp / KG,
             rhs.m_tiles,
             out.as_mut_ptr(),
             ldc * 4,
@@ -133,95 +140,127 @@ pub fn tile_gemm(
     };
 }
 
-/// The tile loop. `a`: `np x ka` u16 rows of `a_stride` bytes; `b`: packed right operand;
-/// `c`: `np x (m_tiles 16)` f32 rows of `c_stride` bytes.
+/// Chunks ahead that the inner loop prefetches into L1. Tile registers are not
+/// renamed, so a tile load cannot start before the product reading its register has
+/// finished, and a load that misses L1 stalls the tile unit (measured here: about 13 ns
+/// per tile product from L2 and 44 ns from L3, against 7 ns from L1).
+const PREFETCH: usize = 2;
+
+/// Prefetches one contiguous 1 KiB operand tile into L1.
 #[cfg(target_arch = "x86_64")]
-#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+unsafe fn prefetch_tile(p: *const u8) {
+    use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+    for line in 0..16 {
+        // SAFETY: prefetching never faults; the address is within the operand.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(line * 64) as *const i8) };
+    }
+}
+
+/// The tile loop. `a`: tile-major packed left operand (`np / 16` row tiles of `2 c1`
+/// KiB, `[hi | lo]`); `b`: packed right operand (`3 c1` chunks per column tile,
+/// `[hi; lo; hi]`); `c`: `np x (m_tiles 16)` f32 rows of `c_stride` bytes. Inner chunk
+/// `kc` of the tripled product reads left chunk `kc` for `kc < c1` and `kc - c1`
+/// after (hi, hi, lo). Accumulators: a 32 x 32 block of C in tmm0-3 (tmm0/tmm1 = upper
+/// row tile, tmm2/tmm3 = lower), operands in tmm4-7.
+#[cfg(target_arch = "x86_64")]
 unsafe fn kernel(
     a: *const u16,
-    a_stride: usize,
     np: usize,
     b: *const u16,
-    ka: usize,
+    c1: usize,
     m_tiles: usize,
     c: *mut f32,
     c_stride: usize,
 ) {
     use std::arch::asm;
+    const TILE: usize = MT * KG * 2; // bytes of one operand tile
     let cfg = amx::TileConfig::full();
+    let chunks = 3 * c1;
+    let lhs_chunk = |kc: usize| if kc < c1 { kc } else { kc - c1 };
     // SAFETY (whole body): see `tile_gemm`; pointers are offset within their buffers.
     unsafe {
         amx::configure(&cfg);
-        let b_tile_bytes = ka * NT * 2; // one column tile of the packed rhs
-        let chunks = ka / KG;
+        let a_tile_bytes = 2 * c1 * TILE; // one row tile of the packed lhs
+        let b_tile_bytes = chunks * TILE; // one column tile of the packed rhs
         for rb in (0..np).step_by(2 * MT) {
-            let a0 = (a as *const u8).add(rb * a_stride);
-            let a1 = a0.add(MT * a_stride);
+            let a0 = (a as *const u8).add((rb / MT) * a_tile_bytes);
+            let a1 = a0.add(a_tile_bytes);
             let c0 = (c as *mut u8).add(rb * c_stride);
-            let c1 = c0.add(MT * c_stride);
+            let c1p = c0.add(MT * c_stride);
             let mut t = 0;
             while t < m_tiles {
                 let pair = t + 1 < m_tiles;
                 let b0 = (b as *const u8).add(t * b_tile_bytes);
-                asm!("tilezero tmm0", "tilezero tmm1", "tilezero tmm2", "tilezero tmm3", options(nostack));
-                if pair {
-                    let b1 = b0.add(b_tile_bytes);
-                    for kc in 0..chunks {
+                let b1 = if pair { b0.add(b_tile_bytes) } else { b0 };
+                asm!(
+                    "tilezero tmm0",
+                    "tilezero tmm1",
+                    "tilezero tmm2",
+                    "tilezero tmm3",
+                    options(nostack)
+                );
+                for kc in 0..chunks {
+                    if kc + PREFETCH < chunks {
+                        let (la, lb) = (lhs_chunk(kc + PREFETCH) * TILE, (kc + PREFETCH) * TILE);
+                        prefetch_tile(a0.add(la));
+                        prefetch_tile(a1.add(la));
+                        prefetch_tile(b0.add(lb));
+                        if pair {
+                            prefetch_tile(b1.add(lb));
+                        }
+                    }
+                    let (la, lb) = (lhs_chunk(kc) * TILE, kc * TILE);
+                    if pair {
                         asm!(
-                            "tileloadd tmm4, [{a0} + {sa} * 1]",
-                            "tileloadd tmm5, [{a1} + {sa} * 1]",
-                            "tileloadd tmm6, [{b0} + {sb} * 1]",
-                            "tileloadd tmm7, [{b1} + {sb} * 1]",
+                            "tileloadd tmm4, [{a0} + {s} * 1]",
+                            "tileloadd tmm6, [{b0} + {s} * 1]",
                             "tdpbf16ps tmm0, tmm4, tmm6",
+                            "tileloadd tmm7, [{b1} + {s} * 1]",
                             "tdpbf16ps tmm1, tmm4, tmm7",
+                            "tileloadd tmm5, [{a1} + {s} * 1]",
                             "tdpbf16ps tmm2, tmm5, tmm6",
                             "tdpbf16ps tmm3, tmm5, tmm7",
-                            a0 = in(reg) a0.add(kc * 64),
-                            a1 = in(reg) a1.add(kc * 64),
-                            b0 = in(reg) b0.add(kc * 1024),
-                            b1 = in(reg) b1.add(kc * 1024),
-                            sa = in(reg) a_stride,
-                            sb = in(reg) 64usize,
+                            a0 = in(reg) a0.add(la),
+                            a1 = in(reg) a1.add(la),
+                            b0 = in(reg) b0.add(lb),
+                            b1 = in(reg) b1.add(lb),
+                            s = in(reg) 64usize,
+                            options(nostack, readonly)
+                        );
+                    } else {
+                        asm!(
+                            "tileloadd tmm4, [{a0} + {s} * 1]",
+                            "tileloadd tmm6, [{b0} + {s} * 1]",
+                            "tdpbf16ps tmm0, tmm4, tmm6",
+                            "tileloadd tmm5, [{a1} + {s} * 1]",
+                            "tdpbf16ps tmm2, tmm5, tmm6",
+                            a0 = in(reg) a0.add(la),
+                            a1 = in(reg) a1.add(la),
+                            b0 = in(reg) b0.add(lb),
+                            s = in(reg) 64usize,
                             options(nostack, readonly)
                         );
                     }
+                }
+                let (p00, p10) = (c0.add(t * 64), c1p.add(t * 64));
+                asm!(
+                    "tilestored [{p00} + {sc} * 1], tmm0",
+                    "tilestored [{p10} + {sc} * 1], tmm2",
+                    p00 = in(reg) p00, p10 = in(reg) p10,
+                    sc = in(reg) c_stride,
+                    options(nostack)
+                );
+                if pair {
                     asm!(
-                        "tilestored [{c0} + {sc} * 1], tmm0",
-                        "tilestored [{c0b} + {sc} * 1], tmm1",
-                        "tilestored [{c1} + {sc} * 1], tmm2",
-                        "tilestored [{c1b} + {sc} * 1], tmm3",
-                        c0 = in(reg) c0.add(t * 64),
-                        c0b = in(reg) c0.add(t * 64 + 64),
-                        c1 = in(reg) c1.add(t * 64),
-                        c1b = in(reg) c1.add(t * 64 + 64),
+                        "tilestored [{p01} + {sc} * 1], tmm1",
+                        "tilestored [{p11} + {sc} * 1], tmm3",
+                        p01 = in(reg) p00.add(64), p11 = in(reg) p10.add(64),
                         sc = in(reg) c_stride,
                         options(nostack)
                     );
                     t += 2;
                 } else {
-                    for kc in 0..chunks {
-                        asm!(
-                            "tileloadd tmm4, [{a0} + {sa} * 1]",
-                            "tileloadd tmm5, [{a1} + {sa} * 1]",
-                            "tileloadd tmm6, [{b0} + {sb} * 1]",
-                            "tdpbf16ps tmm0, tmm4, tmm6",
-                            "tdpbf16ps tmm2, tmm5, tmm6",
-                            a0 = in(reg) a0.add(kc * 64),
-                            a1 = in(reg) a1.add(kc * 64),
-                            b0 = in(reg) b0.add(kc * 1024),
-                            sa = in(reg) a_stride,
-                            sb = in(reg) 64usize,
-                            options(nostack, readonly)
-                        );
-                    }
-                    asm!(
-                        "tilestored [{c0} + {sc} * 1], tmm0",
-                        "tilestored [{c1} + {sc} * 1], tmm2",
-                        c0 = in(reg) c0.add(t * 64),
-                        c1 = in(reg) c1.add(t * 64),
-                        sc = in(reg) c_stride,
-                        options(nostack)
-                    );
                     t += 1;
                 }
             }
@@ -235,7 +274,9 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f32 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
     }
 
@@ -245,7 +286,12 @@ mod tests {
     #[test]
     fn tile_product_matches_f64_reference() {
         let mut seed = 7u64;
-        for &(n, k, m, lda) in &[(1, 1, 1, 1), (33, 45, 17, 50), (70, 1755, 144, 1755), (5, 144, 744, 160)] {
+        for &(n, k, m, lda) in &[
+            (1, 1, 1, 1),
+            (33, 45, 17, 50),
+            (70, 1755, 144, 1755),
+            (5, 144, 744, 160),
+        ] {
             let a: Vec<f32> = (0..n * lda).map(|_| lcg(&mut seed)).collect();
             let b: Vec<f32> = (0..k * m).map(|_| lcg(&mut seed)).collect();
             let Some(rhs) = PackedRhs::from_column_major(&b, k, m) else {

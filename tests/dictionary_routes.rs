@@ -1,0 +1,99 @@
+//! Dictionary rows at whole-body sizes (1755 dims, a factor of rank ~100+) against an
+//! f64 evaluation of eq 9 from the model's own bases. On CPUs with AMX the rows take
+//! the bf16x3 tile route (`buyofu::linalg`), elsewhere faer's f32 product; both must
+//! agree with f64 within 1e-4 of the row's largest similarity.
+
+use buyofu::index::{Config, Dictionary, Model};
+use buyofu::subspace::Scaling;
+
+struct Rng(u64);
+impl Rng {
+    fn gauss(&mut self) -> f64 {
+        let mut u = || {
+            self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (a, b) = (u().max(1e-300), u());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
+#[test]
+fn whole_body_sized_rows_match_f64_on_either_route() {
+    let route = if buyofu::linalg::amx::available() {
+        "AMX bf16x3"
+    } else {
+        "f32 (no AMX here)"
+    };
+    eprintln!("dictionary route: {route}");
+    let mut rng = Rng(5);
+    let dim = 1755;
+    let vocab = ["aa", "bb", "cc", "dd", "ee", "ff", "gg", "hh", "ii"];
+    // Every word adds its own direction, so pair classes have real structure.
+    let dirs: Vec<Vec<f64>> = (0..vocab.len())
+        .map(|_| (0..dim).map(|_| rng.gauss()).collect())
+        .collect();
+    let mut names = Vec::new();
+    let mut x = Vec::new();
+    for i in 0..160 {
+        let ws = [i % 9, (i / 9) % 9, (i * 4 + 2) % 9];
+        names.push(format!(
+            "{} {} {}",
+            vocab[ws[0]], vocab[ws[1]], vocab[ws[2]]
+        ));
+        #[allow(clippy::needless_range_loop)]
+        for k in 0..dim {
+            let v: f64 = ws.iter().map(|&w| dirs[w][k]).sum::<f64>() + 0.7 * rng.gauss();
+            x.push((v * 0.01) as f32);
+        }
+    }
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    for cfg in [Config::default_v(), Config::paper()] {
+        let model = Model::train(&cfg, &refs, &x, dim).unwrap();
+        // Probes: training-like rows (large similarities) and pure noise (small ones),
+        // 97 rows so the tile route's 32-row padding is exercised.
+        let mut probe: Vec<f32> = x[..60 * dim].to_vec();
+        probe.extend((0..37 * dim).map(|_| (rng.gauss() * 0.01) as f32));
+        let dict = Dictionary::compute(&model, &probe, dim).unwrap();
+        let mut worst = 0.0f64;
+        for (i, p) in probe.chunks_exact(dim).enumerate() {
+            let n2: f64 = p.iter().map(|&a| a as f64 * a as f64).sum();
+            let scale = if cfg.clafic.scaling == Scaling::UnitLength {
+                1.0 / n2
+            } else {
+                1.0
+            };
+            let want: Vec<f64> = (0..model.classes().len())
+                .map(|j| {
+                    model
+                        .class_basis(j)
+                        .chunks_exact(dim)
+                        .map(|u| {
+                            let d: f64 = u.iter().zip(p).map(|(&a, &b)| a as f64 * b as f64).sum();
+                            d * d
+                        })
+                        .sum::<f64>()
+                        * scale
+                })
+                .collect();
+            let top = want.iter().cloned().fold(0.0, f64::max);
+            for (j, &w) in want.iter().enumerate() {
+                let err = (dict.column(j)[i] as f64 - w).abs() / top.max(1e-12);
+                worst = worst.max(err);
+                assert!(
+                    err < 1e-4,
+                    "{route}: row {i} class {j}: {} vs {w} (row max {top})",
+                    dict.column(j)[i]
+                );
+            }
+        }
+        eprintln!(
+            "{route}: factor rank {:?}, sum d {}: worst error {worst:.2e} of the row maximum",
+            model.factor_rank(),
+            model.total_d()
+        );
+    }
+}
