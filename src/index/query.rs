@@ -350,6 +350,16 @@ impl Weight {
         Ok(self.kernel(dict).score_one(row))
     }
 
+    /// Scores of every row, in row order (the same f32 arithmetic as the scan).
+    pub fn score_all(&self, dict: &Dictionary) -> Result<Vec<f32>, IndexError> {
+        self.check(dict)?;
+        if self.classes.is_empty() {
+            return Ok(vec![0.0; dict.rows()]);
+        }
+        let kern = self.kernel(dict);
+        Ok((0..dict.rows()).map(|i| kern.score_one(i)).collect())
+    }
+
     /// Per-class weights, similarities and normalised values of one row, in f64.
     pub fn explain(&self, dict: &Dictionary, row: usize) -> Result<Explanation, IndexError> {
         self.check(dict)?;
