@@ -87,3 +87,38 @@ fn clip_protocol_targets_on_real_data() {
         assert!(d0.ap > b.ap && d0.rr > b.rr);
     }
 }
+
+/// Targets of the candidates protocols for the shipped ranking (the `default`
+/// method's `fused` row): AP >= 0.65 and agreement >= 0.70, and better than the
+/// plain whole-body default.
+#[test]
+fn candidates_protocol_targets_on_real_data() {
+    let Some(d) = common::shared_data() else {
+        return;
+    };
+    let specs = vec![methods::default_method()];
+    for p in [Protocol::Mocap6, Protocol::ConcatHdm05, Protocol::ConcatBandai] {
+        let params = EvalParams {
+            parts: vec![Part::Whole],
+            min_pair_count: if p == Protocol::Mocap6 { 1 } else { 5 },
+            ..Default::default()
+        };
+        let r = buyofu::eval::candidates::run(p, &d, &specs, &params, 1)
+            .unwrap()
+            .results;
+        let whole = r.iter().find(|r| r.part == "whole").unwrap();
+        let fused = r.iter().find(|r| r.part == "fused").unwrap();
+        let (fa, wa) = (fused.agreement.unwrap(), whole.agreement.unwrap());
+        eprintln!(
+            "{}: fused AP {:.3} agreement {fa:.3}; whole AP {:.3} agreement {wa:.3}",
+            p.name(),
+            fused.ap,
+            whole.ap
+        );
+        assert_eq!(fused.method, "default");
+        assert_eq!(fused.queries, whole.queries, "{}", p.name());
+        assert!(fused.ap >= 0.65, "{}: AP {}", p.name(), fused.ap);
+        assert!(fa >= 0.70, "{}: agreement {fa}", p.name());
+        assert!(fused.ap > whole.ap, "{}", p.name());
+    }
+}

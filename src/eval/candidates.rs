@@ -13,7 +13,11 @@ use super::methods::MethodSpec;
 use super::metrics::{evaluate, median};
 use super::protocols::{self, Protocol};
 use super::report::Report;
-use super::run::{EvalParams, FoldMetrics, Ranker, aggregate, class_counts, query_allowed};
+use super::run::{
+    EvalParams, FoldMetrics, Ranker, ResultRow, aggregate, class_counts, query_allowed,
+};
+use crate::index::duration::DurationPrior;
+use crate::index::query::Weight;
 use crate::features::{FeatureParams, Part, PartFrames};
 use crate::ingest::IngestError;
 use crate::segment::{Candidate, SegmentParams, agreement, segment_take};
@@ -21,7 +25,7 @@ use crate::skeleton::standard_body::N_POINTS;
 use crate::standardise::StandardisedTake;
 use crate::synth::rng::Rng;
 use glam::{DMat3, DVec3};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// A held-out long take with its true segments.
@@ -247,7 +251,103 @@ fn judge(c: &Candidate, segs: &[(usize, usize, String)]) -> Option<(usize, f64)>
     best.map(|(i, _)| (i, agreement((c.start, c.end), (segs[i].0, segs[i].1))))
 }
 
-/// Runs a candidates protocol for every method and part.
+type Judged = Option<(usize, usize, f64)>;
+
+/// One fold's searched units: (test take, start, end) per candidate, the judged
+/// (take, segment, agreement) of each, and the number of candidates per take.
+fn test_units(f: &CandidateFold, cands: &[Vec<Candidate>]) -> (Vec<(usize, usize, usize)>, Vec<Judged>) {
+    let mut units = Vec::new();
+    let mut judged = Vec::new();
+    for (ti, cs) in cands.iter().enumerate() {
+        for c in cs {
+            units.push((ti, c.start, c.end));
+            judged.push(judge(c, &f.test[ti].segments).map(|(s, a)| (ti, s, a)));
+        }
+    }
+    (units, judged)
+}
+
+/// The fold's queries (allowed by the training names) with their |D|.
+fn fold_queries(
+    protocol: Protocol,
+    f: &CandidateFold,
+    names: &[&str],
+    min_pair_count: usize,
+) -> BTreeMap<String, usize> {
+    let counts = class_counts(names.iter().copied());
+    let mut queries: BTreeMap<String, usize> = BTreeMap::new();
+    for t in &f.test {
+        for s in &t.segments {
+            *queries.entry(protocol.query_key(&s.2)).or_insert(0) += 1;
+        }
+    }
+    queries.retain(|q, _| query_allowed(q, &counts, min_pair_count));
+    queries
+}
+
+/// Walks a ranking of candidate rows: the first candidate to reach a segment
+/// is judged, later ones reaching it are skipped. Returns the relevance flags
+/// and the agreements of the relevant hits.
+fn walk_ranking(
+    protocol: Protocol,
+    order: &[u32],
+    judged: &[Judged],
+    test: &[LongTake],
+    query: &str,
+) -> (Vec<bool>, Vec<f64>) {
+    let mut reached = std::collections::HashSet::new();
+    let mut flags = Vec::new();
+    let mut agreements = Vec::new();
+    for &r in order {
+        let Some((ti, si, a)) = judged[r as usize] else {
+            continue;
+        };
+        if !reached.insert((ti, si)) {
+            continue;
+        }
+        let rel = protocol.query_key(&test[ti].segments[si].2) == query;
+        if rel {
+            agreements.push(a);
+        }
+        flags.push(rel);
+    }
+    (flags, agreements)
+}
+
+fn adapter_error(protocol: Protocol, e: impl std::fmt::Display) -> IngestError {
+    IngestError::Adapter {
+        file: protocol.name().into(),
+        message: e.to_string(),
+    }
+}
+
+/// Fills a candidates row's agreement, candidates per take and query time.
+fn finish_row(
+    spec: &MethodSpec,
+    part: Part,
+    per_fold: &[FoldMetrics],
+    agreements: &[f64],
+    n_cands: &[f64],
+    times: &[f64],
+) -> ResultRow {
+    let mut row = aggregate(spec, part, per_fold);
+    row.agreement = Some(if agreements.is_empty() {
+        f64::NAN
+    } else {
+        agreements.iter().sum::<f64>() / agreements.len() as f64
+    });
+    row.candidates_per_take = Some(if n_cands.is_empty() {
+        0.0
+    } else {
+        n_cands.iter().sum::<f64>() / n_cands.len() as f64
+    });
+    row.query_ms = median(times);
+    row
+}
+
+/// Runs a candidates protocol for every method and part, then (when
+/// `params.fusion` is set and `whole` is among the parts) the fused ranking of
+/// each `default` method as an extra row with part `fused`.
 pub fn run(
     protocol: Protocol,
     data: &Path,
@@ -285,62 +385,27 @@ pub fn run(
                     f.train_units.iter().map(|u| (u.0, u.1, u.2)).collect();
                 let (train, dim) = features_of(&train_takes, &units, part, &spec.features);
                 let test_takes: Vec<&StandardisedTake> = f.test.iter().map(|t| &t.frames).collect();
-                let mut test_units = Vec::new();
-                let mut judged = Vec::new();
-                for (ti, cs) in fc.iter().enumerate() {
-                    n_cands.push(cs.len() as f64);
-                    for c in cs {
-                        test_units.push((ti, c.start, c.end));
-                        judged.push(judge(c, &f.test[ti].segments).map(|(s, a)| (ti, s, a)));
-                    }
-                }
+                n_cands.extend(fc.iter().map(|cs| cs.len() as f64));
+                let (test_units, judged) = test_units(f, fc);
                 let (test, tdim) = features_of(&test_takes, &test_units, part, &spec.features);
-                let counts = class_counts(names.iter().copied());
-                let mut queries: BTreeMap<String, usize> = BTreeMap::new();
-                for t in &f.test {
-                    for s in &t.segments {
-                        *queries.entry(protocol.query_key(&s.2)).or_insert(0) += 1;
-                    }
-                }
-                queries.retain(|q, _| query_allowed(q, &counts, params.min_pair_count));
+                let queries = fold_queries(protocol, f, &names, params.min_pair_count);
                 if queries.is_empty() || test_units.is_empty() || train.is_empty() || dim != tdim {
                     per_fold.push(fm);
                     continue;
                 }
-                let ranker = Ranker::train(&spec.algo, &names, &train, dim).map_err(|e| {
-                    IngestError::Adapter {
-                        file: protocol.name().into(),
-                        message: e.to_string(),
-                    }
-                })?;
-                let dict = ranker.index(&test, dim).map_err(|e| IngestError::Adapter {
-                    file: protocol.name().into(),
-                    message: e.to_string(),
-                })?;
+                let ranker = Ranker::train(&spec.algo, &names, &train, dim)
+                    .map_err(|e| adapter_error(protocol, e))?;
+                let dict = ranker
+                    .index(&test, dim)
+                    .map_err(|e| adapter_error(protocol, e))?;
                 for (q, n_rel) in &queries {
                     let t0 = std::time::Instant::now();
                     let order = ranker
                         .rank(q, dict.as_ref(), &test, dim, test_units.len())
-                        .map_err(|e| IngestError::Adapter {
-                            file: protocol.name().into(),
-                            message: e.to_string(),
-                        })?;
+                        .map_err(|e| adapter_error(protocol, e))?;
                     times.push(t0.elapsed().as_secs_f64() * 1e3);
-                    let mut reached = std::collections::HashSet::new();
-                    let mut flags = Vec::new();
-                    for &r in &order {
-                        let Some((ti, si, a)) = judged[r as usize] else {
-                            continue;
-                        };
-                        if !reached.insert((ti, si)) {
-                            continue;
-                        }
-                        let rel = protocol.query_key(&f.test[ti].segments[si].2) == *q;
-                        if rel {
-                            agreements.push(a);
-                        }
-                        flags.push(rel);
-                    }
+                    let (flags, agr) = walk_ranking(protocol, &order, &judged, &f.test, q);
+                    agreements.extend(agr);
                     if let Some(m) = evaluate(&flags, *n_rel) {
                         fm.queries.push(m);
                         fm.relevant.push(*n_rel);
@@ -348,25 +413,21 @@ pub fn run(
                 }
                 per_fold.push(fm);
             }
-            let mut row = aggregate(spec, part, &per_fold);
-            row.agreement = Some(if agreements.is_empty() {
-                f64::NAN
-            } else {
-                agreements.iter().sum::<f64>() / agreements.len() as f64
-            });
-            row.candidates_per_take = Some(if n_cands.is_empty() {
-                0.0
-            } else {
-                n_cands.iter().sum::<f64>() / n_cands.len() as f64
-            });
-            row.query_ms = median(&times);
-            results.push(row);
+            results.push(finish_row(
+                spec,
+                part,
+                &per_fold,
+                &agreements,
+                &n_cands,
+                &times,
+            ));
         }
     }
-    if let Ok(env) = std::env::var("BUYOFU_FUSE") {
-        let fusions: Vec<Fusion> = env.split(';').filter_map(Fusion::parse).collect();
-        for spec in specs.iter().filter(|s| s.method == "default") {
-            results.extend(run_fused(protocol, &set, spec, &fusions, params, seed)?);
+    if let Some(fusion) = &params.fusion {
+        if params.parts.contains(&Part::Whole) {
+            for spec in specs.iter().filter(|s| s.method == "default") {
+                results.push(run_fused(protocol, &set, spec, fusion, params, seed)?);
+            }
         }
     }
     Ok(Report {
@@ -377,126 +438,121 @@ pub fn run(
     })
 }
 
-/// A fused ranking: candidates cut by the whole body, each scored by every
-/// listed part's model (trained on the same units), score = sum of weight x that
-/// part's ZT-normed score.
+/// The candidates protocols' shipped ranking: candidates cut by the whole body's
+/// segmentation; each scored by every listed part's model (all trained on the
+/// same units, scores ZT-normed), score = sum of weight x part score, minus
+/// `duration_prior` x the query's [`DurationPrior`] penalty.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fusion {
-    /// Row label suffix and JSON `part` name.
-    pub name: String,
-    /// (part, weight).
+    /// (part, weight), in order.
     pub weights: Vec<(Part, f32)>,
-    /// Standardise each part's scores over the searched rows before weighting.
-    pub standardise: bool,
-    /// Add this times the smallest per-pair value to each part's score.
-    pub min_mix: f32,
-    /// Subtract this times max(0, mirrored score - score) (or the mirrored score when `mirror_lin`).
-    pub mirror: f32,
-    /// See `mirror`.
-    pub mirror_lin: bool,
-    /// Subtract this times the best score of a training name that lacks a query word.
-    pub contrast: f32,
-    /// Subtract this times half the squared z of the candidate's log duration
-    /// against the query's training units.
-    pub duration: f32,
-    /// Only penalise candidates shorter than the mean duration.
-    pub duration_short_only: bool,
+    /// Strength of the log-duration prior (0 turns it off).
+    pub duration_prior: f32,
 }
 
-impl Fusion {
-    /// Parses `part:w,part:w[,std]`.
-    pub fn parse(s: &str) -> Option<Fusion> {
-        let mut weights = Vec::new();
-        let mut standardise = false;
-        let mut min_mix = 0.0;
-        let mut mirror = 0.0;
-        let mut mirror_lin = false;
-        let mut contrast = 0.0;
-        let mut duration = 0.0;
-        let mut duration_short_only = false;
-        for item in s.split(',') {
-            let item = item.trim();
-            if item == "std" {
-                standardise = true;
-                continue;
-            }
-            if let Some(v) = item.strip_prefix("min=") {
-                min_mix = v.parse().ok()?;
-                continue;
-            }
-            if let Some(v) = item.strip_prefix("mirror=") {
-                mirror = v.parse().ok()?;
-                continue;
-            }
-            if let Some(v) = item.strip_prefix("dur=") {
-                duration = v.parse().ok()?;
-                continue;
-            }
-            if let Some(v) = item.strip_prefix("durshort=") {
-                duration = v.parse().ok()?;
-                duration_short_only = true;
-                continue;
-            }
-            if let Some(v) = item.strip_prefix("contrast=") {
-                contrast = v.parse().ok()?;
-                continue;
-            }
-            if let Some(v) = item.strip_prefix("mirrorlin=") {
-                mirror = v.parse().ok()?;
-                mirror_lin = true;
-                continue;
-            }
-            let (p, w) = item.split_once(':')?;
-            weights.push((Part::from_name(p)?, w.parse().ok()?));
+impl Default for Fusion {
+    /// whole x 1 + legs x 0.5, duration prior 0.4.
+    fn default() -> Self {
+        Fusion {
+            weights: vec![(Part::Whole, 1.0), (Part::Legs, 0.5)],
+            duration_prior: 0.4,
         }
-        Some(Fusion {
-            name: format!("fused[{s}]"),
+    }
+}
+
+impl std::str::FromStr for Fusion {
+    type Err = String;
+
+    /// `PART:W[,PART:W]...[,duration=S]`, e.g. `whole:1,legs:0.5,duration=0.4`.
+    fn from_str(s: &str) -> Result<Fusion, String> {
+        let mut weights: Vec<(Part, f32)> = Vec::new();
+        let mut duration_prior: f32 = 0.0;
+        for item in s.split(',').map(str::trim).filter(|i| !i.is_empty()) {
+            if let Some(v) = item.strip_prefix("duration=") {
+                duration_prior = v
+                    .parse()
+                    .map_err(|_| format!("`{item}`: the duration prior is not a number"))?;
+                continue;
+            }
+            let (p, w) = item
+                .split_once(':')
+                .ok_or_else(|| format!("`{item}`: expected PART:WEIGHT or duration=S"))?;
+            let part = Part::from_name(p).ok_or_else(|| format!("`{p}`: unknown part"))?;
+            let w: f32 = w
+                .parse()
+                .map_err(|_| format!("`{item}`: the weight is not a number"))?;
+            if weights.iter().any(|x| x.0 == part) {
+                return Err(format!("`{p}` is listed twice"));
+            }
+            weights.push((part, w));
+        }
+        if weights.is_empty() {
+            return Err("no PART:WEIGHT".into());
+        }
+        if weights.iter().any(|w| !w.1.is_finite()) || !duration_prior.is_finite() {
+            return Err("weights and the duration prior must be finite".into());
+        }
+        Ok(Fusion {
             weights,
-            standardise,
-            min_mix,
-            mirror,
-            mirror_lin,
-            contrast,
-            duration,
-            duration_short_only,
+            duration_prior,
         })
     }
 }
 
-fn adapter(protocol: Protocol, e: impl std::fmt::Display) -> IngestError {
-    IngestError::Adapter {
-        file: protocol.name().into(),
-        message: e.to_string(),
+impl Fusion {
+    /// The JSON `options` entry.
+    pub fn options(&self) -> serde_json::Value {
+        let w: serde_json::Map<String, serde_json::Value> = self
+            .weights
+            .iter()
+            .map(|(p, w)| (p.name().to_string(), serde_json::json!(w)))
+            .collect();
+        serde_json::json!({"fusion": w, "duration_prior": self.duration_prior, "candidates": "whole"})
+    }
+
+    /// Fused scores of every row: `scores[i][row]` is part i's score.
+    pub fn combine(&self, scores: &[Vec<f32>], penalty: Option<&[f32]>) -> Vec<f32> {
+        let n = scores.first().map_or(0, |s| s.len());
+        let mut total = vec![0.0f32; n];
+        for ((_, w), s) in self.weights.iter().zip(scores) {
+            for (t, &x) in total.iter_mut().zip(s) {
+                *t += w * x;
+            }
+        }
+        if let Some(p) = penalty {
+            for (t, &x) in total.iter_mut().zip(p) {
+                *t -= self.duration_prior * x;
+            }
+        }
+        total
     }
 }
 
-/// Runs fused rankings of one CLAFIC method over the whole-body candidates.
+/// Rows best first by score; ties by lower row (as [`crate::index::TopK`]).
+pub fn order_by_score(scores: &[f32]) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..scores.len() as u32).collect();
+    order.sort_by(|&a, &b| {
+        scores[b as usize]
+            .total_cmp(&scores[a as usize])
+            .then(a.cmp(&b))
+    });
+    order
+}
+
+/// The fused ranking of one CLAFIC method ([`Fusion`]), as a row with part `fused`.
 pub fn run_fused(
     protocol: Protocol,
     set: &EvalSet,
     spec: &MethodSpec,
-    fusions: &[Fusion],
+    fusion: &Fusion,
     params: &EvalParams,
     seed: u64,
-) -> Result<Vec<super::run::ResultRow>, IngestError> {
+) -> Result<ResultRow, IngestError> {
     let seg = params.segment.clone();
-    let folds = fold_sets(
-        protocol,
-        set,
-        seed,
-        &seg,
-        Part::Whole,
-        params.inside_min_frac,
-    );
-    let mut parts: Vec<Part> = fusions
-        .iter()
-        .flat_map(|f| f.weights.iter().map(|w| w.0))
-        .collect();
-    parts.sort();
-    parts.dedup();
-    let nf = fusions.len();
-    let mut per_fold: Vec<Vec<FoldMetrics>> = vec![Vec::new(); nf];
-    let mut agreements: Vec<Vec<f64>> = vec![Vec::new(); nf];
+    let folds = fold_sets(protocol, set, seed, &seg, Part::Whole, params.inside_min_frac);
+    let mut per_fold = Vec::new();
+    let mut agreements = Vec::new();
+    let mut times = Vec::new();
     let mut n_cands = Vec::new();
     for f in &folds {
         let cands: Vec<Vec<Candidate>> = f
@@ -504,290 +560,163 @@ pub fn run_fused(
             .iter()
             .map(|t| segment_take(&t.frames, Part::Whole, &seg))
             .collect();
+        n_cands.extend(cands.iter().map(|cs| cs.len() as f64));
         let names: Vec<&str> = f.train_units.iter().map(|u| u.3.as_str()).collect();
         let train_takes: Vec<&StandardisedTake> = f.train_takes.iter().collect();
         let units: Vec<(usize, usize, usize)> =
             f.train_units.iter().map(|u| (u.0, u.1, u.2)).collect();
         let test_takes: Vec<&StandardisedTake> = f.test.iter().map(|t| &t.frames).collect();
-        let mut test_units = Vec::new();
-        let mut judged = Vec::new();
-        for (ti, cs) in cands.iter().enumerate() {
-            n_cands.push(cs.len() as f64);
-            for c in cs {
-                test_units.push((ti, c.start, c.end));
-                judged.push(judge(c, &f.test[ti].segments).map(|(s, a)| (ti, s, a)));
-            }
-        }
-        let counts = class_counts(names.iter().copied());
-        let mut queries: BTreeMap<String, usize> = BTreeMap::new();
-        for t in &f.test {
-            for s in &t.segments {
-                *queries.entry(protocol.query_key(&s.2)).or_insert(0) += 1;
-            }
-        }
-        queries.retain(|q, _| query_allowed(q, &counts, params.min_pair_count));
-        if queries.is_empty() || test_units.is_empty() {
-            for pf in per_fold.iter_mut() {
-                pf.push(FoldMetrics::default());
-            }
+        let (test_units, judged) = test_units(f, &cands);
+        let queries = fold_queries(protocol, f, &names, params.min_pair_count);
+        let mut fm = FoldMetrics::default();
+        if queries.is_empty() || test_units.is_empty() || units.is_empty() {
+            per_fold.push(fm);
             continue;
         }
-        // scores[part][query] = one score per test unit.
-        let mut scores: BTreeMap<Part, Vec<Vec<f32>>> = BTreeMap::new();
-        let mut mins: BTreeMap<Part, Vec<Vec<f32>>> = BTreeMap::new();
-        let need_min = fusions.iter().any(|f| f.min_mix != 0.0);
-        let need_mirror = fusions.iter().any(|f| f.mirror != 0.0);
-        let mirrored: Vec<StandardisedTake> = if need_mirror {
-            f.test.iter().map(|t| t.frames.mirrored()).collect()
-        } else {
-            Vec::new()
-        };
-        let mirrored_refs: Vec<&StandardisedTake> = mirrored.iter().collect();
-        let mut mscores: BTreeMap<Part, Vec<Vec<f32>>> = BTreeMap::new();
-        let need_contrast = fusions.iter().any(|f| f.contrast != 0.0);
-        let mut cscores: BTreeMap<Part, Vec<Vec<f32>>> = BTreeMap::new();
-        let mut train_names: Vec<&str> = names.clone();
-        train_names.sort();
-        train_names.dedup();
-        for &part in &parts {
+        // scores[query][part] = one score per candidate.
+        let mut scores: Vec<Vec<Vec<f32>>> = vec![Vec::new(); queries.len()];
+        let mut score_ms = vec![0.0; queries.len()];
+        for &(part, _) in &fusion.weights {
             let (train, dim) = features_of(&train_takes, &units, part, &spec.features);
             let (test, _) = features_of(&test_takes, &test_units, part, &spec.features);
-            let ranker =
-                Ranker::train(&spec.algo, &names, &train, dim).map_err(|e| adapter(protocol, e))?;
-            let dict = ranker.index(&test, dim).map_err(|e| adapter(protocol, e))?;
-            let mut per_q = Vec::new();
-            let mut min_q = Vec::new();
-            for q in queries.keys() {
-                let (Ranker::Clafic(m, o), Some(d)) = (&ranker, dict.as_ref()) else {
-                    return Err(adapter(protocol, "fusion needs a CLAFIC method"));
-                };
-                let w = crate::index::query::Weight::new(m, q, o);
-                per_q.push(w.score_all(d).map_err(|e| adapter(protocol, e))?);
-                if need_min {
-                    let mut v = Vec::with_capacity(d.rows());
-                    for r in 0..d.rows() {
-                        let e = w.explain(d, r).map_err(|e| adapter(protocol, e))?;
-                        v.push(
-                            e.parts
-                                .iter()
-                                .map(|p| p.value)
-                                .fold(f64::INFINITY, f64::min) as f32,
-                        );
-                    }
-                    min_q.push(v);
-                }
-            }
-            if need_contrast {
-                let (Ranker::Clafic(m, o), Some(d)) = (&ranker, dict.as_ref()) else {
-                    return Err(adapter(protocol, "fusion needs a CLAFIC method"));
-                };
-                let mut per_q = Vec::new();
-                for q in queries.keys() {
-                    let qw: BTreeSet<String> = crate::words::tokenize(q)
-                        .into_iter()
-                        .map(|w| w.text)
-                        .collect();
-                    let mut best = vec![f32::NEG_INFINITY; d.rows()];
-                    for n in &train_names {
-                        let nw: BTreeSet<String> = crate::words::tokenize(n)
-                            .into_iter()
-                            .map(|w| w.text)
-                            .collect();
-                        if qw.is_subset(&nw) {
-                            continue;
-                        }
-                        let w = crate::index::query::Weight::new(m, n, o);
-                        let sc = w.score_all(d).map_err(|e| adapter(protocol, e))?;
-                        for (b, x) in best.iter_mut().zip(sc) {
-                            *b = b.max(x);
-                        }
-                    }
-                    per_q.push(best);
-                }
-                cscores.insert(part, per_q);
-            }
-            scores.insert(part, per_q);
-            mins.insert(part, min_q);
-            if need_mirror {
-                drop(dict);
-                let (mtest, _) = features_of(&mirrored_refs, &test_units, part, &spec.features);
-                let mdict = ranker
-                    .index(&mtest, dim)
-                    .map_err(|e| adapter(protocol, e))?;
-                let mut per_q = Vec::new();
-                for q in queries.keys() {
-                    let (Ranker::Clafic(m, o), Some(d)) = (&ranker, mdict.as_ref()) else {
-                        return Err(adapter(protocol, "fusion needs a CLAFIC method"));
-                    };
-                    let w = crate::index::query::Weight::new(m, q, o);
-                    per_q.push(w.score_all(d).map_err(|e| adapter(protocol, e))?);
-                }
-                mscores.insert(part, per_q);
-            }
-        }
-        if need_mirror && std::env::var("BUYOFU_MIRROR_DEBUG").is_ok() {
+            let ranker = Ranker::train(&spec.algo, &names, &train, dim)
+                .map_err(|e| adapter_error(protocol, e))?;
+            let (Ranker::Clafic(model, options), Some(dict)) = (
+                &ranker,
+                ranker
+                    .index(&test, dim)
+                    .map_err(|e| adapter_error(protocol, e))?,
+            ) else {
+                return Err(adapter_error(protocol, "fusion needs a CLAFIC method"));
+            };
             for (qi, q) in queries.keys().enumerate() {
-                let s = &scores[&Part::Whole][qi];
-                let ms = &mscores[&Part::Whole][qi];
-                let mut g: BTreeMap<String, (f64, f64, f64, usize)> = BTreeMap::new();
-                for (r, j) in judged.iter().enumerate() {
-                    if let Some((ti, si, _)) = j {
-                        let k = protocol.query_key(&f.test[*ti].segments[*si].2);
-                        let e = g.entry(k).or_default();
-                        e.0 += s[r] as f64;
-                        e.1 += ms[r] as f64;
-                        e.2 += (ms[r] - s[r]).max(0.0) as f64;
-                        e.3 += 1;
-                    }
-                }
-                for (k, e) in g {
-                    let n = e.3 as f64;
-                    eprintln!(
-                        "MD\t{q}\t{k}\t{:.3}\t{:.3}\t{:.3}",
-                        e.0 / n,
-                        e.1 / n,
-                        e.2 / n
-                    );
-                }
+                let t0 = std::time::Instant::now();
+                let s = Weight::new(model, q, options)
+                    .score_all(&dict)
+                    .map_err(|e| adapter_error(protocol, e))?;
+                score_ms[qi] += t0.elapsed().as_secs_f64() * 1e3;
+                scores[qi].push(s);
             }
         }
-        // Log-duration (seconds) mean and sd of each query's training units.
-        let dur_stats: Vec<(f32, f32)> = queries
-            .keys()
-            .map(|q| {
-                let qw: BTreeSet<String> = crate::words::tokenize(q)
-                    .into_iter()
-                    .map(|w| w.text)
-                    .collect();
-                let v: Vec<f64> = f
-                    .train_units
-                    .iter()
-                    .filter(|u| {
-                        let nw: BTreeSet<String> = crate::words::tokenize(&u.3)
-                            .into_iter()
-                            .map(|w| w.text)
-                            .collect();
-                        qw.is_subset(&nw)
-                    })
-                    .map(|u| (((u.2 - u.1 + 1) as f64) / f.train_takes[u.0].fps).ln())
-                    .collect();
-                let n = v.len().max(1) as f64;
-                let mu = v.iter().sum::<f64>() / n;
-                let var = v.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / n;
-                (mu as f32, var.sqrt().max(0.1) as f32)
-            })
-            .collect();
-        let test_logdur: Vec<f32> = test_units
+        let train_secs: Vec<f64> = f
+            .train_units
             .iter()
-            .map(|&(ti, s, e)| (((e - s + 1) as f64) / f.test[ti].frames.fps).ln() as f32)
+            .map(|u| (u.2 + 1 - u.1) as f64 / f.train_takes[u.0].fps)
             .collect();
-        for (fi, fu) in fusions.iter().enumerate() {
-            let mut fm = FoldMetrics::default();
-            for (qi, (q, n_rel)) in queries.iter().enumerate() {
-                let mut total = vec![0.0f32; test_units.len()];
-                for &(part, w) in &fu.weights {
-                    let s = &scores[&part][qi];
-                    let (mu, sd) = if fu.standardise {
-                        let n = s.len() as f64;
-                        let mu = s.iter().map(|&x| x as f64).sum::<f64>() / n;
-                        let var = s.iter().map(|&x| (x as f64 - mu).powi(2)).sum::<f64>() / n;
-                        (mu as f32, (var.sqrt() as f32).max(1e-9))
-                    } else {
-                        (0.0, 1.0)
-                    };
-                    for (t, &x) in total.iter_mut().zip(s) {
-                        *t += w * (x - mu) / sd;
-                    }
-                    if fu.mirror != 0.0 {
-                        for ((t, &x), &mx) in total.iter_mut().zip(s).zip(&mscores[&part][qi]) {
-                            let pen = if fu.mirror_lin { mx } else { (mx - x).max(0.0) };
-                            *t -= w * fu.mirror * pen / sd;
-                        }
-                    }
-                    if fu.contrast != 0.0 {
-                        for (t, &c) in total.iter_mut().zip(&cscores[&part][qi]) {
-                            *t -= w * fu.contrast * c / sd;
-                        }
-                    }
-                    if fu.min_mix != 0.0 {
-                        for (t, &x) in total.iter_mut().zip(&mins[&part][qi]) {
-                            *t += w * fu.min_mix * x;
-                        }
-                    }
-                }
-                if fu.duration != 0.0 {
-                    let (mu, sd) = dur_stats[qi];
-                    for (t, &ld) in total.iter_mut().zip(&test_logdur) {
-                        let z = (ld - mu) / sd;
-                        if !fu.duration_short_only || z < 0.0 {
-                            *t -= fu.duration * 0.5 * z * z;
-                        }
-                    }
-                }
-                let mut order: Vec<u32> = (0..total.len() as u32).collect();
-                order.sort_by(|&a, &b| {
-                    total[b as usize]
-                        .total_cmp(&total[a as usize])
-                        .then(a.cmp(&b))
-                });
-                let mut reached = std::collections::HashSet::new();
-                let mut flags = Vec::new();
-                for &r in &order {
-                    let Some((ti, si, a)) = judged[r as usize] else {
-                        continue;
-                    };
-                    if !reached.insert((ti, si)) {
-                        continue;
-                    }
-                    let rel = protocol.query_key(&f.test[ti].segments[si].2) == *q;
-                    if rel {
-                        agreements[fi].push(a);
-                    }
-                    if std::env::var("BUYOFU_RANK_DEBUG").is_ok_and(|v| *q == v) && flags.len() < 40
-                    {
-                        let (s0, e0, _) = &f.test[ti].segments[si];
-                        let (_, cs, ce) = test_units[r as usize];
-                        eprintln!(
-                            "RK\t{}\t{}\t{}\t{:.2}\t{:.3}\tseg {}-{} cand {}-{}",
-                            fu.name,
-                            flags.len(),
-                            f.test[ti].segments[si].2,
-                            a,
-                            total[r as usize],
-                            s0,
-                            e0,
-                            cs,
-                            ce
-                        );
-                    }
-                    flags.push(rel);
-                }
-                if let Some(m) = evaluate(&flags, *n_rel) {
-                    if std::env::var("BUYOFU_FUSE_DEBUG").is_ok() {
-                        eprintln!("FQ\t{}\t{}\t{:.3}", fu.name, q, m.ap);
-                    }
-                    fm.queries.push(m);
-                    fm.relevant.push(*n_rel);
-                }
+        let test_secs: Vec<f64> = test_units
+            .iter()
+            .map(|&(ti, s, e)| (e + 1 - s) as f64 / f.test[ti].frames.fps)
+            .collect();
+        for (qi, (q, n_rel)) in queries.iter().enumerate() {
+            let t0 = std::time::Instant::now();
+            let prior = (fusion.duration_prior != 0.0)
+                .then(|| DurationPrior::fit(q, &names, &train_secs))
+                .flatten();
+            let penalty: Option<Vec<f32>> =
+                prior.map(|p| test_secs.iter().map(|&s| p.penalty(s) as f32).collect());
+            let total = fusion.combine(&scores[qi], penalty.as_deref());
+            let order = order_by_score(&total);
+            times.push(score_ms[qi] + t0.elapsed().as_secs_f64() * 1e3);
+            let (flags, agr) = walk_ranking(protocol, &order, &judged, &f.test, q);
+            agreements.extend(agr);
+            if let Some(m) = evaluate(&flags, *n_rel) {
+                fm.queries.push(m);
+                fm.relevant.push(*n_rel);
             }
-            per_fold[fi].push(fm);
         }
+        per_fold.push(fm);
     }
-    let mut rows = Vec::new();
-    for (fi, fu) in fusions.iter().enumerate() {
-        let mut row = aggregate(spec, Part::Whole, &per_fold[fi]);
-        row.part = fu.name.clone();
-        row.agreement = Some(if agreements[fi].is_empty() {
-            f64::NAN
-        } else {
-            agreements[fi].iter().sum::<f64>() / agreements[fi].len() as f64
-        });
-        row.candidates_per_take = Some(if n_cands.is_empty() {
-            0.0
-        } else {
-            n_cands.iter().sum::<f64>() / n_cands.len() as f64
-        });
-        rows.push(row);
+    let mut opts = spec.options.clone();
+    if let (Some(o), serde_json::Value::Object(extra)) = (opts.as_object_mut(), fusion.options()) {
+        o.extend(extra);
     }
-    Ok(rows)
+    let fused_spec = MethodSpec {
+        label: format!("{}, fused", spec.label),
+        options: opts,
+        ..spec.clone()
+    };
+    let mut row = finish_row(
+        &fused_spec,
+        Part::Whole,
+        &per_fold,
+        &agreements,
+        &n_cands,
+        &times,
+    );
+    row.part = FUSED_PART.into();
+    Ok(row)
+}
+
+/// The JSON `part` of fused rows.
+pub const FUSED_PART: &str = "fused";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fusion_parses_and_the_cli_default_is_the_library_default() {
+        let f: Fusion = "whole:1,legs:0.5,duration=0.4".parse().unwrap();
+        assert_eq!(f, Fusion::default());
+        let g: Fusion = " left_arm:2 , whole:1 ".parse().unwrap();
+        assert_eq!(g.weights, vec![(Part::LeftArm, 2.0), (Part::Whole, 1.0)]);
+        assert_eq!(g.duration_prior, 0.0);
+        for bad in [
+            "",
+            "duration=0.4",
+            "whole",
+            "whole:x",
+            "knee:1",
+            "whole:1,whole:2",
+            "whole:1,duration=y",
+            "whole:inf",
+        ] {
+            assert!(bad.parse::<Fusion>().is_err(), "`{bad}` parsed");
+        }
+        let o = Fusion::default().options();
+        assert_eq!(o["fusion"]["whole"], 1.0);
+        assert_eq!(o["fusion"]["legs"], 0.5);
+        assert!((o["duration_prior"].as_f64().unwrap() - 0.4).abs() < 1e-6);
+    }
+
+    #[test]
+    fn combine_weights_parts_and_subtracts_the_prior() {
+        let f = Fusion {
+            weights: vec![(Part::Whole, 1.0), (Part::Legs, 0.5)],
+            duration_prior: 2.0,
+        };
+        let scores = vec![vec![1.0, 2.0, 3.0], vec![4.0, 0.0, -2.0]];
+        assert_eq!(f.combine(&scores, None), vec![3.0, 2.0, 2.0]);
+        assert_eq!(
+            f.combine(&scores, Some(&[0.0, 0.25, 1.0])),
+            vec![3.0, 1.5, 0.0]
+        );
+        // Best first, ties by lower row.
+        assert_eq!(order_by_score(&[2.0, 3.0, 2.0, -1.0]), vec![1, 0, 2, 3]);
+    }
+
+    #[test]
+    fn walking_a_ranking_judges_each_segment_once() {
+        let take = LongTake {
+            frames: StandardisedTake {
+                fps: 30.0,
+                n_frames: 0,
+                points: Vec::new(),
+                rest: Vec::new(),
+                own_leg_m: 1.0,
+                metres_per_unit: 1.0,
+                body_map: String::new(),
+            },
+            segments: vec![(0, 9, "wave".into()), (10, 19, "sit".into())],
+        };
+        let judged = vec![
+            Some((0, 0, 0.5)),
+            Some((0, 0, 0.9)),
+            None,
+            Some((0, 1, 1.0)),
+        ];
+        let (flags, agr) = walk_ranking(Protocol::Mocap6, &[1, 2, 0, 3], &judged, &[take], "wave");
+        assert_eq!(flags, vec![true, false]);
+        assert_eq!(agr, vec![0.9]);
+    }
 }

@@ -18,7 +18,8 @@ pub struct Report {
 
 impl Report {
     /// Markdown: one table, rows = configurations, with per-part AP columns when
-    /// several parts were run (and their mean), then the full metrics of `whole`.
+    /// several parts were run (and their mean), then the full metrics of `whole`
+    /// (and of `fused`, the candidates protocols' fused ranking).
     pub fn markdown(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(
@@ -81,7 +82,7 @@ impl Report {
             if cand { "---|---|---|" } else { "" }
         );
         for r in &self.results {
-            if parts.len() > 1 && r.part != "whole" {
+            if parts.len() > 1 && r.part != "whole" && r.part != super::candidates::FUSED_PART {
                 continue;
             }
             let _ = write!(

@@ -28,6 +28,9 @@ pub struct EvalParams {
     /// Candidates protocols: also train on the candidates inside a labelled unit
     /// that cover at least this share of it (default 0.9; above 1 turns it off).
     pub inside_min_frac: f64,
+    /// Candidates protocols: the fused ranking reported for the `default` method
+    /// as part `fused` (default [`Fusion::default`]; `None` turns it off).
+    pub fusion: Option<super::candidates::Fusion>,
 }
 
 impl Default for EvalParams {
@@ -38,6 +41,7 @@ impl Default for EvalParams {
             parts: vec![Part::Whole],
             segment: Default::default(),
             inside_min_frac: 0.9,
+            fusion: Some(Default::default()),
         }
     }
 }

@@ -19,6 +19,7 @@
 pub mod baseline;
 pub mod candidate_rows;
 pub mod dictionary;
+pub mod duration;
 pub mod model;
 pub mod query;
 pub mod stored;
@@ -30,6 +31,7 @@ pub use candidate_rows::{
     CandidatePlan, CandidateScratch, Route, TakeTables, candidate_columns, candidate_rows,
 };
 pub use dictionary::{Dictionary, RowStats, Scratch};
+pub use duration::DurationPrior;
 pub use model::{ClassInfo, Config, Model, Weighting};
 pub use query::{ExplainPart, Explanation, Hit, QueryOptions, RowFilter, SearchResult, Weight};
 pub use topk::TopK;

@@ -92,30 +92,6 @@ impl Point {
         self as usize
     }
 
-    /// The same point on the other side of the body (centre points map to themselves).
-    pub fn mirror(self) -> Point {
-        use Point::*;
-        match self {
-            RShoulder => LShoulder,
-            RElbow => LElbow,
-            RWrist => LWrist,
-            RHand => LHand,
-            LShoulder => RShoulder,
-            LElbow => RElbow,
-            LWrist => RWrist,
-            LHand => RHand,
-            RHip => LHip,
-            RKnee => LKnee,
-            RAnkle => LAnkle,
-            RToe => LToe,
-            LHip => RHip,
-            LKnee => RKnee,
-            LAnkle => RAnkle,
-            LToe => RToe,
-            p => p,
-        }
-    }
-
     /// snake_case name, as used in user body-map files and JSON.
     pub fn name(self) -> &'static str {
         match self {

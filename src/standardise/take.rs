@@ -95,33 +95,6 @@ impl StandardisedTake {
     }
 }
 
-impl StandardisedTake {
-    /// The left/right mirror image: world x negated and every point swapped
-    /// with its other-side twin (a left-hand wave becomes a right-hand wave).
-    pub fn mirrored(&self) -> StandardisedTake {
-        let flip = |v: &[[f32; 3]]| -> Vec<[f32; 3]> {
-            let mut out = Vec::with_capacity(v.len());
-            for chunk in v.chunks(N_POINTS) {
-                for p in Point::ALL {
-                    let q = chunk.get(p.mirror().index()).copied().unwrap_or([0.0; 3]);
-                    out.push([-q[0], q[1], q[2]]);
-                }
-            }
-            out.truncate(v.len());
-            out
-        };
-        StandardisedTake {
-            fps: self.fps,
-            n_frames: self.n_frames,
-            points: flip(&self.points),
-            rest: flip(&self.rest),
-            own_leg_m: self.own_leg_m,
-            metres_per_unit: self.metres_per_unit,
-            body_map: self.body_map.clone(),
-        }
-    }
-}
-
 fn to_f32(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }

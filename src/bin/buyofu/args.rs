@@ -86,6 +86,11 @@ pub struct EvalArgs {
     /// labelled unit; above 1 turns it off [default: 0.9].
     #[arg(long, default_value_t = 0.9)]
     pub inside_min_frac: f64,
+    /// Candidates protocols: the default method's fused ranking, reported as part `fused`:
+    /// `PART:WEIGHT,...[,duration=S]` over the whole body's candidates, or `off`
+    /// [default: whole:1,legs:0.5,duration=0.4].
+    #[arg(long, default_value = "whole:1,legs:0.5,duration=0.4")]
+    pub fusion: String,
 }
 
 /// `buyofu import`.

@@ -37,7 +37,15 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     segment.check()?;
+    let fusion = match a.fusion.as_str() {
+        "off" | "none" => None,
+        s => Some(
+            s.parse::<buyofu::eval::candidates::Fusion>()
+                .map_err(|e| anyhow::anyhow!("--fusion: {e}"))?,
+        ),
+    };
     let params = EvalParams {
+        fusion,
         min_pair_count,
         parts: parts.clone(),
         segment,
