@@ -97,7 +97,11 @@ fn candidates_protocol_targets_on_real_data() {
         return;
     };
     let specs = vec![methods::default_method()];
-    for p in [Protocol::Mocap6, Protocol::ConcatHdm05, Protocol::ConcatBandai] {
+    for p in [
+        Protocol::Mocap6,
+        Protocol::ConcatHdm05,
+        Protocol::ConcatBandai,
+    ] {
         let params = EvalParams {
             parts: vec![Part::Whole],
             min_pair_count: if p == Protocol::Mocap6 { 1 } else { 5 },

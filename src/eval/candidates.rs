@@ -16,9 +16,9 @@ use super::report::Report;
 use super::run::{
     EvalParams, FoldMetrics, Ranker, ResultRow, aggregate, class_counts, query_allowed,
 };
+use crate::features::{FeatureParams, Part, PartFrames};
 use crate::index::duration::DurationPrior;
 use crate::index::query::Weight;
-use crate::features::{FeatureParams, Part, PartFrames};
 use crate::ingest::IngestError;
 use crate::segment::{Candidate, SegmentParams, agreement, segment_take};
 use crate::skeleton::standard_body::N_POINTS;
@@ -255,7 +255,10 @@ type Judged = Option<(usize, usize, f64)>;
 
 /// One fold's searched units: (test take, start, end) per candidate, the judged
 /// (take, segment, agreement) of each, and the number of candidates per take.
-fn test_units(f: &CandidateFold, cands: &[Vec<Candidate>]) -> (Vec<(usize, usize, usize)>, Vec<Judged>) {
+fn test_units(
+    f: &CandidateFold,
+    cands: &[Vec<Candidate>],
+) -> (Vec<(usize, usize, usize)>, Vec<Judged>) {
     let mut units = Vec::new();
     let mut judged = Vec::new();
     for (ti, cs) in cands.iter().enumerate() {
@@ -423,11 +426,13 @@ pub fn run(
             ));
         }
     }
-    if let Some(fusion) = &params.fusion {
-        if params.parts.contains(&Part::Whole) {
-            for spec in specs.iter().filter(|s| s.method == "default") {
-                results.push(run_fused(protocol, &set, spec, fusion, params, seed)?);
-            }
+    if let Some(fusion) = params
+        .fusion
+        .as_ref()
+        .filter(|_| params.parts.contains(&Part::Whole))
+    {
+        for spec in specs.iter().filter(|s| s.method == "default") {
+            results.push(run_fused(protocol, &set, spec, fusion, params, seed)?);
         }
     }
     Ok(Report {
@@ -549,7 +554,14 @@ pub fn run_fused(
     seed: u64,
 ) -> Result<ResultRow, IngestError> {
     let seg = params.segment.clone();
-    let folds = fold_sets(protocol, set, seed, &seg, Part::Whole, params.inside_min_frac);
+    let folds = fold_sets(
+        protocol,
+        set,
+        seed,
+        &seg,
+        Part::Whole,
+        params.inside_min_frac,
+    );
     let mut per_fold = Vec::new();
     let mut agreements = Vec::new();
     let mut times = Vec::new();

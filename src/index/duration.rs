@@ -65,7 +65,11 @@ mod tests {
 
     #[test]
     fn fits_only_names_holding_every_query_word() {
-        let names = ["raise left hand", "raise right hand", "raise left hand fast"];
+        let names = [
+            "raise left hand",
+            "raise right hand",
+            "raise left hand fast",
+        ];
         let secs = [2.0, 100.0, 2.0];
         let p = DurationPrior::fit("raise left", &names, &secs).unwrap();
         assert!((p.mean - 2f64.ln()).abs() < 1e-12);
