@@ -237,6 +237,58 @@ fn segment_search_export_reimport() {
             }
         }
     }
+    // A strong duration prior ranks first the candidates whose length suits the
+    // query's training motions best.
+    let manual = store
+        .motions(&buyofu::store::MotionFilter {
+            source: Some(MotionSource::Manual),
+            ..Default::default()
+        })
+        .unwrap();
+    let secs_of = |m: &buyofu::store::MotionRecord| {
+        let fps = store.take(m.take).unwrap().unwrap().fps;
+        (m.end_frame + 1 - m.start_frame) as f64 / fps
+    };
+    let named: Vec<&buyofu::store::MotionRecord> =
+        manual.iter().filter(|m| m.name.is_some()).collect();
+    let names: Vec<&str> = named.iter().map(|m| m.name.as_deref().unwrap()).collect();
+    let secs: Vec<f64> = named.iter().map(|m| secs_of(m)).collect();
+    let prior = buyofu::index::DurationPrior::fit("mae geri", &names, &secs).unwrap();
+    let autos = store
+        .motions(&buyofu::store::MotionFilter {
+            source: Some(MotionSource::Auto),
+            ..Default::default()
+        })
+        .unwrap();
+    let best_pen = autos
+        .iter()
+        .map(|m| prior.penalty(secs_of(m)))
+        .fold(f64::INFINITY, f64::min);
+    let strong = engine::search(
+        &store,
+        "mae geri",
+        &SearchOptions {
+            duration_prior: 1e4,
+            suppress: None,
+            ..opts.clone()
+        },
+    )
+    .unwrap();
+    let top = autos
+        .iter()
+        .find(|m| m.id == strong.hits[0].motion)
+        .unwrap();
+    let top_pen = prior.penalty(secs_of(top));
+    assert!(top_pen <= best_pen + 1e-2, "top {top_pen} best {best_pen}");
+    let plain = engine::search(&store, "mae geri", &opts).unwrap();
+    let plain_pen = autos
+        .iter()
+        .find(|m| m.id == plain.hits[0].motion)
+        .map(|m| prior.penalty(secs_of(m)))
+        .unwrap();
+    eprintln!(
+        "duration penalty of the top hit: {plain_pen:.3} without the prior, {top_pen:.3} with"
+    );
     // Export the best hit from its BVH source and as a standard skeleton; both re-import.
     let h = &out.hits[0];
     let src = dir.path().join("hit.bvh");

@@ -5,6 +5,7 @@ use super::EngineError;
 use super::register::{dictionary_motions, motion_features};
 use crate::features::{FeatureParams, Part};
 use crate::index::baseline::{Baseline, BaselineParams};
+use crate::index::duration::DurationPrior;
 use crate::index::model::Weighting;
 use crate::index::query::{QueryOptions, RowFilter, Weight};
 use crate::segment::suppress_overlaps;
@@ -46,6 +47,11 @@ pub struct SearchOptions {
     pub explain: bool,
     /// Baseline variance threshold (default p50).
     pub baseline: BaselineParams,
+    /// CLAFIC: strength of the log-duration prior ([`DurationPrior`], fitted on the
+    /// training motions whose names hold every query word); each score loses this
+    /// times the prior's penalty of the motion's duration (default 0, off; the
+    /// candidates protocols of `eval` use 0.4).
+    pub duration_prior: f64,
 }
 
 impl Default for SearchOptions {
@@ -62,6 +68,7 @@ impl Default for SearchOptions {
             suppress: Some(0.5),
             explain: false,
             baseline: BaselineParams::default(),
+            duration_prior: 0.0,
         }
     }
 }
@@ -225,6 +232,71 @@ fn surviving(
     Ok(suppress_overlaps(&spans, opts.suppress.unwrap_or(1.0), opts.top).len())
 }
 
+/// Every allowed row scored with the duration prior, best first (ties by lower
+/// row); `None` when the query has no training motion to fit the prior on.
+#[allow(clippy::too_many_arguments)]
+fn duration_ranked(
+    store: &Store,
+    weight: &Weight,
+    dict: &crate::index::Dictionary,
+    ids: &[i64],
+    rows: Option<&[u32]>,
+    query: &str,
+    info: &serde_json::Value,
+    opts: &SearchOptions,
+) -> Result<Option<Vec<crate::index::query::Hit>>, EngineError> {
+    let all = store.motions(&MotionFilter::default())?;
+    let mut fps: std::collections::HashMap<i64, f64> = std::collections::HashMap::new();
+    let mut seconds = |m: &MotionRecord| -> Result<f64, EngineError> {
+        let f = match fps.get(&m.take) {
+            Some(&f) => f,
+            None => {
+                let f = store.take(m.take)?.map(|t| t.fps).unwrap_or(30.0);
+                fps.insert(m.take, f);
+                f
+            }
+        };
+        Ok((m.end_frame + 1 - m.start_frame).max(1) as f64 / f)
+    };
+    let from: Vec<String> = serde_json::from_value(info["from"].clone()).unwrap_or_default();
+    let mut names = Vec::new();
+    let mut secs = Vec::new();
+    for m in &all {
+        let training = m.source == "manual" && (from.is_empty() || from.contains(&m.collection));
+        if let (true, Some(n)) = (training, &m.name) {
+            names.push(n.as_str());
+            secs.push(seconds(m)?);
+        }
+    }
+    let Some(prior) = DurationPrior::fit(query, &names, &secs) else {
+        return Ok(None);
+    };
+    let by_id: std::collections::HashMap<i64, &MotionRecord> =
+        all.iter().map(|m| (m.id, m)).collect();
+    let scores = weight.score_all(dict)?;
+    let mut hits = Vec::new();
+    let every: Vec<u32>;
+    let rows = match rows {
+        Some(r) => r,
+        None => {
+            every = (0..dict.rows() as u32).collect();
+            &every
+        }
+    };
+    for &r in rows {
+        let pen = match by_id.get(&ids[r as usize]) {
+            Some(m) => prior.penalty(seconds(m)?),
+            None => 0.0,
+        };
+        hits.push(crate::index::query::Hit {
+            row: r,
+            score: (scores[r as usize] as f64 - opts.duration_prior * pen) as f32,
+        });
+    }
+    hits.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row)));
+    Ok(Some(hits))
+}
+
 /// Answers a word query.
 pub fn search(
     store: &Store,
@@ -282,8 +354,25 @@ pub fn search(
             // Suppression may drop many near-copies: widen the fetch until enough survive.
             let total = rows.as_ref().map(|r| r.len()).unwrap_or(dict.rows());
             let mut fetch = fetch;
+            let prior_sorted = if opts.duration_prior != 0.0 {
+                duration_ranked(
+                    store,
+                    &weight,
+                    &dict,
+                    &ids,
+                    rows.as_deref(),
+                    query,
+                    &info,
+                    opts,
+                )?
+            } else {
+                None
+            };
             let hits = loop {
-                let hits = weight.search(&dict, fetch, &filter)?;
+                let hits = match &prior_sorted {
+                    Some(all) => all[..fetch.min(all.len())].to_vec(),
+                    None => weight.search(&dict, fetch, &filter)?,
+                };
                 if opts.suppress.is_none()
                     || fetch >= total
                     || surviving(store, &hits, &ids, opts)? >= opts.top

@@ -293,6 +293,10 @@ pub struct SearchArgs {
     /// Add each hit's per-pair weight and similarity [default: off].
     #[arg(long)]
     pub explain: bool,
+    /// Log-duration prior strength: scores lose S x z^2/2 of the motion's log duration
+    /// against the query's training motions; `eval` uses 0.4 for candidates [default: 0, off].
+    #[arg(long, default_value_t = 0.0)]
+    pub duration_prior: f64,
     /// Print JSON [default: off].
     #[arg(long)]
     pub json: bool,

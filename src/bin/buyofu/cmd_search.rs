@@ -78,6 +78,12 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("--source: expected manual, auto or all, got `{s}`"))?,
         ),
     };
+    if !a.duration_prior.is_finite() || a.duration_prior < 0.0 {
+        bail!(
+            "--duration-prior must be a finite number >= 0, got {}",
+            a.duration_prior
+        );
+    }
     if !(0.0..=1.0).contains(&a.suppress) {
         bail!("--suppress must be in 0..=1, got {}", a.suppress);
     }
@@ -104,6 +110,7 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
             Some(a.suppress)
         },
         explain: a.explain,
+        duration_prior: a.duration_prior,
         baseline: buyofu::index::baseline::BaselineParams {
             threshold,
             ..Default::default()
