@@ -86,6 +86,11 @@ pub struct EvalArgs {
     /// labelled unit; above 1 turns it off [default: 0.9].
     #[arg(long, default_value_t = 0.9)]
     pub inside_min_frac: f64,
+    /// Candidates protocols: the default method's fused ranking, reported as part `fused`:
+    /// `PART:WEIGHT,...[,duration=S]` over the whole body's candidates, or `off`
+    /// [default: whole:1,legs:0.5,duration=0.4].
+    #[arg(long, default_value = "whole:1,legs:0.5,duration=0.4")]
+    pub fusion: String,
 }
 
 /// `buyofu import`.
@@ -288,6 +293,10 @@ pub struct SearchArgs {
     /// Add each hit's per-pair weight and similarity [default: off].
     #[arg(long)]
     pub explain: bool,
+    /// Log-duration prior strength: scores lose S x z^2/2 of the motion's log duration
+    /// against the query's training motions; `eval` uses 0.4 for candidates [default: 0, off].
+    #[arg(long, default_value_t = 0.0)]
+    pub duration_prior: f64,
     /// Print JSON [default: off].
     #[arg(long)]
     pub json: bool,
