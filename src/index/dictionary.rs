@@ -17,6 +17,10 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::new());
+}
+
 /// Rows per block of the product; the projection scratch is `BLOCK x total_d` f32.
 pub const BLOCK: usize = 512;
 
@@ -83,7 +87,6 @@ fn similarities_checked(
         return Ok(());
     }
     let td = model.total_d;
-    scratch.proj.resize(n * td, 0.0);
     scratch.inv_norm2.resize(n, 1.0);
     match model.config.clafic.scaling {
         Scaling::Raw => scratch.inv_norm2.fill(1.0),
@@ -98,6 +101,7 @@ fn similarities_checked(
         tile_similarities(model, route, features, n, out, stride, scratch);
         return Ok(());
     }
+    scratch.proj.resize(n * td, 0.0);
     let x = MatRef::from_row_major_slice(features, n, dim);
     match &model.factored {
         None => {
@@ -314,7 +318,7 @@ impl Dictionary {
             let outs: Vec<Result<BlockOut, IndexError>> = group
                 .par_chunks(BLOCK * dim)
                 .enumerate()
-                .map_init(Scratch::new, |scratch, (bi, blk)| {
+                .map(|(bi, blk)| {
                     let n = blk.len() / dim;
                     check_rows(blk, dim).map_err(|e| match e {
                         IndexError::NonFinite { row } => IndexError::NonFinite {
@@ -323,7 +327,11 @@ impl Dictionary {
                         e => e,
                     })?;
                     let mut sims = vec![0f32; n * cols];
-                    similarities_checked(model, blk, &mut sims, n, scratch)?;
+                    // One scratch per worker thread for the whole run: `map_init`
+                    // made a new one per rayon split, re-faulting megabytes of pages.
+                    SCRATCH.with_borrow_mut(|scratch| {
+                        similarities_checked(model, blk, &mut sims, n, scratch)
+                    })?;
                     let stats = if with_stats {
                         block_stats(model, &sims, n, n)
                     } else {

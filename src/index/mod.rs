@@ -128,6 +128,26 @@ pub(crate) fn check_rows(features: &[f32], dim: usize) -> Result<usize, IndexErr
 /// True when some value is NaN or infinite: the largest `|bits|` reaches the all-ones
 /// exponent. An unsigned max over 16 lanes vectorises.
 pub(crate) fn any_non_finite(v: &[f32]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the feature was just detected.
+            return unsafe { any_non_finite_avx512(v) };
+        }
+    }
+    any_non_finite_impl(v)
+}
+
+/// The same loop compiled for 512-bit vectors (the default x86-64 target has only
+/// SSE2); per-lane operations are identical, so the result is too.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn any_non_finite_avx512(v: &[f32]) -> bool {
+    any_non_finite_impl(v)
+}
+
+#[inline(always)]
+fn any_non_finite_impl(v: &[f32]) -> bool {
     const EXP: u32 = 0x7f80_0000;
     let mut acc = [0u32; 16];
     let mut chunks = v.chunks_exact(16);
@@ -144,6 +164,26 @@ pub(crate) fn any_non_finite(v: &[f32]) -> bool {
 /// `sum v^2` in f64 with independent lanes (vectorises; a single running sum is
 /// latency-bound at one add per 4 cycles).
 pub(crate) fn norm2_f64(v: &[f32]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the feature was just detected.
+            return unsafe { norm2_f64_avx512(v) };
+        }
+    }
+    norm2_f64_impl(v)
+}
+
+/// [`norm2_f64`] for 512-bit vectors; eight independent f64 lanes as in the portable
+/// loop, no fused multiply-add, so the sums are bit-identical.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn norm2_f64_avx512(v: &[f32]) -> f64 {
+    norm2_f64_impl(v)
+}
+
+#[inline(always)]
+fn norm2_f64_impl(v: &[f32]) -> f64 {
     let mut acc = [0f64; 8];
     let mut chunks = v.chunks_exact(8);
     for c in &mut chunks {

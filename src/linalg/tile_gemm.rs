@@ -146,6 +146,13 @@ pub fn tile_gemm(
 /// per tile product from L2 and 44 ns from L3, against 7 ns from L1).
 const PREFETCH: usize = 2;
 
+/// Rows per pass over the right operand's column pairs. A pass keeps one column pair
+/// of the right operand (2 x 3 kp x 32 bytes, 330 KiB for the whole body) and the
+/// group's left operand (64 rows x 2 kp x 2 bytes, 450 KiB) in L2; walking all column
+/// tiles per 32 rows instead streamed the whole right operand (1.5 MiB) from L3 each
+/// time. 64 measured best of 64 / 96 / 128 / 256 on HDM05 whole-body rows.
+const ROW_GROUP: usize = 64;
+
 /// Prefetches one contiguous 1 KiB operand tile into L1.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
@@ -183,86 +190,88 @@ unsafe fn kernel(
         amx::configure(&cfg);
         let a_tile_bytes = 2 * c1 * TILE; // one row tile of the packed lhs
         let b_tile_bytes = chunks * TILE; // one column tile of the packed rhs
-        for rb in (0..np).step_by(2 * MT) {
-            let a0 = (a as *const u8).add((rb / MT) * a_tile_bytes);
-            let a1 = a0.add(a_tile_bytes);
-            let c0 = (c as *mut u8).add(rb * c_stride);
-            let c1p = c0.add(MT * c_stride);
+        for rg in (0..np).step_by(ROW_GROUP) {
+            let rg_end = (rg + ROW_GROUP).min(np);
             let mut t = 0;
             while t < m_tiles {
                 let pair = t + 1 < m_tiles;
                 let b0 = (b as *const u8).add(t * b_tile_bytes);
                 let b1 = if pair { b0.add(b_tile_bytes) } else { b0 };
-                asm!(
-                    "tilezero tmm0",
-                    "tilezero tmm1",
-                    "tilezero tmm2",
-                    "tilezero tmm3",
-                    options(nostack)
-                );
-                for kc in 0..chunks {
-                    if kc + PREFETCH < chunks {
-                        let (la, lb) = (lhs_chunk(kc + PREFETCH) * TILE, (kc + PREFETCH) * TILE);
-                        prefetch_tile(a0.add(la));
-                        prefetch_tile(a1.add(la));
-                        prefetch_tile(b0.add(lb));
+                for rb in (rg..rg_end).step_by(2 * MT) {
+                    let a0 = (a as *const u8).add((rb / MT) * a_tile_bytes);
+                    let a1 = a0.add(a_tile_bytes);
+                    let c0 = (c as *mut u8).add(rb * c_stride);
+                    let c1p = c0.add(MT * c_stride);
+                    asm!(
+                        "tilezero tmm0",
+                        "tilezero tmm1",
+                        "tilezero tmm2",
+                        "tilezero tmm3",
+                        options(nostack)
+                    );
+                    for kc in 0..chunks {
+                        if kc + PREFETCH < chunks {
+                            let (la, lb) =
+                                (lhs_chunk(kc + PREFETCH) * TILE, (kc + PREFETCH) * TILE);
+                            prefetch_tile(a0.add(la));
+                            prefetch_tile(a1.add(la));
+                            prefetch_tile(b0.add(lb));
+                            if pair {
+                                prefetch_tile(b1.add(lb));
+                            }
+                        }
+                        let (la, lb) = (lhs_chunk(kc) * TILE, kc * TILE);
                         if pair {
-                            prefetch_tile(b1.add(lb));
+                            asm!(
+                                "tileloadd tmm4, [{a0} + {s} * 1]",
+                                "tileloadd tmm6, [{b0} + {s} * 1]",
+                                "tdpbf16ps tmm0, tmm4, tmm6",
+                                "tileloadd tmm7, [{b1} + {s} * 1]",
+                                "tdpbf16ps tmm1, tmm4, tmm7",
+                                "tileloadd tmm5, [{a1} + {s} * 1]",
+                                "tdpbf16ps tmm2, tmm5, tmm6",
+                                "tdpbf16ps tmm3, tmm5, tmm7",
+                                a0 = in(reg) a0.add(la),
+                                a1 = in(reg) a1.add(la),
+                                b0 = in(reg) b0.add(lb),
+                                b1 = in(reg) b1.add(lb),
+                                s = in(reg) 64usize,
+                                options(nostack, readonly)
+                            );
+                        } else {
+                            asm!(
+                                "tileloadd tmm4, [{a0} + {s} * 1]",
+                                "tileloadd tmm6, [{b0} + {s} * 1]",
+                                "tdpbf16ps tmm0, tmm4, tmm6",
+                                "tileloadd tmm5, [{a1} + {s} * 1]",
+                                "tdpbf16ps tmm2, tmm5, tmm6",
+                                a0 = in(reg) a0.add(la),
+                                a1 = in(reg) a1.add(la),
+                                b0 = in(reg) b0.add(lb),
+                                s = in(reg) 64usize,
+                                options(nostack, readonly)
+                            );
                         }
                     }
-                    let (la, lb) = (lhs_chunk(kc) * TILE, kc * TILE);
-                    if pair {
-                        asm!(
-                            "tileloadd tmm4, [{a0} + {s} * 1]",
-                            "tileloadd tmm6, [{b0} + {s} * 1]",
-                            "tdpbf16ps tmm0, tmm4, tmm6",
-                            "tileloadd tmm7, [{b1} + {s} * 1]",
-                            "tdpbf16ps tmm1, tmm4, tmm7",
-                            "tileloadd tmm5, [{a1} + {s} * 1]",
-                            "tdpbf16ps tmm2, tmm5, tmm6",
-                            "tdpbf16ps tmm3, tmm5, tmm7",
-                            a0 = in(reg) a0.add(la),
-                            a1 = in(reg) a1.add(la),
-                            b0 = in(reg) b0.add(lb),
-                            b1 = in(reg) b1.add(lb),
-                            s = in(reg) 64usize,
-                            options(nostack, readonly)
-                        );
-                    } else {
-                        asm!(
-                            "tileloadd tmm4, [{a0} + {s} * 1]",
-                            "tileloadd tmm6, [{b0} + {s} * 1]",
-                            "tdpbf16ps tmm0, tmm4, tmm6",
-                            "tileloadd tmm5, [{a1} + {s} * 1]",
-                            "tdpbf16ps tmm2, tmm5, tmm6",
-                            a0 = in(reg) a0.add(la),
-                            a1 = in(reg) a1.add(la),
-                            b0 = in(reg) b0.add(lb),
-                            s = in(reg) 64usize,
-                            options(nostack, readonly)
-                        );
-                    }
-                }
-                let (p00, p10) = (c0.add(t * 64), c1p.add(t * 64));
-                asm!(
-                    "tilestored [{p00} + {sc} * 1], tmm0",
-                    "tilestored [{p10} + {sc} * 1], tmm2",
-                    p00 = in(reg) p00, p10 = in(reg) p10,
-                    sc = in(reg) c_stride,
-                    options(nostack)
-                );
-                if pair {
+                    let (p00, p10) = (c0.add(t * 64), c1p.add(t * 64));
                     asm!(
-                        "tilestored [{p01} + {sc} * 1], tmm1",
-                        "tilestored [{p11} + {sc} * 1], tmm3",
-                        p01 = in(reg) p00.add(64), p11 = in(reg) p10.add(64),
+                        "tilestored [{p00} + {sc} * 1], tmm0",
+                        "tilestored [{p10} + {sc} * 1], tmm2",
+                        p00 = in(reg) p00, p10 = in(reg) p10,
                         sc = in(reg) c_stride,
                         options(nostack)
                     );
-                    t += 2;
-                } else {
-                    t += 1;
+                    if pair {
+                        asm!(
+                            "tilestored [{p01} + {sc} * 1], tmm1",
+                            "tilestored [{p11} + {sc} * 1], tmm3",
+                            p01 = in(reg) p00.add(64), p11 = in(reg) p10.add(64),
+                            sc = in(reg) c_stride,
+                            options(nostack)
+                        );
+                    }
                 }
+                t += if pair { 2 } else { 1 };
             }
         }
         amx::release();
