@@ -9,7 +9,7 @@
 
 use super::model::Model;
 use super::tile_route::TileRoute;
-use super::{IndexError, check_rows};
+use super::{IndexError, check_shape};
 use crate::linalg::{TileScratch, tile_gemm};
 use crate::subspace::Scaling;
 use crate::words::ClassMode;
@@ -64,13 +64,40 @@ pub fn similarities_into(
     stride: usize,
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
-    check_rows(features, model.dim)?;
-    similarities_checked(model, features, out, stride, scratch)
+    check_shape(features, model.dim)?;
+    row_scales(model, features, scratch)?;
+    similarities_scaled(model, features, out, stride, scratch)
 }
 
-/// [`similarities_into`] for features already checked with `check_rows` (the dictionary
-/// checks once for all blocks instead of once per block).
-fn similarities_checked(
+/// Fills `scratch.inv_norm2` (1 / |x|^2 for unit-length scaling, else 1) and checks
+/// that every value is finite in the same pass: in f64 a sum of squared finite f32
+/// values cannot overflow, so the sum is finite exactly when the row is. (A separate
+/// finiteness pass cost a tenth of the dictionary's time, reading the rows once more.)
+fn row_scales(model: &Model, features: &[f32], scratch: &mut Scratch) -> Result<(), IndexError> {
+    let dim = model.dim;
+    let n = features.len() / dim;
+    scratch.inv_norm2.resize(n, 1.0);
+    let unit = model.config.clafic.scaling == Scaling::UnitLength;
+    for (row, (r, s)) in features
+        .chunks_exact(dim)
+        .zip(scratch.inv_norm2.iter_mut())
+        .enumerate()
+    {
+        let n2 = super::norm2_f64(r);
+        if !n2.is_finite() {
+            return Err(IndexError::NonFinite { row });
+        }
+        *s = match (unit, n2 > 0.0) {
+            (false, _) => 1.0,
+            (true, true) => (1.0 / n2) as f32,
+            (true, false) => 0.0,
+        };
+    }
+    Ok(())
+}
+
+/// [`similarities_into`] after [`row_scales`] filled the scratch for these rows.
+fn similarities_scaled(
     model: &Model,
     features: &[f32],
     out: &mut [f32],
@@ -87,16 +114,6 @@ fn similarities_checked(
         return Ok(());
     }
     let td = model.total_d;
-    scratch.inv_norm2.resize(n, 1.0);
-    match model.config.clafic.scaling {
-        Scaling::Raw => scratch.inv_norm2.fill(1.0),
-        Scaling::UnitLength => {
-            for (r, s) in features.chunks_exact(dim).zip(scratch.inv_norm2.iter_mut()) {
-                let n2 = super::norm2_f64(r);
-                *s = if n2 > 0.0 { (1.0 / n2) as f32 } else { 0.0 };
-            }
-        }
-    }
     if let Some(route) = model.tiles.get(model) {
         tile_similarities(model, route, features, n, out, stride, scratch);
         return Ok(());
@@ -310,9 +327,8 @@ impl Dictionary {
         let with_stats = self.with_stats;
         // Groups of blocks bound the temporary memory to GROUP * BLOCK rows.
         const GROUP: usize = 64;
-        // Each block is checked for non-finite values right before its product, while
-        // it is in cache (a separate pass over all features cost a tenth of the time);
-        // on an error everything appended so far is rolled back.
+        // Each block is checked for non-finite values by its own norm pass, right before
+        // its product; on an error everything appended so far is rolled back.
         let before = self.rows;
         for (gi, group) in features.chunks(GROUP * BLOCK * dim).enumerate() {
             let outs: Vec<Result<BlockOut, IndexError>> = group
@@ -320,17 +336,17 @@ impl Dictionary {
                 .enumerate()
                 .map(|(bi, blk)| {
                     let n = blk.len() / dim;
-                    check_rows(blk, dim).map_err(|e| match e {
-                        IndexError::NonFinite { row } => IndexError::NonFinite {
-                            row: (gi * GROUP + bi) * BLOCK + row,
-                        },
-                        e => e,
-                    })?;
                     let mut sims = vec![0f32; n * cols];
                     // One scratch per worker thread for the whole run: `map_init`
                     // made a new one per rayon split, re-faulting megabytes of pages.
                     SCRATCH.with_borrow_mut(|scratch| {
-                        similarities_checked(model, blk, &mut sims, n, scratch)
+                        row_scales(model, blk, scratch).map_err(|e| match e {
+                            IndexError::NonFinite { row } => IndexError::NonFinite {
+                                row: (gi * GROUP + bi) * BLOCK + row,
+                            },
+                            e => e,
+                        })?;
+                        similarities_scaled(model, blk, &mut sims, n, scratch)
                     })?;
                     let stats = if with_stats {
                         block_stats(model, &sims, n, n)

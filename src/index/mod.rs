@@ -104,15 +104,7 @@ pub enum IndexError {
 
 /// Check a flat feature slice against `dim`; returns the number of rows.
 pub(crate) fn check_rows(features: &[f32], dim: usize) -> Result<usize, IndexError> {
-    if dim == 0 {
-        return Err(IndexError::Config("feature dimension must be >= 1"));
-    }
-    if !features.len().is_multiple_of(dim) {
-        return Err(IndexError::Ragged {
-            len: features.len(),
-            dim,
-        });
-    }
+    check_shape(features, dim)?;
     // A branch-free integer OR over the exponent bits vectorises; the early-exit
     // `all(is_finite)` did not and cost a third of the dictionary's time.
     if any_non_finite(features) {
@@ -121,6 +113,20 @@ pub(crate) fn check_rows(features: &[f32], dim: usize) -> Result<usize, IndexErr
             .position(any_non_finite)
             .unwrap_or(0);
         return Err(IndexError::NonFinite { row });
+    }
+    Ok(features.len() / dim)
+}
+
+/// The shape half of [`check_rows`]: `dim >= 1` and whole rows.
+pub(crate) fn check_shape(features: &[f32], dim: usize) -> Result<usize, IndexError> {
+    if dim == 0 {
+        return Err(IndexError::Config("feature dimension must be >= 1"));
+    }
+    if !features.len().is_multiple_of(dim) {
+        return Err(IndexError::Ragged {
+            len: features.len(),
+            dim,
+        });
     }
     Ok(features.len() / dim)
 }

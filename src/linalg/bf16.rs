@@ -21,38 +21,74 @@ pub fn split(x: f32) -> (u16, u16) {
     (hi, to_bf16(x - from_bf16(hi)))
 }
 
-/// Writes one packed left-operand row: `[hi | lo]`, each part `kp` long (zero past
-/// `src.len()`), into `dst` (`2 kp` long). The product reads the `hi` half twice.
-pub fn pack_lhs_row(src: &[f32], kp: usize, dst: &mut [u16]) {
+/// Values per operand-tile row (one k chunk).
+const KG: usize = 32;
+/// Rows per operand tile.
+const MT: usize = 16;
+
+/// Packs `n` rows of `a` (row stride `lda`, `k` used values each) as the tile product's
+/// left operand `[A_hi | A_lo]`, tile-major: row tile `rt`, chunk `q` (`c1 = kp / 32`
+/// chunks of hi, then `c1` of lo), then the tile's 16 rows of 32 bf16, at
+/// `dst[((rt * 2 c1 + q) * 16 + r) * 32 ..]`. Values past k and rows past n (up to
+/// `dst.len() / (2 kp)`) are zero.
+pub fn pack_lhs_tiles(a: &[f32], n: usize, lda: usize, k: usize, kp: usize, dst: &mut [u16]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512bw") {
             // SAFETY: the feature was just detected.
-            return unsafe { pack_lhs_row_avx512(src, kp, dst) };
+            return unsafe { pack_lhs_tiles_avx512(a, n, lda, k, kp, dst) };
         }
     }
-    pack_lhs_row_portable(src, kp, dst)
+    pack_lhs_tiles_portable(a, n, lda, k, kp, dst)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw")]
-fn pack_lhs_row_avx512(src: &[f32], kp: usize, dst: &mut [u16]) {
-    pack_lhs_row_portable(src, kp, dst)
+fn pack_lhs_tiles_avx512(a: &[f32], n: usize, lda: usize, k: usize, kp: usize, dst: &mut [u16]) {
+    pack_lhs_tiles_portable(a, n, lda, k, kp, dst)
 }
 
 #[inline(always)]
-fn pack_lhs_row_portable(src: &[f32], kp: usize, dst: &mut [u16]) {
-    let k = src.len();
-    let (hi, lo) = dst.split_at_mut(kp);
-    for ((h, l), &x) in hi.iter_mut().zip(lo.iter_mut()).zip(src) {
-        let b = x.to_bits();
+fn split_chunk(src: &[f32; KG], hi: &mut [u16; KG], lo: &mut [u16; KG]) {
+    for e in 0..KG {
+        let b = src[e].to_bits();
         let hb = b.wrapping_add(0x7fff + ((b >> 16) & 1)) & 0xffff_0000;
-        *h = (hb >> 16) as u16;
-        let r = (x - f32::from_bits(hb)).to_bits();
-        *l = (r.wrapping_add(0x7fff + ((r >> 16) & 1)) >> 16) as u16;
+        hi[e] = (hb >> 16) as u16;
+        let r = (src[e] - f32::from_bits(hb)).to_bits();
+        lo[e] = (r.wrapping_add(0x7fff + ((r >> 16) & 1)) >> 16) as u16;
     }
-    hi[k..].fill(0);
-    lo[k..kp].fill(0);
+}
+
+#[inline(always)]
+fn pack_lhs_tiles_portable(a: &[f32], n: usize, lda: usize, k: usize, kp: usize, dst: &mut [u16]) {
+    let c1 = kp / KG;
+    let np = dst.len() / (2 * kp);
+    for i in 0..np {
+        let (rt, r) = (i / MT, i % MT);
+        for q in 0..c1 {
+            let at_hi = ((rt * 2 * c1 + q) * MT + r) * KG;
+            let at_lo = ((rt * 2 * c1 + c1 + q) * MT + r) * KG;
+            // hi chunks precede lo chunks within a row tile, so one split gives both.
+            let (left, right) = dst.split_at_mut(at_lo);
+            let h: &mut [u16; KG] = (&mut left[at_hi..at_hi + KG]).try_into().expect("32");
+            let l: &mut [u16; KG] = (&mut right[..KG]).try_into().expect("32");
+            let lo_k = q * KG;
+            if i < n && lo_k + KG <= k {
+                // Fixed-size chunks keep the copies inline (a variable-length copy
+                // became a memmove call per 32 values: an eighth of the time).
+                let src: &[f32; KG] = a[i * lda + lo_k..i * lda + lo_k + KG]
+                    .try_into()
+                    .expect("32");
+                split_chunk(src, h, l);
+            } else {
+                let mut src = [0f32; KG];
+                if i < n && lo_k < k {
+                    src[..k - lo_k].copy_from_slice(&a[i * lda + lo_k..i * lda + k]);
+                }
+                split_chunk(&src, h, l);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -74,16 +110,27 @@ mod tests {
     }
 
     #[test]
-    fn packed_row_matches_scalar_split_and_pads_with_zeros() {
-        let src: Vec<f32> = (0..45).map(|i| (i as f32 * 0.37).cos() * 3.0).collect();
-        let kp = 64;
-        let mut dst = vec![7u16; 2 * kp];
-        pack_lhs_row(&src, kp, &mut dst);
-        for (i, &x) in src.iter().enumerate() {
-            let (h, l) = split(x);
-            assert_eq!((dst[i], dst[kp + i]), (h, l), "element {i}");
+    fn packed_tiles_match_scalar_split_and_pad_with_zeros() {
+        let (n, lda, k, kp) = (19, 50, 45, 64);
+        let a: Vec<f32> = (0..n * lda)
+            .map(|i| (i as f32 * 0.37).cos() * 3.0)
+            .collect();
+        let np = 32;
+        let mut dst = vec![7u16; np * 2 * kp];
+        pack_lhs_tiles(&a, n, lda, k, kp, &mut dst);
+        let c1 = kp / 32;
+        for i in 0..np {
+            for j in 0..kp {
+                let (rt, r, q, e) = (i / 16, i % 16, j / 32, j % 32);
+                let hi = dst[((rt * 2 * c1 + q) * 16 + r) * 32 + e];
+                let lo = dst[((rt * 2 * c1 + c1 + q) * 16 + r) * 32 + e];
+                let want = if i < n && j < k {
+                    split(a[i * lda + j])
+                } else {
+                    (0, 0)
+                };
+                assert_eq!((hi, lo), want, "row {i} value {j}");
+            }
         }
-        assert!(dst[45..kp].iter().all(|&v| v == 0));
-        assert!(dst[kp + 45..].iter().all(|&v| v == 0));
     }
 }

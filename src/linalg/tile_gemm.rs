@@ -80,7 +80,6 @@ impl PackedRhs {
 #[derive(Debug, Clone, Default)]
 pub struct TileScratch {
     lhs: Vec<u16>,
-    row: Vec<u16>,
 }
 
 /// Rows of the product that [`tile_gemm`] writes for `n` input rows: n rounded up to 32.
@@ -101,25 +100,14 @@ pub fn tile_gemm(
     scratch: &mut TileScratch,
 ) {
     let (k, kp) = (rhs.k, rhs.kp);
-    let packed_chunks = 2 * kp / KG;
     assert!(lda >= k && (n == 0 || a.len() >= (n - 1) * lda + k));
     let np = padded_rows(n);
     let ldc = rhs.out_stride();
+
     scratch.lhs.resize(np * 2 * kp, 0);
-    scratch.row.resize(2 * kp, 0);
-    for i in 0..np {
-        if i < n {
-            bf16::pack_lhs_row(&a[i * lda..i * lda + k], kp, &mut scratch.row);
-        } else {
-            scratch.row.fill(0);
-        }
-        let (rt, r) = (i / MT, i % MT);
-        for kc in 0..packed_chunks {
-            let at = (rt * packed_chunks + kc) * MT * KG + r * KG;
-            scratch.lhs[at..at + KG].copy_from_slice(&scratch.row[kc * KG..(kc + 1) * KG]);
-        }
-    }
+    bf16::pack_lhs_tiles(a, n, lda, k, kp, &mut scratch.lhs);
     out.resize(np * ldc, 0.0);
+
     if np == 0 {
         return;
     }
@@ -142,16 +130,9 @@ pub fn tile_gemm(
 
 /// Chunks ahead that the inner loop prefetches into L1. Tile registers are not
 /// renamed, so a tile load cannot start before the product reading its register has
-/// finished, and a load that misses L1 stalls the tile unit (measured here: about 13 ns
-/// per tile product from L2 and 44 ns from L3, against 7 ns from L1).
+/// finished, and a load that misses L1 stalls the tile unit (measured here: about 7 ns
+/// per tile product with operands in L1, 11-13 ns from L2 and 22-44 ns from L3).
 const PREFETCH: usize = 2;
-
-/// Rows per pass over the right operand's column pairs. A pass keeps one column pair
-/// of the right operand (2 x 3 kp x 32 bytes, 330 KiB for the whole body) and the
-/// group's left operand (64 rows x 2 kp x 2 bytes, 450 KiB) in L2; walking all column
-/// tiles per 32 rows instead streamed the whole right operand (1.5 MiB) from L3 each
-/// time. 64 measured best of 64 / 96 / 128 / 256 on HDM05 whole-body rows.
-const ROW_GROUP: usize = 64;
 
 /// Prefetches one contiguous 1 KiB operand tile into L1.
 #[cfg(target_arch = "x86_64")]
@@ -169,7 +150,8 @@ unsafe fn prefetch_tile(p: *const u8) {
 /// `[hi; lo; hi]`); `c`: `np x (m_tiles 16)` f32 rows of `c_stride` bytes. Inner chunk
 /// `kc` of the tripled product reads left chunk `kc` for `kc < c1` and `kc - c1`
 /// after (hi, hi, lo). Accumulators: a 32 x 32 block of C in tmm0-3 (tmm0/tmm1 = upper
-/// row tile, tmm2/tmm3 = lower), operands in tmm4-7.
+/// row tile, tmm2/tmm3 = lower), operands in tmm4-7. A lone last column tile uses
+/// tmm0/tmm2 only.
 #[cfg(target_arch = "x86_64")]
 unsafe fn kernel(
     a: *const u16,
@@ -190,87 +172,87 @@ unsafe fn kernel(
         amx::configure(&cfg);
         let a_tile_bytes = 2 * c1 * TILE; // one row tile of the packed lhs
         let b_tile_bytes = chunks * TILE; // one column tile of the packed rhs
-        for rg in (0..np).step_by(ROW_GROUP) {
-            let rg_end = (rg + ROW_GROUP).min(np);
+        for rb in (0..np).step_by(2 * MT) {
+            let a0 = (a as *const u8).add((rb / MT) * a_tile_bytes);
+            let a1 = a0.add(a_tile_bytes);
+            let c0 = (c as *mut u8).add(rb * c_stride);
+            let c1p = c0.add(MT * c_stride);
             let mut t = 0;
             while t < m_tiles {
                 let pair = t + 1 < m_tiles;
                 let b0 = (b as *const u8).add(t * b_tile_bytes);
                 let b1 = if pair { b0.add(b_tile_bytes) } else { b0 };
-                for rb in (rg..rg_end).step_by(2 * MT) {
-                    let a0 = (a as *const u8).add((rb / MT) * a_tile_bytes);
-                    let a1 = a0.add(a_tile_bytes);
-                    let c0 = (c as *mut u8).add(rb * c_stride);
-                    let c1p = c0.add(MT * c_stride);
-                    asm!(
-                        "tilezero tmm0",
-                        "tilezero tmm1",
-                        "tilezero tmm2",
-                        "tilezero tmm3",
-                        options(nostack)
-                    );
-                    for kc in 0..chunks {
-                        if kc + PREFETCH < chunks {
-                            let (la, lb) =
-                                (lhs_chunk(kc + PREFETCH) * TILE, (kc + PREFETCH) * TILE);
-                            prefetch_tile(a0.add(la));
-                            prefetch_tile(a1.add(la));
-                            prefetch_tile(b0.add(lb));
-                            if pair {
-                                prefetch_tile(b1.add(lb));
-                            }
-                        }
-                        let (la, lb) = (lhs_chunk(kc) * TILE, kc * TILE);
+                let (p00, p10) = (c0.add(t * 64), c1p.add(t * 64));
+                // With a lone column tile, tmm1/tmm3 stay zero and are stored to
+                // the same places as tmm0/tmm2 first; the stores of tmm0/tmm2 come
+                // last, so they win.
+                let (p01, p11) = if pair {
+                    (p00.add(64), p10.add(64))
+                } else {
+                    (p00, p10)
+                };
+                asm!(
+                    "tilezero tmm0",
+                    "tilezero tmm1",
+                    "tilezero tmm2",
+                    "tilezero tmm3",
+                    options(nostack)
+                );
+                for kc in 0..chunks {
+                    let next = kc + PREFETCH;
+                    if next < chunks {
+                        let lb = next * TILE;
+                        prefetch_tile(b0.add(lb));
                         if pair {
-                            asm!(
-                                "tileloadd tmm4, [{a0} + {s} * 1]",
-                                "tileloadd tmm6, [{b0} + {s} * 1]",
-                                "tdpbf16ps tmm0, tmm4, tmm6",
-                                "tileloadd tmm7, [{b1} + {s} * 1]",
-                                "tdpbf16ps tmm1, tmm4, tmm7",
-                                "tileloadd tmm5, [{a1} + {s} * 1]",
-                                "tdpbf16ps tmm2, tmm5, tmm6",
-                                "tdpbf16ps tmm3, tmm5, tmm7",
-                                a0 = in(reg) a0.add(la),
-                                a1 = in(reg) a1.add(la),
-                                b0 = in(reg) b0.add(lb),
-                                b1 = in(reg) b1.add(lb),
-                                s = in(reg) 64usize,
-                                options(nostack, readonly)
-                            );
-                        } else {
-                            asm!(
-                                "tileloadd tmm4, [{a0} + {s} * 1]",
-                                "tileloadd tmm6, [{b0} + {s} * 1]",
-                                "tdpbf16ps tmm0, tmm4, tmm6",
-                                "tileloadd tmm5, [{a1} + {s} * 1]",
-                                "tdpbf16ps tmm2, tmm5, tmm6",
-                                a0 = in(reg) a0.add(la),
-                                a1 = in(reg) a1.add(la),
-                                b0 = in(reg) b0.add(lb),
-                                s = in(reg) 64usize,
-                                options(nostack, readonly)
-                            );
+                            prefetch_tile(b1.add(lb));
                         }
+                        let la = lhs_chunk(next) * TILE;
+                        prefetch_tile(a0.add(la));
+                        prefetch_tile(a1.add(la));
                     }
-                    let (p00, p10) = (c0.add(t * 64), c1p.add(t * 64));
-                    asm!(
-                        "tilestored [{p00} + {sc} * 1], tmm0",
-                        "tilestored [{p10} + {sc} * 1], tmm2",
-                        p00 = in(reg) p00, p10 = in(reg) p10,
-                        sc = in(reg) c_stride,
-                        options(nostack)
-                    );
+                    let (la, lb) = (lhs_chunk(kc) * TILE, kc * TILE);
                     if pair {
                         asm!(
-                            "tilestored [{p01} + {sc} * 1], tmm1",
-                            "tilestored [{p11} + {sc} * 1], tmm3",
-                            p01 = in(reg) p00.add(64), p11 = in(reg) p10.add(64),
-                            sc = in(reg) c_stride,
-                            options(nostack)
+                            "tileloadd tmm4, [{a0} + {s} * 1]",
+                            "tileloadd tmm6, [{b0} + {s} * 1]",
+                            "tdpbf16ps tmm0, tmm4, tmm6",
+                            "tileloadd tmm7, [{b1} + {s} * 1]",
+                            "tdpbf16ps tmm1, tmm4, tmm7",
+                            "tileloadd tmm5, [{a1} + {s} * 1]",
+                            "tdpbf16ps tmm2, tmm5, tmm6",
+                            "tdpbf16ps tmm3, tmm5, tmm7",
+                            a0 = in(reg) a0.add(la),
+                            a1 = in(reg) a1.add(la),
+                            b0 = in(reg) b0.add(lb),
+                            b1 = in(reg) b1.add(lb),
+                            s = in(reg) 64usize,
+                            options(nostack, readonly)
+                        );
+                    } else {
+                        asm!(
+                            "tileloadd tmm4, [{a0} + {s} * 1]",
+                            "tileloadd tmm6, [{b0} + {s} * 1]",
+                            "tdpbf16ps tmm0, tmm4, tmm6",
+                            "tileloadd tmm5, [{a1} + {s} * 1]",
+                            "tdpbf16ps tmm2, tmm5, tmm6",
+                            a0 = in(reg) a0.add(la),
+                            a1 = in(reg) a1.add(la),
+                            b0 = in(reg) b0.add(lb),
+                            s = in(reg) 64usize,
+                            options(nostack, readonly)
                         );
                     }
                 }
+                asm!(
+                    "tilestored [{p01} + {sc} * 1], tmm1",
+                    "tilestored [{p11} + {sc} * 1], tmm3",
+                    "tilestored [{p00} + {sc} * 1], tmm0",
+                    "tilestored [{p10} + {sc} * 1], tmm2",
+                    p00 = in(reg) p00, p01 = in(reg) p01,
+                    p10 = in(reg) p10, p11 = in(reg) p11,
+                    sc = in(reg) c_stride,
+                    options(nostack)
+                );
                 t += if pair { 2 } else { 1 };
             }
         }
