@@ -65,6 +65,30 @@ pub fn similarities_into(
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
     check_shape(features, model.dim)?;
+    similarities_block(model, features, out, stride, scratch)
+}
+
+/// [`similarities_into`] for rows of the right shape: checks finiteness (the error
+/// names the row within `features`) and computes, on whichever route the model takes.
+fn similarities_block(
+    model: &Model,
+    features: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    scratch: &mut Scratch,
+) -> Result<(), IndexError> {
+    let dim = model.dim;
+    let n = features.len() / dim;
+    let cols = model.classes.len();
+    if stride < n || out.len() < cols.saturating_sub(1) * stride + n {
+        return Err(IndexError::Config("output buffer too small"));
+    }
+    if n == 0 {
+        return Ok(());
+    }
+    if let Some(route) = model.tiles.get(model) {
+        return tile_similarities(model, route, features, n, out, stride, scratch);
+    }
     row_scales(model, features, scratch)?;
     similarities_scaled(model, features, out, stride, scratch)
 }
@@ -83,20 +107,25 @@ fn row_scales(model: &Model, features: &[f32], scratch: &mut Scratch) -> Result<
         .zip(scratch.inv_norm2.iter_mut())
         .enumerate()
     {
-        let n2 = super::norm2_f64(r);
-        if !n2.is_finite() {
-            return Err(IndexError::NonFinite { row });
-        }
-        *s = match (unit, n2 > 0.0) {
-            (false, _) => 1.0,
-            (true, true) => (1.0 / n2) as f32,
-            (true, false) => 0.0,
-        };
+        *s = row_scale(unit, super::norm2_f64(r), row)?;
     }
     Ok(())
 }
 
-/// [`similarities_into`] after [`row_scales`] filled the scratch for these rows.
+/// The scale of one row from its sum of squares `n2`; an error when `n2` is not
+/// finite (then some value of the row is not).
+fn row_scale(unit: bool, n2: f64, row: usize) -> Result<f32, IndexError> {
+    if !n2.is_finite() {
+        return Err(IndexError::NonFinite { row });
+    }
+    Ok(match (unit, n2 > 0.0) {
+        (false, _) => 1.0,
+        (true, true) => (1.0 / n2) as f32,
+        (true, false) => 0.0,
+    })
+}
+
+/// The f32 route, after [`row_scales`] filled the scratch for these rows.
 fn similarities_scaled(
     model: &Model,
     features: &[f32],
@@ -114,10 +143,6 @@ fn similarities_scaled(
         return Ok(());
     }
     let td = model.total_d;
-    if let Some(route) = model.tiles.get(model) {
-        tile_similarities(model, route, features, n, out, stride, scratch);
-        return Ok(());
-    }
     scratch.proj.resize(n * td, 0.0);
     let x = MatRef::from_row_major_slice(features, n, dim);
     match &model.factored {
@@ -165,15 +190,31 @@ fn tile_similarities(
     out: &mut [f32],
     stride: usize,
     scratch: &mut Scratch,
-) {
+) -> Result<(), IndexError> {
     let dim = model.dim;
+    let unit = model.config.clafic.scaling == Scaling::UnitLength;
+    // Row norms come from the packing pass of the first product (one read of the rows).
+    let scales = |scratch: &mut Scratch| -> Result<(), IndexError> {
+        scratch.inv_norm2.resize(n, 1.0);
+        for (row, (s, &n2)) in scratch
+            .inv_norm2
+            .iter_mut()
+            .zip(scratch.tiles.row_sumsq())
+            .enumerate()
+        {
+            *s = row_scale(unit, n2, row)?;
+        }
+        Ok(())
+    };
     let ldc = match route {
         TileRoute::Direct(u) => {
             tile_gemm(features, n, dim, u, &mut scratch.proj, &mut scratch.tiles);
+            scales(scratch)?;
             u.out_stride()
         }
         TileRoute::Factored { b, c } => {
             tile_gemm(features, n, dim, b, &mut scratch.y, &mut scratch.tiles);
+            scales(scratch)?;
             tile_gemm(
                 &scratch.y,
                 n,
@@ -194,6 +235,7 @@ fn tile_similarities(
             out[j * stride + i] = e * s;
         }
     }
+    Ok(())
 }
 
 /// Similarity dictionary: `rows x classes`, column-major, plus per-row T-norm statistics.
@@ -327,8 +369,8 @@ impl Dictionary {
         let with_stats = self.with_stats;
         // Groups of blocks bound the temporary memory to GROUP * BLOCK rows.
         const GROUP: usize = 64;
-        // Each block is checked for non-finite values by its own norm pass, right before
-        // its product; on an error everything appended so far is rolled back.
+        // Each block is checked for non-finite values by the norm pass of its own
+        // product; on an error everything appended so far is rolled back.
         let before = self.rows;
         for (gi, group) in features.chunks(GROUP * BLOCK * dim).enumerate() {
             let outs: Vec<Result<BlockOut, IndexError>> = group
@@ -340,13 +382,12 @@ impl Dictionary {
                     // One scratch per worker thread for the whole run: `map_init`
                     // made a new one per rayon split, re-faulting megabytes of pages.
                     SCRATCH.with_borrow_mut(|scratch| {
-                        row_scales(model, blk, scratch).map_err(|e| match e {
+                        similarities_block(model, blk, &mut sims, n, scratch).map_err(|e| match e {
                             IndexError::NonFinite { row } => IndexError::NonFinite {
                                 row: (gi * GROUP + bi) * BLOCK + row,
                             },
                             e => e,
-                        })?;
-                        similarities_scaled(model, blk, &mut sims, n, scratch)
+                        })
                     })?;
                     let stats = if with_stats {
                         block_stats(model, &sims, n, n)

@@ -30,27 +30,46 @@ const MT: usize = 16;
 /// left operand `[A_hi | A_lo]`, tile-major: row tile `rt`, chunk `q` (`c1 = kp / 32`
 /// chunks of hi, then `c1` of lo), then the tile's 16 rows of 32 bf16, at
 /// `dst[((rt * 2 c1 + q) * 16 + r) * 32 ..]`. Values past k and rows past n (up to
-/// `dst.len() / (2 kp)`) are zero.
-pub fn pack_lhs_tiles(a: &[f32], n: usize, lda: usize, k: usize, kp: usize, dst: &mut [u16]) {
+/// `dst.len() / (2 kp)`) are zero. `sumsq[i]` gets row i's sum of squares in f64 (the
+/// same pass, so the caller need not read the rows again for norms or a finiteness
+/// check: a sum of squared finite f32 values cannot overflow f64).
+pub fn pack_lhs_tiles(
+    a: &[f32],
+    n: usize,
+    lda: usize,
+    k: usize,
+    kp: usize,
+    dst: &mut [u16],
+    sumsq: &mut [f64],
+) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512bw") {
             // SAFETY: the feature was just detected.
-            return unsafe { pack_lhs_tiles_avx512(a, n, lda, k, kp, dst) };
+            return unsafe { pack_lhs_tiles_avx512(a, n, lda, k, kp, dst, sumsq) };
         }
     }
-    pack_lhs_tiles_portable(a, n, lda, k, kp, dst)
+    pack_lhs_tiles_portable(a, n, lda, k, kp, dst, sumsq)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw")]
-fn pack_lhs_tiles_avx512(a: &[f32], n: usize, lda: usize, k: usize, kp: usize, dst: &mut [u16]) {
-    pack_lhs_tiles_portable(a, n, lda, k, kp, dst)
+fn pack_lhs_tiles_avx512(
+    a: &[f32],
+    n: usize,
+    lda: usize,
+    k: usize,
+    kp: usize,
+    dst: &mut [u16],
+    sumsq: &mut [f64],
+) {
+    pack_lhs_tiles_portable(a, n, lda, k, kp, dst, sumsq)
 }
 
 #[inline(always)]
-fn split_chunk(src: &[f32; KG], hi: &mut [u16; KG], lo: &mut [u16; KG]) {
+fn split_chunk(src: &[f32; KG], hi: &mut [u16; KG], lo: &mut [u16; KG], acc: &mut [f64; KG]) {
     for e in 0..KG {
+        acc[e] += src[e] as f64 * src[e] as f64;
         let b = src[e].to_bits();
         let hb = b.wrapping_add(0x7fff + ((b >> 16) & 1)) & 0xffff_0000;
         hi[e] = (hb >> 16) as u16;
@@ -60,11 +79,20 @@ fn split_chunk(src: &[f32; KG], hi: &mut [u16; KG], lo: &mut [u16; KG]) {
 }
 
 #[inline(always)]
-fn pack_lhs_tiles_portable(a: &[f32], n: usize, lda: usize, k: usize, kp: usize, dst: &mut [u16]) {
+fn pack_lhs_tiles_portable(
+    a: &[f32],
+    n: usize,
+    lda: usize,
+    k: usize,
+    kp: usize,
+    dst: &mut [u16],
+    sumsq: &mut [f64],
+) {
     let c1 = kp / KG;
     let np = dst.len() / (2 * kp);
     for i in 0..np {
         let (rt, r) = (i / MT, i % MT);
+        let mut acc = [0f64; KG];
         for q in 0..c1 {
             let at_hi = ((rt * 2 * c1 + q) * MT + r) * KG;
             let at_lo = ((rt * 2 * c1 + c1 + q) * MT + r) * KG;
@@ -79,14 +107,17 @@ fn pack_lhs_tiles_portable(a: &[f32], n: usize, lda: usize, k: usize, kp: usize,
                 let src: &[f32; KG] = a[i * lda + lo_k..i * lda + lo_k + KG]
                     .try_into()
                     .expect("32");
-                split_chunk(src, h, l);
+                split_chunk(src, h, l, &mut acc);
             } else {
                 let mut src = [0f32; KG];
                 if i < n && lo_k < k {
                     src[..k - lo_k].copy_from_slice(&a[i * lda + lo_k..i * lda + k]);
                 }
-                split_chunk(&src, h, l);
+                split_chunk(&src, h, l, &mut acc);
             }
+        }
+        if i < n {
+            sumsq[i] = acc.iter().sum();
         }
     }
 }
@@ -117,7 +148,18 @@ mod tests {
             .collect();
         let np = 32;
         let mut dst = vec![7u16; np * 2 * kp];
-        pack_lhs_tiles(&a, n, lda, k, kp, &mut dst);
+        let mut sumsq = vec![0f64; n];
+        pack_lhs_tiles(&a, n, lda, k, kp, &mut dst, &mut sumsq);
+        for (i, &got) in sumsq.iter().enumerate() {
+            let want: f64 = a[i * lda..i * lda + k]
+                .iter()
+                .map(|&v| v as f64 * v as f64)
+                .sum();
+            assert!(
+                (got - want).abs() <= 1e-12 * want,
+                "row {i}: {got} vs {want}"
+            );
+        }
         let c1 = kp / 32;
         for i in 0..np {
             for j in 0..kp {

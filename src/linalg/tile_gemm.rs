@@ -15,10 +15,12 @@ const NT: usize = 16;
 /// Rows per accumulator tile.
 const MT: usize = 16;
 
-/// A right operand (`k x m`) split into bf16 parts in the tiles' pair-interleaved
-/// ("VNNI") layout: column tile `t`, row pair `p`, column `j`, element `e` at
-/// `data[t * ka * 16 + p * 32 + j * 2 + e]`, where `ka = 3 kp` and `kp` is `k` rounded
-/// up to 32. Only built where AMX runs: holding one proves the route is usable.
+/// A right operand (`k x m`) split into bf16 parts `[B_hi; B_lo]` in the tiles'
+/// pair-interleaved ("VNNI") layout: column tile `t`, row pair `p`, column `j`,
+/// element `e` at `data[t * 2 kp * 16 + p * 32 + j * 2 + e]`, where `kp` is `k`
+/// rounded up to 32. The product reads the `hi` half twice, so the operand is 2/3 of
+/// the tripled size and stays in L2 better (1 MiB for the whole body's factor). Only
+/// built where AMX runs: holding one proves the route is usable.
 #[derive(Debug, Clone)]
 pub struct PackedRhs {
     k: usize,
@@ -36,7 +38,7 @@ impl PackedRhs {
             return None;
         }
         let kp = k.div_ceil(KG) * KG;
-        let ka = 3 * kp;
+        let ka = 2 * kp;
         let m_tiles = m.div_ceil(NT);
         let mut data = vec![0u16; m_tiles * ka * NT];
         for j in 0..m {
@@ -44,7 +46,7 @@ impl PackedRhs {
             let col = &b[j * k..(j + 1) * k];
             for (i, &x) in col.iter().enumerate() {
                 let (hi, lo) = bf16::split(x);
-                for (q, v) in [(i, hi), (kp + i, lo), (2 * kp + i, hi)] {
+                for (q, v) in [(i, hi), (kp + i, lo)] {
                     data[t * ka * NT + (q / 2) * 2 * NT + jj * 2 + (q % 2)] = v;
                 }
             }
@@ -80,6 +82,14 @@ impl PackedRhs {
 #[derive(Debug, Clone, Default)]
 pub struct TileScratch {
     lhs: Vec<u16>,
+    sumsq: Vec<f64>,
+}
+
+impl TileScratch {
+    /// Sums of squares (f64) of the rows of the last [`tile_gemm`] call's `a`.
+    pub fn row_sumsq(&self) -> &[f64] {
+        &self.sumsq
+    }
 }
 
 /// Rows of the product that [`tile_gemm`] writes for `n` input rows: n rounded up to 32.
@@ -105,7 +115,8 @@ pub fn tile_gemm(
     let ldc = rhs.out_stride();
 
     scratch.lhs.resize(np * 2 * kp, 0);
-    bf16::pack_lhs_tiles(a, n, lda, k, kp, &mut scratch.lhs);
+    scratch.sumsq.resize(n, 0.0);
+    bf16::pack_lhs_tiles(a, n, lda, k, kp, &mut scratch.lhs, &mut scratch.sumsq);
     out.resize(np * ldc, 0.0);
 
     if np == 0 {
@@ -113,7 +124,7 @@ pub fn tile_gemm(
     }
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a PackedRhs exists only where `amx::available()`; every tile address
-    // below stays inside `scratch.lhs` (np x 2kp u16), `rhs.data` (m_tiles x 3kp x 16)
+    // below stays inside `scratch.lhs` (np x 2kp u16), `rhs.data` (m_tiles x 2kp x 16)
     // and `out` (np x ldc f32), as the loop bounds show.
     unsafe {
         kernel(
@@ -146,10 +157,11 @@ unsafe fn prefetch_tile(p: *const u8) {
 }
 
 /// The tile loop. `a`: tile-major packed left operand (`np / 16` row tiles of `2 c1`
-/// KiB, `[hi | lo]`); `b`: packed right operand (`3 c1` chunks per column tile,
-/// `[hi; lo; hi]`); `c`: `np x (m_tiles 16)` f32 rows of `c_stride` bytes. Inner chunk
+/// KiB, `[hi | lo]`); `b`: packed right operand (`2 c1` chunks per column tile,
+/// `[hi; lo]`); `c`: `np x (m_tiles 16)` f32 rows of `c_stride` bytes. Inner chunk
 /// `kc` of the tripled product reads left chunk `kc` for `kc < c1` and `kc - c1`
-/// after (hi, hi, lo). Accumulators: a 32 x 32 block of C in tmm0-3 (tmm0/tmm1 = upper
+/// after (hi, hi, lo), and right chunk `kc` for `kc < 2 c1` and `kc - 2 c1` after
+/// (hi, lo, hi). Accumulators: a 32 x 32 block of C in tmm0-3 (tmm0/tmm1 = upper
 /// row tile, tmm2/tmm3 = lower), operands in tmm4-7. A lone last column tile uses
 /// tmm0/tmm2 only.
 #[cfg(target_arch = "x86_64")]
@@ -167,11 +179,12 @@ unsafe fn kernel(
     let cfg = amx::TileConfig::full();
     let chunks = 3 * c1;
     let lhs_chunk = |kc: usize| if kc < c1 { kc } else { kc - c1 };
+    let rhs_chunk = |kc: usize| if kc < 2 * c1 { kc } else { kc - 2 * c1 };
     // SAFETY (whole body): see `tile_gemm`; pointers are offset within their buffers.
     unsafe {
         amx::configure(&cfg);
         let a_tile_bytes = 2 * c1 * TILE; // one row tile of the packed lhs
-        let b_tile_bytes = chunks * TILE; // one column tile of the packed rhs
+        let b_tile_bytes = 2 * c1 * TILE; // one column tile of the packed rhs
         for rb in (0..np).step_by(2 * MT) {
             let a0 = (a as *const u8).add((rb / MT) * a_tile_bytes);
             let a1 = a0.add(a_tile_bytes);
@@ -201,7 +214,7 @@ unsafe fn kernel(
                 for kc in 0..chunks {
                     let next = kc + PREFETCH;
                     if next < chunks {
-                        let lb = next * TILE;
+                        let lb = rhs_chunk(next) * TILE;
                         prefetch_tile(b0.add(lb));
                         if pair {
                             prefetch_tile(b1.add(lb));
@@ -210,7 +223,7 @@ unsafe fn kernel(
                         prefetch_tile(a0.add(la));
                         prefetch_tile(a1.add(la));
                     }
-                    let (la, lb) = (lhs_chunk(kc) * TILE, kc * TILE);
+                    let (la, lb) = (lhs_chunk(kc) * TILE, rhs_chunk(kc) * TILE);
                     if pair {
                         asm!(
                             "tileloadd tmm4, [{a0} + {s} * 1]",
