@@ -66,6 +66,26 @@ fn pack_lhs_tiles_avx512(
     pack_lhs_tiles_portable(a, n, lda, k, kp, dst, sumsq)
 }
 
+/// Rows ahead that packing prefetches: the rows come from memory once, and the
+/// split loop otherwise waits on their loads.
+const PREFETCH_ROWS: usize = 2;
+
+/// Prefetches `a[at..at + k]` (if in bounds) into L1, one cache line at a time.
+#[inline(always)]
+fn prefetch_row(a: &[f32], at: usize, k: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let end = (at + k).min(a.len());
+        let mut p = at;
+        while p < end {
+            // SAFETY: prefetching never faults; `p` is in bounds of `a`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(a.as_ptr().add(p) as *const i8) };
+            p += 16;
+        }
+    }
+}
+
 #[inline(always)]
 fn split_chunk(src: &[f32; KG], hi: &mut [u16; KG], lo: &mut [u16; KG], acc: &mut [f64; KG]) {
     for e in 0..KG {
@@ -93,6 +113,7 @@ fn pack_lhs_tiles_portable(
     for i in 0..np {
         let (rt, r) = (i / MT, i % MT);
         let mut acc = [0f64; KG];
+        prefetch_row(a, (i + PREFETCH_ROWS) * lda, k);
         for q in 0..c1 {
             let at_hi = ((rt * 2 * c1 + q) * MT + r) * KG;
             let at_lo = ((rt * 2 * c1 + c1 + q) * MT + r) * KG;

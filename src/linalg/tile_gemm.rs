@@ -114,29 +114,41 @@ pub fn tile_gemm(
     let np = padded_rows(n);
     let ldc = rhs.out_stride();
 
-    scratch.lhs.resize(np * 2 * kp, 0);
+    // Rows are packed one 32-row block at a time, right before the kernel uses them, so
+    // the packed block (2 x 32 x 2 kp bytes, 220 KiB for the whole body) is written and
+    // read in L2; packing all rows first (1.8 MiB per 512) spilled to L3.
+    let block = 2 * MT;
+    scratch.lhs.resize(block * 2 * kp, 0);
     scratch.sumsq.resize(n, 0.0);
-    bf16::pack_lhs_tiles(a, n, lda, k, kp, &mut scratch.lhs, &mut scratch.sumsq);
     out.resize(np * ldc, 0.0);
-
-    if np == 0 {
-        return;
+    for rb in (0..np).step_by(block) {
+        let rows = n.saturating_sub(rb).min(block);
+        bf16::pack_lhs_tiles(
+            &a[(rb * lda).min(a.len())..],
+            rows,
+            lda,
+            k,
+            kp,
+            &mut scratch.lhs,
+            &mut scratch.sumsq[rb.min(n)..rb.min(n) + rows],
+        );
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: a PackedRhs exists only where `amx::available()`; every tile address
+        // in the kernel stays inside `scratch.lhs` (32 x 2kp u16), `rhs.data`
+        // (m_tiles x 2kp x 16) and `out` rows rb..rb+32 (ldc f32 each), as its loop
+        // bounds show.
+        unsafe {
+            kernel(
+                scratch.lhs.as_ptr(),
+                block,
+                rhs.data.as_ptr(),
+                kp / KG,
+                rhs.m_tiles,
+                out.as_mut_ptr().add(rb * ldc),
+                ldc * 4,
+            )
+        };
     }
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a PackedRhs exists only where `amx::available()`; every tile address
-    // below stays inside `scratch.lhs` (np x 2kp u16), `rhs.data` (m_tiles x 2kp x 16)
-    // and `out` (np x ldc f32), as the loop bounds show.
-    unsafe {
-        kernel(
-            scratch.lhs.as_ptr(),
-            np,
-            rhs.data.as_ptr(),
-            kp / KG,
-            rhs.m_tiles,
-            out.as_mut_ptr(),
-            ldc * 4,
-        )
-    };
 }
 
 /// Chunks ahead that the inner loop prefetches into L1. Tile registers are not
