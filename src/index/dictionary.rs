@@ -125,7 +125,8 @@ fn row_scale(unit: bool, n2: f64, row: usize) -> Result<f32, IndexError> {
     })
 }
 
-/// The f32 route, after [`row_scales`] filled the scratch for these rows.
+/// The f32 route, after [`similarities_block`] checked the buffer and [`row_scales`]
+/// filled the scratch for these rows.
 fn similarities_scaled(
     model: &Model,
     features: &[f32],
@@ -135,13 +136,6 @@ fn similarities_scaled(
 ) -> Result<(), IndexError> {
     let dim = model.dim;
     let n = features.len() / dim;
-    let cols = model.classes.len();
-    if stride < n || out.len() < cols.saturating_sub(1) * stride + n {
-        return Err(IndexError::Config("output buffer too small"));
-    }
-    if n == 0 {
-        return Ok(());
-    }
     let td = model.total_d;
     scratch.proj.resize(n * td, 0.0);
     let x = MatRef::from_row_major_slice(features, n, dim);
@@ -180,7 +174,7 @@ fn similarities_scaled(
     Ok(())
 }
 
-/// The AMX route of [`similarities_checked`]: the product lands row-major (`n x total_d`
+/// The AMX route of [`similarities_block`]: the product lands row-major (`n x total_d`
 /// padded), so each row's classes are contiguous runs to square and sum.
 fn tile_similarities(
     model: &Model,
