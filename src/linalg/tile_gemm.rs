@@ -76,9 +76,10 @@ impl PackedRhs {
     }
 }
 
-/// Caller-owned scratch for [`tile_gemm`]: the packed left operand `[A_hi | A_lo]`,
-/// tile-major (row tile, inner chunk, then the 16 x 32 bf16 of that tile), so every
-/// tile load reads one contiguous KiB.
+/// Caller-owned scratch for [`tile_gemm`]: one 32-row block of the packed left operand
+/// `[A_hi | A_lo]`, tile-major (row tile, inner chunk, then the 16 x 32 bf16 of that
+/// tile) so that every tile load reads one contiguous KiB, and the rows' sums of
+/// squares from the packing pass.
 #[derive(Debug, Clone, Default)]
 pub struct TileScratch {
     lhs: Vec<u16>,
