@@ -5,21 +5,7 @@
 
 use buyofu::index::{Config, Dictionary, Model};
 use buyofu::subspace::Scaling;
-
-struct Rng(u64);
-impl Rng {
-    fn gauss(&mut self) -> f64 {
-        let mut u = || {
-            self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let (a, b) = (u().max(1e-300), u());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-}
+use buyofu::synth::rng::Rng;
 
 #[test]
 fn whole_body_sized_rows_match_f64_on_either_route() {
@@ -29,12 +15,12 @@ fn whole_body_sized_rows_match_f64_on_either_route() {
         "f32 (no AMX here)"
     };
     eprintln!("dictionary route: {route}");
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let dim = 1755;
     let vocab = ["aa", "bb", "cc", "dd", "ee", "ff", "gg", "hh", "ii"];
     // Every word adds its own direction, so pair classes have real structure.
     let dirs: Vec<Vec<f64>> = (0..vocab.len())
-        .map(|_| (0..dim).map(|_| rng.gauss()).collect())
+        .map(|_| (0..dim).map(|_| rng.normal()).collect())
         .collect();
     let mut names = Vec::new();
     let mut x = Vec::new();
@@ -46,7 +32,7 @@ fn whole_body_sized_rows_match_f64_on_either_route() {
         ));
         #[allow(clippy::needless_range_loop)]
         for k in 0..dim {
-            let v: f64 = ws.iter().map(|&w| dirs[w][k]).sum::<f64>() + 0.7 * rng.gauss();
+            let v: f64 = ws.iter().map(|&w| dirs[w][k]).sum::<f64>() + 0.7 * rng.normal();
             x.push((v * 0.01) as f32);
         }
     }
@@ -56,7 +42,7 @@ fn whole_body_sized_rows_match_f64_on_either_route() {
         // Probes: training-like rows (large similarities) and pure noise (small ones),
         // 97 rows so the tile route's 32-row padding is exercised.
         let mut probe: Vec<f32> = x[..60 * dim].to_vec();
-        probe.extend((0..37 * dim).map(|_| (rng.gauss() * 0.01) as f32));
+        probe.extend((0..37 * dim).map(|_| (rng.normal() * 0.01) as f32));
         let dict = Dictionary::compute(&model, &probe, dim).unwrap();
         let mut worst = 0.0f64;
         for (i, p) in probe.chunks_exact(dim).enumerate() {

@@ -90,11 +90,7 @@ fn prefetch_row(a: &[f32], at: usize, k: usize) {
 fn split_chunk(src: &[f32; KG], hi: &mut [u16; KG], lo: &mut [u16; KG], acc: &mut [f64; KG]) {
     for e in 0..KG {
         acc[e] += src[e] as f64 * src[e] as f64;
-        let b = src[e].to_bits();
-        let hb = b.wrapping_add(0x7fff + ((b >> 16) & 1)) & 0xffff_0000;
-        hi[e] = (hb >> 16) as u16;
-        let r = (src[e] - f32::from_bits(hb)).to_bits();
-        lo[e] = (r.wrapping_add(0x7fff + ((r >> 16) & 1)) >> 16) as u16;
+        (hi[e], lo[e]) = split(src[e]);
     }
 }
 

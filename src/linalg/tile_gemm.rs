@@ -290,27 +290,22 @@ unsafe fn kernel(
 mod tests {
     use super::*;
 
-    fn lcg(seed: &mut u64) -> f32 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-    }
-
     /// Seeded random shapes (odd sizes exercise every padding path) against an f64
     /// reference; tolerance 2^-14 of `|a_i| |b_j|`, the scale a dot product's rounding
     /// is measured against.
     #[test]
     fn tile_product_matches_f64_reference() {
-        let mut seed = 7u64;
+        let mut rng = crate::synth::rng::Rng::new(7);
         for &(n, k, m, lda) in &[
             (1, 1, 1, 1),
             (33, 45, 17, 50),
             (70, 1755, 144, 1755),
             (5, 144, 744, 160),
         ] {
-            let a: Vec<f32> = (0..n * lda).map(|_| lcg(&mut seed)).collect();
-            let b: Vec<f32> = (0..k * m).map(|_| lcg(&mut seed)).collect();
+            let a: Vec<f32> = (0..n * lda)
+                .map(|_| rng.uniform(-1.0, 1.0) as f32)
+                .collect();
+            let b: Vec<f32> = (0..k * m).map(|_| rng.uniform(-1.0, 1.0) as f32).collect();
             let Some(rhs) = PackedRhs::from_column_major(&b, k, m) else {
                 eprintln!("tile_product_matches_f64_reference: skipped, AMX is not available here");
                 return;
