@@ -113,6 +113,97 @@ pub fn export(
     out: &Path,
     from_source: bool,
 ) -> Result<ExportSummary, EngineError> {
+    export_with(
+        store,
+        motion_id,
+        out,
+        &ExportOptions {
+            from_source,
+            overwrite: false,
+        },
+    )
+}
+
+/// How [`export_with`] writes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ExportOptions {
+    /// Re-read the source file and keep its skeleton (default `false`).
+    pub from_source: bool,
+    /// Replace an existing file (default `false`). The open database, its side
+    /// files and any stored take's source or skeleton file are refused even so.
+    pub overwrite: bool,
+}
+
+/// The path as it will be resolved on disk: canonical for an existing file,
+/// else the canonical parent joined with the name.
+fn resolved(p: &Path) -> std::path::PathBuf {
+    if let Ok(c) = std::fs::canonicalize(p) {
+        return c;
+    }
+    let parent = p
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    match (std::fs::canonicalize(parent), p.file_name()) {
+        (Ok(d), Some(n)) => d.join(n),
+        _ => p.to_path_buf(),
+    }
+}
+
+/// Refuses a target that would destroy data: the database (and its `-wal`,
+/// `-shm`), a stored take's source or skeleton file, or (unless `overwrite`) any
+/// existing file.
+fn check_target(store: &Store, out: &Path, overwrite: bool) -> Result<(), EngineError> {
+    let refuse = |message: String| EngineError::File {
+        file: out.display().to_string(),
+        message,
+    };
+    let target = resolved(out);
+    if target.is_dir() {
+        return Err(refuse("is a folder; give a .bvh file name".into()));
+    }
+    let db = resolved(store.path());
+    for suffix in ["", "-wal", "-shm", "-journal"] {
+        let mut side = db.clone().into_os_string();
+        side.push(suffix);
+        if target == Path::new(&side) {
+            return Err(refuse(
+                "is the open buyofu database (or one of its side files); choose another output file"
+                    .into(),
+            ));
+        }
+    }
+    for t in store.takes(&[])? {
+        let sources = std::iter::once(t.source_path.as_str()).chain(t.skeleton.as_deref());
+        for src in sources {
+            if resolved(Path::new(src)) == target {
+                return Err(refuse(format!(
+                    "is the source file of take {} ({}); export never overwrites a stored take's files, choose another output file",
+                    t.id, src
+                )));
+            }
+        }
+    }
+    if !overwrite && std::fs::symlink_metadata(out).is_ok() {
+        return Err(refuse(
+            "already exists; choose another name or pass --force to replace it".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Writes a basic motion as a BVH clip (see the module docs), refusing targets
+/// that would destroy data (see [`ExportOptions::overwrite`]). The file is
+/// written beside the target and renamed into place, so a failure never leaves
+/// a half-written clip or a truncated old file.
+pub fn export_with(
+    store: &Store,
+    motion_id: i64,
+    out: &Path,
+    opts: &ExportOptions,
+) -> Result<ExportSummary, EngineError> {
+    let from_source = opts.from_source;
+    check_target(store, out, opts.overwrite)?;
     let m = store
         .motion(motion_id)?
         .ok_or(crate::store::StoreError::NoSuchMotion(motion_id))?;
@@ -173,9 +264,22 @@ pub fn export(
     } else {
         0..end + 1 - start
     };
-    let f = std::fs::File::create(out).map_err(|e| file_err(e.to_string()))?;
-    write_bvh_frames(&take, range, std::io::BufWriter::new(f))
-        .map_err(|e| file_err(e.to_string()))?;
+    let mut tmp = out.as_os_str().to_owned();
+    tmp.push(format!(".buyofu-tmp-{}", std::process::id()));
+    let tmp = std::path::PathBuf::from(tmp);
+    let written = std::fs::File::create(&tmp)
+        .map_err(|e| e.to_string())
+        .and_then(|f| {
+            let mut w = std::io::BufWriter::new(f);
+            write_bvh_frames(&take, range, &mut w).map_err(|e| e.to_string())?;
+            use std::io::Write;
+            w.flush().map_err(|e| e.to_string())
+        })
+        .and_then(|_| std::fs::rename(&tmp, out).map_err(|e| e.to_string()));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(file_err(e));
+    }
     Ok(ExportSummary {
         file: out.display().to_string(),
         frames: end + 1 - start,

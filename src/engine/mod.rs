@@ -7,6 +7,7 @@
 //! basic motions in long takes; `export` writes a motion as a BVH clip.
 
 pub mod export;
+pub mod maintenance;
 pub mod register;
 pub mod search;
 pub mod segment;
@@ -18,6 +19,24 @@ pub use train::{TrainOptions, TrainSummary, train};
 
 use crate::index::IndexError;
 use crate::store::StoreError;
+
+/// Fails with [`EngineError::UnknownCollection`] for the first name in `names`
+/// that is no collection of `store` (a typo would otherwise filter everything out).
+pub fn check_collections(store: &crate::store::Store, names: &[String]) -> Result<(), EngineError> {
+    for n in names {
+        if store.collection_id(n)?.is_none() {
+            return Err(EngineError::UnknownCollection {
+                name: n.clone(),
+                known: store
+                    .collections(None)?
+                    .into_iter()
+                    .map(|c| c.name)
+                    .collect(),
+            });
+        }
+    }
+    Ok(())
+}
 
 /// Errors of the engine.
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +56,24 @@ pub enum EngineError {
     /// No model for the part.
     #[error("no trained model for part `{0}`; run `buyofu train` first")]
     NoModel(String),
+    /// One stored motion could not be turned into a dictionary row.
+    #[error("motion {motion} (take {take}): {message}")]
+    Motion {
+        /// The motion id.
+        motion: i64,
+        /// Its take id.
+        take: i64,
+        /// Why.
+        message: String,
+    },
+    /// A collection named in a filter does not exist.
+    #[error("no collection named `{name}`; the database has: {}", if known.is_empty() { "none (import takes first)".to_string() } else { known.join(", ") })]
+    UnknownCollection {
+        /// The name asked for.
+        name: String,
+        /// The collections there are.
+        known: Vec<String>,
+    },
     /// A parameter is out of range.
     #[error("{0}")]
     Params(String),

@@ -34,7 +34,11 @@ pub fn motion_features(
                 m.end_frame.max(0) as usize,
                 &mut out[i * dim..(i + 1) * dim],
             )
-            .map_err(|e| EngineError::Params(format!("motion {}: {e}", m.id)))?;
+            .map_err(|e| EngineError::Motion {
+                motion: m.id,
+                take: m.take,
+                message: e.to_string(),
+            })?;
         }
     }
     Ok((out, dim))
@@ -129,19 +133,63 @@ pub fn reindex(store: &mut Store) -> Result<usize, EngineError> {
 }
 
 /// Imports files (see [`crate::ingest::import`]) and adds the new motions to
-/// every trained part's dictionary, so that they are searchable at once.
+/// every trained part's dictionary, so that they are searchable at once. The
+/// takes, their motions and features and the dictionary rows commit in ONE
+/// transaction: any failure (or a kill) leaves the database as it was.
 pub fn import_and_index(
     store: &mut Store,
     paths: &[std::path::PathBuf],
     opts: &crate::ingest::ImportOptions,
     progress: &(dyn Fn() + Sync),
 ) -> Result<crate::store::ImportSummary, crate::ingest::IngestError> {
-    let summary = crate::ingest::import(store, paths, opts, progress)?;
-    if !store.indexed_parts()?.is_empty() {
-        reindex(store).map_err(|e| crate::ingest::IngestError::Adapter {
-            file: store.path().display().to_string(),
-            message: format!("indexing the new motions: {e}"),
-        })?;
+    let mut opts = opts.clone();
+    if let Some(stored) = store.feature_params()? {
+        opts.features = stored;
     }
-    Ok(summary)
+    // Reading and standardising needs no lock: only the writes are serialised.
+    let takes = crate::ingest::prepare(paths, &opts, progress)?;
+    import_prepared_and_index(store, &takes, &opts)
+}
+
+/// Writes prepared takes and re-indexes every trained part in one transaction
+/// (see [`import_and_index`]).
+pub fn import_prepared_and_index(
+    store: &mut Store,
+    takes: &[crate::store::NewTake],
+    opts: &crate::ingest::ImportOptions,
+) -> Result<crate::store::ImportSummary, crate::ingest::IngestError> {
+    store.atomically(|store| {
+        let summary = crate::ingest::store_takes(store, takes, opts)?;
+        if !store.indexed_parts()?.is_empty() {
+            reindex(store).map_err(|e| index_error(store, &summary, e))?;
+        }
+        Ok(summary)
+    })
+}
+
+/// An indexing failure after an import, naming the imported file that caused it
+/// when the failure points at one motion's take.
+fn index_error(
+    store: &Store,
+    summary: &crate::store::ImportSummary,
+    e: EngineError,
+) -> crate::ingest::IngestError {
+    let file = match &e {
+        EngineError::Motion { take, .. } => store
+            .take(*take)
+            .ok()
+            .flatten()
+            .map(|t| t.source_path)
+            .unwrap_or_else(|| format!("take {take}")),
+        _ => summary
+            .take_ids
+            .first()
+            .and_then(|t| store.take(*t).ok().flatten())
+            .map(|t| t.source_path)
+            .unwrap_or_else(|| store.path().display().to_string()),
+    };
+    crate::ingest::IngestError::Adapter {
+        file,
+        message: format!("indexing the new motions: {e}"),
+    }
 }

@@ -304,8 +304,9 @@ pub fn search(
     opts: &SearchOptions,
 ) -> Result<SearchOutput, EngineError> {
     if opts.top == 0 {
-        return Err(EngineError::Params("--top must be at least 1".into()));
+        return Err(EngineError::Params("top must be at least 1".into()));
     }
+    super::check_collections(store, &opts.collections)?;
     let (model, info) = store
         .model(opts.part)?
         .ok_or_else(|| EngineError::NoModel(opts.part.name().into()))?;
@@ -327,7 +328,7 @@ pub fn search(
     let words: Vec<String> = weight.words.iter().map(|w| w.text.clone()).collect();
     let pairs: Vec<Vec<String>> = weight.classes.iter().map(|c| key_words(&c.key)).collect();
     let fetch = if opts.suppress.is_some() {
-        (opts.top * 20).max(100)
+        opts.top.saturating_mul(20).max(100)
     } else {
         opts.top
     };
@@ -379,7 +380,7 @@ pub fn search(
                 {
                     break hits;
                 }
-                fetch = (fetch * 4).min(total);
+                fetch = fetch.saturating_mul(4).min(total);
             };
             let took = t0.elapsed().as_secs_f64() * 1e3;
             let mut ranked = Vec::with_capacity(hits.len());

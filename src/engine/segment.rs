@@ -57,6 +57,7 @@ pub fn segment(store: &mut Store, opts: &SegmentOptions) -> Result<SegmentSummar
     opts.params
         .check()
         .map_err(|e| EngineError::Params(e.to_string()))?;
+    super::check_collections(store, &opts.collections)?;
     let takes = store.takes(&opts.collections)?;
     let mut rows = Vec::new();
     let mut per_take = Vec::new();
@@ -76,8 +77,11 @@ pub fn segment(store: &mut Store, opts: &SegmentOptions) -> Result<SegmentSummar
         });
     }
     let ids: Vec<i64> = takes.iter().map(|t| t.id).collect();
-    store.replace_auto_motions(&ids, &rows)?;
-    super::register::reindex(store)?;
+    // Candidates and the dictionary rows that index them commit together.
+    store.atomically(|store| {
+        store.replace_auto_motions(&ids, &rows)?;
+        super::register::reindex(store)
+    })?;
     Ok(SegmentSummary {
         takes: takes.len(),
         candidates: rows.len(),

@@ -53,6 +53,7 @@ pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, Eng
     opts.features
         .check()
         .map_err(|e| EngineError::Params(e.to_string()))?;
+    super::check_collections(store, &opts.from)?;
     let all = store.motions(&MotionFilter::default())?;
     let training: Vec<&crate::store::MotionRecord> = all
         .iter()

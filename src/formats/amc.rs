@@ -49,11 +49,11 @@ pub fn parse_amc(
 ) -> Result<Take, FormatError> {
     check_size(bytes, file, &opts.limits)?;
     let lim = &opts.limits;
-    if !(opts.amc_fps.is_finite() && opts.amc_fps > 0.0) {
+    if !super::options::FRAME_RATE_HZ.contains(&opts.amc_fps) {
         return Err(FormatError::Invalid {
             file: file.to_string(),
             pos: super::Pos { line: 1, column: 1 },
-            expected: "a positive `ReadOptions::amc_fps`".into(),
+            expected: "a frame rate `ReadOptions::amc_fps` between 0.1 and 10000 Hz".into(),
             found: opts.amc_fps.to_string(),
         });
     }

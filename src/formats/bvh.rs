@@ -316,8 +316,12 @@ fn parse_motion(
     let declared = declared as usize;
     let tt = labelled(lx, &["Frame", "Time"])?;
     let frame_time = lx.number(&tt, "frame time in seconds")?;
-    if frame_time <= 0.0 {
-        return Err(lx.invalid(tt.pos, "a positive frame time in seconds", tt.quoted()));
+    if !(super::options::FRAME_TIME_S.contains(&frame_time)) {
+        return Err(lx.invalid(
+            tt.pos,
+            "a frame time in seconds between 0.0001 and 10",
+            tt.quoted(),
+        ));
     }
     let fps = snap_fps(frame_time);
     if !fps.is_finite() {

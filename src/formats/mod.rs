@@ -24,24 +24,47 @@ pub use options::ReadOptions;
 
 use std::path::Path;
 
-/// Reads a whole file after checking its size against `limits.max_file_bytes`.
+/// Reads a whole file, at most `limits.max_file_bytes` of it: the bound is
+/// applied while reading (a `metadata` check alone would let `/dev/zero` or a
+/// file that grows be read without end). A file that is not a regular file (a
+/// FIFO, a device, a socket) is refused before it is opened, since opening a
+/// FIFO blocks until a writer appears.
 pub(crate) fn read_file_limited(path: &Path, limits: &Limits) -> Result<Vec<u8>, FormatError> {
+    use std::io::Read;
     let file = path.display().to_string();
     let io = |source| FormatError::Io {
         file: file.clone(),
         source,
     };
     let meta = std::fs::metadata(path).map_err(io)?;
-    if meta.len() > limits.max_file_bytes {
-        return Err(FormatError::Limit {
+    if !meta.is_file() {
+        return Err(FormatError::Invalid {
             file,
             pos: Pos { line: 1, column: 1 },
-            limit: "max_file_bytes",
-            max: limits.max_file_bytes,
-            found: meta.len(),
+            expected: "a regular file".into(),
+            found: "a FIFO, device or other special file".into(),
         });
     }
-    std::fs::read(path).map_err(io)
+    let too_big = |found: u64| FormatError::Limit {
+        file: file.clone(),
+        pos: Pos { line: 1, column: 1 },
+        limit: "max_file_bytes",
+        max: limits.max_file_bytes,
+        found,
+    };
+    if meta.len() > limits.max_file_bytes {
+        return Err(too_big(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(limits.max_file_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > limits.max_file_bytes {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
 }
 
 /// Checks a byte buffer's size against `limits.max_file_bytes`.

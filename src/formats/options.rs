@@ -24,3 +24,11 @@ impl Default for ReadOptions {
         }
     }
 }
+
+/// Frame times a reader accepts, seconds: 10 kHz capture to one frame per 10 s.
+/// Outside this a frame rate is a typo or a poisoned value (`1e-308`), and the
+/// velocity features (m/s) would overflow.
+pub const FRAME_TIME_S: std::ops::RangeInclusive<f64> = 1e-4..=10.0;
+
+/// Frame rates a reader accepts (the reciprocal of [`FRAME_TIME_S`]), Hz.
+pub const FRAME_RATE_HZ: std::ops::RangeInclusive<f64> = 0.1..=1e4;

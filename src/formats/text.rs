@@ -60,13 +60,19 @@ pub struct Lexer<'a> {
 
 impl<'a> Lexer<'a> {
     /// A tokenizer over `bytes`; `file` is used in error messages; tokens longer
-    /// than `max_token_len` bytes are an error.
+    /// than `max_token_len` bytes are an error. A leading UTF-8 byte-order mark
+    /// (written by some Windows editors and exporters) is skipped.
     pub fn new(bytes: &'a [u8], file: &'a str, max_token_len: usize) -> Self {
+        let bom = if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
+            3
+        } else {
+            0
+        };
         Lexer {
             bytes,
-            i: 0,
+            i: bom,
             line: 1,
-            line_start: 0,
+            line_start: bom,
             file,
             max_token_len,
         }
@@ -273,10 +279,16 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    /// Parses a token as a finite `f64` (`what` names the value in errors).
+    /// Parses a token as a finite `f64` of magnitude at most [`MAX_MAGNITUDE`]
+    /// (`what` names the value in errors).
     pub fn number(&self, t: &Token<'_>, what: &str) -> Result<f64, FormatError> {
         match parse_f64(t.text) {
-            Some(v) if v.is_finite() => Ok(v),
+            Some(v) if v.is_finite() && v.abs() <= MAX_MAGNITUDE => Ok(v),
+            Some(v) if v.is_finite() => Err(self.invalid(
+                t.pos,
+                &format!("a {what} of magnitude at most 1e9 (no motion file needs more)"),
+                t.quoted(),
+            )),
             Some(_) => Err(FormatError::NonFinite {
                 file: self.file.to_string(),
                 pos: t.pos,
@@ -309,6 +321,12 @@ impl<'a> Lexer<'a> {
         self.number(&t, what)
     }
 }
+
+/// Largest magnitude a reader accepts for any number: 10^9 file units is 1000 km
+/// even in millimetres, and a billion degrees is no rotation anyone recorded.
+/// Finite but absurd values (`1e300`) would otherwise overflow to infinity in
+/// forward kinematics or `f32` features, far from the line that caused them.
+pub const MAX_MAGNITUDE: f64 = 1e9;
 
 /// Parses ASCII decimal/scientific notation (`1`, `-2.5`, `.5`, `1e-3`, `+4E2`;
 /// also `inf`/`nan`, which callers reject). `None` for anything else.

@@ -34,7 +34,8 @@ impl TopK {
     pub fn new(k: usize) -> Self {
         Self {
             k,
-            buf: Vec::with_capacity(2 * k.max(1)),
+            // Grows on demand: a huge k costs memory only for rows actually offered.
+            buf: Vec::with_capacity(k.clamp(1, 4096).saturating_mul(2)),
             threshold: f32::NEG_INFINITY,
             full: false,
         }
@@ -64,7 +65,7 @@ impl TopK {
             return;
         }
         self.buf.push((s, row));
-        if self.buf.len() >= 2 * self.k {
+        if self.buf.len() >= self.k.saturating_mul(2) {
             self.compact();
         }
     }

@@ -21,7 +21,12 @@ fn is_motion_file(p: &Path) -> bool {
 /// Every `.bvh` and `.amc` file under `paths` (folders recursively), sorted per
 /// folder. A file named explicitly must have one of those extensions.
 pub fn motion_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
-    files_matching(
+    Ok(discover_motion_files(paths)?.files)
+}
+
+/// [`motion_files`] with the entries that were passed over and why.
+pub fn discover_motion_files(paths: &[PathBuf]) -> Result<Discovered, IngestError> {
+    discover(
         paths,
         &is_motion_file,
         "expected a .bvh or .amc file (or a folder of them)",
@@ -36,16 +41,120 @@ pub fn files_matching(
     wanted: &dyn Fn(&Path) -> bool,
     expected: &str,
 ) -> Result<Vec<PathBuf>, IngestError> {
-    let mut out = Vec::new();
+    Ok(discover(paths, wanted, expected)?.files)
+}
+
+/// What a walk found: the files to read, and the entries passed over with the
+/// reason (a FIFO or device named like a motion file, a second link to a file
+/// already found, a folder link that loops).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Discovered {
+    /// Files to read, each real file once, in walk order.
+    pub files: Vec<PathBuf>,
+    /// (entry, why it was skipped).
+    pub skipped: Vec<(PathBuf, String)>,
+}
+
+/// A walk's memory: real folders entered and real files taken (canonical
+/// paths), so that symbolic links are followed without loops or repeats.
+#[derive(Default)]
+struct Walk {
+    dirs: std::collections::HashSet<PathBuf>,
+    files: std::collections::HashSet<PathBuf>,
+    out: Discovered,
+}
+
+fn utf8_name(p: &Path) -> Result<(), IngestError> {
+    if p.to_str().is_none() {
+        return Err(IngestError::Adapter {
+            file: p.display().to_string(),
+            message: "the path is not valid UTF-8, which buyofu cannot store exactly; rename the file or folder".into(),
+        });
+    }
+    Ok(())
+}
+
+impl Walk {
+    /// Takes a regular file once; skips special files and repeats with a note.
+    fn take_file(&mut self, p: &Path, md: &std::fs::Metadata) -> Result<(), IngestError> {
+        if !md.is_file() {
+            self.out.skipped.push((
+                p.to_path_buf(),
+                "not a regular file (a FIFO, device or socket): skipped".into(),
+            ));
+            return Ok(());
+        }
+        utf8_name(p)?;
+        let real = std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        if self.files.insert(real.clone()) {
+            self.out.files.push(p.to_path_buf());
+        } else {
+            self.out.skipped.push((
+                p.to_path_buf(),
+                format!("the same file as {} (a link): read once", real.display()),
+            ));
+        }
+        Ok(())
+    }
+
+    fn dir(&mut self, dir: &Path, wanted: &dyn Fn(&Path) -> bool) -> Result<(), IngestError> {
+        let real = std::fs::canonicalize(dir).map_err(|e| IngestError::Io {
+            file: dir.display().to_string(),
+            source: e,
+        })?;
+        if !self.dirs.insert(real.clone()) {
+            self.out.skipped.push((
+                dir.to_path_buf(),
+                format!("folder {} was already walked (a link loop or repeat)", real.display()),
+            ));
+            return Ok(());
+        }
+        let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io {
+            file: dir.display().to_string(),
+            source: e,
+        })?;
+        let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
+        entries.sort();
+        for e in entries {
+            // Follows links; a dangling link is skipped with a note.
+            let md = match std::fs::metadata(&e) {
+                Ok(m) => m,
+                Err(err) => {
+                    if wanted(&e) {
+                        self.out
+                            .skipped
+                            .push((e.clone(), format!("cannot be read: {err}")));
+                    }
+                    continue;
+                }
+            };
+            if md.is_dir() {
+                self.dir(&e, wanted)?;
+            } else if wanted(&e) {
+                self.take_file(&e, &md)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Walks `paths` (see [`Discovered`]); a file named explicitly that `wanted`
+/// refuses is an error saying `expected`.
+pub fn discover(
+    paths: &[PathBuf],
+    wanted: &dyn Fn(&Path) -> bool,
+    expected: &str,
+) -> Result<Discovered, IngestError> {
+    let mut w = Walk::default();
     for p in paths {
         let md = std::fs::metadata(p).map_err(|e| IngestError::Io {
             file: p.display().to_string(),
             source: e,
         })?;
         if md.is_dir() {
-            walk(p, wanted, &mut out)?;
+            w.dir(p, wanted)?;
         } else if wanted(p) {
-            out.push(p.clone());
+            w.take_file(p, &md)?;
         } else {
             return Err(IngestError::Adapter {
                 file: p.display().to_string(),
@@ -53,28 +162,7 @@ pub fn files_matching(
             });
         }
     }
-    Ok(out)
-}
-
-fn walk(
-    dir: &Path,
-    wanted: &dyn Fn(&Path) -> bool,
-    out: &mut Vec<PathBuf>,
-) -> Result<(), IngestError> {
-    let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io {
-        file: dir.display().to_string(),
-        source: e,
-    })?;
-    let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
-    entries.sort();
-    for e in entries {
-        if e.is_dir() {
-            walk(&e, wanted, out)?;
-        } else if wanted(&e) {
-            out.push(e);
-        }
-    }
-    Ok(())
+    Ok(w.out)
 }
 
 /// The only `.asf` file in the AMC's folder or a sibling `asf` folder, if exactly one.

@@ -6,7 +6,7 @@ pub mod discover;
 pub mod labels;
 pub mod sensors;
 
-use crate::features::{FeatureParams, Part, PartFrames};
+use crate::features::{FeatureParams, Part};
 use crate::formats::{FormatError, ReadOptions};
 use crate::skeleton::Take;
 use crate::skeleton::body_map::BodyMap;
@@ -79,12 +79,42 @@ pub enum IngestError {
         /// The AMC file.
         file: String,
     },
+    /// Labels name takes that are not among the imported files.
+    #[error(
+        "{labels}: {count} label take name(s) match no imported file: {list}; fix the take column (a path or a file stem) or pass --allow-unmatched-labels"
+    )]
+    UnmatchedLabels {
+        /// The labels file.
+        labels: String,
+        /// How many take keys matched nothing.
+        count: usize,
+        /// The first few, with their first line.
+        list: String,
+    },
     /// Nothing to import.
     #[error("no .bvh or .amc files found in {0}")]
     NoInput(String),
     /// The store refused the batch.
     #[error(transparent)]
     Store(#[from] StoreError),
+}
+
+impl IngestError {
+    /// The file the error is about and the 1-based line, where they are known
+    /// (for machine-readable error reports).
+    pub fn location(&self) -> (Option<&str>, Option<usize>) {
+        match self {
+            IngestError::Format(e) => (Some(e.file()), e.pos().map(|p| p.line)),
+            IngestError::Labels(e) => (Some(&e.file), (e.line > 0).then_some(e.line)),
+            IngestError::Adapter { file, .. }
+            | IngestError::Io { file, .. }
+            | IngestError::Standardise { file, .. }
+            | IngestError::NoSkeleton { file } => (Some(file), None),
+            IngestError::LabelRange { labels, line, .. } => (Some(labels), Some(*line)),
+            IngestError::UnmatchedLabels { labels, .. } => (Some(labels), None),
+            IngestError::NoInput(_) | IngestError::Store(_) => (None, None),
+        }
+    }
 }
 
 /// Options of an import; every field's default is stated.
@@ -112,6 +142,10 @@ pub struct ImportOptions {
     pub format: InputFormat,
     /// Sensor-map TOML renaming sensors onto the 15 segments (default none).
     pub sensor_map: Option<PathBuf>,
+    /// Accept labels whose take matches no imported file (default `false`: such
+    /// labels are listed and the import fails, since a typo in a take name
+    /// would otherwise drop them silently).
+    pub allow_unmatched_labels: bool,
 }
 
 /// Which files an import reads.
@@ -138,6 +172,7 @@ impl Default for ImportOptions {
             features: FeatureParams::default(),
             format: InputFormat::Skeletal,
             sensor_map: None,
+            allow_unmatched_labels: false,
         }
     }
 }
@@ -243,10 +278,6 @@ pub(crate) fn cut_take(
             ),
         },
     };
-    let part_frames: Vec<PartFrames> = Part::ALL
-        .iter()
-        .map(|&p| PartFrames::new(&frames, p, &opts.features))
-        .collect();
     let mut motions = Vec::with_capacity(segments.len());
     for s in &segments {
         if s.end_frame >= frames.n_frames || s.start_frame > s.end_frame {
@@ -259,18 +290,6 @@ pub(crate) fn cut_take(
                 frames: frames.n_frames,
             });
         }
-        let features = part_frames
-            .iter()
-            .map(|pf| {
-                let mut v = vec![0.0; pf.dim()];
-                pf.vector_into(s.start_frame, s.end_frame, &mut v)
-                    .map(|_| (pf.part(), v))
-            })
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| IngestError::Adapter {
-                file: file.clone(),
-                message: e.to_string(),
-            })?;
         let name = if s.name.is_empty() {
             None
         } else {
@@ -283,7 +302,6 @@ pub(crate) fn cut_take(
             words: name.as_deref().map(name_words).unwrap_or_default(),
             name,
             source: MotionSource::Manual,
-            features,
         });
     }
     Ok(NewTake {
@@ -337,6 +355,9 @@ pub fn prepare(
         )),
         None => None,
     };
+    if !opts.allow_unmatched_labels {
+        check_labels_match(&labels, &files)?;
+    }
     let mut adapter = Adapter::new(opts.dataset);
     let mut jobs = Vec::with_capacity(files.len());
     for path in files {
@@ -371,6 +392,43 @@ pub fn prepare(
         .collect()
 }
 
+/// Fails when a label's take key (a path as given or a stem) names none of `files`.
+fn check_labels_match(labels: &Labels, files: &[PathBuf]) -> Result<(), IngestError> {
+    if labels.by_take.is_empty() {
+        return Ok(());
+    }
+    let mut known = std::collections::HashSet::new();
+    for f in files {
+        known.insert(f.display().to_string());
+        if let Some(stem) = f.file_stem() {
+            known.insert(stem.to_string_lossy().into_owned());
+        }
+    }
+    let unmatched: Vec<(&String, usize)> = labels
+        .by_take
+        .iter()
+        .filter(|(k, _)| !known.contains(k.as_str()))
+        .map(|(k, v)| (k, v.first().map(|l| l.line).unwrap_or(0)))
+        .collect();
+    if unmatched.is_empty() {
+        return Ok(());
+    }
+    const SHOWN: usize = 10;
+    let mut list: Vec<String> = unmatched
+        .iter()
+        .take(SHOWN)
+        .map(|(k, line)| format!("`{k}` (line {line})"))
+        .collect();
+    if unmatched.len() > SHOWN {
+        list.push(format!("and {} more", unmatched.len() - SHOWN));
+    }
+    Err(IngestError::UnmatchedLabels {
+        labels: labels.file.clone(),
+        count: unmatched.len(),
+        list: list.join(", "),
+    })
+}
+
 /// Imports files into `store` in one transaction; nothing is written on error.
 pub fn import(
     store: &mut Store,
@@ -384,8 +442,18 @@ pub fn import(
         opts.features = stored;
     }
     let takes = prepare(paths, &opts, progress)?;
+    store.atomically(|store| store_takes(store, &takes, &opts))
+}
+
+/// Writes prepared takes (and, on a first import, the feature parameters) to
+/// `store`; call inside [`Store::atomically`] to commit with other writes.
+pub fn store_takes(
+    store: &mut Store,
+    takes: &[NewTake],
+    opts: &ImportOptions,
+) -> Result<ImportSummary, IngestError> {
     store.set_feature_params(&opts.features)?;
-    Ok(store.import(&opts.collection, &takes, |_| {})?)
+    Ok(store.import(&opts.collection, takes, |_| {})?)
 }
 
 /// Label a path for messages.

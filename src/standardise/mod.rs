@@ -10,6 +10,7 @@
 
 pub mod from_sensors;
 pub mod joint_centres;
+pub mod plausible;
 pub mod scale;
 pub mod take;
 pub mod units;

@@ -44,6 +44,9 @@ pub enum StandardiseError {
         /// Body point.
         point: &'static str,
     },
+    /// The points are finite but physically absurd.
+    #[error(transparent)]
+    Implausible(#[from] super::plausible::Implausible),
     /// The motion arrays do not match the skeleton.
     #[error("motion has {found} values per frame, skeleton has {expected} joints")]
     Shape {
@@ -168,10 +171,12 @@ pub fn standardise_points(
                 point: Point::ALL[i].name(),
             });
         }
+        super::plausible::check_frame(f, pts)?;
         legs.push(scale::leg_length(pts));
     }
     legs.sort_by(|a, b| a.total_cmp(b));
     let own_leg_m = legs[legs.len() / 2];
+    super::plausible::check_leg(own_leg_m)?;
     let waist_scale = scale::waist_scale(own_leg_m);
     let mut points = Vec::with_capacity(raw.len() * N_POINTS);
     for pts in raw {

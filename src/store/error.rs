@@ -24,7 +24,21 @@ pub enum StoreError {
     },
     /// Any other SQLite error.
     #[error("database error: {0}")]
-    Sql(#[from] rusqlite::Error),
+    Sql(#[source] rusqlite::Error),
+    /// Another process holds the write lock past the busy timeout.
+    #[error(
+        "the database is busy: another buyofu process is writing to it (waited 10 s); wait for that import, train or segment to finish (or stop it), then run this again"
+    )]
+    Busy,
+    /// A command that reads found no database file.
+    #[error(
+        "no database at {}: import takes first (`buyofu import --db {} ...`) or pass the right --db",
+        path.display(), path.display()
+    )]
+    Missing {
+        /// The file.
+        path: PathBuf,
+    },
     /// A stored blob does not decode.
     #[error("database is damaged: {0}")]
     Corrupt(String),
@@ -48,11 +62,55 @@ pub enum StoreError {
     },
 }
 
+impl From<rusqlite::Error> for StoreError {
+    fn from(e: rusqlite::Error) -> Self {
+        if is_busy(&e) {
+            StoreError::Busy
+        } else {
+            StoreError::Sql(e)
+        }
+    }
+}
+
+/// SQLITE_BUSY or SQLITE_LOCKED: another connection holds the lock.
+fn is_busy(e: &rusqlite::Error) -> bool {
+    matches!(
+        e,
+        rusqlite::Error::SqliteFailure(f, _)
+            if matches!(f.code, rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked)
+    )
+}
+
 impl StoreError {
     pub(crate) fn open(path: &Path, source: rusqlite::Error) -> Self {
+        if is_busy(&source) {
+            return StoreError::Busy;
+        }
         StoreError::Open {
             path: path.to_path_buf(),
             source,
+        }
+    }
+
+    /// An SQLite error met while opening or committing `path`.
+    pub(crate) fn from_sql(path: &Path, e: rusqlite::Error) -> Self {
+        match StoreError::from(e) {
+            StoreError::Sql(e) => StoreError::Schema {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            },
+            other => other,
+        }
+    }
+
+    /// Names the file in a bare SQLite error.
+    pub(crate) fn with_path(self, path: &Path) -> Self {
+        match self {
+            StoreError::Sql(e) => StoreError::Schema {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            },
+            other => other,
         }
     }
 }

@@ -10,7 +10,7 @@ use super::{Store, StoreError};
 use crate::features::Part;
 use crate::index::dictionary::{Dictionary, RowStats};
 use crate::index::model::Model;
-use rusqlite::{OptionalExtension, Transaction, params};
+use rusqlite::{Connection, OptionalExtension, params};
 
 pub(crate) const INDEX_TABLES: &str = "
 CREATE TABLE IF NOT EXISTS models (
@@ -63,7 +63,7 @@ fn i64s_from_bytes(b: &[u8]) -> Option<Vec<i64>> {
 
 /// Stats columns: -1 - 2*mode is the mean, -2 - 2*mode is M2; -100 - mode the cohort size.
 fn write_dictionary(
-    tx: &Transaction<'_>,
+    tx: &Connection,
     part: Part,
     ids: &[i64],
     dict: &Dictionary,
@@ -105,7 +105,7 @@ impl Store {
     /// Replaces every part's model and dictionary in one transaction (training).
     /// Parts not listed lose their model.
     pub fn replace_indexes(&mut self, indexes: &[StoredIndex]) -> Result<(), StoreError> {
-        let tx = self.conn.transaction()?;
+        let tx = self.conn.savepoint()?;
         tx.execute("DELETE FROM models", [])?;
         tx.execute("DELETE FROM dict_rows", [])?;
         tx.execute("DELETE FROM dict_columns", [])?;
@@ -238,7 +238,7 @@ impl Store {
             StoreError::Corrupt(format!("appending to the dictionary of part {part}: {e}"))
         })?;
         ids.extend_from_slice(new_ids);
-        let tx = self.conn.transaction()?;
+        let tx = self.conn.savepoint()?;
         write_dictionary(&tx, part, &ids, &d)?;
         tx.commit()?;
         Ok(())

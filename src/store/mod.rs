@@ -10,6 +10,7 @@ pub mod blob;
 pub mod error;
 pub mod failpoint;
 pub mod index_tables;
+mod maintenance;
 pub mod records;
 pub mod schema;
 mod writes;
@@ -20,6 +21,21 @@ pub use records::*;
 
 use rusqlite::{Connection, OptionalExtension, params};
 use std::path::{Path, PathBuf};
+
+/// `path` percent-encoded for an SQLite `file:` URI.
+fn uri_path(path: &Path) -> String {
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut out = String::new();
+    for b in abs.as_os_str().as_encoded_bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'/' | b'-' | b'_' | b'.' | b'~' => {
+                out.push(*b as char)
+            }
+            _ => out.push_str(&format!("%{b:02X}")),
+        }
+    }
+    out
+}
 
 /// An open database.
 pub struct Store {
@@ -33,26 +49,111 @@ impl std::fmt::Debug for Store {
     }
 }
 
+/// How a command opens its database.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OpenMode {
+    /// Read and write; the file is created when missing (import).
+    Create,
+    /// Read and write an existing database (train, segment, remove); a missing
+    /// file is [`StoreError::Missing`], never a new empty database.
+    Existing,
+    /// Read only (list, show, search, export, check): nothing is written, no
+    /// side file is created where none can be, a missing file is an error.
+    ReadOnly,
+}
+
+/// `PRAGMA application_id` of a buyofu database ("BYOF"), written when the file
+/// is created; a file with another non-zero id is refused before anything is
+/// written to it.
+pub const APPLICATION_ID: i32 = 0x4259_4F46;
+
 impl Store {
     /// Opens (creating if needed) the database at `path`, migrating an older
     /// schema or refusing a newer or foreign one.
     pub fn open(path: &Path) -> Result<Store, StoreError> {
-        let conn = Connection::open(path).map_err(|e| StoreError::open(path, e))?;
-        Self::init(conn, path.to_path_buf())
+        Self::open_with(path, OpenMode::Create)
+    }
+
+    /// Opens the database at `path` as `mode` says. A foreign SQLite file (other
+    /// application id, or tables but no buyofu `meta`) is refused before any
+    /// write, so its header stays byte-for-byte as it was.
+    pub fn open_with(path: &Path, mode: OpenMode) -> Result<Store, StoreError> {
+        use rusqlite::OpenFlags;
+        if mode != OpenMode::Create && !path.exists() {
+            return Err(StoreError::Missing {
+                path: path.to_path_buf(),
+            });
+        }
+        let conn = match mode {
+            OpenMode::ReadOnly => Self::open_read_only(path)?,
+            _ => Connection::open_with_flags(
+                path,
+                OpenFlags::SQLITE_OPEN_READ_WRITE
+                    | OpenFlags::SQLITE_OPEN_CREATE
+                    | OpenFlags::SQLITE_OPEN_NO_MUTEX
+                    | OpenFlags::SQLITE_OPEN_URI,
+            )
+            .map_err(|e| StoreError::open(path, e))?,
+        };
+        Self::init(conn, path.to_path_buf(), mode)
+    }
+
+    /// A read-only connection. In a folder where the WAL side files can be
+    /// neither found nor created (a read-only share), SQLite cannot open a WAL
+    /// database normally; no writer can exist there either, so the file is then
+    /// opened `immutable`.
+    fn open_read_only(path: &Path) -> Result<Connection, StoreError> {
+        use rusqlite::OpenFlags;
+        let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX
+            | OpenFlags::SQLITE_OPEN_URI;
+        let conn = Connection::open_with_flags(path, flags).map_err(|e| StoreError::open(path, e))?;
+        let probe: Result<i64, _> =
+            conn.query_row("SELECT COUNT(*) FROM sqlite_master", [], |r| r.get(0));
+        match probe {
+            Ok(_) => Ok(conn),
+            Err(rusqlite::Error::SqliteFailure(e, _))
+                if matches!(
+                    e.code,
+                    rusqlite::ErrorCode::CannotOpen | rusqlite::ErrorCode::ReadOnly
+                ) =>
+            {
+                drop(conn);
+                let uri = format!("file:{}?immutable=1", uri_path(path));
+                Connection::open_with_flags(uri, flags).map_err(|e| StoreError::open(path, e))
+            }
+            Err(e) => Err(StoreError::from_sql(path, e)),
+        }
     }
 
     /// A private in-memory database (tests, evaluation).
     pub fn open_in_memory() -> Result<Store, StoreError> {
         let conn =
             Connection::open_in_memory().map_err(|e| StoreError::open(Path::new(":memory:"), e))?;
-        Self::init(conn, PathBuf::from(":memory:"))
+        Self::init(conn, PathBuf::from(":memory:"), OpenMode::Create)
     }
 
-    fn init(conn: Connection, path: PathBuf) -> Result<Store, StoreError> {
+    fn init(conn: Connection, path: PathBuf, mode: OpenMode) -> Result<Store, StoreError> {
         conn.busy_timeout(std::time::Duration::from_secs(10))?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
+        let sql = |e| StoreError::from_sql(&path, e);
+        // Read-only checks first: nothing is written to a file that is not ours.
+        let fresh = schema::check_ours(&conn, &path)?;
+        if mode == OpenMode::ReadOnly {
+            if fresh {
+                return Err(StoreError::Schema {
+                    path,
+                    message: "is empty: not a buyofu database yet (run `buyofu import` first)"
+                        .into(),
+                });
+            }
+            schema::check_version(&conn, &path)?;
+            return Ok(Store { conn, path });
+        }
         if path.as_os_str() != ":memory:" {
-            let mode: String = conn.query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))?;
+            let mode: String = conn
+                .query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))
+                .map_err(sql)?;
             if !mode.eq_ignore_ascii_case("wal") {
                 return Err(StoreError::Schema {
                     path,
@@ -60,9 +161,39 @@ impl Store {
                 });
             }
         }
-        conn.pragma_update(None, "synchronous", "NORMAL")?;
-        schema::ensure(&conn, &path)?;
+        conn.pragma_update(None, "synchronous", "NORMAL")
+            .map_err(sql)?;
+        schema::ensure(&conn, &path).map_err(|e| e.with_path(&path))?;
         Ok(Store { conn, path })
+    }
+
+    /// Runs `work` as ONE write transaction (`BEGIN IMMEDIATE`): every store
+    /// write inside it (they nest as savepoints) commits together when `work`
+    /// returns `Ok`, and is rolled back when it returns `Err` or the process
+    /// dies first. An import with its dictionary rows, a segmentation with its
+    /// re-indexing: each is whole or absent.
+    pub fn atomically<T, E>(&mut self, work: impl FnOnce(&mut Store) -> Result<T, E>) -> Result<T, E>
+    where
+        E: From<StoreError>,
+    {
+        let path = self.path.clone();
+        self.conn
+            .execute_batch("BEGIN IMMEDIATE")
+            .map_err(|e| StoreError::from_sql(&path, e))?;
+        match work(self) {
+            Ok(v) => {
+                failpoint::hit(failpoint::armed("before-commit"), 1);
+                if let Err(e) = self.conn.execute_batch("COMMIT") {
+                    let _ = self.conn.execute_batch("ROLLBACK");
+                    return Err(StoreError::from_sql(&path, e).into());
+                }
+                Ok(v)
+            }
+            Err(e) => {
+                let _ = self.conn.execute_batch("ROLLBACK");
+                Err(e)
+            }
+        }
     }
 
     /// The file path (`:memory:` for an in-memory store).
@@ -191,32 +322,6 @@ impl Store {
             .into_iter()
             .filter(|m| filter.collections.is_empty() || filter.collections.contains(&m.collection))
             .collect())
-    }
-
-    /// Feature vectors of one part for the given motions, in the given order
-    /// (`None` where a motion has none stored).
-    pub fn features(
-        &self,
-        motion_ids: &[i64],
-        part: crate::features::Part,
-    ) -> Result<Vec<Option<Vec<f32>>>, StoreError> {
-        let mut stmt = self
-            .conn
-            .prepare_cached("SELECT vector FROM features WHERE motion_id = ?1 AND part = ?2")?;
-        motion_ids
-            .iter()
-            .map(|&id| {
-                let b: Option<Vec<u8>> = stmt
-                    .query_row(params![id, part.name()], |r| r.get(0))
-                    .optional()?;
-                match b {
-                    None => Ok(None),
-                    Some(b) => blob::f32_from_bytes(&b)
-                        .map(Some)
-                        .ok_or(StoreError::Corrupt(format!("motion {id}: feature blob"))),
-                }
-            })
-            .collect()
     }
 
     /// A value from the `meta` table.

@@ -157,7 +157,9 @@ pub struct MotionFilter {
     pub take: Option<i64>,
 }
 
-/// A basic motion to add.
+/// A basic motion to add. Its feature vectors are not stored: every index
+/// computes them from the take's standardised frames, with the parameters of
+/// its own model (the `features` table of schema 1 is no longer written).
 #[derive(Debug, Clone)]
 pub struct NewMotion {
     /// First frame, 0-based.
@@ -172,8 +174,6 @@ pub struct NewMotion {
     pub words: Vec<String>,
     /// Manual or auto.
     pub source: MotionSource,
-    /// Feature vectors per part.
-    pub features: Vec<(Part, Vec<f32>)>,
 }
 
 /// A take to add, with its basic motions.

@@ -50,9 +50,26 @@ CREATE TABLE features (
 );
 ";
 
-/// Creates the schema in an empty database, migrates an older one, refuses a
-/// newer or foreign one.
-pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
+/// Read-only check that the file is a buyofu database or an empty one, before
+/// anything is written: a foreign SQLite file (another application id, or
+/// tables without a buyofu `meta` table) is refused untouched. Returns `true`
+/// for an empty database (no tables yet).
+pub fn check_ours(conn: &Connection, path: &Path) -> Result<bool, StoreError> {
+    let foreign = |message: String| StoreError::Schema {
+        path: path.to_path_buf(),
+        message,
+    };
+    let app_id: i32 = conn.query_row("PRAGMA application_id", [], |r| r.get(0))?;
+    if app_id != 0 && app_id != super::APPLICATION_ID {
+        return Err(foreign(format!(
+            "is an SQLite file of another application (application id {app_id:#x}); choose another --db"
+        )));
+    }
+    let tables: i64 = conn.query_row(
+        "SELECT COUNT(*) FROM sqlite_master WHERE type='table'",
+        [],
+        |r| r.get(0),
+    )?;
     let has_meta: bool = conn
         .query_row(
             "SELECT 1 FROM sqlite_master WHERE type='table' AND name='meta'",
@@ -61,32 +78,17 @@ pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
         )
         .optional()?
         .unwrap_or(false);
-    if !has_meta {
-        let tables: i64 = conn.query_row(
-            "SELECT COUNT(*) FROM sqlite_master WHERE type='table'",
-            [],
-            |r| r.get(0),
-        )?;
-        if tables > 0 {
-            return Err(StoreError::Schema {
-                path: path.to_path_buf(),
-                message: "is an SQLite file but not a buyofu database (no meta table); choose another --db".into(),
-            });
-        }
-        let tx = conn.unchecked_transaction()?;
-        tx.execute_batch(SCHEMA_V1)?;
-        tx.execute(
-            "INSERT INTO meta(key, value) VALUES ('schema_version', ?1)",
-            [SCHEMA_VERSION.to_string()],
-        )?;
-        tx.execute(
-            "INSERT INTO meta(key, value) VALUES ('created_by', ?1)",
-            [concat!("buyofu ", env!("CARGO_PKG_VERSION"))],
-        )?;
-        crate::store::writes::create_later_tables(&tx)?;
-        tx.commit()?;
-        return Ok(());
+    if tables > 0 && !has_meta {
+        return Err(foreign(
+            "is an SQLite file but not a buyofu database (no meta table); choose another --db"
+                .into(),
+        ));
     }
+    Ok(tables == 0)
+}
+
+/// Read-only check of the schema version (for read-only opens).
+pub fn check_version(conn: &Connection, path: &Path) -> Result<i64, StoreError> {
     let version: Option<String> = conn
         .query_row(
             "SELECT value FROM meta WHERE key='schema_version'",
@@ -114,6 +116,48 @@ pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
             message: format!("has schema {version}, which no buyofu release wrote"),
         });
     }
+    Ok(version)
+}
+
+/// Creates the schema in an empty database, migrates an older one, refuses a
+/// newer or foreign one.
+pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
+    let has_meta: bool = conn
+        .query_row(
+            "SELECT 1 FROM sqlite_master WHERE type='table' AND name='meta'",
+            [],
+            |_| Ok(true),
+        )
+        .optional()?
+        .unwrap_or(false);
+    if !has_meta {
+        let tables: i64 = conn.query_row(
+            "SELECT COUNT(*) FROM sqlite_master WHERE type='table'",
+            [],
+            |r| r.get(0),
+        )?;
+        if tables > 0 {
+            return Err(StoreError::Schema {
+                path: path.to_path_buf(),
+                message: "is an SQLite file but not a buyofu database (no meta table); choose another --db".into(),
+            });
+        }
+        conn.pragma_update(None, "application_id", super::APPLICATION_ID)?;
+        let tx = conn.unchecked_transaction()?;
+        tx.execute_batch(SCHEMA_V1)?;
+        tx.execute(
+            "INSERT INTO meta(key, value) VALUES ('schema_version', ?1)",
+            [SCHEMA_VERSION.to_string()],
+        )?;
+        tx.execute(
+            "INSERT INTO meta(key, value) VALUES ('created_by', ?1)",
+            [concat!("buyofu ", env!("CARGO_PKG_VERSION"))],
+        )?;
+        crate::store::writes::create_later_tables(&tx)?;
+        tx.commit()?;
+        return Ok(());
+    }
+    check_version(conn, path)?;
     // Tables added without a version bump are created when missing.
     let tx = conn.unchecked_transaction()?;
     crate::store::writes::create_later_tables(&tx)?;

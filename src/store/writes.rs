@@ -3,11 +3,11 @@
 use super::blob;
 use super::records::{ImportSummary, NewTake};
 use super::{Store, StoreError};
-use rusqlite::{OptionalExtension, Transaction, params};
+use rusqlite::{Connection, OptionalExtension, params};
 
 /// Tables that later parts of the pipeline own (model, dictionary); created when
 /// missing so that a version-1 file written before them still opens.
-pub(crate) fn create_later_tables(tx: &Transaction<'_>) -> Result<(), StoreError> {
+pub(crate) fn create_later_tables(tx: &Connection) -> Result<(), StoreError> {
     tx.execute_batch(super::index_tables::INDEX_TABLES)?;
     Ok(())
 }
@@ -47,7 +47,7 @@ impl Store {
         mut on_take: impl FnMut(usize),
     ) -> Result<ImportSummary, StoreError> {
         let fail = super::failpoint::armed("import-take");
-        let tx = self.conn.transaction()?;
+        let tx = self.conn.savepoint()?;
         tx.execute(
             "INSERT OR IGNORE INTO collections(name) VALUES (?1)",
             params![collection],
@@ -73,8 +73,6 @@ impl Store {
             let mut ins_motion = tx.prepare(
                 "INSERT INTO motions(take_id, start_frame, end_frame, part, name, words, source) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
             )?;
-            let mut ins_feat =
-                tx.prepare("INSERT INTO features(motion_id, part, vector) VALUES (?1, ?2, ?3)")?;
             for (i, t) in takes.iter().enumerate() {
                 if let Some(existing) = dup
                     .query_row(params![cid, t.source_path], |r| r.get::<_, i64>(0))
@@ -116,10 +114,6 @@ impl Store {
                         serde_json::to_string(&m.words).unwrap_or_else(|_| "[]".into()),
                         m.source.as_str()
                     ])?;
-                    let mid = tx.last_insert_rowid();
-                    for (part, v) in &m.features {
-                        ins_feat.execute(params![mid, part.name(), blob::f32_to_bytes(v)])?;
-                    }
                     summary.basic_motions_added += 1;
                 }
                 summary.takes_added += 1;
@@ -142,7 +136,7 @@ impl Store {
         take_ids: &[i64],
         rows: &[(i64, usize, usize, crate::features::Part)],
     ) -> Result<usize, StoreError> {
-        let tx = self.conn.transaction()?;
+        let tx = self.conn.savepoint()?;
         {
             let mut del_f = tx.prepare("DELETE FROM features WHERE motion_id IN (SELECT id FROM motions WHERE take_id = ?1 AND source = 'auto')")?;
             let mut del =

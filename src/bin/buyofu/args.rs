@@ -37,12 +37,150 @@ pub enum Command {
     Segment(SegmentArgs),
     /// Write a basic motion (a search hit) as a BVH clip.
     Export(ExportArgs),
+    /// Remove a take or a whole collection, with its motions, candidates and dictionary rows (one transaction).
+    Remove(RemoveArgs),
+    /// Check the database: SQLite integrity, every take with its frames and motions, dictionaries matching the models.
+    Check(CheckArgs),
     /// Reproduce the paper's experiments on a data folder (Markdown on stdout).
     Eval(EvalArgs),
     /// Print the estimated joint centres of an imported sensor take (JSON, metres).
     Joints(crate::cmd_sensors::JointsArgs),
     /// Attach virtual 6-DOF sensors to a BVH or AMC take and write a sensor file.
     SensorsSim(crate::cmd_sensors::SensorsSimArgs),
+}
+
+impl Command {
+    /// Whether the command was asked for JSON (errors are then JSON on stderr).
+    pub fn wants_json(&self) -> bool {
+        match self {
+            Command::Import(a) => a.json,
+            Command::List(a) => a.json,
+            Command::Show(a) => a.json,
+            Command::Train(a) => a.json,
+            Command::Search(a) => a.json,
+            Command::Segment(a) => a.json,
+            Command::Export(a) => a.json,
+            Command::Remove(a) => a.json,
+            Command::Check(a) => a.json,
+            Command::Eval(a) => a.json.is_some(),
+            Command::Joints(a) => a.json,
+            Command::Synth(_) | Command::Demo(_) | Command::SensorsSim(_) => false,
+        }
+    }
+}
+
+/// Parses a number within `range` (a value outside it is a usage error, exit 2).
+fn in_range<T>(s: &str, range: std::ops::RangeInclusive<T>, what: &str) -> Result<T, String>
+where
+    T: std::str::FromStr + PartialOrd + std::fmt::Display + Copy,
+{
+    let v: T = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected {what}, got `{s}`"))?;
+    if range.contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "expected {what} between {} and {}, got {s}",
+            range.start(),
+            range.end()
+        ))
+    }
+}
+
+/// `--top`: 1 to 100,000 hits.
+pub fn parse_top(s: &str) -> Result<usize, String> {
+    in_range(s, 1..=100_000, "a number of hits")
+}
+
+/// `--amc-fps`: 0.1 to 10,000 Hz.
+pub fn parse_fps(s: &str) -> Result<f64, String> {
+    in_range(s, 0.1..=10_000.0, "a frame rate in Hz")
+}
+
+/// `--kappa`: a cumulative contribution in (0, 1].
+pub fn parse_kappa(s: &str) -> Result<f64, String> {
+    let v = in_range(s, 0.0..=1.0, "a cumulative contribution")?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err("expected a cumulative contribution above 0, got 0".into())
+    }
+}
+
+/// `--points`: 2 to 100 resampled points.
+pub fn parse_points(s: &str) -> Result<usize, String> {
+    in_range(s, 2..=100, "a number of resampled points")
+}
+
+/// `--suppress`: an agreement threshold in 0..=1.
+pub fn parse_unit(s: &str) -> Result<f64, String> {
+    in_range(s, 0.0..=1.0, "a number")
+}
+
+/// `--duration-prior`: a strength 0 to 100.
+pub fn parse_prior(s: &str) -> Result<f64, String> {
+    in_range(s, 0.0..=100.0, "a prior strength")
+}
+
+/// Which motions a search ranks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SourceArg {
+    /// Labelled basic motions and unlabelled imported takes.
+    Manual,
+    /// Candidates found by `segment`.
+    Auto,
+    /// Both.
+    All,
+}
+
+/// Length units of BVH files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum UnitsArg {
+    /// Metres.
+    M,
+    /// Centimetres.
+    Cm,
+    /// Millimetres.
+    Mm,
+    /// Inches.
+    Inch,
+}
+
+impl UnitsArg {
+    /// The unit's name as `standardise::units` spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            UnitsArg::M => "m",
+            UnitsArg::Cm => "cm",
+            UnitsArg::Mm => "mm",
+            UnitsArg::Inch => "inch",
+        }
+    }
+}
+
+/// `buyofu remove`.
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("what").required(true).args(["take", "collection"])))]
+pub struct RemoveArgs {
+    /// Remove this take (its id, as `list`/`show`/`search --json` give it).
+    #[arg(long)]
+    pub take: Option<i64>,
+    /// Remove every take of this collection, and the collection.
+    #[arg(long)]
+    pub collection: Option<String>,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `buyofu check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `buyofu eval`.
@@ -114,15 +252,18 @@ pub struct ImportArgs {
     /// Body-map TOML file placing the body points in an unknown skeleton [default: built-in maps].
     #[arg(long)]
     pub body_map: Option<PathBuf>,
-    /// Length unit of BVH files: m, cm, mm or inch [default: detected from the leg length].
-    #[arg(long)]
-    pub units: Option<String>,
+    /// Length unit of BVH files [default: detected from the leg length].
+    #[arg(long, value_enum)]
+    pub units: Option<UnitsArg>,
     /// Accept a frame count that differs from the header (use the frames present) [default: off].
     #[arg(long)]
     pub lenient: bool,
-    /// Frame rate of AMC files, which do not state one [default: 120].
-    #[arg(long, default_value_t = 120.0)]
+    /// Frame rate of AMC files, which do not state one, 0.1 to 10000 Hz [default: 120].
+    #[arg(long, default_value = "120", value_parser = parse_fps)]
     pub amc_fps: f64,
+    /// Import even when labels name takes that are not among the files (they are listed) [default: off: fail].
+    #[arg(long)]
+    pub allow_unmatched_labels: bool,
     /// Print a JSON summary instead of text [default: off].
     #[arg(long)]
     pub json: bool,
@@ -223,11 +364,11 @@ pub struct TrainArgs {
     /// Configuration preset [default: default].
     #[arg(long, value_enum, default_value = "default")]
     pub preset: Preset,
-    /// Cumulative contribution kappa [default: 0.95 for the default preset, 0.9 for paper].
-    #[arg(long)]
+    /// Cumulative contribution kappa, in (0, 1] [default: 0.95 for the default preset, 0.9 for paper].
+    #[arg(long, value_parser = parse_kappa)]
     pub kappa: Option<f64>,
-    /// Resampled points n per motion [default: 9].
-    #[arg(long, default_value_t = 9)]
+    /// Resampled points n per motion, 2 to 100 [default: 9].
+    #[arg(long, default_value = "9", value_parser = parse_points)]
     pub points: usize,
     /// Subspace-size rule [default: the preset's].
     #[arg(long, value_enum)]
@@ -265,15 +406,15 @@ pub struct SearchArgs {
     /// Body part [default: whole].
     #[arg(long, default_value = "whole")]
     pub part: buyofu::features::Part,
-    /// Number of hits [default: 10].
-    #[arg(long, default_value_t = 10)]
+    /// Number of hits, 1 to 100000 [default: 10].
+    #[arg(long, default_value = "10", value_parser = parse_top)]
     pub top: usize,
     /// Ranking method [default: clafic].
     #[arg(long, value_enum, default_value = "clafic")]
     pub method: buyofu::engine::SearchMethod,
     /// Only manual, only auto, or all motions [default: all].
-    #[arg(long, default_value = "all")]
-    pub source: String,
+    #[arg(long, value_enum, default_value = "all")]
+    pub source: SourceArg,
     /// Class kind [default: the model's (pairs)].
     #[arg(long, value_enum)]
     pub classes: Option<ClassesArg>,
@@ -284,8 +425,8 @@ pub struct SearchArgs {
     #[arg(long)]
     pub no_zt_norm: bool,
     /// Suppress auto candidates that overlap a better hit of the same take by more
-    /// than this eq 15 agreement; 1 turns it off [default: 0.5].
-    #[arg(long, default_value_t = 0.5)]
+    /// than this eq 15 agreement, 0 to 1; 1 turns it off [default: 0.5].
+    #[arg(long, default_value = "0.5", value_parser = parse_unit)]
     pub suppress: f64,
     /// Baseline variance threshold: a number or a percentile like p50 [default: p50].
     #[arg(long, default_value = "p50")]
@@ -294,8 +435,8 @@ pub struct SearchArgs {
     #[arg(long)]
     pub explain: bool,
     /// Log-duration prior strength: scores lose S x z^2/2 of the motion's log duration
-    /// against the query's training motions; `eval` uses 0.4 for candidates [default: 0, off].
-    #[arg(long, default_value_t = 0.0)]
+    /// against the query's training motions, 0 to 100; `eval` uses 0.4 for candidates [default: 0, off].
+    #[arg(long, default_value = "0", value_parser = parse_prior)]
     pub duration_prior: f64,
     /// Print JSON [default: off].
     #[arg(long)]
@@ -339,6 +480,9 @@ pub struct ExportArgs {
     /// [default: off: BVH takes keep their skeleton, others get the standard one].
     #[arg(long)]
     pub from_source: bool,
+    /// Replace an existing output file; the database and stored takes' files are refused even so [default: off].
+    #[arg(long)]
+    pub force: bool,
     /// Print JSON [default: off].
     #[arg(long)]
     pub json: bool,

@@ -90,7 +90,10 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         seconds: t0.elapsed().as_secs_f64(),
         ..report
     };
-    print!("{}", report.markdown());
+    {
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), "{}", report.markdown())?;
+    }
     if let Some(f) = &a.json {
         std::fs::write(f, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("writing {}", f.display()))?;

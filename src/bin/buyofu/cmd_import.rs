@@ -2,7 +2,7 @@
 
 use crate::args::{DemoArgs, ImportArgs, SynthArgs};
 use crate::output;
-use anyhow::{Context, bail};
+use anyhow::Context;
 use buyofu::ingest::{self, ImportOptions, datasets::Dataset};
 use buyofu::standardise::units::unit_by_name;
 use buyofu::store::Store;
@@ -19,24 +19,21 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     opts.read.lenient = a.lenient;
-    if !(a.amc_fps.is_finite() && a.amc_fps > 0.0) {
-        bail!("--amc-fps must be a positive number, got {}", a.amc_fps);
-    }
     opts.read.amc_fps = a.amc_fps;
-    if let Some(u) = &a.units {
-        opts.standardise.metres_per_unit = Some(
-            unit_by_name(u)
-                .with_context(|| format!("--units: expected m, cm, mm or inch, got `{u}`"))?,
-        );
+    opts.allow_unmatched_labels = a.allow_unmatched_labels;
+    if let Some(u) = a.units {
+        opts.standardise.metres_per_unit = unit_by_name(u.name());
     }
     opts.format = a.format;
     opts.sensor_map = a.sensor_map.clone();
     if a.format == ingest::InputFormat::Sensors {
         return crate::cmd_sensors::import(db, &a, &opts);
     }
-    let n = ingest::discover::motion_files(&a.paths)
-        .map(|f| f.len())
-        .unwrap_or(0);
+    let found = ingest::discover::discover_motion_files(&a.paths)?;
+    for (p, why) in &found.skipped {
+        eprintln!("buyofu: note: {}: {why}", p.display());
+    }
+    let n = found.files.len();
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;
     let t0 = std::time::Instant::now();
@@ -46,7 +43,7 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
     if a.json {
         output::json(&summary)?;
     } else {
-        println!(
+        crate::outln!(
             "imported {} takes, {} basic motions, {} frames into collection `{}` of {} in {:.1} s",
             summary.takes_added,
             summary.basic_motions_added,
@@ -69,7 +66,7 @@ pub fn synth(a: SynthArgs) -> anyhow::Result<()> {
     let set = buyofu::synth::generate(&params);
     buyofu::synth::write_set(&set, &a.out)
         .with_context(|| format!("writing {}", a.out.display()))?;
-    println!("wrote {} takes to {}", set.takes.len(), a.out.display());
+    crate::outln!("wrote {} takes to {}", set.takes.len(), a.out.display());
     Ok(())
 }
 
@@ -93,7 +90,7 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     }
     buyofu::synth::write_set(&set, &data).with_context(|| format!("writing {}", data.display()))?;
     let labelled = set.takes.iter().filter(|t| t.labelled).count();
-    println!(
+    crate::outln!(
         "1. synthesised {} takes of {} performers in {} ({} labelled, {} long unlabelled)",
         set.takes.len(),
         params.performers,
@@ -108,7 +105,7 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let s = ingest::import(&mut store, std::slice::from_ref(&data), &opts, &|| {})?;
-    println!(
+    crate::outln!(
         "2. imported {} takes, {} basic motions, {} frames into {}",
         s.takes_added,
         s.basic_motions_added,
@@ -116,7 +113,7 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
         db.display()
     );
     for c in store.collections(None)? {
-        println!(
+        crate::outln!(
             "   collection `{}`: {} takes, {} basic motions, {} frames, performers {}",
             c.name,
             c.takes,
@@ -126,12 +123,12 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
         );
     }
     let t = engine::train(&mut store, &TrainOptions::default())?;
-    println!(
+    crate::outln!(
         "3. trained on {} labelled motions: {} word pairs, {} words ({:.0} ms)",
         t.training_motions, t.pairs, t.words, t.took_ms
     );
     let seg = engine::segment(&mut store, &SegmentOptions::default())?;
-    println!(
+    crate::outln!(
         "4. segmented {} takes into {} candidates ({:.0} ms)",
         seg.takes, seg.candidates, seg.took_ms
     );
@@ -150,7 +147,7 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
                 ..Default::default()
             },
         )?;
-        println!(
+        crate::outln!(
             "   search `{q}` over auto candidates ({:.3} ms):",
             out.took_ms
         );
@@ -179,13 +176,13 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
                 })
                 .map(|(a, n)| format!("true motion `{n}`, agreement {a:.2}"))
                 .unwrap_or_default();
-            println!(
+            crate::outln!(
                 "     {}. {} frames {}..={} score {:.3}  ({truth})",
                 h.rank, stem, h.start_frame, h.end_frame, h.score
             );
         }
     }
-    println!(
+    crate::outln!(
         "   try: buyofu --db {} search \"chudan tsuki\" --explain",
         db.display()
     );

@@ -3,11 +3,11 @@
 use crate::args::{ListArgs, ShowArgs};
 use crate::output;
 use anyhow::Context;
-use buyofu::store::Store;
+use buyofu::store::{OpenMode, Store};
 use std::path::Path;
 
 pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
-    let store = Store::open(db)?;
+    let store = Store::open_with(db, OpenMode::ReadOnly)?;
     let cols = store.collections(a.collection.as_deref())?;
     if let Some(name) = &a.collection
         && cols.is_empty()
@@ -18,13 +18,13 @@ pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
         return output::json(&serde_json::json!({ "collections": cols }));
     }
     if cols.is_empty() {
-        println!(
+        crate::outln!(
             "{} holds no collections yet (buyofu import PATH...)",
             db.display()
         );
     }
     for c in cols {
-        println!(
+        crate::outln!(
             "{}: {} takes, {} basic motions, {} frames; performers: {}",
             c.name,
             c.takes,
@@ -41,7 +41,7 @@ pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
 }
 
 pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
-    let store = Store::open(db)?;
+    let store = Store::open_with(db, OpenMode::ReadOnly)?;
     let m = store.motion(a.motion_id)?.with_context(|| {
         format!(
             "no basic motion with id {} in {}",
@@ -55,13 +55,13 @@ pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
     if a.json {
         return output::json(&serde_json::json!({ "motion": m, "take": t }));
     }
-    println!(
+    crate::outln!(
         "motion {} ({}): {}",
         m.id,
         m.source,
         m.name.as_deref().unwrap_or("(unnamed)")
     );
-    println!(
+    crate::outln!(
         "  words: {}",
         if m.words.is_empty() {
             "-".into()
@@ -69,18 +69,18 @@ pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
             m.words.join(" ")
         }
     );
-    println!(
+    crate::outln!(
         "  frames {}..={} of take {} ({} frames at {} fps), part {}",
         m.start_frame, m.end_frame, t.id, t.frames, t.fps, m.part
     );
-    println!(
+    crate::outln!(
         "  take: {} [{}], collection {}, performer {}",
         t.source_path,
         t.format,
         t.collection,
         t.performer.as_deref().unwrap_or("-")
     );
-    println!(
+    crate::outln!(
         "  body map {}, {:.4} m per file unit, own leg {:.3} m",
         t.body_map, t.metres_per_unit, t.own_leg_m
     );

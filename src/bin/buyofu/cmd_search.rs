@@ -1,30 +1,28 @@
 //! `train`, `search`, `segment` and `export`.
 
+use crate::UsageError;
 use crate::args::{
-    ClassesArg, ExportArgs, Preset, RuleArg, ScalingArg, SearchArgs, SegmentArgs, TrainArgs,
+    ClassesArg, ExportArgs, Preset, RuleArg, ScalingArg, SearchArgs, SegmentArgs, SourceArg,
+    TrainArgs,
 };
 use crate::output;
-use anyhow::{Context, bail};
 use buyofu::engine::{self, SearchOptions, SegmentOptions, TrainOptions};
 use buyofu::features::{FeatureParams, Part};
 use buyofu::index::model::Config;
 use buyofu::segment::SegmentParams;
-use buyofu::store::{MotionSource, Store};
+use buyofu::store::{MotionSource, OpenMode, Store};
 use buyofu::subspace::{DimRule, Scaling};
 use buyofu::words::ClassMode;
 use std::path::Path;
 
 pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
-    let mut store = Store::open(db)?;
+    let mut store = Store::open_with(db, OpenMode::Existing)?;
     let (mut config, mut features) = match a.preset {
         Preset::Default => (Config::default_v(), FeatureParams::default()),
         Preset::Paper => (Config::paper(), FeatureParams::paper()),
     };
     features.points = a.points;
     if let Some(k) = a.kappa {
-        if !(k > 0.0 && k <= 1.0) {
-            bail!("--kappa must be in (0, 1], got {k}");
-        }
         config.clafic = config.clafic.kappa(k);
     }
     if let Some(r) = a.rule {
@@ -57,7 +55,7 @@ pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
             "indexed_motions": s.indexed_motions, "took_ms": s.took_ms,
         }));
     }
-    println!(
+    crate::outln!(
         "trained {} parts on {} labelled motions: {} word pairs, {} words; indexed {} motions in {:.0} ms",
         opts.parts.len(),
         s.training_motions,
@@ -70,27 +68,16 @@ pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
 }
 
 pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
-    let store = Store::open(db)?;
-    let source = match a.source.as_str() {
-        "all" => None,
-        s => Some(
-            MotionSource::from_name(s)
-                .with_context(|| format!("--source: expected manual, auto or all, got `{s}`"))?,
-        ),
-    };
-    if !a.duration_prior.is_finite() || a.duration_prior < 0.0 {
-        bail!(
-            "--duration-prior must be a finite number >= 0, got {}",
-            a.duration_prior
-        );
-    }
-    if !(0.0..=1.0).contains(&a.suppress) {
-        bail!("--suppress must be in 0..=1, got {}", a.suppress);
-    }
     let threshold = a
         .threshold
         .parse()
-        .map_err(|e| anyhow::anyhow!("--threshold: {e}"))?;
+        .map_err(|e| UsageError(format!("--threshold: {e}")))?;
+    let store = Store::open_with(db, OpenMode::ReadOnly)?;
+    let source = match a.source {
+        SourceArg::All => None,
+        SourceArg::Manual => Some(MotionSource::Manual),
+        SourceArg::Auto => Some(MotionSource::Auto),
+    };
     let opts = SearchOptions {
         part: a.part,
         top: a.top,
@@ -124,7 +111,7 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         eprintln!("unknown words (ignored): {}", out.unknown_words.join(", "));
     }
     let pairs: Vec<String> = out.pairs.iter().map(|p| p.join("+")).collect();
-    println!(
+    crate::outln!(
         "query `{}`: {} (part {}, {:.3} ms)",
         out.query,
         if pairs.is_empty() {
@@ -136,7 +123,7 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         out.took_ms
     );
     for h in &out.hits {
-        println!(
+        crate::outln!(
             "{:>3}. motion {:<6} score {:>8.4}  {} frames {}..={}  {}  [{}; {}]",
             h.rank,
             h.motion,
@@ -150,7 +137,7 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         );
         if let Some(ex) = &h.explain {
             for e in ex {
-                println!(
+                crate::outln!(
                     "       {:<24} weight {:.3} similarity {:.4}",
                     e.pair.join("+"),
                     e.weight,
@@ -163,7 +150,7 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
 }
 
 pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
-    let mut store = Store::open(db)?;
+    let mut store = Store::open_with(db, OpenMode::Existing)?;
     let params = SegmentParams {
         sigma: a.sigma,
         t_min: a.t_min,
@@ -185,12 +172,12 @@ pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
     if a.json {
         return output::json(&s);
     }
-    println!(
+    crate::outln!(
         "segmented {} takes into {} candidates in {:.0} ms",
         s.takes, s.candidates, s.took_ms
     );
     for t in &s.per_take {
-        println!(
+        crate::outln!(
             "  take {:<5} {:>6} candidates  {}",
             t.take, t.candidates, t.path
         );
@@ -199,12 +186,16 @@ pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
 }
 
 pub fn export(db: &Path, a: ExportArgs) -> anyhow::Result<()> {
-    let store = Store::open(db)?;
-    let s = engine::export::export(&store, a.motion_id, &a.out, a.from_source)?;
+    let store = Store::open_with(db, OpenMode::ReadOnly)?;
+    let opts = engine::export::ExportOptions {
+        from_source: a.from_source,
+        overwrite: a.force,
+    };
+    let s = engine::export::export_with(&store, a.motion_id, &a.out, &opts)?;
     if a.json {
         return output::json(&s);
     }
-    println!(
+    crate::outln!(
         "wrote {} frames of motion {} to {} ({} skeleton)",
         s.frames, a.motion_id, s.file, s.skeleton
     );

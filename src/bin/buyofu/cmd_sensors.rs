@@ -71,7 +71,7 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
         output::json(&summary)?;
     } else {
         let s = &summary.summary;
-        println!(
+        crate::outln!(
             "imported {} sensor takes, {} basic motions, {} frames into collection `{}` of {} in {:.1} s",
             s.takes_added,
             s.basic_motions_added,
@@ -85,13 +85,13 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
             .iter()
             .map(|(k, v)| format!("{k} {v:.1}"))
             .collect();
-        println!("joint residuals (mm, mean over takes): {}", r.join(", "));
+        crate::outln!("joint residuals (mm, mean over takes): {}", r.join(", "));
     }
     Ok(())
 }
 
 pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
-    let store = Store::open(db)?;
+    let store = Store::open_with(db, buyofu::store::OpenMode::ReadOnly)?;
     let t = store
         .take(a.take_id)?
         .with_context(|| format!("no take with id {}", a.take_id))?;
@@ -184,7 +184,7 @@ pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
     std::fs::write(&a.out, write_sensors(&s.sensors))
         .with_context(|| format!("writing {}", a.out.display()))?;
     let dropped = s.sensors.interpolated.iter().filter(|d| **d).count();
-    println!(
+    crate::outln!(
         "wrote {} frames ({} dropped) of 15 sensors to {}",
         s.sensors.n_frames - dropped,
         dropped,

@@ -1,10 +1,13 @@
 //! The `buyofu` command: a thin layer over the library. Exit codes: 0 ok, 1 the
-//! work failed (a bad file, an unknown id), 2 a usage error (as clap reports it).
+//! work failed (a bad file, an unknown id), 2 a usage error (as clap reports it,
+//! or a value out of range). A closed output pipe (`buyofu list | head -1`) is a
+//! quiet, successful exit.
 
 mod args;
 mod cmd_eval;
 mod cmd_import;
 mod cmd_list;
+mod cmd_maintenance;
 mod cmd_search;
 mod cmd_sensors;
 mod output;
@@ -12,6 +15,18 @@ mod output;
 use args::{Cli, Command};
 use clap::Parser;
 use std::process::ExitCode;
+
+/// An argument that parsed but is out of range: exit 2, like clap's own errors.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -22,11 +37,14 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    let json = cli.command.wants_json();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("buyofu: error: {e:#}");
-            ExitCode::from(1)
+            let usage = e.downcast_ref::<UsageError>().is_some();
+            output::error(&e, json);
+            ExitCode::from(if usage { 2 } else { 1 })
         }
     }
 }
@@ -44,6 +62,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Search(a) => cmd_search::search(&db, a),
         Command::Segment(a) => cmd_search::segment(&db, a),
         Command::Export(a) => cmd_search::export(&db, a),
+        Command::Remove(a) => cmd_maintenance::remove(&db, a),
+        Command::Check(a) => cmd_maintenance::check(&db, a),
         Command::Joints(a) => cmd_sensors::joints(&db, a),
         Command::SensorsSim(a) => cmd_sensors::sim(a),
     }

@@ -1,6 +1,17 @@
-//! Printing helpers.
+//! Printing helpers: progress bars, JSON, errors, and stdout writes that turn a
+//! closed pipe into an error the caller can end on quietly.
 
 use std::io::IsTerminal;
+
+/// `println!` that returns an error instead of panicking when stdout is closed
+/// (the enclosing function returns `anyhow::Result`).
+#[macro_export]
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)?;
+    }};
+}
 
 /// A progress bar on a terminal (stderr), hidden when piped.
 pub fn progress(len: u64, what: &str) -> indicatif::ProgressBar {
@@ -20,6 +31,61 @@ pub fn progress(len: u64, what: &str) -> indicatif::ProgressBar {
 
 /// Prints a value as one line of JSON.
 pub fn json<T: serde::Serialize>(v: &T) -> anyhow::Result<()> {
-    println!("{}", serde_json::to_string(v)?);
+    outln!("{}", serde_json::to_string(v)?);
     Ok(())
+}
+
+/// True when the error is a write to a closed pipe.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// The error's message with its causes, each said once: a cause whose text the
+/// message already holds (SQLite and I/O errors repeat themselves down the
+/// chain) is left out.
+pub fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for c in e.chain() {
+        let text = c.to_string();
+        if text.is_empty() || out.contains(&text) || text.starts_with("Error code ") {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+/// Where the error happened, when a library error says so.
+fn location(e: &anyhow::Error) -> (Option<String>, Option<usize>) {
+    for c in e.chain() {
+        if let Some(i) = c.downcast_ref::<buyofu::ingest::IngestError>() {
+            let (f, l) = i.location();
+            return (f.map(str::to_string), l);
+        }
+        if let Some(f) = c.downcast_ref::<buyofu::formats::FormatError>() {
+            return (Some(f.file().to_string()), f.pos().map(|p| p.line));
+        }
+    }
+    (None, None)
+}
+
+/// Reports an error on stderr: `buyofu: error: ...`, or under `--json` one
+/// JSON object `{"error":..,"file":..,"line":..}`.
+pub fn error(e: &anyhow::Error, json: bool) {
+    let msg = message(e);
+    if json {
+        let (file, line) = location(e);
+        eprintln!(
+            "{}",
+            serde_json::json!({ "error": msg, "file": file, "line": line })
+        );
+    } else {
+        eprintln!("buyofu: error: {msg}");
+    }
 }
