@@ -101,15 +101,24 @@ pub fn check(store: &Store) -> Result<CheckReport, EngineError> {
                 continue;
             }
         };
-        let mut want: Vec<i64> = dictionary_motions(&all, part).iter().map(|m| m.id).collect();
+        let mut want: Vec<i64> = dictionary_motions(&all, part)
+            .iter()
+            .map(|m| m.id)
+            .collect();
         want.sort_unstable();
         match store.dictionary(part, &model, None) {
             Ok((dict, ids)) => {
                 let mut have = ids.clone();
                 have.sort_unstable();
                 if have != want {
-                    let missing = want.iter().filter(|i| have.binary_search(i).is_err()).count();
-                    let extra = have.iter().filter(|i| want.binary_search(i).is_err()).count();
+                    let missing = want
+                        .iter()
+                        .filter(|i| have.binary_search(i).is_err())
+                        .count();
+                    let extra = have
+                        .iter()
+                        .filter(|i| want.binary_search(i).is_err())
+                        .count();
                     problems.push(format!(
                         "part {part}: the dictionary lacks {missing} motion(s) and holds {extra} unknown row(s); run `buyofu train` to rebuild it"
                     ));

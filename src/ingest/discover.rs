@@ -105,7 +105,10 @@ impl Walk {
         if !self.dirs.insert(real.clone()) {
             self.out.skipped.push((
                 dir.to_path_buf(),
-                format!("folder {} was already walked (a link loop or repeat)", real.display()),
+                format!(
+                    "folder {} was already walked (a link loop or repeat)",
+                    real.display()
+                ),
             ));
             return Ok(());
         }

@@ -10,6 +10,20 @@ pub fn armed(name: &str) -> Option<u64> {
     if k == name { n.parse().ok() } else { None }
 }
 
+/// Sleeps at the failpoint `name` when `BUYOFU_PAUSE=NAME=MS` asks for it, so
+/// that a crash-image test can copy the files while a transaction is open.
+pub fn pause(name: &str) {
+    let Ok(v) = std::env::var("BUYOFU_PAUSE") else {
+        return;
+    };
+    if let Some((k, ms)) = v.split_once('=')
+        && k == name
+        && let Ok(ms) = ms.parse::<u64>()
+    {
+        std::thread::sleep(std::time::Duration::from_millis(ms.min(10_000)));
+    }
+}
+
 /// Aborts the process when `armed` equals `count`.
 pub fn hit(armed: Option<u64>, count: u64) {
     if armed == Some(count) {

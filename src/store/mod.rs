@@ -22,6 +22,16 @@ pub use records::*;
 use rusqlite::{Connection, OptionalExtension, params};
 use std::path::{Path, PathBuf};
 
+/// How long a command waits for another process's write lock before it says
+/// [`StoreError::Busy`]: 10 s, or `BUYOFU_BUSY_TIMEOUT_MS`.
+fn busy_timeout() -> std::time::Duration {
+    let ms = std::env::var("BUYOFU_BUSY_TIMEOUT_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or(10_000);
+    std::time::Duration::from_millis(ms)
+}
+
 /// `path` percent-encoded for an SQLite `file:` URI.
 fn uri_path(path: &Path) -> String {
     let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
@@ -107,7 +117,8 @@ impl Store {
         let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
             | OpenFlags::SQLITE_OPEN_NO_MUTEX
             | OpenFlags::SQLITE_OPEN_URI;
-        let conn = Connection::open_with_flags(path, flags).map_err(|e| StoreError::open(path, e))?;
+        let conn =
+            Connection::open_with_flags(path, flags).map_err(|e| StoreError::open(path, e))?;
         let probe: Result<i64, _> =
             conn.query_row("SELECT COUNT(*) FROM sqlite_master", [], |r| r.get(0));
         match probe {
@@ -134,7 +145,7 @@ impl Store {
     }
 
     fn init(conn: Connection, path: PathBuf, mode: OpenMode) -> Result<Store, StoreError> {
-        conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        conn.busy_timeout(busy_timeout())?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
         let sql = |e| StoreError::from_sql(&path, e);
         // Read-only checks first: nothing is written to a file that is not ours.
@@ -172,7 +183,10 @@ impl Store {
     /// returns `Ok`, and is rolled back when it returns `Err` or the process
     /// dies first. An import with its dictionary rows, a segmentation with its
     /// re-indexing: each is whole or absent.
-    pub fn atomically<T, E>(&mut self, work: impl FnOnce(&mut Store) -> Result<T, E>) -> Result<T, E>
+    pub fn atomically<T, E>(
+        &mut self,
+        work: impl FnOnce(&mut Store) -> Result<T, E>,
+    ) -> Result<T, E>
     where
         E: From<StoreError>,
     {

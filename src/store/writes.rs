@@ -120,6 +120,7 @@ impl Store {
                 summary.frames_added += f.n_frames as u64;
                 summary.take_ids.push(tid);
                 super::failpoint::hit(fail, summary.takes_added);
+                super::failpoint::pause("import-take");
                 on_take(i);
             }
         }

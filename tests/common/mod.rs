@@ -115,6 +115,9 @@ pub fn fingerprint(db: &Path) -> String {
         "motions",
         "features",
         "meta",
+        "models",
+        "dict_rows",
+        "dict_columns",
     ] {
         let n: i64 = conn
             .query_row(&format!("SELECT COUNT(*) FROM {t}"), [], |r| r.get(0))
@@ -137,7 +140,48 @@ pub fn fingerprint(db: &Path) -> String {
         .map(|r| r.unwrap())
         .collect();
     out.push_str(&rows.join(","));
+    let dict: Vec<String> = conn
+        .prepare("SELECT part, rows FROM dict_rows ORDER BY part")
+        .and_then(|mut s| {
+            s.query_map([], |r| {
+                Ok(format!(
+                    "{}:{}",
+                    r.get::<_, String>(0)?,
+                    r.get::<_, i64>(1)?
+                ))
+            })?
+            .collect()
+        })
+        .unwrap_or_default();
+    out.push(';');
+    out.push_str(&dict.join(","));
     out
+}
+
+/// Runs a command with a deadline; `None` (after killing it) when it overran.
+pub fn run_with_deadline(
+    cmd: &mut std::process::Command,
+    secs: u64,
+) -> Option<std::process::Output> {
+    use std::process::Stdio;
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return Some(child.wait_with_output().unwrap());
+        }
+        if t0.elapsed().as_secs() >= secs {
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
 }
 
 /// `PRAGMA integrity_check` result.
@@ -159,6 +203,11 @@ pub fn shared_data() -> Option<PathBuf> {
     if d.is_dir() {
         Some(d)
     } else {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI=true but {} is missing: the real-data tests must run in CI",
+            d.display()
+        );
         eprintln!(
             "skipped: {} is absent (real-data tests need the shared data sets)",
             d.display()

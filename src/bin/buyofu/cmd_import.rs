@@ -125,12 +125,17 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
     let t = engine::train(&mut store, &TrainOptions::default())?;
     crate::outln!(
         "3. trained on {} labelled motions: {} word pairs, {} words ({:.0} ms)",
-        t.training_motions, t.pairs, t.words, t.took_ms
+        t.training_motions,
+        t.pairs,
+        t.words,
+        t.took_ms
     );
     let seg = engine::segment(&mut store, &SegmentOptions::default())?;
     crate::outln!(
         "4. segmented {} takes into {} candidates ({:.0} ms)",
-        seg.takes, seg.candidates, seg.took_ms
+        seg.takes,
+        seg.candidates,
+        seg.took_ms
     );
     for q in [
         "hikite chudan tsuki",
@@ -178,7 +183,11 @@ pub fn demo(a: DemoArgs) -> anyhow::Result<()> {
                 .unwrap_or_default();
             crate::outln!(
                 "     {}. {} frames {}..={} score {:.3}  ({truth})",
-                h.rank, stem, h.start_frame, h.end_frame, h.score
+                h.rank,
+                stem,
+                h.start_frame,
+                h.end_frame,
+                h.score
             );
         }
     }

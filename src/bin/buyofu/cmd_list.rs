@@ -8,12 +8,10 @@ use std::path::Path;
 
 pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
     let store = Store::open_with(db, OpenMode::ReadOnly)?;
-    let cols = store.collections(a.collection.as_deref())?;
-    if let Some(name) = &a.collection
-        && cols.is_empty()
-    {
-        anyhow::bail!("no collection named `{name}` in {}", db.display());
+    if let Some(name) = &a.collection {
+        buyofu::engine::check_collections(&store, std::slice::from_ref(name))?;
     }
+    let cols = store.collections(a.collection.as_deref())?;
     if a.json {
         return output::json(&serde_json::json!({ "collections": cols }));
     }
@@ -71,7 +69,12 @@ pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
     );
     crate::outln!(
         "  frames {}..={} of take {} ({} frames at {} fps), part {}",
-        m.start_frame, m.end_frame, t.id, t.frames, t.fps, m.part
+        m.start_frame,
+        m.end_frame,
+        t.id,
+        t.frames,
+        t.fps,
+        m.part
     );
     crate::outln!(
         "  take: {} [{}], collection {}, performer {}",
@@ -82,7 +85,9 @@ pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
     );
     crate::outln!(
         "  body map {}, {:.4} m per file unit, own leg {:.3} m",
-        t.body_map, t.metres_per_unit, t.own_leg_m
+        t.body_map,
+        t.metres_per_unit,
+        t.own_leg_m
     );
     Ok(())
 }

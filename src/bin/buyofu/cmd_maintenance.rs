@@ -10,7 +10,9 @@ pub fn remove(db: &Path, a: RemoveArgs) -> anyhow::Result<()> {
     let what = match (a.take, a.collection) {
         (Some(t), _) => Removal::Take(t),
         (None, Some(c)) => Removal::Collection(c),
-        (None, None) => return Err(crate::UsageError("give --take ID or --collection NAME".into()).into()),
+        (None, None) => {
+            return Err(crate::UsageError("give --take ID or --collection NAME".into()).into());
+        }
     };
     let mut store = Store::open_with(db, OpenMode::Existing)?;
     let s = maintenance::remove(&mut store, &what)?;

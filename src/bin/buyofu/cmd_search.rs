@@ -174,12 +174,16 @@ pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
     }
     crate::outln!(
         "segmented {} takes into {} candidates in {:.0} ms",
-        s.takes, s.candidates, s.took_ms
+        s.takes,
+        s.candidates,
+        s.took_ms
     );
     for t in &s.per_take {
         crate::outln!(
             "  take {:<5} {:>6} candidates  {}",
-            t.take, t.candidates, t.path
+            t.take,
+            t.candidates,
+            t.path
         );
     }
     Ok(())
@@ -197,7 +201,10 @@ pub fn export(db: &Path, a: ExportArgs) -> anyhow::Result<()> {
     }
     crate::outln!(
         "wrote {} frames of motion {} to {} ({} skeleton)",
-        s.frames, a.motion_id, s.file, s.skeleton
+        s.frames,
+        a.motion_id,
+        s.file,
+        s.skeleton
     );
     Ok(())
 }

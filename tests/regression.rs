@@ -1,0 +1,663 @@
+//! One regression test per defect of the hardening review (issue 10): each is
+//! named after the defect and says what it guards against. Every test drives
+//! the real binary, as a user would.
+
+mod common;
+
+use common::*;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+fn run(db: &Path, args: &[&str]) -> Output {
+    bin().arg("--db").arg(db).args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().unwrap_or(-1)
+}
+
+/// A trained database of four small takes in `dir/t.db`.
+fn trained_db(dir: &Path) -> PathBuf {
+    let takes = write_takes(&dir.join("base"), 4, 40);
+    let labels = dir.join("labels.tsv");
+    let mut l = String::new();
+    for (i, t) in takes.iter().enumerate() {
+        let stem = t.file_stem().unwrap().to_str().unwrap();
+        let name = ["walk left", "walk right", "raise left", "raise right"][i];
+        l.push_str(&format!(
+            "{stem}\t0\t19\twhole\t{name}\n{stem}\t20\t39\twhole\t{name}\n"
+        ));
+    }
+    std::fs::write(&labels, l).unwrap();
+    let db = dir.join("t.db");
+    let o = run(
+        &db,
+        &[
+            "import",
+            "--collection",
+            "base",
+            "--labels",
+            labels.to_str().unwrap(),
+            dir.join("base").to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = run(&db, &["train"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    db
+}
+
+/// A humanoid BVH with one value replaced (`line` 0-based among frame lines).
+fn poisoned_bvh(frames: usize, frame_line: usize, value: &str) -> String {
+    let text = humanoid_bvh(frames, 0.5);
+    let motion = text.find("Frame Time").unwrap();
+    let head_end = motion + text[motion..].find('\n').unwrap() + 1;
+    let mut lines: Vec<String> = text[head_end..].lines().map(str::to_string).collect();
+    let mut vals: Vec<String> = lines[frame_line].split(' ').map(str::to_string).collect();
+    vals[1] = value.to_string();
+    lines[frame_line] = vals.join(" ");
+    format!("{}{}\n", &text[..head_end], lines.join("\n"))
+}
+
+/// Defect 1: a finite but absurd value (1e300) was committed, then poisoned
+/// every later import, train and segment. Now the reader refuses it with the
+/// file and line, nothing is committed, and later imports work.
+#[test]
+fn absurd_values_are_refused_with_file_and_line_and_commit_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let before = fingerprint(&db);
+    let bad = dir.path().join("poison.bvh");
+    std::fs::write(&bad, poisoned_bvh(30, 3, "1e300")).unwrap();
+    let o = run(&db, &["import", bad.to_str().unwrap()]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("poison.bvh") && e.contains("magnitude"), "{e}");
+    assert_eq!(fingerprint(&db), before);
+    // Plausible to the reader (1e8 cm) but 1000 km from the origin.
+    std::fs::write(&bad, poisoned_bvh(30, 3, "1e8")).unwrap();
+    let o = run(&db, &["import", bad.to_str().unwrap()]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("poison.bvh"), "{}", stderr(&o));
+    assert_eq!(fingerprint(&db), before);
+    // Frame Time 1e-308.
+    let text = humanoid_bvh(10, 0.0).replace("Frame Time: 0.0333333", "Frame Time: 1e-308");
+    std::fs::write(&bad, text).unwrap();
+    let o = run(&db, &["import", bad.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    assert!(stderr(&o).contains("frame time"), "{}", stderr(&o));
+    assert_eq!(fingerprint(&db), before);
+    // --amc-fps 1e308 is a usage error.
+    let o = run(
+        &db,
+        &["import", "--amc-fps", "1e308", bad.to_str().unwrap()],
+    );
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    // A later good import, train and segment still work.
+    let good = write_takes(&dir.path().join("more"), 1, 40);
+    let o = run(&db, &["import", good[0].to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(code(&run(&db, &["train"])), 0);
+    assert_eq!(code(&run(&db, &["segment"])), 0);
+}
+
+/// Defect 1 (ASF): `:units length 1e-308` makes a leg 10^306 m long.
+#[test]
+fn absurd_asf_unit_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let fx = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/formats");
+    let asf = std::fs::read_to_string(fx.join("tiny.asf"))
+        .unwrap()
+        .replace("length 0.45", "length 1e-308");
+    let asf_path = dir.path().join("s.asf");
+    std::fs::write(&asf_path, asf).unwrap();
+    let amc = dir.path().join("t.amc");
+    std::fs::copy(fx.join("tiny.amc"), &amc).unwrap();
+    let db = dir.path().join("t.db");
+    let o = run(
+        &db,
+        &[
+            "import",
+            "--skeleton",
+            asf_path.to_str().unwrap(),
+            amc.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
+
+/// Defect 2: a kill after the takes committed left them listed but not
+/// searchable. Now takes and dictionary rows commit together: a kill right
+/// before the commit leaves the database exactly as it was, and a retry works.
+#[test]
+fn import_and_index_commit_together_or_not_at_all() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let before = fingerprint(&db);
+    let more = write_takes(&dir.path().join("more"), 2, 40);
+    let folder = more[0].parent().unwrap().to_str().unwrap().to_string();
+    let o = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["import", "--collection", "c", &folder])
+        .env("BUYOFU_FAILPOINT", "before-commit=1")
+        .output()
+        .unwrap();
+    assert!(!o.status.success(), "the failpoint should have killed it");
+    assert_eq!(integrity(&db), "ok");
+    assert_eq!(fingerprint(&db), before);
+    let o = run(&db, &["import", "--collection", "c", &folder]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = run(&db, &["search", "walk left", "--in", "c", "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["hits"].as_array().unwrap().len(), 2, "{v}");
+    // Segment: candidates and their dictionary rows, the same rule.
+    let before = fingerprint(&db);
+    let o = bin()
+        .arg("--db")
+        .arg(&db)
+        .arg("segment")
+        .env("BUYOFU_FAILPOINT", "before-commit=1")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert_eq!(fingerprint(&db), before);
+    let o = run(&db, &["check"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+}
+
+/// Defect 3: `--top 1000000000` aborted on a 320 GB allocation and
+/// `--top 18446744073709551615` panicked. Absurd values are usage errors and
+/// the largest allowed one runs in memory proportional to the hits.
+#[test]
+fn huge_top_is_a_usage_error_and_the_largest_allowed_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    for top in ["1000000000", "18446744073709551615", "0", "-3"] {
+        let o = run(&db, &["search", "walk", "--top", top]);
+        assert_eq!(code(&o), 2, "--top {top}: {}", stderr(&o));
+    }
+    let o = run(&db, &["search", "walk", "--top", "100000", "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    // The library itself with an absurd k: no abort.
+    let store = buyofu::store::Store::open(&db).unwrap();
+    let opts = buyofu::engine::SearchOptions {
+        top: usize::MAX,
+        ..Default::default()
+    };
+    let out = buyofu::engine::search(&store, "walk left", &opts).unwrap();
+    assert!(out.hits.len() <= 8);
+}
+
+/// Defect 4: `export 1 my.db` destroyed the database and export overwrote a
+/// take's own source file. The database and sources are refused even with
+/// --force; any other existing file needs --force.
+#[test]
+fn export_never_overwrites_the_database_or_a_source_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let before = fingerprint(&db);
+    let src = dir.path().join("base/take_000.bvh");
+    let src_bytes = std::fs::read(&src).unwrap();
+    for force in [false, true] {
+        let mut args = vec!["export", "1", db.to_str().unwrap()];
+        if force {
+            args.push("--force");
+        }
+        let o = run(&db, &args);
+        assert_eq!(code(&o), 1, "{}", stderr(&o));
+        assert!(stderr(&o).contains("database"), "{}", stderr(&o));
+        let mut args = vec!["export", "1", src.to_str().unwrap()];
+        if force {
+            args.push("--force");
+        }
+        let o = run(&db, &args);
+        assert_eq!(code(&o), 1, "{}", stderr(&o));
+        assert!(stderr(&o).contains("source file"), "{}", stderr(&o));
+    }
+    assert_eq!(fingerprint(&db), before);
+    assert_eq!(std::fs::read(&src).unwrap(), src_bytes);
+    let out = dir.path().join("clip.bvh");
+    std::fs::write(&out, "keep me").unwrap();
+    let o = run(&db, &["export", "1", out.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
+    let o = run(&db, &["export", "1", out.to_str().unwrap(), "--force"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .starts_with("HIERARCHY")
+    );
+}
+
+/// Defect 5: a folder linking to itself imported one file 41 times, and two
+/// self-links made the walk exponential. Links are followed once, each real
+/// file is imported once.
+#[test]
+fn symlink_loops_import_each_real_file_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    write_takes(&data, 2, 30);
+    std::os::unix::fs::symlink(&data, data.join("loop1")).unwrap();
+    std::os::unix::fs::symlink(&data, data.join("loop2")).unwrap();
+    std::os::unix::fs::symlink(data.join("take_000.bvh"), data.join("again.bvh")).unwrap();
+    let db = dir.path().join("t.db");
+    let o = run_with_deadline(
+        bin()
+            .arg("--db")
+            .arg(&db)
+            .args(["import", "--json", data.to_str().unwrap()]),
+        60,
+    )
+    .expect("the walk must finish");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["takes_added"], 2, "{v}");
+    assert!(stderr(&o).contains("note:"), "{}", stderr(&o));
+}
+
+/// Defect 6: a FIFO named `x.bvh` blocked the import forever and a link to
+/// /dev/zero was read without bound. Non-regular files are skipped with a note.
+#[test]
+fn fifos_and_devices_are_skipped_not_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    write_takes(&data, 1, 30);
+    let fifo = data.join("x.bvh");
+    let ok = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    std::os::unix::fs::symlink("/dev/zero", data.join("zero.bvh")).unwrap();
+    let db = dir.path().join("t.db");
+    let o = run_with_deadline(
+        bin()
+            .arg("--db")
+            .arg(&db)
+            .args(["import", "--json", data.to_str().unwrap()]),
+        60,
+    )
+    .expect("the import must not block on a FIFO or /dev/zero");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["takes_added"], 1);
+    assert!(stderr(&o).contains("zero.bvh"), "{}", stderr(&o));
+    if ok {
+        assert!(stderr(&o).contains("x.bvh"), "{}", stderr(&o));
+        // Named explicitly: refused at once, not opened.
+        let o = run_with_deadline(
+            bin()
+                .arg("--db")
+                .arg(&db)
+                .args(["import", fifo.to_str().unwrap()]),
+            60,
+        )
+        .expect("must not block");
+        assert_eq!(code(&o), 1, "{}", stderr(&o));
+        assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+    }
+}
+
+/// Defect 7: "database is locked" reached the user raw after the busy
+/// timeout. It now says another buyofu process holds the database.
+#[test]
+fn a_locked_database_says_another_process_holds_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let conn = rusqlite::Connection::open(&db).unwrap();
+    conn.execute_batch("BEGIN IMMEDIATE").unwrap();
+    let more = write_takes(&dir.path().join("more"), 1, 30);
+    let o = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["import", more[0].to_str().unwrap()])
+        .env("BUYOFU_BUSY_TIMEOUT_MS", "200")
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 1);
+    assert!(
+        stderr(&o).contains("another buyofu process"),
+        "{}",
+        stderr(&o)
+    );
+    conn.execute_batch("ROLLBACK").unwrap();
+}
+
+/// Defect 8: a foreign SQLite file was switched to WAL (header bytes 18-19)
+/// before being refused. Now it is refused with every byte unchanged.
+#[test]
+fn a_foreign_sqlite_file_is_refused_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let foreign = dir.path().join("other.db");
+    {
+        let c = rusqlite::Connection::open(&foreign).unwrap();
+        c.execute_batch("CREATE TABLE notes(x TEXT); INSERT INTO notes VALUES ('mine');")
+            .unwrap();
+    }
+    let bytes = std::fs::read(&foreign).unwrap();
+    let more = write_takes(&dir.path().join("in"), 1, 30);
+    for args in [
+        vec!["import", more[0].to_str().unwrap()],
+        vec!["list"],
+        vec!["train"],
+        vec!["search", "walk"],
+    ] {
+        let o = run(&foreign, &args);
+        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("not a buyofu database"),
+            "{}",
+            stderr(&o)
+        );
+        assert_eq!(std::fs::read(&foreign).unwrap(), bytes, "{args:?}");
+    }
+}
+
+/// Defect 9: `buyofu list | head -0` exited 101 with a backtrace. A closed
+/// output pipe is now a quiet exit 0.
+#[test]
+fn a_closed_output_pipe_is_a_quiet_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    for args in [vec!["list"], vec!["search", "walk left", "--top", "100"]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let o = bin()
+            .arg("--db")
+            .arg(&db)
+            .args(&args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+}
+
+/// Defect 10: non-UTF-8 file names were stored lossily, so `export
+/// --from-source` failed later. They are refused at import, clearly.
+#[test]
+fn non_utf8_file_names_are_refused_at_import() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    let name = std::ffi::OsStr::from_bytes(b"caf\xe9.bvh");
+    std::fs::write(data.join(name), humanoid_bvh(30, 0.0)).unwrap();
+    let db = dir.path().join("t.db");
+    let o = run(&db, &["import", data.to_str().unwrap()]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("UTF-8"), "{}", stderr(&o));
+    assert!(!db.exists() || fingerprint(&db).contains("takes=0"));
+}
+
+/// Defect 11: labels that matched no take were dropped silently. They are
+/// listed and the import fails, unless --allow-unmatched-labels.
+#[test]
+fn labels_matching_no_take_fail_the_import() {
+    let dir = tempfile::tempdir().unwrap();
+    let takes = write_takes(&dir.path().join("in"), 1, 40);
+    let labels = dir.path().join("l.tsv");
+    std::fs::write(
+        &labels,
+        "take_000\t0\t19\twhole\twalk\ntake_0O0\t0\t19\twhole\twalk\n",
+    )
+    .unwrap();
+    let db = dir.path().join("t.db");
+    let args = [
+        "import",
+        "--labels",
+        labels.to_str().unwrap(),
+        takes[0].to_str().unwrap(),
+    ];
+    let o = run(&db, &args);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("take_0O0") && stderr(&o).contains("line 2"),
+        "{}",
+        stderr(&o)
+    );
+    let mut allowed = args.to_vec();
+    allowed.insert(1, "--allow-unmatched-labels");
+    let o = run(&db, &allowed);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+}
+
+/// Also seen: a UTF-8 byte-order mark made a BVH fail to parse.
+#[test]
+fn a_bvh_with_a_byte_order_mark_imports() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bom.bvh");
+    let mut bytes = vec![0xEF, 0xBB, 0xBF];
+    bytes.extend(humanoid_bvh(30, 0.0).into_bytes());
+    std::fs::write(&p, bytes).unwrap();
+    let o = run(&dir.path().join("t.db"), &["import", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+}
+
+/// Also seen: SQLite errors repeated their text
+/// (`database disk image is malformed: database disk image is malformed`).
+#[test]
+fn a_damaged_database_error_is_said_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    {
+        let c = rusqlite::Connection::open(&db).unwrap();
+        c.execute_batch("PRAGMA wal_checkpoint(TRUNCATE)").unwrap();
+    }
+    let mut bytes = std::fs::read(&db).unwrap();
+    let n = bytes.len();
+    for b in &mut bytes[4096..n.min(4096 * 6)] {
+        *b = 0x5A;
+    }
+    std::fs::write(&db, &bytes).unwrap();
+    let o = run(&db, &["search", "walk"]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    let e = stderr(&o);
+    let first = e.lines().next().unwrap_or("");
+    for piece in first.split(": ") {
+        if piece.len() > 12 {
+            assert_eq!(
+                first.matches(piece).count(),
+                1,
+                "repeated `{piece}` in {first}"
+            );
+        }
+    }
+}
+
+/// Also seen: `--db missing.db search walk` created `missing.db`; read
+/// commands on a missing database are an error and create nothing.
+#[test]
+fn read_commands_never_create_a_database() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("missing.db");
+    for args in [
+        vec!["search", "walk"],
+        vec!["list"],
+        vec!["show", "1"],
+        vec!["check"],
+        vec!["train"],
+        vec!["segment"],
+    ] {
+        let o = run(&db, &args);
+        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
+        assert!(!db.exists(), "{args:?} created the database");
+    }
+}
+
+/// Also seen: read commands opened the database for writing (failing in a
+/// read-only folder). They open it read-only: the file is not modified.
+#[test]
+fn read_commands_leave_the_file_unmodified() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    {
+        let c = rusqlite::Connection::open(&db).unwrap();
+        c.execute_batch("PRAGMA wal_checkpoint(TRUNCATE)").unwrap();
+    }
+    let bytes = std::fs::read(&db).unwrap();
+    for args in [
+        vec!["list"],
+        vec!["show", "1"],
+        vec!["search", "walk left"],
+        vec!["check"],
+    ] {
+        let o = run(&db, &args);
+        assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
+    }
+    assert_eq!(std::fs::read(&db).unwrap(), bytes);
+}
+
+/// Also seen: range errors exited 1 while other usage errors exited 2.
+#[test]
+fn every_usage_error_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let f = dir.path().join("base/take_000.bvh");
+    let f = f.to_str().unwrap();
+    for args in [
+        vec!["search", "walk", "--top", "0"],
+        vec!["search", "walk", "--source", "x"],
+        vec!["search", "walk", "--part", "tail"],
+        vec!["search", "walk", "--suppress", "2"],
+        vec!["search", "walk", "--duration-prior", "-1"],
+        vec!["search", "walk", "--threshold", "p500"],
+        vec!["train", "--kappa", "0"],
+        vec!["train", "--kappa", "1.5"],
+        vec!["train", "--points", "0"],
+        vec!["import", "--units", "furlong", f],
+        vec!["import", "--amc-fps", "0", f],
+        vec!["remove"],
+    ] {
+        let o = run(&db, &args);
+        assert_eq!(code(&o), 2, "{args:?}: {}", stderr(&o));
+    }
+}
+
+/// Also seen: `--in nosuch` returned 0 hits with exit 0.
+#[test]
+fn an_unknown_collection_is_an_error_naming_the_known_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    for args in [
+        vec!["search", "walk", "--in", "bsae"],
+        vec!["segment", "--in", "bsae"],
+        vec!["train", "--from", "bsae"],
+        vec!["list", "--collection", "bsae"],
+        vec!["remove", "--collection", "bsae"],
+    ] {
+        let o = run(&db, &args);
+        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("base"), "{args:?}: {}", stderr(&o));
+    }
+}
+
+/// Also seen: errors under --json were plain text.
+#[test]
+fn errors_under_json_are_json_on_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.bvh");
+    std::fs::write(&bad, "HIERARCHY\nROOT a\n{\n OFFSET x 0 0\n").unwrap();
+    let o = run(
+        &dir.path().join("t.db"),
+        &["import", "--json", bad.to_str().unwrap()],
+    );
+    assert_eq!(code(&o), 1);
+    let v: serde_json::Value = serde_json::from_slice(&o.stderr).unwrap();
+    assert!(v["error"].as_str().unwrap().contains("bad.bvh"), "{v}");
+    assert!(v["file"].as_str().unwrap().ends_with("bad.bvh"), "{v}");
+    assert_eq!(v["line"], 4);
+}
+
+/// Also seen: 100,000 labels on one take took 20 s and 1.4 GB: import no
+/// longer holds per-motion feature vectors, so labels cost only their rows.
+#[test]
+fn many_labels_on_one_take_import() {
+    let dir = tempfile::tempdir().unwrap();
+    let takes = write_takes(&dir.path().join("in"), 1, 200);
+    let labels = dir.path().join("l.tsv");
+    let mut l = String::with_capacity(100_000 * 30);
+    for i in 0..100_000 {
+        let s = i % 180;
+        l.push_str(&format!(
+            "take_000\t{s}\t{}\twhole\twalk {}\n",
+            s + 19,
+            i % 7
+        ));
+    }
+    std::fs::write(&labels, l).unwrap();
+    let db = dir.path().join("t.db");
+    let o = run(
+        &db,
+        &[
+            "import",
+            "--json",
+            "--labels",
+            labels.to_str().unwrap(),
+            takes[0].to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["basic_motions_added"], 100_000);
+}
+
+/// Recovery: `remove` deletes a take or a collection with its dictionary rows
+/// in one transaction, and `check` finds a database whose dictionary lost rows.
+#[test]
+fn remove_and_check_keep_and_verify_a_whole_database() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let more = write_takes(&dir.path().join("more"), 2, 40);
+    let o = run(
+        &db,
+        &[
+            "import",
+            "--collection",
+            "extra",
+            more[0].parent().unwrap().to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = run(&db, &["remove", "--take", "1", "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["takes_removed"], 1);
+    assert_eq!(v["motions_removed"], 2);
+    let o = run(&db, &["remove", "--collection", "extra"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = run(&db, &["check", "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["ok"], true);
+    assert_eq!(v["takes"], 3);
+    let o = run(&db, &["search", "walk left", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["hits"].as_array().unwrap().iter().all(|h| h["take"] != 1));
+    let o = run(&db, &["remove", "--take", "999"]);
+    assert_eq!(code(&o), 1);
+    // Damage: one part's dictionary loses its row map.
+    {
+        let c = rusqlite::Connection::open(&db).unwrap();
+        c.execute(
+            "UPDATE dict_rows SET ids = x'' , rows = 0 WHERE part = 'legs'",
+            [],
+        )
+        .unwrap();
+    }
+    let o = run(&db, &["check", "--json"]);
+    assert_eq!(code(&o), 1);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["ok"], false);
+    assert!(v["problems"][0].as_str().unwrap().contains("legs"), "{v}");
+}
