@@ -19,34 +19,7 @@ fn takes_in(db: &Path) -> i64 {
 }
 
 fn base_db(dir: &Path) -> PathBuf {
-    let takes = write_takes(&dir.join("base"), 2, 40);
-    let labels = dir.join("l.tsv");
-    let mut l = String::new();
-    for (i, t) in takes.iter().enumerate() {
-        let stem = t.file_stem().unwrap().to_str().unwrap();
-        let name = ["walk left", "raise right"][i];
-        l.push_str(&format!("{stem}\t0\t39\twhole\t{name}\n"));
-    }
-    std::fs::write(&labels, l).unwrap();
-    let db = dir.join("base.db");
-    let o = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["import", "--labels", labels.to_str().unwrap()])
-        .arg(dir.join("base"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(
-        bin()
-            .arg("--db")
-            .arg(&db)
-            .arg("train")
-            .status()
-            .unwrap()
-            .success()
-    );
-    db
+    trained_db_named(dir, "base", &["walk left", "raise right"], 40)
 }
 
 /// Asserts what a surviving database must be: sound, the import whole or

@@ -141,7 +141,9 @@ fn search_json_contract_and_ranking() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("buyofu train"));
+    // A missing database is not created by a search (issue 10).
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no database"));
+    assert!(!empty.exists());
 }
 
 #[test]

@@ -271,32 +271,11 @@ fn mutate(text: &[u8], kind: usize, rng: &mut Rng) -> Vec<u8> {
 fn mutation_campaign_exits_cleanly_and_never_changes_the_database_on_failure() {
     let dir = tempfile::tempdir().unwrap();
     // A trained base database, checkpointed into one file.
-    let takes = write_takes(&dir.path().join("base"), 3, 40);
-    let labels = dir.path().join("base.tsv");
-    let mut l = String::new();
-    for (i, t) in takes.iter().enumerate() {
-        let stem = t.file_stem().unwrap().to_str().unwrap();
-        let name = ["walk left", "raise right", "walk right"][i];
-        l.push_str(&format!("{stem}\t0\t39\twhole\t{name}\n"));
-    }
-    std::fs::write(&labels, l).unwrap();
-    let base = dir.path().join("base.db");
-    let o = bin()
-        .arg("--db")
-        .arg(&base)
-        .args(["import", "--labels", labels.to_str().unwrap()])
-        .arg(dir.path().join("base"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(
-        bin()
-            .arg("--db")
-            .arg(&base)
-            .arg("train")
-            .status()
-            .unwrap()
-            .success()
+    let base = trained_db_named(
+        dir.path(),
+        "base",
+        &["walk left", "raise right", "walk right"],
+        40,
     );
     {
         let c = rusqlite::Connection::open(&base).unwrap();

@@ -20,7 +20,7 @@ fn code(o: &Output) -> i32 {
     o.status.code().unwrap_or(-1)
 }
 
-/// A trained database of four small takes in `dir/t.db`.
+/// A trained database of four small takes (two labelled motions each) in `dir/t.db`.
 fn trained_db(dir: &Path) -> PathBuf {
     let takes = write_takes(&dir.join("base"), 4, 40);
     let labels = dir.join("labels.tsv");
@@ -34,10 +34,9 @@ fn trained_db(dir: &Path) -> PathBuf {
     }
     std::fs::write(&labels, l).unwrap();
     let db = dir.join("t.db");
-    let o = run(
+    let (o, _) = import_json(
         &db,
         &[
-            "import",
             "--collection",
             "base",
             "--labels",
@@ -237,6 +236,23 @@ fn export_never_overwrites_the_database_or_a_source_file() {
     );
 }
 
+/// Imports a folder with `--json`, failing the test if it takes over a minute
+/// (a blocked or exponential walk); the import must succeed.
+fn import_within_a_minute(db: &Path, folder: &Path) -> (Output, serde_json::Value) {
+    let o = run_with_deadline(
+        bin()
+            .arg("--db")
+            .arg(db)
+            .args(["import", "--json"])
+            .arg(folder),
+        60,
+    )
+    .expect("the import must finish: no blocking on a FIFO, no endless walk");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v = serde_json::from_slice(&o.stdout).unwrap();
+    (o, v)
+}
+
 /// Defect 5: a folder linking to itself imported one file 41 times, and two
 /// self-links made the walk exponential. Links are followed once, each real
 /// file is imported once.
@@ -249,16 +265,7 @@ fn symlink_loops_import_each_real_file_once() {
     std::os::unix::fs::symlink(&data, data.join("loop2")).unwrap();
     std::os::unix::fs::symlink(data.join("take_000.bvh"), data.join("again.bvh")).unwrap();
     let db = dir.path().join("t.db");
-    let o = run_with_deadline(
-        bin()
-            .arg("--db")
-            .arg(&db)
-            .args(["import", "--json", data.to_str().unwrap()]),
-        60,
-    )
-    .expect("the walk must finish");
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (o, v) = import_within_a_minute(&db, &data);
     assert_eq!(v["takes_added"], 2, "{v}");
     assert!(stderr(&o).contains("note:"), "{}", stderr(&o));
 }
@@ -278,16 +285,7 @@ fn fifos_and_devices_are_skipped_not_read() {
         .unwrap_or(false);
     std::os::unix::fs::symlink("/dev/zero", data.join("zero.bvh")).unwrap();
     let db = dir.path().join("t.db");
-    let o = run_with_deadline(
-        bin()
-            .arg("--db")
-            .arg(&db)
-            .args(["import", "--json", data.to_str().unwrap()]),
-        60,
-    )
-    .expect("the import must not block on a FIFO or /dev/zero");
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (o, v) = import_within_a_minute(&db, &data);
     assert_eq!(v["takes_added"], 1);
     assert!(stderr(&o).contains("zero.bvh"), "{}", stderr(&o));
     if ok {
@@ -660,4 +658,69 @@ fn remove_and_check_keep_and_verify_a_whole_database() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["ok"], false);
     assert!(v["problems"][0].as_str().unwrap().contains("legs"), "{v}");
+}
+
+/// Also seen: a read-only folder made even `list` and `search` fail (SQLite
+/// could not create the WAL side files). Read commands open the file
+/// read-only, and immutable where no side file can exist. Run as `nobody`
+/// (root ignores folder permissions); skipped with a reason where that is not
+/// possible.
+#[test]
+fn read_commands_work_in_a_read_only_folder() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    {
+        let c = rusqlite::Connection::open(&db).unwrap();
+        c.execute_batch("PRAGMA wal_checkpoint(TRUNCATE); PRAGMA journal_mode=WAL;")
+            .unwrap();
+    }
+    let share = dir.path().join("share");
+    std::fs::create_dir(&share).unwrap();
+    let ro = share.join("ro.db");
+    std::fs::copy(&db, &ro).unwrap();
+    let exe = dir.path().join("buyofu");
+    std::fs::copy(env!("CARGO_BIN_EXE_buyofu"), &exe).unwrap();
+    for (p, mode) in [
+        (dir.path(), 0o755),
+        (&exe, 0o755),
+        (&ro, 0o644),
+        (&share, 0o555),
+    ] {
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).unwrap();
+    }
+    let probe = std::process::Command::new("runuser")
+        .args(["-u", "nobody", "--"])
+        .arg(&exe)
+        .arg("--version")
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        eprintln!("skipped: cannot run as `nobody` here (runuser as root is needed)");
+        return;
+    }
+    for args in [vec!["list"], vec!["search", "walk left"], vec!["check"]] {
+        let o = std::process::Command::new("runuser")
+            .args(["-u", "nobody", "--"])
+            .arg(&exe)
+            .arg("--db")
+            .arg(&ro)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
+    }
+    let o = std::process::Command::new("runuser")
+        .args(["-u", "nobody", "--"])
+        .arg(&exe)
+        .arg("--db")
+        .arg(&ro)
+        .args(["train"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        code(&o),
+        1,
+        "a write in a read-only folder must fail cleanly"
+    );
+    std::fs::set_permissions(&share, std::fs::Permissions::from_mode(0o755)).unwrap();
 }

@@ -34,16 +34,7 @@ pub fn remove(store: &mut Store, what: &Removal) -> Result<RemoveSummary, Engine
             vec![*id]
         }
         Removal::Collection(name) => {
-            if store.collection_id(name)?.is_none() {
-                return Err(EngineError::UnknownCollection {
-                    name: name.clone(),
-                    known: store
-                        .collections(None)?
-                        .into_iter()
-                        .map(|c| c.name)
-                        .collect(),
-                });
-            }
+            super::check_collections(store, std::slice::from_ref(name))?;
             store
                 .takes(std::slice::from_ref(name))?
                 .iter()

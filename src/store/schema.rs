@@ -122,26 +122,7 @@ pub fn check_version(conn: &Connection, path: &Path) -> Result<i64, StoreError> 
 /// Creates the schema in an empty database, migrates an older one, refuses a
 /// newer or foreign one.
 pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
-    let has_meta: bool = conn
-        .query_row(
-            "SELECT 1 FROM sqlite_master WHERE type='table' AND name='meta'",
-            [],
-            |_| Ok(true),
-        )
-        .optional()?
-        .unwrap_or(false);
-    if !has_meta {
-        let tables: i64 = conn.query_row(
-            "SELECT COUNT(*) FROM sqlite_master WHERE type='table'",
-            [],
-            |r| r.get(0),
-        )?;
-        if tables > 0 {
-            return Err(StoreError::Schema {
-                path: path.to_path_buf(),
-                message: "is an SQLite file but not a buyofu database (no meta table); choose another --db".into(),
-            });
-        }
+    if check_ours(conn, path)? {
         conn.pragma_update(None, "application_id", super::APPLICATION_ID)?;
         let tx = conn.unchecked_transaction()?;
         tx.execute_batch(SCHEMA_V1)?;

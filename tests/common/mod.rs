@@ -215,3 +215,43 @@ pub fn shared_data() -> Option<PathBuf> {
         None
     }
 }
+
+/// A trained database at `dir/NAME.db` over `names.len()` small takes of
+/// `frames` frames written to `dir/base`, take i labelled `names[i]` as a whole
+/// (collection `base`).
+pub fn trained_db_named(dir: &Path, file: &str, names: &[&str], frames: usize) -> PathBuf {
+    let takes = write_takes(&dir.join("base"), names.len(), frames);
+    let labels = dir.join(format!("{file}.tsv"));
+    let mut l = String::new();
+    for (t, name) in takes.iter().zip(names) {
+        let stem = t.file_stem().unwrap().to_str().unwrap();
+        let _ = writeln!(l, "{stem}\t0\t{}\twhole\t{name}", frames - 1);
+    }
+    std::fs::write(&labels, l).unwrap();
+    let db = dir.join(format!("{file}.db"));
+    let o = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["import", "--collection", "base", "--labels"])
+        .arg(&labels)
+        .arg(dir.join("base"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = bin().arg("--db").arg(&db).arg("train").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    db
+}
+
+/// Imports `args` with `--json` and parses stdout (Null when it is not JSON).
+pub fn import_json(db: &Path, args: &[&str]) -> (std::process::Output, serde_json::Value) {
+    let o = bin()
+        .arg("--db")
+        .arg(db)
+        .args(["import", "--json"])
+        .args(args)
+        .output()
+        .unwrap();
+    let v = serde_json::from_slice(&o.stdout).unwrap_or(serde_json::Value::Null);
+    (o, v)
+}
