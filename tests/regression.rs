@@ -88,7 +88,7 @@ fn absurd_values_are_refused_with_file_and_line_and_commit_nothing() {
     std::fs::write(&bad, text).unwrap();
     let o = run(&db, &["import", bad.to_str().unwrap()]);
     assert_eq!(code(&o), 1);
-    assert!(stderr(&o).contains("frame time"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("positive frame time"), "{}", stderr(&o));
     assert_eq!(fingerprint(&db), before);
     // --amc-fps 1e308 is a usage error.
     let o = run(
@@ -356,6 +356,16 @@ fn a_foreign_sqlite_file_is_refused_untouched() {
             stderr(&o)
         );
         assert_eq!(std::fs::read(&foreign).unwrap(), bytes, "{args:?}");
+    }
+    // Not SQLite at all: refused naming the file, bytes unchanged.
+    let junk = dir.path().join("junk.db");
+    let bytes: Vec<u8> = (0..8192u32).map(|i| (i * 7 % 251) as u8).collect();
+    std::fs::write(&junk, &bytes).unwrap();
+    for args in [vec!["import", more[0].to_str().unwrap()], vec!["list"]] {
+        let o = run(&junk, &args);
+        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("junk.db"), "{}", stderr(&o));
+        assert_eq!(std::fs::read(&junk).unwrap(), bytes, "{args:?}");
     }
 }
 

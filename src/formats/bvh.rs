@@ -319,7 +319,7 @@ fn parse_motion(
     if !(super::options::FRAME_TIME_S.contains(&frame_time)) {
         return Err(lx.invalid(
             tt.pos,
-            "a frame time in seconds between 0.0001 and 10",
+            "a positive frame time in seconds, at least 0.0001 and at most 10",
             tt.quoted(),
         ));
     }

@@ -149,7 +149,7 @@ impl Store {
         conn.pragma_update(None, "foreign_keys", "ON")?;
         let sql = |e| StoreError::from_sql(&path, e);
         // Read-only checks first: nothing is written to a file that is not ours.
-        let fresh = schema::check_ours(&conn, &path)?;
+        let fresh = schema::check_ours(&conn, &path).map_err(|e| e.with_path(&path))?;
         if mode == OpenMode::ReadOnly {
             if fresh {
                 return Err(StoreError::Schema {
@@ -158,7 +158,7 @@ impl Store {
                         .into(),
                 });
             }
-            schema::check_version(&conn, &path)?;
+            schema::check_version(&conn, &path).map_err(|e| e.with_path(&path))?;
             return Ok(Store { conn, path });
         }
         if path.as_os_str() != ":memory:" {
