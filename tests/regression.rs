@@ -546,6 +546,10 @@ fn every_usage_error_exits_2() {
         vec!["import", "--units", "furlong", f],
         vec!["import", "--amc-fps", "0", f],
         vec!["remove"],
+        vec!["segment", "--sigma", "nan"],
+        vec!["segment", "--f-min", "0"],
+        vec!["segment", "--f-min", "50", "--f-max", "20"],
+        vec!["segment", "--t-min", "1e10"],
     ] {
         let o = run(&db, &args);
         assert_eq!(code(&o), 2, "{args:?}: {}", stderr(&o));

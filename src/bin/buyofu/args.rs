@@ -124,6 +124,21 @@ pub fn parse_prior(s: &str) -> Result<f64, String> {
     in_range(s, 0.0..=100.0, "a prior strength")
 }
 
+/// `--sigma`: 0 to 100 frames.
+pub fn parse_sigma(s: &str) -> Result<f64, String> {
+    in_range(s, 0.0..=100.0, "a smoothing sigma in frames")
+}
+
+/// `--t-min`: 0 to 10,000 frames.
+pub fn parse_t_min(s: &str) -> Result<f64, String> {
+    in_range(s, 0.0..=10_000.0, "a merge distance in frames")
+}
+
+/// `--f-min`, `--f-max`: 1 to 100,000 frames.
+pub fn parse_frames(s: &str) -> Result<f64, String> {
+    in_range(s, 1.0..=100_000.0, "a candidate length in frames")
+}
+
 /// Which motions a search ranks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SourceArg {
@@ -452,17 +467,17 @@ pub struct SegmentArgs {
     /// Parts whose focus joint cuts candidates (repeatable) [default: whole].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,
-    /// Gaussian smoothing sigma, frames at 30 fps [default: 2].
-    #[arg(long, default_value_t = 2.0)]
+    /// Gaussian smoothing sigma, frames at 30 fps, 0 to 100 [default: 2].
+    #[arg(long, default_value = "2", value_parser = parse_sigma)]
     pub sigma: f64,
-    /// Merge boundaries closer than this, frames at 30 fps [default: 5].
-    #[arg(long, default_value_t = 5.0)]
+    /// Merge boundaries closer than this, frames at 30 fps, 0 to 10000 [default: 5].
+    #[arg(long, default_value = "5", value_parser = parse_t_min)]
     pub t_min: f64,
-    /// Shortest candidate, frames at 30 fps [default: 18].
-    #[arg(long, default_value_t = 18.0)]
+    /// Shortest candidate, frames at 30 fps, 1 to 100000 [default: 18].
+    #[arg(long, default_value = "18", value_parser = parse_frames)]
     pub f_min: f64,
-    /// Longest candidate, frames at 30 fps [default: 180].
-    #[arg(long, default_value_t = 180.0)]
+    /// Longest candidate, frames at 30 fps, from --f-min to 100000 [default: 180].
+    #[arg(long, default_value = "180", value_parser = parse_frames)]
     pub f_max: f64,
     /// Print JSON [default: off].
     #[arg(long)]

@@ -150,6 +150,13 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
 }
 
 pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
+    if a.f_max < a.f_min {
+        return Err(UsageError(format!(
+            "--f-max ({}) must be at least --f-min ({})",
+            a.f_max, a.f_min
+        ))
+        .into());
+    }
     let mut store = Store::open_with(db, OpenMode::Existing)?;
     let params = SegmentParams {
         sigma: a.sigma,
