@@ -31,6 +31,7 @@
 //!   standard body scaled by the performer's size: sensors have no rest pose.
 
 use super::joint_centres::{JointCentreError, JointCentres, SensorJoint, estimate_joint_centres};
+use super::smooth;
 use super::take::{StandardiseError, StandardiseParams, StandardisedTake, standardise_points};
 use crate::formats::sensors::{Segment, SensorTake};
 use crate::skeleton::standard_body::{N_POINTS, Point, standard_leg_length};
@@ -229,14 +230,32 @@ pub struct SensorStandardised {
 
 /// Joint centres -> body points -> [`standardise_points`], exactly as for
 /// skeletal data. `params.metres_per_unit` is ignored: the file states its unit.
+/// The centres come from this take alone (per-take estimate).
 pub fn standardise_sensors(
     take: &SensorTake,
     params: &StandardiseParams,
     mode: ExtremityAxes,
 ) -> Result<SensorStandardised, SensorStandardiseError> {
     let centres = estimate_joint_centres(take)?;
+    standardise_with_centres(take, centres, params, mode)
+}
+
+/// As [`standardise_sensors`], with centres already estimated (e.g. from a
+/// session's [`Calibration`](super::calibration::Calibration) via
+/// [`centres_from_fits`](super::joint_centres::centres_from_fits)). The body
+/// points are smoothed by the take's measured jitter ([`super::smooth`]).
+pub fn standardise_with_centres(
+    take: &SensorTake,
+    centres: JointCentres,
+    params: &StandardiseParams,
+    mode: ExtremityAxes,
+) -> Result<SensorStandardised, SensorStandardiseError> {
     let axes = extremity_axes(take, &centres, mode);
-    let raw = body_points(take, &centres, &axes);
+    let mut raw = body_points(take, &centres, &axes);
+    smooth::smooth_points(
+        &mut raw,
+        smooth::kernel_frames(smooth::noise_mm(take), take.fps),
+    );
     let s = size_factor(&centres);
     let w = Point::Waist.standard_position();
     let rest: [DVec3; N_POINTS] =

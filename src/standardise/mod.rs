@@ -8,9 +8,12 @@
 //! `features`. Sensor takes (`formats::sensors`) get their joint centres from
 //! `joint_centres` (eqs 1-4) and their body points from `from_sensors`. The result, [`StandardisedTake`], is what the store keeps.
 
+pub mod calibration;
 pub mod from_sensors;
+pub mod hinge;
 pub mod joint_centres;
 pub mod scale;
+pub mod smooth;
 pub mod take;
 pub mod units;
 

@@ -9,7 +9,8 @@
 //! the hip / knee / ankle joints. A sensor sits halfway along its segment
 //! (toward the next point: neck base, head top, elbow, wrist, hand, knee, ankle,
 //! toe; on the waist joint for the waist) plus a random offset, uniform in a ball
-//! of radius [`SimParams::offset_m`], with a uniformly random orientation; both
+//! of radius [`SimParams::offset_m`] (or a random direction at a distance in
+//! `offset_min_m..=offset_m`), with a uniformly random orientation; both
 //! stay fixed for the take (rigid attachment). Optional noise: Gaussian position
 //! noise of [`SimParams::noise_mm`] per axis, and a rotation by a rotation vector
 //! with [`SimParams::noise_deg`] per axis; optional dropout of whole frames.
@@ -33,6 +34,16 @@ pub struct SimParams {
     pub seed: u64,
     /// Radius of the random attachment offset, metres (default 0.03).
     pub offset_m: f64,
+    /// Smallest attachment offset, metres (default 0: uniform in the ball of
+    /// radius `offset_m`); above 0 the offset has a uniformly random direction
+    /// and a length uniform in `offset_min_m..=offset_m` (e.g. 0.03..0.08 as in
+    /// a real session, where sensors sit on the skin beside the bone).
+    pub offset_min_m: f64,
+    /// Seed of the noise and dropout (default `None`: from `seed`). The
+    /// attachments depend on `seed` only, so takes of one session simulated
+    /// with the same `seed` and skeleton share their sensor placement while a
+    /// per-take `noise_seed` keeps their noise independent.
+    pub noise_seed: Option<u64>,
     /// Position noise, standard deviation per axis, millimetres (default 0).
     pub noise_mm: f64,
     /// Orientation noise, standard deviation per rotation-vector axis, degrees (default 0).
@@ -49,6 +60,8 @@ impl Default for SimParams {
         SimParams {
             seed: 1,
             offset_m: 0.03,
+            offset_min_m: 0.0,
+            noise_seed: None,
             noise_mm: 0.0,
             noise_deg: 0.0,
             dropout: 0.0,
@@ -218,6 +231,7 @@ pub fn simulate(
 ) -> Result<Simulated, SimError> {
     for (name, v) in [
         ("offset_m", params.offset_m),
+        ("offset_min_m", params.offset_min_m),
         ("noise_mm", params.noise_mm),
         ("noise_deg", params.noise_deg),
     ] {
@@ -226,6 +240,12 @@ pub fn simulate(
                 "{name} must be a finite number >= 0, got {v}"
             )));
         }
+    }
+    if params.offset_min_m > params.offset_m {
+        return Err(SimError::Param(format!(
+            "offset_min_m ({}) must not exceed offset_m ({})",
+            params.offset_min_m, params.offset_m
+        )));
     }
     if !(0.0..1.0).contains(&params.dropout) {
         return Err(SimError::Param(format!(
@@ -263,7 +283,13 @@ pub fn simulate(
             Some(p) => 0.5 * (g0.inverse() * (points[0][p.index()] - poses.position(0, j))),
             None => DVec3::ZERO,
         };
-        let offset = mid + random_in_ball(&mut rng, params.offset_m);
+        let offset = mid
+            + if params.offset_min_m > 0.0 {
+                random_in_ball(&mut rng, 1.0).normalize_or(DVec3::X)
+                    * rng.uniform(params.offset_min_m, params.offset_m)
+            } else {
+                random_in_ball(&mut rng, params.offset_m)
+            };
         attachments.push(Attachment {
             segment: s,
             joint: j,
@@ -272,7 +298,10 @@ pub fn simulate(
         });
     }
     let chest_joint = attachments[Segment::Chest.index()].joint;
-    let mut noise = Rng::derive(params.seed, &[0x5e45_0125, 1]);
+    let mut noise = match params.noise_seed {
+        None => Rng::derive(params.seed, &[0x5e45_0125, 1]),
+        Some(n) => Rng::derive(params.seed, &[0x5e45_0125, 2, n]),
+    };
     let sigma_m = params.noise_mm / 1000.0;
     let sigma_rad = params.noise_deg.to_radians();
     let nf = m.n_frames;

@@ -50,6 +50,15 @@ pub struct SensorsSimArgs {
     /// Radius of the random sensor attachment offsets, metres [default: 0.03].
     #[arg(long, default_value_t = 0.03)]
     pub offset_m: f64,
+    /// Smallest sensor attachment offset, metres: above 0, offsets have a random
+    /// direction and a length uniform in this..=--offset-m (e.g. 0.03 with
+    /// --offset-m 0.08) [default: 0, uniform in the ball].
+    #[arg(long, default_value_t = 0.0)]
+    pub offset_min_m: f64,
+    /// Seed of the noise and dropout only, so that takes of one session keep
+    /// the placement of --seed with independent noise [default: from --seed].
+    #[arg(long)]
+    pub noise_seed: Option<u64>,
     /// Probability of dropping a frame from the file [default: 0].
     #[arg(long, default_value_t = 0.0)]
     pub dropout: f64,
@@ -175,6 +184,8 @@ pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
     let params = SimParams {
         seed: a.seed,
         offset_m: a.offset_m,
+        offset_min_m: a.offset_min_m,
+        noise_seed: a.noise_seed,
         noise_mm: a.noise_mm,
         noise_deg: a.noise_deg,
         dropout: a.dropout,

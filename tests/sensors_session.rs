@@ -1,0 +1,243 @@
+//! Session calibration on real takes (issue 16): virtual sensors at random
+//! 3-8 cm offsets with random mounting rotations, one placement (seed) for all
+//! takes of a Bandai performer, written to the text format and read back.
+//!
+//! The session is four takes of one Bandai skeleton (dataset-2, inferred
+//! session group d2-g1): walk, run, raise up both hands, wave left hand (the
+//! wave's legs hardly move). Checks, on the 12 limb joints (the neck and spine
+//! are chains of several skeleton joints and have no single true centre;
+//! shoulders include the clavicle, so they are held to [`SHOULDER_MM`]):
+//! - session: every joint of every take within 5 mm (mean over frames) clean
+//!   and 15 mm with 5 mm / 1 degree noise;
+//! - per take, the wave: joints that move within 5 mm clean; the joints that do
+//!   not are flagged (`determined == false`) and within 25 mm clean;
+//! - features against the take's own BVH import: relative L2 difference of the
+//!   whole-body vector at most 0.15 clean and 0.25 noisy (session offsets).
+//!
+//! `../shared/data` absent: skipped with a printed reason; with `CI=true` the
+//! test fails instead. Run with `--nocapture` for the measured table.
+
+use buyofu::features::{FeatureParams, Part, feature_vector};
+use buyofu::formats::sensors::{SensorMap, SensorTake, parse_sensors, write_sensors};
+use buyofu::formats::{ReadOptions, read_bvh};
+use buyofu::skeleton::Take;
+use buyofu::standardise::calibration::{CalibrationParams, calibrate};
+use buyofu::standardise::from_sensors::{ExtremityAxes, standardise_with_centres};
+use buyofu::standardise::joint_centres::{JointFit, N_JOINTS, SensorJoint, centres_from_fits};
+use buyofu::standardise::{StandardiseParams, standardise};
+use buyofu::synth::sensors::{SimParams, Simulated, simulate};
+use std::path::{Path, PathBuf};
+
+/// Allowed mean error of the shoulders (chest - upper arm is not a ball joint:
+/// the clavicle moves between them), mm, clean / noisy.
+const SHOULDER_MM: (f64, f64) = (20.0, 25.0);
+
+const SESSION: [&str; 4] = [
+    "dataset-2_walk_active_001",
+    "dataset-2_run_active_001",
+    "dataset-2_raise-up-both-hands_active_002",
+    "dataset-2_wave-left-hand_elderly_003",
+];
+
+fn shared_data() -> Option<PathBuf> {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/bandai-namco");
+    if d.is_dir() {
+        return Some(d);
+    }
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true but {} is absent",
+        d.display()
+    );
+    eprintln!("skipped: {} is absent", d.display());
+    None
+}
+
+fn load(d: &Path, name: &str) -> Take {
+    let p = d.join(&name[..9]).join("data").join(format!("{name}.bvh"));
+    read_bvh(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// One placement for the session (`seed`), independent noise per take.
+fn sim_params(noisy: bool, take_index: u64) -> SimParams {
+    SimParams {
+        seed: 16,
+        offset_m: 0.08,
+        offset_min_m: 0.03,
+        noise_seed: Some(take_index),
+        noise_mm: if noisy { 5.0 } else { 0.0 },
+        noise_deg: if noisy { 1.0 } else { 0.0 },
+        ..Default::default()
+    }
+}
+
+fn through_text(s: &Simulated) -> SensorTake {
+    parse_sensors(
+        write_sensors(&s.sensors).as_bytes(),
+        "sim.tsv",
+        &SensorMap::default(),
+        &ReadOptions::default(),
+    )
+    .expect("read back")
+}
+
+/// Mean over frames of |estimate - truth|, mm, per joint.
+fn errors(take: &SensorTake, sim: &Simulated, fits: &[JointFit; N_JOINTS]) -> [f64; N_JOINTS] {
+    let c = centres_from_fits(take, fits).expect("centres");
+    let nf = take.n_frames;
+    std::array::from_fn(|i| {
+        let j = SensorJoint::ALL[i];
+        (0..nf)
+            .map(|f| (c.position(f, j) - sim.truth[f * N_JOINTS + i]).length())
+            .sum::<f64>()
+            * 1000.0
+            / nf as f64
+    })
+}
+
+fn feature_diff(skel: &Take, take: &SensorTake, fits: &[JointFit; N_JOINTS]) -> f64 {
+    let p = FeatureParams::default();
+    let sk = standardise(skel, &StandardiseParams::default(), None).expect("skeletal");
+    let c = centres_from_fits(take, fits).expect("centres");
+    let st = standardise_with_centres(
+        take,
+        c,
+        &StandardiseParams::default(),
+        ExtremityAxes::Calibrated,
+    )
+    .expect("sensor standardise");
+    let a = feature_vector(&sk, 0, sk.n_frames - 1, Part::Whole, &p).expect("features");
+    let b = feature_vector(&st.take, 0, st.take.n_frames - 1, Part::Whole, &p).expect("features");
+    let num: f64 = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| ((x - y) as f64).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let den: f64 = a.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt();
+    num / den.max(1e-12)
+}
+
+fn limb(j: SensorJoint) -> bool {
+    !matches!(j, SensorJoint::Neck | SensorJoint::Spine)
+}
+
+fn shoulder(j: SensorJoint) -> bool {
+    matches!(j, SensorJoint::RShoulder | SensorJoint::LShoulder)
+}
+
+fn row(label: &str, e: &[f64; N_JOINTS]) -> String {
+    let cells: Vec<String> = e.iter().map(|v| format!("{v:>7.1}")).collect();
+    format!("{label:52}{}", cells.join(""))
+}
+
+#[test]
+fn session_calibration_holds_every_joint_of_every_take() {
+    let Some(d) = shared_data() else {
+        return;
+    };
+    let skel: Vec<Take> = SESSION.iter().map(|n| load(&d, n)).collect();
+    let mut params = CalibrationParams::default();
+    if let Ok(v) = std::env::var("TUNE_F") {
+        params.prior_sd_m = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("TUNE_MIN") {
+        params.min_spread_rad = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("TUNE_OBS") {
+        params.observable_rad = v.parse().unwrap();
+    }
+    let mut failures = Vec::new();
+    eprintln!(
+        "{:52}{}",
+        "joint error, mean over frames, mm",
+        SensorJoint::ALL
+            .map(|j| format!("{:>7}", &j.name()[..j.name().len().min(7)]))
+            .join("")
+    );
+    for noisy in [false, true] {
+        let sims: Vec<Simulated> = skel
+            .iter()
+            .enumerate()
+            .map(|(i, t)| simulate(t, None, &sim_params(noisy, i as u64)).expect("simulate"))
+            .collect();
+        let read: Vec<SensorTake> = sims.iter().map(through_text).collect();
+        let refs: Vec<&SensorTake> = read.iter().collect();
+        let session = calibrate(&refs, &params).expect("session calibration");
+        let tag = if noisy { "noisy" } else { "clean" };
+        let (tol, feat_tol) = if noisy { (15.0, 0.25) } else { (5.0, 0.15) };
+        for (k, name) in SESSION.iter().enumerate() {
+            let per = calibrate(&[&read[k]], &params).expect("per take");
+            let e_per = errors(&read[k], &sims[k], &per.fits);
+            let e_ses = errors(&read[k], &sims[k], &session.fits);
+            let f_per = feature_diff(&skel[k], &read[k], &per.fits);
+            let f_ses = feature_diff(&skel[k], &read[k], &session.fits);
+            eprintln!("{}", row(&format!("{name} {tag} per-take"), &e_per));
+            eprintln!("{}", row(&format!("{name} {tag} session"), &e_ses));
+            let flagged: Vec<&str> = per.undetermined().iter().map(|j| j.name()).collect();
+            eprintln!(
+                "    features per-take {f_per:.3} session {f_ses:.3}; per-take undetermined {flagged:?}"
+            );
+            for j in SensorJoint::ALL.into_iter().filter(|j| limb(*j)) {
+                let i = j.index();
+                let t = if shoulder(j) {
+                    if noisy { SHOULDER_MM.1 } else { SHOULDER_MM.0 }
+                } else {
+                    tol
+                };
+                if e_ses[i] > t {
+                    failures.push(format!(
+                        "{name} {tag} session {}: {:.1} mm",
+                        j.name(),
+                        e_ses[i]
+                    ));
+                }
+            }
+            if f_ses > feat_tol {
+                failures.push(format!("{name} {tag} session features {f_ses:.3}"));
+            }
+            // The wave, per take: still joints are flagged and stay within 25 mm clean.
+            if k == 3 && !noisy {
+                for j in SensorJoint::ALL.into_iter().filter(|j| limb(*j)) {
+                    let i = j.index();
+                    let fit = per.fits[i];
+                    let lim = if !fit.determined {
+                        25.0
+                    } else if shoulder(j) {
+                        SHOULDER_MM.0
+                    } else {
+                        5.0
+                    };
+                    if e_per[i] > lim {
+                        failures.push(format!(
+                            "{name} per-take {} ({}determined): {:.1} mm",
+                            j.name(),
+                            if fit.determined { "" } else { "un" },
+                            e_per[i]
+                        ));
+                    }
+                }
+                if flagged.is_empty() {
+                    failures.push(format!("{name} per-take: no still joint flagged"));
+                }
+            }
+        }
+        for f in &session.fits {
+            eprintln!(
+                "  {} obs {:.4} second {:.4} res {:.2} hinge {} determined {}",
+                f.joint.name(),
+                f.observability,
+                f.second_observability,
+                f.residual_mm,
+                f.hinge,
+                f.determined
+            );
+        }
+        let undetermined: Vec<&str> = session.undetermined().iter().map(|j| j.name()).collect();
+        eprintln!(
+            "session {tag}: {} takes, {} frames, undetermined {undetermined:?}",
+            session.takes, session.frames
+        );
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
