@@ -112,3 +112,172 @@ fn simulate_import_and_print_joints() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains(".tsv or .sensors"));
 }
+
+fn json_ok(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Issue 16: takes sharing `--performer` are one session calibrated once;
+/// `--calibration` takes count for the calibration only; `--per-take` keeps
+/// one calibration per take; a joint that never moves is named in a warning.
+#[test]
+fn session_calibration_per_take_and_still_joint_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = buyofu::synth::generate(&buyofu::synth::SynthParams {
+        performers: 1,
+        takes_per_performer: 3,
+        unlabelled_takes_per_performer: 0,
+        ..Default::default()
+    });
+    let written = buyofu::synth::write_set(&set, &dir.path().join("synth")).unwrap();
+    let db = dir.path().join("s.db");
+    let mut tsv = Vec::new();
+    for (i, bvh) in written.bvh_files.iter().take(3).enumerate() {
+        let out_path = dir.path().join(format!("take{i}.tsv"));
+        let noise_seed = i.to_string();
+        let out = buyofu(
+            &db,
+            &[
+                "sensors-sim",
+                "--from",
+                bvh.to_str().unwrap(),
+                "--out",
+                out_path.to_str().unwrap(),
+                "--seed",
+                "9",
+                "--offset-m",
+                "0.08",
+                "--offset-min-m",
+                "0.03",
+                "--noise-seed",
+                &noise_seed,
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        tsv.push(out_path.to_str().unwrap().to_string());
+    }
+    let frames = |i: usize| set.takes[i].take.motion.n_frames as u64;
+    // A session of two takes.
+    let v = json_ok(&buyofu(
+        &db,
+        &[
+            "import",
+            "--format",
+            "sensors",
+            "--json",
+            "--performer",
+            "p1",
+            &tsv[0],
+            &tsv[1],
+        ],
+    ));
+    assert_eq!(v["takes_added"], 2);
+    assert_eq!(v["calibration"]["takes"], 2);
+    assert_eq!(v["calibration"]["frames"], frames(0) + frames(1));
+    assert_eq!(v["calibration"]["performer"], "p1");
+    assert_eq!(v["sessions"].as_array().unwrap().len(), 1);
+    let obs = v["calibration"]["observability"].as_object().unwrap();
+    assert_eq!(obs.len(), 14);
+    assert!(obs["r_knee"].as_f64().unwrap() >= 0.0);
+    assert_eq!(
+        v["calibration"]["joint_residuals_mm"]
+            .as_object()
+            .unwrap()
+            .len(),
+        14
+    );
+    // A calibration take is used but not stored.
+    let v = json_ok(&buyofu(
+        &db,
+        &[
+            "import",
+            "--format",
+            "sensors",
+            "--json",
+            "--collection",
+            "c2",
+            "--performer",
+            "p1",
+            "--calibration",
+            &tsv[2],
+            &tsv[0],
+        ],
+    ));
+    assert_eq!(v["takes_added"], 1);
+    assert_eq!(v["calibration"]["takes"], 2);
+    assert_eq!(v["calibration"]["frames"], frames(0) + frames(2));
+    // Per take: one calibration each.
+    let v = json_ok(&buyofu(
+        &db,
+        &[
+            "import",
+            "--format",
+            "sensors",
+            "--json",
+            "--collection",
+            "c3",
+            "--performer",
+            "p1",
+            "--per-take",
+            &tsv[0],
+            &tsv[1],
+        ],
+    ));
+    assert_eq!(v["sessions"].as_array().unwrap().len(), 2);
+    assert_eq!(v["calibration"]["takes"], 2);
+    // A still take: the first frame repeated. Every joint is undetermined.
+    let text = std::fs::read_to_string(&tsv[0]).unwrap();
+    let mut still = String::new();
+    let mut first = Vec::new();
+    for line in text.lines() {
+        if line.starts_with('#') || line.starts_with("frame") {
+            still.push_str(line);
+            still.push('\n');
+        } else if line.starts_with("0\t") {
+            first.push(line.to_string());
+        }
+    }
+    for f in 0..40 {
+        for l in &first {
+            still.push_str(&format!("{f}{}\n", &l[1..]));
+        }
+    }
+    let still_path = dir.path().join("still.tsv");
+    std::fs::write(&still_path, still).unwrap();
+    let out = buyofu(
+        &db,
+        &[
+            "import",
+            "--format",
+            "sensors",
+            "--json",
+            "--collection",
+            "c4",
+            still_path.to_str().unwrap(),
+        ],
+    );
+    let v = json_ok(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("warning: r_knee") && stderr.contains("knee bends"),
+        "{stderr}"
+    );
+    let warnings = v["warnings"].as_array().unwrap();
+    assert!(warnings.len() >= 10, "{warnings:?}");
+    assert!(
+        v["calibration"]["undetermined"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|j| j == "l_elbow")
+    );
+}

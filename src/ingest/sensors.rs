@@ -1,15 +1,17 @@
 //! Import of 6-DOF sensor files (`--format sensors`): read (`formats::sensors`),
-//! joint centres (eqs 1-4), body points, [`standardise_points`](crate::standardise::standardise_points),
+//! a calibration per session (`standardise::calibration`: the takes of one
+//! performer share their sensor offsets) or per take, joint centres (eqs 1-4), body points, [`standardise_points`](crate::standardise::standardise_points),
 //! then the same cutting and features as skeletal takes.
 
 use super::datasets::{Adapter, TakeInfo};
 use super::labels::Labels;
 use super::{ImportOptions, IngestError, cut_take};
-use crate::formats::sensors::{SensorMap, read_sensors};
+use crate::formats::sensors::{SensorMap, SensorTake, read_sensors};
+use crate::standardise::calibration::{Calibration, CalibrationParams, calibrate};
 use crate::standardise::from_sensors::{
-    ExtremityAxes, SensorStandardiseError, standardise_sensors,
+    ExtremityAxes, SensorStandardiseError, standardise_with_centres,
 };
-use crate::standardise::joint_centres::SensorJoint;
+use crate::standardise::joint_centres::{SensorJoint, centres_from_fits, residuals_mm};
 use crate::store::{ImportSummary, NewTake, Store};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -30,6 +32,14 @@ pub struct SensorImportSummary {
     pub joint_residuals_mm: Residuals,
     /// The same per take, in the order of `take_ids`.
     pub take_residuals_mm: Vec<Residuals>,
+    /// All calibrations of the import in one (takes and frames summed,
+    /// residuals averaged, observability the worst).
+    pub calibration: CalibrationSummary,
+    /// Each calibration: one per session (performer), one per take with
+    /// `--per-take` or without a performer.
+    pub sessions: Vec<CalibrationSummary>,
+    /// Joints still undetermined, with the motion that would fix them.
+    pub warnings: Vec<String>,
 }
 
 fn is_sensor_file(p: &Path) -> bool {
@@ -77,14 +87,174 @@ fn standardise_error(file: &str, e: SensorStandardiseError) -> IngestError {
     }
 }
 
-/// Reads, estimates, standardises and cuts every sensor file under `paths`, in
-/// parallel, without touching a store. Returns the takes and each take's joint
-/// residuals (mm).
+/// How sensor takes are grouped for calibration.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SessionOptions {
+    /// Range-of-motion takes used only for calibration (not stored); they join
+    /// every session of the import (default none).
+    pub calibration: Vec<PathBuf>,
+    /// Estimate every take from its own frames only, the paper's per-take
+    /// least squares (default false: one calibration per session).
+    pub per_take: bool,
+    /// Calibration options (default [`CalibrationParams::default`]).
+    pub params: CalibrationParams,
+}
+
+/// One calibration of an import: which takes it used and how good it is.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct CalibrationSummary {
+    /// The session's performer (`null`: per-take, or no performer given).
+    pub performer: Option<String>,
+    /// Takes whose frames were used (calibration takes included).
+    pub takes: usize,
+    /// Frames used.
+    pub frames: usize,
+    /// Per joint, RMS over the frames of the distance between the two
+    /// sensors' estimates of the centre, mm.
+    pub joint_residuals_mm: Residuals,
+    /// Per joint, the rotation spread along its least-observed direction,
+    /// radians (noise floor removed): below 0.05 the centre is poorly seen
+    /// from the data (hinges are placed on their axis).
+    pub observability: Residuals,
+    /// Joints whose centre the motion does not determine.
+    pub undetermined: Vec<String>,
+}
+
+impl CalibrationSummary {
+    fn new(performer: Option<String>, c: &Calibration) -> Self {
+        CalibrationSummary {
+            performer,
+            takes: c.takes,
+            frames: c.frames,
+            joint_residuals_mm: c
+                .fits
+                .iter()
+                .map(|f| (f.joint.name().to_string(), f.residual_mm))
+                .collect(),
+            observability: c
+                .fits
+                .iter()
+                .map(|f| (f.joint.name().to_string(), f.observability))
+                .collect(),
+            undetermined: c
+                .undetermined()
+                .iter()
+                .map(|j| j.name().to_string())
+                .collect(),
+        }
+    }
+
+    /// Several calibrations in one: takes and frames summed, residuals
+    /// averaged, observability the worst.
+    fn merge(all: &[CalibrationSummary]) -> Self {
+        let mut out = CalibrationSummary::default();
+        for s in all {
+            out.takes += s.takes;
+            out.frames += s.frames;
+            for (k, v) in &s.joint_residuals_mm {
+                *out.joint_residuals_mm.entry(k.clone()).or_insert(0.0) += v / all.len() as f64;
+            }
+            for (k, v) in &s.observability {
+                let e = out.observability.entry(k.clone()).or_insert(f64::INFINITY);
+                *e = e.min(*v);
+            }
+            for u in &s.undetermined {
+                if !out.undetermined.contains(u) {
+                    out.undetermined.push(u.clone());
+                }
+            }
+        }
+        if let [one] = all {
+            out.performer = one.performer.clone();
+        }
+        out
+    }
+}
+
+/// What motion would show a joint's centre (for the warning).
+pub fn motion_to_fix(j: SensorJoint) -> &'static str {
+    use SensorJoint as J;
+    match j {
+        J::Neck => "nod, tilt and turn the head",
+        J::Spine => "bend the trunk forward, sideways and twist it",
+        J::RShoulder | J::LShoulder => "arm circles, forward and sideways",
+        J::RElbow | J::LElbow => "bend the elbow fully and turn the forearm palm up and down",
+        J::RWrist | J::LWrist => "bend the wrist up, down and side to side (wrist circles)",
+        J::RHip | J::LHip => "leg swings forward, sideways and in circles",
+        J::RKnee | J::LKnee => "knee bends (squats, marching) with the lower leg turned in and out",
+        J::RAnkle | J::LAnkle => "ankle circles (foot up, down, in and out)",
+    }
+}
+
+/// Warnings naming the undetermined joints of one calibration.
+fn warnings(performer: Option<&str>, what: &str, c: &Calibration, needed: f64) -> Vec<String> {
+    let who = match performer {
+        Some(p) if !p.is_empty() => format!("session of performer `{p}`"),
+        _ => what.to_string(),
+    };
+    c.fits
+        .iter()
+        .filter(|f| !f.determined)
+        .map(|f| {
+            format!(
+                "{}: {who}: centre not determined by the motion (rotation spread {:.3} and {:.3} rad along its two least-seen directions, {:.2} needed); add a take, or a --calibration take, with {}",
+                f.joint.name(),
+                f.observability,
+                f.second_observability,
+                needed,
+                motion_to_fix(f.joint)
+            )
+        })
+        .collect()
+}
+
+/// Prepared sensor takes with what their calibration found.
+#[derive(Debug, Clone, Default)]
+pub struct PreparedSensors {
+    /// The takes, in file order.
+    pub takes: Vec<NewTake>,
+    /// Per take, the joint residuals (mm) of the offsets applied to it.
+    pub residuals: Vec<Residuals>,
+    /// Every calibration made (one per session, or one per take).
+    pub calibrations: Vec<CalibrationSummary>,
+    /// Undetermined joints, named with the motion that would fix them.
+    pub warnings: Vec<String>,
+}
+
+fn read_all(
+    files: &[PathBuf],
+    map: &SensorMap,
+    opts: &ImportOptions,
+) -> Result<Vec<SensorTake>, IngestError> {
+    files
+        .par_iter()
+        .map(|path| read_sensors(path, map, &opts.read).map_err(IngestError::from))
+        .collect()
+}
+
+/// Reads, estimates, standardises and cuts every sensor file under `paths`
+/// (per-performer sessions, no calibration takes). See [`prepare_sessions`].
 pub fn prepare_sensors(
     paths: &[PathBuf],
     opts: &ImportOptions,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Vec<NewTake>, Vec<Residuals>), IngestError> {
+    prepare_sessions(paths, opts, &SessionOptions::default(), progress)
+        .map(|p| (p.takes, p.residuals))
+}
+
+/// Reads every sensor file under `paths` (and the calibration takes), groups
+/// the takes into sessions by performer (`--performer`, else the dataset's;
+/// takes without a performer are calibrated alone unless calibration takes
+/// are given, which makes them one session), calibrates each session once
+/// from all its frames, then standardises and cuts every take with its
+/// session's offsets, in parallel, without touching a store.
+pub fn prepare_sessions(
+    paths: &[PathBuf],
+    opts: &ImportOptions,
+    session: &SessionOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<PreparedSensors, IngestError> {
     let files = sensor_files(paths)?;
     if files.is_empty() {
         return Err(IngestError::Adapter {
@@ -114,42 +284,143 @@ pub fn prepare_sensors(
         info.skeleton = None;
         infos.push(info);
     }
-    files
-        .par_iter()
-        .zip(infos.par_iter())
-        .map(|(path, info)| {
-            let file = path.display().to_string();
-            let take = read_sensors(path, &map, &opts.read)?;
-            let st = standardise_sensors(&take, &opts.standardise, ExtremityAxes::Calibrated)
-                .map_err(|e| standardise_error(&file, e))?;
-            let residuals: Residuals = st
-                .centres
-                .fits
-                .iter()
-                .map(|f| (f.joint.name().to_string(), f.residual_mm))
-                .collect();
-            let t = cut_take(path, info, "sensors", st.take, &labels, opts)?;
-            progress();
-            Ok((t, residuals))
+    let calib_files = if session.calibration.is_empty() {
+        Vec::new()
+    } else {
+        sensor_files(&session.calibration)?
+    };
+    let takes = read_all(&files, &map, opts)?;
+    let extra = read_all(&calib_files, &map, opts)?;
+    // Session key of each take: None = calibrated alone.
+    let keys: Vec<Option<String>> = infos
+        .iter()
+        .map(|info| {
+            if session.per_take {
+                return None;
+            }
+            opts.performer
+                .clone()
+                .or_else(|| info.performer.clone())
+                .or_else(|| (!extra.is_empty()).then(String::new))
         })
-        .collect::<Result<Vec<_>, IngestError>>()
-        .map(|v| v.into_iter().unzip())
+        .collect();
+    let mut sessions: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    for (i, k) in keys.iter().enumerate() {
+        if let Some(k) = k {
+            sessions.entry(k.clone()).or_default().push(i);
+        }
+    }
+    let session_list: Vec<(&String, &Vec<usize>)> = sessions.iter().collect();
+    let calibrated: Vec<Calibration> = session_list
+        .par_iter()
+        .map(|(_, members)| {
+            let mut refs: Vec<&SensorTake> = members.iter().map(|&i| &takes[i]).collect();
+            refs.extend(extra.iter());
+            calibrate(&refs, &session.params).map_err(|e| IngestError::Adapter {
+                file: members
+                    .iter()
+                    .map(|&i| files[i].display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                message: format!("session calibration: {e}"),
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let mut session_of = vec![None; takes.len()];
+    for (s, (_, members)) in session_list.iter().enumerate() {
+        for &i in members.iter() {
+            session_of[i] = Some(s);
+        }
+    }
+    let per_take: Vec<(NewTake, Residuals, Option<Calibration>)> = (0..takes.len())
+        .into_par_iter()
+        .map(|i| {
+            let path = &files[i];
+            let file = path.display().to_string();
+            let take = &takes[i];
+            let own;
+            let cal = match session_of[i] {
+                Some(s) => &calibrated[s],
+                None => {
+                    own = calibrate(&[take], &session.params)
+                        .map_err(|e| standardise_error(&file, e.into()))?;
+                    &own
+                }
+            };
+            let centres = centres_from_fits(take, &cal.fits)
+                .map_err(|e| standardise_error(&file, e.into()))?;
+            let residuals: Residuals = SensorJoint::ALL
+                .iter()
+                .zip(residuals_mm(take, &cal.fits))
+                .map(|(j, r)| (j.name().to_string(), r))
+                .collect();
+            let st = standardise_with_centres(
+                take,
+                centres,
+                &opts.standardise,
+                ExtremityAxes::Calibrated,
+            )
+            .map_err(|e| standardise_error(&file, e))?;
+            let t = cut_take(path, &infos[i], "sensors", st.take, &labels, opts)?;
+            progress();
+            let own_cal = session_of[i].is_none().then(|| cal.clone());
+            Ok((t, residuals, own_cal))
+        })
+        .collect::<Result<_, IngestError>>()?;
+    let mut out = PreparedSensors::default();
+    for ((name, _), c) in session_list.iter().zip(&calibrated) {
+        let performer = (!name.is_empty()).then(|| (*name).clone());
+        out.warnings.extend(warnings(
+            performer.as_deref(),
+            "session",
+            c,
+            session.params.observable_rad,
+        ));
+        out.calibrations.push(CalibrationSummary::new(performer, c));
+    }
+    for (i, (t, r, own)) in per_take.into_iter().enumerate() {
+        if let Some(c) = own {
+            out.warnings.extend(warnings(
+                None,
+                &format!("take {}", files[i].display()),
+                &c,
+                session.params.observable_rad,
+            ));
+            out.calibrations.push(CalibrationSummary::new(None, &c));
+        }
+        out.takes.push(t);
+        out.residuals.push(r);
+    }
+    Ok(out)
 }
 
-/// Imports sensor files into `store` in one transaction; nothing is written on error.
+/// Imports sensor files into `store` in one transaction (per-performer
+/// sessions); nothing is written on error.
 pub fn import_sensors(
     store: &mut Store,
     paths: &[PathBuf],
     opts: &ImportOptions,
     progress: &(dyn Fn() + Sync),
 ) -> Result<SensorImportSummary, IngestError> {
+    import_sessions(store, paths, opts, &SessionOptions::default(), progress)
+}
+
+/// As [`import_sensors`], with session options (calibration takes, per-take).
+pub fn import_sessions(
+    store: &mut Store,
+    paths: &[PathBuf],
+    opts: &ImportOptions,
+    session: &SessionOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<SensorImportSummary, IngestError> {
     let mut opts = opts.clone();
     if let Some(stored) = store.feature_params()? {
         opts.features = stored;
     }
-    let (takes, residuals) = prepare_sensors(paths, &opts, progress)?;
+    let prepared = prepare_sessions(paths, &opts, session, progress)?;
     store.set_feature_params(&opts.features)?;
-    let summary = store.import(&opts.collection, &takes, |_| {})?;
+    let summary = store.import(&opts.collection, &prepared.takes, |_| {})?;
+    let residuals = prepared.residuals;
     let mut mean = Residuals::new();
     for j in SensorJoint::ALL {
         let v: Vec<f64> = residuals
@@ -164,5 +435,8 @@ pub fn import_sensors(
         summary,
         joint_residuals_mm: mean,
         take_residuals_mm: residuals,
+        calibration: CalibrationSummary::merge(&prepared.calibrations),
+        sessions: prepared.calibrations,
+        warnings: prepared.warnings,
     })
 }

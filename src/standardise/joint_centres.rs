@@ -219,6 +219,27 @@ pub fn centres_from_fits(
     })
 }
 
+/// RMS over the frames of `take` of the distance between the two sides'
+/// centres (`|(R_i c + p_i) - (R_j l + p_j)|`) of each fit, mm (0 on an
+/// empty take).
+pub fn residuals_mm(take: &SensorTake, fits: &[JointFit; N_JOINTS]) -> [f64; N_JOINTS] {
+    let n = take.n_frames;
+    if n == 0 || take.positions.len() < n * N_SEGMENTS || take.orientations.len() < n * N_SEGMENTS {
+        return [0.0; N_JOINTS];
+    }
+    fits.map(|fit| {
+        let (si, sj) = fit.joint.segments();
+        let sq: f64 = (0..n)
+            .map(|f| {
+                let a = take.orientation(f, si) * fit.c + take.position(f, si);
+                let b = take.orientation(f, sj) * fit.l + take.position(f, sj);
+                (a - b).length_squared()
+            })
+            .sum();
+        (sq / n as f64).sqrt() * 1000.0
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

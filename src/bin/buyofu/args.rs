@@ -132,6 +132,8 @@ pub struct ImportArgs {
     /// Sensor-map TOML (`[sensors] their_name = "r_forearm"`) for --format sensors [default: none].
     #[arg(long)]
     pub sensor_map: Option<PathBuf>,
+    #[command(flatten)]
+    pub sensors: crate::cmd_sensors::SensorSessionArgs,
     /// Files or folders.
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,

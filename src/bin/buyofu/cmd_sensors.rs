@@ -26,6 +26,20 @@ pub struct JointsArgs {
     pub json: bool,
 }
 
+/// Session flags of `import --format sensors` (flattened into `import`).
+#[derive(Debug, Args, Clone, Default)]
+pub struct SensorSessionArgs {
+    /// Range-of-motion sensor takes (files or folders) used only to calibrate
+    /// the sensor offsets, not stored; they join every session of the import
+    /// [default: none]. Repeat the flag for several.
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Vec<PathBuf>,
+    /// Estimate each sensor take from its own frames (the paper's per-take
+    /// least squares) instead of once per session (`--performer`) [default: off].
+    #[arg(long)]
+    pub per_take: bool,
+}
+
 /// `buyofu sensors-sim`.
 #[derive(Debug, Args)]
 pub struct SensorsSimArgs {
@@ -74,8 +88,17 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;
     let t0 = std::time::Instant::now();
-    let summary = ingest::sensors::import_sensors(&mut store, &a.paths, opts, &|| pb.inc(1))?;
+    let session = ingest::sensors::SessionOptions {
+        calibration: a.sensors.calibration.clone(),
+        per_take: a.sensors.per_take,
+        ..Default::default()
+    };
+    let summary =
+        ingest::sensors::import_sessions(&mut store, &a.paths, opts, &session, &|| pb.inc(1))?;
     pb.finish_and_clear();
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
     if a.json {
         output::json(&summary)?;
     } else {
@@ -95,6 +118,13 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
             .map(|(k, v)| format!("{k} {v:.1}"))
             .collect();
         println!("joint residuals (mm, mean over takes): {}", r.join(", "));
+        let c = &summary.calibration;
+        println!(
+            "calibration: {} calibrations over {} takes, {} frames",
+            summary.sessions.len(),
+            c.takes,
+            c.frames
+        );
     }
     Ok(())
 }
