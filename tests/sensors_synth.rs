@@ -95,3 +95,87 @@ fn synthetic_take_round_trip() {
         assert!(num / den < 0.3, "{}", num / den);
     }
 }
+
+/// Issue 16 regression: with 5 mm / 1 degree noise the per-take solution
+/// drifted along a hinge axis (the tiny spread there is jitter, which the
+/// fit used as if it were motion). A session of three takes of one synthetic
+/// performer, one sensor placement (3-8 cm offsets), independent noise.
+/// Measured: elbows, hips, knees 0.2-7 mm clean and 6-25 mm noisy. The
+/// synthetic wrists and ankles turn about one axis with no ball-joint
+/// neighbour beyond them, so they must be flagged as undetermined.
+#[test]
+fn regression_noisy_knee_free_along_hinge_axis() {
+    use buyofu::standardise::calibration::{CalibrationParams, calibrate};
+    use buyofu::standardise::joint_centres::centres_from_fits;
+    let set = generate(&SynthParams {
+        performers: 1,
+        takes_per_performer: 3,
+        unlabelled_takes_per_performer: 0,
+        ..Default::default()
+    });
+    for noisy in [false, true] {
+        let sims: Vec<_> = set
+            .takes
+            .iter()
+            .take(3)
+            .enumerate()
+            .map(|(i, t)| {
+                simulate(
+                    &t.take,
+                    None,
+                    &SimParams {
+                        seed: 5,
+                        offset_m: 0.08,
+                        offset_min_m: 0.03,
+                        noise_seed: Some(i as u64),
+                        noise_mm: if noisy { 5.0 } else { 0.0 },
+                        noise_deg: if noisy { 1.0 } else { 0.0 },
+                        ..Default::default()
+                    },
+                )
+                .unwrap()
+            })
+            .collect();
+        let refs: Vec<_> = sims.iter().map(|s| &s.sensors).collect();
+        let cal = calibrate(&refs, &CalibrationParams::default()).unwrap();
+        assert_eq!(cal.takes, 3);
+        assert_eq!(
+            cal.frames,
+            sims.iter().map(|s| s.sensors.n_frames).sum::<usize>()
+        );
+        let undetermined = cal.undetermined();
+        for j in [
+            SensorJoint::RWrist,
+            SensorJoint::LWrist,
+            SensorJoint::RAnkle,
+            SensorJoint::LAnkle,
+        ] {
+            assert!(undetermined.contains(&j), "{} not flagged", j.name());
+        }
+        let tol = if noisy { 30.0 } else { 10.0 };
+        for sim in &sims {
+            let c = centres_from_fits(&sim.sensors, &cal.fits).unwrap();
+            let nf = sim.sensors.n_frames;
+            let mut line = String::new();
+            for j in SensorJoint::ALL {
+                let err = (0..nf)
+                    .map(|f| (c.position(f, j) - sim.truth[f * N_JOINTS + j.index()]).length())
+                    .sum::<f64>()
+                    * 1000.0
+                    / nf as f64;
+                line.push_str(&format!(" {}={err:.1}", j.name()));
+                let checked = matches!(
+                    j,
+                    SensorJoint::RElbow
+                        | SensorJoint::LElbow
+                        | SensorJoint::RHip
+                        | SensorJoint::LHip
+                        | SensorJoint::RKnee
+                        | SensorJoint::LKnee
+                );
+                assert!(!checked || err < tol, "{}: {err:.1} mm;{line}", j.name());
+            }
+            eprintln!("session, noise {noisy}:{line}");
+        }
+    }
+}

@@ -9,9 +9,12 @@ use super::{ImportOptions, IngestError, cut_take};
 use crate::formats::sensors::{SensorMap, SensorTake, read_sensors};
 use crate::standardise::calibration::{Calibration, CalibrationParams, calibrate};
 use crate::standardise::from_sensors::{
-    ExtremityAxes, SensorStandardiseError, standardise_with_centres,
+    ExtremityAxes, ExtremityAxesFit, SensorStandardiseError, extremity_axes,
+    extremity_axes_session, standardise_with_centres,
 };
-use crate::standardise::joint_centres::{SensorJoint, centres_from_fits, residuals_mm};
+use crate::standardise::joint_centres::{
+    JointCentres, SensorJoint, centres_from_fits, residuals_mm,
+};
 use crate::store::{ImportSummary, NewTake, Store};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -332,39 +335,69 @@ pub fn prepare_sessions(
             session_of[i] = Some(s);
         }
     }
-    let per_take: Vec<(NewTake, Residuals, Option<Calibration>)> = (0..takes.len())
+    // Own calibrations (takes outside any session), then every take's centres.
+    let own: Vec<Option<Calibration>> = (0..takes.len())
+        .into_par_iter()
+        .map(|i| match session_of[i] {
+            Some(_) => Ok(None),
+            None => calibrate(&[&takes[i]], &session.params)
+                .map(Some)
+                .map_err(|e| standardise_error(&files[i].display().to_string(), e.into())),
+        })
+        .collect::<Result<_, IngestError>>()?;
+    let cal_of = |i: usize| -> &Calibration {
+        match (session_of[i], &own[i]) {
+            (Some(s), _) => &calibrated[s],
+            (None, Some(c)) => c,
+            // Unreachable: a take is in a session or has its own calibration.
+            (None, None) => &calibrated[0],
+        }
+    };
+    let centres: Vec<JointCentres> = (0..takes.len())
         .into_par_iter()
         .map(|i| {
+            centres_from_fits(&takes[i], &cal_of(i).fits)
+                .map_err(|e| standardise_error(&files[i].display().to_string(), e.into()))
+        })
+        .collect::<Result<_, IngestError>>()?;
+    // Extremity axes: per session, over its takes and the calibration takes
+    // (their centres with the session's offsets; an empty one is skipped).
+    let session_axes: Vec<ExtremityAxesFit> = session_list
+        .iter()
+        .zip(&calibrated)
+        .map(|((_, members), cal)| {
+            let extra_centres: Vec<(&SensorTake, JointCentres)> = extra
+                .iter()
+                .filter_map(|t| centres_from_fits(t, &cal.fits).ok().map(|c| (t, c)))
+                .collect();
+            let mut list: Vec<(&SensorTake, &JointCentres)> =
+                members.iter().map(|&i| (&takes[i], &centres[i])).collect();
+            list.extend(extra_centres.iter().map(|(t, c)| (*t, c)));
+            extremity_axes_session(&list, ExtremityAxes::Calibrated)
+        })
+        .collect();
+    let per_take: Vec<(NewTake, Residuals)> = centres
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, centres)| {
             let path = &files[i];
             let file = path.display().to_string();
             let take = &takes[i];
-            let own;
-            let cal = match session_of[i] {
-                Some(s) => &calibrated[s],
-                None => {
-                    own = calibrate(&[take], &session.params)
-                        .map_err(|e| standardise_error(&file, e.into()))?;
-                    &own
-                }
-            };
-            let centres = centres_from_fits(take, &cal.fits)
-                .map_err(|e| standardise_error(&file, e.into()))?;
+            let cal = cal_of(i);
             let residuals: Residuals = SensorJoint::ALL
                 .iter()
                 .zip(residuals_mm(take, &cal.fits))
                 .map(|(j, r)| (j.name().to_string(), r))
                 .collect();
-            let st = standardise_with_centres(
-                take,
-                centres,
-                &opts.standardise,
-                ExtremityAxes::Calibrated,
-            )
-            .map_err(|e| standardise_error(&file, e))?;
+            let axes = match session_of[i] {
+                Some(s) => session_axes[s],
+                None => extremity_axes(take, &centres, ExtremityAxes::Calibrated),
+            };
+            let st = standardise_with_centres(take, centres, &axes, &opts.standardise)
+                .map_err(|e| standardise_error(&file, e))?;
             let t = cut_take(path, &infos[i], "sensors", st.take, &labels, opts)?;
             progress();
-            let own_cal = session_of[i].is_none().then(|| cal.clone());
-            Ok((t, residuals, own_cal))
+            Ok((t, residuals))
         })
         .collect::<Result<_, IngestError>>()?;
     let mut out = PreparedSensors::default();
@@ -378,7 +411,7 @@ pub fn prepare_sessions(
         ));
         out.calibrations.push(CalibrationSummary::new(performer, c));
     }
-    for (i, (t, r, own)) in per_take.into_iter().enumerate() {
+    for (i, ((t, r), own)) in per_take.into_iter().zip(own).enumerate() {
         if let Some(c) = own {
             out.warnings.extend(warnings(
                 None,

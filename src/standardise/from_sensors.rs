@@ -108,44 +108,76 @@ pub fn extremity_axes(
     c: &JointCentres,
     mode: ExtremityAxes,
 ) -> ExtremityAxesFit {
+    extremity_axes_session(&[(take, c)], mode)
+}
+
+/// Sums over one take of the reference directions seen from the head, hand
+/// and foot sensors (unnormalised).
+fn axis_sums(take: &SensorTake, c: &JointCentres, sums: &mut [DVec3; 5]) {
     use SensorJoint as J;
-    let toward = |j: J, fallback: DVec3| unit_or(-c.fits[j.index()].l, fallback);
+    for f in 0..c.n_frames.min(take.n_frames) {
+        let p = |j: J| c.position(f, j);
+        let inv = |s: Segment, v: DVec3| take.orientation(f, s).inverse() * v;
+        let waist = 0.5 * (p(J::RHip) + p(J::LHip));
+        let up = p(J::Neck) - waist;
+        sums[0] += inv(Segment::Head, up.normalize_or_zero());
+        sums[1] += inv(
+            Segment::RHand,
+            (p(J::RWrist) - p(J::RElbow)).normalize_or_zero(),
+        );
+        sums[2] += inv(
+            Segment::LHand,
+            (p(J::LWrist) - p(J::LElbow)).normalize_or_zero(),
+        );
+        let fwd = (p(J::LHip) - p(J::RHip)).cross(up).normalize_or_zero();
+        for (k, (knee, ankle)) in [(3, (J::RKnee, J::RAnkle)), (4, (J::LKnee, J::LAnkle))] {
+            let down = (p(ankle) - p(knee)).normalize_or_zero();
+            let fwd_o = (fwd - fwd.dot(down) * down).normalize_or_zero();
+            let t = (0.12 * fwd_o + 0.045 * down).normalize_or_zero();
+            let seg = if k == 3 {
+                Segment::RFoot
+            } else {
+                Segment::LFoot
+            };
+            sums[k] += inv(seg, t);
+        }
+    }
+}
+
+/// The extremity axes of a session: the calibrated mean is taken over every
+/// frame of every take (the sensors stay attached between takes, so the axes
+/// are the same, and a take whose hands stay bent, e.g. a wave, borrows the
+/// neutral hands of the others). With [`ExtremityAxes::TowardSensor`] the
+/// first take's offsets are used. An empty list gives the fallback axes.
+pub fn extremity_axes_session(
+    takes: &[(&SensorTake, &JointCentres)],
+    mode: ExtremityAxes,
+) -> ExtremityAxesFit {
+    use SensorJoint as J;
+    let fallback = ExtremityAxesFit {
+        head: DVec3::Y,
+        r_hand: -DVec3::Y,
+        l_hand: -DVec3::Y,
+        r_foot: DVec3::Z,
+        l_foot: DVec3::Z,
+    };
+    let Some((_, c0)) = takes.first() else {
+        return fallback;
+    };
+    let toward = |j: J, fallback: DVec3| unit_or(-c0.fits[j.index()].l, fallback);
+    let toward_fit = ExtremityAxesFit {
+        head: toward(J::Neck, DVec3::Y),
+        r_hand: toward(J::RWrist, -DVec3::Y),
+        l_hand: toward(J::LWrist, -DVec3::Y),
+        r_foot: toward(J::RAnkle, DVec3::Z),
+        l_foot: toward(J::LAnkle, DVec3::Z),
+    };
     match mode {
-        ExtremityAxes::TowardSensor => ExtremityAxesFit {
-            head: toward(J::Neck, DVec3::Y),
-            r_hand: toward(J::RWrist, -DVec3::Y),
-            l_hand: toward(J::LWrist, -DVec3::Y),
-            r_foot: toward(J::RAnkle, DVec3::Z),
-            l_foot: toward(J::LAnkle, DVec3::Z),
-        },
+        ExtremityAxes::TowardSensor => toward_fit,
         ExtremityAxes::Calibrated => {
             let mut sums = [DVec3::ZERO; 5];
-            for f in 0..c.n_frames.min(take.n_frames) {
-                let p = |j: J| c.position(f, j);
-                let inv = |s: Segment, v: DVec3| take.orientation(f, s).inverse() * v;
-                let waist = 0.5 * (p(J::RHip) + p(J::LHip));
-                let up = p(J::Neck) - waist;
-                sums[0] += inv(Segment::Head, up.normalize_or_zero());
-                sums[1] += inv(
-                    Segment::RHand,
-                    (p(J::RWrist) - p(J::RElbow)).normalize_or_zero(),
-                );
-                sums[2] += inv(
-                    Segment::LHand,
-                    (p(J::LWrist) - p(J::LElbow)).normalize_or_zero(),
-                );
-                let fwd = (p(J::LHip) - p(J::RHip)).cross(up).normalize_or_zero();
-                for (k, (knee, ankle)) in [(3, (J::RKnee, J::RAnkle)), (4, (J::LKnee, J::LAnkle))] {
-                    let down = (p(ankle) - p(knee)).normalize_or_zero();
-                    let fwd_o = (fwd - fwd.dot(down) * down).normalize_or_zero();
-                    let t = (0.12 * fwd_o + 0.045 * down).normalize_or_zero();
-                    let seg = if k == 3 {
-                        Segment::RFoot
-                    } else {
-                        Segment::LFoot
-                    };
-                    sums[k] += inv(seg, t);
-                }
+            for (t, c) in takes {
+                axis_sums(t, c, &mut sums);
             }
             let fit = ExtremityAxesFit {
                 head: unit_or(sums[0], DVec3::Y),
@@ -162,7 +194,7 @@ pub fn extremity_axes(
             {
                 fit
             } else {
-                extremity_axes(take, c, ExtremityAxes::TowardSensor)
+                toward_fit
             }
         }
     }
@@ -237,20 +269,22 @@ pub fn standardise_sensors(
     mode: ExtremityAxes,
 ) -> Result<SensorStandardised, SensorStandardiseError> {
     let centres = estimate_joint_centres(take)?;
-    standardise_with_centres(take, centres, params, mode)
+    let axes = extremity_axes(take, &centres, mode);
+    standardise_with_centres(take, centres, &axes, params)
 }
 
 /// As [`standardise_sensors`], with centres already estimated (e.g. from a
 /// session's [`Calibration`](super::calibration::Calibration) via
 /// [`centres_from_fits`](super::joint_centres::centres_from_fits)). The body
 /// points are smoothed by the take's measured jitter ([`super::smooth`]).
+/// `axes` from [`extremity_axes`] or, for a session, [`extremity_axes_session`].
 pub fn standardise_with_centres(
     take: &SensorTake,
     centres: JointCentres,
+    axes: &ExtremityAxesFit,
     params: &StandardiseParams,
-    mode: ExtremityAxes,
 ) -> Result<SensorStandardised, SensorStandardiseError> {
-    let axes = extremity_axes(take, &centres, mode);
+    let axes = *axes;
     let mut raw = body_points(take, &centres, &axes);
     smooth::smooth_points(
         &mut raw,
