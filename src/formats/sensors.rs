@@ -562,6 +562,7 @@ pub fn parse_sensors(
         Ok(())
     };
 
+    let mut resolved: Vec<(Vec<u8>, Segment)> = Vec::with_capacity(N_SEGMENTS);
     loop {
         lx.skip_blank_and_comment_lines(Some(b'#'));
         if lx.at_eof() {
@@ -591,17 +592,27 @@ pub fn parse_sensors(
             });
         }
         let number = lx.integer(&toks[0], "frame number")?;
-        let name = toks[1].lossy();
-        let seg = map.resolve(&name).ok_or_else(|| FormatError::Unknown {
-            file: file.to_string(),
-            pos: toks[1].pos,
-            kind: "sensor",
-            name: name.clone(),
-            expected: format!(
-                "a sensor name ({}) or one renamed by --sensor-map",
-                Segment::all_names()
-            ),
-        })?;
+        // Names repeat every frame: resolve each distinct spelling once.
+        let seg = match resolved.iter().find(|(t, _)| t.as_slice() == toks[1].text) {
+            Some((_, s)) => *s,
+            None => {
+                let name = toks[1].lossy();
+                let seg = map.resolve(&name).ok_or_else(|| FormatError::Unknown {
+                    file: file.to_string(),
+                    pos: toks[1].pos,
+                    kind: "sensor",
+                    name: name.clone(),
+                    expected: format!(
+                        "a sensor name ({}) or one renamed by --sensor-map",
+                        Segment::all_names()
+                    ),
+                })?;
+                if resolved.len() < 64 {
+                    resolved.push((toks[1].text.to_vec(), seg));
+                }
+                seg
+            }
+        };
         let mut v = [0.0f64; 6];
         const WHAT: [&str; 6] = ["x", "y", "z", "azimuth", "elevation", "roll"];
         for k in 0..6 {

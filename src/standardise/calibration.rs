@@ -38,7 +38,7 @@ use glam::{DMat3, DVec3};
 /// Options of the calibration; every default is stated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CalibrationParams {
-    /// Reweighting passes of the robust fit (default 3; 0: plain least squares).
+    /// Reweighting passes of the robust fit (default 2; 0: plain least squares).
     pub robust_passes: usize,
     /// Huber threshold in multiples of the median residual (default 2.5).
     pub huber: f64,
@@ -58,7 +58,7 @@ pub struct CalibrationParams {
 impl Default for CalibrationParams {
     fn default() -> Self {
         CalibrationParams {
-            robust_passes: 3,
+            robust_passes: 2,
             huber: 2.5,
             min_spread_rad: 1e-4,
             observable_rad: 0.05,

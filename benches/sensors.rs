@@ -1,0 +1,128 @@
+//! Sensor import speed: read (text parse) + calibrate + joint centres +
+//! standardise, frames per second, on virtual sensors (5 mm / 1 degree noise,
+//! 3-8 cm offsets) attached to synthetic takes. `per_take`: each take
+//! calibrated alone; `session`: four takes calibrated once together.
+use buyofu::formats::ReadOptions;
+use buyofu::formats::sensors::{SensorMap, parse_sensors, write_sensors};
+use buyofu::standardise::StandardiseParams;
+use buyofu::standardise::calibration::{CalibrationParams, calibrate};
+use buyofu::standardise::from_sensors::{
+    ExtremityAxes, extremity_axes_session, standardise_sensors, standardise_with_centres,
+};
+use buyofu::standardise::joint_centres::centres_from_fits;
+use buyofu::synth::sensors::{SimParams, simulate};
+use buyofu::synth::{SynthParams, generate};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+
+fn bench(c: &mut Criterion) {
+    let set = generate(&SynthParams {
+        performers: 1,
+        takes_per_performer: 4,
+        unlabelled_takes_per_performer: 0,
+        ..Default::default()
+    });
+    let texts: Vec<String> = set
+        .takes
+        .iter()
+        .take(4)
+        .enumerate()
+        .map(|(i, t)| {
+            let s = simulate(
+                &t.take,
+                None,
+                &SimParams {
+                    seed: 3,
+                    offset_m: 0.08,
+                    offset_min_m: 0.03,
+                    noise_seed: Some(i as u64),
+                    noise_mm: 5.0,
+                    noise_deg: 1.0,
+                    ..Default::default()
+                },
+            )
+            .expect("simulate");
+            write_sensors(&s.sensors)
+        })
+        .collect();
+    let frames: usize = set
+        .takes
+        .iter()
+        .take(4)
+        .map(|t| t.take.motion.n_frames)
+        .sum();
+    eprintln!("sensors bench: 4 takes, {frames} frames");
+    let read = |t: &String| {
+        parse_sensors(
+            t.as_bytes(),
+            "bench.tsv",
+            &SensorMap::default(),
+            &ReadOptions::default(),
+        )
+        .expect("parse")
+    };
+    {
+        // One pass, step by step, to show where the time goes.
+        let t0 = std::time::Instant::now();
+        let takes: Vec<_> = texts.iter().map(read).collect();
+        let t1 = std::time::Instant::now();
+        let refs: Vec<_> = takes.iter().collect();
+        let cal = calibrate(&refs, &CalibrationParams::default()).expect("calibrate");
+        let t2 = std::time::Instant::now();
+        let centres: Vec<_> = takes
+            .iter()
+            .map(|t| centres_from_fits(t, &cal.fits).expect("centres"))
+            .collect();
+        let pairs: Vec<_> = takes.iter().zip(centres.iter()).collect();
+        let axes = extremity_axes_session(&pairs, ExtremityAxes::Calibrated);
+        let t3 = std::time::Instant::now();
+        for (t, c) in takes.iter().zip(centres) {
+            standardise_with_centres(t, c, &axes, &StandardiseParams::default())
+                .expect("standardise");
+        }
+        let t4 = std::time::Instant::now();
+        eprintln!(
+            "read {:.1} ms, calibrate {:.1} ms, centres+axes {:.1} ms, standardise {:.1} ms",
+            (t1 - t0).as_secs_f64() * 1e3,
+            (t2 - t1).as_secs_f64() * 1e3,
+            (t3 - t2).as_secs_f64() * 1e3,
+            (t4 - t3).as_secs_f64() * 1e3
+        );
+    }
+    let mut g = c.benchmark_group("sensors");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(frames as u64));
+    g.bench_function("per_take_read_calibrate_standardise", |b| {
+        b.iter(|| {
+            for t in &texts {
+                let take = read(t);
+                standardise_sensors(
+                    &take,
+                    &StandardiseParams::default(),
+                    ExtremityAxes::Calibrated,
+                )
+                .expect("standardise");
+            }
+        })
+    });
+    g.bench_function("session_read_calibrate_standardise", |b| {
+        b.iter(|| {
+            let takes: Vec<_> = texts.iter().map(read).collect();
+            let refs: Vec<_> = takes.iter().collect();
+            let cal = calibrate(&refs, &CalibrationParams::default()).expect("calibrate");
+            let centres: Vec<_> = takes
+                .iter()
+                .map(|t| centres_from_fits(t, &cal.fits).expect("centres"))
+                .collect();
+            let pairs: Vec<_> = takes.iter().zip(centres.iter()).collect();
+            let axes = extremity_axes_session(&pairs, ExtremityAxes::Calibrated);
+            for (t, c) in takes.iter().zip(centres) {
+                standardise_with_centres(t, c, &axes, &StandardiseParams::default())
+                    .expect("standardise");
+            }
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
