@@ -232,6 +232,20 @@ fn session_calibration_holds_every_joint_of_every_take() {
                 }
             }
         }
+        // The walk (dataset-1, another skeleton): per take only.
+        let walk = load(&d, "dataset-1_walk_normal_001");
+        let sim = simulate(&walk, None, &sim_params(noisy, 9)).expect("simulate");
+        let r = through_text(&sim);
+        let per = calibrate(&[&r], &params).expect("per take");
+        let e = errors(&r, &sim, &per.fits);
+        eprintln!(
+            "{}",
+            row(&format!("dataset-1_walk_normal_001 {tag} per-take"), &e)
+        );
+        eprintln!(
+            "    features per-take {:.3}",
+            feature_diff(&walk, &r, &per.fits, &[&r])
+        );
         let undetermined: Vec<&str> = session.undetermined().iter().map(|j| j.name()).collect();
         eprintln!(
             "session {tag}: {} takes, {} frames, undetermined {undetermined:?}",

@@ -11,15 +11,16 @@
 //! 1. Normal equations `N x = r` of `[R_ik  -R_jk] [c; l] = -(p_ik - p_jk)`
 //!    summed over frames with weights `w_k` (metres, world frame).
 //! 2. `N`'s eigen-directions `v` with eigenvalue `lambda`: the rotation spread
-//!    along `v` is `sqrt(lambda / W)` radians (`W` = sum of weights). The
-//!    solution takes the data's value along well-spread directions and a prior
-//!    along weak ones, blended by `lambda^2 / (lambda^2 + mu^2)` with
-//!    `mu = W tau^2`; `tau` is [`CalibrationParams::min_spread_rad`], raised
-//!    to the noise's apparent rotation `sigma / lever` (sigma: robust per-axis
-//!    scale of the residuals, lever: RMS of `|c|`, `|l|`) so that a joint whose
-//!    spread is only sensor jitter is not fitted to the jitter. The prior is
+//!    along `v` is `sqrt(lambda / W)` radians (`W` = sum of weights).
+//!    Orientation jitter (per axis, from the second differences of the
+//!    relative rotation) adds `W jitter^2` to every eigenvalue; it is removed,
+//!    so that an axis whose only spread is noise counts as still. The solution
+//!    takes the data's value along well-spread directions and a prior along
+//!    weak ones, blended by `lambda^2 / (lambda^2 + mu^2)` with
+//!    `mu = max(W min_spread^2, sigma^2 / prior_sd^2)` (sigma: robust per-axis
+//!    scale of the residuals, metres; [`CalibrationParams`]). The prior is
 //!    `c = l = 0`, i.e. along a weak direction the point nearest the midpoint
-//!    of the two sensors (the old Tikhonov choice).
+//!    of the two sensors (the paper's Tikhonov choice).
 //! 3. Outlier-resistant weights (Huber: 1 up to `huber` times the median
 //!    residual, then decreasing as 1/residual), a few reweighting passes.
 //! 4. Hinges (knees, elbows): see [`super::hinge`]; the weak direction is the
@@ -129,7 +130,7 @@ pub(crate) fn eigen6(m: &[[f64; 6]; 6]) -> ([f64; 6], [[f64; 6]; 6]) {
                 off += x * x;
             }
         }
-        if !(off > 1e-30 * scale * scale) {
+        if off.is_nan() || off <= 1e-30 * scale * scale {
             break;
         }
         for p in 0..6 {
@@ -272,6 +273,7 @@ fn distances(rots: &[Rotations], joint: SensorJoint, c: DVec3, l: DVec3, out: &m
 /// matrix over 6 (its value for white noise). The smallest, so that a hinge's
 /// own flexion (one axis) and a joint's motion in general count as little as
 /// possible.
+#[allow(clippy::needless_range_loop)]
 fn relative_jitter(rots: &[Rotations], joint: SensorJoint) -> f64 {
     let (si, sj) = joint.segments();
     let mut m = DMat3::ZERO;
@@ -352,7 +354,7 @@ fn fit_one(
     let mut last = None;
     for pass in 0..=p.robust_passes {
         let nm = accumulate(rots, joint, &weights);
-        if !(nm.w > 0.0) {
+        if nm.w.is_nan() || nm.w <= 0.0 {
             return None;
         }
         let (values, vectors) = eigen6(&nm.n);
@@ -461,6 +463,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn eigen6_diagonalises() {
         let mut m = [[0.0f64; 6]; 6];
         for i in 0..6 {

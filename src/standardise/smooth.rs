@@ -51,7 +51,7 @@ pub fn noise_mm(take: &SensorTake) -> f64 {
 
 /// Kernel standard deviation in frames for `noise_mm` at `fps` (0: none).
 pub fn kernel_frames(noise_mm: f64, fps: f64) -> f64 {
-    if !(noise_mm >= MIN_NOISE_MM) || !(fps.is_finite() && fps > 0.0) {
+    if noise_mm.is_nan() || noise_mm < MIN_NOISE_MM || !fps.is_finite() || fps <= 0.0 {
         return 0.0;
     }
     (KERNEL_FRAMES_PER_MM * noise_mm * fps / 30.0).min(MAX_SIGMA_S * fps)
@@ -59,7 +59,7 @@ pub fn kernel_frames(noise_mm: f64, fps: f64) -> f64 {
 
 /// Smooths every point's trajectory with a Gaussian of `sigma` frames.
 pub fn smooth_points(points: &mut [[DVec3; N_POINTS]], sigma: f64) {
-    if !(sigma > 0.05) || points.len() < 2 {
+    if sigma.is_nan() || sigma <= 0.05 || points.len() < 2 {
         return;
     }
     let half = (3.0 * sigma).ceil() as isize;
