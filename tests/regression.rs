@@ -738,3 +738,46 @@ fn read_commands_work_in_a_read_only_folder() {
     );
     std::fs::set_permissions(&share, std::fs::Permissions::from_mode(0o755)).unwrap();
 }
+
+/// Found while hardening: sensor takes imported after `train` were stored
+/// without dictionary rows (never searchable, `check` reports it). They are
+/// now indexed in the import's own transaction.
+#[test]
+fn sensor_takes_imported_after_training_are_indexed() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let src = dir.path().join("base/take_001.bvh");
+    let tsv = dir.path().join("s.tsv");
+    let o = bin()
+        .args(["sensors-sim", "--from"])
+        .arg(&src)
+        .arg("--out")
+        .arg(&tsv)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = run(
+        &db,
+        &[
+            "import",
+            "--format",
+            "sensors",
+            "--collection",
+            "s",
+            tsv.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = run(&db, &["check"]);
+    assert_eq!(
+        code(&o),
+        0,
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        stderr(&o)
+    );
+    let o = run(&db, &["search", "walk right", "--in", "s", "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["hits"].as_array().unwrap().len(), 1, "{v}");
+}

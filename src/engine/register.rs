@@ -167,6 +167,26 @@ pub fn import_prepared_and_index(
     })
 }
 
+/// Imports sensor sessions (see [`crate::ingest::sensors::import_sessions`])
+/// and re-builds every trained part's dictionary in the same transaction, so
+/// that sensor takes are searchable at once, as skeletal ones are.
+pub fn import_sensor_sessions(
+    store: &mut Store,
+    paths: &[std::path::PathBuf],
+    opts: &crate::ingest::ImportOptions,
+    session: &crate::ingest::sensors::SessionOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<crate::ingest::sensors::SensorImportSummary, crate::ingest::IngestError> {
+    crate::ingest::sensors::import_sessions_with(
+        store,
+        paths,
+        opts,
+        session,
+        progress,
+        &|store, takes, opts| import_prepared_and_index(store, takes, opts),
+    )
+}
+
 /// An indexing failure after an import, naming the imported file that caused it
 /// when the failure points at one motion's take.
 fn index_error(

@@ -26,6 +26,20 @@ pub struct JointsArgs {
     pub json: bool,
 }
 
+/// Session flags of `import --format sensors` (flattened into `import`).
+#[derive(Debug, Args, Clone, Default)]
+pub struct SensorSessionArgs {
+    /// Range-of-motion sensor takes (files or folders) used only to calibrate
+    /// the sensor offsets, not stored; they join every session of the import
+    /// [default: none]. Repeat the flag for several.
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Vec<PathBuf>,
+    /// Estimate each sensor take from its own frames (the paper's per-take
+    /// least squares) instead of once per session (`--performer`) [default: off].
+    #[arg(long)]
+    pub per_take: bool,
+}
+
 /// `buyofu sensors-sim`.
 #[derive(Debug, Args)]
 pub struct SensorsSimArgs {
@@ -50,6 +64,15 @@ pub struct SensorsSimArgs {
     /// Radius of the random sensor attachment offsets, metres [default: 0.03].
     #[arg(long, default_value_t = 0.03)]
     pub offset_m: f64,
+    /// Smallest sensor attachment offset, metres: above 0, offsets have a random
+    /// direction and a length uniform in this..=--offset-m (e.g. 0.03 with
+    /// --offset-m 0.08) [default: 0, uniform in the ball].
+    #[arg(long, default_value_t = 0.0)]
+    pub offset_min_m: f64,
+    /// Seed of the noise and dropout only, so that takes of one session keep
+    /// the placement of --seed with independent noise [default: from --seed].
+    #[arg(long)]
+    pub noise_seed: Option<u64>,
     /// Probability of dropping a frame from the file [default: 0].
     #[arg(long, default_value_t = 0.0)]
     pub dropout: f64,
@@ -65,8 +88,22 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;
     let t0 = std::time::Instant::now();
-    let summary = ingest::sensors::import_sensors(&mut store, &a.paths, opts, &|| pb.inc(1))?;
+    let session = ingest::sensors::SessionOptions {
+        calibration: a.sensors.calibration.clone(),
+        per_take: a.sensors.per_take,
+        ..Default::default()
+    };
+    let summary = buyofu::engine::register::import_sensor_sessions(
+        &mut store,
+        &a.paths,
+        opts,
+        &session,
+        &|| pb.inc(1),
+    )?;
     pb.finish_and_clear();
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
     if a.json {
         output::json(&summary)?;
     } else {
@@ -86,6 +123,13 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
             .map(|(k, v)| format!("{k} {v:.1}"))
             .collect();
         crate::outln!("joint residuals (mm, mean over takes): {}", r.join(", "));
+        let c = &summary.calibration;
+        crate::outln!(
+            "calibration: {} calibrations over {} takes, {} frames",
+            summary.sessions.len(),
+            c.takes,
+            c.frames
+        );
     }
     Ok(())
 }
@@ -175,6 +219,8 @@ pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
     let params = SimParams {
         seed: a.seed,
         offset_m: a.offset_m,
+        offset_min_m: a.offset_min_m,
+        noise_seed: a.noise_seed,
         noise_mm: a.noise_mm,
         noise_deg: a.noise_deg,
         dropout: a.dropout,
