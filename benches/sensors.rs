@@ -60,8 +60,9 @@ fn bench(c: &mut Criterion) {
         )
         .expect("parse")
     };
-    {
-        // One pass, step by step, to show where the time goes.
+    // One session pass; returns the time of each step (read, calibrate,
+    // centres and axes, standardise).
+    let session_pass = || {
         let t0 = std::time::Instant::now();
         let takes: Vec<_> = texts.iter().map(read).collect();
         let t1 = std::time::Instant::now();
@@ -80,14 +81,13 @@ fn bench(c: &mut Criterion) {
                 .expect("standardise");
         }
         let t4 = std::time::Instant::now();
-        eprintln!(
-            "read {:.1} ms, calibrate {:.1} ms, centres+axes {:.1} ms, standardise {:.1} ms",
-            (t1 - t0).as_secs_f64() * 1e3,
-            (t2 - t1).as_secs_f64() * 1e3,
-            (t3 - t2).as_secs_f64() * 1e3,
-            (t4 - t3).as_secs_f64() * 1e3
-        );
-    }
+        [t1 - t0, t2 - t1, t3 - t2, t4 - t3].map(|d| d.as_secs_f64() * 1e3)
+    };
+    let ms = session_pass();
+    eprintln!(
+        "read {:.1} ms, calibrate {:.1} ms, centres+axes {:.1} ms, standardise {:.1} ms",
+        ms[0], ms[1], ms[2], ms[3]
+    );
     let mut g = c.benchmark_group("sensors");
     g.sample_size(10);
     g.throughput(Throughput::Elements(frames as u64));
@@ -105,21 +105,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.bench_function("session_read_calibrate_standardise", |b| {
-        b.iter(|| {
-            let takes: Vec<_> = texts.iter().map(read).collect();
-            let refs: Vec<_> = takes.iter().collect();
-            let cal = calibrate(&refs, &CalibrationParams::default()).expect("calibrate");
-            let centres: Vec<_> = takes
-                .iter()
-                .map(|t| centres_from_fits(t, &cal.fits).expect("centres"))
-                .collect();
-            let pairs: Vec<_> = takes.iter().zip(centres.iter()).collect();
-            let axes = extremity_axes_session(&pairs, ExtremityAxes::Calibrated);
-            for (t, c) in takes.iter().zip(centres) {
-                standardise_with_centres(t, c, &axes, &StandardiseParams::default())
-                    .expect("standardise");
-            }
-        })
+        b.iter(session_pass)
     });
     g.finish();
 }
