@@ -9,6 +9,10 @@
 //! ```
 
 pub mod pairs;
+pub mod query;
+pub mod spelling;
+pub mod stem;
+pub mod synonyms;
 pub mod tokenize;
 pub mod vocabulary;
 
@@ -16,5 +20,8 @@ pub use pairs::{
     ClassKey, ClassMode, Term, classes_of, distinct_terms, distinct_words, query_classes,
     term_pairs, word_pairs,
 };
+pub use query::{Correction, ParsedQuery, Reason, parse_query};
+pub use stem::stem;
+pub use synonyms::{SynonymError, Synonyms};
 pub use tokenize::{Side, Word, tokenize, tokenize_with};
 pub use vocabulary::Vocabulary;

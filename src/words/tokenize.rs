@@ -143,8 +143,8 @@ pub fn tokenize(name: &str) -> Vec<Word> {
     tokenize_with(name, None)
 }
 
-/// Split a name into words; runs of non-ASCII letters are cut by longest match
-/// against `vocab` when one is given.
+/// Split a name into words; with a `vocab`, runs of non-ASCII letters are cut by
+/// longest match against it and inflected words become the known word of their stem.
 pub fn tokenize_with(name: &str, vocab: Option<&Vocabulary>) -> Vec<Word> {
     let mut out = Vec::new();
     for (piece, side) in raw_pieces(name) {
@@ -154,7 +154,12 @@ pub fn tokenize_with(name: &str, vocab: Option<&Vocabulary>) -> Vec<Word> {
                     out.push(Word { text: w, side });
                 }
             }
-            _ => out.push(Word {
+            Some(v) => {
+                let w = normalise(&piece);
+                let text = v.canonical(&w).map(str::to_string).unwrap_or(w);
+                out.push(Word { text, side });
+            }
+            None => out.push(Word {
                 text: normalise(&piece),
                 side,
             }),

@@ -1,7 +1,10 @@
-//! Vocabulary learned from training names, used to cut separator-free (Japanese) names.
+//! Vocabulary learned from training names, used to cut separator-free (Japanese) names
+//! and to fold inflections: words sharing an English stem (`hand`, `hands`) are one
+//! word, spelled as its most frequent form in the training names.
 
+use super::stem::stem;
 use super::tokenize::{normalise, raw_pieces};
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{BTreeMap, HashMap, HashSet};
 
 /// Known words with their counts in the training names.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -9,6 +12,8 @@ pub struct Vocabulary {
     counts: BTreeMap<String, u32>,
     set: HashSet<String>,
     max_chars: usize,
+    /// Stem -> the known word spelling it (the most frequent when several do).
+    stems: HashMap<String, String>,
 }
 
 impl Vocabulary {
@@ -37,8 +42,51 @@ impl Vocabulary {
             v.counts.remove(&w);
             v.set.remove(&w);
         }
+        // Fold words sharing a stem into their most frequent spelling (ties: the
+        // shorter, then the first alphabetically).
+        let mut groups: BTreeMap<String, Vec<(String, u32)>> = BTreeMap::new();
+        for (w, &c) in &v.counts {
+            groups.entry(stem(w)).or_default().push((w.clone(), c));
+        }
+        for (_, mut g) in groups {
+            if g.len() < 2 {
+                continue;
+            }
+            g.sort_by(|a, b| {
+                b.1.cmp(&a.1)
+                    .then(a.0.len().cmp(&b.0.len()))
+                    .then(a.0.cmp(&b.0))
+            });
+            let total: u32 = g.iter().map(|x| x.1).sum();
+            for (w, _) in &g[1..] {
+                v.counts.remove(w);
+                v.set.remove(w);
+            }
+            v.counts.insert(g[0].0.clone(), total);
+        }
         v.max_chars = v.set.iter().map(|w| w.chars().count()).max().unwrap_or(0);
+        v.rebuild_stems();
         v
+    }
+
+    fn rebuild_stems(&mut self) {
+        let mut best: HashMap<String, (String, u32)> = HashMap::new();
+        for (w, &c) in &self.counts {
+            let e = best.entry(stem(w)).or_insert_with(|| (w.clone(), c));
+            if c > e.1 {
+                *e = (w.clone(), c);
+            }
+        }
+        self.stems = best.into_iter().map(|(s, (w, _))| (s, w)).collect();
+    }
+
+    /// The known word `w` (lower-case) stands for: itself when known, else the known
+    /// word with the same stem (`kicks` -> `kick`), else none.
+    pub fn canonical(&self, w: &str) -> Option<&str> {
+        if let Some(k) = self.set.get(w) {
+            return Some(k.as_str());
+        }
+        self.stems.get(&stem(w)).map(|s| s.as_str())
     }
 
     fn insert_count(&mut self, w: &str, c: u32) {
@@ -53,7 +101,9 @@ impl Vocabulary {
 
     /// Add a word (e.g. from a user dictionary) with count 0 if new.
     pub fn insert(&mut self, w: &str) {
-        self.insert_count(&w.to_lowercase(), 0);
+        let w = w.to_lowercase();
+        self.insert_count(&w, 0);
+        self.stems.entry(stem(&w)).or_insert(w);
     }
 
     /// Is `w` (lower-case) known?
@@ -82,6 +132,7 @@ impl Vocabulary {
         for (w, c) in items {
             v.insert_count(&w, c);
         }
+        v.rebuild_stems();
         v
     }
 
@@ -153,5 +204,17 @@ mod tests {
             .collect();
         assert_eq!(w, ["立つ", "椅子", "座る"]);
         assert_eq!(v.segment("未知椅子"), ["未知", "椅子"]);
+    }
+
+    #[test]
+    fn inflections_fold_into_the_most_frequent_spelling() {
+        let v = Vocabulary::learn(["raise left hand", "raise right hand", "raise both hands"]);
+        assert!(v.contains("hand") && !v.contains("hands"));
+        assert_eq!(v.iter().find(|w| w.0 == "hand").map(|w| w.1), Some(3));
+        assert_eq!(v.canonical("hands"), Some("hand"));
+        assert_eq!(v.canonical("raised"), Some("raise"));
+        assert_eq!(v.canonical("kick"), None);
+        let back = Vocabulary::from_counts(v.iter().map(|(w, c)| (w.to_string(), c)));
+        assert_eq!(back.canonical("raising"), Some("raise"));
     }
 }
