@@ -335,7 +335,7 @@ pub fn search(
     let allowed = allowed_ids(store, opts)?;
     let (ranked, load_ms, took_ms) = match opts.method {
         SearchMethod::Clafic => {
-            let cols: Vec<usize> = weight.classes.iter().map(|c| c.column).collect();
+            let cols = weight.columns();
             let (dict, ids) = store.dictionary(opts.part, &model, Some(&cols))?;
             let rows: Option<Vec<u32>> = allowed.map(|a| {
                 let set: std::collections::HashSet<i64> = a.into_iter().collect();

@@ -15,6 +15,10 @@ pub enum Protocol {
     BandaiPerformer,
     /// Bandai dataset-2: 3 folds by take number; query = content and style words.
     BandaiTake,
+    /// Bandai dataset-2: the folds of bandai-take; query = the content words only,
+    /// relevant = clips of exactly that content in any style (`walk` must not rank
+    /// `walk turn left` first).
+    BandaiContent,
     /// CMU mocap6: train on one subject's segments, search the other's candidates.
     Mocap6,
     /// Held-out HDM05 clips joined into long takes, then the candidates protocol.
@@ -32,6 +36,7 @@ impl Protocol {
             Protocol::Hdm05 => "hdm05",
             Protocol::BandaiPerformer => "bandai-performer",
             Protocol::BandaiTake => "bandai-take",
+            Protocol::BandaiContent => "bandai-content",
             Protocol::Mocap6 => "mocap6",
             Protocol::ConcatHdm05 => "concat-hdm05",
             Protocol::ConcatBandai => "concat-bandai",
@@ -60,7 +65,7 @@ impl Protocol {
     pub fn query_key(self, name: &str) -> String {
         match self.clip_base() {
             // Names are `content style`: the query is the content.
-            Protocol::BandaiPerformer => name
+            Protocol::BandaiPerformer | Protocol::BandaiContent => name
                 .rsplit_once(' ')
                 .map(|(c, _)| c.to_string())
                 .unwrap_or_else(|| name.to_string()),
@@ -92,7 +97,7 @@ pub fn load(protocol: Protocol, data: &Path) -> Result<EvalSet, IngestError> {
         Protocol::Hdm05 => {
             EvalSet::load(&[pick(&pick(data, "hdm05"), "amc")], Some(Dataset::Hdm05))
         }
-        Protocol::BandaiPerformer | Protocol::BandaiTake => {
+        Protocol::BandaiPerformer | Protocol::BandaiTake | Protocol::BandaiContent => {
             let root = pick(data, "bandai-namco");
             EvalSet::load(&[pick(&root, "dataset-2")], Some(Dataset::Bandai))
         }
@@ -113,20 +118,21 @@ fn take_number(stem: &str) -> String {
 pub fn folds(protocol: Protocol, set: &EvalSet) -> Vec<Fold> {
     let group_of = |c: &Clip| -> String {
         match protocol {
-            Protocol::BandaiTake => take_number(&set.takes[c.take].stem),
+            Protocol::BandaiTake | Protocol::BandaiContent => take_number(&set.takes[c.take].stem),
             _ => set.performer(c).to_string(),
         }
     };
     let groups: BTreeSet<String> = set.clips.iter().map(group_of).collect();
     let groups: Vec<String> = groups.into_iter().collect();
     // bandai-take: three folds of consecutive take numbers ({001,002},{003,004},{005,006}).
-    let fold_sets: Vec<Vec<String>> = if protocol == Protocol::BandaiTake {
-        let k = 3.min(groups.len()).max(1);
-        let per = groups.len().div_ceil(k);
-        groups.chunks(per.max(1)).map(|c| c.to_vec()).collect()
-    } else {
-        groups.iter().map(|g| vec![g.clone()]).collect()
-    };
+    let fold_sets: Vec<Vec<String>> =
+        if matches!(protocol, Protocol::BandaiTake | Protocol::BandaiContent) {
+            let k = 3.min(groups.len()).max(1);
+            let per = groups.len().div_ceil(k);
+            groups.chunks(per.max(1)).map(|c| c.to_vec()).collect()
+        } else {
+            groups.iter().map(|g| vec![g.clone()]).collect()
+        };
     fold_sets
         .into_iter()
         .map(|held| {

@@ -110,6 +110,15 @@ impl Report {
             }
             let _ = writeln!(s);
         }
+        if self.dataset == "bandai-content" {
+            for r in self.results.iter().filter(|r| r.part == "whole") {
+                let _ = writeln!(s, "\nAP per content, {}:\n", r.label);
+                let _ = writeln!(s, "| query | AP |\n|---|---|");
+                for (q, ap) in &r.per_query_ap {
+                    let _ = writeln!(s, "| {q} | {ap:.3} |");
+                }
+            }
+        }
         s
     }
 }

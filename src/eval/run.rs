@@ -82,6 +82,9 @@ pub struct ResultRow {
     /// Candidates protocols: median query time, milliseconds.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub query_ms: Option<f64>,
+    /// Clip protocols: AP of each query text, averaged over the folds it was asked in.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub per_query_ap: BTreeMap<String, f64>,
 }
 
 /// Per-fold metrics of one configuration, before averaging.
@@ -91,6 +94,8 @@ pub struct FoldMetrics {
     pub queries: Vec<QueryMetrics>,
     /// |D| per query.
     pub relevant: Vec<usize>,
+    /// Query texts, when known (parallel to `queries`).
+    pub names: Vec<String>,
 }
 
 /// Averages per query, then per fold (the paper's order).
@@ -132,6 +137,17 @@ pub fn aggregate(spec: &MethodSpec, part: Part, folds: &[FoldMetrics]) -> Result
         agreement: None,
         candidates_per_take: None,
         query_ms: None,
+        per_query_ap: {
+            let mut m: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+            for f in &used {
+                for (n, q) in f.names.iter().zip(&f.queries) {
+                    let e = m.entry(n.clone()).or_insert((0.0, 0));
+                    e.0 += q.ap;
+                    e.1 += 1;
+                }
+            }
+            m.into_iter().map(|(n, (s, c))| (n, s / c as f64)).collect()
+        },
     }
 }
 
@@ -283,6 +299,7 @@ pub fn run_clip_protocol(
             if let Some(m) = evaluate(&flags, *n_rel) {
                 fm.queries.push(m);
                 fm.relevant.push(*n_rel);
+                fm.names.push(q.clone());
             }
         }
         per_fold.push(fm);

@@ -135,6 +135,10 @@ pub struct Model {
     pub(crate) factored: Option<Factored>,
     /// The bases packed for the AMX route, built on first use.
     pub(crate) tiles: super::tile_route::TileCache,
+    /// Distinct training names as sorted distinct words, with how many motions bore
+    /// each (sub-query ranking, [`super::specific`]); empty for models written
+    /// before version 3.
+    pub(crate) names: Vec<(Vec<String>, u32)>,
 }
 
 /// Every basis vector lies in the span of the (scaled) training vectors, whose rank r is
@@ -364,8 +368,13 @@ impl Model {
         if config.directed() {
             modes.push(ClassMode::DirectedPairs);
         }
+        let mut name_sets: BTreeMap<Vec<String>, u32> = BTreeMap::new();
         for (i, name) in names.iter().enumerate() {
             let words = tokenize_with(name, Some(&vocabulary));
+            let set = crate::words::distinct_words(&words);
+            if !set.is_empty() {
+                *name_sets.entry(set).or_insert(0) += 1;
+            }
             for &mode in &modes {
                 for key in classes_of(&words, mode) {
                     members.entry(key).or_default().push(i);
@@ -408,6 +417,7 @@ impl Model {
         );
         let mut model = Model::assemble(*config, vocabulary, rows, dim, classes, basis)?;
         model.factored = factored;
+        model.names = name_sets.into_iter().collect();
         // Z-norm statistics: each class's similarity over the training motions.
         let train = Dictionary::compute_raw(&model, features, dim)?;
         for (j, c) in model.classes.iter_mut().enumerate() {
@@ -465,6 +475,7 @@ impl Model {
             cohorts,
             factored: None,
             tiles: Default::default(),
+            names: Vec::new(),
         })
     }
 
@@ -475,6 +486,11 @@ impl Model {
     /// Vocabulary learned from the training names.
     pub fn vocabulary(&self) -> &Vocabulary {
         &self.vocabulary
+    }
+
+    /// Distinct training names (sorted distinct words) and their motion counts.
+    pub fn names(&self) -> &[(Vec<String>, u32)] {
+        &self.names
     }
     /// Number of training motions.
     pub fn n_train(&self) -> usize {
@@ -590,6 +606,14 @@ impl Model {
                 }
             }
         }
+        put_u64(&mut w, self.names.len() as u64);
+        for (words, count) in &self.names {
+            put_u64(&mut w, words.len() as u64);
+            for word in words {
+                put_str(&mut w, word);
+            }
+            put_u32(&mut w, *count);
+        }
         let h = fnv1a(&w);
         put_u64(&mut w, h);
         w
@@ -614,7 +638,7 @@ impl Model {
             pos: MAGIC.len(),
         };
         let version = r.u32()?;
-        if version != VERSION && version != 1 {
+        if !(1..=VERSION).contains(&version) {
             return Err(IndexError::Corrupt(format!(
                 "unsupported version {version}"
             )));
@@ -749,6 +773,18 @@ impl Model {
         } else {
             None
         };
+        let mut names = Vec::new();
+        if version >= 3 {
+            let nn = r.len(8 + 4)?;
+            for _ in 0..nn {
+                let nw = r.len(4)?;
+                let mut words = Vec::with_capacity(nw);
+                for _ in 0..nw {
+                    words.push(r.string()?);
+                }
+                names.push((words, r.u32()?));
+            }
+        }
         if r.pos != r.buf.len() {
             return Err(bad("trailing bytes"));
         }
@@ -761,12 +797,13 @@ impl Model {
             basis,
         )?;
         m.factored = factored;
+        m.names = names;
         Ok(m)
     }
 }
 
 const MAGIC: &[u8; 8] = b"BUYOFUMD";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 fn fnv1a(b: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;

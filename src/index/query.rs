@@ -14,9 +14,13 @@
 use super::IndexError;
 use super::dictionary::Dictionary;
 use super::model::{Config, Model, Weighting};
+use super::specific::{SPECIFIC_WEIGHT, Specific};
 use super::topk::TopK;
 use super::znorm::{T_STD_FLOOR, tnorm_excluding, znorm};
-use crate::words::{ClassKey, ClassMode, Word, query_classes, tokenize_with};
+use crate::words::{
+    ClassKey, ClassMode, Correction, Synonyms, Word, distinct_words, parse_query, query_classes,
+};
+use std::collections::BTreeMap;
 
 /// Rows per chunk of the scan.
 pub const LANES: usize = 32;
@@ -145,6 +149,12 @@ pub struct Weight {
     pub unknown_words: Vec<String>,
     /// Classes not known to the model.
     pub unknown_classes: Vec<ClassKey>,
+    /// What normalisation changed in the query text (inflections, typos, synonyms).
+    pub corrections: Vec<Correction>,
+    /// Unknown word -> known words close to it.
+    pub suggestions: BTreeMap<String, Vec<String>>,
+    /// Sub-query ranking: the query's own and rival training names.
+    pub specific: Option<Box<Specific>>,
     cohort_mode: ClassMode,
     cohort_n: usize,
     n_cols: usize,
@@ -176,9 +186,38 @@ struct Zt<'a> {
 }
 
 impl Weight {
-    /// Parse `text` against `model`.
+    /// Parse `text` against `model` (no user synonyms).
     pub fn new(model: &Model, text: &str, options: &QueryOptions) -> Self {
-        let words = tokenize_with(text, Some(model.vocabulary()));
+        Self::with_synonyms(model, text, options, &Synonyms::default())
+    }
+
+    /// Parse `text` against `model` with user `synonyms`: normalisation
+    /// ([`parse_query`]), classes with the single-word fallback, sub-query ranking
+    /// ([`super::specific`]).
+    pub fn with_synonyms(
+        model: &Model,
+        text: &str,
+        options: &QueryOptions,
+        synonyms: &Synonyms,
+    ) -> Self {
+        let parsed = parse_query(text, model.vocabulary(), synonyms);
+        let mut w = Self::from_words(model, parsed.words, options);
+        w.corrections = parsed.corrections;
+        w.suggestions = parsed.suggestions;
+        let known: Vec<String> = distinct_words(&w.words)
+            .into_iter()
+            .filter(|x| !w.unknown_words.contains(x))
+            .collect();
+        if !w.classes.is_empty() {
+            w.specific = super::specific::build(model, &known, options).map(Box::new);
+        }
+        w
+    }
+
+    /// The query of already normalised `words`: their classes in `options.mode`
+    /// where trained, plus the single-word class of every known word that no known
+    /// class covers (so `kick right` with no `kick+right` pair still uses both words).
+    pub fn from_words(model: &Model, words: Vec<Word>, options: &QueryOptions) -> Self {
         let mut unknown_words: Vec<String> = words
             .iter()
             .filter(|w| model.class_index(&ClassKey::Word(w.text.clone())).is_none())
@@ -186,8 +225,36 @@ impl Weight {
             .collect();
         unknown_words.sort();
         unknown_words.dedup();
-        let keys = query_classes(&words, options.mode);
-        let cohort_mode = keys.first().map_or(options.mode, |k| k.mode());
+        let mut keys = query_classes(&words, options.mode);
+        if options.mode != ClassMode::Words {
+            let mut covered = std::collections::HashSet::new();
+            for k in keys.iter().filter(|k| model.class_index(k).is_some()) {
+                match k {
+                    ClassKey::Word(_) => {}
+                    ClassKey::Pair(a, b) => {
+                        covered.insert(a.clone());
+                        covered.insert(b.clone());
+                    }
+                    ClassKey::DirectedPair(a, b) => {
+                        covered.insert(a.word.clone());
+                        covered.insert(b.word.clone());
+                    }
+                }
+            }
+            for w in distinct_words(&words) {
+                let key = ClassKey::Word(w.clone());
+                if !covered.contains(&w)
+                    && !keys.contains(&key)
+                    && model.class_index(&key).is_some()
+                {
+                    keys.push(key);
+                }
+            }
+        }
+        let cohort_mode = keys
+            .iter()
+            .find(|k| k.mode() != ClassMode::Words && model.class_index(k).is_some())
+            .map_or(ClassMode::Words, |k| k.mode());
         let cohort = model.cohort(cohort_mode);
         let mut classes = Vec::new();
         let mut unknown_classes = Vec::new();
@@ -217,10 +284,53 @@ impl Weight {
             classes,
             unknown_words,
             unknown_classes,
+            corrections: Vec::new(),
+            suggestions: BTreeMap::new(),
+            specific: None,
             cohort_mode,
             cohort_n: cohort.len(),
             n_cols: model.classes().len(),
         }
+    }
+
+    /// Every dictionary column the score reads (the query's and its name queries').
+    pub fn columns(&self) -> Vec<usize> {
+        let mut c: Vec<usize> = self.classes.iter().map(|c| c.column).collect();
+        if let Some(s) = &self.specific {
+            for w in s.own.iter().chain(&s.rivals) {
+                c.extend(w.classes.iter().map(|c| c.column));
+            }
+        }
+        c.sort_unstable();
+        c.dedup();
+        c
+    }
+
+    /// Kernels of the name queries, checked against `dict`.
+    fn specific_kernels<'a>(
+        &self,
+        dict: &'a Dictionary,
+    ) -> Result<Option<(NameKernels<'a>, NameKernels<'a>)>, IndexError> {
+        let Some(s) = &self.specific else {
+            return Ok(None);
+        };
+        // Each name's score as a weighted mean (eq 11 times |W| / sum w), so names of
+        // different lengths and rarities compare on one scale.
+        let ks = |ws: &[Weight]| -> Result<NameKernels<'a>, IndexError> {
+            ws.iter()
+                .map(|w| {
+                    w.check(dict)?;
+                    let sw: f32 = w.classes.iter().map(|c| c.weight).sum();
+                    let scale = if sw > 0.0 {
+                        w.classes.len() as f32 / sw
+                    } else {
+                        1.0
+                    };
+                    Ok((w.kernel(dict), scale))
+                })
+                .collect()
+        };
+        Ok(Some((ks(&s.own)?, ks(&s.rivals)?)))
     }
 
     fn check(&self, dict: &Dictionary) -> Result<(), IndexError> {
@@ -297,6 +407,33 @@ impl Weight {
             return Ok(Vec::new());
         }
         let kern = self.kernel(dict);
+        if let Some(sk) = self.specific_kernels(dict)? {
+            let score = |i: usize| specific_score(&kern, &sk, i);
+            match *filter {
+                RowFilter::All => (0..rows).for_each(|i| top.push(i as u32, score(i))),
+                RowFilter::Sorted(ids) => {
+                    if ids.windows(2).any(|w| w[0] >= w[1]) {
+                        return Err(IndexError::Filter("row ids not strictly ascending"));
+                    }
+                    if ids.last().is_some_and(|&r| r as usize >= rows) {
+                        return Err(IndexError::Filter("row id past the end"));
+                    }
+                    ids.iter().for_each(|&r| top.push(r, score(r as usize)));
+                }
+                RowFilter::Bitmap(bits) => {
+                    for i in 0..rows.min(bits.len() * 64) {
+                        if bits[i / 64] >> (i % 64) & 1 == 1 {
+                            top.push(i as u32, score(i));
+                        }
+                    }
+                }
+            }
+            return Ok(top
+                .into_sorted()
+                .into_iter()
+                .map(|(score, row)| Hit { row, score })
+                .collect());
+        }
         match *filter {
             RowFilter::All => scan(&kern, 0, rows, &mut top),
             RowFilter::Sorted(ids) => {
@@ -347,7 +484,11 @@ impl Weight {
         if self.classes.is_empty() {
             return Ok(0.0);
         }
-        Ok(self.kernel(dict).score_one(row))
+        let kern = self.kernel(dict);
+        Ok(match self.specific_kernels(dict)? {
+            Some(sk) => specific_score(&kern, &sk, row),
+            None => kern.score_one(row),
+        })
     }
 
     /// Scores of every row, in row order (the same f32 arithmetic as the scan).
@@ -357,7 +498,12 @@ impl Weight {
             return Ok(vec![0.0; dict.rows()]);
         }
         let kern = self.kernel(dict);
-        Ok((0..dict.rows()).map(|i| kern.score_one(i)).collect())
+        Ok(match self.specific_kernels(dict)? {
+            Some(sk) => (0..dict.rows())
+                .map(|i| specific_score(&kern, &sk, i))
+                .collect(),
+            None => (0..dict.rows()).map(|i| kern.score_one(i)).collect(),
+        })
     }
 
     /// Per-class weights, similarities and normalised values of one row, in f64.
@@ -519,6 +665,20 @@ impl Kernel<'_> {
             }
         }
     }
+}
+
+/// Name queries' kernels with their weighted-mean scale.
+type NameKernels<'a> = Vec<(Kernel<'a>, f32)>;
+
+/// A row's score with the sub-query penalty ([`super::specific`]).
+fn specific_score(base: &Kernel<'_>, sk: &(NameKernels<'_>, NameKernels<'_>), i: usize) -> f32 {
+    let best = |ks: &[(Kernel<'_>, f32)]| {
+        ks.iter()
+            .map(|(k, scale)| k.score_one(i) * scale)
+            .fold(f32::NEG_INFINITY, f32::max)
+    };
+    let gap = best(&sk.1) - best(&sk.0);
+    base.score_one(i) - SPECIFIC_WEIGHT * gap.max(0.0)
 }
 
 #[inline(always)]
