@@ -12,7 +12,7 @@ pub mod search;
 pub mod segment;
 pub mod train;
 
-pub use search::{SearchHit, SearchMethod, SearchOptions, SearchOutput, search};
+pub use search::{SearchHit, SearchMethod, SearchOptions, SearchOutput, motion_label, search};
 pub use segment::{SegmentOptions, SegmentSummary, segment};
 pub use train::{TrainOptions, TrainSummary, train};
 

@@ -10,7 +10,8 @@ use crate::index::model::Weighting;
 use crate::index::query::{QueryOptions, RowFilter, Weight};
 use crate::segment::suppress_overlaps;
 use crate::store::{MotionFilter, MotionRecord, MotionSource, Store};
-use crate::words::{ClassKey, ClassMode};
+use crate::words::{ClassKey, ClassMode, Correction, Synonyms};
+use std::collections::BTreeMap;
 
 /// Ranking method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -108,11 +109,19 @@ pub struct SearchHit {
     pub end_frame: i64,
     /// Part of the motion's label.
     pub part: String,
-    /// Name (null for auto candidates).
+    /// Name (null for auto candidates and unnamed takes).
     pub name: Option<String>,
     /// `manual` or `auto`.
     pub source: String,
-    /// Score (eq 11, higher is better; the baseline: minus the distance).
+    /// What the hit is called in listings: its name, `unnamed take`, `auto candidate`,
+    /// or `auto: within NAME` for a candidate overlapping a labelled motion.
+    pub label: String,
+    /// File stem of the take.
+    pub take_stem: String,
+    /// Duration in seconds.
+    pub seconds: f64,
+    /// Score (eq 11, higher is better; the baseline: minus the distance; with
+    /// `score_scale` `per-source`, standardised within the hit's source).
     pub score: f64,
     /// Per-class shares, with `--explain`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -130,12 +139,54 @@ pub struct SearchOutput {
     pub pairs: Vec<Vec<String>>,
     /// Words the model does not know.
     pub unknown_words: Vec<String>,
+    /// The classes scored: `{"words":[..],"kind":"pair|word|directed"}`; a known word
+    /// in no trained pair counts through its single-word class.
+    pub classes: Vec<ClassUsed>,
+    /// Changes made to the query text (`{"from","to","reason"}`: synonym,
+    /// inflection, joined, split, typo).
+    pub corrections: Vec<Correction>,
+    /// Unknown word -> close known words ("did you mean").
+    pub suggestions: BTreeMap<String, Vec<String>>,
+    /// Training names that reordered the ranking (sub-query ranking): the query's own
+    /// names and their rivals; null when the query is no part of a training name.
+    pub names: Option<NamesUsed>,
+    /// With `--source all` over manual and auto motions, scores are standardised
+    /// within each source (`"per-source"`); otherwise `"raw"`.
+    pub score_scale: String,
     /// Milliseconds spent on the query itself (database opening and column loading excluded).
     pub took_ms: f64,
     /// Milliseconds spent loading the query's columns from the database.
     pub load_ms: f64,
     /// Hits, best first.
     pub hits: Vec<SearchHit>,
+}
+
+/// One class a query used.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ClassUsed {
+    /// Its words.
+    pub words: Vec<String>,
+    /// `pair`, `word` or `directed`.
+    pub kind: String,
+}
+
+/// The training names of sub-query ranking.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NamesUsed {
+    /// Names holding every query word with the fewest words.
+    pub own: usize,
+    /// Other names a hit may look more like.
+    pub rivals: usize,
+}
+
+/// What a motion is called in listings (search hits and `show` alike).
+pub fn motion_label(name: Option<&str>, source: &str, within: Option<&str>) -> String {
+    match (name, source, within) {
+        (Some(n), _, _) => n.to_string(),
+        (None, "auto", Some(w)) => format!("auto: within {w}"),
+        (None, "auto", None) => "auto candidate".to_string(),
+        (None, _, _) => "unnamed take".to_string(),
+    }
 }
 
 fn key_words(k: &ClassKey) -> Vec<String> {
@@ -189,12 +240,25 @@ fn finish(
         }
         None => (0..recs.len().min(opts.top)).collect(),
     };
-    Ok(keep
-        .into_iter()
-        .enumerate()
-        .map(|(r, i)| {
-            let (m, score, ex) = recs[i].clone();
+    let mut out = Vec::with_capacity(keep.len());
+    for (r, i) in keep.into_iter().enumerate() {
+        let (m, score, ex) = recs[i].clone();
+        let take = store.take(m.take)?;
+        let within = if m.source == "auto" {
+            overlapping_label(store, &m)?
+        } else {
+            None
+        };
+        out.push({
             SearchHit {
+                label: motion_label(m.name.as_deref(), &m.source, within.as_deref()),
+                take_stem: take.as_ref().map(|t| t.stem.clone()).unwrap_or_default(),
+                seconds: (m.end_frame + 1 - m.start_frame).max(0) as f64
+                    / take
+                        .as_ref()
+                        .map(|t| t.fps)
+                        .filter(|f| *f > 0.0)
+                        .unwrap_or(30.0),
                 rank: r + 1,
                 motion: m.id,
                 take: m.take,
@@ -209,8 +273,30 @@ fn finish(
                 score,
                 explain: ex,
             }
+        });
+    }
+    Ok(out)
+}
+
+/// The name of the labelled motion of the same take that overlaps an auto
+/// candidate most (at least half of the candidate), if any.
+fn overlapping_label(store: &Store, m: &MotionRecord) -> Result<Option<String>, EngineError> {
+    let f = MotionFilter {
+        collections: Vec::new(),
+        source: Some(MotionSource::Manual),
+        take: Some(m.take),
+    };
+    let len = (m.end_frame + 1 - m.start_frame).max(1);
+    let best = store
+        .motions(&f)?
+        .into_iter()
+        .filter_map(|l| {
+            let o = l.end_frame.min(m.end_frame) + 1 - l.start_frame.max(m.start_frame);
+            Some((o, l.name?))
         })
-        .collect())
+        .filter(|(o, _)| 2 * o >= len)
+        .max_by_key(|(o, _)| *o);
+    Ok(best.map(|b| b.1))
 }
 
 /// How many of `hits` survive suppression (cheap: only auto spans are looked up).
@@ -297,6 +383,98 @@ fn duration_ranked(
     Ok(Some(hits))
 }
 
+/// With `--source all` (no source filter) over a store holding both labelled
+/// motions and auto candidates: the auto ids. Otherwise `None`.
+fn mixed_sources(
+    store: &Store,
+    opts: &SearchOptions,
+) -> Result<Option<std::collections::HashSet<i64>>, EngineError> {
+    if opts.source.is_some() {
+        return Ok(None);
+    }
+    let f = |source| MotionFilter {
+        collections: opts.collections.clone(),
+        source: Some(source),
+        take: None,
+    };
+    let auto: std::collections::HashSet<i64> = store
+        .motions(&f(MotionSource::Auto))?
+        .into_iter()
+        .map(|m| m.id)
+        .collect();
+    if auto.is_empty() || store.motions(&f(MotionSource::Manual))?.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(auto))
+}
+
+/// Every allowed row, its score standardised within its source (labelled motions,
+/// auto candidates): thousands of candidate fragments no longer outrank the labelled
+/// motions merely by being many; a candidate comes first only when it stands out
+/// among the candidates more than the labelled motion does among its own.
+fn per_source(
+    weight: &Weight,
+    dict: &crate::index::Dictionary,
+    ids: &[i64],
+    rows: Option<&[u32]>,
+    sorted: Option<Vec<crate::index::query::Hit>>,
+    auto: &std::collections::HashSet<i64>,
+) -> Result<Vec<crate::index::query::Hit>, EngineError> {
+    // Candidates are scored without sub-query ranking, labelled motions with it.
+    let plain = match (&sorted, &weight.specific) {
+        (None, Some(_)) => Some(weight.clone().without_rivals().score_all(dict)?),
+        _ => None,
+    };
+    let mut hits = match sorted {
+        Some(h) => h,
+        None => {
+            let scores = weight.score_all(dict)?;
+            let every: Vec<u32>;
+            let rows = match rows {
+                Some(r) => r,
+                None => {
+                    every = (0..dict.rows() as u32).collect();
+                    &every
+                }
+            };
+            rows.iter()
+                .map(|&r| crate::index::query::Hit {
+                    row: r,
+                    score: scores[r as usize],
+                })
+                .collect()
+        }
+    };
+    let is_auto = |h: &crate::index::query::Hit| auto.contains(&ids[h.row as usize]);
+    if let Some(plain) = &plain {
+        for h in hits.iter_mut().filter(|h| is_auto(h)) {
+            h.score = plain[h.row as usize];
+        }
+    }
+    let mut stats = [(0.0f64, 0.0f64, 0usize); 2];
+    for h in &hits {
+        let s = &mut stats[is_auto(h) as usize];
+        s.0 += h.score as f64;
+        s.1 += (h.score as f64).powi(2);
+        s.2 += 1;
+    }
+    let norm: Vec<(f64, f64)> = stats
+        .iter()
+        .map(|&(sum, sq, n)| {
+            let n = n.max(1) as f64;
+            let mean = sum / n;
+            let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
+            (mean, sd)
+        })
+        .collect();
+    for h in &mut hits {
+        let (m, sd) = norm[is_auto(h) as usize];
+        h.score = ((h.score as f64 - m) / sd) as f32;
+    }
+    hits.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row)));
+    Ok(hits)
+}
+
 /// Answers a word query.
 pub fn search(
     store: &Store,
@@ -323,7 +501,17 @@ pub fn search(
     if let Some(z) = opts.zt_norm {
         qo = qo.zt_norm(z);
     }
-    let weight = Weight::new(&model, query, &qo);
+    let synonyms = Synonyms::from_pairs(
+        store
+            .synonyms()?
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.as_str())),
+    )
+    .map_err(|e| EngineError::Params(format!("stored synonyms: {e}")))?;
+    let mut weight = Weight::with_synonyms(&model, query, &qo, &synonyms);
+    if opts.source == Some(MotionSource::Auto) {
+        weight = weight.without_rivals();
+    }
     let words: Vec<String> = weight.words.iter().map(|w| w.text.clone()).collect();
     let pairs: Vec<Vec<String>> = weight.classes.iter().map(|c| key_words(&c.key)).collect();
     let fetch = if opts.suppress.is_some() {
@@ -333,6 +521,7 @@ pub fn search(
     };
     let t_load = std::time::Instant::now();
     let allowed = allowed_ids(store, opts)?;
+    let mut per_source_scale = false;
     let (ranked, load_ms, took_ms) = match opts.method {
         SearchMethod::Clafic => {
             let cols = weight.columns();
@@ -368,6 +557,20 @@ pub fn search(
             } else {
                 None
             };
+            let prior_sorted = match mixed_sources(store, opts)? {
+                Some(auto) => Some(per_source(
+                    &weight,
+                    &dict,
+                    &ids,
+                    rows.as_deref(),
+                    prior_sorted,
+                    &auto,
+                )?),
+                None => prior_sorted,
+            };
+            per_source_scale = opts.source.is_none()
+                && prior_sorted.is_some()
+                && mixed_sources(store, opts)?.is_some();
             let hits = loop {
                 let hits = match &prior_sorted {
                     Some(all) => all[..fetch.min(all.len())].to_vec(),
@@ -453,11 +656,37 @@ pub fn search(
             )
         }
     };
+    let classes = weight
+        .classes
+        .iter()
+        .map(|c| ClassUsed {
+            words: key_words(&c.key),
+            kind: match c.key.mode() {
+                ClassMode::Words => "word",
+                ClassMode::Pairs => "pair",
+                ClassMode::DirectedPairs => "directed",
+            }
+            .to_string(),
+        })
+        .collect();
     Ok(SearchOutput {
         query: query.to_string(),
         words,
         pairs,
         unknown_words: weight.unknown_words.clone(),
+        classes,
+        corrections: weight.corrections.clone(),
+        suggestions: weight.suggestions.clone(),
+        names: weight.specific.as_ref().map(|s| NamesUsed {
+            own: s.own.len(),
+            rivals: s.rivals.len(),
+        }),
+        score_scale: if per_source_scale {
+            "per-source"
+        } else {
+            "raw"
+        }
+        .to_string(),
         took_ms,
         load_ms,
         hits: finish(store, ranked, opts)?,

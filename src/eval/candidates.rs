@@ -404,7 +404,7 @@ pub fn run(
                 for (q, n_rel) in &queries {
                     let t0 = std::time::Instant::now();
                     let order = ranker
-                        .rank(q, dict.as_ref(), &test, dim, test_units.len())
+                        .rank_candidates(q, dict.as_ref(), &test, dim, test_units.len())
                         .map_err(|e| adapter_error(protocol, e))?;
                     times.push(t0.elapsed().as_secs_f64() * 1e3);
                     let (flags, agr) = walk_ranking(protocol, &order, &judged, &f.test, q);
@@ -604,6 +604,7 @@ pub fn run_fused(
             for (qi, q) in queries.keys().enumerate() {
                 let t0 = std::time::Instant::now();
                 let s = Weight::new(model, q, options)
+                    .without_rivals()
                     .score_all(&dict)
                     .map_err(|e| adapter_error(protocol, e))?;
                 score_ms[qi] += t0.elapsed().as_secs_f64() * 1e3;

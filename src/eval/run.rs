@@ -217,7 +217,7 @@ impl Ranker {
         }
     }
 
-    /// Rows ranked best first (at most k).
+    /// Labelled rows ranked best first (at most k).
     pub fn rank(
         &self,
         query: &str,
@@ -226,12 +226,40 @@ impl Ranker {
         dim: usize,
         k: usize,
     ) -> Result<Vec<u32>, IndexError> {
+        self.rank_with(query, dict, feats, dim, k, true)
+    }
+
+    /// Automatic candidates ranked best first: no sub-query ranking, like
+    /// `buyofu search` over auto rows ([`Weight::without_rivals`]).
+    pub fn rank_candidates(
+        &self,
+        query: &str,
+        dict: Option<&Dictionary>,
+        feats: &[f32],
+        dim: usize,
+        k: usize,
+    ) -> Result<Vec<u32>, IndexError> {
+        self.rank_with(query, dict, feats, dim, k, false)
+    }
+
+    fn rank_with(
+        &self,
+        query: &str,
+        dict: Option<&Dictionary>,
+        feats: &[f32],
+        dim: usize,
+        k: usize,
+        rivals: bool,
+    ) -> Result<Vec<u32>, IndexError> {
         Ok(match (self, dict) {
-            (Ranker::Clafic(m, o), Some(d)) => Weight::new(m, query, o)
-                .search(d, k, &RowFilter::All)?
-                .into_iter()
-                .map(|h| h.row)
-                .collect(),
+            (Ranker::Clafic(m, o), Some(d)) => {
+                let w = Weight::new(m, query, o);
+                if rivals { w } else { w.without_rivals() }
+            }
+            .search(d, k, &RowFilter::All)?
+            .into_iter()
+            .map(|h| h.row)
+            .collect(),
             (Ranker::Baseline(b), _) => b
                 .rank(query, feats, dim, k)?
                 .into_iter()

@@ -293,6 +293,14 @@ impl Weight {
         }
     }
 
+    /// The same query without sub-query ranking: for automatic candidates, whose
+    /// arbitrary cuts match no training name's length (the rival-name penalty lowered
+    /// concat-bandai's AP from 0.653 to 0.594).
+    pub fn without_rivals(mut self) -> Self {
+        self.specific = None;
+        self
+    }
+
     /// Every dictionary column the score reads (the query's and its name queries').
     pub fn columns(&self) -> Vec<usize> {
         let mut c: Vec<usize> = self.classes.iter().map(|c| c.column).collect();

@@ -12,6 +12,7 @@ pub mod failpoint;
 pub mod index_tables;
 pub mod records;
 pub mod schema;
+mod synonyms;
 mod writes;
 
 pub use error::StoreError;

@@ -9,6 +9,7 @@ use rusqlite::{OptionalExtension, Transaction, params};
 /// missing so that a version-1 file written before them still opens.
 pub(crate) fn create_later_tables(tx: &Transaction<'_>) -> Result<(), StoreError> {
     tx.execute_batch(super::index_tables::INDEX_TABLES)?;
+    tx.execute_batch(super::synonyms::SYNONYM_TABLE)?;
     Ok(())
 }
 

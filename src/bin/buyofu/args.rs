@@ -43,6 +43,12 @@ pub enum Command {
     Joints(crate::cmd_sensors::JointsArgs),
     /// Attach virtual 6-DOF sensors to a BVH or AMC take and write a sensor file.
     SensorsSim(crate::cmd_sensors::SensorsSimArgs),
+    /// The trained vocabulary: words with counts, word pairs, user synonyms.
+    Words(crate::cmd_words::WordsArgs),
+    /// Basic motions with their ids, names and frames (ids for `show` and `export`).
+    Motions(crate::cmd_words::MotionsArgs),
+    /// User synonyms stored in the database (`buyofu synonyms set FILE.toml`).
+    Synonyms(crate::cmd_words::SynonymsArgs),
 }
 
 /// `buyofu eval`.
@@ -256,6 +262,18 @@ pub enum ClassesArg {
 
 /// `buyofu search`.
 #[derive(Debug, Args)]
+#[command(after_help = "\
+Query words are normalised like training names: case and separators folded, English \
+inflections stemmed (kicks = kick), compounds joined or split against the vocabulary \
+(bye bye = byebye), user synonyms applied (`buyofu synonyms`), and an unknown word with \
+one close known word corrected (wlak = walk); every change is reported. Known words in \
+no trained pair count through their single-word subspaces.
+
+Score: eq 11, the -log P-weighted mean of the query classes' ZT-normed subspace \
+similarities: roughly how many standard deviations better the query's classes fit the \
+motion than the model's other classes do. Higher is better; compare scores within one \
+query, not across queries. With --source all over labelled motions and candidates, \
+scores are standardised within each source first.")]
 pub struct SearchArgs {
     /// The words.
     pub query: String,
@@ -271,9 +289,14 @@ pub struct SearchArgs {
     /// Ranking method [default: clafic].
     #[arg(long, value_enum, default_value = "clafic")]
     pub method: buyofu::engine::SearchMethod,
-    /// Only manual, only auto, or all motions [default: all].
+    /// Which motions: manual (labelled and unnamed imported takes), auto (candidates
+    /// of `segment`) or all; with all, scores are standardised within each source
+    /// [possible values: manual, auto, all] [default: all].
     #[arg(long, default_value = "all")]
     pub source: String,
+    /// Print full take paths and performers [default: off].
+    #[arg(long)]
+    pub verbose: bool,
     /// Class kind [default: the model's (pairs)].
     #[arg(long, value_enum)]
     pub classes: Option<ClassesArg>,
@@ -326,6 +349,9 @@ pub struct SegmentArgs {
     /// Print JSON [default: off].
     #[arg(long)]
     pub json: bool,
+    /// Print one line per take [default: off: a one-line summary].
+    #[arg(long)]
+    pub verbose: bool,
 }
 
 /// `buyofu export`.

@@ -59,7 +59,7 @@ pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
         "motion {} ({}): {}",
         m.id,
         m.source,
-        m.name.as_deref().unwrap_or("(unnamed)")
+        buyofu::engine::motion_label(m.name.as_deref(), &m.source, None)
     );
     println!(
         "  words: {}",

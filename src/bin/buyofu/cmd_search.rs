@@ -120,34 +120,49 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
     if a.json {
         return output::json(&out);
     }
-    if !out.unknown_words.is_empty() {
-        eprintln!("unknown words (ignored): {}", out.unknown_words.join(", "));
-    }
-    let pairs: Vec<String> = out.pairs.iter().map(|p| p.join("+")).collect();
-    println!(
-        "query `{}`: {} (part {}, {:.3} ms)",
-        out.query,
-        if pairs.is_empty() {
-            "no known word pairs".into()
+    println!("{}", what_happened(&out, a.part));
+    if out.hits.is_empty() {
+        let has_auto = !store
+            .motions(&buyofu::store::MotionFilter {
+                collections: a.collections.clone(),
+                source: Some(MotionSource::Auto),
+                take: None,
+            })?
+            .is_empty();
+        if source == Some(MotionSource::Auto) && !has_auto {
+            println!(
+                "no auto candidates yet: run `buyofu segment` to cut long takes into candidates"
+            );
+        } else if out.classes.is_empty() {
+            println!("no hits: no query word is known (`buyofu words` lists them)");
         } else {
-            pairs.join(", ")
-        },
-        a.part,
-        out.took_ms
+            println!("no hits among the selected motions");
+        }
+        return Ok(());
+    }
+    println!(
+        "{:>3}  {:<30} {:<10} {:<24} {:>16} {:>7}",
+        "#", "name", "collection", "take", "frames (s)", "score"
     );
     for h in &out.hits {
         println!(
-            "{:>3}. motion {:<6} score {:>8.4}  {} frames {}..={}  {}  [{}; {}]",
+            "{:>3}  {:<30} {:<10} {:<24} {:>16} {:>7.2}",
             h.rank,
-            h.motion,
-            h.score,
-            h.take_path,
-            h.start_frame,
-            h.end_frame,
-            h.name.as_deref().unwrap_or("(auto candidate)"),
-            h.collection,
-            h.performer.as_deref().unwrap_or("-")
+            output::fit(&h.label, 30),
+            output::fit(&h.collection, 10),
+            output::fit(&h.take_stem, 24),
+            format!("{}-{} ({:.1})", h.start_frame, h.end_frame, h.seconds),
+            h.score
         );
+        if a.verbose {
+            println!(
+                "     motion {}, take {}: {} [performer {}]",
+                h.motion,
+                h.take,
+                h.take_path,
+                h.performer.as_deref().unwrap_or("-")
+            );
+        }
         if let Some(ex) = &h.explain {
             for e in ex {
                 println!(
@@ -160,6 +175,68 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// One line: the classes used (pairs, or single words where no pair is trained),
+/// the changes made to the query, unknown words with suggestions.
+fn what_happened(out: &engine::SearchOutput, part: Part) -> String {
+    let mut s = format!("`{}` (part {part}): ", out.query);
+    let pairs: Vec<String> = out
+        .classes
+        .iter()
+        .filter(|c| c.kind != "word")
+        .map(|c| c.words.join("+"))
+        .collect();
+    let singles: Vec<String> = out
+        .classes
+        .iter()
+        .filter(|c| c.kind == "word")
+        .map(|c| c.words.join(""))
+        .collect();
+    let mut parts = Vec::new();
+    if !pairs.is_empty() {
+        parts.push(format!("pairs {}", pairs.join(", ")));
+    }
+    if !singles.is_empty() {
+        let why = if out.words.len() > 1 && pairs.is_empty() {
+            " (no trained pair of these words)"
+        } else if out.words.len() > 1 {
+            " (in no trained pair)"
+        } else {
+            ""
+        };
+        parts.push(format!("single words {}{why}", singles.join(", ")));
+    }
+    if parts.is_empty() {
+        parts.push("no known words".into());
+    }
+    s.push_str(&parts.join("; "));
+    if !out.corrections.is_empty() {
+        let c: Vec<String> = out
+            .corrections
+            .iter()
+            .map(|c| format!("{} -> {}", c.from, c.to))
+            .collect();
+        s.push_str(&format!("; read {}", c.join(", ")));
+    }
+    if !out.unknown_words.is_empty() {
+        let u: Vec<String> = out
+            .unknown_words
+            .iter()
+            .map(|w| match out.suggestions.get(w) {
+                Some(sg) => format!("{w} (did you mean {}?)", sg.join(", ")),
+                None => w.clone(),
+            })
+            .collect();
+        s.push_str(&format!("; ignored unknown {}", u.join(", ")));
+    }
+    if let Some(n) = &out.names {
+        s.push_str(&format!("; {} own names first", n.own));
+    }
+    if out.score_scale == "per-source" {
+        s.push_str("; scores standardised per source");
+    }
+    s
 }
 
 pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
@@ -186,10 +263,17 @@ pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
         return output::json(&s);
     }
     println!(
-        "segmented {} takes into {} candidates in {:.0} ms",
-        s.takes, s.candidates, s.took_ms
+        "segmented {} takes into {} candidates in {:.0} ms{}",
+        s.takes,
+        s.candidates,
+        s.took_ms,
+        if a.verbose {
+            ""
+        } else {
+            " (--verbose: per take)"
+        }
     );
-    for t in &s.per_take {
+    for t in s.per_take.iter().filter(|_| a.verbose) {
         println!(
             "  take {:<5} {:>6} candidates  {}",
             t.take, t.candidates, t.path

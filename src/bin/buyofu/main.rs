@@ -7,6 +7,7 @@ mod cmd_import;
 mod cmd_list;
 mod cmd_search;
 mod cmd_sensors;
+mod cmd_words;
 mod output;
 
 use args::{Cli, Command};
@@ -46,5 +47,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Export(a) => cmd_search::export(&db, a),
         Command::Joints(a) => cmd_sensors::joints(&db, a),
         Command::SensorsSim(a) => cmd_sensors::sim(a),
+        Command::Words(a) => cmd_words::words(&db, a),
+        Command::Motions(a) => cmd_words::motions(&db, a),
+        Command::Synonyms(a) => cmd_words::synonyms(&db, a),
     }
 }

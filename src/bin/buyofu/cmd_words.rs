@@ -1,0 +1,218 @@
+//! `words`, `motions` and `synonyms`: what the database knows, so a user can find
+//! the words to type and the ids to `show`.
+
+use crate::output;
+use anyhow::Context;
+use buyofu::features::Part;
+use buyofu::store::{MotionFilter, Store};
+use buyofu::words::{ClassKey, Synonyms};
+use clap::{Args, Subcommand};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// `buyofu words`.
+#[derive(Debug, Args)]
+pub struct WordsArgs {
+    /// Part whose model to read [default: whole].
+    #[arg(long, default_value = "whole")]
+    pub part: Part,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `buyofu motions`.
+#[derive(Debug, Args)]
+pub struct MotionsArgs {
+    /// Only this collection [default: all].
+    #[arg(long)]
+    pub collection: Option<String>,
+    /// Only motions whose name contains this text, case-insensitive [default: all].
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Only the motions of this take id [default: all].
+    #[arg(long)]
+    pub take: Option<i64>,
+    /// Also list auto candidates [default: off: labelled motions and takes only].
+    #[arg(long)]
+    pub auto: bool,
+    /// Print JSON [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `buyofu synonyms`.
+#[derive(Debug, Args)]
+pub struct SynonymsArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: SynonymsAction,
+}
+
+/// Synonym actions.
+#[derive(Debug, Subcommand)]
+pub enum SynonymsAction {
+    /// Replace the stored synonyms with a TOML file of `typed = "trained words"` lines.
+    Set {
+        /// The TOML file, e.g. `stroll = "walk"`.
+        file: PathBuf,
+    },
+    /// Print the stored synonyms.
+    Show,
+    /// Remove every stored synonym.
+    Clear,
+}
+
+pub fn words(db: &Path, a: WordsArgs) -> anyhow::Result<()> {
+    let store = Store::open(db)?;
+    let synonyms = store.synonyms()?;
+    let (model, _) = store.model(a.part)?.with_context(|| {
+        format!(
+            "no trained model for part `{}` in {}; run `buyofu train` first",
+            a.part,
+            db.display()
+        )
+    })?;
+    let words: Vec<(&str, u32)> = model.vocabulary().iter().collect();
+    let mut pairs: Vec<(String, String, u32)> = model
+        .classes()
+        .iter()
+        .filter_map(|c| match &c.key {
+            ClassKey::Pair(x, y) => Some((x.clone(), y.clone(), c.count)),
+            _ => None,
+        })
+        .collect();
+    pairs.sort_by(|p, q| q.2.cmp(&p.2).then(p.0.cmp(&q.0)).then(p.1.cmp(&q.1)));
+    if a.json {
+        return output::json(&serde_json::json!({
+            "part": a.part.name(),
+            "words": words.iter().map(|(w, c)| serde_json::json!({"word": w, "count": c})).collect::<Vec<_>>(),
+            "pairs": pairs.iter().map(|(x, y, c)| serde_json::json!({"pair": [x, y], "count": c})).collect::<Vec<_>>(),
+            "synonyms": synonyms.iter().cloned().collect::<std::collections::BTreeMap<_, _>>(),
+        }));
+    }
+    println!(
+        "{} words, {} word pairs (part {}; counts are training motions):",
+        words.len(),
+        pairs.len(),
+        a.part
+    );
+    let cells: Vec<String> = words.iter().map(|(w, c)| format!("{w} ({c})")).collect();
+    print_wrapped("  ", &cells);
+    println!("pairs:");
+    let cells: Vec<String> = pairs
+        .iter()
+        .map(|(x, y, c)| format!("{x}+{y} ({c})"))
+        .collect();
+    print_wrapped("  ", &cells);
+    if synonyms.is_empty() {
+        println!("synonyms: none (buyofu synonyms set FILE.toml)");
+    } else {
+        println!("synonyms:");
+        for (k, v) in &synonyms {
+            println!("  {k} = {v}");
+        }
+    }
+    Ok(())
+}
+
+/// Prints cells separated by two spaces, wrapped at 100 columns.
+fn print_wrapped(indent: &str, cells: &[String]) {
+    let mut line = String::from(indent);
+    for c in cells {
+        if line.len() > indent.len() && line.len() + c.len() + 2 > 100 {
+            println!("{line}");
+            line = String::from(indent);
+        }
+        if line.len() > indent.len() {
+            line.push_str("  ");
+        }
+        line.push_str(c);
+    }
+    if line.len() > indent.len() {
+        println!("{line}");
+    }
+}
+
+pub fn motions(db: &Path, a: MotionsArgs) -> anyhow::Result<()> {
+    let store = Store::open(db)?;
+    let f = MotionFilter {
+        collections: a.collection.iter().cloned().collect(),
+        source: (!a.auto).then_some(buyofu::store::MotionSource::Manual),
+        take: a.take,
+    };
+    let needle = a.name.as_ref().map(|n| n.to_lowercase());
+    let mut takes: HashMap<i64, Option<buyofu::store::TakeRecord>> = HashMap::new();
+    let mut rows = Vec::new();
+    for m in store.motions(&f)? {
+        if let Some(n) = &needle
+            && !m
+                .name
+                .as_deref()
+                .is_some_and(|x| x.to_lowercase().contains(n))
+        {
+            continue;
+        }
+        if !takes.contains_key(&m.take) {
+            takes.insert(m.take, store.take(m.take)?);
+        }
+        let t = takes[&m.take].as_ref();
+        let fps = t.map(|t| t.fps).filter(|f| *f > 0.0).unwrap_or(30.0);
+        let frames = m.end_frame + 1 - m.start_frame;
+        rows.push(serde_json::json!({
+            "motion": m.id, "take": m.take, "collection": m.collection,
+            "take_stem": t.map(|t| t.stem.clone()).unwrap_or_default(),
+            "take_path": m.take_path, "name": m.name, "source": m.source,
+            "label": buyofu::engine::motion_label(m.name.as_deref(), &m.source, None),
+            "start_frame": m.start_frame, "end_frame": m.end_frame,
+            "frames": frames, "seconds": frames as f64 / fps, "part": m.part,
+        }));
+    }
+    if a.json {
+        return output::json(&serde_json::json!({ "motions": rows }));
+    }
+    if rows.is_empty() {
+        println!("no basic motions match (buyofu list shows the collections)");
+        return Ok(());
+    }
+    println!(
+        "{:>6}  {:<30} {:<10} {:<26} {:>13} {:>7}",
+        "id", "name", "collection", "take", "frames", "seconds"
+    );
+    for r in &rows {
+        println!(
+            "{:>6}  {:<30} {:<10} {:<26} {:>13} {:>7.2}",
+            r["motion"],
+            output::fit(r["label"].as_str().unwrap_or(""), 30),
+            output::fit(r["collection"].as_str().unwrap_or(""), 10),
+            output::fit(r["take_stem"].as_str().unwrap_or(""), 26),
+            format!("{}-{}", r["start_frame"], r["end_frame"]),
+            r["seconds"].as_f64().unwrap_or(0.0)
+        );
+    }
+    println!("{} motions", rows.len());
+    Ok(())
+}
+
+pub fn synonyms(db: &Path, a: SynonymsArgs) -> anyhow::Result<()> {
+    let mut store = Store::open(db)?;
+    match a.action {
+        SynonymsAction::Set { file } => {
+            let text = std::fs::read_to_string(&file)
+                .with_context(|| format!("reading {}", file.display()))?;
+            let s = Synonyms::from_toml(&text).with_context(|| file.display().to_string())?;
+            store.set_synonyms(&s.pairs())?;
+            println!("stored {} synonyms in {}", s.pairs().len(), db.display());
+        }
+        SynonymsAction::Show => {
+            for (k, v) in store.synonyms()? {
+                println!("{k} = \"{v}\"");
+            }
+        }
+        SynonymsAction::Clear => {
+            store.set_synonyms(&[])?;
+            println!("removed every synonym from {}", db.display());
+        }
+    }
+    Ok(())
+}
