@@ -146,13 +146,13 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
     );
     for h in &out.hits {
         println!(
-            "{:>3}  {:<30} {:<10} {:<24} {:>16} {:>7.2}",
+            "{:>3}  {:<30} {:<10} {:<24} {:>16} {:>7}",
             h.rank,
             output::fit(&h.label, 30),
             output::fit(&h.collection, 10),
             output::fit(&h.take_stem, 24),
             format!("{}-{} ({:.1})", h.start_frame, h.end_frame, h.seconds),
-            h.score
+            output::score(h.score)
         );
         if a.verbose {
             println!(
@@ -199,7 +199,7 @@ fn what_happened(out: &engine::SearchOutput, part: Part) -> String {
     }
     if !singles.is_empty() {
         let why = if out.words.len() > 1 && pairs.is_empty() {
-            " (no trained pair of these words)"
+            " (no trained pair)"
         } else if out.words.len() > 1 {
             " (in no trained pair)"
         } else {

@@ -33,3 +33,12 @@ pub fn fit(s: &str, width: usize) -> String {
     t.push('…');
     t
 }
+
+/// A score in at most 7 characters (scientific notation when large).
+pub fn score(s: f64) -> String {
+    if s.abs() < 9999.5 {
+        format!("{s:.2}")
+    } else {
+        format!("{s:.1e}")
+    }
+}

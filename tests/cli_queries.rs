@@ -1,0 +1,250 @@
+//! Queries people type (issue 14): inflections, typos, compounds, synonyms and the
+//! single-word fallback, each reported in the JSON and in the terminal line; the
+//! `words`, `motions` and `synonyms` commands; the hint for `--source auto` before
+//! `segment`.
+
+mod common;
+
+use common::*;
+use std::path::{Path, PathBuf};
+
+const NAMES: &[&str] = &[
+    "kick front",
+    "walk",
+    "walk turn left",
+    "walk turn right",
+    "wave right hand",
+    "raise hands",
+    "bye",
+    "byebye",
+    "jump jack",
+    "run",
+];
+
+/// A database with two takes of every name in `NAMES`, trained on the whole body.
+fn trained_db(dir: &Path) -> PathBuf {
+    let takes = write_takes(&dir.join("in"), 2 * NAMES.len(), 60);
+    let mut labels = String::new();
+    for (i, _) in takes.iter().enumerate() {
+        labels.push_str(&format!("take_{i:03}\t0\t59\twhole\t{}\n", NAMES[i / 2]));
+    }
+    let lf = dir.join("labels.tsv");
+    std::fs::write(&lf, labels).unwrap();
+    let db = dir.join("q.db");
+    let run = |args: &[&str]| {
+        let out = bin().arg("--db").arg(&db).args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(&[
+        "import",
+        "--labels",
+        lf.to_str().unwrap(),
+        dir.join("in").to_str().unwrap(),
+    ]);
+    run(&["train", "--part", "whole"]);
+    db
+}
+
+fn search(db: &Path, q: &str, extra: &[&str]) -> serde_json::Value {
+    let out = bin()
+        .arg("--db")
+        .arg(db)
+        .args(["search", q, "--json"])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn words(v: &serde_json::Value) -> Vec<String> {
+    v["words"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap().to_string())
+        .collect()
+}
+
+fn reasons(v: &serde_json::Value) -> Vec<String> {
+    v["corrections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["reason"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn inflections_typos_compounds_and_fallback() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    // Inflections: stemmed to the trained word, reported, hits returned.
+    for (q, w) in [
+        ("kicks", vec!["kick"]),
+        ("waving", vec!["wave"]),
+        ("walking", vec!["walk"]),
+        ("runs", vec!["run"]),
+        ("raised hands", vec!["raise", "hand"]),
+    ] {
+        let v = search(&db, q, &[]);
+        assert_eq!(words(&v), w, "{q}");
+        assert!(reasons(&v).contains(&"inflection".to_string()), "{q}: {v}");
+        assert!(!v["hits"].as_array().unwrap().is_empty(), "{q}");
+        assert!(v["unknown_words"].as_array().unwrap().is_empty(), "{q}");
+    }
+    // A typo with one close word is corrected; a far one gets nothing.
+    let v = search(&db, "wlak", &[]);
+    assert_eq!(words(&v), ["walk"]);
+    assert_eq!(reasons(&v), ["typo"]);
+    let v = search(&db, "qqqqqq", &[]);
+    assert_eq!(v["unknown_words"][0], "qqqqqq");
+    assert!(v["hits"].as_array().unwrap().is_empty());
+    // Ambiguous typo: suggestions, not a correction.
+    let v = search(&db, "wale", &[]);
+    assert!(v["suggestions"]["wale"].as_array().is_some(), "{v}");
+    // Compounds: joined against the vocabulary, or inflected parts.
+    let v = search(&db, "bye bye", &[]);
+    assert_eq!(words(&v), ["byebye"]);
+    assert_eq!(reasons(&v), ["joined"]);
+    assert_eq!(search(&db, "bye", &[])["words"][0], "bye");
+    assert_eq!(words(&search(&db, "jumping jacks", &[])), ["jump", "jack"]);
+    // Fallback: known words in no trained pair still count as single words.
+    let v = search(&db, "kick right", &[]);
+    let classes = v["classes"].as_array().unwrap();
+    assert_eq!(classes.len(), 2, "{v}");
+    assert!(classes.iter().all(|c| c["kind"] == "word"));
+    assert!(!v["hits"].as_array().unwrap().is_empty());
+    let v = search(&db, "run fast", &[]);
+    assert_eq!(v["classes"][0]["words"][0], "run");
+    assert_eq!(v["unknown_words"][0], "fast");
+    assert!(!v["hits"].as_array().unwrap().is_empty());
+    // The terminal says it in one line, before the hits.
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["search", "kicks rihgt"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let first = text.lines().next().unwrap();
+    assert!(
+        first.contains("kicks -> kick") && first.contains("rihgt -> right"),
+        "{text}"
+    );
+    assert!(first.contains("single words"), "{text}");
+    assert!(
+        text.lines().skip(1).all(|l| l.chars().count() <= 100),
+        "{text}"
+    );
+    assert!(
+        !text.contains(dir.path().to_str().unwrap()),
+        "paths only with --verbose"
+    );
+}
+
+#[test]
+fn synonyms_words_motions_and_the_auto_hint() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let syn = dir.path().join("syn.toml");
+    std::fs::write(&syn, "stroll = \"walk\"\n").unwrap();
+    let ok = |args: &[&str]| {
+        let out = bin().arg("--db").arg(&db).args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    ok(&["synonyms", "set", syn.to_str().unwrap()]);
+    let v = search(&db, "strolling", &[]);
+    assert_eq!(words(&v), ["walk"]);
+    assert_eq!(reasons(&v), ["synonym"]);
+    let w: serde_json::Value = serde_json::from_str(&ok(&["words", "--json"])).unwrap();
+    assert_eq!(w["synonyms"]["stroll"], "walk");
+    assert!(
+        w["words"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|x| x["word"] == "walk" && x["count"] == 6)
+    );
+    assert!(
+        w["pairs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|x| x["pair"][0] == "left")
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&ok(&["motions", "--name", "TURN", "--json"])).unwrap();
+    assert_eq!(m["motions"].as_array().unwrap().len(), 4);
+    assert!(ok(&["motions"]).contains("walk turn left"));
+    // A bad synonyms file is refused with exit 1 and the store keeps the old ones.
+    std::fs::write(&syn, "stroll = 3\n").unwrap();
+    let out = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["synonyms", "set", syn.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(ok(&["synonyms", "show"]).contains("stroll"));
+    // Before `segment`, --source auto says why there is nothing.
+    let text = ok(&["search", "walk", "--source", "auto"]);
+    assert!(text.contains("buyofu segment"), "{text}");
+}
+
+/// Sub-query ranking: a plain `walk` comes before the turns for `walk`, and the
+/// left turns before the right turns for `walk turn left` (real Bandai data).
+#[test]
+fn sub_queries_rank_the_plain_motion_first_on_real_data() {
+    let Some(d) = shared_data() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("b.db");
+    let run = |args: &[&str]| {
+        let out = bin().arg("--db").arg(&db).args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let ds2 = d.join("bandai-namco/dataset-2");
+    run(&[
+        "import",
+        "--dataset",
+        "bandai",
+        "--collection",
+        "b",
+        ds2.to_str().unwrap(),
+    ]);
+    run(&["train", "--part", "whole"]);
+    let names = |q: &str| -> Vec<String> {
+        search(&db, q, &["--top", "10"])["hits"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|h| h["name"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let walk = names("walk");
+    assert!(walk.iter().all(|n| n.starts_with("walk ")), "{walk:?}");
+    let left = names("walk turn left");
+    assert!(
+        left.iter().all(|n| n.starts_with("walk-turn-left")),
+        "{left:?}"
+    );
+}
