@@ -13,8 +13,8 @@ pub mod segment;
 pub mod train;
 
 pub use search::{SearchHit, SearchMethod, SearchOptions, SearchOutput, motion_label, search};
-pub use segment::{SegmentOptions, SegmentSummary, segment};
-pub use train::{TrainOptions, TrainSummary, train};
+pub use segment::{SegmentOptions, SegmentSummary, segment, segment_with_progress};
+pub use train::{TrainOptions, TrainSummary, train, train_with_progress};
 
 use crate::index::IndexError;
 use crate::store::StoreError;

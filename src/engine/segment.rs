@@ -53,6 +53,15 @@ pub struct TakeCandidates {
 /// Replaces the auto candidates of the collections' takes, then re-indexes
 /// every trained part, in one transaction for the candidates.
 pub fn segment(store: &mut Store, opts: &SegmentOptions) -> Result<SegmentSummary, EngineError> {
+    segment_with_progress(store, opts, &|_, _| {})
+}
+
+/// [`segment`], calling `progress(done, total)` after each take (progress bars).
+pub fn segment_with_progress(
+    store: &mut Store,
+    opts: &SegmentOptions,
+    progress: &dyn Fn(usize, usize),
+) -> Result<SegmentSummary, EngineError> {
     let t0 = std::time::Instant::now();
     opts.params
         .check()
@@ -60,7 +69,8 @@ pub fn segment(store: &mut Store, opts: &SegmentOptions) -> Result<SegmentSummar
     let takes = store.takes(&opts.collections)?;
     let mut rows = Vec::new();
     let mut per_take = Vec::new();
-    for t in &takes {
+    for (done, t) in takes.iter().enumerate() {
+        progress(done, takes.len());
         let frames = store.take_frames(t.id)?;
         let mut n = 0;
         for &part in &opts.parts {

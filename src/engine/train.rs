@@ -49,6 +49,15 @@ pub struct TrainSummary {
 /// Trains every requested part and re-indexes every motion, replacing any
 /// earlier model, in one transaction.
 pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, EngineError> {
+    train_with_progress(store, opts, &|_, _| {})
+}
+
+/// [`train`], calling `progress(done, total)` before each part (progress bars).
+pub fn train_with_progress(
+    store: &mut Store,
+    opts: &TrainOptions,
+    progress: &dyn Fn(usize, usize),
+) -> Result<TrainSummary, EngineError> {
     let t0 = std::time::Instant::now();
     opts.features
         .check()
@@ -82,7 +91,8 @@ pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, Eng
         indexed_motions: 0,
         took_ms: 0.0,
     };
-    for &part in &opts.parts {
+    for (done, &part) in opts.parts.iter().enumerate() {
+        progress(done, opts.parts.len());
         let (feats, dim) = motion_features(store, &training, part, &opts.features)?;
         let model = Model::train(&opts.config, &names, &feats, dim)?;
         let motions = dictionary_motions(&all, part);

@@ -1,7 +1,7 @@
 //! Command-line arguments. Every option's doc states its default.
 
 use buyofu::ingest::datasets::Dataset;
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::path::PathBuf;
 
 /// buyofu: a motion-capture database that you search with words.
@@ -14,6 +14,18 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// Parses the command line. Every option's doc already states its default, so
+/// clap's own `[default: ..]` is hidden (it printed each default twice).
+pub fn parse() -> Result<Cli, clap::Error> {
+    let m = hide_defaults(Cli::command()).try_get_matches()?;
+    Cli::from_arg_matches(&m)
+}
+
+fn hide_defaults(c: clap::Command) -> clap::Command {
+    c.mut_args(|a| a.hide_default_value(true))
+        .mut_subcommands(hide_defaults)
 }
 
 /// The subcommands.
@@ -61,7 +73,7 @@ pub struct EvalArgs {
     /// [default: required, except for synthetic, which synthesises its own].
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// Parts to evaluate (repeatable) [default: all six].
+    /// Parts to evaluate (repeatable): whole, head, right-arm, left-arm, chest, legs [default: all six].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,
     /// Write the JSON report here [default: none].
@@ -241,7 +253,7 @@ pub struct TrainArgs {
     /// Scaling of x [default: the preset's].
     #[arg(long, value_enum)]
     pub scaling: Option<ScalingArg>,
-    /// Parts to train (repeatable) [default: all six].
+    /// Parts to train (repeatable): whole, head, right-arm, left-arm, chest, legs [default: all six].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,
     /// Print JSON [default: off].
@@ -280,7 +292,7 @@ pub struct SearchArgs {
     /// Only motions of these collections (repeatable) [default: all].
     #[arg(long = "in")]
     pub collections: Vec<String>,
-    /// Body part [default: whole].
+    /// Body part: whole, head, right-arm, left-arm, chest, legs [default: whole].
     #[arg(long, default_value = "whole")]
     pub part: buyofu::features::Part,
     /// Number of hits [default: 10].
@@ -331,7 +343,7 @@ pub struct SegmentArgs {
     /// Segment the takes of these collections (repeatable) [default: all].
     #[arg(long = "in")]
     pub collections: Vec<String>,
-    /// Parts whose focus joint cuts candidates (repeatable) [default: whole].
+    /// Parts whose focus joint cuts candidates (repeatable): whole, head, right-arm, left-arm, chest, legs [default: whole].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,
     /// Gaussian smoothing sigma, frames at 30 fps [default: 2].

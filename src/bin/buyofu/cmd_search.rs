@@ -50,7 +50,9 @@ pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
         features,
         parts,
     };
-    let s = engine::train(&mut store, &opts)?;
+    let pb = output::progress(opts.parts.len() as u64, "training parts");
+    let s = engine::train_with_progress(&mut store, &opts, &|d, _| pb.set_position(d as u64))?;
+    pb.finish_and_clear();
     if a.json {
         return output::json(&serde_json::json!({
             "pairs": s.pairs, "words": s.words, "training_motions": s.training_motions,
@@ -258,7 +260,10 @@ pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
         parts,
         params,
     };
-    let s = engine::segment(&mut store, &opts)?;
+    let n = store.takes(&opts.collections)?.len();
+    let pb = output::progress(n as u64, "segmenting takes");
+    let s = engine::segment_with_progress(&mut store, &opts, &|d, _| pb.set_position(d as u64))?;
+    pb.finish_and_clear();
     if a.json {
         return output::json(&s);
     }

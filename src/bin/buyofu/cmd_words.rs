@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 /// `buyofu words`.
 #[derive(Debug, Args)]
 pub struct WordsArgs {
-    /// Part whose model to read [default: whole].
+    /// Part whose model to read: whole, head, right-arm, left-arm, chest, legs [default: whole].
     #[arg(long, default_value = "whole")]
     pub part: Part,
     /// Print JSON [default: off].
