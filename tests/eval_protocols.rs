@@ -72,6 +72,7 @@ fn clip_protocol_targets_on_real_data() {
         (Protocol::Hdm05, 0.95, 55),
         (Protocol::BandaiPerformer, 0.88, 30),
         (Protocol::BandaiTake, 0.82, 189),
+        (Protocol::BandaiContent, 0.97, 30),
     ] {
         let r = rows(p, &d, &[Part::Whole]);
         let (b, d0) = (get(&r, "baseline"), get(&r, "default"));
@@ -85,6 +86,13 @@ fn clip_protocol_targets_on_real_data() {
         assert_eq!(d0.queries, queries, "{}", p.name());
         assert!(d0.ap >= target, "{}: AP {} below {target}", p.name(), d0.ap);
         assert!(d0.ap > b.ap && d0.rr > b.rr);
+        // Sub-queries (issue 14): no content below 0.85, `walk` included.
+        if p == Protocol::BandaiContent {
+            for (q, ap) in &d0.per_query_ap {
+                assert!(*ap >= 0.85, "bandai-content `{q}`: AP {ap}");
+            }
+            assert!(d0.per_query_ap.contains_key("walk"));
+        }
     }
 }
 

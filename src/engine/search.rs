@@ -361,15 +361,7 @@ fn duration_ranked(
         all.iter().map(|m| (m.id, m)).collect();
     let scores = weight.score_all(dict)?;
     let mut hits = Vec::new();
-    let every: Vec<u32>;
-    let rows = match rows {
-        Some(r) => r,
-        None => {
-            every = (0..dict.rows() as u32).collect();
-            &every
-        }
-    };
-    for &r in rows {
+    for &r in rows_or_all(rows, dict).iter() {
         let pen = match by_id.get(&ids[r as usize]) {
             Some(m) => prior.penalty(seconds(m)?),
             None => 0.0,
@@ -381,6 +373,17 @@ fn duration_ranked(
     }
     hits.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row)));
     Ok(Some(hits))
+}
+
+/// The allowed rows, or every row of `dict`.
+fn rows_or_all<'a>(
+    rows: Option<&'a [u32]>,
+    dict: &crate::index::Dictionary,
+) -> std::borrow::Cow<'a, [u32]> {
+    match rows {
+        Some(r) => std::borrow::Cow::Borrowed(r),
+        None => std::borrow::Cow::Owned((0..dict.rows() as u32).collect()),
+    }
 }
 
 /// With `--source all` (no source filter) over a store holding both labelled
@@ -429,15 +432,8 @@ fn per_source(
         Some(h) => h,
         None => {
             let scores = weight.score_all(dict)?;
-            let every: Vec<u32>;
-            let rows = match rows {
-                Some(r) => r,
-                None => {
-                    every = (0..dict.rows() as u32).collect();
-                    &every
-                }
-            };
-            rows.iter()
+            rows_or_all(rows, dict)
+                .iter()
                 .map(|&r| crate::index::query::Hit {
                     row: r,
                     score: scores[r as usize],

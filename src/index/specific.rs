@@ -34,20 +34,23 @@ pub struct Specific {
     pub rivals: Vec<Weight>,
 }
 
+/// Names as slices of their sorted distinct words.
+pub type Names<'a> = Vec<&'a [String]>;
+
 /// The query's own names (holding every word of `query`, fewest words) and its
 /// rivals (all other names); `None` when either is empty.
 /// `query` and every name are sorted distinct words.
 pub fn own_and_rivals<'a>(
     names: &'a [(Vec<String>, u32)],
     query: &[String],
-) -> Option<(Vec<&'a [String]>, Vec<&'a [String]>)> {
+) -> Option<(Names<'a>, Names<'a>)> {
     let holds = |n: &[String], q: &String| n.binary_search(q).is_ok();
     let min = names
         .iter()
         .filter(|(n, _)| query.iter().all(|q| holds(n, q)))
         .map(|(n, _)| n.len())
         .min()?;
-    let (own, rivals): (Vec<&[String]>, Vec<&[String]>) = names
+    let (own, rivals): (Names<'a>, Names<'a>) = names
         .iter()
         .map(|(n, _)| n.as_slice())
         .partition(|n| n.len() == min && query.iter().all(|q| holds(n, q)));

@@ -101,17 +101,17 @@ pub fn parse_query(text: &str, vocab: &Vocabulary, synonyms: &Synonyms) -> Parse
                 side,
             })
         };
-        if let Some((nw, _)) = pieces.get(i + 1).filter(|n| n.1 == side && w.is_ascii()) {
-            if let Some(k) = vocab.canonical(&format!("{w}{nw}")) {
-                out.corrections.push(Correction {
-                    from: format!("{w} {nw}"),
-                    to: k.to_string(),
-                    reason: Reason::Joined,
-                });
-                push(k);
-                i += 2;
-                continue;
-            }
+        if let Some((nw, _)) = pieces.get(i + 1).filter(|n| n.1 == side && w.is_ascii())
+            && let Some(k) = vocab.canonical(&format!("{w}{nw}"))
+        {
+            out.corrections.push(Correction {
+                from: format!("{w} {nw}"),
+                to: k.to_string(),
+                reason: Reason::Joined,
+            });
+            push(k);
+            i += 2;
+            continue;
         }
         i += 1;
         if let Some(k) = vocab.canonical(w) {

@@ -153,8 +153,8 @@ pub fn motions(db: &Path, a: MotionsArgs) -> anyhow::Result<()> {
         {
             continue;
         }
-        if !takes.contains_key(&m.take) {
-            takes.insert(m.take, store.take(m.take)?);
+        if let std::collections::hash_map::Entry::Vacant(e) = takes.entry(m.take) {
+            e.insert(store.take(m.take)?);
         }
         let t = takes[&m.take].as_ref();
         let fps = t.map(|t| t.fps).filter(|f| *f > 0.0).unwrap_or(30.0);
