@@ -781,3 +781,18 @@ fn sensor_takes_imported_after_training_are_indexed() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["hits"].as_array().unwrap().len(), 1, "{v}");
 }
+
+/// Found while merging: a table added in this release (`synonyms`) is created
+/// on a read-write open only; a database written before it, opened read-only
+/// by `search`, must still answer.
+#[test]
+fn read_only_search_of_a_database_without_newer_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    {
+        let c = rusqlite::Connection::open(&db).unwrap();
+        c.execute_batch("DROP TABLE IF EXISTS synonyms").unwrap();
+    }
+    let o = run(&db, &["search", "walk left", "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+}

@@ -82,6 +82,9 @@ pub struct ResultRow {
     /// Candidates protocols: median query time, milliseconds.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub query_ms: Option<f64>,
+    /// Clip protocols: AP of each query text, averaged over the folds it was asked in.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub per_query_ap: BTreeMap<String, f64>,
 }
 
 /// Per-fold metrics of one configuration, before averaging.
@@ -91,6 +94,8 @@ pub struct FoldMetrics {
     pub queries: Vec<QueryMetrics>,
     /// |D| per query.
     pub relevant: Vec<usize>,
+    /// Query texts, when known (parallel to `queries`).
+    pub names: Vec<String>,
 }
 
 /// Averages per query, then per fold (the paper's order).
@@ -132,6 +137,17 @@ pub fn aggregate(spec: &MethodSpec, part: Part, folds: &[FoldMetrics]) -> Result
         agreement: None,
         candidates_per_take: None,
         query_ms: None,
+        per_query_ap: {
+            let mut m: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+            for f in &used {
+                for (n, q) in f.names.iter().zip(&f.queries) {
+                    let e = m.entry(n.clone()).or_insert((0.0, 0));
+                    e.0 += q.ap;
+                    e.1 += 1;
+                }
+            }
+            m.into_iter().map(|(n, (s, c))| (n, s / c as f64)).collect()
+        },
     }
 }
 
@@ -201,7 +217,7 @@ impl Ranker {
         }
     }
 
-    /// Rows ranked best first (at most k).
+    /// Labelled rows ranked best first (at most k).
     pub fn rank(
         &self,
         query: &str,
@@ -210,12 +226,40 @@ impl Ranker {
         dim: usize,
         k: usize,
     ) -> Result<Vec<u32>, IndexError> {
+        self.rank_with(query, dict, feats, dim, k, true)
+    }
+
+    /// Automatic candidates ranked best first: no sub-query ranking, like
+    /// `buyofu search` over auto rows ([`Weight::without_rivals`]).
+    pub fn rank_candidates(
+        &self,
+        query: &str,
+        dict: Option<&Dictionary>,
+        feats: &[f32],
+        dim: usize,
+        k: usize,
+    ) -> Result<Vec<u32>, IndexError> {
+        self.rank_with(query, dict, feats, dim, k, false)
+    }
+
+    fn rank_with(
+        &self,
+        query: &str,
+        dict: Option<&Dictionary>,
+        feats: &[f32],
+        dim: usize,
+        k: usize,
+        rivals: bool,
+    ) -> Result<Vec<u32>, IndexError> {
         Ok(match (self, dict) {
-            (Ranker::Clafic(m, o), Some(d)) => Weight::new(m, query, o)
-                .search(d, k, &RowFilter::All)?
-                .into_iter()
-                .map(|h| h.row)
-                .collect(),
+            (Ranker::Clafic(m, o), Some(d)) => {
+                let w = Weight::new(m, query, o);
+                if rivals { w } else { w.without_rivals() }
+            }
+            .search(d, k, &RowFilter::All)?
+            .into_iter()
+            .map(|h| h.row)
+            .collect(),
             (Ranker::Baseline(b), _) => b
                 .rank(query, feats, dim, k)?
                 .into_iter()
@@ -283,6 +327,7 @@ pub fn run_clip_protocol(
             if let Some(m) = evaluate(&flags, *n_rel) {
                 fm.queries.push(m);
                 fm.relevant.push(*n_rel);
+                fm.names.push(q.clone());
             }
         }
         per_fold.push(fm);

@@ -1,7 +1,7 @@
 //! Command-line arguments. Every option's doc states its default.
 
 use buyofu::ingest::datasets::Dataset;
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::path::PathBuf;
 
 /// buyofu: a motion-capture database that you search with words.
@@ -14,6 +14,18 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// Parses the command line. Every option's doc already states its default, so
+/// clap's own `[default: ..]` is hidden (it printed each default twice).
+pub fn parse() -> Result<Cli, clap::Error> {
+    let m = hide_defaults(Cli::command()).try_get_matches()?;
+    Cli::from_arg_matches(&m)
+}
+
+fn hide_defaults(c: clap::Command) -> clap::Command {
+    c.mut_args(|a| a.hide_default_value(true))
+        .mut_subcommands(hide_defaults)
 }
 
 /// The subcommands.
@@ -47,6 +59,12 @@ pub enum Command {
     Joints(crate::cmd_sensors::JointsArgs),
     /// Attach virtual 6-DOF sensors to a BVH or AMC take and write a sensor file.
     SensorsSim(crate::cmd_sensors::SensorsSimArgs),
+    /// The trained vocabulary: words with counts, word pairs, user synonyms.
+    Words(crate::cmd_words::WordsArgs),
+    /// Basic motions with their ids, names and frames (ids for `show` and `export`).
+    Motions(crate::cmd_words::MotionsArgs),
+    /// User synonyms stored in the database (`buyofu synonyms set FILE.toml`).
+    Synonyms(crate::cmd_words::SynonymsArgs),
 }
 
 impl Command {
@@ -64,7 +82,11 @@ impl Command {
             Command::Check(a) => a.json,
             Command::Eval(a) => a.json.is_some(),
             Command::Joints(a) => a.json,
-            Command::Synth(_) | Command::Demo(_) | Command::SensorsSim(_) => false,
+            Command::Words(a) => a.json,
+            Command::Motions(a) => a.json,
+            Command::Synth(_) | Command::Demo(_) | Command::SensorsSim(_) | Command::Synonyms(_) => {
+                false
+            }
         }
     }
 }
@@ -208,7 +230,7 @@ pub struct EvalArgs {
     /// [default: required, except for synthetic, which synthesises its own].
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// Parts to evaluate (repeatable) [default: all six].
+    /// Parts to evaluate (repeatable): whole, head, right-arm, left-arm, chest, legs [default: all six].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,
     /// Write the JSON report here [default: none].
@@ -393,7 +415,7 @@ pub struct TrainArgs {
     /// Scaling of x [default: the preset's].
     #[arg(long, value_enum)]
     pub scaling: Option<ScalingArg>,
-    /// Parts to train (repeatable) [default: all six].
+    /// Parts to train (repeatable): whole, head, right-arm, left-arm, chest, legs [default: all six].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,
     /// Print JSON [default: off].
@@ -414,13 +436,25 @@ pub enum ClassesArg {
 
 /// `buyofu search`.
 #[derive(Debug, Args)]
+#[command(after_help = "\
+Query words are normalised like training names: case and separators folded, English \
+inflections stemmed (kicks = kick), compounds joined or split against the vocabulary \
+(bye bye = byebye), user synonyms applied (`buyofu synonyms`), and an unknown word with \
+one close known word corrected (wlak = walk); every change is reported. Known words in \
+no trained pair count through their single-word subspaces.
+
+Score: eq 11, the -log P-weighted mean of the query classes' ZT-normed subspace \
+similarities: roughly how many standard deviations better the query's classes fit the \
+motion than the model's other classes do. Higher is better; compare scores within one \
+query, not across queries. With --source all over labelled motions and candidates, \
+scores are standardised within each source first.")]
 pub struct SearchArgs {
     /// The words.
     pub query: String,
     /// Only motions of these collections (repeatable) [default: all].
     #[arg(long = "in")]
     pub collections: Vec<String>,
-    /// Body part [default: whole].
+    /// Body part: whole, head, right-arm, left-arm, chest, legs [default: whole].
     #[arg(long, default_value = "whole")]
     pub part: buyofu::features::Part,
     /// Number of hits, 1 to 100000 [default: 10].
@@ -429,9 +463,14 @@ pub struct SearchArgs {
     /// Ranking method [default: clafic].
     #[arg(long, value_enum, default_value = "clafic")]
     pub method: buyofu::engine::SearchMethod,
-    /// Only manual, only auto, or all motions [default: all].
+    /// Which motions: manual (labelled and unnamed imported takes), auto (candidates
+    /// of `segment`) or all; with all, scores are standardised within each source
+    /// [default: all].
     #[arg(long, value_enum, default_value = "all")]
     pub source: SourceArg,
+    /// Print full take paths and performers [default: off].
+    #[arg(long)]
+    pub verbose: bool,
     /// Class kind [default: the model's (pairs)].
     #[arg(long, value_enum)]
     pub classes: Option<ClassesArg>,
@@ -466,7 +505,7 @@ pub struct SegmentArgs {
     /// Segment the takes of these collections (repeatable) [default: all].
     #[arg(long = "in")]
     pub collections: Vec<String>,
-    /// Parts whose focus joint cuts candidates (repeatable) [default: whole].
+    /// Parts whose focus joint cuts candidates (repeatable): whole, head, right-arm, left-arm, chest, legs [default: whole].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,
     /// Gaussian smoothing sigma, frames at 30 fps, 0 to 100 [default: 2].
@@ -484,6 +523,9 @@ pub struct SegmentArgs {
     /// Print JSON [default: off].
     #[arg(long)]
     pub json: bool,
+    /// Print one line per take [default: off: a one-line summary].
+    #[arg(long)]
+    pub verbose: bool,
 }
 
 /// `buyofu export`.

@@ -10,10 +10,10 @@ mod cmd_list;
 mod cmd_maintenance;
 mod cmd_search;
 mod cmd_sensors;
+mod cmd_words;
 mod output;
 
 use args::{Cli, Command};
-use clap::Parser;
 use std::process::ExitCode;
 
 /// An argument that parsed but is out of range: exit 2, like clap's own errors.
@@ -29,7 +29,7 @@ impl std::fmt::Display for UsageError {
 impl std::error::Error for UsageError {}
 
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let cli = match args::parse() {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
@@ -66,5 +66,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Check(a) => cmd_maintenance::check(&db, a),
         Command::Joints(a) => cmd_sensors::joints(&db, a),
         Command::SensorsSim(a) => cmd_sensors::sim(a),
+        Command::Words(a) => cmd_words::words(&db, a),
+        Command::Motions(a) => cmd_words::motions(&db, a),
+        Command::Synonyms(a) => cmd_words::synonyms(&db, a),
     }
 }

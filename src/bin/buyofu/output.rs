@@ -89,3 +89,22 @@ pub fn error(e: &anyhow::Error, json: bool) {
         eprintln!("buyofu: error: {msg}");
     }
 }
+
+/// `s` cut to at most `width` characters (an ellipsis marks the cut).
+pub fn fit(s: &str, width: usize) -> String {
+    if s.chars().count() <= width {
+        return s.to_string();
+    }
+    let mut t: String = s.chars().take(width.saturating_sub(1)).collect();
+    t.push('…');
+    t
+}
+
+/// A score in at most 7 characters (scientific notation when large).
+pub fn score(s: f64) -> String {
+    if s.abs() < 9999.5 {
+        format!("{s:.2}")
+    } else {
+        format!("{s:.1e}")
+    }
+}
