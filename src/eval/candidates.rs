@@ -94,6 +94,9 @@ pub fn join_clips(set: &EvalSet, clips: &[&Clip]) -> LongTake {
             own_leg_m: first.own_leg_m,
             metres_per_unit: first.metres_per_unit,
             body_map: first.body_map.clone(),
+            up_axis: first.up_axis.clone(),
+            units: first.units.clone(),
+            warnings: Vec::new(),
         },
         segments,
     }
@@ -718,6 +721,9 @@ mod tests {
                 own_leg_m: 1.0,
                 metres_per_unit: 1.0,
                 body_map: String::new(),
+                up_axis: "+y".into(),
+                units: "m".into(),
+                warnings: Vec::new(),
             },
             segments: vec![(0, 9, "wave".into()), (10, 19, "sit".into())],
         };

@@ -14,6 +14,7 @@
 use super::Skeleton;
 use super::fk::GlobalPoses;
 use super::standard_body::{N_POINTS, Point};
+use super::structural::{self, StructuralError};
 use glam::DVec3;
 use std::collections::BTreeMap;
 
@@ -21,16 +22,28 @@ use std::collections::BTreeMap;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum BodyMapError {
-    /// No built-in map placed every point.
+    /// A user map left points unplaced.
     #[error(
-        "cannot place these body points in the skeleton (best built-in map: {map}): {}; joints in the file: {}; give a body-map file (--body-map) that names them",
-        missing.join(", "), joints.join(", ")
+        "cannot place these body points in the skeleton (map: {map}): {}; {}; name them in the body-map file (`buyofu body-map FILE.bvh` writes one to edit)",
+        missing.join(", "), joint_list(joints)
     )]
     Unmappable {
-        /// Name of the built-in map that placed most points.
+        /// Name of the map (`user`).
         map: String,
         /// The points it could not place.
         missing: Vec<String>,
+        /// Joint names found in the skeleton.
+        joints: Vec<String>,
+    },
+    /// No built-in map matched and the structural mapper found no human body.
+    #[error(
+        "no human body found in the skeleton: {chain}; {}; if it is a human body, write a map with `buyofu body-map FILE.bvh > map.toml`, edit it and import with --body-map map.toml",
+        joint_list(joints)
+    )]
+    NoBody {
+        /// Which chain was not found (a field, not a `source`, so that the
+        /// message is printed once in an error chain).
+        chain: StructuralError,
         /// Joint names found in the skeleton.
         joints: Vec<String>,
     },
@@ -42,6 +55,29 @@ pub enum BodyMapError {
         /// What went wrong (with line where known).
         message: String,
     },
+}
+
+/// At most this many joint names go into a message.
+const JOINTS_SHOWN: usize = 12;
+
+/// `N joints: a, b, c, ...` with at most [`JOINTS_SHOWN`] names.
+fn joint_list(joints: &[String]) -> String {
+    let shown: Vec<&str> = joints
+        .iter()
+        .take(JOINTS_SHOWN)
+        .map(|s| s.as_str())
+        .collect();
+    let more = joints.len().saturating_sub(JOINTS_SHOWN);
+    format!(
+        "{} joints: {}{}",
+        joints.len(),
+        shown.join(", "),
+        if more > 0 {
+            format!(", ... ({more} more)")
+        } else {
+            String::new()
+        }
+    )
 }
 
 /// Where a point's position comes from.
@@ -64,7 +100,7 @@ pub enum PointSource {
 /// A complete placement of every [`Point`] in one skeleton.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyMap {
-    /// Name of the map used (`bandai`, `vicon`, `mixamo`, or `user`).
+    /// Name of the map used (`bandai`, `vicon`, `mixamo`, `buyofu`, `structural` or `user`).
     pub name: String,
     /// One source per point, in [`Point::ALL`] order.
     pub sources: [PointSource; N_POINTS],
@@ -272,41 +308,138 @@ fn name_index(skeleton: &Skeleton) -> BTreeMap<String, usize> {
     index
 }
 
+/// A TOML basic string for a joint name.
+fn toml_string(s: &str) -> String {
+    // JSON string escapes (\" \\ \n \t \uXXXX) are valid in TOML basic strings.
+    serde_json::Value::String(s.to_string()).to_string()
+}
+
+/// `{ extend = "JOINT", metres = M, axis = [x, y, z] }` (axis optional: the
+/// joint's own rest offset direction, i.e. along its incoming bone).
+fn extend_source(
+    skeleton: &Skeleton,
+    key: &str,
+    t: &toml::Table,
+    joint_of: &dyn Fn(&str, &str) -> Result<usize, BodyMapError>,
+    bad: &dyn Fn(String) -> BodyMapError,
+) -> Result<PointSource, BodyMapError> {
+    let joint = t
+        .get("extend")
+        .and_then(|v| v.as_str())
+        .ok_or_else(|| bad(format!("point `{key}`: expected `extend = \"JOINT\"`")))?;
+    let j = joint_of(key, joint)?;
+    let metres = match t.get("metres") {
+        Some(v) => v
+            .as_float()
+            .or_else(|| v.as_integer().map(|i| i as f64))
+            .filter(|m| m.is_finite() && *m >= 0.0 && *m < 10.0)
+            .ok_or_else(|| {
+                bad(format!(
+                    "point `{key}`: `metres` must be a number in [0, 10)"
+                ))
+            })?,
+        None => 0.07,
+    };
+    let axis = match t.get("axis") {
+        Some(v) => {
+            let a = v
+                .as_array()
+                .filter(|a| a.len() == 3)
+                .ok_or_else(|| bad(format!("point `{key}`: `axis` must be [x, y, z]")))?;
+            let mut c = [0.0; 3];
+            for (k, x) in a.iter().enumerate() {
+                c[k] = x
+                    .as_float()
+                    .or_else(|| x.as_integer().map(|i| i as f64))
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| bad(format!("point `{key}`: `axis` must hold numbers")))?;
+            }
+            DVec3::from_array(c)
+        }
+        None => skeleton.joints[j].offset,
+    };
+    let axis = axis.normalize_or_zero();
+    if axis == DVec3::ZERO {
+        return Err(bad(format!(
+            "point `{key}`: joint `{joint}` has a zero offset; give `axis = [x, y, z]`"
+        )));
+    }
+    for k in t.keys() {
+        if !matches!(k.as_str(), "extend" | "metres" | "axis") {
+            return Err(bad(format!(
+                "point `{key}`: unknown key `{k}` (expected extend, metres, axis)"
+            )));
+        }
+    }
+    Ok(PointSource::Extrapolate {
+        joint: j,
+        axis,
+        length_m: metres,
+    })
+}
+
+/// The first built-in map that places every point.
+fn built_in_full(skeleton: &Skeleton, index: &BTreeMap<String, usize>) -> Option<BodyMap> {
+    BUILT_IN.iter().find_map(|map| {
+        let (sources, placed) = apply_map(skeleton, index, map);
+        if placed != N_POINTS {
+            return None;
+        }
+        let sources: Vec<PointSource> = sources.into_iter().flatten().collect();
+        Some(BodyMap {
+            name: map.name.to_string(),
+            sources: sources.try_into().ok()?,
+        })
+    })
+}
+
+/// The built-in map placing the most points (for a partial `body-map` guess).
+fn built_in_best(
+    skeleton: &Skeleton,
+    index: &BTreeMap<String, usize>,
+) -> (&'static str, Vec<Option<PointSource>>) {
+    BUILT_IN
+        .iter()
+        .map(|m| {
+            let (s, n) = apply_map(skeleton, index, m);
+            (m.name, s, n)
+        })
+        .max_by_key(|t| t.2)
+        .map(|(n, s, _)| (n, s))
+        .unwrap_or(("none", vec![None; N_POINTS]))
+}
+
+fn joint_names(skeleton: &Skeleton) -> Vec<String> {
+    skeleton.joints.iter().map(|j| j.name.clone()).collect()
+}
+
 impl BodyMap {
-    /// Finds every point with the built-in maps; the first map that places all of
-    /// them wins.
+    /// Finds every point: the built-in maps first (the first that places all of
+    /// them wins: fast, tested paths for known skeletons), else the structural
+    /// mapper (`structural`), which needs no names.
     pub fn detect(skeleton: &Skeleton) -> Result<BodyMap, BodyMapError> {
         let index = name_index(skeleton);
-        let mut best: Option<(&str, Vec<Option<PointSource>>, usize)> = None;
-        for map in &BUILT_IN {
-            let (sources, placed) = apply_map(skeleton, &index, map);
-            if placed == N_POINTS {
-                let sources: Vec<PointSource> = sources.into_iter().flatten().collect();
-                return Ok(BodyMap {
-                    name: map.name.to_string(),
-                    sources: sources.try_into().expect("all placed"),
-                });
-            }
-            if best.as_ref().is_none_or(|b| placed > b.2) {
-                best = Some((map.name, sources, placed));
-            }
+        if let Some(m) = built_in_full(skeleton, &index) {
+            return Ok(m);
         }
-        let (name, sources, _) = best.expect("at least one built-in map");
-        Err(BodyMapError::Unmappable {
-            map: name.to_string(),
-            missing: Point::ALL
-                .iter()
-                .zip(sources.iter())
-                .filter(|(_, s)| s.is_none())
-                .map(|(p, _)| p.name().to_string())
-                .collect(),
-            joints: skeleton.joints.iter().map(|j| j.name.clone()).collect(),
-        })
+        match structural::map_structure(skeleton) {
+            Ok(sources) => Ok(BodyMap {
+                name: "structural".into(),
+                sources,
+            }),
+            Err(chain) => Err(BodyMapError::NoBody {
+                chain,
+                joints: joint_names(skeleton),
+            }),
+        }
     }
 
     /// A map from a user TOML file: a `[points]` table naming a joint for each
-    /// point, e.g. `waist = "pelvis"`, `head_top = "head_end"`. Points left out
-    /// fall back to the built-in maps.
+    /// point, e.g. `waist = "pelvis"`, `head_top = "head_end"`, or an
+    /// extrapolation from a leaf joint, `l_hand = { extend = "LeftHand", metres =
+    /// 0.07 }` (along the joint's own rest offset, i.e. its incoming bone, or
+    /// along `axis = [x, y, z]` in the joint's rest frame). Points left out are
+    /// taken from the detected map ([`BodyMap::detect`]) when there is one.
     pub fn from_toml(skeleton: &Skeleton, text: &str, file: &str) -> Result<BodyMap, BodyMapError> {
         let bad = |message: String| BodyMapError::BadMapFile {
             file: file.to_string(),
@@ -320,6 +453,13 @@ impl BodyMap {
             .and_then(|v| v.as_table())
             .ok_or_else(|| bad("expected a [points] table".into()))?;
         let index = name_index(skeleton);
+        let joint_of = |key: &str, joint: &str| {
+            index.get(&fold_name(joint)).copied().ok_or_else(|| {
+                bad(format!(
+                    "point `{key}`: no joint named `{joint}` in the skeleton"
+                ))
+            })
+        };
         let mut chosen: Vec<Option<PointSource>> = vec![None; N_POINTS];
         for (key, v) in points {
             let p = Point::from_name(key).ok_or_else(|| {
@@ -332,27 +472,26 @@ impl BodyMap {
                         .join(", ")
                 ))
             })?;
-            let joint = v
-                .as_str()
-                .ok_or_else(|| bad(format!("point `{key}`: expected a joint name string")))?;
-            let j = index.get(&fold_name(joint)).copied().ok_or_else(|| {
-                bad(format!(
-                    "point `{key}`: no joint named `{joint}` in the skeleton"
-                ))
-            })?;
-            chosen[p.index()] = Some(source_for(skeleton, p, j));
+            let source = match v {
+                toml::Value::String(joint) => source_for(skeleton, p, joint_of(key, joint)?),
+                toml::Value::Table(t) => extend_source(skeleton, key, t, &joint_of, &bad)?,
+                _ => {
+                    return Err(bad(format!(
+                        "point `{key}`: expected a joint name string or {{ extend = \"JOINT\", metres = M }}"
+                    )));
+                }
+            };
+            chosen[p.index()] = Some(source);
         }
-        // Fill the rest from the best built-in map.
-        let fallback = BUILT_IN
-            .iter()
-            .map(|m| apply_map(skeleton, &index, m))
-            .max_by_key(|(_, n)| *n)
-            .map(|(s, _)| s)
-            .unwrap_or_else(|| vec![None; N_POINTS]);
+        let fallback: Option<BodyMap> = if chosen.iter().any(|c| c.is_none()) {
+            BodyMap::detect(skeleton).ok()
+        } else {
+            None
+        };
         let mut missing = Vec::new();
         for (i, slot) in chosen.iter_mut().enumerate() {
             if slot.is_none() {
-                *slot = fallback[i];
+                *slot = fallback.as_ref().map(|m| m.sources[i]);
             }
             if slot.is_none() {
                 missing.push(Point::ALL[i].name().to_string());
@@ -362,14 +501,84 @@ impl BodyMap {
             return Err(BodyMapError::Unmappable {
                 map: "user".into(),
                 missing,
-                joints: skeleton.joints.iter().map(|j| j.name.clone()).collect(),
+                joints: joint_names(skeleton),
             });
         }
         let sources: Vec<PointSource> = chosen.into_iter().flatten().collect();
         Ok(BodyMap {
             name: "user".into(),
-            sources: sources.try_into().expect("all placed"),
+            sources: sources
+                .try_into()
+                .map_err(|_| bad("internal: point count".into()))?,
         })
+    }
+
+    /// A ready-to-edit TOML body map for `skeleton`: the detected map's choices,
+    /// or, when none is found, the best built-in map's partial guesses with the
+    /// unplaced points marked `UNPLACED` and the reason given.
+    pub fn guess_toml(skeleton: &Skeleton, file: &str) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
+        let _ = writeln!(out, "# buyofu body map for {file}");
+        let _ = writeln!(
+            out,
+            "# Each point names a joint, or extends a leaf joint along its incoming bone:"
+        );
+        let _ = writeln!(
+            out,
+            "#   l_hand = {{ extend = \"LeftHand\", metres = 0.07 }}   (optional axis = [x, y, z])"
+        );
+        let _ = writeln!(out, "# Use with: buyofu import --body-map THIS.toml {file}");
+        let (how, sources): (String, Vec<Option<PointSource>>) = match BodyMap::detect(skeleton) {
+            Ok(m) => (
+                format!("every point placed by the `{}` map", m.name),
+                m.sources.iter().map(|s| Some(*s)).collect(),
+            ),
+            Err(e) => {
+                let index = name_index(skeleton);
+                let (name, s) = built_in_best(skeleton, &index);
+                let why = match &e {
+                    BodyMapError::NoBody { chain, .. } => chain.to_string(),
+                    other => other.to_string(),
+                };
+                (
+                    format!("structural mapper: {why}; guesses from the `{name}` map"),
+                    s,
+                )
+            }
+        };
+        let _ = writeln!(out, "# Guess: {how}.");
+        let _ = writeln!(out, "\n[points]");
+        for (p, s) in Point::ALL.iter().zip(sources.iter()) {
+            let name = |j: usize| toml_string(&skeleton.joints[j].name);
+            match s {
+                Some(PointSource::Joint(j)) => {
+                    let _ = writeln!(out, "{} = {}", p.name(), name(*j));
+                }
+                Some(PointSource::Extrapolate {
+                    joint,
+                    axis,
+                    length_m,
+                }) => {
+                    let own = skeleton.joints[*joint].offset.normalize_or_zero();
+                    let axis_text = if (own - *axis).length() < 1e-6 {
+                        String::new()
+                    } else {
+                        format!(", axis = [{:.4}, {:.4}, {:.4}]", axis.x, axis.y, axis.z)
+                    };
+                    let _ = writeln!(
+                        out,
+                        "{} = {{ extend = {}, metres = {length_m}{axis_text} }}",
+                        p.name(),
+                        name(*joint)
+                    );
+                }
+                None => {
+                    let _ = writeln!(out, "# {} = \"\"   # UNPLACED: name a joint", p.name());
+                }
+            }
+        }
+        out
     }
 
     /// Positions of every point at frame `f`, metres, world frame.
@@ -419,8 +628,8 @@ mod tests {
     fn unmappable_lists_missing_points() {
         let sk = named(&["Hips", "Spine", "Head"]);
         let err = BodyMap::detect(&sk).unwrap_err().to_string();
-        assert!(err.contains("l_knee") && err.contains("r_wrist"), "{err}");
-        assert!(err.contains("Spine"), "{err}");
+        assert!(err.contains("no human body found"), "{err}");
+        assert!(err.contains("Spine") && err.contains("body-map"), "{err}");
     }
 
     #[test]

@@ -6,7 +6,10 @@
 
 pub mod body_map;
 pub mod fk;
+pub mod names;
 pub mod standard_body;
+pub mod structural;
+pub mod up_axis;
 
 use glam::{DQuat, DVec3};
 

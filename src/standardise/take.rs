@@ -4,6 +4,7 @@ use super::{scale, units};
 use crate::skeleton::body_map::{BodyMap, BodyMapError};
 use crate::skeleton::fk::forward_kinematics;
 use crate::skeleton::standard_body::{N_POINTS, Point};
+use crate::skeleton::up_axis::{self, SignedAxis};
 use crate::skeleton::{Motion, Take};
 use glam::{DQuat, DVec3};
 
@@ -15,6 +16,9 @@ pub struct StandardiseParams {
     /// Metres per file unit; `None` (default) uses the file's own unit (ASF) or
     /// detects it from the leg length (BVH, see `units`).
     pub metres_per_unit: Option<f64>,
+    /// The file's up axis; `None` (default) detects it from the rest pose and
+    /// the take (see `skeleton::up_axis`).
+    pub up: Option<SignedAxis>,
 }
 
 impl Default for StandardiseParams {
@@ -22,6 +26,7 @@ impl Default for StandardiseParams {
         StandardiseParams {
             scale: true,
             metres_per_unit: None,
+            up: None,
         }
     }
 }
@@ -56,7 +61,7 @@ pub enum StandardiseError {
 
 /// A take on the standard body: the 20 [`Point`]s per frame.
 ///
-/// Positions are metres in the file's world frame (y up), after scale
+/// Positions are metres in the world frame turned y up (see `up_axis`), after scale
 /// standardisation when it was on. Facing is not normalised here.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StandardisedTake {
@@ -75,6 +80,12 @@ pub struct StandardisedTake {
     pub metres_per_unit: f64,
     /// Which body map placed the points.
     pub body_map: String,
+    /// The file's up axis that was turned to +y (`+y`, `+z`, `-y`, ...).
+    pub up_axis: String,
+    /// Name of the length unit (`cm`, `inch`, `cmu`, ..., `measured`, `declared`).
+    pub units: String,
+    /// Things the user should know (disagreeing up-axis evidence, ...).
+    pub warnings: Vec<String>,
 }
 
 impl StandardisedTake {
@@ -135,14 +146,39 @@ pub fn standardise(
         translations: take.skeleton.joints.iter().map(|j| j.offset).collect(),
     };
     let rest_raw = map.points_at(&forward_kinematics(&take.skeleton, &rest_motion, 1.0), 0);
-    let mpu = params
-        .metres_per_unit
-        .or(take.metres_per_unit)
-        .unwrap_or_else(|| units::detect_from_leg_length(scale::leg_length(&rest_raw)));
+    let (mpu, unit_name) = match params.metres_per_unit.or(take.metres_per_unit) {
+        Some(m) => (m, units::name_of(m, "declared")),
+        None => {
+            let d = units::detect_unit(scale::leg_length(&rest_raw));
+            (d.metres_per_unit, d.name)
+        }
+    };
     let poses = forward_kinematics(&take.skeleton, m, mpu);
-    let raw: Vec<[DVec3; N_POINTS]> = (0..m.n_frames).map(|f| map.points_at(&poses, f)).collect();
-    let rest_m = rest_raw.map(|p| (p - rest_raw[Point::Waist.index()]) * mpu);
-    standardise_points(&raw, &rest_m, take.fps, mpu, &map.name, params)
+    let mut raw: Vec<[DVec3; N_POINTS]> =
+        (0..m.n_frames).map(|f| map.points_at(&poses, f)).collect();
+    let mut warnings = Vec::new();
+    let up = match params.up {
+        Some(a) => a,
+        None => {
+            let u = up_axis::detect(&rest_raw, &raw);
+            warnings.extend(u.warning);
+            u.axis
+        }
+    };
+    let turn = up.to_y_up();
+    if up != SignedAxis::PosY {
+        for pts in raw.iter_mut() {
+            for p in pts.iter_mut() {
+                *p = turn * *p;
+            }
+        }
+    }
+    let rest_m = rest_raw.map(|p| turn * ((p - rest_raw[Point::Waist.index()]) * mpu));
+    let mut out = standardise_points(&raw, &rest_m, take.fps, mpu, &map.name, params)?;
+    out.up_axis = up.name().to_string();
+    out.units = unit_name.to_string();
+    out.warnings = warnings;
+    Ok(out)
 }
 
 /// Standardises body points that are already in metres in a y-up world frame
@@ -195,5 +231,8 @@ pub fn standardise_points(
         own_leg_m,
         metres_per_unit,
         body_map: body_map.to_string(),
+        up_axis: SignedAxis::PosY.name().to_string(),
+        units: units::name_of(metres_per_unit, "declared").to_string(),
+        warnings: Vec::new(),
     })
 }

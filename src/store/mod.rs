@@ -160,6 +160,9 @@ impl Store {
             own_leg_m: t.own_leg_m,
             metres_per_unit: t.metres_per_unit,
             body_map: t.body_map.clone(),
+            up_axis: t.up_axis.clone(),
+            units: t.units.clone(),
+            warnings: Vec::new(),
         })
     }
 

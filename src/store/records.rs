@@ -77,10 +77,15 @@ pub struct TakeRecord {
     pub metres_per_unit: f64,
     /// Own median leg length, metres.
     pub own_leg_m: f64,
+    /// The file's up axis turned to +y at import (`+y`, `+z`, `-y`, ...).
+    pub up_axis: String,
+    /// Length unit name (`cm`, `inch`, `cmu`, ..., `measured`, `declared`).
+    pub units: String,
 }
 
 pub(crate) const TAKE_SELECT: &str = "SELECT t.id, c.name, t.source_path, t.stem, t.format, t.fps, t.frames, t.performer, t.skeleton,
-    t.body_map, t.metres_per_unit, t.own_leg_m FROM takes t JOIN collections c ON c.id = t.collection_id";
+    t.body_map, t.metres_per_unit, t.own_leg_m, COALESCE(a.up_axis, '+y'), a.units
+    FROM takes t JOIN collections c ON c.id = t.collection_id LEFT JOIN take_axes a ON a.take_id = t.id";
 
 pub(crate) fn take_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<TakeRecord> {
     Ok(TakeRecord {
@@ -96,6 +101,10 @@ pub(crate) fn take_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<TakeRecor
         body_map: r.get(9)?,
         metres_per_unit: r.get(10)?,
         own_leg_m: r.get(11)?,
+        up_axis: r.get(12)?,
+        units: r.get::<_, Option<String>>(13)?.unwrap_or_else(|| {
+            crate::standardise::units::name_of(r.get(10).unwrap_or(1.0), "declared").to_string()
+        }),
     })
 }
 

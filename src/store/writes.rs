@@ -5,10 +5,19 @@ use super::records::{ImportSummary, NewTake};
 use super::{Store, StoreError};
 use rusqlite::{OptionalExtension, Transaction, params};
 
+/// The up axis and unit name each take was read with (takes written before this
+/// table read as `+y` and their unit's name, see `records::TAKE_SELECT`).
+const TAKE_AXES: &str = "CREATE TABLE IF NOT EXISTS take_axes (
+    take_id INTEGER PRIMARY KEY REFERENCES takes(id) ON DELETE CASCADE,
+    up_axis TEXT NOT NULL,
+    units TEXT NOT NULL
+);";
+
 /// Tables that later parts of the pipeline own (model, dictionary); created when
 /// missing so that a version-1 file written before them still opens.
 pub(crate) fn create_later_tables(tx: &Transaction<'_>) -> Result<(), StoreError> {
     tx.execute_batch(super::index_tables::INDEX_TABLES)?;
+    tx.execute_batch(TAKE_AXES)?;
     Ok(())
 }
 
@@ -68,6 +77,8 @@ impl Store {
                 "INSERT INTO takes(collection_id, source_path, stem, format, fps, frames, performer, skeleton, body_map, metres_per_unit, own_leg_m)
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
             )?;
+            let mut ins_axes =
+                tx.prepare("INSERT INTO take_axes(take_id, up_axis, units) VALUES (?1, ?2, ?3)")?;
             let mut ins_frames =
                 tx.prepare("INSERT INTO take_frames(take_id, points, rest) VALUES (?1, ?2, ?3)")?;
             let mut ins_motion = tx.prepare(
@@ -101,6 +112,7 @@ impl Store {
                     f.own_leg_m
                 ])?;
                 let tid = tx.last_insert_rowid();
+                ins_axes.execute(params![tid, f.up_axis, f.units])?;
                 ins_frames.execute(params![
                     tid,
                     blob::points_to_bytes(&f.points),

@@ -16,6 +16,7 @@
 //! Everything is deterministic for a seed: the same [`SynthParams`] give
 //! byte-identical files.
 
+pub mod families;
 pub mod labels;
 pub mod performer;
 pub mod postures;

@@ -1,0 +1,560 @@
+//! Placing the body points by the skeleton's structure, whatever its joint names.
+//!
+//! Works on the rest pose (every rotation identity, joints at their offsets), in
+//! file units and file axes, so it needs neither the unit nor the up axis:
+//!
+//! 1. **Legs**: the joint nearest the root with two mirrored chains leaving it in
+//!    the same direction (similar reach, roughly parallel) and a third chain rising
+//!    the other way is the pelvis; "up" is from the feet to the pelvis.
+//! 2. **Spine**: the path from the pelvis to the highest joint above it.
+//! 3. **Arms**: the two chains of similar reach that leave that path on opposite
+//!    sides (side = along the hip-to-hip line).
+//! 4. Along each leg: the hip starts the first long downward bone, the ankle is
+//!    where the chain turns forward (or its leaf), the knee is the joint nearest the
+//!    middle. Along each arm: shoulder, elbow and wrist are the three joints whose
+//!    bone lengths best fit arm proportions (upper arm 0.36, forearm 0.32 of the
+//!    leg), so clavicles, twist joints and fingers fall out. Above the arms: neck,
+//!    head and head top.
+//! 5. **Sides**: from names in any convention ([`names::side_of`]), else from the
+//!    rest geometry (the toes point forward; left = up x forward).
+//!
+//! Leaf hands, feet and heads without End Sites (or with zero-length ones) get
+//! their end point by extrapolation: the hand 0.07 m along the forearm, the head
+//! top 0.10 m along the neck-to-head bone, the toe 0.128 m forward and down from
+//! the ankle. Joints named as fingers, face, twist or helper joints are never
+//! taken for body points other than the hand end.
+
+use super::Skeleton;
+use super::body_map::PointSource;
+use super::names::{self, Side};
+use super::standard_body::{N_POINTS, Point};
+use glam::DVec3;
+
+/// Why the structure did not give a human body: which chain was not found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{chain}: {reason}")]
+pub struct StructuralError {
+    /// The chain not found (`legs`, `spine`, `arms`, `left arm`, `head`, `sides`, ...).
+    pub chain: String,
+    /// What was looked for.
+    pub reason: String,
+}
+
+fn err(chain: &str, reason: impl Into<String>) -> StructuralError {
+    StructuralError {
+        chain: chain.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// Rest-pose global positions (file units, root at its offset).
+pub fn rest_positions(sk: &Skeleton) -> Vec<DVec3> {
+    let mut p: Vec<DVec3> = Vec::with_capacity(sk.joints.len());
+    for (i, j) in sk.joints.iter().enumerate() {
+        let base = match j.parent {
+            Some(pa) if pa < i => p[pa],
+            _ => DVec3::ZERO,
+        };
+        p.push(base + j.offset);
+    }
+    p
+}
+
+struct Geo<'a> {
+    sk: &'a Skeleton,
+    p: Vec<DVec3>,
+    kids: Vec<Vec<usize>>,
+    /// Descendant (or self) farthest from the joint.
+    far: Vec<usize>,
+    /// Distance to it.
+    reach: Vec<f64>,
+    depth: Vec<usize>,
+    /// Positions closer than this count as one (file units).
+    eps: f64,
+}
+
+impl<'a> Geo<'a> {
+    fn new(sk: &'a Skeleton) -> Self {
+        let n = sk.joints.len();
+        let p = rest_positions(sk);
+        let mut kids = vec![Vec::new(); n];
+        let mut depth = vec![0; n];
+        for (i, j) in sk.joints.iter().enumerate() {
+            if let Some(pa) = j.parent.filter(|&pa| pa < i) {
+                kids[pa].push(i);
+                depth[i] = depth[pa] + 1;
+            }
+        }
+        let mut far: Vec<usize> = (0..n).collect();
+        let mut reach = vec![0.0f64; n];
+        for d in 0..n {
+            let mut a = sk.joints[d].parent;
+            let mut guard = 0;
+            while let Some(ai) = a {
+                if ai >= n || guard > n {
+                    break;
+                }
+                let r = (p[d] - p[ai]).length();
+                if r > reach[ai] {
+                    reach[ai] = r;
+                    far[ai] = d;
+                }
+                a = sk.joints[ai].parent.filter(|&x| x < ai);
+                guard += 1;
+            }
+        }
+        let extent = reach.first().copied().unwrap_or(0.0);
+        Geo {
+            sk,
+            p,
+            kids,
+            far,
+            reach,
+            depth,
+            eps: extent * 1e-6 + 1e-12,
+        }
+    }
+
+    fn name(&self, j: usize) -> &str {
+        &self.sk.joints[j].name
+    }
+
+    /// Reach of child `c`'s chain measured from its parent `q`.
+    fn chain_reach(&self, q: usize, c: usize) -> f64 {
+        (self.p[c] - self.p[q]).length() + self.reach[c]
+    }
+
+    /// The path from `from` down to its descendant `to` (both included).
+    fn path(&self, from: usize, to: usize) -> Vec<usize> {
+        let mut out = vec![to];
+        let mut cur = to;
+        while cur != from {
+            match self.sk.joints[cur].parent {
+                Some(pa) if pa < cur => {
+                    out.push(pa);
+                    cur = pa;
+                }
+                _ => break,
+            }
+        }
+        out.reverse();
+        out
+    }
+
+    /// Drops joints at the same place as the one before (starting from `start`).
+    fn distinct(&self, start: DVec3, path: &[usize]) -> Vec<usize> {
+        let mut prev = start;
+        let mut out = Vec::new();
+        for &j in path {
+            if (self.p[j] - prev).length() > self.eps {
+                out.push(j);
+                prev = self.p[j];
+            }
+        }
+        out
+    }
+
+    fn descendants(&self, j: usize) -> Vec<usize> {
+        let mut out = vec![j];
+        let mut k = 0;
+        while k < out.len() {
+            out.extend(self.kids[out[k]].iter().copied());
+            k += 1;
+        }
+        out
+    }
+}
+
+struct Leg {
+    chain: Vec<usize>,
+    hip: usize,
+    knee: usize,
+    ankle: usize,
+    toe: Option<usize>,
+}
+
+struct Arm {
+    chain: Vec<usize>,
+    shoulder: usize,
+    elbow: usize,
+    wrist: usize,
+    hand: Option<usize>,
+}
+
+fn unit(v: DVec3) -> DVec3 {
+    v.normalize_or_zero()
+}
+
+fn parse_leg(g: &Geo<'_>, hub: usize, child: usize, up: DVec3) -> Result<Leg, StructuralError> {
+    let full = g.path(child, g.far[child]);
+    let path = g.distinct(g.p[hub], &full);
+    let total: f64 = path
+        .windows(2)
+        .map(|w| (g.p[w[1]] - g.p[w[0]]).length())
+        .sum();
+    let down = -up;
+    let hi = (0..path.len().saturating_sub(1))
+        .find(|&i| {
+            let s = g.p[path[i + 1]] - g.p[path[i]];
+            s.length() > 0.1 * total && unit(s).dot(down) > 0.8
+        })
+        .ok_or_else(|| err("leg", "no long downward thigh bone below the pelvis"))?;
+    let mut ak = path.len() - 1;
+    for k in hi + 2..path.len() {
+        if k + 1 < path.len() {
+            let s = g.p[path[k + 1]] - g.p[path[k]];
+            if unit(s).dot(down) < 0.5 {
+                ak = k;
+                break;
+            }
+        }
+    }
+    if ak < hi + 2 {
+        return Err(err("leg", "no knee between hip and ankle"));
+    }
+    let (hip, ankle) = (path[hi], path[ak]);
+    let mid = 0.5 * (g.p[hip] + g.p[ankle]);
+    let between: Vec<usize> = path[hi + 1..ak].to_vec();
+    let plain: Vec<usize> = between
+        .iter()
+        .copied()
+        .filter(|&j| !names::is_helper(g.name(j)))
+        .collect();
+    let pool = if plain.is_empty() { &between } else { &plain };
+    let knee = pool
+        .iter()
+        .copied()
+        .min_by(|&a, &b| (g.p[a] - mid).length().total_cmp(&(g.p[b] - mid).length()))
+        .ok_or_else(|| err("leg", "no knee between hip and ankle"))?;
+    let thigh = (g.p[knee] - g.p[hip]).length();
+    let shin = (g.p[ankle] - g.p[knee]).length();
+    if !(0.4..2.5).contains(&(thigh / shin.max(g.eps))) {
+        return Err(err(
+            "leg",
+            format!("thigh and shin lengths {thigh:.3} and {shin:.3} are not a leg's"),
+        ));
+    }
+    Ok(Leg {
+        chain: full,
+        hip,
+        knee,
+        ankle,
+        toe: path.get(ak + 1).copied(),
+    })
+}
+
+fn parse_arm(g: &Geo<'_>, hub: usize, child: usize, leg: f64) -> Result<Arm, StructuralError> {
+    let full = g.path(child, g.far[child]);
+    let path = g.distinct(g.p[hub], &full);
+    let usable: Vec<usize> = path
+        .iter()
+        .copied()
+        .filter(|&j| !names::is_helper(g.name(j)) && !names::is_finger(g.name(j)))
+        .collect();
+    let (upper, fore) = (0.362 * leg, 0.323 * leg);
+    let mut best: Option<(f64, usize, usize, usize)> = None;
+    for a in 0..usable.len() {
+        for b in a + 1..usable.len() {
+            for c in b + 1..usable.len() {
+                let (s, e, w) = (usable[a], usable[b], usable[c]);
+                let d1 = (g.p[e] - g.p[s]).length();
+                let d2 = (g.p[w] - g.p[e]).length();
+                if d1 <= g.eps || d2 <= g.eps {
+                    continue;
+                }
+                let cost = (d1 / upper).ln().abs() + (d2 / fore).ln().abs();
+                if best.is_none_or(|b| cost < b.0) {
+                    best = Some((cost, s, e, w));
+                }
+            }
+        }
+    }
+    let (cost, shoulder, elbow, wrist) =
+        best.ok_or_else(|| err("arm", "fewer than three joints (shoulder, elbow, wrist)"))?;
+    if cost > 1.4 {
+        return Err(err(
+            "arm",
+            "no shoulder-elbow-wrist joints with the proportions of an arm",
+        ));
+    }
+    // The hand end: a middle-finger joint below the wrist, else the next joint on
+    // the chain when it is hand-sized, else none (extrapolated).
+    let forearm = (g.p[wrist] - g.p[elbow]).length();
+    let below = g.descendants(wrist);
+    let middle = below.iter().copied().skip(1).find(|&j| {
+        let f = g.name(j).to_lowercase();
+        (f.contains("middle") || f.contains("mid")) && (g.p[j] - g.p[wrist]).length() > g.eps
+    });
+    let wi = path.iter().position(|&j| j == wrist).unwrap_or(path.len());
+    let next = path
+        .get(wi + 1)
+        .copied()
+        .filter(|&j| (g.p[j] - g.p[wrist]).length() < 0.8 * forearm);
+    Ok(Arm {
+        chain: full,
+        shoulder,
+        elbow,
+        wrist,
+        hand: middle.or(next),
+    })
+}
+
+fn side_votes(g: &Geo<'_>, chains: &[&[usize]]) -> i32 {
+    let mut v = 0;
+    for c in chains {
+        for &j in c.iter() {
+            match names::side_of(g.name(j)) {
+                Some(Side::Left) => v += 1,
+                Some(Side::Right) => v -= 1,
+                None => {}
+            }
+        }
+    }
+    v
+}
+
+/// Finds the legs' hub, the two leg children and "up" (file axes).
+fn find_legs(g: &Geo<'_>) -> Result<(usize, usize, usize, DVec3, usize), StructuralError> {
+    let extent = g.reach[0];
+    let mut order: Vec<usize> = (0..g.sk.joints.len()).collect();
+    order.sort_by_key(|&j| g.depth[j]);
+    for &j in &order {
+        if (g.p[j] - g.p[0]).length() > 0.5 * extent {
+            continue;
+        }
+        let sig: Vec<usize> = g.kids[j]
+            .iter()
+            .copied()
+            .filter(|&c| g.chain_reach(j, c) > 0.2 * extent)
+            .collect();
+        if sig.len() < 3 {
+            continue;
+        }
+        let mut best: Option<(f64, usize, usize, DVec3, usize)> = None;
+        for (x, &a) in sig.iter().enumerate() {
+            for &b in &sig[x + 1..] {
+                let ea = g.p[g.far[a]] - g.p[j];
+                let eb = g.p[g.far[b]] - g.p[j];
+                let (la, lb) = (ea.length(), eb.length());
+                if la.max(lb) > 1.25 * la.min(lb) || unit(ea).dot(unit(eb)) < 0.5 {
+                    continue;
+                }
+                let up = unit(-(ea + eb));
+                // A third chain must rise the other way: the spine.
+                let spine = sig
+                    .iter()
+                    .copied()
+                    .filter(|&s| s != a && s != b)
+                    .map(|s| {
+                        let top = g
+                            .descendants(s)
+                            .into_iter()
+                            .max_by(|&u, &v| {
+                                (g.p[u] - g.p[j])
+                                    .dot(up)
+                                    .total_cmp(&(g.p[v] - g.p[j]).dot(up))
+                            })
+                            .unwrap_or(s);
+                        (s, unit(g.p[top] - g.p[j]).dot(up))
+                    })
+                    .max_by(|u, v| u.1.total_cmp(&v.1));
+                if let Some((s, rise)) = spine
+                    && rise > 0.6
+                    && best.is_none_or(|b| la + lb > b.0)
+                {
+                    best = Some((la + lb, a, b, up, s));
+                }
+            }
+        }
+        if let Some((_, a, b, up, s)) = best {
+            return Ok((j, a, b, up, s));
+        }
+    }
+    Err(err(
+        "legs",
+        "no joint near the root has two mirrored chains going one way and a spine rising the other",
+    ))
+}
+
+/// Places every body point in `sk` by structure; see the module docs.
+pub fn map_structure(sk: &Skeleton) -> Result<[PointSource; N_POINTS], StructuralError> {
+    let n = sk.joints.len();
+    if n < 12 {
+        return Err(err(
+            "skeleton",
+            format!("only {n} joints; a body needs two legs, two arms, a spine and a head"),
+        ));
+    }
+    let g = Geo::new(sk);
+    if !(g.reach[0].is_finite() && g.reach[0] > 0.0) {
+        return Err(err("skeleton", "the rest pose has no extent"));
+    }
+    let (pelvis, la, lb, up, spine_child) = find_legs(&g)?;
+    let leg_a = parse_leg(&g, pelvis, la, up)?;
+    let leg_b = parse_leg(&g, pelvis, lb, up)?;
+    let leg_len =
+        |l: &Leg| (g.p[l.knee] - g.p[l.hip]).length() + (g.p[l.ankle] - g.p[l.knee]).length();
+    let leg = 0.5 * (leg_len(&leg_a) + leg_len(&leg_b));
+    let lat = {
+        let d = g.p[leg_a.hip] - g.p[leg_b.hip];
+        unit(d - up * d.dot(up))
+    };
+    if lat == DVec3::ZERO {
+        return Err(err("legs", "both hips at one place"));
+    }
+    // Spine: pelvis to the highest joint above it.
+    let top = g
+        .descendants(spine_child)
+        .into_iter()
+        .max_by(|&u, &v| {
+            (g.p[u] - g.p[pelvis])
+                .dot(up)
+                .total_cmp(&(g.p[v] - g.p[pelvis]).dot(up))
+        })
+        .unwrap_or(spine_child);
+    let height = (g.p[top] - g.p[pelvis]).dot(up);
+    if height < 0.4 * leg {
+        return Err(err(
+            "spine",
+            "nothing rises above the pelvis by half a leg (not a standing body)",
+        ));
+    }
+    let spine = g.path(spine_child, top);
+    let on_path = |j: usize| spine.contains(&j);
+    // Arms: chains leaving the spine path, one on each side.
+    let mut cands: Vec<(usize, usize, usize, f64, f64)> = Vec::new(); // (path idx, hub, child, reach, side)
+    for (k, &q) in spine.iter().enumerate() {
+        for &c in &g.kids[q] {
+            if on_path(c) || names::is_face(g.name(c)) {
+                continue;
+            }
+            let r = g.chain_reach(q, c);
+            if r < 0.4 * leg {
+                continue;
+            }
+            let side = (g.p[g.far[c]] - g.p[q]).dot(lat);
+            cands.push((k, q, c, r, side));
+        }
+    }
+    let mut arm_pair: Option<(f64, usize, usize)> = None;
+    for (x, a) in cands.iter().enumerate() {
+        for (y, b) in cands.iter().enumerate() {
+            if x == y || a.4 <= 0.0 || b.4 >= 0.0 {
+                continue;
+            }
+            if a.3.max(b.3) > 1.3 * a.3.min(b.3) {
+                continue;
+            }
+            let score = a.3.min(b.3);
+            if arm_pair.is_none_or(|p| score > p.0) {
+                arm_pair = Some((score, x, y));
+            }
+        }
+    }
+    let (_, xa, xb) = arm_pair.ok_or_else(|| {
+        err(
+            "arms",
+            "no pair of mirrored chains leaves the spine sideways",
+        )
+    })?;
+    let (ka, qa, ca) = (cands[xa].0, cands[xa].1, cands[xa].2);
+    let (kb, qb, cb) = (cands[xb].0, cands[xb].1, cands[xb].2);
+    let arm_a = parse_arm(&g, qa, ca, leg).map_err(|e| err("arm", e.reason))?;
+    let arm_b = parse_arm(&g, qb, cb, leg).map_err(|e| err("arm", e.reason))?;
+    // Head chain: the spine path above the higher arm hub.
+    let hub_k = ka.max(kb);
+    let hub = spine[hub_k];
+    let above: Vec<usize> = g.distinct(g.p[hub], &spine[hub_k + 1..]);
+    if above.is_empty() {
+        return Err(err("head", "no joint above the arms"));
+    }
+    let last = *above.last().unwrap_or(&hub);
+    let last_is_tip = sk.joints[last].is_end_site || names::is_tip(g.name(last));
+    let (rest, top_src): (&[usize], Option<usize>) = if last_is_tip && above.len() >= 2 {
+        (&above[..above.len() - 1], Some(last))
+    } else {
+        (&above[..], None)
+    };
+    let (neck, head) = match rest.len() {
+        0 => return Err(err("head", "no head joint above the arms")),
+        1 => (hub, rest[0]),
+        k => (rest[0], rest[k - 1]),
+    };
+    if (g.p[head] - g.p[pelvis]).dot(up) < (g.p[arm_a.shoulder] - g.p[pelvis]).dot(up) - 0.1 * leg {
+        return Err(err("head", "the head is below the shoulders"));
+    }
+    // Sides: names first, then the toes' forward direction.
+    let va = side_votes(&g, &[&leg_a.chain, &arm_a.chain]);
+    let vb = side_votes(&g, &[&leg_b.chain, &arm_b.chain]);
+    let toes_fwd = {
+        let mut f = DVec3::ZERO;
+        for l in [&leg_a, &leg_b] {
+            if let Some(t) = l.toe {
+                let d = g.p[t] - g.p[l.ankle];
+                f += unit(d - up * d.dot(up));
+            }
+        }
+        unit(f)
+    };
+    let a_is_left = if va != vb {
+        va > vb
+    } else if toes_fwd != DVec3::ZERO {
+        up.cross(toes_fwd).dot(lat) > 0.0
+    } else {
+        return Err(err(
+            "sides",
+            "cannot tell left from right: no side in the joint names and no toes",
+        ));
+    };
+    let left_dir = if a_is_left { lat } else { -lat };
+    let fwd = if toes_fwd != DVec3::ZERO {
+        toes_fwd
+    } else {
+        left_dir.cross(up)
+    };
+    let (ll, rl, la_, ra) = if a_is_left {
+        (&leg_a, &leg_b, &arm_a, &arm_b)
+    } else {
+        (&leg_b, &leg_a, &arm_b, &arm_a)
+    };
+    let ext = |joint: usize, dir: DVec3, m: f64| PointSource::Extrapolate {
+        joint,
+        axis: unit(dir),
+        length_m: m,
+    };
+    let toe = |l: &Leg| match l.toe {
+        Some(t) => PointSource::Joint(t),
+        None => ext(l.ankle, fwd * 0.12 - up * 0.045, 0.128),
+    };
+    let hand = |a: &Arm| match a.hand {
+        Some(h) => PointSource::Joint(h),
+        None => ext(a.wrist, g.p[a.wrist] - g.p[a.elbow], 0.07),
+    };
+    let head_top = match top_src {
+        Some(t) => PointSource::Joint(t),
+        None => ext(head, g.p[head] - g.p[neck], 0.10),
+    };
+    let mut out = [PointSource::Joint(pelvis); N_POINTS];
+    use Point::*;
+    let set = |out: &mut [PointSource; N_POINTS], p: Point, s: PointSource| out[p.index()] = s;
+    set(&mut out, NeckBase, PointSource::Joint(neck));
+    set(&mut out, Head, PointSource::Joint(head));
+    set(&mut out, HeadTop, head_top);
+    set(&mut out, RShoulder, PointSource::Joint(ra.shoulder));
+    set(&mut out, RElbow, PointSource::Joint(ra.elbow));
+    set(&mut out, RWrist, PointSource::Joint(ra.wrist));
+    set(&mut out, RHand, hand(ra));
+    set(&mut out, LShoulder, PointSource::Joint(la_.shoulder));
+    set(&mut out, LElbow, PointSource::Joint(la_.elbow));
+    set(&mut out, LWrist, PointSource::Joint(la_.wrist));
+    set(&mut out, LHand, hand(la_));
+    set(&mut out, RHip, PointSource::Joint(rl.hip));
+    set(&mut out, RKnee, PointSource::Joint(rl.knee));
+    set(&mut out, RAnkle, PointSource::Joint(rl.ankle));
+    set(&mut out, RToe, toe(rl));
+    set(&mut out, LHip, PointSource::Joint(ll.hip));
+    set(&mut out, LKnee, PointSource::Joint(ll.knee));
+    set(&mut out, LAnkle, PointSource::Joint(ll.ankle));
+    set(&mut out, LToe, toe(ll));
+    Ok(out)
+}
