@@ -103,6 +103,7 @@ pub fn standard_take(frames: &StandardisedTake, start: usize, end: usize) -> Tak
         fps: frames.fps,
         metres_per_unit: Some(1.0),
         format: SourceFormat::Bvh,
+        warnings: Vec::new(),
     }
 }
 

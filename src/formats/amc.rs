@@ -236,6 +236,7 @@ pub fn parse_amc(
         fps: opts.amc_fps,
         metres_per_unit: Some(asf.metres_per_unit),
         format: SourceFormat::Amc,
+        warnings: Vec::new(),
     })
 }
 

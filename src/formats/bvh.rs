@@ -16,6 +16,9 @@
 //!   others stay at the OFFSET. This holds for the root and for other joints.
 //! - End Sites become joints named `<parent>_end` with identity rotation and
 //!   their OFFSET as translation.
+//! - More frame rows than `Frames:` declares: the declared count is used and
+//!   [`Take::warnings`] says how many rows were ignored; fewer rows are an error
+//!   (both read the rows present with `lenient`).
 //! - `fps = 1 / frame_time`, snapped to the nearest integer when within 1e-4
 //!   relative (0.0333333 s gives 30). `metres_per_unit` is `None`.
 
@@ -53,13 +56,14 @@ pub fn parse_bvh(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<Take, F
     check_size(bytes, file, &opts.limits)?;
     let mut lx = Lexer::new(bytes, file, opts.limits.max_token_len);
     let (skeleton, defs) = parse_hierarchy(&mut lx, opts)?;
-    let (motion, fps) = parse_motion(&mut lx, &skeleton, &defs, opts)?;
+    let (motion, fps, warnings) = parse_motion(&mut lx, &skeleton, &defs, opts)?;
     Ok(Take {
         skeleton,
         motion,
         fps,
         metres_per_unit: None,
         format: SourceFormat::Bvh,
+        warnings,
     })
 }
 
@@ -291,7 +295,7 @@ fn parse_motion(
     skel: &Skeleton,
     defs: &[JointDef],
     opts: &ReadOptions,
-) -> Result<(Motion, f64), FormatError> {
+) -> Result<(Motion, f64, Vec<String>), FormatError> {
     let lim = &opts.limits;
     let file = lx.file();
     let t = lx.expect_any("`MOTION`")?;
@@ -341,9 +345,20 @@ fn parse_motion(
     let mut row = vec![0.0f64; n_values];
     let mut n_frames = 0usize;
 
+    let mut warnings = Vec::new();
     loop {
         lx.skip_space();
         if lx.at_eof() {
+            break;
+        }
+        if n_frames == declared && !opts.lenient {
+            // More rows than declared: the declared count wins (exporters that
+            // write one extra row, e.g. the rest pose, are common).
+            let extra = count_rows(lx);
+            warnings.push(format!(
+                "{file}: {}: {extra} frame row(s) after the {declared} declared by `Frames:` were ignored (--lenient reads them)",
+                ft.pos
+            ));
             break;
         }
         let line_pos = lx.pos();
@@ -430,7 +445,27 @@ fn parse_motion(
             translations,
         },
         fps,
+        warnings,
     ))
+}
+
+/// Counts the non-empty lines left (stops quietly at a lexer error).
+fn count_rows(lx: &mut Lexer<'_>) -> usize {
+    let mut n = 0;
+    loop {
+        lx.skip_space();
+        if lx.at_eof() {
+            return n;
+        }
+        n += 1;
+        loop {
+            match lx.next_in_line() {
+                Ok(Some(_)) => {}
+                Ok(None) => break,
+                Err(_) => return n,
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -390,6 +390,7 @@ mod tests {
             fps: 30.0,
             metres_per_unit: None,
             format: SourceFormat::Bvh,
+            warnings: Vec::new(),
         }
     }
 

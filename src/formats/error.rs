@@ -72,7 +72,7 @@ pub enum FormatError {
     },
     /// The declared frame count differs from the frames present.
     #[error(
-        "{file}: {pos}: expected {expected} frames (declared by `Frames:`), found {found} (use lenient mode to accept)"
+        "{file}: {pos}: expected {expected} frames (declared by `Frames:`), found {found}; the file is cut short (import with --lenient to use the {found} frames present)"
     )]
     FrameCount {
         /// The file.

@@ -46,12 +46,25 @@ pub enum IngestError {
         source: std::io::Error,
     },
     /// Standardisation failed.
-    #[error("{file}: {source}")]
+    #[error("{file}: {error}")]
     Standardise {
         /// The file.
         file: String,
-        /// Why.
-        source: StandardiseError,
+        /// Why (a field, not a `source`: the message holds it, and an error
+        /// chain printed with causes shows it once).
+        error: StandardiseError,
+    },
+    /// Files could not be used; nothing was imported (`--skip-bad` imports the rest).
+    #[error(
+        "{} of {total} files could not be imported, nothing was imported (--skip-bad imports the readable ones):\n{}",
+        failures.len(),
+        failures.iter().map(|f| format!("  {}", f.reason)).collect::<Vec<_>>().join("\n")
+    )]
+    BadFiles {
+        /// Every failing file with its reason.
+        failures: Vec<crate::store::SkippedFile>,
+        /// Files tried.
+        total: usize,
     },
     /// A label does not fit its take.
     #[error(
@@ -112,6 +125,8 @@ pub struct ImportOptions {
     pub format: InputFormat,
     /// Sensor-map TOML renaming sensors onto the 15 segments (default none).
     pub sensor_map: Option<PathBuf>,
+    /// Import the readable files and list the others instead of failing (default false).
+    pub skip_bad: bool,
 }
 
 /// Which files an import reads.
@@ -138,6 +153,7 @@ impl Default for ImportOptions {
             features: FeatureParams::default(),
             format: InputFormat::Skeletal,
             sensor_map: None,
+            skip_bad: false,
         }
     }
 }
@@ -186,13 +202,13 @@ fn build_take(
     opts: &ImportOptions,
 ) -> Result<NewTake, IngestError> {
     let file = job.path.display().to_string();
-    let st_err = |source| IngestError::Standardise {
+    let st_err = |error| IngestError::Standardise {
         file: file.clone(),
-        source,
+        error,
     };
     let map = match body_map_text {
         Some((text, name)) => {
-            Some(BodyMap::from_toml(&take.skeleton, text, name).map_err(|e| st_err(e.into()))?)
+            Some(BodyMap::from_toml_in_take(take, text, name).map_err(|e| st_err(e.into()))?)
         }
         None => None,
     };
@@ -300,16 +316,17 @@ pub(crate) fn cut_take(
     })
 }
 
-/// Reads, standardises and cuts every file under `paths` (files or folders,
-/// recursive), in parallel, without touching any store. `progress` is called
-/// once per finished file.
-pub fn prepare(
+/// [`prepare`], also returning the files `skip_bad` left out.
+pub fn prepare_report(
     paths: &[PathBuf],
     opts: &ImportOptions,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<NewTake>, IngestError> {
+) -> Result<Prepared, IngestError> {
     if opts.format == InputFormat::Sensors {
-        return sensors::prepare_sensors(paths, opts, progress).map(|(t, _)| t);
+        return sensors::prepare_sensors(paths, opts, progress).map(|(t, _)| Prepared {
+            takes: t,
+            skipped: Vec::new(),
+        });
     }
     let files = discover::motion_files(paths)?;
     if files.is_empty() {
@@ -361,14 +378,65 @@ pub fn prepare(
             asfs.insert(sk.clone(), Arc::new(a));
         }
     }
-    jobs.par_iter()
+    let results: Vec<Result<NewTake, IngestError>> = jobs
+        .par_iter()
         .map(|job| {
             let take = read_take(job, &asfs, opts)?;
             let t = build_take(job, &take, &labels, body_map_text.as_ref(), opts);
             progress();
             t
         })
-        .collect()
+        .collect();
+    let total = results.len();
+    let mut takes = Vec::with_capacity(total);
+    let mut failed: Vec<(PathBuf, IngestError)> = Vec::new();
+    for (job, r) in jobs.iter().zip(results) {
+        match r {
+            Ok(t) => takes.push(t),
+            Err(e) => failed.push((job.path.clone(), e)),
+        }
+    }
+    let skipped: Vec<crate::store::SkippedFile> = failed
+        .iter()
+        .map(|(p, e)| crate::store::SkippedFile {
+            file: display(p),
+            reason: e.to_string(),
+        })
+        .collect();
+    if !failed.is_empty() && !opts.skip_bad {
+        if failed.len() == 1 {
+            // One bad file: its own typed error.
+            if let Some((_, e)) = failed.pop() {
+                return Err(e);
+            }
+        }
+        return Err(IngestError::BadFiles {
+            failures: skipped,
+            total,
+        });
+    }
+    Ok(Prepared { takes, skipped })
+}
+
+/// Takes ready to store and the files left out (`skip_bad`).
+#[derive(Debug, Default)]
+pub struct Prepared {
+    /// The takes.
+    pub takes: Vec<NewTake>,
+    /// Files that could not be used, with why.
+    pub skipped: Vec<crate::store::SkippedFile>,
+}
+
+/// Reads, standardises and cuts every file under `paths` (files or folders,
+/// recursive), in parallel, without touching any store. `progress` is called
+/// once per finished file. Any file failing fails the whole call (listing every
+/// failing file) unless `opts.skip_bad`.
+pub fn prepare(
+    paths: &[PathBuf],
+    opts: &ImportOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<NewTake>, IngestError> {
+    prepare_report(paths, opts, progress).map(|p| p.takes)
 }
 
 /// Imports files into `store` in one transaction; nothing is written on error.
@@ -383,9 +451,16 @@ pub fn import(
         // Vectors already stored decide: every motion of a database is comparable.
         opts.features = stored;
     }
-    let takes = prepare(paths, &opts, progress)?;
+    let prepared = prepare_report(paths, &opts, progress)?;
     store.set_feature_params(&opts.features)?;
-    Ok(store.import(&opts.collection, &takes, |_| {})?)
+    let mut summary = store.import(&opts.collection, &prepared.takes, |_| {})?;
+    summary.skipped = prepared.skipped;
+    summary.warnings = prepared
+        .takes
+        .iter()
+        .flat_map(|t| t.frames.warnings.iter().cloned())
+        .collect();
+    Ok(summary)
 }
 
 /// Label a path for messages.

@@ -66,9 +66,9 @@ pub fn load_sensor_map(opts: &ImportOptions) -> Result<SensorMap, IngestError> {
 
 fn standardise_error(file: &str, e: SensorStandardiseError) -> IngestError {
     match e {
-        SensorStandardiseError::Standardise(source) => IngestError::Standardise {
+        SensorStandardiseError::Standardise(error) => IngestError::Standardise {
             file: file.to_string(),
-            source,
+            error,
         },
         other => IngestError::Adapter {
             file: file.to_string(),

@@ -11,10 +11,10 @@
 //! with `len` 0.10 m for the head top, 0.07 m for a hand and 0.10 m otherwise. Only
 //! the direction matters once bones are given standard lengths.
 
-use super::Skeleton;
-use super::fk::GlobalPoses;
+use super::fk::{GlobalPoses, forward_kinematics};
 use super::standard_body::{N_POINTS, Point};
 use super::structural::{self, StructuralError};
+use super::{Motion, Skeleton, Take};
 use glam::DVec3;
 use std::collections::BTreeMap;
 
@@ -434,6 +434,43 @@ impl BodyMap {
         }
     }
 
+    /// [`BodyMap::detect`], and when the rest pose shows no body (rigs whose
+    /// zero-rotation pose is no posture), the structural mapper on frames of the
+    /// take (the first, then 15 more spread over it). The rest pose's error is returned when no
+    /// frame shows a body either.
+    pub fn detect_in_take(take: &Take) -> Result<BodyMap, BodyMapError> {
+        let first = match BodyMap::detect(&take.skeleton) {
+            Ok(m) => return Ok(m),
+            Err(e) => e,
+        };
+        let m = &take.motion;
+        let nj = take.skeleton.joints.len();
+        if m.n_joints != nj || m.rotations.len() < m.n_frames * nj {
+            return Err(first);
+        }
+        // The first frame, then 15 more spread over the take.
+        let mut frames: Vec<usize> = (0..16).map(|k| k * m.n_frames / 16).collect();
+        frames.dedup();
+        for f in frames.into_iter().filter(|&f| f < m.n_frames) {
+            let one = Motion {
+                n_frames: 1,
+                n_joints: nj,
+                rotations: m.rotations[f * nj..(f + 1) * nj].to_vec(),
+                translations: m.translations[f * nj..(f + 1) * nj].to_vec(),
+            };
+            let poses = forward_kinematics(&take.skeleton, &one, 1.0);
+            if let Ok(sources) =
+                structural::map_posed(&take.skeleton, poses.positions, poses.orientations)
+            {
+                return Ok(BodyMap {
+                    name: "structural".into(),
+                    sources,
+                });
+            }
+        }
+        Err(first)
+    }
+
     /// A map from a user TOML file: a `[points]` table naming a joint for each
     /// point, e.g. `waist = "pelvis"`, `head_top = "head_end"`, or an
     /// extrapolation from a leaf joint, `l_hand = { extend = "LeftHand", metres =
@@ -441,6 +478,23 @@ impl BodyMap {
     /// along `axis = [x, y, z]` in the joint's rest frame). Points left out are
     /// taken from the detected map ([`BodyMap::detect`]) when there is one.
     pub fn from_toml(skeleton: &Skeleton, text: &str, file: &str) -> Result<BodyMap, BodyMapError> {
+        Self::from_toml_with(skeleton, text, file, &|| BodyMap::detect(skeleton).ok())
+    }
+
+    /// [`BodyMap::from_toml`] for a take: points left out come from
+    /// [`BodyMap::detect_in_take`].
+    pub fn from_toml_in_take(take: &Take, text: &str, file: &str) -> Result<BodyMap, BodyMapError> {
+        Self::from_toml_with(&take.skeleton, text, file, &|| {
+            BodyMap::detect_in_take(take).ok()
+        })
+    }
+
+    fn from_toml_with(
+        skeleton: &Skeleton,
+        text: &str,
+        file: &str,
+        detected: &dyn Fn() -> Option<BodyMap>,
+    ) -> Result<BodyMap, BodyMapError> {
         let bad = |message: String| BodyMapError::BadMapFile {
             file: file.to_string(),
             message,
@@ -484,7 +538,7 @@ impl BodyMap {
             chosen[p.index()] = Some(source);
         }
         let fallback: Option<BodyMap> = if chosen.iter().any(|c| c.is_none()) {
-            BodyMap::detect(skeleton).ok()
+            detected()
         } else {
             None
         };
@@ -516,7 +570,8 @@ impl BodyMap {
     /// A ready-to-edit TOML body map for `skeleton`: the detected map's choices,
     /// or, when none is found, the best built-in map's partial guesses with the
     /// unplaced points marked `UNPLACED` and the reason given.
-    pub fn guess_toml(skeleton: &Skeleton, file: &str) -> String {
+    pub fn guess_toml(take: &Take, file: &str) -> String {
+        let skeleton = &take.skeleton;
         use std::fmt::Write as _;
         let mut out = String::new();
         let _ = writeln!(out, "# buyofu body map for {file}");
@@ -529,7 +584,8 @@ impl BodyMap {
             "#   l_hand = {{ extend = \"LeftHand\", metres = 0.07 }}   (optional axis = [x, y, z])"
         );
         let _ = writeln!(out, "# Use with: buyofu import --body-map THIS.toml {file}");
-        let (how, sources): (String, Vec<Option<PointSource>>) = match BodyMap::detect(skeleton) {
+        let (how, sources): (String, Vec<Option<PointSource>>) = match BodyMap::detect_in_take(take)
+        {
             Ok(m) => (
                 format!("every point placed by the `{}` map", m.name),
                 m.sources.iter().map(|s| Some(*s)).collect(),

@@ -108,4 +108,7 @@ pub struct Take {
     pub metres_per_unit: Option<f64>,
     /// Where the take came from.
     pub format: SourceFormat,
+    /// Recoverable defects the reader accepted (e.g. BVH frame rows beyond the
+    /// declared count), one message each.
+    pub warnings: Vec<String>,
 }

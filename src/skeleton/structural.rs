@@ -3,17 +3,17 @@
 //! Works on the rest pose (every rotation identity, joints at their offsets), in
 //! file units and file axes, so it needs neither the unit nor the up axis:
 //!
-//! 1. **Legs**: the joint nearest the root with two mirrored chains leaving it in
+//! 1. **Legs**: the joint nearest the root (fewest joints away) with two mirrored chains leaving it in
 //!    the same direction (similar reach, roughly parallel) and a third chain rising
 //!    the other way is the pelvis; "up" is from the feet to the pelvis.
 //! 2. **Spine**: the path from the pelvis to the highest joint above it.
 //! 3. **Arms**: the two chains of similar reach that leave that path on opposite
 //!    sides (side = along the hip-to-hip line).
 //! 4. Along each leg: the hip starts the first long downward bone, the ankle is
-//!    where the chain turns forward (or its leaf), the knee is the joint nearest the
+//!    where the chain turns forward or a short foot bone follows (or its leaf), the knee is the joint nearest the
 //!    middle. Along each arm: shoulder, elbow and wrist are the three joints whose
-//!    bone lengths best fit arm proportions (upper arm 0.36, forearm 0.32 of the
-//!    leg), so clavicles, twist joints and fingers fall out. Above the arms: neck,
+//!    bone lengths best fit arm proportions (upper arm 1.12 forearms; upper arm
+//!    0.36, forearm 0.32 of the leg), so clavicles, twist joints and fingers fall out. Above the arms: neck,
 //!    head and head top.
 //! 5. **Sides**: from names in any convention ([`names::side_of`]), else from the
 //!    rest geometry (the toes point forward; left = up x forward).
@@ -28,7 +28,7 @@ use super::Skeleton;
 use super::body_map::PointSource;
 use super::names::{self, Side};
 use super::standard_body::{N_POINTS, Point};
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 /// Why the structure did not give a human body: which chain was not found.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -63,20 +63,26 @@ pub fn rest_positions(sk: &Skeleton) -> Vec<DVec3> {
 struct Geo<'a> {
     sk: &'a Skeleton,
     p: Vec<DVec3>,
+    /// Global orientation of each joint (world <- joint) in the pose analysed.
+    rot: Vec<DQuat>,
     kids: Vec<Vec<usize>>,
     /// Descendant (or self) farthest from the joint.
     far: Vec<usize>,
     /// Distance to it.
     reach: Vec<f64>,
+    /// Descendant (or self) at the longest path of bones from the joint: the
+    /// chain's end whatever the pose (a folded arm's hand is not its farthest joint).
+    deep: Vec<usize>,
+    /// Path length of bones from the root (pose-invariant).
+    cum: Vec<f64>,
     depth: Vec<usize>,
     /// Positions closer than this count as one (file units).
     eps: f64,
 }
 
 impl<'a> Geo<'a> {
-    fn new(sk: &'a Skeleton) -> Self {
+    fn new(sk: &'a Skeleton, p: Vec<DVec3>, rot: Vec<DQuat>) -> Self {
         let n = sk.joints.len();
-        let p = rest_positions(sk);
         let mut kids = vec![Vec::new(); n];
         let mut depth = vec![0; n];
         for (i, j) in sk.joints.iter().enumerate() {
@@ -103,13 +109,36 @@ impl<'a> Geo<'a> {
                 guard += 1;
             }
         }
+        // Path length of bones from the root, pose-invariant.
+        let mut cum = vec![0.0f64; n];
+        for i in 0..n {
+            if let Some(pa) = sk.joints[i].parent.filter(|&pa| pa < i) {
+                cum[i] = cum[pa] + (p[i] - p[pa]).length();
+            }
+        }
+        let mut deep: Vec<usize> = (0..n).collect();
+        let mut deep_len = vec![0.0f64; n];
+        for d in 0..n {
+            let mut a = sk.joints[d].parent.filter(|&x| x < d);
+            while let Some(ai) = a {
+                let l = cum[d] - cum[ai];
+                if l > deep_len[ai] {
+                    deep_len[ai] = l;
+                    deep[ai] = d;
+                }
+                a = sk.joints[ai].parent.filter(|&x| x < ai);
+            }
+        }
         let extent = reach.first().copied().unwrap_or(0.0);
         Geo {
             sk,
             p,
+            rot,
             kids,
             far,
             reach,
+            deep,
+            cum,
             depth,
             eps: extent * 1e-6 + 1e-12,
         }
@@ -186,7 +215,7 @@ fn unit(v: DVec3) -> DVec3 {
 }
 
 fn parse_leg(g: &Geo<'_>, hub: usize, child: usize, up: DVec3) -> Result<Leg, StructuralError> {
-    let full = g.path(child, g.far[child]);
+    let full = g.path(child, g.deep[child]);
     let path = g.distinct(g.p[hub], &full);
     let total: f64 = path
         .windows(2)
@@ -200,13 +229,14 @@ fn parse_leg(g: &Geo<'_>, hub: usize, child: usize, up: DVec3) -> Result<Leg, St
         })
         .ok_or_else(|| err("leg", "no long downward thigh bone below the pelvis"))?;
     let mut ak = path.len() - 1;
-    for k in hi + 2..path.len() {
-        if k + 1 < path.len() {
-            let s = g.p[path[k + 1]] - g.p[path[k]];
-            if unit(s).dot(down) < 0.5 {
-                ak = k;
-                break;
-            }
+    // The ankle: where the chain turns forward, or where a short foot bone
+    // follows the long shin.
+    for k in hi + 2..path.len().saturating_sub(1) {
+        let next = g.p[path[k + 1]] - g.p[path[k]];
+        let prev = (g.p[path[k]] - g.p[path[k - 1]]).length();
+        if unit(next).dot(down) < 0.5 || next.length() < 0.45 * prev {
+            ak = k;
+            break;
         }
     }
     if ak < hi + 2 {
@@ -244,7 +274,7 @@ fn parse_leg(g: &Geo<'_>, hub: usize, child: usize, up: DVec3) -> Result<Leg, St
 }
 
 fn parse_arm(g: &Geo<'_>, hub: usize, child: usize, leg: f64) -> Result<Arm, StructuralError> {
-    let full = g.path(child, g.far[child]);
+    let full = g.path(child, g.deep[child]);
     let path = g.distinct(g.p[hub], &full);
     let usable: Vec<usize> = path
         .iter()
@@ -257,12 +287,16 @@ fn parse_arm(g: &Geo<'_>, hub: usize, child: usize, leg: f64) -> Result<Arm, Str
         for b in a + 1..usable.len() {
             for c in b + 1..usable.len() {
                 let (s, e, w) = (usable[a], usable[b], usable[c]);
-                let d1 = (g.p[e] - g.p[s]).length();
-                let d2 = (g.p[w] - g.p[e]).length();
+                // Along the bones, so that a bent arm measures as a straight one.
+                let d1 = g.cum[e] - g.cum[s];
+                let d2 = g.cum[w] - g.cum[e];
                 if d1 <= g.eps || d2 <= g.eps {
                     continue;
                 }
-                let cost = (d1 / upper).ln().abs() + (d2 / fore).ln().abs();
+                // The upper-arm/forearm ratio (1.12 in H-Anim) weighs most: it
+                // tells a short clavicle plus upper arm from the upper arm alone.
+                let cost = 2.0 * (d1 / d2 / 1.12).ln().abs()
+                    + 0.5 * ((d1 / upper).ln().abs() + (d2 / fore).ln().abs());
                 if best.is_none_or(|b| cost < b.0) {
                     best = Some((cost, s, e, w));
                 }
@@ -319,9 +353,6 @@ fn find_legs(g: &Geo<'_>) -> Result<(usize, usize, usize, DVec3, usize), Structu
     let mut order: Vec<usize> = (0..g.sk.joints.len()).collect();
     order.sort_by_key(|&j| g.depth[j]);
     for &j in &order {
-        if (g.p[j] - g.p[0]).length() > 0.5 * extent {
-            continue;
-        }
         let sig: Vec<usize> = g.kids[j]
             .iter()
             .copied()
@@ -372,12 +403,26 @@ fn find_legs(g: &Geo<'_>) -> Result<(usize, usize, usize, DVec3, usize), Structu
     }
     Err(err(
         "legs",
-        "no joint near the root has two mirrored chains going one way and a spine rising the other",
+        "no joint has two mirrored chains going one way and a spine rising the other",
     ))
 }
 
-/// Places every body point in `sk` by structure; see the module docs.
+/// Places every body point in `sk` by structure in its rest pose; see the module docs.
 pub fn map_structure(sk: &Skeleton) -> Result<[PointSource; N_POINTS], StructuralError> {
+    let n = sk.joints.len();
+    map_posed(sk, rest_positions(sk), vec![DQuat::IDENTITY; n])
+}
+
+/// Places every body point by structure in one pose: global joint positions
+/// (any unit) and orientations (world <- joint). For rigs whose rest pose (all
+/// rotations zero) is no posture at all, e.g. bones along each joint's local x
+/// axis, a frame of the take shows the body instead. Extrapolation axes are
+/// returned in the joints' local frames, so they hold for every frame.
+pub fn map_posed(
+    sk: &Skeleton,
+    positions: Vec<DVec3>,
+    orientations: Vec<DQuat>,
+) -> Result<[PointSource; N_POINTS], StructuralError> {
     let n = sk.joints.len();
     if n < 12 {
         return Err(err(
@@ -385,7 +430,10 @@ pub fn map_structure(sk: &Skeleton) -> Result<[PointSource; N_POINTS], Structura
             format!("only {n} joints; a body needs two legs, two arms, a spine and a head"),
         ));
     }
-    let g = Geo::new(sk);
+    if positions.len() != n || orientations.len() != n {
+        return Err(err("skeleton", "pose does not match the skeleton"));
+    }
+    let g = Geo::new(sk, positions, orientations);
     if !(g.reach[0].is_finite() && g.reach[0] > 0.0) {
         return Err(err("skeleton", "the rest pose has no extent"));
     }
@@ -402,67 +450,98 @@ pub fn map_structure(sk: &Skeleton) -> Result<[PointSource; N_POINTS], Structura
     if lat == DVec3::ZERO {
         return Err(err("legs", "both hips at one place"));
     }
-    // Spine: pelvis to the highest joint above it.
-    let top = g
-        .descendants(spine_child)
-        .into_iter()
-        .max_by(|&u, &v| {
-            (g.p[u] - g.p[pelvis])
-                .dot(up)
-                .total_cmp(&(g.p[v] - g.p[pelvis]).dot(up))
-        })
-        .unwrap_or(spine_child);
-    let height = (g.p[top] - g.p[pelvis]).dot(up);
-    if height < 0.4 * leg {
-        return Err(err(
-            "spine",
-            "nothing rises above the pelvis by half a leg (not a standing body)",
-        ));
-    }
-    let spine = g.path(spine_child, top);
-    let on_path = |j: usize| spine.contains(&j);
-    // Arms: chains leaving the spine path, one on each side.
-    let mut cands: Vec<(usize, usize, usize, f64, f64)> = Vec::new(); // (path idx, hub, child, reach, side)
-    for (k, &q) in spine.iter().enumerate() {
-        for &c in &g.kids[q] {
-            if on_path(c) || names::is_face(g.name(c)) {
-                continue;
-            }
-            let r = g.chain_reach(q, c);
-            if r < 0.4 * leg {
-                continue;
-            }
-            let side = (g.p[g.far[c]] - g.p[q]).dot(lat);
-            cands.push((k, q, c, r, side));
+    // Spine: walk up from the pelvis; the first joint with a mirrored pair of
+    // chains on opposite sides carries the arms, the walk goes on into the head.
+    let side_of_chain = |q: usize, c: usize| {
+        // From the arm's root (clavicle and shoulder), which stays lateral in any
+        // pose, unlike the hand.
+        let chain = g.distinct(g.p[q], &g.path(c, g.deep[c]));
+        let root: DVec3 =
+            chain.iter().take(2).map(|&j| g.p[j]).sum::<DVec3>() / chain.len().clamp(1, 2) as f64;
+        (root - g.p[q]).dot(lat)
+    };
+    let mut spine: Vec<usize> = Vec::new();
+    let mut arms: Option<(usize, usize, usize)> = None; // (hub, +lat child, -lat child)
+    let mut q = spine_child;
+    let mut guard = 0;
+    loop {
+        spine.push(q);
+        guard += 1;
+        let kids: Vec<usize> = g.kids[q]
+            .iter()
+            .copied()
+            .filter(|&c| !names::is_face(g.name(c)))
+            .collect();
+        if kids.is_empty() || guard > n {
+            break;
         }
-    }
-    let mut arm_pair: Option<(f64, usize, usize)> = None;
-    for (x, a) in cands.iter().enumerate() {
-        for (y, b) in cands.iter().enumerate() {
-            if x == y || a.4 <= 0.0 || b.4 >= 0.0 {
-                continue;
+        if arms.is_none() {
+            let sig: Vec<usize> = kids
+                .iter()
+                .copied()
+                .filter(|&c| g.chain_reach(q, c) > 0.4 * leg)
+                .collect();
+            let mut best: Option<(f64, usize, usize)> = None;
+            for &a in &sig {
+                for &b in &sig {
+                    let (ra, rb) = (g.chain_reach(q, a), g.chain_reach(q, b));
+                    if a == b || ra.max(rb) > 1.3 * ra.min(rb) {
+                        continue;
+                    }
+                    if side_of_chain(q, a) > 0.0
+                        && side_of_chain(q, b) < 0.0
+                        && best.is_none_or(|x| ra.min(rb) > x.0)
+                    {
+                        best = Some((ra.min(rb), a, b));
+                    }
+                }
             }
-            if a.3.max(b.3) > 1.3 * a.3.min(b.3) {
-                continue;
-            }
-            let score = a.3.min(b.3);
-            if arm_pair.is_none_or(|p| score > p.0) {
-                arm_pair = Some((score, x, y));
+            if let Some((_, a, b)) = best {
+                arms = Some((q, a, b));
+                let rest: Vec<usize> = kids.iter().copied().filter(|&c| c != a && c != b).collect();
+                match rest
+                    .iter()
+                    .copied()
+                    .max_by(|&u, &v| g.chain_reach(q, u).total_cmp(&g.chain_reach(q, v)))
+                {
+                    Some(c) => {
+                        q = c;
+                        continue;
+                    }
+                    None => break,
+                }
             }
         }
+        // Go on along the longest chain (towards the head).
+        q = match kids
+            .iter()
+            .copied()
+            .filter(|&c| arms.is_some() || !names::is_helper(g.name(c)) || kids.len() == 1)
+            .max_by(|&u, &v| g.chain_reach(q, u).total_cmp(&g.chain_reach(q, v)))
+        {
+            Some(c) => c,
+            None => break,
+        };
     }
-    let (_, xa, xb) = arm_pair.ok_or_else(|| {
+    let (qa, ca, cb) = arms.ok_or_else(|| {
         err(
             "arms",
             "no pair of mirrored chains leaves the spine sideways",
         )
     })?;
-    let (ka, qa, ca) = (cands[xa].0, cands[xa].1, cands[xa].2);
-    let (kb, qb, cb) = (cands[xb].0, cands[xb].1, cands[xb].2);
+    let qb = qa;
+    let top = *spine.last().unwrap_or(&spine_child);
+    let height = (g.p[top] - g.p[pelvis]).dot(up);
+    if height < 0.25 * leg {
+        return Err(err(
+            "spine",
+            "nothing rises above the pelvis by a quarter of a leg (not a standing body)",
+        ));
+    }
     let arm_a = parse_arm(&g, qa, ca, leg).map_err(|e| err("arm", e.reason))?;
     let arm_b = parse_arm(&g, qb, cb, leg).map_err(|e| err("arm", e.reason))?;
-    // Head chain: the spine path above the higher arm hub.
-    let hub_k = ka.max(kb);
+    // Head chain: the spine path above the arm hub.
+    let hub_k = spine.iter().position(|&j| j == qa).unwrap_or(0);
     let hub = spine[hub_k];
     let above: Vec<usize> = g.distinct(g.p[hub], &spine[hub_k + 1..]);
     if above.is_empty() {
@@ -519,20 +598,34 @@ pub fn map_structure(sk: &Skeleton) -> Result<[PointSource; N_POINTS], Structura
     };
     let ext = |joint: usize, dir: DVec3, m: f64| PointSource::Extrapolate {
         joint,
-        axis: unit(dir),
+        axis: unit(g.rot[joint].inverse() * dir),
         length_m: m,
     };
     let toe = |l: &Leg| match l.toe {
         Some(t) => PointSource::Joint(t),
         None => ext(l.ankle, fwd * 0.12 - up * 0.045, 0.128),
     };
+    // Along the incoming bone: the joint's own rest offset in its own frame, as
+    // for zero-length End Sites (`body_map`); the pose's bone when it has none.
+    let along = |joint: usize, dir: DVec3, m: f64| {
+        let own = sk.joints[joint].offset;
+        if own.length() > g.eps {
+            PointSource::Extrapolate {
+                joint,
+                axis: unit(own),
+                length_m: m,
+            }
+        } else {
+            ext(joint, dir, m)
+        }
+    };
     let hand = |a: &Arm| match a.hand {
         Some(h) => PointSource::Joint(h),
-        None => ext(a.wrist, g.p[a.wrist] - g.p[a.elbow], 0.07),
+        None => along(a.wrist, g.p[a.wrist] - g.p[a.elbow], 0.07),
     };
     let head_top = match top_src {
         Some(t) => PointSource::Joint(t),
-        None => ext(head, g.p[head] - g.p[neck], 0.10),
+        None => along(head, g.p[head] - g.p[neck], 0.10),
     };
     let mut out = [PointSource::Joint(pelvis); N_POINTS];
     use Point::*;

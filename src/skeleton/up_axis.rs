@@ -2,7 +2,8 @@
 //!
 //! Evidence, from the placed body points (any unit, file axes):
 //! - **rest**: head top minus the mid-point of the ankles in the rest pose,
-//!   snapped to the nearest signed axis when within 45°;
+//!   snapped to the nearest signed axis when within 45° and when the rest pose
+//!   stands (ankles to waist and waist to head top also within 45° of it);
 //! - **motion**: the same vector per frame; the signed axis it lies within 45° of
 //!   in at least half of the frames ("head above feet over the frames").
 //!
@@ -125,8 +126,14 @@ fn body_up(p: &[DVec3; N_POINTS]) -> DVec3 {
 /// Decides the up axis from the rest-pose points and the frames' points (see
 /// the module docs). At most about 2,000 frames are looked at.
 pub fn detect(rest: &[DVec3; N_POINTS], frames: &[[DVec3; N_POINTS]]) -> UpAxis {
+    // The rest pose counts only when it stands: feet-to-waist and waist-to-head
+    // along the same axis (rigs whose zero-rotation pose is no posture give none).
     let (ra, rc) = SignedAxis::nearest(body_up(rest));
-    let rest_axis = (rc > WITHIN).then_some(ra);
+    let feet = 0.5 * (rest[Point::LAnkle.index()] + rest[Point::RAnkle.index()]);
+    let waist = rest[Point::Waist.index()];
+    let head = rest[Point::HeadTop.index()];
+    let along = |v: DVec3| v.normalize_or_zero().dot(ra.vector()) > WITHIN;
+    let rest_axis = (rc > WITHIN && along(waist - feet) && along(head - waist)).then_some(ra);
     let mut counts = [0usize; 6];
     let step = (frames.len() / 2000).max(1);
     let mut n = 0usize;
@@ -192,6 +199,7 @@ mod tests {
     fn standing(up: DVec3) -> [DVec3; N_POINTS] {
         let mut p = [DVec3::ZERO; N_POINTS];
         p[Point::HeadTop.index()] = up * 1.7;
+        p[Point::Waist.index()] = up * 0.9;
         p
     }
 

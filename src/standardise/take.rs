@@ -134,7 +134,7 @@ pub fn standardise(
     let map = match map {
         Some(m) => m,
         None => {
-            detected = BodyMap::detect(&take.skeleton)?;
+            detected = BodyMap::detect_in_take(take)?;
             &detected
         }
     };
@@ -156,7 +156,7 @@ pub fn standardise(
     let poses = forward_kinematics(&take.skeleton, m, mpu);
     let mut raw: Vec<[DVec3; N_POINTS]> =
         (0..m.n_frames).map(|f| map.points_at(&poses, f)).collect();
-    let mut warnings = Vec::new();
+    let mut warnings = take.warnings.clone();
     let up = match params.up {
         Some(a) => a,
         None => {

@@ -217,4 +217,17 @@ pub struct ImportSummary {
     pub frames_added: u64,
     /// Ids of the new takes.
     pub take_ids: Vec<i64>,
+    /// Files left out by `--skip-bad`, with why (filled by `ingest`).
+    pub skipped: Vec<SkippedFile>,
+    /// Warnings about the imported takes (filled by `ingest`).
+    pub warnings: Vec<String>,
+}
+
+/// A file an import could not use.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct SkippedFile {
+    /// The file.
+    pub file: String,
+    /// Why (the full error message).
+    pub reason: String,
 }

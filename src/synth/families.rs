@@ -547,6 +547,7 @@ fn take_of(b: &B, q: DQuat, mpu: f64, frames: usize, phase: f64) -> Take {
         fps: 30.0,
         metres_per_unit: None,
         format: SourceFormat::Bvh,
+        warnings: Vec::new(),
     }
 }
 

@@ -242,6 +242,7 @@ pub fn perform(
         fps,
         metres_per_unit: Some(0.01),
         format: SourceFormat::Bvh,
+        warnings: Vec::new(),
     };
     (take, segments)
 }
