@@ -94,6 +94,9 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
         assert_eq!(st.body_map, "bandai", "{}", p.display());
         assert_eq!(st.units, "cm", "{}", p.display());
         assert_eq!(st.up_axis, "+y", "{}", p.display());
+        if warned == 0 && !st.warnings.is_empty() {
+            eprintln!("{}: {}", p.display(), st.warnings.join("; "));
+        }
         warned += usize::from(!st.warnings.is_empty());
         // Every 10th take stripped of End Sites.
         if i % 10 == 0 {

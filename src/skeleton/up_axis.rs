@@ -3,7 +3,7 @@
 //! Evidence, from the placed body points (any unit, file axes):
 //! - **rest**: head top minus the mid-point of the ankles in the rest pose,
 //!   snapped to the nearest signed axis when within 45° and when the rest pose
-//!   stands (ankles to waist and waist to head top also within 45° of it);
+//!   stands (each ankle to waist and waist to head top also within 45° of it);
 //! - **motion**: the same vector per frame; the signed axis it lies within 45° of
 //!   in at least half of the frames ("head above feet over the frames").
 //!
@@ -133,7 +133,10 @@ pub fn detect(rest: &[DVec3; N_POINTS], frames: &[[DVec3; N_POINTS]]) -> UpAxis 
     let waist = rest[Point::Waist.index()];
     let head = rest[Point::HeadTop.index()];
     let along = |v: DVec3| v.normalize_or_zero().dot(ra.vector()) > WITHIN;
-    let rest_axis = (rc > WITHIN && along(waist - feet) && along(head - waist)).then_some(ra);
+    let legs_down =
+        along(waist - rest[Point::LAnkle.index()]) && along(waist - rest[Point::RAnkle.index()]);
+    let rest_axis =
+        (rc > WITHIN && along(waist - feet) && along(head - waist) && legs_down).then_some(ra);
     let mut counts = [0usize; 6];
     let step = (frames.len() / 2000).max(1);
     let mut n = 0usize;

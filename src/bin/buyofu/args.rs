@@ -43,6 +43,8 @@ pub enum Command {
     Joints(crate::cmd_sensors::JointsArgs),
     /// Attach virtual 6-DOF sensors to a BVH or AMC take and write a sensor file.
     SensorsSim(crate::cmd_sensors::SensorsSimArgs),
+    /// Print a ready-to-edit body-map TOML for a BVH file (the mapper's guesses, unplaced points marked).
+    BodyMap(crate::cmd_body_map::BodyMapArgs),
 }
 
 /// `buyofu eval`.
@@ -114,9 +116,17 @@ pub struct ImportArgs {
     /// Body-map TOML file placing the body points in an unknown skeleton [default: built-in maps].
     #[arg(long)]
     pub body_map: Option<PathBuf>,
-    /// Length unit of BVH files: m, cm, mm or inch [default: detected from the leg length].
+    /// Length unit of BVH files: m, dm, cm, mm, inch, cmu (1/0.45 inch) or foot
+    /// [default: detected from the rest-pose leg, snapped to a unit within 10 %].
     #[arg(long)]
     pub units: Option<String>,
+    /// The files' up axis: +y, -y, +z, -z, +x or -x, turned to +y
+    /// [default: detected from the rest pose and the take].
+    #[arg(long, allow_hyphen_values = true)]
+    pub up: Option<String>,
+    /// Import the readable files and list the others (with why) instead of failing [default: off].
+    #[arg(long)]
+    pub skip_bad: bool,
     /// Accept a frame count that differs from the header (use the frames present) [default: off].
     #[arg(long)]
     pub lenient: bool,

@@ -24,11 +24,20 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
     }
     opts.read.amc_fps = a.amc_fps;
     if let Some(u) = &a.units {
-        opts.standardise.metres_per_unit = Some(
-            unit_by_name(u)
-                .with_context(|| format!("--units: expected m, cm, mm or inch, got `{u}`"))?,
+        opts.standardise.metres_per_unit = Some(unit_by_name(u).with_context(|| {
+            format!(
+                "--units: expected one of {}, got `{u}`",
+                buyofu::standardise::units::unit_names()
+            )
+        })?);
+    }
+    if let Some(u) = &a.up {
+        opts.standardise.up = Some(
+            buyofu::skeleton::up_axis::SignedAxis::from_name(u)
+                .with_context(|| format!("--up: expected +y, -y, +z, -z, +x or -x, got `{u}`"))?,
         );
     }
+    opts.skip_bad = a.skip_bad;
     opts.format = a.format;
     opts.sensor_map = a.sensor_map.clone();
     if a.format == ingest::InputFormat::Sensors {
@@ -40,9 +49,36 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
     let pb = output::progress(n as u64, "importing");
     let mut store = Store::open(db)?;
     let t0 = std::time::Instant::now();
-    let summary =
-        buyofu::engine::register::import_and_index(&mut store, &a.paths, &opts, &|| pb.inc(1))?;
+    let summary = match buyofu::engine::register::import_and_index(
+        &mut store,
+        &a.paths,
+        &opts,
+        &|| pb.inc(1),
+    ) {
+        Ok(s) => s,
+        Err(e) => {
+            pb.finish_and_clear();
+            if a.json {
+                // Under --json the failure is JSON on stdout too (exit code 1).
+                let failures = match &e {
+                    ingest::IngestError::BadFiles { failures, .. } => failures.clone(),
+                    _ => Vec::new(),
+                };
+                output::json(&serde_json::json!({
+                    "error": e.to_string(),
+                    "failures": failures,
+                }))?;
+            }
+            return Err(e.into());
+        }
+    };
     pb.finish_and_clear();
+    for w in &summary.warnings {
+        eprintln!("buyofu: warning: {w}");
+    }
+    for s in &summary.skipped {
+        eprintln!("buyofu: skipped: {}", s.reason);
+    }
     if a.json {
         output::json(&summary)?;
     } else {

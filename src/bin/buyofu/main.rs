@@ -2,6 +2,7 @@
 //! work failed (a bad file, an unknown id), 2 a usage error (as clap reports it).
 
 mod args;
+mod cmd_body_map;
 mod cmd_eval;
 mod cmd_import;
 mod cmd_list;
@@ -46,5 +47,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Export(a) => cmd_search::export(&db, a),
         Command::Joints(a) => cmd_sensors::joints(&db, a),
         Command::SensorsSim(a) => cmd_sensors::sim(a),
+        Command::BodyMap(a) => cmd_body_map::run(a),
     }
 }
