@@ -202,9 +202,12 @@ fn bad_inputs_leave_database_unchanged() {
         ),
         (
             "unmappable_skeleton",
+            // Renamed joints alone now map structurally (issue 18): the legs
+            // also point up, so no body is found.
             valid
                 .replace("Hand_L", "Paw_L")
-                .replace("UpperLeg_R", "Thigh_R"),
+                .replace("UpperLeg_R", "Thigh_R")
+                .replace("OFFSET 0 -42 0", "OFFSET 0 42 0"),
         ),
     ];
     // A hierarchy claiming a million joints (generated, not stored).

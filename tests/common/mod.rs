@@ -159,7 +159,10 @@ pub fn shared_data() -> Option<PathBuf> {
     if d.is_dir() {
         Some(d)
     } else if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("{} is absent and CI=true: real-data tests must run", d.display());
+        panic!(
+            "{} is absent and CI=true: real-data tests must run",
+            d.display()
+        );
     } else {
         eprintln!(
             "skipped: {} is absent (real-data tests need the shared data sets)",
