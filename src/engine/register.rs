@@ -147,8 +147,10 @@ pub fn import_and_index(
         opts.features = stored;
     }
     // Reading and standardising needs no lock: only the writes are serialised.
-    let takes = crate::ingest::prepare(paths, &opts, progress)?;
-    import_prepared_and_index(store, &takes, &opts)
+    let prepared = crate::ingest::prepare_report(paths, &opts, progress)?;
+    let mut summary = import_prepared_and_index(store, &prepared.takes, &opts)?;
+    crate::ingest::annotate(&mut summary, prepared);
+    Ok(summary)
 }
 
 /// Writes prepared takes and re-indexes every trained part in one transaction

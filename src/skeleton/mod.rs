@@ -6,7 +6,10 @@
 
 pub mod body_map;
 pub mod fk;
+pub mod names;
 pub mod standard_body;
+pub mod structural;
+pub mod up_axis;
 
 use glam::{DQuat, DVec3};
 
@@ -105,4 +108,7 @@ pub struct Take {
     pub metres_per_unit: Option<f64>,
     /// Where the take came from.
     pub format: SourceFormat,
+    /// Recoverable defects the reader accepted (e.g. BVH frame rows beyond the
+    /// declared count), one message each.
+    pub warnings: Vec<String>,
 }

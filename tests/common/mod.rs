@@ -202,6 +202,11 @@ pub fn shared_data() -> Option<PathBuf> {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
     if d.is_dir() {
         Some(d)
+    } else if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!(
+            "{} is absent and CI=true: real-data tests must run",
+            d.display()
+        );
     } else {
         assert!(
             std::env::var("CI").as_deref() != Ok("true"),

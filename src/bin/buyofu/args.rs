@@ -65,6 +65,8 @@ pub enum Command {
     Motions(crate::cmd_words::MotionsArgs),
     /// User synonyms stored in the database (`buyofu synonyms set FILE.toml`).
     Synonyms(crate::cmd_words::SynonymsArgs),
+    /// Print a ready-to-edit body-map TOML for a BVH file (the mapper's guesses, unplaced points marked).
+    BodyMap(crate::cmd_body_map::BodyMapArgs),
 }
 
 impl Command {
@@ -84,9 +86,11 @@ impl Command {
             Command::Joints(a) => a.json,
             Command::Words(a) => a.json,
             Command::Motions(a) => a.json,
-            Command::Synth(_) | Command::Demo(_) | Command::SensorsSim(_) | Command::Synonyms(_) => {
-                false
-            }
+            Command::Synth(_)
+            | Command::Demo(_)
+            | Command::SensorsSim(_)
+            | Command::Synonyms(_)
+            | Command::BodyMap(_) => false,
         }
     }
 }
@@ -170,31 +174,6 @@ pub enum SourceArg {
     Auto,
     /// Both.
     All,
-}
-
-/// Length units of BVH files.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum UnitsArg {
-    /// Metres.
-    M,
-    /// Centimetres.
-    Cm,
-    /// Millimetres.
-    Mm,
-    /// Inches.
-    Inch,
-}
-
-impl UnitsArg {
-    /// The unit's name as `standardise::units` spells it.
-    pub fn name(self) -> &'static str {
-        match self {
-            UnitsArg::M => "m",
-            UnitsArg::Cm => "cm",
-            UnitsArg::Mm => "mm",
-            UnitsArg::Inch => "inch",
-        }
-    }
 }
 
 /// `buyofu remove`.
@@ -289,9 +268,17 @@ pub struct ImportArgs {
     /// Body-map TOML file placing the body points in an unknown skeleton [default: built-in maps].
     #[arg(long)]
     pub body_map: Option<PathBuf>,
-    /// Length unit of BVH files [default: detected from the leg length].
-    #[arg(long, value_enum)]
-    pub units: Option<UnitsArg>,
+    /// Length unit of BVH files: m, dm, cm, mm, inch, cmu (1/0.45 inch) or foot
+    /// [default: detected from the rest-pose leg, snapped to a unit within 10 %].
+    #[arg(long)]
+    pub units: Option<String>,
+    /// The files' up axis: +y, -y, +z, -z, +x or -x, turned to +y
+    /// [default: detected from the rest pose and the take].
+    #[arg(long, allow_hyphen_values = true)]
+    pub up: Option<String>,
+    /// Import the readable files and list the others (with why) instead of failing [default: off].
+    #[arg(long)]
+    pub skip_bad: bool,
     /// Accept a frame count that differs from the header (use the frames present) [default: off].
     #[arg(long)]
     pub lenient: bool,

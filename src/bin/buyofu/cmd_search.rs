@@ -131,7 +131,12 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
     }
     crate::outln!(
         "{:>3}  {:<30} {:<10} {:<24} {:>16} {:>7}",
-        "#", "name", "collection", "take", "frames (s)", "score"
+        "#",
+        "name",
+        "collection",
+        "take",
+        "frames (s)",
+        "score"
     );
     for h in &out.hits {
         crate::outln!(

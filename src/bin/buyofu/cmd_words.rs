@@ -178,7 +178,12 @@ pub fn motions(db: &Path, a: MotionsArgs) -> anyhow::Result<()> {
     }
     crate::outln!(
         "{:>6}  {:<30} {:<10} {:<26} {:>13} {:>7}",
-        "id", "name", "collection", "take", "frames", "seconds"
+        "id",
+        "name",
+        "collection",
+        "take",
+        "frames",
+        "seconds"
     );
     for r in &rows {
         crate::outln!(

@@ -4,6 +4,7 @@
 //! quiet, successful exit.
 
 mod args;
+mod cmd_body_map;
 mod cmd_eval;
 mod cmd_import;
 mod cmd_list;
@@ -69,5 +70,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Words(a) => cmd_words::words(&db, a),
         Command::Motions(a) => cmd_words::motions(&db, a),
         Command::Synonyms(a) => cmd_words::synonyms(&db, a),
+        Command::BodyMap(a) => cmd_body_map::run(a),
     }
 }
