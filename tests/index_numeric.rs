@@ -311,11 +311,13 @@ fn scan_equals_brute_force_and_explain() {
 fn zt_norm_matches_definition() {
     // Recompute ZT by its definition from the dictionary row and the model's statistics.
     let (model, dict, _) = random_model(9, true, ClassMode::Pairs);
+    // The ZT formula alone: without the sub-query penalty (tested in `specific`).
     let w = Weight::new(
         &model,
         "walk left arm",
         &QueryOptions::from_config(model.config()),
-    );
+    )
+    .without_rivals();
     let own: Vec<usize> = w.classes.iter().map(|c| c.column).collect();
     let cohort: Vec<usize> = model
         .classes()

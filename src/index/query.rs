@@ -117,7 +117,8 @@ pub struct ExplainPart {
 pub struct Explanation {
     /// Row.
     pub row: u32,
-    /// Score recomputed in f64.
+    /// Score recomputed in f64 (the sub-query penalty of [`super::specific`]
+    /// included, in f32).
     pub score: f64,
     /// Per class.
     pub parts: Vec<ExplainPart>,
@@ -560,11 +561,16 @@ impl Weight {
                 value,
             });
         }
-        let score = if parts.is_empty() {
+        let mut score = if parts.is_empty() {
             0.0
         } else {
             total / parts.len() as f64
         };
+        // The sub-query penalty of the scan, in its f32 arithmetic.
+        if let Some(sk) = self.specific_kernels(dict)? {
+            let kern = self.kernel(dict);
+            score += (specific_score(&kern, &sk, row) - kern.score_one(row)) as f64;
+        }
         Ok(Explanation {
             row: row as u32,
             score,
