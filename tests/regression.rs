@@ -550,6 +550,8 @@ fn every_usage_error_exits_2() {
         vec!["segment", "--f-min", "0"],
         vec!["segment", "--f-min", "50", "--f-max", "20"],
         vec!["segment", "--t-min", "1e10"],
+        vec!["demo", "--dir", "unused"],
+        vec!["import", "--up", "sideways", f],
     ] {
         let o = run(&db, &args);
         assert_eq!(code(&o), 2, "{args:?}: {}", stderr(&o));
