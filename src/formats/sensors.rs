@@ -465,6 +465,46 @@ fn parse_header(lx: &mut Lexer<'_>) -> Result<Header, FormatError> {
     Ok(Header { fps, mpu, euler })
 }
 
+/// Splits one row (`line`: from its first token to before its LF, starting
+/// at `pos`) into its eight tokens, exactly as the lexer would; `None` when the
+/// row does not have eight tokens or one is longer than `max_token_len` (the
+/// lexer then reports it).
+#[inline]
+fn split_row(line: &[u8], pos: Pos, max_token_len: usize) -> Option<[Token<'_>; 8]> {
+    const EMPTY: Token<'static> = Token {
+        text: b"",
+        pos: Pos { line: 0, column: 0 },
+    };
+    let mut toks = [EMPTY; 8];
+    let mut n = 0usize;
+    let mut i = 0usize;
+    let len = line.len();
+    loop {
+        while i < len && matches!(line[i], b' ' | b'\t' | b'\r' | 0x0b | 0x0c) {
+            i += 1;
+        }
+        if i >= len {
+            break;
+        }
+        let start = i;
+        while i < len && !matches!(line[i], b' ' | b'\t' | b'\r' | 0x0b | 0x0c) {
+            i += 1;
+        }
+        if n == 8 || i - start > max_token_len {
+            return None;
+        }
+        toks[n] = Token {
+            text: &line[start..i],
+            pos: Pos {
+                line: pos.line,
+                column: pos.column + start,
+            },
+        };
+        n += 1;
+    }
+    (n == 8).then_some(toks)
+}
+
 /// One frame being collected.
 struct FrameRows {
     number: u64,
@@ -521,7 +561,8 @@ pub fn parse_sensors(
         if first_incomplete.is_some() {
             return Ok(());
         }
-        let poses: Vec<(DVec3, DQuat)> = fr.poses.iter().flatten().copied().collect();
+        let poses: [(DVec3, DQuat); N_SEGMENTS] =
+            std::array::from_fn(|s| fr.poses[s].unwrap_or((DVec3::ZERO, DQuat::IDENTITY)));
         if take.n_frames == 0 {
             take.first_frame = fr.number;
         } else {
@@ -563,38 +604,74 @@ pub fn parse_sensors(
     };
 
     let mut resolved: Vec<(Vec<u8>, Segment)> = Vec::with_capacity(N_SEGMENTS);
+    let mut hint = 0usize;
     loop {
         lx.skip_blank_and_comment_lines(Some(b'#'));
         if lx.at_eof() {
             break;
         }
         let line_pos = lx.pos();
-        let mut toks: [Option<Token<'_>>; 8] = [None; 8];
-        let mut n = 0usize;
-        let mut surplus: Option<Token<'_>> = None;
-        while let Some(t) = lx.next_in_line()? {
-            if n < 8 {
-                toks[n] = Some(t);
-            } else if surplus.is_none() {
-                surplus = Some(t);
+        // Fast path: split the line in one scan (the same tokens the lexer
+        // gives); anything unusual goes through the lexer for its error.
+        let toks: [Token<'_>; 8] = match split_row(lx.line_rest(), line_pos, limits.max_token_len) {
+            Some(t) => {
+                lx.skip_line();
+                t
             }
-            n += 1;
-        }
-        lx.skip_line();
-        let toks: Vec<Token<'_>> = toks.iter().flatten().copied().collect();
-        if n != 8 {
-            return Err(FormatError::ValueCount {
-                file: file.to_string(),
-                pos: surplus.map(|t| t.pos).unwrap_or(line_pos),
-                what: "one sensor row: frame sensor x y z azimuth elevation roll".into(),
-                expected: 8,
-                found: n,
-            });
-        }
+            None => {
+                let mut toks: [Option<Token<'_>>; 8] = [None; 8];
+                let mut n = 0usize;
+                let mut surplus: Option<Token<'_>> = None;
+                while let Some(t) = lx.next_in_line()? {
+                    if n < 8 {
+                        toks[n] = Some(t);
+                    } else if surplus.is_none() {
+                        surplus = Some(t);
+                    }
+                    n += 1;
+                }
+                lx.skip_line();
+                match toks {
+                    [
+                        Some(a),
+                        Some(b),
+                        Some(c),
+                        Some(d),
+                        Some(e),
+                        Some(f),
+                        Some(g),
+                        Some(h),
+                    ] if n == 8 => [a, b, c, d, e, f, g, h],
+                    _ => {
+                        return Err(FormatError::ValueCount {
+                            file: file.to_string(),
+                            pos: surplus.map(|t| t.pos).unwrap_or(line_pos),
+                            what: "one sensor row: frame sensor x y z azimuth elevation roll"
+                                .into(),
+                            expected: 8,
+                            found: n,
+                        });
+                    }
+                }
+            }
+        };
         let number = lx.integer(&toks[0], "frame number")?;
-        // Names repeat every frame: resolve each distinct spelling once.
-        let seg = match resolved.iter().find(|(t, _)| t.as_slice() == toks[1].text) {
-            Some((_, s)) => *s,
+        // Names repeat every frame, mostly in the same order: try the entry
+        // after the last one found, then the others; resolve each distinct
+        // spelling once.
+        let hit = match resolved.get(hint) {
+            Some((t, s)) if t.as_slice() == toks[1].text => Some((hint, *s)),
+            _ => resolved
+                .iter()
+                .enumerate()
+                .find(|(_, (t, _))| t.as_slice() == toks[1].text)
+                .map(|(i, (_, s))| (i, *s)),
+        };
+        let seg = match hit {
+            Some((i, s)) => {
+                hint = i + 1;
+                s
+            }
             None => {
                 let name = toks[1].lossy();
                 let seg = map.resolve(&name).ok_or_else(|| FormatError::Unknown {

@@ -168,6 +168,17 @@ impl<'a> Lexer<'a> {
         matches!(self.bytes.get(self.i), None | Some(b'\n'))
     }
 
+    /// The bytes from the current position to the end of the line (without
+    /// its LF), not consumed.
+    #[inline]
+    pub fn line_rest(&self) -> &'a [u8] {
+        let rest = &self.bytes[self.i..];
+        match rest.iter().position(|&b| b == b'\n') {
+            Some(k) => &rest[..k],
+            None => rest,
+        }
+    }
+
     /// Skips the rest of the current line, including its LF.
     pub fn skip_line(&mut self) {
         let rest = &self.bytes[self.i..];
@@ -313,8 +324,54 @@ impl<'a> Lexer<'a> {
 /// Parses ASCII decimal/scientific notation (`1`, `-2.5`, `.5`, `1e-3`, `+4E2`;
 /// also `inf`/`nan`, which callers reject). `None` for anything else.
 pub fn parse_f64(text: &[u8]) -> Option<f64> {
+    if let Some(v) = parse_f64_fast(text) {
+        return Some(v);
+    }
     let s = std::str::from_utf8(text).ok()?;
     s.parse::<f64>().ok()
+}
+
+/// Powers of ten exactly representable as `f64`.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Clinger's fast path for plain decimals (`[+-]digits[.digits]`, no
+/// exponent): when the digits form an integer `m <= 2^53` and there are at
+/// most 22 fraction digits, `m / 10^k` is one correctly rounded IEEE
+/// division, the same value `str::parse` gives. `None` sends anything else
+/// to the general parser.
+#[inline]
+fn parse_f64_fast(text: &[u8]) -> Option<f64> {
+    let (neg, body) = match text.first()? {
+        b'-' => (true, &text[1..]),
+        b'+' => (false, &text[1..]),
+        _ => (false, text),
+    };
+    if body.is_empty() || body.len() > 20 {
+        return None;
+    }
+    let mut m: u64 = 0;
+    let mut digits = 0usize;
+    let mut frac: Option<usize> = None;
+    for (i, &b) in body.iter().enumerate() {
+        match b {
+            b'0'..=b'9' => {
+                m = m * 10 + (b - b'0') as u64;
+                digits += 1;
+            }
+            b'.' if frac.is_none() => frac = Some(i),
+            _ => return None,
+        }
+    }
+    // At most 19 digits: `m` fits in u64 without overflow.
+    if digits == 0 || digits > 19 || m > (1u64 << 53) {
+        return None;
+    }
+    let k = frac.map_or(0, |i| body.len() - i - 1);
+    let v = m as f64 / *POW10.get(k)?;
+    Some(if neg { -v } else { v })
 }
 
 /// Parses a non-negative decimal integer (an optional leading `+` is allowed).
@@ -323,7 +380,11 @@ pub fn parse_u64(text: &[u8]) -> Option<u64> {
     if digits.is_empty() || !digits.iter().all(u8::is_ascii_digit) {
         return None;
     }
-    std::str::from_utf8(digits).ok()?.parse::<u64>().ok()
+    let mut v: u64 = 0;
+    for &b in digits {
+        v = v.checked_mul(10)?.checked_add((b - b'0') as u64)?;
+    }
+    Some(v)
 }
 
 #[cfg(test)]
@@ -363,5 +424,50 @@ mod tests {
         assert_eq!(parse_u64(b"12"), Some(12));
         assert_eq!(parse_u64(b"-1"), None);
         assert_eq!(parse_f64(b"1.5e-2"), Some(0.015));
+    }
+
+    #[test]
+    fn fast_float_path_matches_std() {
+        let mut x: u64 = 12345;
+        for _ in 0..20000 {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let v = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((x % 9) as i32);
+            for t in [
+                format!("{v:.6}"),
+                format!("{v}"),
+                format!("{v:.17}"),
+                format!("+{v:.3}"),
+            ] {
+                let want = t.parse::<f64>().ok();
+                assert_eq!(
+                    parse_f64(t.as_bytes()).map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "{t}"
+                );
+            }
+        }
+        for t in [
+            "-0.000000",
+            "0",
+            ".5",
+            "5.",
+            "-",
+            ".",
+            "1.2.3",
+            "1e3",
+            "inf",
+            "99999999999999999999.5",
+        ] {
+            let want = t.parse::<f64>().ok();
+            assert_eq!(
+                parse_f64(t.as_bytes()).map(f64::to_bits),
+                want.map(f64::to_bits),
+                "{t}"
+            );
+        }
+        assert_eq!(parse_u64(b"18446744073709551616"), None);
+        assert_eq!(parse_u64(b"18446744073709551615"), Some(u64::MAX));
     }
 }

@@ -430,9 +430,16 @@ pub fn calibrate(
     if n_frames == 0 {
         return Err(JointCentreError::Empty);
     }
+    // Joints are independent: fit them in parallel (each fit is the same
+    // sequential computation, so results do not depend on the thread count).
+    use rayon::prelude::*;
+    let fitted: Vec<Option<RawFit>> = SensorJoint::ALL
+        .par_iter()
+        .map(|&j| fit_one(&rots, j, n_frames, p))
+        .collect();
     let mut raw = Vec::with_capacity(N_JOINTS);
-    for j in SensorJoint::ALL {
-        raw.push(fit_one(&rots, j, n_frames, p).ok_or(JointCentreError::Degenerate(j.name()))?);
+    for (j, f) in SensorJoint::ALL.iter().zip(fitted) {
+        raw.push(f.ok_or(JointCentreError::Degenerate(j.name()))?);
     }
     let hinged = if p.hinge {
         hinge::place_hinges(&raw, p)
