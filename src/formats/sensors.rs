@@ -613,9 +613,10 @@ pub fn parse_sensors(
         let line_pos = lx.pos();
         // Fast path: split the line in one scan (the same tokens the lexer
         // gives); anything unusual goes through the lexer for its error.
-        let toks: [Token<'_>; 8] = match split_row(lx.line_rest(), line_pos, limits.max_token_len) {
+        let line = lx.line_rest();
+        let toks: [Token<'_>; 8] = match split_row(line, line_pos, limits.max_token_len) {
             Some(t) => {
-                lx.skip_line();
+                lx.skip_line_of(line.len());
                 t
             }
             None => {

@@ -179,6 +179,19 @@ impl<'a> Lexer<'a> {
         }
     }
 
+    /// Skips `n` bytes of [`Lexer::line_rest`] (`n` at most its length) and
+    /// the LF after them, if any: the same as [`Lexer::skip_line`] after
+    /// `line_rest`, without scanning the line again.
+    #[inline]
+    pub fn skip_line_of(&mut self, n: usize) {
+        self.i = (self.i + n).min(self.bytes.len());
+        if self.bytes.get(self.i) == Some(&b'\n') {
+            self.i += 1;
+            self.line += 1;
+            self.line_start = self.i;
+        }
+    }
+
     /// Skips the rest of the current line, including its LF.
     pub fn skip_line(&mut self) {
         let rest = &self.bytes[self.i..];
