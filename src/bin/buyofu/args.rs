@@ -20,15 +20,17 @@ pub struct Cli {
 /// clap's own `[default: ..]` is hidden (it printed each default twice).
 pub fn parse() -> Result<Cli, clap::Error> {
     let m = hide_defaults(Cli::command()).try_get_matches()?;
-    // `--db` is global (so it can stand anywhere), but these commands use no
-    // database: given on the command line, it would be silently ignored.
+    // `--db` is global (so it can stand anywhere); `demo` writes its own
+    // database under `--dir`, so a `--db` there would be silently ignored.
+    // (Commands that read no database at all accept it, so that scripts can
+    // pass one `--db` to every command.)
     if m.value_source("db") == Some(clap::parser::ValueSource::CommandLine)
         && let Some(sub) = m.subcommand_name()
-        && ["synth", "demo", "eval", "sensors-sim", "body-map"].contains(&sub)
+        && sub == "demo"
     {
         return Err(Cli::command().error(
             clap::error::ErrorKind::ArgumentConflict,
-            format!("`buyofu {sub}` uses no database: drop --db"),
+            format!("`buyofu {sub}` writes its database under --dir: drop --db"),
         ));
     }
     Cli::from_arg_matches(&m)
