@@ -98,7 +98,7 @@ fn show_reports_up_axis_and_units_and_up_forces() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["take"]["up_axis"], "+y");
     let out = run(&db2, &["import", "--up", "sideways", p.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2), "a bad --up is a usage error");
     assert!(text(&out.stderr).contains("--up"));
 }
 
