@@ -26,9 +26,13 @@ fn t_pose_and_arms_down_skeletons_give_the_same_features() {
     let (ta, segs) = takes::perform(&a, &plan, 30.0, &mut Rng::new(4));
     let (tt, _) = takes::perform(&t, &plan, 30.0, &mut Rng::new(4));
     let (sa, st) = (through_bvh(&ta), through_bvh(&tt));
+    // Written in cm; units come from the leg (issue 18): snapped to cm within
+    // 10 % of the standard leg, else the measured scale (a short or tall
+    // performer), which standardises to the same body.
     assert!(
-        (sa.metres_per_unit - 0.01).abs() < 1e-12,
-        "synthetic BVH is in cm"
+        (sa.metres_per_unit / 0.01 - 1.0).abs() < 0.35,
+        "synthetic BVH is in cm (or its measured scale): {}",
+        sa.metres_per_unit
     );
     let params = FeatureParams::default();
     let mut worst = 0.0f32;
