@@ -17,6 +17,7 @@ pub mod formats;
 pub mod index;
 pub mod ingest;
 pub mod linalg;
+pub mod rank;
 pub mod segment;
 pub mod skeleton;
 pub mod standardise;

@@ -216,7 +216,8 @@ pub fn export_with(
         file: out.display().to_string(),
         message,
     };
-    let use_source = from_source || (t.format == "bvh" && Path::new(&t.source_path).is_file());
+    let use_source =
+        from_source || (t.format == SourceFormat::Bvh && Path::new(&t.source_path).is_file());
     let read = ReadOptions {
         lenient: true,
         amc_fps: t.fps,
@@ -227,9 +228,9 @@ pub fn export_with(
         message: e.to_string(),
     };
     let (take, kind) = if use_source {
-        let take = match t.format.as_str() {
-            "bvh" => read_bvh(Path::new(&t.source_path), &read).map_err(src_err)?,
-            "amc" => {
+        let take = match t.format {
+            SourceFormat::Bvh => read_bvh(Path::new(&t.source_path), &read).map_err(src_err)?,
+            SourceFormat::Amc => {
                 let sk = t.skeleton.as_deref().ok_or_else(|| EngineError::File {
                     file: t.source_path.clone(),
                     message: "no ASF skeleton recorded for this take".into(),
@@ -237,11 +238,11 @@ pub fn export_with(
                 let asf = read_asf(Path::new(sk), &read).map_err(src_err)?;
                 read_amc(Path::new(&t.source_path), &asf, &read).map_err(src_err)?
             }
-            other => {
+            other @ SourceFormat::Sensors => {
                 return Err(EngineError::File {
                     file: t.source_path.clone(),
                     message: format!(
-                        "--from-source cannot re-read a `{other}` take; export without it for the standard skeleton"
+                        "a `{other}` take has no source skeleton to re-read; export the standard skeleton"
                     ),
                 });
             }

@@ -13,7 +13,9 @@ pub mod search;
 pub mod segment;
 pub mod train;
 
-pub use search::{SearchHit, SearchMethod, SearchOptions, SearchOutput, motion_label, search};
+pub use search::{
+    ExplainItem, SearchHit, SearchMethod, SearchOptions, SearchOutput, motion_label, search,
+};
 pub use segment::{SegmentOptions, SegmentSummary, segment, segment_with_progress};
 pub use train::{TrainOptions, TrainSummary, train, train_with_progress};
 
@@ -49,13 +51,11 @@ pub enum EngineError {
     #[error(transparent)]
     Index(#[from] IndexError),
     /// Nothing to train on.
-    #[error(
-        "no labelled basic motions to train on{0}; import takes with names (a --dataset or --labels) first"
-    )]
+    #[error("no labelled basic motions to train on{0}; import takes with names (labels) first")]
     NoTraining(String),
-    /// No model for the part.
-    #[error("no trained model for part `{0}`; run `buyofu train` first")]
-    NoModel(String),
+    /// No model for the part: nothing was trained yet (or not this part).
+    #[error("no trained model for part `{0}`; train first")]
+    NoModel(crate::features::Part),
     /// One stored motion could not be turned into a dictionary row.
     #[error("motion {motion} (take {take}): {message}")]
     Motion {
@@ -74,9 +74,26 @@ pub enum EngineError {
         /// The collections there are.
         known: Vec<String>,
     },
-    /// A parameter is out of range.
-    #[error("{0}")]
-    Params(String),
+    /// An option is out of range.
+    #[error("option `{name}`: {expected}")]
+    Param {
+        /// The option (a field of the options struct).
+        name: &'static str,
+        /// What it must be.
+        expected: String,
+    },
+    /// Ranking parameters are out of range.
+    #[error(transparent)]
+    Rank(#[from] crate::rank::RankError),
+    /// Feature parameters are out of range.
+    #[error(transparent)]
+    Features(#[from] crate::features::FeatureParamsError),
+    /// Segmentation parameters are out of range.
+    #[error(transparent)]
+    Segment(#[from] crate::segment::SegmentParamsError),
+    /// Stored synonyms do not parse.
+    #[error("stored synonyms: {0}")]
+    Synonyms(#[from] crate::words::SynonymError),
     /// A file could not be read or written.
     #[error("{file}: {message}")]
     File {

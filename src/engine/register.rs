@@ -7,7 +7,7 @@ use crate::index::candidate_rows::{Route, candidate_columns};
 use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
 use crate::segment::Candidate;
-use crate::store::{MotionRecord, Store};
+use crate::store::{MotionRecord, MotionSource, Store};
 use std::collections::BTreeMap;
 
 /// Row-major feature vectors of `motions` for one part, computed from their
@@ -44,11 +44,19 @@ pub fn motion_features(
     Ok((out, dim))
 }
 
-/// The motions that belong in a part's dictionary: every manual motion, and the
-/// auto candidates found for that part.
+/// The motions that belong in a part's dictionary: every manual motion, the
+/// auto candidates found for that part, and the candidates of the shipped
+/// fused ranking's primary part when `part` is one of its parts (the fused
+/// ranking scores a whole-body candidate by the legs' model too).
 pub fn dictionary_motions(all: &[MotionRecord], part: Part) -> Vec<&MotionRecord> {
+    let fusion = crate::rank::Fusion::default();
+    let fused = fusion.parts().contains(&part);
     all.iter()
-        .filter(|m| m.source == "manual" || m.part == part.name())
+        .filter(|m| {
+            m.source == MotionSource::Manual
+                || m.part == part
+                || (fused && m.part == fusion.primary())
+        })
         .collect()
 }
 
@@ -66,10 +74,14 @@ pub fn build_dictionary(
     let manual: Vec<&MotionRecord> = motions
         .iter()
         .copied()
-        .filter(|m| m.source != "auto")
+        .filter(|m| m.source != MotionSource::Auto)
         .collect();
     let mut by_take: BTreeMap<i64, Vec<&MotionRecord>> = BTreeMap::new();
-    for m in motions.iter().copied().filter(|m| m.source == "auto") {
+    for m in motions
+        .iter()
+        .copied()
+        .filter(|m| m.source == MotionSource::Auto)
+    {
         by_take.entry(m.take).or_default().push(m);
     }
     let mut dict = Dictionary::empty(model);
@@ -113,8 +125,7 @@ pub fn reindex(store: &mut Store) -> Result<usize, EngineError> {
         let Some((model, info)) = store.model(part)? else {
             continue;
         };
-        let params: FeatureParams =
-            serde_json::from_value(info["features"].clone()).unwrap_or_default();
+        let params = info.features.clone();
         let motions = dictionary_motions(&all, part);
         let (dictionary, ids) = build_dictionary(store, &model, &motions, part, &params)?;
         n += motions.len();

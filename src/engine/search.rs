@@ -1,58 +1,38 @@
-//! Word queries over a store: eq 11 (or the baseline), exact top-k, filters,
-//! temporal suppression of near-copy candidates, and explanations.
+//! Word queries over a store: load what the query needs, rank it through the
+//! one ranking path ([`crate::rank`]), and describe the hits.
 
 use super::EngineError;
 use super::register::{dictionary_motions, motion_features};
+use super::train::training_motions;
 use crate::features::{FeatureParams, Part};
-use crate::index::baseline::{Baseline, BaselineParams};
-use crate::index::duration::DurationPrior;
-use crate::index::model::Weighting;
-use crate::index::query::{QueryOptions, RowFilter, Weight};
-use crate::segment::suppress_overlaps;
-use crate::store::{MotionFilter, MotionRecord, MotionSource, Store};
+use crate::index::baseline::Baseline;
+use crate::index::query::Weight;
+use crate::rank::{
+    self, Method, MotionSource, PartIndex, RankInput, RankParams, RowInfo, Scorer, ValidRankParams,
+};
+use crate::store::{MotionFilter, MotionRecord, Store};
 use crate::words::{ClassKey, ClassMode, Correction, Synonyms};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
-/// Ranking method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum SearchMethod {
-    /// CLAFIC word-pair subspaces (eq 11).
-    Clafic,
-    /// The authors' earlier method (mean and variance per word).
-    Baseline,
-}
+/// Ranking method (the ranking path's [`Method`]).
+pub type SearchMethod = Method;
 
 /// Query options; every default is stated.
 #[derive(Debug, Clone)]
 pub struct SearchOptions {
     /// Body part (default `whole`).
     pub part: Part,
-    /// Hits to return (default 10).
+    /// Hits to return, at least 1 (default 10).
     pub top: usize,
-    /// Method (default CLAFIC).
-    pub method: SearchMethod,
     /// Only these collections (default: all).
     pub collections: Vec<String>,
     /// Only this source (default: both).
     pub source: Option<MotionSource>,
-    /// Classes: words, pairs or direction-aware pairs (default: the model's).
-    pub mode: Option<ClassMode>,
-    /// -log P weighting (default: the model's, which is on).
-    pub weighting: Option<bool>,
-    /// ZT-norm (default: the model's, which is on for the default configuration).
-    pub zt_norm: Option<bool>,
-    /// Temporal suppression of auto candidates: drop a hit whose eq 15 agreement
-    /// with a better hit of the same take exceeds this (default 0.5; `None` off).
-    pub suppress: Option<f64>,
     /// Add each hit's per-class explanation (default off).
     pub explain: bool,
-    /// Baseline variance threshold (default p50).
-    pub baseline: BaselineParams,
-    /// CLAFIC: strength of the log-duration prior ([`DurationPrior`], fitted on the
-    /// training motions whose names hold every query word); each score loses this
-    /// times the prior's penalty of the motion's duration (default 0, off; the
-    /// candidates protocols of `eval` use 0.4).
-    pub duration_prior: f64,
+    /// The ranking: method, query options, candidates' fusion and duration prior,
+    /// suppression (default [`RankParams::default`], the measured configuration).
+    pub rank: RankParams,
 }
 
 impl Default for SearchOptions {
@@ -60,17 +40,24 @@ impl Default for SearchOptions {
         SearchOptions {
             part: Part::Whole,
             top: 10,
-            method: SearchMethod::Clafic,
             collections: Vec::new(),
             source: None,
-            mode: None,
-            weighting: None,
-            zt_norm: None,
-            suppress: Some(0.5),
             explain: false,
-            baseline: BaselineParams::default(),
-            duration_prior: 0.0,
+            rank: RankParams::default(),
         }
+    }
+}
+
+impl SearchOptions {
+    /// Checks every option; returns the checked ranking parameters.
+    pub fn check(&self) -> Result<ValidRankParams, EngineError> {
+        if self.top == 0 {
+            return Err(EngineError::Param {
+                name: "top",
+                expected: "at least 1".into(),
+            });
+        }
+        Ok(self.rank.checked()?)
     }
 }
 
@@ -108,11 +95,11 @@ pub struct SearchHit {
     /// Last frame, inclusive.
     pub end_frame: i64,
     /// Part of the motion's label.
-    pub part: String,
+    pub part: Part,
     /// Name (null for auto candidates and unnamed takes).
     pub name: Option<String>,
     /// `manual` or `auto`.
-    pub source: String,
+    pub source: MotionSource,
     /// What the hit is called in listings: its name, `unnamed take`, `auto candidate`,
     /// or `auto: within NAME` for a candidate overlapping a labelled motion.
     pub label: String,
@@ -180,12 +167,12 @@ pub struct NamesUsed {
 }
 
 /// What a motion is called in listings (search hits and `show` alike).
-pub fn motion_label(name: Option<&str>, source: &str, within: Option<&str>) -> String {
+pub fn motion_label(name: Option<&str>, source: MotionSource, within: Option<&str>) -> String {
     match (name, source, within) {
         (Some(n), _, _) => n.to_string(),
-        (None, "auto", Some(w)) => format!("auto: within {w}"),
-        (None, "auto", None) => "auto candidate".to_string(),
-        (None, _, _) => "unnamed take".to_string(),
+        (None, MotionSource::Auto, Some(w)) => format!("auto: within {w}"),
+        (None, MotionSource::Auto, None) => "auto candidate".to_string(),
+        (None, MotionSource::Manual, _) => "unnamed take".to_string(),
     }
 }
 
@@ -200,275 +187,90 @@ fn key_words(k: &ClassKey) -> Vec<String> {
     }
 }
 
-fn allowed_ids(store: &Store, opts: &SearchOptions) -> Result<Option<Vec<i64>>, EngineError> {
-    if opts.collections.is_empty() && opts.source.is_none() {
-        return Ok(None);
-    }
-    let f = MotionFilter {
-        collections: opts.collections.clone(),
-        source: opts.source,
-        take: None,
-    };
-    Ok(Some(store.motions(&f)?.into_iter().map(|m| m.id).collect()))
+/// Motion metadata of the whole store, read once per query.
+struct Catalogue {
+    by_id: HashMap<i64, MotionRecord>,
+    fps: HashMap<i64, f64>,
+    stems: HashMap<i64, String>,
 }
 
-fn finish(
-    store: &Store,
-    ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>,
-    opts: &SearchOptions,
-) -> Result<Vec<SearchHit>, EngineError> {
-    let mut recs: Vec<(MotionRecord, f64, Option<Vec<ExplainItem>>)> = Vec::new();
-    for (id, score, ex) in ranked {
-        if let Some(m) = store.motion(id)? {
-            recs.push((m, score, ex));
+impl Catalogue {
+    fn load(store: &Store) -> Result<Catalogue, EngineError> {
+        let mut fps = HashMap::new();
+        let mut stems = HashMap::new();
+        for t in store.takes(&[])? {
+            fps.insert(t.id, if t.fps > 0.0 { t.fps } else { 30.0 });
+            stems.insert(t.id, t.stem);
         }
+        let by_id = store
+            .motions(&MotionFilter::default())?
+            .into_iter()
+            .map(|m| (m.id, m))
+            .collect();
+        Ok(Catalogue { by_id, fps, stems })
     }
-    // Near-copy suppression among auto candidates; manual motions always stay.
-    let keep: Vec<usize> = match opts.suppress {
-        Some(t) => {
-            let spans: Vec<(i64, usize, usize)> = recs
-                .iter()
-                .map(|(m, _, _)| {
-                    if m.source == "auto" {
-                        (m.take, m.start_frame as usize, m.end_frame as usize)
-                    } else {
-                        (-m.id - 1, 0, 0)
-                    }
-                })
-                .collect();
-            suppress_overlaps(&spans, t, opts.top)
-        }
-        None => (0..recs.len().min(opts.top)).collect(),
-    };
-    let mut out = Vec::with_capacity(keep.len());
-    for (r, i) in keep.into_iter().enumerate() {
-        let (m, score, ex) = recs[i].clone();
-        let take = store.take(m.take)?;
-        let within = if m.source == "auto" {
-            overlapping_label(store, &m)?
-        } else {
-            None
-        };
-        out.push({
-            SearchHit {
-                label: motion_label(m.name.as_deref(), &m.source, within.as_deref()),
-                take_stem: take.as_ref().map(|t| t.stem.clone()).unwrap_or_default(),
-                seconds: (m.end_frame + 1 - m.start_frame).max(0) as f64
-                    / take
-                        .as_ref()
-                        .map(|t| t.fps)
-                        .filter(|f| *f > 0.0)
-                        .unwrap_or(30.0),
-                rank: r + 1,
-                motion: m.id,
-                take: m.take,
-                take_path: m.take_path,
-                collection: m.collection,
-                performer: m.performer,
-                start_frame: m.start_frame,
-                end_frame: m.end_frame,
-                part: m.part,
-                name: m.name,
+
+    fn seconds(&self, m: &MotionRecord) -> f64 {
+        (m.end_frame + 1 - m.start_frame).max(1) as f64
+            / self.fps.get(&m.take).copied().unwrap_or(30.0)
+    }
+
+    fn row(&self, id: i64) -> RowInfo {
+        match self.by_id.get(&id) {
+            Some(m) => RowInfo {
                 source: m.source,
-                score,
-                explain: ex,
-            }
-        });
+                take: m.take,
+                start: m.start_frame.max(0) as usize,
+                end: m.end_frame.max(0) as usize,
+                seconds: self.seconds(m),
+            },
+            // A dictionary row without a motion (never after a committed write).
+            None => RowInfo {
+                source: MotionSource::Manual,
+                take: -1,
+                start: 0,
+                end: 0,
+                seconds: 1.0,
+            },
+        }
     }
-    Ok(out)
-}
 
-/// The name of the labelled motion of the same take that overlaps an auto
-/// candidate most (at least half of the candidate), if any.
-fn overlapping_label(store: &Store, m: &MotionRecord) -> Result<Option<String>, EngineError> {
-    let f = MotionFilter {
-        collections: Vec::new(),
-        source: Some(MotionSource::Manual),
-        take: Some(m.take),
-    };
-    let len = (m.end_frame + 1 - m.start_frame).max(1);
-    let best = store
-        .motions(&f)?
-        .into_iter()
-        .filter_map(|l| {
-            let o = l.end_frame.min(m.end_frame) + 1 - l.start_frame.max(m.start_frame);
-            Some((o, l.name?))
+    fn passes(&self, id: i64, opts: &SearchOptions) -> bool {
+        self.by_id.get(&id).is_some_and(|m| {
+            opts.source.is_none_or(|s| m.source == s)
+                && (opts.collections.is_empty() || opts.collections.contains(&m.collection))
         })
-        .filter(|(o, _)| 2 * o >= len)
-        .max_by_key(|(o, _)| *o);
-    Ok(best.map(|b| b.1))
-}
-
-/// How many of `hits` survive suppression (cheap: only auto spans are looked up).
-fn surviving(
-    store: &Store,
-    hits: &[crate::index::query::Hit],
-    ids: &[i64],
-    opts: &SearchOptions,
-) -> Result<usize, EngineError> {
-    let mut spans = Vec::with_capacity(hits.len());
-    for h in hits {
-        let id = ids[h.row as usize];
-        let m = store.motion(id)?;
-        spans.push(match m {
-            Some(m) if m.source == "auto" => (m.take, m.start_frame as usize, m.end_frame as usize),
-            _ => (-id - 1, 0, 0),
-        });
     }
-    Ok(suppress_overlaps(&spans, opts.suppress.unwrap_or(1.0), opts.top).len())
-}
 
-/// Every allowed row scored with the duration prior, best first (ties by lower
-/// row); `None` when the query has no training motion to fit the prior on.
-#[allow(clippy::too_many_arguments)]
-fn duration_ranked(
-    store: &Store,
-    weight: &Weight,
-    dict: &crate::index::Dictionary,
-    ids: &[i64],
-    rows: Option<&[u32]>,
-    query: &str,
-    info: &serde_json::Value,
-    opts: &SearchOptions,
-) -> Result<Option<Vec<crate::index::query::Hit>>, EngineError> {
-    let all = store.motions(&MotionFilter::default())?;
-    let mut fps: std::collections::HashMap<i64, f64> = std::collections::HashMap::new();
-    let mut seconds = |m: &MotionRecord| -> Result<f64, EngineError> {
-        let f = match fps.get(&m.take) {
-            Some(&f) => f,
-            None => {
-                let f = store.take(m.take)?.map(|t| t.fps).unwrap_or(30.0);
-                fps.insert(m.take, f);
-                f
-            }
-        };
-        Ok((m.end_frame + 1 - m.start_frame).max(1) as f64 / f)
-    };
-    let from: Vec<String> = serde_json::from_value(info["from"].clone()).unwrap_or_default();
-    let mut names = Vec::new();
-    let mut secs = Vec::new();
-    for m in &all {
-        let training = m.source == "manual" && (from.is_empty() || from.contains(&m.collection));
-        if let (true, Some(n)) = (training, &m.name) {
-            names.push(n.as_str());
-            secs.push(seconds(m)?);
-        }
-    }
-    let Some(prior) = DurationPrior::fit(query, &names, &secs) else {
-        return Ok(None);
-    };
-    let by_id: std::collections::HashMap<i64, &MotionRecord> =
-        all.iter().map(|m| (m.id, m)).collect();
-    let scores = weight.score_all(dict)?;
-    let mut hits = Vec::new();
-    for &r in rows_or_all(rows, dict).iter() {
-        let pen = match by_id.get(&ids[r as usize]) {
-            Some(m) => prior.penalty(seconds(m)?),
-            None => 0.0,
-        };
-        hits.push(crate::index::query::Hit {
-            row: r,
-            score: (scores[r as usize] as f64 - opts.duration_prior * pen) as f32,
-        });
-    }
-    hits.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row)));
-    Ok(Some(hits))
-}
-
-/// The allowed rows, or every row of `dict`.
-fn rows_or_all<'a>(
-    rows: Option<&'a [u32]>,
-    dict: &crate::index::Dictionary,
-) -> std::borrow::Cow<'a, [u32]> {
-    match rows {
-        Some(r) => std::borrow::Cow::Borrowed(r),
-        None => std::borrow::Cow::Owned((0..dict.rows() as u32).collect()),
+    /// The name of the labelled motion of the same take that overlaps an auto
+    /// candidate most (at least half of the candidate), if any.
+    fn within(&self, m: &MotionRecord) -> Option<String> {
+        let len = (m.end_frame + 1 - m.start_frame).max(1);
+        self.by_id
+            .values()
+            .filter(|l| l.take == m.take && l.source == MotionSource::Manual)
+            .filter_map(|l| {
+                let o = l.end_frame.min(m.end_frame) + 1 - l.start_frame.max(m.start_frame);
+                Some((o, l.id, l.name.clone()?))
+            })
+            .filter(|(o, _, _)| 2 * o >= len)
+            .max_by_key(|(o, id, _)| (*o, *id))
+            .map(|b| b.2)
     }
 }
 
-/// With `--source all` (no source filter) over a store holding both labelled
-/// motions and auto candidates: the auto ids. Otherwise `None`.
-fn mixed_sources(
-    store: &Store,
-    opts: &SearchOptions,
-) -> Result<Option<std::collections::HashSet<i64>>, EngineError> {
-    if opts.source.is_some() {
-        return Ok(None);
+/// Allowed rows of `ids` under the filters, ascending; `None` when nothing is filtered.
+fn allowed_rows(cat: &Catalogue, ids: &[i64], opts: &SearchOptions) -> Option<Vec<u32>> {
+    if opts.collections.is_empty() && opts.source.is_none() {
+        return None;
     }
-    let f = |source| MotionFilter {
-        collections: opts.collections.clone(),
-        source: Some(source),
-        take: None,
-    };
-    let auto: std::collections::HashSet<i64> = store
-        .motions(&f(MotionSource::Auto))?
-        .into_iter()
-        .map(|m| m.id)
-        .collect();
-    if auto.is_empty() || store.motions(&f(MotionSource::Manual))?.is_empty() {
-        return Ok(None);
-    }
-    Ok(Some(auto))
-}
-
-/// Every allowed row, its score standardised within its source (labelled motions,
-/// auto candidates): thousands of candidate fragments no longer outrank the labelled
-/// motions merely by being many; a candidate comes first only when it stands out
-/// among the candidates more than the labelled motion does among its own.
-fn per_source(
-    weight: &Weight,
-    dict: &crate::index::Dictionary,
-    ids: &[i64],
-    rows: Option<&[u32]>,
-    sorted: Option<Vec<crate::index::query::Hit>>,
-    auto: &std::collections::HashSet<i64>,
-) -> Result<Vec<crate::index::query::Hit>, EngineError> {
-    // Candidates are scored without sub-query ranking, labelled motions with it.
-    let plain = match (&sorted, &weight.specific) {
-        (None, Some(_)) => Some(weight.clone().without_rivals().score_all(dict)?),
-        _ => None,
-    };
-    let mut hits = match sorted {
-        Some(h) => h,
-        None => {
-            let scores = weight.score_all(dict)?;
-            rows_or_all(rows, dict)
-                .iter()
-                .map(|&r| crate::index::query::Hit {
-                    row: r,
-                    score: scores[r as usize],
-                })
-                .collect()
-        }
-    };
-    let is_auto = |h: &crate::index::query::Hit| auto.contains(&ids[h.row as usize]);
-    if let Some(plain) = &plain {
-        for h in hits.iter_mut().filter(|h| is_auto(h)) {
-            h.score = plain[h.row as usize];
-        }
-    }
-    let mut stats = [(0.0f64, 0.0f64, 0usize); 2];
-    for h in &hits {
-        let s = &mut stats[is_auto(h) as usize];
-        s.0 += h.score as f64;
-        s.1 += (h.score as f64).powi(2);
-        s.2 += 1;
-    }
-    let norm: Vec<(f64, f64)> = stats
-        .iter()
-        .map(|&(sum, sq, n)| {
-            let n = n.max(1) as f64;
-            let mean = sum / n;
-            let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
-            (mean, sd)
-        })
-        .collect();
-    for h in &mut hits {
-        let (m, sd) = norm[is_auto(h) as usize];
-        h.score = ((h.score as f64 - m) / sd) as f32;
-    }
-    hits.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row)));
-    Ok(hits)
+    Some(
+        ids.iter()
+            .enumerate()
+            .filter(|(_, id)| cat.passes(**id, opts))
+            .map(|(r, _)| r as u32)
+            .collect(),
+    )
 }
 
 /// Answers a word query.
@@ -477,179 +279,152 @@ pub fn search(
     query: &str,
     opts: &SearchOptions,
 ) -> Result<SearchOutput, EngineError> {
-    if opts.top == 0 {
-        return Err(EngineError::Params("top must be at least 1".into()));
-    }
+    let params = opts.check()?;
     super::check_collections(store, &opts.collections)?;
     let (model, info) = store
         .model(opts.part)?
-        .ok_or_else(|| EngineError::NoModel(opts.part.name().into()))?;
-    let mut qo = QueryOptions::from_config(model.config());
-    if let Some(m) = opts.mode {
-        qo = qo.mode(m);
-    }
-    if let Some(w) = opts.weighting {
-        qo = qo.weighting(if w {
-            Weighting::NegLogP
-        } else {
-            Weighting::None
-        });
-    }
-    if let Some(z) = opts.zt_norm {
-        qo = qo.zt_norm(z);
-    }
+        .ok_or(EngineError::NoModel(opts.part))?;
     let synonyms = Synonyms::from_pairs(
         store
             .synonyms()?
             .iter()
             .map(|(k, v)| (k.as_str(), v.as_str())),
-    )
-    .map_err(|e| EngineError::Params(format!("stored synonyms: {e}")))?;
-    let mut weight = Weight::with_synonyms(&model, query, &qo, &synonyms);
-    if opts.source == Some(MotionSource::Auto) {
-        weight = weight.without_rivals();
-    }
-    let words: Vec<String> = weight.words.iter().map(|w| w.text.clone()).collect();
-    let pairs: Vec<Vec<String>> = weight.classes.iter().map(|c| key_words(&c.key)).collect();
-    let fetch = if opts.suppress.is_some() {
-        opts.top.saturating_mul(20).max(100)
-    } else {
-        opts.top
-    };
+    )?;
     let t_load = std::time::Instant::now();
-    let allowed = allowed_ids(store, opts)?;
-    let mut per_source_scale = false;
-    let (ranked, load_ms, took_ms) = match opts.method {
-        SearchMethod::Clafic => {
-            let cols = weight.columns();
-            let (dict, ids) = store.dictionary(opts.part, &model, Some(&cols))?;
-            let rows: Option<Vec<u32>> = allowed.map(|a| {
-                let set: std::collections::HashSet<i64> = a.into_iter().collect();
-                ids.iter()
-                    .enumerate()
-                    .filter(|(_, id)| set.contains(id))
-                    .map(|(r, _)| r as u32)
-                    .collect()
-            });
+    let cat = Catalogue::load(store)?;
+    // The primary part's parse names the query's classes (also for the baseline).
+    let weight = rank::parse_query(&model, query, &params, &synonyms);
+    let (ranked, load_ms, took_ms, per_source): (
+        Vec<(i64, f64, Option<Vec<ExplainItem>>)>,
+        f64,
+        f64,
+        bool,
+    ) = match params.method {
+        Method::Clafic => {
+            let (dict, ids) = store.dictionary(opts.part, &model, Some(&weight.columns()))?;
+            let rows: Vec<RowInfo> = ids.iter().map(|&id| cat.row(id)).collect();
+            let allowed = allowed_rows(&cat, &ids, opts);
+            let any_auto = match &allowed {
+                Some(a) => a
+                    .iter()
+                    .any(|&r| rows[r as usize].source == MotionSource::Auto),
+                None => rows.iter().any(|r| r.source == MotionSource::Auto),
+            };
+            // The fused parts' models and dictionaries, rows mapped by motion id.
+            let mut others = Vec::new();
+            if any_auto && params.fusion.primary() == opts.part {
+                for p in params
+                    .fusion
+                    .parts()
+                    .into_iter()
+                    .filter(|&p| p != opts.part)
+                {
+                    let Some((m, _)) = store.model(p)? else {
+                        continue;
+                    };
+                    let w = rank::parse_query(&m, query, &params, &synonyms);
+                    let (d, pids) = store.dictionary(p, &m, Some(&w.columns()))?;
+                    let at: HashMap<i64, u32> = pids
+                        .iter()
+                        .enumerate()
+                        .map(|(r, &id)| (id, r as u32))
+                        .collect();
+                    let map: Vec<u32> = ids
+                        .iter()
+                        .map(|id| at.get(id).copied().unwrap_or(u32::MAX))
+                        .collect();
+                    others.push((p, m, d, map));
+                }
+            }
             let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
             let t0 = std::time::Instant::now();
-            let filter = match &rows {
-                Some(r) => RowFilter::Sorted(r),
-                None => RowFilter::All,
+            let mut parts = vec![PartIndex {
+                part: opts.part,
+                model: &model,
+                dict: &dict,
+                rows: None,
+            }];
+            parts.extend(others.iter().map(|(p, m, d, map)| PartIndex {
+                part: *p,
+                model: m,
+                dict: d,
+                rows: Some(map.as_slice()),
+            }));
+            let input = RankInput {
+                rows: &rows,
+                allowed: allowed.as_deref(),
+                scorer: Scorer::Clafic(parts),
+                training: &info.units,
+                synonyms: &synonyms,
             };
-            // Suppression may drop many near-copies: widen the fetch until enough survive.
-            let total = rows.as_ref().map(|r| r.len()).unwrap_or(dict.rows());
-            let mut fetch = fetch;
-            let prior_sorted = if opts.duration_prior != 0.0 {
-                duration_ranked(
-                    store,
-                    &weight,
-                    &dict,
-                    &ids,
-                    rows.as_deref(),
-                    query,
-                    &info,
-                    opts,
-                )?
-            } else {
-                None
-            };
-            let prior_sorted = match mixed_sources(store, opts)? {
-                Some(auto) => Some(per_source(
-                    &weight,
-                    &dict,
-                    &ids,
-                    rows.as_deref(),
-                    prior_sorted,
-                    &auto,
-                )?),
-                None => prior_sorted,
-            };
-            per_source_scale = opts.source.is_none()
-                && prior_sorted.is_some()
-                && mixed_sources(store, opts)?.is_some();
-            let hits = loop {
-                let hits = match &prior_sorted {
-                    Some(all) => all[..fetch.min(all.len())].to_vec(),
-                    None => weight.search(&dict, fetch, &filter)?,
-                };
-                if opts.suppress.is_none()
-                    || fetch >= total
-                    || surviving(store, &hits, &ids, opts)? >= opts.top
-                {
-                    break hits;
-                }
-                fetch = fetch.saturating_mul(4).min(total);
-            };
+            let ranking = rank::rank(query, &input, &params, opts.top)?;
             let took = t0.elapsed().as_secs_f64() * 1e3;
-            let mut ranked = Vec::with_capacity(hits.len());
-            for h in hits {
+            let mut ranked = Vec::with_capacity(ranking.hits.len());
+            for h in &ranking.hits {
                 let ex = if opts.explain {
-                    let e = weight.explain(&dict, h.row as usize)?;
-                    Some(
-                        e.parts
-                            .iter()
-                            .map(|p| ExplainItem {
-                                pair: key_words(&p.key),
-                                weight: p.weight,
-                                similarity: p.similarity,
-                                normalised: p.z.map(|_| p.value),
-                            })
-                            .collect(),
-                    )
+                    Some(explain(&weight, &dict, h.row as usize)?)
                 } else {
                     None
                 };
                 ranked.push((ids[h.row as usize], h.score as f64, ex));
             }
-            (ranked, load_ms, took)
+            (ranked, load_ms, took, ranking.per_source)
         }
-        SearchMethod::Baseline => {
-            let params: FeatureParams = FeatureParams {
+        Method::Baseline => {
+            let params_f = FeatureParams {
                 normalise: false,
                 ..FeatureParams::paper()
             };
-            let from: Vec<String> =
-                serde_json::from_value(info["from"].clone()).unwrap_or_default();
-            let all = store.motions(&MotionFilter::default())?;
-            let training: Vec<&MotionRecord> = all
-                .iter()
-                .filter(|m| {
-                    m.source == "manual"
-                        && m.name.is_some()
-                        && (from.is_empty() || from.contains(&m.collection))
-                })
-                .collect();
+            let all: Vec<MotionRecord> = {
+                let mut v: Vec<MotionRecord> = cat.by_id.values().cloned().collect();
+                v.sort_by_key(|m| m.id);
+                v
+            };
+            let training = training_motions(&all, &info.from);
             let names: Vec<&str> = training
                 .iter()
                 .map(|m| m.name.as_deref().unwrap_or(""))
                 .collect();
-            let (tf, dim) = motion_features(store, &training, opts.part, &params)?;
+            let (tf, dim) = motion_features(store, &training, opts.part, &params_f)?;
             let mut cands = dictionary_motions(&all, opts.part);
-            if let Some(a) = &allowed {
-                let set: std::collections::HashSet<&i64> = a.iter().collect();
-                cands.retain(|m| set.contains(&m.id));
-            }
-            let (cf, _) = motion_features(store, &cands, opts.part, &params)?;
+            cands.retain(|m| {
+                cat.passes(m.id, opts) || (opts.collections.is_empty() && opts.source.is_none())
+            });
+            let (cf, _) = motion_features(store, &cands, opts.part, &params_f)?;
+            let rows: Vec<RowInfo> = cands.iter().map(|m| cat.row(m.id)).collect();
             let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
             let t0 = std::time::Instant::now();
             let b = Baseline::train(
-                &BaselineParams {
-                    pairs: qo.mode != ClassMode::Words,
-                    ..opts.baseline
+                &crate::index::baseline::BaselineParams {
+                    pairs: weight.options.mode != ClassMode::Words,
+                    ..params.baseline
                 },
                 &names,
                 &tf,
                 dim,
             )?;
-            let hits = b.rank(query, &cf, dim, fetch)?;
+            let input = RankInput {
+                rows: &rows,
+                allowed: None,
+                scorer: Scorer::Baseline {
+                    baseline: &b,
+                    features: &cf,
+                    dim,
+                },
+                training: &info.units,
+                synonyms: &synonyms,
+            };
+            let ranking = rank::rank(query, &input, &params, opts.top)?;
             let took = t0.elapsed().as_secs_f64() * 1e3;
             (
-                hits.into_iter()
-                    .map(|h| (cands[h.row as usize].id, -(h.score as f64), None))
+                ranking
+                    .hits
+                    .iter()
+                    .map(|h| (cands[h.row as usize].id, h.score as f64, None))
                     .collect(),
                 load_ms,
                 took,
+                false,
             )
         }
     };
@@ -668,8 +443,8 @@ pub fn search(
         .collect();
     Ok(SearchOutput {
         query: query.to_string(),
-        words,
-        pairs,
+        words: weight.words.iter().map(|w| w.text.clone()).collect(),
+        pairs: weight.classes.iter().map(|c| key_words(&c.key)).collect(),
         unknown_words: weight.unknown_words.clone(),
         classes,
         corrections: weight.corrections.clone(),
@@ -678,14 +453,59 @@ pub fn search(
             own: s.own.len(),
             rivals: s.rivals.len(),
         }),
-        score_scale: if per_source_scale {
-            "per-source"
-        } else {
-            "raw"
-        }
-        .to_string(),
+        score_scale: if per_source { "per-source" } else { "raw" }.to_string(),
         took_ms,
         load_ms,
-        hits: finish(store, ranked, opts)?,
+        hits: hits(&cat, ranked),
     })
+}
+
+/// One row's per-class shares.
+fn explain(
+    weight: &Weight,
+    dict: &crate::index::Dictionary,
+    row: usize,
+) -> Result<Vec<ExplainItem>, EngineError> {
+    let e = weight.explain(dict, row)?;
+    Ok(e.parts
+        .iter()
+        .map(|p| ExplainItem {
+            pair: key_words(&p.key),
+            weight: p.weight,
+            similarity: p.similarity,
+            normalised: p.z.map(|_| p.value),
+        })
+        .collect())
+}
+
+fn hits(cat: &Catalogue, ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>) -> Vec<SearchHit> {
+    let mut out = Vec::with_capacity(ranked.len());
+    for (id, score, explain) in ranked {
+        let Some(m) = cat.by_id.get(&id) else {
+            continue;
+        };
+        let within = match m.source {
+            MotionSource::Auto => cat.within(m),
+            MotionSource::Manual => None,
+        };
+        out.push(SearchHit {
+            rank: out.len() + 1,
+            label: motion_label(m.name.as_deref(), m.source, within.as_deref()),
+            take_stem: cat.stems.get(&m.take).cloned().unwrap_or_default(),
+            seconds: cat.seconds(m),
+            motion: m.id,
+            take: m.take,
+            take_path: m.take_path.clone(),
+            collection: m.collection.clone(),
+            performer: m.performer.clone(),
+            start_frame: m.start_frame,
+            end_frame: m.end_frame,
+            part: m.part,
+            name: m.name.clone(),
+            source: m.source,
+            score,
+            explain,
+        });
+    }
+    out
 }

@@ -63,9 +63,7 @@ pub fn segment_with_progress(
     progress: &dyn Fn(usize, usize),
 ) -> Result<SegmentSummary, EngineError> {
     let t0 = std::time::Instant::now();
-    opts.params
-        .check()
-        .map_err(|e| EngineError::Params(e.to_string()))?;
+    opts.params.check()?;
     super::check_collections(store, &opts.collections)?;
     let takes = store.takes(&opts.collections)?;
     let mut rows = Vec::new();

@@ -4,8 +4,9 @@ use super::EngineError;
 use super::register::{build_dictionary, dictionary_motions, motion_features};
 use crate::features::{FeatureParams, Part};
 use crate::index::model::{Config, Model};
+use crate::rank::{TrainingSet, training::TrainingInfo};
+use crate::store::MotionRecord;
 use crate::store::{MotionFilter, MotionSource, Store, StoredIndex};
-use serde_json::json;
 
 /// What to train; every default is stated.
 #[derive(Debug, Clone)]
@@ -59,19 +60,10 @@ pub fn train_with_progress(
     progress: &dyn Fn(usize, usize),
 ) -> Result<TrainSummary, EngineError> {
     let t0 = std::time::Instant::now();
-    opts.features
-        .check()
-        .map_err(|e| EngineError::Params(e.to_string()))?;
+    opts.features.check()?;
     super::check_collections(store, &opts.from)?;
     let all = store.motions(&MotionFilter::default())?;
-    let training: Vec<&crate::store::MotionRecord> = all
-        .iter()
-        .filter(|m| {
-            m.source == MotionSource::Manual.as_str()
-                && m.name.as_deref().is_some_and(|n| !n.is_empty())
-        })
-        .filter(|m| opts.from.is_empty() || opts.from.contains(&m.collection))
-        .collect();
+    let training = training_motions(&all, &opts.from);
     if training.is_empty() {
         let which = if opts.from.is_empty() {
             String::new()
@@ -84,6 +76,7 @@ pub fn train_with_progress(
         .iter()
         .map(|m| m.name.as_deref().unwrap_or(""))
         .collect();
+    let units = training_units(store, &training)?;
     let mut indexes = Vec::new();
     let mut summary = TrainSummary {
         pairs: 0,
@@ -113,17 +106,19 @@ pub fn train_with_progress(
             summary.words = model.vocabulary().len();
             summary.indexed_motions = motions.len();
         }
-        let info = json!({
-            "features": opts.features,
-            "config": format!("{:?}", opts.config),
-            "from": opts.from,
-            "training_motions": training.len(),
-            "pairs": pairs,
-            "classes": model.classes().len(),
-            "words": model.vocabulary().len(),
-            "dim": dim,
-            "total_d": model.total_d(),
-        });
+        let info = TrainingInfo {
+            version: TrainingInfo::VERSION,
+            features: opts.features.clone(),
+            config: opts.config,
+            from: opts.from.clone(),
+            training_motions: training.len(),
+            units: units.clone(),
+            pairs,
+            classes: model.classes().len(),
+            words: model.vocabulary().len(),
+            dim,
+            total_d: model.total_d(),
+        };
         indexes.push(StoredIndex {
             part,
             info,
@@ -135,4 +130,40 @@ pub fn train_with_progress(
     store.replace_indexes(&indexes)?;
     summary.took_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(summary)
+}
+
+/// The labelled motions that train a model: manual, named, in one of `from`
+/// (every collection when empty). The one definition of the training set.
+pub fn training_motions<'a>(all: &'a [MotionRecord], from: &[String]) -> Vec<&'a MotionRecord> {
+    all.iter()
+        .filter(|m| {
+            m.source == MotionSource::Manual && m.name.as_deref().is_some_and(|n| !n.is_empty())
+        })
+        .filter(|m| from.is_empty() || from.contains(&m.collection))
+        .collect()
+}
+
+/// Names and durations (seconds, from each take's frame rate) of training motions.
+fn training_units(store: &Store, training: &[&MotionRecord]) -> Result<TrainingSet, EngineError> {
+    let mut fps = std::collections::HashMap::new();
+    let mut units = TrainingSet::default();
+    for m in training {
+        let f = match fps.get(&m.take) {
+            Some(&f) => f,
+            None => {
+                let f = store
+                    .take(m.take)?
+                    .map(|t| t.fps)
+                    .filter(|f| *f > 0.0)
+                    .unwrap_or(30.0);
+                fps.insert(m.take, f);
+                f
+            }
+        };
+        units.push(
+            m.name.as_deref().unwrap_or(""),
+            (m.end_frame + 1 - m.start_frame).max(1) as f64 / f,
+        );
+    }
+    Ok(units)
 }

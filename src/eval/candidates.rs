@@ -8,22 +8,28 @@
 //! counted). |D| = the test takes' segments of that name. Agreement is eq 15
 //! between each relevant hit and its segment.
 
+use super::EvalError;
 use super::clips::{Clip, EvalSet};
 use super::methods::MethodSpec;
 use super::metrics::{evaluate, median};
 use super::protocols::{self, Protocol};
 use super::report::Report;
 use super::run::{
-    EvalParams, FoldMetrics, Ranker, ResultRow, aggregate, class_counts, query_allowed,
+    EvalParams, FoldMetrics, ResultRow, Trained, aggregate, class_counts, query_allowed,
+    rank_params,
 };
 use crate::features::{FeatureParams, Part, PartFrames};
-use crate::index::duration::DurationPrior;
-use crate::index::query::Weight;
-use crate::ingest::IngestError;
+use crate::index::candidate_rows::{Route, candidate_columns};
+use crate::index::dictionary::Dictionary;
+use crate::rank::{
+    self, Fusion, MotionSource, PartIndex, RankError, RankInput, RankParams, RowInfo, Scorer,
+    TrainingSet, ValidRankParams,
+};
 use crate::segment::{Candidate, SegmentParams, agreement, segment_take};
 use crate::skeleton::standard_body::N_POINTS;
 use crate::standardise::StandardisedTake;
 use crate::synth::rng::Rng;
+use crate::words::Synonyms;
 use glam::{DMat3, DVec3};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -108,14 +114,18 @@ pub fn join_clips(set: &EvalSet, clips: &[&Clip]) -> LongTake {
 /// segment and cover at least `EvalParams::inside_min_frac` of it (labelled with
 /// it), so that training and search units are alike (a segment holds many
 /// repetitions); the concat protocols train on the clips plus those candidates.
-struct CandidateFold {
-    /// Training units: (take frames, start, end, name); takes by index into `train_takes`.
-    train_units: Vec<(usize, usize, usize, String)>,
-    train_takes: Vec<StandardisedTake>,
-    test: Vec<LongTake>,
+pub struct CandidateFold {
+    /// Training units: (take, start, end, name); takes by index into `train_takes`.
+    pub train_units: Vec<(usize, usize, usize, String)>,
+    /// The takes the training units lie in.
+    pub train_takes: Vec<StandardisedTake>,
+    /// Held-out long takes.
+    pub test: Vec<LongTake>,
 }
 
-fn fold_sets(
+/// The folds of a candidates protocol: training units (cut for `part`) and the
+/// held-out long takes.
+pub fn fold_sets(
     protocol: Protocol,
     set: &EvalSet,
     seed: u64,
@@ -256,21 +266,155 @@ fn judge(c: &Candidate, segs: &[(usize, usize, String)]) -> Option<(usize, f64)>
 
 type Judged = Option<(usize, usize, f64)>;
 
-/// One fold's searched units: (test take, start, end) per candidate, the judged
-/// (take, segment, agreement) of each, and the number of candidates per take.
-fn test_units(
-    f: &CandidateFold,
-    cands: &[Vec<Candidate>],
-) -> (Vec<(usize, usize, usize)>, Vec<Judged>) {
-    let mut units = Vec::new();
-    let mut judged = Vec::new();
-    for (ti, cs) in cands.iter().enumerate() {
-        for c in cs {
-            units.push((ti, c.start, c.end));
-            judged.push(judge(c, &f.test[ti].segments).map(|(s, a)| (ti, s, a)));
+/// One fold of a candidates protocol, trained and indexed: the rows the
+/// ranking path ranks (every candidate of every held-out take), each part's
+/// model and dictionary over them, and the training units.
+pub struct FoldIndex {
+    /// One row per candidate, in take order then time order.
+    pub rows: Vec<RowInfo>,
+    /// The segment each row is judged by: (take, segment, agreement).
+    judged: Vec<Judged>,
+    /// (part, trained model or baseline, CLAFIC dictionary or baseline features, dim).
+    parts: Vec<(Part, Trained, Option<Dictionary>, Vec<f32>, usize)>,
+    /// The training units' names and durations.
+    pub training: TrainingSet,
+}
+
+impl FoldIndex {
+    /// Trains every part of `parts` on the fold's units and indexes the
+    /// candidates `cands` (per held-out take) the way the engine indexes stored
+    /// candidates ([`candidate_columns`], the shared per-frame projections).
+    pub fn build(
+        f: &CandidateFold,
+        cands: &[Vec<Candidate>],
+        spec: &MethodSpec,
+        parts: &[Part],
+    ) -> Result<FoldIndex, EvalError> {
+        let mut rows = Vec::new();
+        let mut judged = Vec::new();
+        for (ti, cs) in cands.iter().enumerate() {
+            let fps = f.test[ti].frames.fps;
+            for c in cs {
+                rows.push(RowInfo {
+                    source: MotionSource::Auto,
+                    take: ti as i64,
+                    start: c.start,
+                    end: c.end,
+                    seconds: (c.end + 1 - c.start) as f64 / fps,
+                });
+                judged.push(judge(c, &f.test[ti].segments).map(|(s, a)| (ti, s, a)));
+            }
         }
+        let mut training = TrainingSet::default();
+        for u in &f.train_units {
+            training.push(&u.3, (u.2 + 1 - u.1) as f64 / f.train_takes[u.0].fps);
+        }
+        let names = training.name_refs();
+        let train_takes: Vec<&StandardisedTake> = f.train_takes.iter().collect();
+        let units: Vec<(usize, usize, usize)> =
+            f.train_units.iter().map(|u| (u.0, u.1, u.2)).collect();
+        let mut out = Vec::new();
+        for &part in parts {
+            let (train, dim) = features_of(&train_takes, &units, part, &spec.features);
+            if units.is_empty() || rows.is_empty() {
+                continue;
+            }
+            let trained = Trained::train(&spec.algo, &names, &train, dim)?;
+            let frames: Vec<PartFrames> = f
+                .test
+                .iter()
+                .map(|t| PartFrames::new(&t.frames, part, &spec.features))
+                .collect();
+            let (dict, feats) = match &trained {
+                Trained::Clafic(model) => {
+                    let takes: Vec<(&PartFrames, &[Candidate])> = frames
+                        .iter()
+                        .zip(cands)
+                        .map(|(p, c)| (p, c.as_slice()))
+                        .collect();
+                    let cols = candidate_columns(model, &takes, Route::Auto)?;
+                    (Some(Dictionary::from_columns(model, cols)?), Vec::new())
+                }
+                Trained::Baseline(_) => {
+                    let test_takes: Vec<&StandardisedTake> =
+                        f.test.iter().map(|t| &t.frames).collect();
+                    let test_units: Vec<(usize, usize, usize)> = rows
+                        .iter()
+                        .map(|r| (r.take as usize, r.start, r.end))
+                        .collect();
+                    (
+                        None,
+                        features_of(&test_takes, &test_units, part, &spec.features).0,
+                    )
+                }
+            };
+            out.push((part, trained, dict, feats, dim));
+        }
+        Ok(FoldIndex {
+            rows,
+            judged,
+            parts: out,
+            training,
+        })
     }
-    (units, judged)
+
+    /// True when the fold has rows and a trained model to rank them.
+    pub fn is_ready(&self) -> bool {
+        !self.rows.is_empty() && !self.parts.is_empty()
+    }
+
+    /// Every row ranked for `query` by the ranking path (at most `top`).
+    pub fn rank(
+        &self,
+        query: &str,
+        params: &ValidRankParams,
+        top: usize,
+    ) -> Result<Vec<u32>, EvalError> {
+        let Some(first) = self.parts.first() else {
+            return Ok(Vec::new());
+        };
+        let scorer = match &first.1 {
+            Trained::Baseline(_) => first
+                .1
+                .scorer(first.0, None, &first.3, first.4)
+                .ok_or(RankError::Input("baseline scorer"))?,
+            Trained::Clafic(_) => Scorer::Clafic(
+                self.parts
+                    .iter()
+                    .filter_map(|(part, t, d, _, _)| match (t, d) {
+                        (Trained::Clafic(m), Some(d)) => Some(PartIndex {
+                            part: *part,
+                            model: m,
+                            dict: d,
+                            rows: None,
+                        }),
+                        _ => None,
+                    })
+                    .collect(),
+            ),
+        };
+        let synonyms = Synonyms::default();
+        let input = RankInput {
+            rows: &self.rows,
+            allowed: None,
+            scorer,
+            training: &self.training,
+            synonyms: &synonyms,
+        };
+        Ok(rank::rank(query, &input, params, top)?
+            .hits
+            .iter()
+            .map(|h| h.row)
+            .collect())
+    }
+
+    /// The fold's candidates of held-out take `take`, as (start, end).
+    pub fn spans(&self) -> Vec<(usize, usize, usize)> {
+        self.rows
+            .iter()
+            .map(|r| (r.take as usize, r.start, r.end))
+            .collect()
+    }
 }
 
 /// The fold's queries (allowed by the training names) with their |D|.
@@ -320,13 +464,6 @@ fn walk_ranking(
     (flags, agreements)
 }
 
-fn adapter_error(protocol: Protocol, e: impl std::fmt::Display) -> IngestError {
-    IngestError::Adapter {
-        file: protocol.name().into(),
-        message: e.to_string(),
-    }
-}
-
 /// Fills a candidates row's agreement, candidates per take and query time.
 fn finish_row(
     spec: &MethodSpec,
@@ -351,91 +488,97 @@ fn finish_row(
     row
 }
 
+/// The ranking parameters of a candidates protocol's per-part row: the part
+/// alone, no prior, no suppression (how those rows were always measured).
+fn per_part_params(spec: &MethodSpec, base: &RankParams, part: Part) -> RankParams {
+    RankParams {
+        fusion: Fusion::single(part),
+        suppress: None,
+        ..rank_params(spec, base)
+    }
+}
+
 /// Runs a candidates protocol for every method and part, then (when
-/// `params.fusion` is set and `whole` is among the parts) the fused ranking of
-/// each `default` method as an extra row with part `fused`.
+/// `params.fused` is set and `whole` is among the parts) the shipped ranking
+/// ([`RankParams`]: fused parts, duration prior, suppression) of each `default`
+/// method as an extra row with part `fused`.
 pub fn run(
     protocol: Protocol,
     data: &Path,
     specs: &[MethodSpec],
     params: &EvalParams,
     seed: u64,
-) -> Result<Report, IngestError> {
-    let set = protocols::load(protocol, data)?;
-    let seg = params.segment.clone();
+) -> Result<Report, EvalError> {
+    let set = protocols::load(protocol, data).map_err(|source| EvalError::Load {
+        protocol: protocol.name(),
+        source,
+    })?;
     let mut results = Vec::new();
     let mut n_folds = 0;
     for &part in &params.parts {
-        let folds = fold_sets(protocol, &set, seed, &seg, part, params.inside_min_frac);
+        let folds = fold_sets(
+            protocol,
+            &set,
+            seed,
+            &params.segment,
+            part,
+            params.inside_min_frac,
+        );
         n_folds = folds.len();
-        // Candidates of every test take, judged once.
-        let cands: Vec<Vec<Vec<Candidate>>> = folds
-            .iter()
-            .map(|f| {
-                f.test
-                    .iter()
-                    .map(|t| segment_take(&t.frames, part, &seg))
-                    .collect()
-            })
-            .collect();
+        let cands = fold_candidates(&folds, part, &params.segment);
         for spec in specs {
-            let mut per_fold = Vec::new();
-            let mut agreements = Vec::new();
-            let mut times = Vec::new();
-            let mut n_cands = Vec::new();
-            for (f, fc) in folds.iter().zip(&cands) {
-                let mut fm = FoldMetrics::default();
-                let names: Vec<&str> = f.train_units.iter().map(|u| u.3.as_str()).collect();
-                let train_takes: Vec<&StandardisedTake> = f.train_takes.iter().collect();
-                let units: Vec<(usize, usize, usize)> =
-                    f.train_units.iter().map(|u| (u.0, u.1, u.2)).collect();
-                let (train, dim) = features_of(&train_takes, &units, part, &spec.features);
-                let test_takes: Vec<&StandardisedTake> = f.test.iter().map(|t| &t.frames).collect();
-                n_cands.extend(fc.iter().map(|cs| cs.len() as f64));
-                let (test_units, judged) = test_units(f, fc);
-                let (test, tdim) = features_of(&test_takes, &test_units, part, &spec.features);
-                let queries = fold_queries(protocol, f, &names, params.min_pair_count);
-                if queries.is_empty() || test_units.is_empty() || train.is_empty() || dim != tdim {
-                    per_fold.push(fm);
-                    continue;
-                }
-                let ranker = Ranker::train(&spec.algo, &names, &train, dim)
-                    .map_err(|e| adapter_error(protocol, e))?;
-                let dict = ranker
-                    .index(&test, dim)
-                    .map_err(|e| adapter_error(protocol, e))?;
-                for (q, n_rel) in &queries {
-                    let t0 = std::time::Instant::now();
-                    let order = ranker
-                        .rank_candidates(q, dict.as_ref(), &test, dim, test_units.len())
-                        .map_err(|e| adapter_error(protocol, e))?;
-                    times.push(t0.elapsed().as_secs_f64() * 1e3);
-                    let (flags, agr) = walk_ranking(protocol, &order, &judged, &f.test, q);
-                    agreements.extend(agr);
-                    if let Some(m) = evaluate(&flags, *n_rel) {
-                        fm.queries.push(m);
-                        fm.relevant.push(*n_rel);
-                    }
-                }
-                per_fold.push(fm);
-            }
-            results.push(finish_row(
+            let rp = per_part_params(spec, &params.rank, part).check()?;
+            results.push(run_method(
+                protocol,
+                &folds,
+                &cands,
                 spec,
+                &[part],
+                &rp,
+                params,
                 part,
-                &per_fold,
-                &agreements,
-                &n_cands,
-                &times,
-            ));
+            )?);
         }
     }
-    if let Some(fusion) = params
-        .fusion
-        .as_ref()
-        .filter(|_| params.parts.contains(&Part::Whole))
-    {
+    if params.fused && params.parts.contains(&Part::Whole) {
+        let fusion = &params.rank.fusion;
+        let primary = fusion.primary();
+        let folds = fold_sets(
+            protocol,
+            &set,
+            seed,
+            &params.segment,
+            primary,
+            params.inside_min_frac,
+        );
+        let cands = fold_candidates(&folds, primary, &params.segment);
         for spec in specs.iter().filter(|s| s.method == "default") {
-            results.push(run_fused(protocol, &set, spec, fusion, params, seed)?);
+            let rp = rank_params(spec, &params.rank).check()?;
+            let mut opts = spec.options.clone();
+            let mut extra = fusion.options();
+            if let serde_json::Value::Object(e) = &mut extra {
+                e.insert("suppress".into(), serde_json::json!(params.rank.suppress));
+            }
+            if let (Some(o), serde_json::Value::Object(extra)) = (opts.as_object_mut(), extra) {
+                o.extend(extra);
+            }
+            let fused_spec = MethodSpec {
+                label: format!("{}, fused", spec.label),
+                options: opts,
+                ..spec.clone()
+            };
+            let mut row = run_method(
+                protocol,
+                &folds,
+                &cands,
+                &fused_spec,
+                &fusion.parts(),
+                &rp,
+                params,
+                primary,
+            )?;
+            row.part = FUSED_PART.into();
+            results.push(row);
         }
     }
     Ok(Report {
@@ -446,194 +589,58 @@ pub fn run(
     })
 }
 
-/// The candidates protocols' shipped ranking: candidates cut by the whole body's
-/// segmentation; each scored by every listed part's model (all trained on the
-/// same units, scores ZT-normed), score = sum of weight x part score, minus
-/// `duration_prior` x the query's [`DurationPrior`] penalty.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Fusion {
-    /// (part, weight), in order.
-    pub weights: Vec<(Part, f32)>,
-    /// Strength of the log-duration prior (0 turns it off).
-    pub duration_prior: f32,
-}
-
-impl Default for Fusion {
-    /// whole x 1 + legs x 0.5, duration prior 0.4.
-    fn default() -> Self {
-        Fusion {
-            weights: vec![(Part::Whole, 1.0), (Part::Legs, 0.5)],
-            duration_prior: 0.4,
-        }
-    }
-}
-
-impl std::str::FromStr for Fusion {
-    type Err = String;
-
-    /// `PART:W[,PART:W]...[,duration=S]`, e.g. `whole:1,legs:0.5,duration=0.4`.
-    fn from_str(s: &str) -> Result<Fusion, String> {
-        let mut weights: Vec<(Part, f32)> = Vec::new();
-        let mut duration_prior: f32 = 0.0;
-        for item in s.split(',').map(str::trim).filter(|i| !i.is_empty()) {
-            if let Some(v) = item.strip_prefix("duration=") {
-                duration_prior = v
-                    .parse()
-                    .map_err(|_| format!("`{item}`: the duration prior is not a number"))?;
-                continue;
-            }
-            let (p, w) = item
-                .split_once(':')
-                .ok_or_else(|| format!("`{item}`: expected PART:WEIGHT or duration=S"))?;
-            let part = Part::from_name(p).ok_or_else(|| format!("`{p}`: unknown part"))?;
-            let w: f32 = w
-                .parse()
-                .map_err(|_| format!("`{item}`: the weight is not a number"))?;
-            if weights.iter().any(|x| x.0 == part) {
-                return Err(format!("`{p}` is listed twice"));
-            }
-            weights.push((part, w));
-        }
-        if weights.is_empty() {
-            return Err("no PART:WEIGHT".into());
-        }
-        if weights.iter().any(|w| !w.1.is_finite()) || !duration_prior.is_finite() {
-            return Err("weights and the duration prior must be finite".into());
-        }
-        Ok(Fusion {
-            weights,
-            duration_prior,
+/// Candidates of every held-out take of every fold, cut for `part`.
+pub fn fold_candidates(
+    folds: &[CandidateFold],
+    part: Part,
+    seg: &SegmentParams,
+) -> Vec<Vec<Vec<Candidate>>> {
+    folds
+        .iter()
+        .map(|f| {
+            f.test
+                .iter()
+                .map(|t| segment_take(&t.frames, part, seg))
+                .collect()
         })
-    }
+        .collect()
 }
 
-impl Fusion {
-    /// The JSON `options` entry.
-    pub fn options(&self) -> serde_json::Value {
-        let w: serde_json::Map<String, serde_json::Value> = self
-            .weights
-            .iter()
-            .map(|(p, w)| (p.name().to_string(), serde_json::json!(w)))
-            .collect();
-        serde_json::json!({"fusion": w, "duration_prior": self.duration_prior, "candidates": "whole"})
-    }
-
-    /// Fused scores of every row: `scores[i][row]` is part i's score.
-    pub fn combine(&self, scores: &[Vec<f32>], penalty: Option<&[f32]>) -> Vec<f32> {
-        let n = scores.first().map_or(0, |s| s.len());
-        let mut total = vec![0.0f32; n];
-        for ((_, w), s) in self.weights.iter().zip(scores) {
-            for (t, &x) in total.iter_mut().zip(s) {
-                *t += w * x;
-            }
-        }
-        if let Some(p) = penalty {
-            for (t, &x) in total.iter_mut().zip(p) {
-                *t -= self.duration_prior * x;
-            }
-        }
-        total
-    }
-}
-
-/// Rows best first by score; ties by lower row (as [`crate::index::TopK`]).
-pub fn order_by_score(scores: &[f32]) -> Vec<u32> {
-    let mut order: Vec<u32> = (0..scores.len() as u32).collect();
-    order.sort_by(|&a, &b| {
-        scores[b as usize]
-            .total_cmp(&scores[a as usize])
-            .then(a.cmp(&b))
-    });
-    order
-}
-
-/// The fused ranking of one CLAFIC method ([`Fusion`]), as a row with part `fused`.
-pub fn run_fused(
+/// One method over every fold: train, index, rank each query, judge.
+#[allow(clippy::too_many_arguments)]
+fn run_method(
     protocol: Protocol,
-    set: &EvalSet,
+    folds: &[CandidateFold],
+    cands: &[Vec<Vec<Candidate>>],
     spec: &MethodSpec,
-    fusion: &Fusion,
+    parts: &[Part],
+    rp: &ValidRankParams,
     params: &EvalParams,
-    seed: u64,
-) -> Result<ResultRow, IngestError> {
-    let seg = params.segment.clone();
-    let folds = fold_sets(
-        protocol,
-        set,
-        seed,
-        &seg,
-        Part::Whole,
-        params.inside_min_frac,
-    );
+    row_part: Part,
+) -> Result<ResultRow, EvalError> {
     let mut per_fold = Vec::new();
     let mut agreements = Vec::new();
     let mut times = Vec::new();
     let mut n_cands = Vec::new();
-    for f in &folds {
-        let cands: Vec<Vec<Candidate>> = f
-            .test
-            .iter()
-            .map(|t| segment_take(&t.frames, Part::Whole, &seg))
-            .collect();
-        n_cands.extend(cands.iter().map(|cs| cs.len() as f64));
-        let names: Vec<&str> = f.train_units.iter().map(|u| u.3.as_str()).collect();
-        let train_takes: Vec<&StandardisedTake> = f.train_takes.iter().collect();
-        let units: Vec<(usize, usize, usize)> =
-            f.train_units.iter().map(|u| (u.0, u.1, u.2)).collect();
-        let test_takes: Vec<&StandardisedTake> = f.test.iter().map(|t| &t.frames).collect();
-        let (test_units, judged) = test_units(f, &cands);
-        let queries = fold_queries(protocol, f, &names, params.min_pair_count);
+    for (f, fc) in folds.iter().zip(cands) {
+        n_cands.extend(fc.iter().map(|cs| cs.len() as f64));
         let mut fm = FoldMetrics::default();
-        if queries.is_empty() || test_units.is_empty() || units.is_empty() {
+        let names: Vec<&str> = f.train_units.iter().map(|u| u.3.as_str()).collect();
+        let queries = fold_queries(protocol, f, &names, params.pair_count(protocol));
+        if queries.is_empty() {
             per_fold.push(fm);
             continue;
         }
-        // scores[query][part] = one score per candidate.
-        let mut scores: Vec<Vec<Vec<f32>>> = vec![Vec::new(); queries.len()];
-        let mut score_ms = vec![0.0; queries.len()];
-        for &(part, _) in &fusion.weights {
-            let (train, dim) = features_of(&train_takes, &units, part, &spec.features);
-            let (test, _) = features_of(&test_takes, &test_units, part, &spec.features);
-            let ranker = Ranker::train(&spec.algo, &names, &train, dim)
-                .map_err(|e| adapter_error(protocol, e))?;
-            let (Ranker::Clafic(model, options), Some(dict)) = (
-                &ranker,
-                ranker
-                    .index(&test, dim)
-                    .map_err(|e| adapter_error(protocol, e))?,
-            ) else {
-                return Err(adapter_error(protocol, "fusion needs a CLAFIC method"));
-            };
-            for (qi, q) in queries.keys().enumerate() {
-                let t0 = std::time::Instant::now();
-                let s = Weight::new(model, q, options)
-                    .without_rivals()
-                    .score_all(&dict)
-                    .map_err(|e| adapter_error(protocol, e))?;
-                score_ms[qi] += t0.elapsed().as_secs_f64() * 1e3;
-                scores[qi].push(s);
-            }
+        let index = FoldIndex::build(f, fc, spec, parts)?;
+        if !index.is_ready() {
+            per_fold.push(fm);
+            continue;
         }
-        let train_secs: Vec<f64> = f
-            .train_units
-            .iter()
-            .map(|u| (u.2 + 1 - u.1) as f64 / f.train_takes[u.0].fps)
-            .collect();
-        let test_secs: Vec<f64> = test_units
-            .iter()
-            .map(|&(ti, s, e)| (e + 1 - s) as f64 / f.test[ti].frames.fps)
-            .collect();
-        for (qi, (q, n_rel)) in queries.iter().enumerate() {
+        for (q, n_rel) in &queries {
             let t0 = std::time::Instant::now();
-            let prior = (fusion.duration_prior != 0.0)
-                .then(|| DurationPrior::fit(q, &names, &train_secs))
-                .flatten();
-            let penalty: Option<Vec<f32>> =
-                prior.map(|p| test_secs.iter().map(|&s| p.penalty(s) as f32).collect());
-            let total = fusion.combine(&scores[qi], penalty.as_deref());
-            let order = order_by_score(&total);
-            times.push(score_ms[qi] + t0.elapsed().as_secs_f64() * 1e3);
-            let (flags, agr) = walk_ranking(protocol, &order, &judged, &f.test, q);
+            let order = index.rank(q, rp, index.rows.len())?;
+            times.push(t0.elapsed().as_secs_f64() * 1e3);
+            let (flags, agr) = walk_ranking(protocol, &order, &index.judged, &f.test, q);
             agreements.extend(agr);
             if let Some(m) = evaluate(&flags, *n_rel) {
                 fm.queries.push(m);
@@ -642,25 +649,14 @@ pub fn run_fused(
         }
         per_fold.push(fm);
     }
-    let mut opts = spec.options.clone();
-    if let (Some(o), serde_json::Value::Object(extra)) = (opts.as_object_mut(), fusion.options()) {
-        o.extend(extra);
-    }
-    let fused_spec = MethodSpec {
-        label: format!("{}, fused", spec.label),
-        options: opts,
-        ..spec.clone()
-    };
-    let mut row = finish_row(
-        &fused_spec,
-        Part::Whole,
+    Ok(finish_row(
+        spec,
+        row_part,
         &per_fold,
         &agreements,
         &n_cands,
         &times,
-    );
-    row.part = FUSED_PART.into();
-    Ok(row)
+    ))
 }
 
 /// The JSON `part` of fused rows.
@@ -669,47 +665,6 @@ pub const FUSED_PART: &str = "fused";
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fusion_parses_and_the_cli_default_is_the_library_default() {
-        let f: Fusion = "whole:1,legs:0.5,duration=0.4".parse().unwrap();
-        assert_eq!(f, Fusion::default());
-        let g: Fusion = " left_arm:2 , whole:1 ".parse().unwrap();
-        assert_eq!(g.weights, vec![(Part::LeftArm, 2.0), (Part::Whole, 1.0)]);
-        assert_eq!(g.duration_prior, 0.0);
-        for bad in [
-            "",
-            "duration=0.4",
-            "whole",
-            "whole:x",
-            "knee:1",
-            "whole:1,whole:2",
-            "whole:1,duration=y",
-            "whole:inf",
-        ] {
-            assert!(bad.parse::<Fusion>().is_err(), "`{bad}` parsed");
-        }
-        let o = Fusion::default().options();
-        assert_eq!(o["fusion"]["whole"], 1.0);
-        assert_eq!(o["fusion"]["legs"], 0.5);
-        assert!((o["duration_prior"].as_f64().unwrap() - 0.4).abs() < 1e-6);
-    }
-
-    #[test]
-    fn combine_weights_parts_and_subtracts_the_prior() {
-        let f = Fusion {
-            weights: vec![(Part::Whole, 1.0), (Part::Legs, 0.5)],
-            duration_prior: 2.0,
-        };
-        let scores = vec![vec![1.0, 2.0, 3.0], vec![4.0, 0.0, -2.0]];
-        assert_eq!(f.combine(&scores, None), vec![3.0, 2.0, 2.0]);
-        assert_eq!(
-            f.combine(&scores, Some(&[0.0, 0.25, 1.0])),
-            vec![3.0, 1.5, 0.0]
-        );
-        // Best first, ties by lower row.
-        assert_eq!(order_by_score(&[2.0, 3.0, 2.0, -1.0]), vec![1, 0, 2, 3]);
-    }
 
     #[test]
     fn walking_a_ranking_judges_each_segment_once() {

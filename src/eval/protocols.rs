@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// A protocol (`buyofu eval --dataset NAME`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Protocol {
     /// HDM05: 5 folds by actor; query = class words; relevant = same class.
@@ -43,6 +43,33 @@ impl Protocol {
             Protocol::Synthetic => "synthetic",
         }
     }
+
+    /// The paper's query rule: each pair of a query must occur this often in
+    /// the training names. mocap6 has one labelled segment per class and
+    /// subject, so there it is 1; 5 elsewhere.
+    pub fn min_pair_count(self) -> usize {
+        match self {
+            Protocol::Mocap6 => 1,
+            _ => 5,
+        }
+    }
+
+    /// Parses the CLI name.
+    pub fn from_name(s: &str) -> Option<Protocol> {
+        Protocol::ALL.into_iter().find(|p| p.name() == s)
+    }
+
+    /// Every protocol.
+    pub const ALL: [Protocol; 8] = [
+        Protocol::Hdm05,
+        Protocol::BandaiPerformer,
+        Protocol::BandaiTake,
+        Protocol::BandaiContent,
+        Protocol::Mocap6,
+        Protocol::ConcatHdm05,
+        Protocol::ConcatBandai,
+        Protocol::Synthetic,
+    ];
 
     /// True for the protocols that search automatic candidates.
     pub fn is_candidates(self) -> bool {

@@ -1,6 +1,7 @@
 //! Running a clip protocol: per method, part and fold, train on the training
 //! clips, rank the held-out clips for every selected query, score the rankings.
 
+use super::EvalError;
 use super::clips::{Clip, EvalSet};
 use super::methods::{Algo, MethodSpec};
 use super::metrics::{QueryMetrics, evaluate, median};
@@ -10,15 +11,24 @@ use crate::index::IndexError;
 use crate::index::baseline::Baseline;
 use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
-use crate::index::query::{QueryOptions, RowFilter, Weight};
-use crate::words::{ClassKey, ClassMode, classes_of, tokenize};
+use crate::rank::{
+    self, Method, MotionSource, PartIndex, RankInput, RankParams, RowInfo, Scorer, TrainingSet,
+};
+use crate::words::{ClassKey, ClassMode, Synonyms, classes_of, tokenize};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// Options of an evaluation run; every default is stated.
 #[derive(Debug, Clone)]
 pub struct EvalParams {
-    /// A query's pairs must each occur this often in the training names (default 5).
-    pub min_pair_count: usize,
+    /// A query's pairs must each occur this often in the training names
+    /// (default: the protocol's, [`Protocol::min_pair_count`]).
+    pub min_pair_count: Option<usize>,
+    /// Which configurations to compare (default [`MethodSet::All`]).
+    pub methods: super::evaluate::MethodSet,
+    /// The baseline's parameters (default p50 threshold).
+    pub baseline: crate::index::baseline::BaselineParams,
+    /// Seed of the concat protocols' joins and of synthetic data (default 1).
+    pub seed: u64,
     /// Clips shorter than this many frames are neither queries nor searched (default 10).
     pub min_frames: usize,
     /// Parts to evaluate (default: whole only).
@@ -28,21 +38,36 @@ pub struct EvalParams {
     /// Candidates protocols: also train on the candidates inside a labelled unit
     /// that cover at least this share of it (default 0.9; above 1 turns it off).
     pub inside_min_frac: f64,
-    /// Candidates protocols: the fused ranking reported for the `default` method
-    /// as part `fused` (default [`Fusion::default`]; `None` turns it off).
-    pub fusion: Option<super::candidates::Fusion>,
+    /// Candidates protocols: report the shipped fused ranking of `rank` for the
+    /// `default` method as part `fused` (default on).
+    pub fused: bool,
+    /// The ranking (default [`RankParams::default`], what `search` ships): the
+    /// candidates' fusion, duration prior and suppression.
+    pub rank: RankParams,
 }
 
 impl Default for EvalParams {
     fn default() -> Self {
         EvalParams {
-            min_pair_count: 5,
+            min_pair_count: None,
+            methods: Default::default(),
+            baseline: Default::default(),
+            seed: 1,
             min_frames: 10,
             parts: vec![Part::Whole],
             segment: Default::default(),
             inside_min_frac: 0.9,
-            fusion: Some(Default::default()),
+            fused: true,
+            rank: RankParams::default(),
         }
+    }
+}
+
+impl EvalParams {
+    /// The minimum pair count in force for `protocol`.
+    pub fn pair_count(&self, protocol: Protocol) -> usize {
+        self.min_pair_count
+            .unwrap_or_else(|| protocol.min_pair_count())
     }
 }
 
@@ -183,90 +208,77 @@ pub fn query_allowed(query: &str, counts: &HashMap<ClassKey, usize>, min: usize)
             .all(|k| counts.get(k).copied().unwrap_or(0) >= min)
 }
 
-/// A trained ranker of one fold.
-pub enum Ranker {
-    /// CLAFIC model and options.
-    Clafic(Box<Model>, QueryOptions),
+/// A fold's trained ranker: a CLAFIC model or the baseline.
+pub enum Trained {
+    /// CLAFIC model.
+    Clafic(Box<Model>),
     /// Baseline.
     Baseline(Box<Baseline>),
 }
 
-impl Ranker {
-    /// Trains on row-major features of named clips.
+impl Trained {
+    /// Trains on row-major features of named units.
     pub fn train(
         algo: &Algo,
         names: &[&str],
         feats: &[f32],
         dim: usize,
-    ) -> Result<Ranker, IndexError> {
+    ) -> Result<Trained, IndexError> {
         Ok(match algo {
-            Algo::Clafic(cfg) => {
-                let m = Model::train(cfg, names, feats, dim)?;
-                let o = QueryOptions::from_config(cfg);
-                Ranker::Clafic(Box::new(m), o)
+            Algo::Clafic(cfg) => Trained::Clafic(Box::new(Model::train(cfg, names, feats, dim)?)),
+            Algo::Baseline(p) => {
+                Trained::Baseline(Box::new(Baseline::train(p, names, feats, dim)?))
             }
-            Algo::Baseline(p) => Ranker::Baseline(Box::new(Baseline::train(p, names, feats, dim)?)),
         })
     }
 
-    /// Index of registered rows (CLAFIC dictionary; the baseline keeps the features).
+    /// The CLAFIC dictionary of row-major features (`None` for the baseline,
+    /// which scores the features themselves).
     pub fn index(&self, feats: &[f32], dim: usize) -> Result<Option<Dictionary>, IndexError> {
         match self {
-            Ranker::Clafic(m, _) => Ok(Some(Dictionary::compute(m, feats, dim)?)),
-            Ranker::Baseline(_) => Ok(None),
+            Trained::Clafic(m) => Ok(Some(Dictionary::compute(m, feats, dim)?)),
+            Trained::Baseline(_) => Ok(None),
         }
     }
 
-    /// Labelled rows ranked best first (at most k).
-    pub fn rank(
-        &self,
-        query: &str,
-        dict: Option<&Dictionary>,
-        feats: &[f32],
+    /// The scorer of the ranking path over `dict` (CLAFIC) or `feats` (baseline).
+    pub fn scorer<'a>(
+        &'a self,
+        part: Part,
+        dict: Option<&'a Dictionary>,
+        feats: &'a [f32],
         dim: usize,
-        k: usize,
-    ) -> Result<Vec<u32>, IndexError> {
-        self.rank_with(query, dict, feats, dim, k, true)
+    ) -> Option<Scorer<'a>> {
+        match (self, dict) {
+            (Trained::Clafic(m), Some(d)) => Some(Scorer::Clafic(vec![PartIndex {
+                part,
+                model: m,
+                dict: d,
+                rows: None,
+            }])),
+            (Trained::Baseline(b), _) => Some(Scorer::Baseline {
+                baseline: b,
+                features: feats,
+                dim,
+            }),
+            (Trained::Clafic(_), None) => None,
+        }
     }
+}
 
-    /// Automatic candidates ranked best first: no sub-query ranking, like
-    /// `buyofu search` over auto rows ([`Weight::without_rivals`]).
-    pub fn rank_candidates(
-        &self,
-        query: &str,
-        dict: Option<&Dictionary>,
-        feats: &[f32],
-        dim: usize,
-        k: usize,
-    ) -> Result<Vec<u32>, IndexError> {
-        self.rank_with(query, dict, feats, dim, k, false)
-    }
-
-    fn rank_with(
-        &self,
-        query: &str,
-        dict: Option<&Dictionary>,
-        feats: &[f32],
-        dim: usize,
-        k: usize,
-        rivals: bool,
-    ) -> Result<Vec<u32>, IndexError> {
-        Ok(match (self, dict) {
-            (Ranker::Clafic(m, o), Some(d)) => {
-                let w = Weight::new(m, query, o);
-                if rivals { w } else { w.without_rivals() }
-            }
-            .search(d, k, &RowFilter::All)?
-            .into_iter()
-            .map(|h| h.row)
-            .collect(),
-            (Ranker::Baseline(b), _) => b
-                .rank(query, feats, dim, k)?
-                .into_iter()
-                .map(|h| h.row)
-                .collect(),
-            (Ranker::Clafic(..), None) => Vec::new(),
-        })
+/// The ranking parameters of one evaluated method: the shipped ones, with the
+/// method's algorithm.
+pub fn rank_params(spec: &MethodSpec, base: &RankParams) -> RankParams {
+    match &spec.algo {
+        Algo::Clafic(_) => RankParams {
+            method: Method::Clafic,
+            ..base.clone()
+        },
+        Algo::Baseline(b) => RankParams {
+            method: Method::Baseline,
+            baseline: *b,
+            ..base.clone()
+        },
     }
 }
 
@@ -279,7 +291,8 @@ pub fn run_clip_protocol(
     part: Part,
     params: &EvalParams,
     cache: &mut FeatureCache,
-) -> Result<ResultRow, IndexError> {
+) -> Result<ResultRow, EvalError> {
+    let rp = rank_params(spec, &params.rank).check()?;
     let (all, dim) = cache.get(set, part, spec);
     let mut per_fold = Vec::new();
     for fold in folds {
@@ -310,16 +323,46 @@ pub fn run_clip_protocol(
                 .entry(protocol.query_key(&set.clips[i].name))
                 .or_insert(0) += 1;
         }
-        queries.retain(|q, _| query_allowed(q, &counts, params.min_pair_count));
+        queries.retain(|q, _| query_allowed(q, &counts, params.pair_count(protocol)));
         let mut fm = FoldMetrics::default();
         if queries.is_empty() || test_idx.is_empty() {
             per_fold.push(fm);
             continue;
         }
-        let ranker = Ranker::train(&spec.algo, &names, &train, dim)?;
-        let dict = ranker.index(&test, dim)?;
+        let trained = Trained::train(&spec.algo, &names, &train, dim)?;
+        let dict = trained.index(&test, dim)?;
+        let Some(scorer) = trained.scorer(part, dict.as_ref(), &test, dim) else {
+            per_fold.push(fm);
+            continue;
+        };
+        let rows: Vec<RowInfo> = test_idx
+            .iter()
+            .map(|&i| {
+                let c = &set.clips[i];
+                RowInfo {
+                    source: MotionSource::Manual,
+                    take: c.take as i64,
+                    start: c.start,
+                    end: c.end,
+                    seconds: c.frames() as f64 / set.takes[c.take].frames.fps,
+                }
+            })
+            .collect();
+        let training = TrainingSet::default();
+        let synonyms = Synonyms::default();
+        let input = RankInput {
+            rows: &rows,
+            allowed: None,
+            scorer,
+            training: &training,
+            synonyms: &synonyms,
+        };
         for (q, n_rel) in &queries {
-            let order = ranker.rank(q, dict.as_ref(), &test, dim, test_idx.len())?;
+            let order: Vec<u32> = rank::rank(q, &input, &rp, test_idx.len())?
+                .hits
+                .iter()
+                .map(|h| h.row)
+                .collect();
             let flags: Vec<bool> = order
                 .iter()
                 .map(|&r| protocol.query_key(&set.clips[test_idx[r as usize]].name) == *q)

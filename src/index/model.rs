@@ -7,7 +7,7 @@ use crate::words::{ClassKey, ClassMode, Side, Term, Vocabulary, classes_of, toke
 use std::collections::{BTreeMap, HashMap};
 
 /// Weight of a class in the query score (eq 11).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Weighting {
     /// Every class weighs 1.
     None,
@@ -16,7 +16,7 @@ pub enum Weighting {
 }
 
 /// Everything that shapes training and the default query.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// CLAFIC hyper-parameters (kappa, d rule, scaling of x).
     pub clafic: ClaficParams,

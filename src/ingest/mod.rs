@@ -251,21 +251,14 @@ fn build_take(
         None => None,
     };
     let frames = standardise(take, &opts.standardise, map.as_ref()).map_err(st_err)?;
-    cut_take(
-        &job.path,
-        &job.info,
-        take.format.as_str(),
-        frames,
-        labels,
-        opts,
-    )
+    cut_take(&job.path, &job.info, take.format, frames, labels, opts)
 }
 
 /// Cuts a standardised take into its labelled basic motions with features.
 pub(crate) fn cut_take(
     path: &Path,
     info: &datasets::TakeInfo,
-    format: &str,
+    format: crate::skeleton::SourceFormat,
     frames: crate::standardise::StandardisedTake,
     labels: &Labels,
     opts: &ImportOptions,
@@ -326,7 +319,7 @@ pub(crate) fn cut_take(
     Ok(NewTake {
         source_path: file.clone(),
         stem,
-        format: format.to_string(),
+        format,
         performer: opts
             .performer
             .clone()

@@ -395,7 +395,14 @@ pub fn prepare_sessions(
             };
             let st = standardise_with_centres(take, centres, &axes, &opts.standardise)
                 .map_err(|e| standardise_error(&file, e))?;
-            let t = cut_take(path, &infos[i], "sensors", st.take, &labels, opts)?;
+            let t = cut_take(
+                path,
+                &infos[i],
+                crate::skeleton::SourceFormat::Sensors,
+                st.take,
+                &labels,
+                opts,
+            )?;
             progress();
             Ok((t, residuals))
         })

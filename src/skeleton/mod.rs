@@ -34,6 +34,22 @@ impl SourceFormat {
             SourceFormat::Sensors => "sensors",
         }
     }
+
+    /// Parses the stored spelling.
+    pub fn from_name(s: &str) -> Option<SourceFormat> {
+        match s {
+            "bvh" => Some(SourceFormat::Bvh),
+            "amc" => Some(SourceFormat::Amc),
+            "sensors" => Some(SourceFormat::Sensors),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for SourceFormat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 /// One joint of a hierarchy, BVH-style: the joint sits at `offset` from its

@@ -10,6 +10,7 @@ use super::{Store, StoreError};
 use crate::features::Part;
 use crate::index::dictionary::{Dictionary, RowStats};
 use crate::index::model::Model;
+use crate::rank::training::TrainingInfo;
 use rusqlite::{Connection, OptionalExtension, params};
 
 pub(crate) const INDEX_TABLES: &str = "
@@ -36,8 +37,8 @@ CREATE TABLE IF NOT EXISTS dict_columns (
 pub struct StoredIndex {
     /// The part.
     pub part: Part,
-    /// Training description (JSON): parameters, collections, counts.
-    pub info: serde_json::Value,
+    /// Training description: parameters, collections, units, counts.
+    pub info: TrainingInfo,
     /// The model.
     pub model: Model,
     /// Motion id of each dictionary row, ascending.
@@ -112,7 +113,14 @@ impl Store {
         for ix in indexes {
             tx.execute(
                 "INSERT INTO models(part, info, blob) VALUES (?1, ?2, ?3)",
-                params![ix.part.name(), ix.info.to_string(), ix.model.to_bytes()],
+                params![
+                    ix.part.name(),
+                    serde_json::to_string(&ix.info).map_err(|e| StoreError::Corrupt(format!(
+                        "training info of part {}: {e}",
+                        ix.part
+                    )))?,
+                    ix.model.to_bytes()
+                ],
             )?;
             write_dictionary(&tx, ix.part, &ix.ids, &ix.dictionary)?;
         }
@@ -130,7 +138,7 @@ impl Store {
     }
 
     /// A part's model and its training description.
-    pub fn model(&self, part: Part) -> Result<Option<(Model, serde_json::Value)>, StoreError> {
+    pub fn model(&self, part: Part) -> Result<Option<(Model, TrainingInfo)>, StoreError> {
         let row: Option<(String, Vec<u8>)> = self
             .conn
             .query_row(
@@ -144,8 +152,18 @@ impl Store {
         };
         let model = Model::from_bytes(&b)
             .map_err(|e| StoreError::Corrupt(format!("model of part {part}: {e}")))?;
-        let info = serde_json::from_str(&info)
-            .map_err(|e| StoreError::Corrupt(format!("model info of part {part}: {e}")))?;
+        let info: TrainingInfo = serde_json::from_str(&info).map_err(|e| {
+            StoreError::Corrupt(format!(
+                "training info of part {part} (written by another buyofu version? train again): {e}"
+            ))
+        })?;
+        if info.version != TrainingInfo::VERSION {
+            return Err(StoreError::Corrupt(format!(
+                "training info of part {part} has version {}, this buyofu reads {}; train again",
+                info.version,
+                TrainingInfo::VERSION
+            )));
+        }
         Ok(Some((model, info)))
     }
 
@@ -222,25 +240,5 @@ impl Store {
         let d = Dictionary::from_stored(model, rows, columns, stats)
             .map_err(|e| corrupt(&e.to_string()))?;
         Ok((d, ids))
-    }
-
-    /// Appends rows to a part's stored dictionary (registering new motions), in one transaction.
-    pub fn append_dictionary(
-        &mut self,
-        part: Part,
-        model: &Model,
-        new_ids: &[i64],
-        features: &[f32],
-        dim: usize,
-    ) -> Result<(), StoreError> {
-        let (mut d, mut ids) = self.dictionary(part, model, None)?;
-        d.append(model, features, dim).map_err(|e| {
-            StoreError::Corrupt(format!("appending to the dictionary of part {part}: {e}"))
-        })?;
-        ids.extend_from_slice(new_ids);
-        let tx = self.conn.savepoint()?;
-        write_dictionary(&tx, part, &ids, &d)?;
-        tx.commit()?;
-        Ok(())
     }
 }

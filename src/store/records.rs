@@ -3,33 +3,25 @@
 use crate::features::Part;
 use crate::standardise::StandardisedTake;
 
-/// Where a basic motion came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum MotionSource {
-    /// Cut by hand (a labels file, a dataset's labels, or a whole labelled take).
-    Manual,
-    /// A candidate found by automatic segmentation.
-    Auto,
-}
+pub use crate::rank::MotionSource;
+use crate::skeleton::SourceFormat;
 
-impl MotionSource {
-    /// `manual` or `auto`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            MotionSource::Manual => "manual",
-            MotionSource::Auto => "auto",
-        }
-    }
-
-    /// Parses `manual` / `auto`.
-    pub fn from_name(s: &str) -> Option<MotionSource> {
-        match s {
-            "manual" => Some(MotionSource::Manual),
-            "auto" => Some(MotionSource::Auto),
-            _ => None,
-        }
-    }
+/// A stored text column parsed into its enum; an unknown spelling is a
+/// conversion error (the store reports it as corrupt), never a default.
+fn decode<T>(
+    r: &rusqlite::Row<'_>,
+    i: usize,
+    parse: impl Fn(&str) -> Option<T>,
+    what: &'static str,
+) -> rusqlite::Result<T> {
+    let s: String = r.get(i)?;
+    parse(&s).ok_or_else(|| {
+        rusqlite::Error::FromSqlConversionFailure(
+            i,
+            rusqlite::types::Type::Text,
+            format!("unknown {what} `{s}`").into(),
+        )
+    })
 }
 
 /// One collection's contents.
@@ -62,7 +54,7 @@ pub struct TakeRecord {
     /// File stem (name without folder and extension).
     pub stem: String,
     /// `bvh`, `amc` or `sensors`.
-    pub format: String,
+    pub format: SourceFormat,
     /// Frames per second.
     pub fps: f64,
     /// Number of frames.
@@ -93,7 +85,7 @@ pub(crate) fn take_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<TakeRecor
         collection: r.get(1)?,
         source_path: r.get(2)?,
         stem: r.get(3)?,
-        format: r.get(4)?,
+        format: decode(r, 4, SourceFormat::from_name, "take format")?,
         fps: r.get(5)?,
         frames: r.get(6)?,
         performer: r.get(7)?,
@@ -126,13 +118,13 @@ pub struct MotionRecord {
     /// Last frame, inclusive.
     pub end_frame: i64,
     /// Part the label is about.
-    pub part: String,
+    pub part: Part,
     /// Name (`None` for auto candidates).
     pub name: Option<String>,
     /// Motion words of the name.
     pub words: Vec<String>,
     /// `manual` or `auto`.
-    pub source: String,
+    pub source: MotionSource,
 }
 
 pub(crate) const MOTION_SELECT: &str = "SELECT m.id, m.take_id, t.source_path, c.name, t.performer, m.start_frame, m.end_frame,
@@ -148,10 +140,12 @@ pub(crate) fn motion_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<MotionR
         performer: r.get(4)?,
         start_frame: r.get(5)?,
         end_frame: r.get(6)?,
-        part: r.get(7)?,
+        part: decode(r, 7, Part::from_name, "motion part")?,
         name: r.get(8)?,
-        words: serde_json::from_str(&words).unwrap_or_default(),
-        source: r.get(10)?,
+        words: serde_json::from_str(&words).map_err(|e| {
+            rusqlite::Error::FromSqlConversionFailure(9, rusqlite::types::Type::Text, Box::new(e))
+        })?,
+        source: decode(r, 10, MotionSource::from_name, "motion source")?,
     })
 }
 
@@ -193,7 +187,7 @@ pub struct NewTake {
     /// File stem.
     pub stem: String,
     /// `bvh`, `amc`, `sensors`.
-    pub format: String,
+    pub format: SourceFormat,
     /// Performer.
     pub performer: Option<String>,
     /// Skeleton file, for ASF/AMC.

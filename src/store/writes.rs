@@ -101,7 +101,7 @@ impl Store {
                     cid,
                     t.source_path,
                     t.stem,
-                    t.format,
+                    t.format.as_str(),
                     f.fps,
                     f.n_frames as i64,
                     t.performer,

@@ -1,6 +1,6 @@
 //! Command-line arguments. Every option's doc states its default.
 
-use buyofu::ingest::datasets::Dataset;
+use crate::choices::{DatasetArg, InputFormatArg, MethodArg, ProtocolArg};
 use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -217,7 +217,7 @@ pub struct CheckArgs {
 pub struct EvalArgs {
     /// Protocol.
     #[arg(long, value_enum)]
-    pub dataset: buyofu::eval::Protocol,
+    pub dataset: ProtocolArg,
     /// Data folder laid out like ../shared/data/... (the dataset's folder or its parent)
     /// [default: required, except for synthetic, which synthesises its own].
     #[arg(long)]
@@ -268,7 +268,7 @@ pub struct ImportArgs {
     pub collection: String,
     /// Dataset conventions for names, performers, skeletons and segments [default: none].
     #[arg(long, value_enum)]
-    pub dataset: Option<Dataset>,
+    pub dataset: Option<DatasetArg>,
     /// Labels file(s): take, start_frame, end_frame (0-based, inclusive), part, name [default: none].
     #[arg(long)]
     pub labels: Vec<PathBuf>,
@@ -306,7 +306,7 @@ pub struct ImportArgs {
     pub json: bool,
     /// Input format: skeletal (.bvh, .amc) or sensors (.tsv, .sensors 6-DOF sensor files) [default: skeletal].
     #[arg(long, value_enum, default_value = "skeletal")]
-    pub format: buyofu::ingest::InputFormat,
+    pub format: InputFormatArg,
     /// Sensor-map TOML (`[sensors] their_name = "r_forearm"`) for --format sensors [default: none].
     #[arg(long)]
     pub sensor_map: Option<PathBuf>,
@@ -462,7 +462,7 @@ pub struct SearchArgs {
     pub top: usize,
     /// Ranking method [default: clafic].
     #[arg(long, value_enum, default_value = "clafic")]
-    pub method: buyofu::engine::SearchMethod,
+    pub method: MethodArg,
     /// Which motions: manual (labelled and unnamed imported takes), auto (candidates
     /// of `segment`) or all; with all, scores are standardised within each source
     /// [default: all].
@@ -490,10 +490,15 @@ pub struct SearchArgs {
     /// Add each hit's per-pair weight and similarity [default: off].
     #[arg(long)]
     pub explain: bool,
-    /// Log-duration prior strength: scores lose S x z^2/2 of the motion's log duration
-    /// against the query's training motions, 0 to 100; `eval` uses 0.4 for candidates [default: 0, off].
-    #[arg(long, default_value = "0", value_parser = parse_prior)]
-    pub duration_prior: f64,
+    /// Candidates' log-duration prior strength: a candidate's score loses S x z^2/2 of
+    /// its log duration against the query's training units, 0 to 100 [default: 0.4, as
+    /// measured by `eval`'s fused rows].
+    #[arg(long, value_parser = parse_prior)]
+    pub duration_prior: Option<f64>,
+    /// Candidates' ranking: `PART:WEIGHT,...` over the whole body's candidates
+    /// [default: whole:1,legs:0.5, as measured by `eval`'s fused rows].
+    #[arg(long)]
+    pub fusion: Option<String>,
     /// Print JSON [default: off].
     #[arg(long)]
     pub json: bool,

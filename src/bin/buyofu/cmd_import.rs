@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
     let mut opts = ImportOptions {
         collection: a.collection.clone(),
-        dataset: a.dataset,
+        dataset: a.dataset.map(Into::into),
         labels: a.labels.clone(),
         skeleton: a.skeleton.clone(),
         performer: a.performer.clone(),
@@ -40,9 +40,9 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
         );
     }
     opts.skip_bad = a.skip_bad;
-    opts.format = a.format;
+    opts.format = a.format.into();
     opts.sensor_map = a.sensor_map.clone();
-    if a.format == ingest::InputFormat::Sensors {
+    if opts.format == ingest::InputFormat::Sensors {
         return crate::cmd_sensors::import(db, &a, &opts);
     }
     let found = ingest::discover::discover_motion_files(&a.paths)?;

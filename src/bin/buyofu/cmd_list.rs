@@ -57,7 +57,7 @@ pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
         "motion {} ({}): {}",
         m.id,
         m.source,
-        buyofu::engine::motion_label(m.name.as_deref(), &m.source, None)
+        buyofu::engine::motion_label(m.name.as_deref(), m.source, None)
     );
     crate::outln!(
         "  words: {}",

@@ -80,28 +80,44 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         SourceArg::Manual => Some(MotionSource::Manual),
         SourceArg::Auto => Some(MotionSource::Auto),
     };
+    let mut fusion = match &a.fusion {
+        Some(f) => f
+            .parse::<buyofu::rank::Fusion>()
+            .map_err(|e| UsageError(format!("--fusion: {e}")))?,
+        None => buyofu::rank::Fusion::default(),
+    };
+    if let Some(p) = a.duration_prior {
+        fusion.duration_prior = p as f32;
+    }
     let opts = SearchOptions {
         part: a.part,
         top: a.top,
-        method: a.method,
         collections: a.collections.clone(),
         source,
-        mode: a.classes.map(|c| match c {
-            ClassesArg::Pairs => ClassMode::Pairs,
-            ClassesArg::Words => ClassMode::Words,
-            ClassesArg::Directed => ClassMode::DirectedPairs,
-        }),
-        weighting: if a.no_weighting { Some(false) } else { None },
-        zt_norm: if a.no_zt_norm { Some(false) } else { None },
-        suppress: if a.suppress >= 1.0 {
-            None
-        } else {
-            Some(a.suppress)
-        },
         explain: a.explain,
-        duration_prior: a.duration_prior,
-        baseline: buyofu::index::baseline::BaselineParams {
-            threshold,
+        rank: buyofu::rank::RankParams {
+            method: a.method.into(),
+            mode: a.classes.map(|c| match c {
+                ClassesArg::Pairs => ClassMode::Pairs,
+                ClassesArg::Words => ClassMode::Words,
+                ClassesArg::Directed => ClassMode::DirectedPairs,
+            }),
+            weighting: if a.no_weighting {
+                Some(buyofu::index::model::Weighting::None)
+            } else {
+                None
+            },
+            zt_norm: if a.no_zt_norm { Some(false) } else { None },
+            suppress: if a.suppress >= 1.0 {
+                None
+            } else {
+                Some(a.suppress)
+            },
+            fusion,
+            baseline: buyofu::index::baseline::BaselineParams {
+                threshold,
+                ..Default::default()
+            },
             ..Default::default()
         },
     };

@@ -139,7 +139,7 @@ pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
     let t = store
         .take(a.take_id)?
         .with_context(|| format!("no take with id {}", a.take_id))?;
-    if t.format != "sensors" {
+    if t.format != buyofu::skeleton::SourceFormat::Sensors {
         bail!(
             "take {} ({}) is a {} take, not a sensor take: joint centres are estimated only for takes imported with --format sensors",
             t.id,

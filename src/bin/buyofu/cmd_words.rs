@@ -164,7 +164,7 @@ pub fn motions(db: &Path, a: MotionsArgs) -> anyhow::Result<()> {
             "motion": m.id, "take": m.take, "collection": m.collection,
             "take_stem": t.map(|t| t.stem.clone()).unwrap_or_default(),
             "take_path": m.take_path, "name": m.name, "source": m.source,
-            "label": buyofu::engine::motion_label(m.name.as_deref(), &m.source, None),
+            "label": buyofu::engine::motion_label(m.name.as_deref(), m.source, None),
             "start_frame": m.start_frame, "end_frame": m.end_frame,
             "frames": frames, "seconds": frames as f64 / fps, "part": m.part,
         }));

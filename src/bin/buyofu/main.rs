@@ -4,6 +4,7 @@
 //! quiet, successful exit.
 
 mod args;
+mod choices;
 mod cmd_body_map;
 mod cmd_eval;
 mod cmd_import;

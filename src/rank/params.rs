@@ -1,0 +1,142 @@
+//! Ranking parameters, checked before use (the `ClaficParams` pattern).
+
+use super::error::RankError;
+use super::fusion::Fusion;
+use crate::index::baseline::BaselineParams;
+use crate::index::model::Weighting;
+use crate::words::ClassMode;
+
+/// The ranking algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// CLAFIC word-pair subspaces (eq 11).
+    Clafic,
+    /// The authors' earlier method (mean and variance per word, section 9).
+    Baseline,
+}
+
+/// Unchecked ranking parameters; every default is the shipped, measured one.
+/// Call [`RankParams::check`] before ranking.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RankParams {
+    /// Method (default CLAFIC).
+    pub method: Method,
+    /// Classes: words, pairs or direction-aware pairs (default: the model's).
+    pub mode: Option<ClassMode>,
+    /// -log P weighting (default: the model's, which is on).
+    pub weighting: Option<Weighting>,
+    /// ZT-norm (default: the model's, which is on for configuration V).
+    pub zt_norm: Option<bool>,
+    /// How automatic candidates are scored (default [`Fusion::default`]: whole x 1
+    /// + legs x 0.5, duration prior 0.4). It applies when the primary part is the
+    /// fusion's first part and every listed part is indexed; otherwise candidates
+    /// are scored by the primary part alone, without the prior.
+    pub fusion: Fusion,
+    /// Sub-query ranking for labelled motions (default on; candidates never use it).
+    pub rivals: bool,
+    /// Temporal suppression of automatic candidates: drop a candidate whose eq 15
+    /// agreement with a better candidate of the same take exceeds this (default
+    /// 0.5; `None` off). Labelled motions are never suppressed.
+    pub suppress: Option<f64>,
+    /// Baseline variance threshold (default p50).
+    pub baseline: BaselineParams,
+}
+
+impl Default for RankParams {
+    fn default() -> Self {
+        RankParams {
+            method: Method::Clafic,
+            mode: None,
+            weighting: None,
+            zt_norm: None,
+            fusion: Fusion::default(),
+            rivals: true,
+            suppress: Some(0.5),
+            baseline: BaselineParams::default(),
+        }
+    }
+}
+
+/// Checked [`RankParams`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidRankParams(RankParams);
+
+impl std::ops::Deref for ValidRankParams {
+    type Target = RankParams;
+    fn deref(&self) -> &RankParams {
+        &self.0
+    }
+}
+
+impl RankParams {
+    /// Checks every field.
+    pub fn check(self) -> Result<ValidRankParams, RankError> {
+        let bad = |name, expected: &str| {
+            Err(RankError::Param {
+                name,
+                expected: expected.to_string(),
+            })
+        };
+        if let Some(t) = self.suppress
+            && !(0.0..=1.0).contains(&t)
+        {
+            return bad("suppress", "an agreement in [0, 1]");
+        }
+        let f = &self.fusion;
+        if f.weights.is_empty() {
+            return bad("fusion", "at least one part");
+        }
+        if f.weights.iter().any(|w| !w.1.is_finite()) {
+            return bad("fusion", "finite weights");
+        }
+        if !(f.duration_prior.is_finite() && f.duration_prior >= 0.0) {
+            return bad("fusion.duration_prior", "a finite number >= 0");
+        }
+        let mut parts = f.parts();
+        parts.sort();
+        if parts.windows(2).any(|w| w[0] == w[1]) {
+            return bad("fusion", "each part listed once");
+        }
+        Ok(ValidRankParams(self))
+    }
+
+    /// [`check`](Self::check) by reference.
+    pub fn checked(&self) -> Result<ValidRankParams, RankError> {
+        self.clone().check()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::features::Part;
+
+    #[test]
+    fn defaults_pass_and_bad_values_are_named() {
+        assert!(RankParams::default().check().is_ok());
+        let e = RankParams {
+            suppress: Some(1.5),
+            ..Default::default()
+        }
+        .check()
+        .unwrap_err();
+        assert!(e.to_string().contains("suppress"), "{e}");
+        let twice = RankParams {
+            fusion: Fusion {
+                weights: vec![(Part::Whole, 1.0), (Part::Whole, 1.0)],
+                duration_prior: 0.0,
+            },
+            ..Default::default()
+        };
+        assert!(twice.check().is_err());
+        let neg = RankParams {
+            fusion: Fusion {
+                duration_prior: -1.0,
+                ..Fusion::default()
+            },
+            ..Default::default()
+        };
+        assert!(neg.check().is_err());
+    }
+}

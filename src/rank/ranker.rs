@@ -1,0 +1,354 @@
+//! The ranking itself: scores per row, by source, then best first with suppression.
+
+use super::error::RankError;
+use super::params::{Method, ValidRankParams};
+use super::rows::{MotionSource, RowInfo};
+use super::training::TrainingSet;
+use crate::features::Part;
+use crate::index::baseline::Baseline;
+use crate::index::dictionary::Dictionary;
+use crate::index::duration::DurationPrior;
+use crate::index::model::Model;
+use crate::index::query::{Hit, QueryOptions, RowFilter, Weight};
+use crate::segment::suppress_overlaps;
+use crate::words::Synonyms;
+
+/// One part's model and dictionary.
+#[derive(Debug, Clone, Copy)]
+pub struct PartIndex<'a> {
+    /// The part.
+    pub part: Part,
+    /// Its model.
+    pub model: &'a Model,
+    /// Its dictionary.
+    pub dict: &'a Dictionary,
+    /// This dictionary's row of each ranked row (`u32::MAX`: not indexed here).
+    /// `None`: the same row numbers. The primary part (the first) must be `None`.
+    pub rows: Option<&'a [u32]>,
+}
+
+/// Where the scores come from.
+#[derive(Debug, Clone)]
+pub enum Scorer<'a> {
+    /// CLAFIC: the primary part first, then any other part the fusion may use.
+    Clafic(Vec<PartIndex<'a>>),
+    /// The baseline over row-major feature vectors (one per ranked row).
+    Baseline {
+        /// The trained baseline.
+        baseline: &'a Baseline,
+        /// Features, `rows x dim`.
+        features: &'a [f32],
+        /// Feature dimension.
+        dim: usize,
+    },
+}
+
+/// Everything a ranking reads.
+#[derive(Debug, Clone)]
+pub struct RankInput<'a> {
+    /// One entry per ranked row.
+    pub rows: &'a [RowInfo],
+    /// Rows that may be returned, strictly ascending (`None`: every row).
+    pub allowed: Option<&'a [u32]>,
+    /// Scores.
+    pub scorer: Scorer<'a>,
+    /// The training units (duration prior).
+    pub training: &'a TrainingSet,
+    /// User synonyms (query normalisation).
+    pub synonyms: &'a Synonyms,
+}
+
+/// A query's ranking.
+#[derive(Debug, Clone)]
+pub struct Ranking {
+    /// The primary part's parsed query (CLAFIC only): words, classes, corrections.
+    pub weight: Option<Weight>,
+    /// Rows best first (after suppression), at most the requested number.
+    pub hits: Vec<Hit>,
+    /// Scores were standardised within each source (both were ranked together).
+    pub per_source: bool,
+    /// The parts whose scores were fused for candidates (empty: none ranked).
+    pub fused: Vec<Part>,
+    /// The duration prior applied to candidates, when one was.
+    pub prior: Option<DurationPrior>,
+}
+
+/// Parses `text` for `model` with the ranking's query options over the model's
+/// defaults (a caller that loads dictionary columns lazily asks this first).
+pub fn parse_query(
+    model: &Model,
+    text: &str,
+    params: &ValidRankParams,
+    synonyms: &Synonyms,
+) -> Weight {
+    let mut qo = QueryOptions::from_config(model.config());
+    if let Some(m) = params.mode {
+        qo = qo.mode(m);
+    }
+    if let Some(w) = params.weighting {
+        qo = qo.weighting(w);
+    }
+    if let Some(z) = params.zt_norm {
+        qo = qo.zt_norm(z);
+    }
+    let w = Weight::with_synonyms(model, text, &qo, synonyms);
+    if params.rivals { w } else { w.without_rivals() }
+}
+
+/// Ranks the allowed rows of `input` for `query`, returning at most `top`.
+///
+/// Labelled motions score by the primary part's eq 11 (with sub-query ranking
+/// when `params.rivals`); candidates by the fused parts without it, minus the
+/// duration prior; when both are ranked, each score is standardised within its
+/// source. Ties go to the lower row.
+pub fn rank(
+    query: &str,
+    input: &RankInput<'_>,
+    params: &ValidRankParams,
+    top: usize,
+) -> Result<Ranking, RankError> {
+    let n = input.rows.len();
+    if let Some(a) = input.allowed {
+        if a.windows(2).any(|w| w[0] >= w[1]) || a.last().is_some_and(|&r| r as usize >= n) {
+            return Err(RankError::Input(
+                "allowed rows must be ascending row numbers",
+            ));
+        }
+    }
+    let allowed: Vec<u32> = match input.allowed {
+        Some(a) => a.to_vec(),
+        None => (0..n as u32).collect(),
+    };
+    let has = |s: MotionSource| allowed.iter().any(|&r| input.rows[r as usize].source == s);
+    let (manual, auto) = (has(MotionSource::Manual), has(MotionSource::Auto));
+    let mut out = Ranking {
+        weight: None,
+        hits: Vec::new(),
+        per_source: manual && auto,
+        fused: Vec::new(),
+        prior: None,
+    };
+    let scores: Vec<f32> = match &input.scorer {
+        Scorer::Baseline {
+            baseline,
+            features,
+            dim,
+        } => {
+            if params.method != Method::Baseline {
+                return Err(RankError::Input(
+                    "a baseline scorer needs the baseline method",
+                ));
+            }
+            if features.len() != n * dim {
+                return Err(RankError::Input("baseline features: one vector per row"));
+            }
+            out.per_source = false;
+            let ranked = baseline.rank(query, features, *dim, n)?;
+            if ranked.is_empty() {
+                // No query word the baseline knows: nothing matches.
+                return Ok(out);
+            }
+            let mut s = vec![f32::INFINITY; n];
+            for h in ranked {
+                s[h.row as usize] = h.score;
+            }
+            let mut hits = Vec::new();
+            for &r in &allowed {
+                hits.push(Hit {
+                    row: r,
+                    score: -s[r as usize],
+                });
+            }
+            return finish(out, hits, input, params, top);
+        }
+        Scorer::Clafic(parts) => {
+            let Some(primary) = parts.first() else {
+                return Err(RankError::Input("no part to score"));
+            };
+            if primary.rows.is_some() || primary.dict.rows() != n {
+                return Err(RankError::Input(
+                    "the primary part's dictionary rows are the ranked rows",
+                ));
+            }
+            let weight = parse_query(primary.model, query, params, input.synonyms);
+            if !auto {
+                // Labelled motions only: the exact top-k scan, nothing suppressed.
+                let filter = match input.allowed {
+                    Some(a) => RowFilter::Sorted(a),
+                    None => RowFilter::All,
+                };
+                out.hits = weight.search(primary.dict, top, &filter)?;
+                out.weight = Some(weight);
+                return Ok(out);
+            }
+            let mut scores = vec![0.0f32; n];
+            if manual {
+                let s = weight.score_all(primary.dict)?;
+                for &r in &allowed {
+                    if input.rows[r as usize].source == MotionSource::Manual {
+                        scores[r as usize] = s[r as usize];
+                    }
+                }
+            }
+            let cand = candidate_scores(query, parts, input, params, &mut out)?;
+            for &r in &allowed {
+                if input.rows[r as usize].source == MotionSource::Auto {
+                    scores[r as usize] = cand[r as usize];
+                }
+            }
+            out.weight = Some(weight);
+            scores
+        }
+    };
+    let mut scores = scores;
+    if out.per_source {
+        standardise_per_source(&mut scores, &allowed, input.rows);
+    }
+    let hits = allowed
+        .iter()
+        .map(|&r| Hit {
+            row: r,
+            score: scores[r as usize],
+        })
+        .collect();
+    finish(out, hits, input, params, top)
+}
+
+/// Candidates' scores of every row (rows of other sources get garbage-free zeros).
+fn candidate_scores(
+    query: &str,
+    parts: &[PartIndex<'_>],
+    input: &RankInput<'_>,
+    params: &ValidRankParams,
+    out: &mut Ranking,
+) -> Result<Vec<f32>, RankError> {
+    let n = input.rows.len();
+    let primary = parts[0];
+    let fusion = &params.fusion;
+    let find = |p: Part| parts.iter().find(|x| x.part == p);
+    let fused =
+        fusion.primary() == primary.part && fusion.parts().into_iter().all(|p| find(p).is_some());
+    let plain = |pi: &PartIndex<'_>| -> Result<Vec<f32>, RankError> {
+        let w = parse_query(pi.model, query, params, input.synonyms).without_rivals();
+        let s = w.score_all(pi.dict)?;
+        Ok(match pi.rows {
+            None => s,
+            Some(map) => {
+                if map.len() != n {
+                    return Err(RankError::Input("a part's row map: one entry per row"));
+                }
+                map.iter()
+                    .map(|&m| s.get(m as usize).copied().unwrap_or(0.0))
+                    .collect()
+            }
+        })
+    };
+    if !fused {
+        return plain(&primary);
+    }
+    let mut per_part = Vec::with_capacity(fusion.weights.len());
+    for &(p, _) in &fusion.weights {
+        per_part.push(plain(find(p).expect("checked above"))?);
+    }
+    out.fused = fusion.parts();
+    let penalty: Option<Vec<f32>> = if fusion.duration_prior != 0.0 {
+        let names = input.training.name_refs();
+        DurationPrior::fit(query, &names, &input.training.seconds).map(|p| {
+            out.prior = Some(p);
+            input
+                .rows
+                .iter()
+                .map(|r| p.penalty(r.seconds) as f32)
+                .collect()
+        })
+    } else {
+        None
+    };
+    Ok(fusion.combine(&per_part, penalty.as_deref()))
+}
+
+/// Scores standardised within each source over the allowed rows: thousands of
+/// candidate fragments no longer outrank the labelled motions merely by being
+/// many; a candidate comes first only when it stands out among the candidates
+/// more than the labelled motion does among its own.
+fn standardise_per_source(scores: &mut [f32], allowed: &[u32], rows: &[RowInfo]) {
+    let is_auto = |r: u32| (rows[r as usize].source == MotionSource::Auto) as usize;
+    let mut stats = [(0.0f64, 0.0f64, 0usize); 2];
+    for &r in allowed {
+        let s = &mut stats[is_auto(r)];
+        let x = scores[r as usize] as f64;
+        s.0 += x;
+        s.1 += x * x;
+        s.2 += 1;
+    }
+    let norm: Vec<(f64, f64)> = stats
+        .iter()
+        .map(|&(sum, sq, n)| {
+            let n = n.max(1) as f64;
+            let mean = sum / n;
+            let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
+            (mean, sd)
+        })
+        .collect();
+    for &r in allowed {
+        let (m, sd) = norm[is_auto(r)];
+        let x = &mut scores[r as usize];
+        *x = ((*x as f64 - m) / sd) as f32;
+    }
+}
+
+/// Best first (ties by lower row), then suppression of near-copy candidates,
+/// widening the sorted prefix until `top` survive or every row is sorted.
+fn finish(
+    mut out: Ranking,
+    mut hits: Vec<Hit>,
+    input: &RankInput<'_>,
+    params: &ValidRankParams,
+    top: usize,
+) -> Result<Ranking, RankError> {
+    let order = |a: &Hit, b: &Hit| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row));
+    let total = hits.len();
+    let Some(t) = params.suppress else {
+        out.hits = select_top(&mut hits, top.min(total), order);
+        return Ok(out);
+    };
+    let mut fetch = top.saturating_mul(20).max(100).min(total);
+    loop {
+        let mut prefix = hits.clone();
+        let sorted = select_top(&mut prefix, fetch, order);
+        let spans: Vec<(i64, usize, usize)> = sorted
+            .iter()
+            .map(|h| {
+                let r = &input.rows[h.row as usize];
+                match r.source {
+                    MotionSource::Auto => (r.take, r.start, r.end),
+                    // A group of its own (no take number is this low): never suppressed.
+                    MotionSource::Manual => (i64::MIN + h.row as i64, 0, 0),
+                }
+            })
+            .collect();
+        let keep = suppress_overlaps(&spans, t, top);
+        if keep.len() >= top || fetch >= total {
+            out.hits = keep.into_iter().map(|i| sorted[i]).collect();
+            return Ok(out);
+        }
+        fetch = fetch.saturating_mul(4).min(total);
+    }
+}
+
+/// The `k` best of `hits` in order (partial selection, then a sort of the prefix).
+fn select_top(
+    hits: &mut [Hit],
+    k: usize,
+    order: impl Fn(&Hit, &Hit) -> std::cmp::Ordering,
+) -> Vec<Hit> {
+    if k == 0 {
+        return Vec::new();
+    }
+    if k < hits.len() {
+        hits.select_nth_unstable_by(k - 1, &order);
+    }
+    let mut head = hits[..k.min(hits.len())].to_vec();
+    head.sort_by(&order);
+    head
+}
