@@ -225,7 +225,7 @@ fn segment_search_export_reimport() {
     assert!(
         out.hits
             .iter()
-            .all(|h| h.source == "auto" && h.name.is_none())
+            .all(|h| h.source == MotionSource::Auto && h.name.is_none())
     );
     // Suppression: no two hits of one take overlap by more than the threshold.
     for (i, a) in out.hits.iter().enumerate() {
@@ -270,8 +270,14 @@ fn segment_search_export_reimport() {
         &store,
         "mae geri",
         &SearchOptions {
-            duration_prior: 1e4,
-            suppress: None,
+            rank: buyofu::rank::RankParams {
+                fusion: buyofu::rank::Fusion {
+                    duration_prior: 1e4,
+                    ..Default::default()
+                },
+                suppress: None,
+                ..Default::default()
+            },
             ..opts.clone()
         },
     )
@@ -282,7 +288,17 @@ fn segment_search_export_reimport() {
         .unwrap();
     let top_pen = prior.penalty(secs_of(top));
     assert!(top_pen <= best_pen + 1e-2, "top {top_pen} best {best_pen}");
-    let plain = engine::search(&store, "mae geri", &opts).unwrap();
+    let without_prior = SearchOptions {
+        rank: buyofu::rank::RankParams {
+            fusion: buyofu::rank::Fusion {
+                duration_prior: 0.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        ..opts.clone()
+    };
+    let plain = engine::search(&store, "mae geri", &without_prior).unwrap();
     let plain_pen = autos
         .iter()
         .find(|m| m.id == plain.hits[0].motion)

@@ -3,35 +3,20 @@
 
 mod common;
 
-use buyofu::eval::{EvalParams, Protocol, methods, protocols, run};
+use buyofu::eval::{EvalParams, MethodSet, Protocol};
 use buyofu::features::Part;
-use buyofu::index::baseline::BaselineParams;
 use std::path::Path;
 
+/// Rows of the main methods through the library's one evaluation entry point.
 fn rows(protocol: Protocol, data: &Path, parts: &[Part]) -> Vec<buyofu::eval::ResultRow> {
-    let specs = methods::main_methods(BaselineParams::default());
     let params = EvalParams {
         parts: parts.to_vec(),
-        min_pair_count: if protocol == Protocol::Mocap6 { 1 } else { 5 },
+        methods: MethodSet::Main,
         ..Default::default()
     };
-    if protocol.is_candidates() {
-        return buyofu::eval::candidates::run(protocol, data, &specs, &params, 1)
-            .unwrap()
-            .results;
-    }
-    let set = protocols::load(protocol, data).unwrap();
-    let folds = protocols::folds(protocol, &set);
-    let mut cache = run::FeatureCache::default();
-    let mut out = Vec::new();
-    for s in &specs {
-        for &p in parts {
-            out.push(
-                run::run_clip_protocol(protocol, &set, &folds, s, p, &params, &mut cache).unwrap(),
-            );
-        }
-    }
-    out
+    buyofu::eval::run(protocol, Some(data), &params)
+        .unwrap()
+        .results
 }
 
 fn get<'a>(rows: &'a [buyofu::eval::ResultRow], method: &str) -> &'a buyofu::eval::ResultRow {
@@ -104,7 +89,6 @@ fn candidates_protocol_targets_on_real_data() {
     let Some(d) = common::shared_data() else {
         return;
     };
-    let specs = vec![methods::default_method()];
     for p in [
         Protocol::Mocap6,
         Protocol::ConcatHdm05,
@@ -112,12 +96,10 @@ fn candidates_protocol_targets_on_real_data() {
     ] {
         let params = EvalParams {
             parts: vec![Part::Whole],
-            min_pair_count: if p == Protocol::Mocap6 { 1 } else { 5 },
+            methods: MethodSet::Default,
             ..Default::default()
         };
-        let r = buyofu::eval::candidates::run(p, &d, &specs, &params, 1)
-            .unwrap()
-            .results;
+        let r = buyofu::eval::run(p, Some(&d), &params).unwrap().results;
         let whole = r.iter().find(|r| r.part == "whole").unwrap();
         let fused = r.iter().find(|r| r.part == "fused").unwrap();
         let (fa, wa) = (fused.agreement.unwrap(), whole.agreement.unwrap());

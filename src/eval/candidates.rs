@@ -327,12 +327,14 @@ impl FoldIndex {
                 .collect();
             let (dict, feats) = match &trained {
                 Trained::Clafic(model) => {
-                    let takes: Vec<(&PartFrames, &[Candidate])> = frames
-                        .iter()
-                        .zip(cands)
-                        .map(|(p, c)| (p, c.as_slice()))
-                        .collect();
-                    let cols = candidate_columns(model, &takes, Route::Auto)?;
+                    // Take by take, as the engine indexes stored candidates.
+                    let mut cols: Vec<Vec<f32>> = vec![Vec::new(); model.classes().len()];
+                    for (pf, cs) in frames.iter().zip(cands) {
+                        let add = candidate_columns(model, &[(pf, cs.as_slice())], Route::Auto)?;
+                        for (c, a) in cols.iter_mut().zip(add) {
+                            c.extend(a);
+                        }
+                    }
                     (Some(Dictionary::from_columns(model, cols)?), Vec::new())
                 }
                 Trained::Baseline(_) => {
@@ -408,7 +410,18 @@ impl FoldIndex {
             .collect())
     }
 
-    /// The fold's candidates of held-out take `take`, as (start, end).
+    /// The trained CLAFIC models, by part.
+    pub fn models(&self) -> Vec<(Part, &crate::index::model::Model)> {
+        self.parts
+            .iter()
+            .filter_map(|(p, t, _, _, _)| match t {
+                Trained::Clafic(m) => Some((*p, m.as_ref())),
+                Trained::Baseline(_) => None,
+            })
+            .collect()
+    }
+
+    /// Every row as (held-out take, start, end).
     pub fn spans(&self) -> Vec<(usize, usize, usize)> {
         self.rows
             .iter()

@@ -1,0 +1,132 @@
+//! The architecture of the README, enforced: a module uses only the modules
+//! below it (`use crate::X` / `crate::X::` in its non-test code).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Each library module and the modules it may use (the README's
+/// "Architecture" table, bottom-up).
+const ALLOWED: &[(&str, &[&str])] = &[
+    ("linalg", &[]),
+    ("words", &[]),
+    ("subspace", &[]),
+    ("skeleton", &[]),
+    ("formats", &["skeleton"]),
+    ("standardise", &["formats", "skeleton"]),
+    ("synth", &["formats", "skeleton", "standardise"]),
+    ("features", &["skeleton", "standardise"]),
+    ("segment", &["features", "skeleton", "standardise"]),
+    ("index", &["features", "linalg", "subspace", "words"]),
+    (
+        "rank",
+        &["features", "index", "segment", "words", "subspace", "linalg"],
+    ),
+    (
+        "store",
+        &["features", "index", "rank", "skeleton", "standardise", "words"],
+    ),
+    (
+        "ingest",
+        &["features", "formats", "skeleton", "standardise", "store", "words"],
+    ),
+    (
+        "eval",
+        &[
+            "features",
+            "index",
+            "ingest",
+            "rank",
+            "segment",
+            "skeleton",
+            "standardise",
+            "synth",
+            "words",
+            "subspace",
+        ],
+    ),
+    (
+        "engine",
+        &[
+            "features",
+            "formats",
+            "index",
+            "ingest",
+            "rank",
+            "segment",
+            "skeleton",
+            "standardise",
+            "store",
+            "words",
+            "subspace",
+        ],
+    ),
+    (
+        "server",
+        &[
+            "engine",
+            "features",
+            "formats",
+            "index",
+            "rank",
+            "skeleton",
+            "standardise",
+            "store",
+            "words",
+        ],
+    ),
+];
+
+/// The non-test part of a source file (everything before `#[cfg(test)]`).
+fn code(text: &str) -> &str {
+    match text.find("#[cfg(test)]") {
+        Some(i) => &text[..i],
+        None => text,
+    }
+}
+
+fn uses(dir: &Path, out: &mut BTreeMap<String, Vec<String>>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            uses(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            let text = std::fs::read_to_string(&p).unwrap();
+            let body = code(&text);
+            let mut rest = body;
+            while let Some(i) = rest.find("crate::") {
+                rest = &rest[i + 7..];
+                let name: String = rest
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect();
+                out.entry(name).or_default().push(p.display().to_string());
+            }
+        }
+    }
+}
+
+#[test]
+fn every_module_uses_only_the_modules_below_it() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let allowed: BTreeMap<&str, &[&str]> = ALLOWED.iter().copied().collect();
+    let mut bad = Vec::new();
+    for (module, ok) in &allowed {
+        let mut found = BTreeMap::new();
+        uses(&src.join(module), &mut found);
+        for (used, files) in found {
+            if used != *module && allowed.contains_key(used.as_str()) && !ok.contains(&used.as_str())
+            {
+                bad.push(format!("{module} -> {used} ({})", files[0]));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "layering broken:\n{}", bad.join("\n"));
+    // Every module folder is in the table.
+    for e in std::fs::read_dir(&src).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if p.is_dir() && name != "bin" {
+            assert!(allowed.contains_key(name.as_str()), "`{name}` is not in the table");
+        }
+    }
+}
