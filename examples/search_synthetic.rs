@@ -26,7 +26,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         imported.takes_added, trained.pairs, trained.training_motions
     );
     let segmented = buyofu::segment(&mut store, &Default::default())?;
-    println!("segmented the long takes into {} candidates", segmented.candidates);
+    println!(
+        "segmented the long takes into {} candidates",
+        segmented.candidates
+    );
     for source in [MotionSource::Manual, MotionSource::Auto] {
         let opts = SearchOptions {
             source: Some(source),

@@ -62,7 +62,9 @@ pub mod words;
 pub use engine::search::search;
 pub use engine::segment::segment;
 pub use engine::train::train;
-pub use engine::{EngineError, SearchHit, SearchOptions, SearchOutput, SegmentOptions, TrainOptions};
+pub use engine::{
+    EngineError, SearchHit, SearchOptions, SearchOutput, SegmentOptions, TrainOptions,
+};
 pub use features::Part;
 pub use ingest::{ImportOptions, datasets::Dataset};
 pub use rank::{MotionSource, RankParams};

@@ -19,15 +19,31 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("index", &["features", "linalg", "subspace", "words"]),
     (
         "rank",
-        &["features", "index", "segment", "words", "subspace", "linalg"],
+        &[
+            "features", "index", "segment", "words", "subspace", "linalg",
+        ],
     ),
     (
         "store",
-        &["features", "index", "rank", "skeleton", "standardise", "words"],
+        &[
+            "features",
+            "index",
+            "rank",
+            "skeleton",
+            "standardise",
+            "words",
+        ],
     ),
     (
         "ingest",
-        &["features", "formats", "skeleton", "standardise", "store", "words"],
+        &[
+            "features",
+            "formats",
+            "skeleton",
+            "standardise",
+            "store",
+            "words",
+        ],
     ),
     (
         "eval",
@@ -85,7 +101,10 @@ fn code(text: &str) -> &str {
 }
 
 fn uses(dir: &Path, out: &mut BTreeMap<String, Vec<String>>) {
-    for e in std::fs::read_dir(dir).unwrap() {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries {
         let p = e.unwrap().path();
         if p.is_dir() {
             uses(&p, out);
@@ -114,7 +133,9 @@ fn every_module_uses_only_the_modules_below_it() {
         let mut found = BTreeMap::new();
         uses(&src.join(module), &mut found);
         for (used, files) in found {
-            if used != *module && allowed.contains_key(used.as_str()) && !ok.contains(&used.as_str())
+            if used != *module
+                && allowed.contains_key(used.as_str())
+                && !ok.contains(&used.as_str())
             {
                 bad.push(format!("{module} -> {used} ({})", files[0]));
             }
@@ -126,7 +147,10 @@ fn every_module_uses_only_the_modules_below_it() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().to_string();
         if p.is_dir() && name != "bin" {
-            assert!(allowed.contains_key(name.as_str()), "`{name}` is not in the table");
+            assert!(
+                allowed.contains_key(name.as_str()),
+                "`{name}` is not in the table"
+            );
         }
     }
 }

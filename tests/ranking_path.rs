@@ -99,11 +99,7 @@ fn eval_fold_ranking_equals_engine_search_on_mocap6() {
     let take_ids: Vec<i64> = store.takes(&[]).unwrap().iter().map(|t| t.id).collect();
 
     let spans = index.spans();
-    let mut queries: Vec<String> = fold.test[0]
-        .segments
-        .iter()
-        .map(|s| s.2.clone())
-        .collect();
+    let mut queries: Vec<String> = fold.test[0].segments.iter().map(|s| s.2.clone()).collect();
     queries.sort();
     queries.dedup();
     assert!(queries.len() >= 3);

@@ -140,12 +140,30 @@ pub struct SearchOutput {
     /// With `--source all` over manual and auto motions, scores are standardised
     /// within each source (`"per-source"`); otherwise `"raw"`.
     pub score_scale: String,
+    /// The parts whose scores were fused for auto candidates (empty when no
+    /// candidate was ranked).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub fused_parts: Vec<Part>,
+    /// The duration prior applied to candidates, as the Gaussian on ln(seconds).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration_prior: Option<PriorUsed>,
     /// Milliseconds spent on the query itself (database opening and column loading excluded).
     pub took_ms: f64,
     /// Milliseconds spent loading the query's columns from the database.
     pub load_ms: f64,
     /// Hits, best first.
     pub hits: Vec<SearchHit>,
+}
+
+/// The duration prior a query used: a Gaussian on ln(seconds) of its training units.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PriorUsed {
+    /// Strength.
+    pub strength: f32,
+    /// Mean of ln(seconds).
+    pub mean_ln_s: f64,
+    /// Standard deviation of ln(seconds).
+    pub sd_ln_s: f64,
 }
 
 /// One class a query used.
@@ -294,6 +312,8 @@ pub fn search(
     let cat = Catalogue::load(store)?;
     // The primary part's parse names the query's classes (also for the baseline).
     let weight = rank::parse_query(&model, query, &params, &synonyms);
+    let mut fused_parts = Vec::new();
+    let mut prior_used = None;
     let (ranked, load_ms, took_ms, per_source): (
         Vec<(i64, f64, Option<Vec<ExplainItem>>)>,
         f64,
@@ -359,6 +379,12 @@ pub fn search(
             };
             let ranking = rank::rank(query, &input, &params, opts.top)?;
             let took = t0.elapsed().as_secs_f64() * 1e3;
+            fused_parts = ranking.fused.clone();
+            prior_used = ranking.prior.map(|p| PriorUsed {
+                strength: params.fusion.duration_prior,
+                mean_ln_s: p.mean,
+                sd_ln_s: p.sd,
+            });
             let mut ranked = Vec::with_capacity(ranking.hits.len());
             for h in &ranking.hits {
                 let ex = if opts.explain {
@@ -454,6 +480,8 @@ pub fn search(
             rivals: s.rivals.len(),
         }),
         score_scale: if per_source { "per-source" } else { "raw" }.to_string(),
+        fused_parts,
+        duration_prior: prior_used,
         took_ms,
         load_ms,
         hits: hits(&cat, ranked),

@@ -19,10 +19,12 @@ pub mod params;
 pub mod part;
 pub mod resample;
 pub mod rotation;
+pub mod span;
 
 pub use frames::PartFrames;
 pub use params::{FeatureParams, FeatureParamsError, RestDirections};
 pub use part::{Block, NormMode, Part};
+pub use span::Span;
 
 use crate::standardise::StandardisedTake;
 

@@ -27,8 +27,8 @@
 use super::IndexError;
 use super::model::Model;
 use crate::features::PartFrames;
+use crate::features::Span as Candidate;
 use crate::features::frames_linear::{LinearFrames, LinearLayout};
-use crate::segment::Candidate;
 use crate::subspace::Scaling;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};

@@ -30,8 +30,8 @@ pub struct RankParams {
     pub zt_norm: Option<bool>,
     /// How automatic candidates are scored (default [`Fusion::default`]: whole x 1
     /// + legs x 0.5, duration prior 0.4). It applies when the primary part is the
-    /// fusion's first part and every listed part is indexed; otherwise candidates
-    /// are scored by the primary part alone, without the prior.
+    /// fusion's first part (a listed part that is not indexed drops out);
+    /// otherwise candidates are scored by the primary part alone, without the prior.
     pub fusion: Fusion,
     /// Sub-query ranking for labelled motions (default on; candidates never use it).
     pub rivals: bool,

@@ -226,8 +226,6 @@ fn candidate_scores(
     let primary = parts[0];
     let fusion = &params.fusion;
     let find = |p: Part| parts.iter().find(|x| x.part == p);
-    let fused =
-        fusion.primary() == primary.part && fusion.parts().into_iter().all(|p| find(p).is_some());
     let plain = |pi: &PartIndex<'_>| -> Result<Vec<f32>, RankError> {
         let w = parse_query(pi.model, query, params, input.synonyms).without_rivals();
         let s = w.score_all(pi.dict)?;
@@ -243,14 +241,26 @@ fn candidate_scores(
             }
         })
     };
-    if !fused {
+    if fusion.primary() != primary.part {
         return plain(&primary);
     }
-    let mut per_part = Vec::with_capacity(fusion.weights.len());
-    for &(p, _) in &fusion.weights {
-        per_part.push(plain(find(p).expect("checked above"))?);
+    // The fusion's parts that are indexed (a part never trained drops out; the
+    // primary part is always there).
+    let used: Vec<(Part, f32, &PartIndex<'_>)> = fusion
+        .weights
+        .iter()
+        .filter_map(|&(p, w)| find(p).map(|pi| (p, w, pi)))
+        .collect();
+    let mut per_part = Vec::with_capacity(used.len());
+    for (_, _, pi) in &used {
+        per_part.push(plain(pi)?);
     }
-    out.fused = fusion.parts();
+    out.fused = used.iter().map(|w| w.0).collect();
+    let used: Vec<(Part, f32)> = used.iter().map(|&(p, w, _)| (p, w)).collect();
+    let fusion = &super::Fusion {
+        weights: used,
+        duration_prior: fusion.duration_prior,
+    };
     let penalty: Option<Vec<f32>> = if fusion.duration_prior != 0.0 {
         let names = input.training.name_refs();
         DurationPrior::fit(query, &names, &input.training.seconds).map(|p| {

@@ -3,13 +3,7 @@
 use super::params::SegmentParams;
 
 /// A candidate basic motion: frames `start..=end` of a take.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub struct Candidate {
-    /// First frame, 0-based.
-    pub start: usize,
-    /// Last frame, inclusive.
-    pub end: usize,
-}
+pub use crate::features::Span as Candidate;
 
 /// Every pair of boundaries `b_i < b_j` with `f_min <= b_j - b_i <= f_max` (scaled
 /// to `fps`), in order of start then end.
