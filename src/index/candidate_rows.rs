@@ -28,6 +28,7 @@ use super::IndexError;
 use super::model::Model;
 use crate::features::PartFrames;
 use crate::features::frames_linear::{LinearFrames, LinearLayout};
+use crate::linalg::simd::accumulate;
 use crate::segment::Candidate;
 use crate::subspace::Scaling;
 use faer::linalg::matmul::matmul;
@@ -507,120 +508,6 @@ impl TakeTables {
     pub fn table_len(&self) -> usize {
         self.table.len()
     }
-}
-
-/// `y = sum (w * table[o..o + y.len()])` over `list` (portable fallback).
-fn accumulate_generic(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
-    let m = y.len();
-    y.fill(0.0);
-    for &(w, o) in list {
-        for (yi, &r) in y.iter_mut().zip(&table[o..o + m]) {
-            *yi += w * r;
-        }
-    }
-}
-
-/// The same with explicit AVX-512 vectors (the compiler otherwise vectorises across
-/// `list` with gathers): up to 8 independent accumulators per pass over the rows.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[allow(unused_assignments)] // the last block's `i +=` is never read
-fn accumulate_avx512(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
-    use std::arch::x86_64::*;
-    let m = y.len();
-    assert!(m.is_multiple_of(16), "row width must be whole vectors");
-    assert!(
-        list.iter().all(|&(_, o)| o + m <= table.len()),
-        "table offsets out of range"
-    );
-    let base = table.as_ptr();
-    let mut i = 0;
-    macro_rules! block {
-        ($b:literal) => {{
-            let mut acc = [_mm512_setzero_ps(); $b];
-            for &(w, o) in list {
-                let wv = _mm512_set1_ps(w);
-                for (b, a) in acc.iter_mut().enumerate() {
-                    // SAFETY: o + i + 16 (b + 1) <= o + m <= table.len() (asserted above).
-                    let r = unsafe { _mm512_loadu_ps(base.add(o + i + 16 * b)) };
-                    *a = _mm512_fmadd_ps(wv, r, *a);
-                }
-            }
-            for (b, a) in acc.iter().enumerate() {
-                // SAFETY: i + 16 (b + 1) <= m = y.len().
-                unsafe { _mm512_storeu_ps(y.as_mut_ptr().add(i + 16 * b), *a) };
-            }
-            i += 16 * $b;
-        }};
-    }
-    while i + 128 <= m {
-        block!(8);
-    }
-    while i + 64 <= m {
-        block!(4);
-    }
-    while i + 32 <= m {
-        block!(2);
-    }
-    if i < m {
-        block!(1);
-    }
-}
-
-/// AVX2 version of [`accumulate_avx512`] (8-float vectors, 64 floats per pass).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[allow(unused_assignments)] // the last block's `i +=` is never read
-fn accumulate_avx2(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
-    use std::arch::x86_64::*;
-    let m = y.len();
-    assert!(m.is_multiple_of(16), "row width must be whole vectors");
-    assert!(
-        list.iter().all(|&(_, o)| o + m <= table.len()),
-        "table offsets out of range"
-    );
-    let base = table.as_ptr();
-    let mut i = 0;
-    macro_rules! block {
-        ($b:literal) => {{
-            let mut acc = [_mm256_setzero_ps(); $b];
-            for &(w, o) in list {
-                let wv = _mm256_set1_ps(w);
-                for (b, a) in acc.iter_mut().enumerate() {
-                    // SAFETY: o + i + 8 (b + 1) <= o + m <= table.len() (asserted above).
-                    let r = unsafe { _mm256_loadu_ps(base.add(o + i + 8 * b)) };
-                    *a = _mm256_fmadd_ps(wv, r, *a);
-                }
-            }
-            for (b, a) in acc.iter().enumerate() {
-                // SAFETY: i + 8 (b + 1) <= m = y.len().
-                unsafe { _mm256_storeu_ps(y.as_mut_ptr().add(i + 8 * b), *a) };
-            }
-            i += 8 * $b;
-        }};
-    }
-    while i + 64 <= m {
-        block!(8);
-    }
-    while i + 16 <= m {
-        block!(2);
-    }
-}
-
-fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { accumulate_avx512(table, list, y) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { accumulate_avx2(table, list, y) };
-        }
-    }
-    accumulate_generic(table, list, y)
 }
 
 /// Caller-owned scratch for [`candidate_rows`] and [`CandidatePlan::rows_from_tables`].

@@ -10,7 +10,8 @@
 use super::model::Model;
 use super::tile_route::TileRoute;
 use super::{IndexError, check_shape};
-use crate::linalg::{TileScratch, tile_gemm};
+use crate::linalg::simd::norm2_f64;
+use crate::linalg::{TileScratch, amx, tile_gemm};
 use crate::subspace::Scaling;
 use crate::words::ClassMode;
 use faer::linalg::matmul::matmul;
@@ -35,6 +36,21 @@ pub struct RowStats {
     pub mean: Vec<f32>,
     /// Sum of squared deviations from that mean (M2), so variance = m2 / cohort.
     pub m2: Vec<f32>,
+}
+
+/// Which matrix product computes dictionary rows. Both give the same similarities
+/// within about 2^-14 of a row's largest one (`tests/dictionary_routes.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RowProduct {
+    /// The AMX tile product where [`amx::available`] (the CPU and OS allow it and
+    /// `BUYOFU_NO_AMX` is unset), else f32.
+    #[default]
+    Auto,
+    /// faer's f32 product.
+    F32,
+    /// The AMX bf16x3 tile product (`linalg::tile_gemm`); an error
+    /// ([`IndexError::Unavailable`]) where the CPU or OS lacks AMX.
+    Amx,
 }
 
 /// Caller-owned scratch for [`similarities_into`], reused across calls in a hot loop.
@@ -64,13 +80,26 @@ pub fn similarities_into(
     stride: usize,
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
+    similarities_into_on(RowProduct::Auto, model, features, out, stride, scratch)
+}
+
+/// [`similarities_into`] with the given product.
+pub fn similarities_into_on(
+    product: RowProduct,
+    model: &Model,
+    features: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    scratch: &mut Scratch,
+) -> Result<(), IndexError> {
     check_shape(features, model.dim)?;
-    similarities_block(model, features, out, stride, scratch)
+    similarities_block(product, model, features, out, stride, scratch)
 }
 
 /// [`similarities_into`] for rows of the right shape: checks finiteness (the error
-/// names the row within `features`) and computes, on whichever route the model takes.
+/// names the row within `features`) and computes with `product`.
 fn similarities_block(
+    product: RowProduct,
     model: &Model,
     features: &[f32],
     out: &mut [f32],
@@ -83,10 +112,20 @@ fn similarities_block(
     if stride < n || out.len() < cols.saturating_sub(1) * stride + n {
         return Err(IndexError::Config("output buffer too small"));
     }
+    let route = match product {
+        RowProduct::Auto if amx::available() => model.tiles.get(model),
+        RowProduct::Auto | RowProduct::F32 => None,
+        RowProduct::Amx => Some(
+            model
+                .tiles
+                .get(model)
+                .ok_or(IndexError::Unavailable("the AMX tile product"))?,
+        ),
+    };
     if n == 0 {
         return Ok(());
     }
-    if let Some(route) = model.tiles.get(model) {
+    if let Some(route) = route {
         return tile_similarities(model, route, features, n, out, stride, scratch);
     }
     row_scales(model, features, scratch)?;
@@ -107,7 +146,7 @@ fn row_scales(model: &Model, features: &[f32], scratch: &mut Scratch) -> Result<
         .zip(scratch.inv_norm2.iter_mut())
         .enumerate()
     {
-        *s = row_scale(unit, super::norm2_f64(r), row)?;
+        *s = row_scale(unit, norm2_f64(r), row)?;
     }
     Ok(())
 }
@@ -301,8 +340,18 @@ impl Dictionary {
 
     /// Rows of every motion in `features` (row-major, `dim` per row), in parallel.
     pub fn compute(model: &Model, features: &[f32], dim: usize) -> Result<Self, IndexError> {
+        Self::compute_on(RowProduct::Auto, model, features, dim)
+    }
+
+    /// [`Dictionary::compute`] with the given product (tests compare both in one process).
+    pub fn compute_on(
+        product: RowProduct,
+        model: &Model,
+        features: &[f32],
+        dim: usize,
+    ) -> Result<Self, IndexError> {
         let mut d = Self::empty(model);
-        d.append(model, features, dim)?;
+        d.append_on(product, model, features, dim)?;
         Ok(d)
     }
 
@@ -321,6 +370,17 @@ impl Dictionary {
     /// Register more motions: compute and append their rows (automatic indexing).
     pub fn append(
         &mut self,
+        model: &Model,
+        features: &[f32],
+        dim: usize,
+    ) -> Result<(), IndexError> {
+        self.append_on(RowProduct::Auto, model, features, dim)
+    }
+
+    /// [`Dictionary::append`] with the given product.
+    pub fn append_on(
+        &mut self,
+        product: RowProduct,
         model: &Model,
         features: &[f32],
         dim: usize,
@@ -376,12 +436,14 @@ impl Dictionary {
                     // One scratch per worker thread for the whole run: `map_init`
                     // made a new one per rayon split, re-faulting megabytes of pages.
                     SCRATCH.with_borrow_mut(|scratch| {
-                        similarities_block(model, blk, &mut sims, n, scratch).map_err(|e| match e {
-                            IndexError::NonFinite { row } => IndexError::NonFinite {
-                                row: (gi * GROUP + bi) * BLOCK + row,
+                        similarities_block(product, model, blk, &mut sims, n, scratch).map_err(
+                            |e| match e {
+                                IndexError::NonFinite { row } => IndexError::NonFinite {
+                                    row: (gi * GROUP + bi) * BLOCK + row,
+                                },
+                                e => e,
                             },
-                            e => e,
-                        })
+                        )
                     })?;
                     let stats = if with_stats {
                         block_stats(model, &sims, n, n)

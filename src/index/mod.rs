@@ -32,12 +32,13 @@ pub use baseline::{Baseline, BaselineParams, VarThreshold};
 pub use candidate_rows::{
     CandidatePlan, CandidateScratch, Route, TakeTables, candidate_columns, candidate_rows,
 };
-pub use dictionary::{Dictionary, RowStats, Scratch};
+pub use dictionary::{Dictionary, RowProduct, RowStats, Scratch};
 pub use duration::DurationPrior;
 pub use model::{ClassInfo, Config, Model, Weighting};
 pub use query::{ExplainPart, Explanation, Hit, QueryOptions, RowFilter, SearchResult, Weight};
 pub use topk::TopK;
 
+use crate::linalg::simd::any_non_finite;
 use crate::subspace::SubspaceError;
 use thiserror::Error;
 
@@ -101,13 +102,16 @@ pub enum IndexError {
     /// Too many rows or classes for the u32 row ids / offsets used.
     #[error("too large: {0}")]
     TooLarge(&'static str),
+    /// A route was asked for that this CPU or OS cannot run.
+    #[error("not available on this machine: {0}")]
+    Unavailable(&'static str),
 }
 
 /// Check a flat feature slice against `dim`; returns the number of rows.
 pub(crate) fn check_rows(features: &[f32], dim: usize) -> Result<usize, IndexError> {
     check_shape(features, dim)?;
-    // A branch-free integer OR over the exponent bits vectorises; the early-exit
-    // `all(is_finite)` did not and cost a third of the dictionary's time.
+    // A branch-free max over the exponent bits vectorises (`linalg::simd`); the
+    // early-exit `all(is_finite)` did not and cost a third of the dictionary's time.
     if any_non_finite(features) {
         let row = features
             .chunks_exact(dim)
@@ -130,78 +134,4 @@ pub(crate) fn check_shape(features: &[f32], dim: usize) -> Result<usize, IndexEr
         });
     }
     Ok(features.len() / dim)
-}
-
-/// True when some value is NaN or infinite: the largest `|bits|` reaches the all-ones
-/// exponent. An unsigned max over 16 lanes vectorises.
-pub(crate) fn any_non_finite(v: &[f32]) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the feature was just detected.
-            return unsafe { any_non_finite_avx512(v) };
-        }
-    }
-    any_non_finite_impl(v)
-}
-
-/// The same loop compiled for 512-bit vectors (the default x86-64 target has only
-/// SSE2); per-lane operations are identical, so the result is too.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn any_non_finite_avx512(v: &[f32]) -> bool {
-    any_non_finite_impl(v)
-}
-
-#[inline(always)]
-fn any_non_finite_impl(v: &[f32]) -> bool {
-    const EXP: u32 = 0x7f80_0000;
-    let mut acc = [0u32; 16];
-    let mut chunks = v.chunks_exact(16);
-    for c in &mut chunks {
-        let c: &[f32; 16] = c.try_into().expect("chunk of 16");
-        for l in 0..16 {
-            acc[l] = acc[l].max(c[l].to_bits() & 0x7fff_ffff);
-        }
-    }
-    let tail = chunks.remainder().iter().any(|x| !x.is_finite());
-    tail || acc.iter().any(|&a| a >= EXP)
-}
-
-/// `sum v^2` in f64 with independent lanes (vectorises; a single running sum is
-/// latency-bound at one add per 4 cycles).
-pub(crate) fn norm2_f64(v: &[f32]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the feature was just detected.
-            return unsafe { norm2_f64_avx512(v) };
-        }
-    }
-    norm2_f64_impl(v)
-}
-
-/// [`norm2_f64`] for 512-bit vectors; eight independent f64 lanes as in the portable
-/// loop, no fused multiply-add, so the sums are bit-identical.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn norm2_f64_avx512(v: &[f32]) -> f64 {
-    norm2_f64_impl(v)
-}
-
-#[inline(always)]
-fn norm2_f64_impl(v: &[f32]) -> f64 {
-    let mut acc = [0f64; 8];
-    let mut chunks = v.chunks_exact(8);
-    for c in &mut chunks {
-        for (a, &x) in acc.iter_mut().zip(c) {
-            *a += x as f64 * x as f64;
-        }
-    }
-    let tail: f64 = chunks
-        .remainder()
-        .iter()
-        .map(|&x| x as f64 * x as f64)
-        .sum();
-    acc.iter().sum::<f64>() + tail
 }

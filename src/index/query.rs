@@ -6,9 +6,10 @@
 //! Z-value (see [`super::znorm`]). Unknown words and pairs are reported, not fatal.
 //!
 //! The scan reads only the |W| columns (plus two per-row statistics with ZT-norm) once,
-//! in chunks of [`LANES`] rows with fixed-size arrays so the loops vectorise; it is
-//! compiled for AVX-512 / AVX2 and picked at run time. Arithmetic is plain f32 without
-//! fused multiply-add, so the vector, scalar and filtered paths give identical scores.
+//! in chunks of [`LANES`] rows with fixed-size arrays so the loops vectorise; the scan
+//! is a kernel of [`crate::linalg::simd`] (one version per instruction set, picked at
+//! run time or by `BUYOFU_ISA`). Arithmetic is plain f32 without fused multiply-add, so
+//! the vector, scalar and filtered paths give identical scores.
 //! Memory beyond the dictionary: O(|W| + k).
 
 use super::IndexError;
@@ -17,13 +18,14 @@ use super::model::{Config, Model, Weighting};
 use super::specific::{SPECIFIC_WEIGHT, Specific};
 use super::topk::TopK;
 use super::znorm::{T_STD_FLOOR, tnorm_excluding, znorm};
+use crate::linalg::simd::{ColumnScan, TNorm, scan};
 use crate::words::{
     ClassKey, ClassMode, Correction, Synonyms, Word, distinct_words, parse_query, query_classes,
 };
 use std::collections::BTreeMap;
 
 /// Rows per chunk of the scan.
-pub const LANES: usize = 32;
+pub use crate::linalg::simd::LANES;
 
 /// Query-time options; defaults come from the model's [`Config`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,31 +161,6 @@ pub struct Weight {
     cohort_mode: ClassMode,
     cohort_n: usize,
     n_cols: usize,
-}
-
-/// Constants of the fused scan.
-struct Kernel<'a> {
-    cols: Vec<&'a [f32]>,
-    w: Vec<f32>,
-    /// z = s * alpha + beta.
-    alpha: Vec<f32>,
-    beta: Vec<f32>,
-    /// Columns `0..n_cohort` are in the T-norm cohort.
-    n_cohort: usize,
-    inv_nw: f32,
-    /// Linear path (no T-norm): score = (sum lw_j s_j) * inv_nw + loff.
-    lw: Vec<f32>,
-    loff: f32,
-    zt: Option<Zt<'a>>,
-}
-
-struct Zt<'a> {
-    mean: &'a [f32],
-    m2: &'a [f32],
-    n: f32,
-    np: f32,
-    inv_np: f32,
-    sum_w: f32,
 }
 
 impl Weight {
@@ -359,13 +336,13 @@ impl Weight {
         Ok(())
     }
 
-    fn kernel<'a>(&self, dict: &'a Dictionary) -> Kernel<'a> {
+    fn kernel<'a>(&self, dict: &'a Dictionary) -> ColumnScan<'a> {
         let zt = self.options.zt_norm;
         // Cohort members first, so the scan's cohort loop needs no 0/1 factor.
         let mut order: Vec<&QueryClass> = self.classes.iter().collect();
         order.sort_by_key(|c| !c.in_cohort);
         let classes = order;
-        let mut k = Kernel {
+        let mut k = ColumnScan {
             n_cohort: classes.iter().filter(|c| c.in_cohort).count(),
             cols: classes.iter().map(|c| dict.column(c.column)).collect(),
             w: classes.iter().map(|c| c.weight).collect(),
@@ -386,13 +363,14 @@ impl Weight {
         if zt && o < self.cohort_n {
             let s = dict.stats(self.cohort_mode);
             let np = (self.cohort_n - o) as f32;
-            k.zt = Some(Zt {
+            k.zt = Some(TNorm {
                 mean: &s.mean,
                 m2: &s.m2,
                 n: self.cohort_n as f32,
                 np,
                 inv_np: 1.0 / np,
                 sum_w: k.w.iter().sum(),
+                std_floor: T_STD_FLOOR,
             });
         } else if zt {
             // No cohort class left: Z-norm only, which is linear in S.
@@ -598,276 +576,16 @@ pub fn search(
     })
 }
 
-impl Kernel<'_> {
-    /// One row, scalar; the same operation order as one lane of [`Kernel::chunk`].
-    #[inline(always)]
-    fn score_one(&self, i: usize) -> f32 {
-        match &self.zt {
-            None => {
-                let mut acc = 0.0f32;
-                for (col, &w) in self.cols.iter().zip(&self.lw) {
-                    acc += w * col[i];
-                }
-                acc * self.inv_nw + self.loff
-            }
-            Some(zt) => {
-                let m = zt.mean.get(i).copied().unwrap_or(0.0);
-                let m2 = zt.m2.get(i).copied().unwrap_or(0.0);
-                let (mut wz, mut sz, mut sq) = (0.0f32, 0.0f32, 0.0f32);
-                let nc = self.n_cohort;
-                for j in 0..nc {
-                    let z = self.cols[j][i] * self.alpha[j] + self.beta[j];
-                    wz += self.w[j] * z;
-                    sz += z;
-                    let d = z - m;
-                    sq += d * d;
-                }
-                for j in nc..self.cols.len() {
-                    let z = self.cols[j][i] * self.alpha[j] + self.beta[j];
-                    wz += self.w[j] * z;
-                }
-                finish_zt(zt, wz, sz, sq, m, m2, self.inv_nw)
-            }
-        }
-    }
-
-    /// `LANES` rows starting at `start` (all in range).
-    #[inline(always)]
-    fn chunk(&self, start: usize, out: &mut [f32; LANES]) {
-        match &self.zt {
-            None => {
-                let mut acc = [0.0f32; LANES];
-                for (col, &w) in self.cols.iter().zip(&self.lw) {
-                    let s: &[f32; LANES] = col[start..start + LANES].try_into().unwrap();
-                    for l in 0..LANES {
-                        acc[l] += w * s[l];
-                    }
-                }
-                for l in 0..LANES {
-                    out[l] = acc[l] * self.inv_nw + self.loff;
-                }
-            }
-            Some(zt) => {
-                let m: &[f32; LANES] = zt.mean[start..start + LANES].try_into().unwrap();
-                let m2: &[f32; LANES] = zt.m2[start..start + LANES].try_into().unwrap();
-                let mut wz = [0.0f32; LANES];
-                let mut sz = [0.0f32; LANES];
-                let mut sq = [0.0f32; LANES];
-                let nc = self.n_cohort;
-                for j in 0..nc {
-                    let s: &[f32; LANES] = self.cols[j][start..start + LANES].try_into().unwrap();
-                    let (a, b, w) = (self.alpha[j], self.beta[j], self.w[j]);
-                    for l in 0..LANES {
-                        let z = s[l] * a + b;
-                        wz[l] += w * z;
-                        sz[l] += z;
-                        let d = z - m[l];
-                        sq[l] += d * d;
-                    }
-                }
-                for j in nc..self.cols.len() {
-                    let s: &[f32; LANES] = self.cols[j][start..start + LANES].try_into().unwrap();
-                    let (a, b, w) = (self.alpha[j], self.beta[j], self.w[j]);
-                    for l in 0..LANES {
-                        let z = s[l] * a + b;
-                        wz[l] += w * z;
-                    }
-                }
-                for l in 0..LANES {
-                    out[l] = finish_zt(zt, wz[l], sz[l], sq[l], m[l], m2[l], self.inv_nw);
-                }
-            }
-        }
-    }
-}
-
 /// Name queries' kernels with their weighted-mean scale.
-type NameKernels<'a> = Vec<(Kernel<'a>, f32)>;
+type NameKernels<'a> = Vec<(ColumnScan<'a>, f32)>;
 
 /// A row's score with the sub-query penalty ([`super::specific`]).
-fn specific_score(base: &Kernel<'_>, sk: &(NameKernels<'_>, NameKernels<'_>), i: usize) -> f32 {
-    let best = |ks: &[(Kernel<'_>, f32)]| {
+fn specific_score(base: &ColumnScan<'_>, sk: &(NameKernels<'_>, NameKernels<'_>), i: usize) -> f32 {
+    let best = |ks: &[(ColumnScan<'_>, f32)]| {
         ks.iter()
             .map(|(k, scale)| k.score_one(i) * scale)
             .fold(f32::NEG_INFINITY, f32::max)
     };
     let gap = best(&sk.1) - best(&sk.0);
     base.score_one(i) - SPECIFIC_WEIGHT * gap.max(0.0)
-}
-
-#[inline(always)]
-fn finish_zt(zt: &Zt<'_>, wz: f32, sz: f32, sq: f32, m: f32, m2: f32, inv_nw: f32) -> f32 {
-    let mp = (zt.n * m - sz) * zt.inv_np;
-    let dm = mp - m;
-    let m2p = m2 - sq - zt.np * (dm * dm);
-    let var = (m2p * zt.inv_np).max(0.0);
-    let sd = var.sqrt().max(T_STD_FLOOR as f32);
-    (wz - mp * zt.sum_w) * inv_nw / sd
-}
-
-#[inline(always)]
-fn scan_generic(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
-    let mut i = from;
-    let mut buf = [0.0f32; LANES];
-    while i + LANES <= to {
-        k.chunk(i, &mut buf);
-        // Branch-free "any lane beats the threshold" (vectorises, unlike a NaN-aware max).
-        let thr = top.threshold();
-        let mut any = false;
-        for &s in &buf {
-            any |= s > thr;
-        }
-        if any || !top.is_full() {
-            for (l, &s) in buf.iter().enumerate() {
-                top.push((i + l) as u32, s);
-            }
-        }
-        i += LANES;
-    }
-    while i < to {
-        top.push(i as u32, k.score_one(i));
-        i += 1;
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-fn scan_avx512(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
-    scan_generic(k, from, to, top)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn scan_avx2(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
-    scan_generic(k, from, to, top)
-}
-
-/// The ZT-norm scan with explicit AVX-512 vectors: 32 rows per step with every
-/// accumulator in a register (the array-based generic chunk spilled its accumulators to
-/// the stack on every column). Same operations in the same order as
-/// [`Kernel::score_one`] (separate multiply and add, IEEE sqrt and division, and
-/// `max` that maps NaN to the other operand like `f32::max`), so scores are identical.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn scan_zt_avx512(k: &Kernel<'_>, zt: &Zt<'_>, from: usize, to: usize, top: &mut TopK) {
-    use std::arch::x86_64::*;
-    const W: usize = 16;
-    let nc = k.n_cohort;
-    let cols: Vec<*const f32> = k.cols.iter().map(|c| c.as_ptr()).collect();
-    assert!(k.cols.iter().all(|c| c.len() >= to) && zt.mean.len() >= to && zt.m2.len() >= to);
-    let n = _mm512_set1_ps(zt.n);
-    let np = _mm512_set1_ps(zt.np);
-    let inv_np = _mm512_set1_ps(zt.inv_np);
-    let sum_w = _mm512_set1_ps(zt.sum_w);
-    let inv_nw = _mm512_set1_ps(k.inv_nw);
-    let zero = _mm512_setzero_ps();
-    let floor = _mm512_set1_ps(T_STD_FLOOR as f32);
-    // Slightly below floor^2 so that rsqrt never exceeds 1 / floor by more than its error.
-    let floor2 = _mm512_set1_ps((T_STD_FLOOR * T_STD_FLOOR) as f32 * (1.0 - 1e-6));
-    let margin = _mm512_set1_ps(1.0 / 4096.0);
-    let mut buf = [0.0f32; 2 * W];
-    let mut i = from;
-    while i + 2 * W <= to {
-        // SAFETY (all loads below): i + 2W <= to <= every column's length (asserted).
-        let (m0, m1, q0, q1) = unsafe {
-            (
-                _mm512_loadu_ps(zt.mean.as_ptr().add(i)),
-                _mm512_loadu_ps(zt.mean.as_ptr().add(i + W)),
-                _mm512_loadu_ps(zt.m2.as_ptr().add(i)),
-                _mm512_loadu_ps(zt.m2.as_ptr().add(i + W)),
-            )
-        };
-        let (mut wz0, mut wz1, mut sz0, mut sz1, mut sq0, mut sq1) =
-            (zero, zero, zero, zero, zero, zero);
-        for (j, &c) in cols.iter().enumerate() {
-            let (a, b, w) = (
-                _mm512_set1_ps(k.alpha[j]),
-                _mm512_set1_ps(k.beta[j]),
-                _mm512_set1_ps(k.w[j]),
-            );
-            let (s0, s1) = unsafe { (_mm512_loadu_ps(c.add(i)), _mm512_loadu_ps(c.add(i + W))) };
-            let z0 = _mm512_add_ps(_mm512_mul_ps(s0, a), b);
-            let z1 = _mm512_add_ps(_mm512_mul_ps(s1, a), b);
-            wz0 = _mm512_add_ps(wz0, _mm512_mul_ps(w, z0));
-            wz1 = _mm512_add_ps(wz1, _mm512_mul_ps(w, z1));
-            if j < nc {
-                sz0 = _mm512_add_ps(sz0, z0);
-                sz1 = _mm512_add_ps(sz1, z1);
-                let d0 = _mm512_sub_ps(z0, m0);
-                let d1 = _mm512_sub_ps(z1, m1);
-                sq0 = _mm512_add_ps(sq0, _mm512_mul_ps(d0, d0));
-                sq1 = _mm512_add_ps(sq1, _mm512_mul_ps(d1, d1));
-            }
-        }
-        // Numerator and variance of the T-norm, exactly as `finish_zt`.
-        let parts = |wz: __m512, sz: __m512, sq: __m512, m: __m512, m2: __m512| {
-            let mp = _mm512_mul_ps(_mm512_sub_ps(_mm512_mul_ps(n, m), sz), inv_np);
-            let dm = _mm512_sub_ps(mp, m);
-            let m2p = _mm512_sub_ps(
-                _mm512_sub_ps(m2, sq),
-                _mm512_mul_ps(np, _mm512_mul_ps(dm, dm)),
-            );
-            let var = _mm512_max_ps(_mm512_mul_ps(m2p, inv_np), zero);
-            let num = _mm512_mul_ps(_mm512_sub_ps(wz, _mm512_mul_ps(mp, sum_w)), inv_nw);
-            (num, var)
-        };
-        let (n0, v0) = parts(wz0, sz0, sq0, m0, q0);
-        let (n1, v1) = parts(wz1, sz1, sq1, m1, q1);
-        let thr = top.threshold();
-        let t = _mm512_set1_ps(thr);
-        if top.is_full() {
-            // Cheap screen before the exact sqrt and division (about half of the step):
-            // `num * rsqrt14(max(var, floor^2))` is within 2^-14 of the exact score, so a
-            // lane whose estimate plus a 2^-12 relative margin stays below the threshold
-            // cannot enter the top k (NaN lanes compare false, like -inf in `TopK`).
-            let screen = |num: __m512, var: __m512| {
-                let est = _mm512_mul_ps(num, _mm512_rsqrt14_ps(_mm512_max_ps(var, floor2)));
-                let up = _mm512_add_ps(est, _mm512_mul_ps(_mm512_abs_ps(est), margin));
-                _mm512_cmp_ps_mask::<_CMP_GE_OQ>(up, t)
-            };
-            if screen(n0, v0) | screen(n1, v1) == 0 {
-                i += 2 * W;
-                continue;
-            }
-        }
-        let o0 = _mm512_div_ps(n0, _mm512_max_ps(_mm512_sqrt_ps(v0), floor));
-        let o1 = _mm512_div_ps(n1, _mm512_max_ps(_mm512_sqrt_ps(v1), floor));
-        let hit = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(o0, t) | _mm512_cmp_ps_mask::<_CMP_GT_OQ>(o1, t);
-        if hit != 0 || !top.is_full() {
-            // SAFETY: buf holds 2W floats.
-            unsafe {
-                _mm512_storeu_ps(buf.as_mut_ptr(), o0);
-                _mm512_storeu_ps(buf.as_mut_ptr().add(W), o1);
-            }
-            for (l, &s) in buf.iter().enumerate() {
-                top.push((i + l) as u32, s);
-            }
-        }
-        i += 2 * W;
-    }
-    while i < to {
-        top.push(i as u32, k.score_one(i));
-        i += 1;
-    }
-}
-
-/// Scan rows `from..to` with the widest vector unit available.
-fn scan(k: &Kernel<'_>, from: usize, to: usize, top: &mut TopK) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if let (Some(zt), true) = (&k.zt, std::arch::is_x86_feature_detected!("avx512f")) {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { scan_zt_avx512(k, zt, from, to, top) };
-        }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { scan_avx512(k, from, to, top) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { scan_avx2(k, from, to, top) };
-        }
-    }
-    scan_generic(k, from, to, top)
 }

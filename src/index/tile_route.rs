@@ -1,6 +1,7 @@
 //! The model's bases packed for the AMX tile product (`linalg::tile_gemm`), built on
 //! first use and cached in the model. Dictionary rows take this route when the CPU
-//! and OS allow AMX; elsewhere they use faer's f32 product. Both give the same
+//! and OS allow AMX and the caller's `RowProduct` asks for it (by default unless
+//! `BUYOFU_NO_AMX` is set); elsewhere they use faer's f32 product. Both give the same
 //! similarities within about 2^-14 of a row's largest one (see the tests in
 //! `tests/dictionary_routes.rs`).
 
@@ -35,7 +36,7 @@ impl std::fmt::Debug for TileCache {
 }
 
 impl TileCache {
-    /// The packed route for `model`, or `None` where AMX is not available.
+    /// The packed route for `model`, or `None` where the CPU or OS lacks AMX.
     pub(crate) fn get(&self, model: &Model) -> Option<&TileRoute> {
         self.0.get_or_init(|| build(model).map(Arc::new)).as_deref()
     }

@@ -90,6 +90,22 @@ impl TopK {
     }
 }
 
+/// The scan kernels of `linalg::simd` offer their rows to a [`TopK`].
+impl crate::linalg::simd::TopSink for TopK {
+    #[inline]
+    fn threshold(&self) -> f32 {
+        TopK::threshold(self)
+    }
+    #[inline]
+    fn is_full(&self) -> bool {
+        TopK::is_full(self)
+    }
+    #[inline]
+    fn push(&mut self, row: u32, score: f32) {
+        TopK::push(self, row, score)
+    }
+}
+
 /// Reference: sort everything, truncate to k.
 pub fn sort_truncate(scores: &[(f32, u32)], k: usize) -> Vec<(f32, u32)> {
     let mut v: Vec<(f32, u32)> = scores.iter().map(|&(s, r)| (clean(s), r)).collect();

@@ -3,16 +3,24 @@
 //!
 //! AMX needs three things: the CPU (CPUID leaf 7: AMX-TILE and AMX-BF16), the OS
 //! saving tile state, and, on Linux, a per-process permission requested once with
-//! `arch_prctl(ARCH_REQ_XCOMP_PERM, XFEATURE_XTILEDATA)`. [`available`] checks all
-//! three once per process. Setting the environment variable `BUYOFU_NO_AMX` (to any
-//! value) turns the route off, so both routes can be compared on one machine.
+//! `arch_prctl(ARCH_REQ_XCOMP_PERM, XFEATURE_XTILEDATA)`. [`supported`] checks all
+//! three once per process. Setting the environment variable
+//! `BUYOFU_NO_AMX` (to any value) turns the route off as the default ([`available`]);
+//! a caller can still ask for either route per call (`index::dictionary::RowProduct`),
+//! so one process can compare both.
 
 use std::sync::OnceLock;
 
-/// True when the AMX bf16 route can run in this process (checked once, then cached).
+/// True when the CPU and OS let this process run AMX tiles (checked once, then cached).
+pub fn supported() -> bool {
+    static SUPPORTED: OnceLock<bool> = OnceLock::new();
+    *SUPPORTED.get_or_init(detect)
+}
+
+/// True when the AMX route is the default here: [`supported`] and `BUYOFU_NO_AMX` unset.
 pub fn available() -> bool {
     static AVAILABLE: OnceLock<bool> = OnceLock::new();
-    *AVAILABLE.get_or_init(|| std::env::var_os("BUYOFU_NO_AMX").is_none() && detect())
+    *AVAILABLE.get_or_init(|| std::env::var_os("BUYOFU_NO_AMX").is_none() && supported())
 }
 
 #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
@@ -80,7 +88,7 @@ impl TileConfig {
 /// Loads the configuration on this thread; pair with [`release`].
 ///
 /// # Safety
-/// [`available`] must have returned true in this process.
+/// [`supported`] must have returned true in this process.
 #[cfg(target_arch = "x86_64")]
 #[inline]
 pub(crate) unsafe fn configure(cfg: &TileConfig) {

@@ -1,5 +1,7 @@
-//! Dense kernels the index needs beyond faer: an f32-accurate matrix product on Intel
-//! AMX tiles (`tile_gemm`), used for dictionary rows when the CPU and OS allow it.
+//! Dense kernels the index needs beyond faer: the hand-vectorised kernels with an
+//! explicit instruction set (`simd`: scalar, AVX2, AVX-512; `BUYOFU_ISA`), and an
+//! f32-accurate matrix product on Intel AMX tiles (`tile_gemm`), used for dictionary
+//! rows when the CPU and OS allow it (`BUYOFU_NO_AMX`, or per call).
 //!
 //! Why: a dictionary row costs `2 r (dim + sum d)` flops (about 0.7 Mflop for the
 //! whole body), which at the machine's f32 FMA peak caps rows per second well below
@@ -11,6 +13,7 @@
 
 pub mod amx;
 pub mod bf16;
+pub mod simd;
 pub mod tile_gemm;
 
 pub use tile_gemm::{PackedRhs, TileScratch, tile_gemm};

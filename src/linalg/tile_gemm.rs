@@ -6,7 +6,7 @@
 //! packed per call into caller-owned scratch ([`TileScratch`]). The kernel keeps a 32 x
 //! 32 block of C in four accumulator tiles and walks the inner dimension 32 at a time.
 
-use super::{amx, bf16};
+use super::{amx, bf16, simd};
 
 /// Inner-dimension granule: one bf16 operand tile row holds 32 values.
 const KG: usize = 32;
@@ -31,10 +31,11 @@ pub struct PackedRhs {
 }
 
 impl PackedRhs {
-    /// Packs `b`, `k x m` column-major (`b[j * k + i]`). `None` when AMX is not
-    /// available here, or the shapes do not match.
+    /// Packs `b`, `k x m` column-major (`b[j * k + i]`). `None` when the CPU or OS
+    /// lacks AMX ([`amx::supported`]; `BUYOFU_NO_AMX` does not matter here, it only
+    /// sets the default route), or the shapes do not match.
     pub fn from_column_major(b: &[f32], k: usize, m: usize) -> Option<Self> {
-        if !amx::available() || k == 0 || m == 0 || b.len() != k * m {
+        if !amx::supported() || k == 0 || m == 0 || b.len() != k * m {
             return None;
         }
         let kp = k.div_ceil(KG) * KG;
@@ -124,7 +125,7 @@ pub fn tile_gemm(
     out.resize(np * ldc, 0.0);
     for rb in (0..np).step_by(block) {
         let rows = n.saturating_sub(rb).min(block);
-        bf16::pack_lhs_tiles(
+        simd::pack_lhs_tiles(
             &a[(rb * lda).min(a.len())..],
             rows,
             lda,
@@ -134,7 +135,7 @@ pub fn tile_gemm(
             &mut scratch.sumsq[rb.min(n)..rb.min(n) + rows],
         );
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: a PackedRhs exists only where `amx::available()`; every tile address
+        // SAFETY: a PackedRhs exists only where `amx::supported()`; every tile address
         // in the kernel stays inside `scratch.lhs` (32 x 2kp u16), `rhs.data`
         // (m_tiles x 2kp x 16) and `out` rows rb..rb+32 (ldc f32 each), as its loop
         // bounds show.

@@ -39,6 +39,11 @@ fn main() -> ExitCode {
         }
     };
     let json = cli.command.wants_json();
+    // A BUYOFU_ISA the CPU cannot honour is a usage error, not a silent fallback.
+    if let Err(e) = buyofu::linalg::simd::Isa::from_env() {
+        output::error(&anyhow::Error::new(e), json);
+        return ExitCode::from(2);
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,

@@ -1,0 +1,306 @@
+//! Every hand-vectorised kernel of the crate, with an explicit instruction set.
+//!
+//! Why one place: the kernels used to pick their instruction set themselves (six
+//! `is_x86_feature_detected!` sites), so on an AVX-512 machine the AVX2 and portable
+//! versions never ran in tests. Here each kernel has one version per [`Isa`] in one
+//! file per instruction set ([`scalar`](self) code in `scalar.rs`, `avx2.rs`,
+//! `avx512.rs`), a low-level entry `kernel_on(isa, ..)` that runs exactly the version
+//! asked for (tests call every instruction set in one process) and the simple call
+//! `kernel(..)` that uses [`Isa::active`].
+//!
+//! [`Isa::active`] is the best instruction set the CPU has, unless the environment
+//! variable `BUYOFU_ISA` (`scalar`, `avx2` or `avx512`) asks for a lower one; an
+//! unknown value, or one the CPU lacks, is refused by [`Isa::from_env`] (the command
+//! line tool exits with a usage error). `BUYOFU_NO_AMX` (see [`super::amx`]) is the
+//! separate switch of the AMX matrix unit.
+//!
+//! What each kernel promises across instruction sets (checked by the property tests in
+//! `tests/simd_kernels.rs`):
+//! - [`any_non_finite`], [`norm2_f64`], [`pack_lhs_tiles`], [`scan`]: bit-identical
+//!   (the same per-lane operations; Rust never fuses a multiply and an add by itself).
+//! - [`accumulate`]: the vector versions use fused multiply-add, the scalar one does
+//!   not, so results differ by rounding (within `2^-20` of `sum |w| |row|` per value);
+//!   AVX2 and AVX-512 are bit-identical to each other.
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+mod scalar;
+mod scan;
+
+pub use scan::{ColumnScan, LANES, TNorm, TopSink};
+
+use std::fmt;
+use std::sync::OnceLock;
+use thiserror::Error;
+
+/// An instruction set a kernel can be compiled for, lowest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Isa {
+    /// Portable code (the x86-64 baseline, SSE2, where the compiler vectorises it).
+    Scalar,
+    /// AVX2 with FMA (256-bit vectors).
+    Avx2,
+    /// AVX-512 F and BW (512-bit vectors), with AVX2 and FMA.
+    Avx512,
+}
+
+/// Why `BUYOFU_ISA` was refused.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum IsaError {
+    /// The value names no instruction set.
+    #[error("BUYOFU_ISA={0:?} is not an instruction set: expected scalar, avx2 or avx512")]
+    Unknown(String),
+    /// The CPU lacks the instruction set asked for.
+    #[error("BUYOFU_ISA={isa}: this CPU lacks {needs} (best here: {best})")]
+    Unsupported {
+        /// Asked for.
+        isa: Isa,
+        /// The CPU features it needs.
+        needs: &'static str,
+        /// What the CPU has.
+        best: Isa,
+    },
+}
+
+impl Isa {
+    /// Every instruction set, lowest first.
+    pub const ALL: [Isa; 3] = [Isa::Scalar, Isa::Avx2, Isa::Avx512];
+
+    /// The lowercase name `BUYOFU_ISA` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Scalar => "scalar",
+            Isa::Avx2 => "avx2",
+            Isa::Avx512 => "avx512",
+        }
+    }
+
+    /// The CPU features this instruction set needs (for messages).
+    pub fn needs(self) -> &'static str {
+        match self {
+            Isa::Scalar => "nothing",
+            Isa::Avx2 => "AVX2 and FMA",
+            Isa::Avx512 => "AVX-512F, AVX-512BW, AVX2 and FMA",
+        }
+    }
+
+    /// The instruction set named `s` (as [`Isa::name`] spells it, any case).
+    pub fn parse(s: &str) -> Result<Isa, IsaError> {
+        Isa::ALL
+            .into_iter()
+            .find(|i| i.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| IsaError::Unknown(s.to_string()))
+    }
+
+    /// Whether this CPU runs it (feature detection is cached by the standard library).
+    pub fn supported(self) -> bool {
+        match self {
+            Isa::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => {
+                Isa::Avx2.supported()
+                    && std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512bw")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The best instruction set this CPU has.
+    pub fn detect() -> Isa {
+        Isa::ALL
+            .into_iter()
+            .rev()
+            .find(|i| i.supported())
+            .unwrap_or(Isa::Scalar)
+    }
+
+    /// Every instruction set this CPU has, lowest first (for tests and benchmarks).
+    pub fn host() -> Vec<Isa> {
+        Isa::ALL.into_iter().filter(|i| i.supported()).collect()
+    }
+
+    /// The instruction set `BUYOFU_ISA` asks for ([`Isa::detect`] when unset); an error
+    /// when the value is unknown or the CPU lacks it.
+    pub fn from_env() -> Result<Isa, IsaError> {
+        match std::env::var_os("BUYOFU_ISA") {
+            None => Ok(Isa::detect()),
+            Some(v) => {
+                let isa = Isa::parse(&v.to_string_lossy())?;
+                if isa.supported() {
+                    Ok(isa)
+                } else {
+                    Err(IsaError::Unsupported {
+                        isa,
+                        needs: isa.needs(),
+                        best: Isa::detect(),
+                    })
+                }
+            }
+        }
+    }
+
+    /// The instruction set the simple kernel calls use in this process: [`Isa::from_env`],
+    /// read once. A refused `BUYOFU_ISA` is reported once on stderr and the best
+    /// instruction set is used (programs that want to stop instead call
+    /// [`Isa::from_env`] at start, as the command line tool does).
+    pub fn active() -> Isa {
+        static ACTIVE: OnceLock<Isa> = OnceLock::new();
+        *ACTIVE.get_or_init(|| {
+            Isa::from_env().unwrap_or_else(|e| {
+                let best = Isa::detect();
+                eprintln!("warning: {e}; using {best}");
+                best
+            })
+        })
+    }
+
+    /// `self` if the CPU has it, else the best it has below it: what a `_on` entry
+    /// runs, so that no instruction the CPU lacks is ever executed.
+    #[inline]
+    fn usable(self) -> Isa {
+        if self.supported() {
+            self
+        } else {
+            Isa::ALL[..self as usize]
+                .iter()
+                .rev()
+                .copied()
+                .find(|i| i.supported())
+                .unwrap_or(Isa::Scalar)
+        }
+    }
+}
+
+impl fmt::Display for Isa {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Isa {
+    type Err = IsaError;
+    fn from_str(s: &str) -> Result<Isa, IsaError> {
+        Isa::parse(s)
+    }
+}
+
+/// Calls the version of `$f` for `$isa` (lowered by [`Isa::usable`] to one the CPU has).
+macro_rules! dispatch {
+    ($isa:expr, $f:ident($($a:expr),* $(,)?)) => {
+        match $isa.usable() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `usable` returned AVX-512 only because the CPU has it.
+            Isa::Avx512 => unsafe { avx512::$f($($a),*) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `usable` returned AVX2 only because the CPU has AVX2 and FMA.
+            Isa::Avx2 => unsafe { avx2::$f($($a),*) },
+            _ => scalar::$f($($a),*),
+        }
+    };
+}
+
+/// True when some value of `v` is NaN or infinite (bit-identical on every [`Isa`]).
+pub fn any_non_finite(v: &[f32]) -> bool {
+    any_non_finite_on(Isa::active(), v)
+}
+
+/// [`any_non_finite`] on the given instruction set.
+pub fn any_non_finite_on(isa: Isa, v: &[f32]) -> bool {
+    dispatch!(isa, any_non_finite(v))
+}
+
+/// `sum v^2` in f64, eight independent lanes (bit-identical on every [`Isa`]).
+pub fn norm2_f64(v: &[f32]) -> f64 {
+    norm2_f64_on(Isa::active(), v)
+}
+
+/// [`norm2_f64`] on the given instruction set.
+pub fn norm2_f64_on(isa: Isa, v: &[f32]) -> f64 {
+    dispatch!(isa, norm2_f64(v))
+}
+
+/// `y = sum_(w, o) w * table[o..o + y.len()]` over `list`, in list order. The vector
+/// versions fuse each multiply-add (see the module docs for the tolerance).
+///
+/// Panics if `y.len()` is not a multiple of 16 or an offset runs past `table` (the
+/// callers own these shapes: this is not an input-validation boundary).
+pub fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
+    accumulate_on(Isa::active(), table, list, y)
+}
+
+/// [`accumulate`] on the given instruction set.
+pub fn accumulate_on(isa: Isa, table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
+    assert!(
+        y.len().is_multiple_of(16),
+        "row width must be whole vectors"
+    );
+    assert!(
+        list.iter().all(|&(_, o)| o + y.len() <= table.len()),
+        "table offsets out of range"
+    );
+    dispatch!(isa, accumulate(table, list, y))
+}
+
+/// Packs `n` rows of `a` (row stride `lda`, `k` used values each) as the AMX tile
+/// product's left operand `[A_hi | A_lo]` (bf16 parts, see [`super::bf16::split`]),
+/// tile-major: row tile `rt`, chunk `q` (`c1 = kp / 32` chunks of hi, then `c1` of
+/// lo), then the tile's 16 rows of 32 bf16, at `dst[((rt * 2 c1 + q) * 16 + r) * 32 ..]`.
+/// Values past k and rows past n (up to `dst.len() / (2 kp)`) are zero. `sumsq[i]`
+/// gets row i's sum of squares in f64 (the same pass, so the caller need not read the
+/// rows again for norms or a finiteness check: a sum of squared finite f32 values
+/// cannot overflow f64). Bit-identical on every [`Isa`].
+pub fn pack_lhs_tiles(
+    a: &[f32],
+    n: usize,
+    lda: usize,
+    k: usize,
+    kp: usize,
+    dst: &mut [u16],
+    sumsq: &mut [f64],
+) {
+    pack_lhs_tiles_on(Isa::active(), a, n, lda, k, kp, dst, sumsq)
+}
+
+/// [`pack_lhs_tiles`] on the given instruction set.
+#[allow(clippy::too_many_arguments)]
+pub fn pack_lhs_tiles_on(
+    isa: Isa,
+    a: &[f32],
+    n: usize,
+    lda: usize,
+    k: usize,
+    kp: usize,
+    dst: &mut [u16],
+    sumsq: &mut [f64],
+) {
+    dispatch!(isa, pack_lhs_tiles(a, n, lda, k, kp, dst, sumsq))
+}
+
+/// Offers rows `from..to` of `k` to `top` in ascending row order, skipping whole
+/// chunks that cannot enter it. Scores are bit-identical to [`ColumnScan::score_one`]
+/// on every [`Isa`]; the AVX-512 version of the T-norm scan also skips rows by a
+/// bounded estimate, which changes which rows are offered but not the top k.
+pub fn scan<S: TopSink>(k: &ColumnScan<'_>, from: usize, to: usize, top: &mut S) {
+    scan_on(Isa::active(), k, from, to, top)
+}
+
+/// [`scan`] on the given instruction set.
+pub fn scan_on<S: TopSink>(isa: Isa, k: &ColumnScan<'_>, from: usize, to: usize, top: &mut S) {
+    assert!(
+        k.cols.iter().all(|c| c.len() >= to)
+            && k.zt
+                .as_ref()
+                .is_none_or(|z| z.mean.len() >= to && z.m2.len() >= to),
+        "scan past the end of a column"
+    );
+    dispatch!(isa, scan(k, from, to, top))
+}
