@@ -8,8 +8,8 @@ mod common;
 use buyofu::index::TopK;
 use buyofu::linalg::bf16::split;
 use buyofu::linalg::simd::{
-    self, ColumnScan, Isa, IsaError, TNorm, accumulate_on, any_non_finite_on, norm2_f64_on,
-    pack_lhs_tiles_on, scan_on,
+    self, ColumnScan, Isa, IsaError, TNorm, TileRows, accumulate_on, any_non_finite_on,
+    norm2_f64_on, pack_lhs_tiles_on, scan_on,
 };
 use proptest::prelude::*;
 
@@ -122,7 +122,7 @@ proptest! {
         let pack = |isa: Isa| {
             let mut dst = vec![7u16; np * 2 * kp];
             let mut sumsq = vec![0f64; n];
-            pack_lhs_tiles_on(isa, &a, n, lda, k, kp, &mut dst, &mut sumsq);
+            pack_lhs_tiles_on(isa, &TileRows { a: &a, n, lda, k, kp }, &mut dst, &mut sumsq);
             (dst, sumsq.iter().map(|s| s.to_bits()).collect::<Vec<_>>())
         };
         let want = pack(Isa::Scalar);
@@ -209,7 +209,18 @@ fn packed_tiles_match_scalar_split_and_pad_with_zeros() {
     for isa in Isa::host() {
         let mut dst = vec![7u16; np * 2 * kp];
         let mut sumsq = vec![0f64; n];
-        pack_lhs_tiles_on(isa, &a, n, lda, k, kp, &mut dst, &mut sumsq);
+        pack_lhs_tiles_on(
+            isa,
+            &TileRows {
+                a: &a,
+                n,
+                lda,
+                k,
+                kp,
+            },
+            &mut dst,
+            &mut sumsq,
+        );
         for (i, &got) in sumsq.iter().enumerate() {
             let want: f64 = a[i * lda..i * lda + k]
                 .iter()

@@ -60,12 +60,21 @@ pub struct Scratch {
     y: Vec<f32>,
     inv_norm2: Vec<f32>,
     tiles: TileScratch,
+    product: RowProduct,
 }
 
 impl Scratch {
-    /// Empty scratch; it grows on first use.
+    /// Empty scratch; it grows on first use. Rows take [`RowProduct::Auto`].
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Empty scratch whose rows take `product` (tests compare routes in one process).
+    pub fn on(product: RowProduct) -> Self {
+        Self {
+            product,
+            ..Self::default()
+        }
     }
 }
 
@@ -80,26 +89,13 @@ pub fn similarities_into(
     stride: usize,
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
-    similarities_into_on(RowProduct::Auto, model, features, out, stride, scratch)
-}
-
-/// [`similarities_into`] with the given product.
-pub fn similarities_into_on(
-    product: RowProduct,
-    model: &Model,
-    features: &[f32],
-    out: &mut [f32],
-    stride: usize,
-    scratch: &mut Scratch,
-) -> Result<(), IndexError> {
     check_shape(features, model.dim)?;
-    similarities_block(product, model, features, out, stride, scratch)
+    similarities_block(model, features, out, stride, scratch)
 }
 
 /// [`similarities_into`] for rows of the right shape: checks finiteness (the error
-/// names the row within `features`) and computes with `product`.
+/// names the row within `features`) and computes with the scratch's [`RowProduct`].
 fn similarities_block(
-    product: RowProduct,
     model: &Model,
     features: &[f32],
     out: &mut [f32],
@@ -112,7 +108,7 @@ fn similarities_block(
     if stride < n || out.len() < cols.saturating_sub(1) * stride + n {
         return Err(IndexError::Config("output buffer too small"));
     }
-    let route = match product {
+    let route = match scratch.product {
         RowProduct::Auto if amx::available() => model.tiles.get(model),
         RowProduct::Auto | RowProduct::F32 => None,
         RowProduct::Amx => Some(
@@ -436,14 +432,13 @@ impl Dictionary {
                     // One scratch per worker thread for the whole run: `map_init`
                     // made a new one per rayon split, re-faulting megabytes of pages.
                     SCRATCH.with_borrow_mut(|scratch| {
-                        similarities_block(product, model, blk, &mut sims, n, scratch).map_err(
-                            |e| match e {
-                                IndexError::NonFinite { row } => IndexError::NonFinite {
-                                    row: (gi * GROUP + bi) * BLOCK + row,
-                                },
-                                e => e,
+                        scratch.product = product;
+                        similarities_block(model, blk, &mut sims, n, scratch).map_err(|e| match e {
+                            IndexError::NonFinite { row } => IndexError::NonFinite {
+                                row: (gi * GROUP + bi) * BLOCK + row,
                             },
-                        )
+                            e => e,
+                        })
                     })?;
                     let stats = if with_stats {
                         block_stats(model, &sims, n, n)

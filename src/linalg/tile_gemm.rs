@@ -126,11 +126,13 @@ pub fn tile_gemm(
     for rb in (0..np).step_by(block) {
         let rows = n.saturating_sub(rb).min(block);
         simd::pack_lhs_tiles(
-            &a[(rb * lda).min(a.len())..],
-            rows,
-            lda,
-            k,
-            kp,
+            &simd::TileRows {
+                a: &a[(rb * lda).min(a.len())..],
+                n: rows,
+                lda,
+                k,
+                kp,
+            },
             &mut scratch.lhs,
             &mut scratch.sumsq[rb.min(n)..rb.min(n) + rows],
         );

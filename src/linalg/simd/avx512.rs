@@ -5,6 +5,7 @@
 
 use super::scalar;
 use super::scan::{ColumnScan, TNorm, TopSink};
+use super::{TileRows, accumulate_vectors};
 
 /// [`scalar::any_non_finite`] for 512-bit vectors.
 #[target_feature(enable = "avx512f")]
@@ -21,16 +22,8 @@ pub(super) fn norm2_f64(v: &[f32]) -> f64 {
 
 /// [`scalar::pack_lhs_tiles`] for 512-bit vectors.
 #[target_feature(enable = "avx512f,avx512bw")]
-pub(super) fn pack_lhs_tiles(
-    a: &[f32],
-    n: usize,
-    lda: usize,
-    k: usize,
-    kp: usize,
-    dst: &mut [u16],
-    sumsq: &mut [f64],
-) {
-    scalar::pack_lhs_tiles(a, n, lda, k, kp, dst, sumsq)
+pub(super) fn pack_lhs_tiles(rows: &TileRows<'_>, dst: &mut [u16], sumsq: &mut [f64]) {
+    scalar::pack_lhs_tiles(rows, dst, sumsq)
 }
 
 /// The scan: explicit vectors for the T-norm path, the portable chunks otherwise.
@@ -169,45 +162,22 @@ unsafe fn scan_zt<S: TopSink>(
     }
 }
 
-/// `y = sum w * row` with explicit 16-float vectors (the compiler otherwise vectorises
-/// across `list` with gathers): up to 8 independent accumulators per pass over the
-/// rows, fused multiply-add. The caller checked `y.len() % 16 == 0` and every
-/// `o + y.len() <= table.len()`.
+/// `y = sum w * row` with explicit 16-float vectors, up to 8 independent accumulators
+/// per pass over the rows (see `accumulate_vectors`).
 #[target_feature(enable = "avx512f")]
-#[allow(unused_assignments)] // the last block's `i +=` is never read
+#[allow(unused_assignments)] // the last pass's `i +=` is never read
 pub(super) fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
     use std::arch::x86_64::*;
-    let m = y.len();
-    let base = table.as_ptr();
-    let mut i = 0;
-    macro_rules! block {
-        ($b:literal) => {{
-            let mut acc = [_mm512_setzero_ps(); $b];
-            for &(w, o) in list {
-                let wv = _mm512_set1_ps(w);
-                for (b, a) in acc.iter_mut().enumerate() {
-                    // SAFETY: o + i + 16 (b + 1) <= o + m <= table.len() (checked by the caller).
-                    let r = unsafe { _mm512_loadu_ps(base.add(o + i + 16 * b)) };
-                    *a = _mm512_fmadd_ps(wv, r, *a);
-                }
-            }
-            for (b, a) in acc.iter().enumerate() {
-                // SAFETY: i + 16 (b + 1) <= m = y.len().
-                unsafe { _mm512_storeu_ps(y.as_mut_ptr().add(i + 16 * b), *a) };
-            }
-            i += 16 * $b;
-        }};
-    }
-    while i + 128 <= m {
-        block!(8);
-    }
-    while i + 64 <= m {
-        block!(4);
-    }
-    while i + 32 <= m {
-        block!(2);
-    }
-    if i < m {
-        block!(1);
-    }
+    accumulate_vectors!(
+        table,
+        list,
+        y,
+        16,
+        _mm512_setzero_ps,
+        _mm512_set1_ps,
+        _mm512_loadu_ps,
+        _mm512_fmadd_ps,
+        _mm512_storeu_ps,
+        [8, 4, 2, 1]
+    )
 }

@@ -3,10 +3,10 @@
 //! Why one place: the kernels used to pick their instruction set themselves (six
 //! `is_x86_feature_detected!` sites), so on an AVX-512 machine the AVX2 and portable
 //! versions never ran in tests. Here each kernel has one version per [`Isa`] in one
-//! file per instruction set ([`scalar`](self) code in `scalar.rs`, `avx2.rs`,
-//! `avx512.rs`), a low-level entry `kernel_on(isa, ..)` that runs exactly the version
-//! asked for (tests call every instruction set in one process) and the simple call
-//! `kernel(..)` that uses [`Isa::active`].
+//! file per instruction set (`scalar.rs`, `avx2.rs`, `avx512.rs`), a low-level entry
+//! `kernel_on(isa, ..)` that runs exactly the version asked for (tests call every
+//! instruction set in one process) and the simple call `kernel(..)` that uses
+//! [`Isa::active`].
 //!
 //! [`Isa::active`] is the best instruction set the CPU has, unless the environment
 //! variable `BUYOFU_ISA` (`scalar`, `avx2` or `avx512`) asks for a lower one; an
@@ -19,7 +19,8 @@
 //! - [`any_non_finite`], [`norm2_f64`], [`pack_lhs_tiles`], [`scan`]: bit-identical
 //!   (the same per-lane operations; Rust never fuses a multiply and an add by itself).
 //! - [`accumulate`]: the vector versions use fused multiply-add, the scalar one does
-//!   not, so results differ by rounding (within `2^-20` of `sum |w| |row|` per value);
+//!   not, so results differ by rounding: per value by at most
+//!   `list.len() * 2^-23 * sum |w| |row|` (twice the textbook bound of either sum);
 //!   AVX2 and AVX-512 are bit-identical to each other.
 
 #[cfg(target_arch = "x86_64")]
@@ -193,6 +194,42 @@ impl std::str::FromStr for Isa {
     }
 }
 
+/// The explicit-vector body of `accumulate` for AVX2 and AVX-512 (`$w` floats per
+/// vector, the given intrinsics, passes of `$b` vectors, widest first): one pass over
+/// the rows per block of `$w * $b` values, fused multiply-add into independent
+/// accumulators (the compiler otherwise vectorises across `list` with gathers). The
+/// caller checked `y.len() % 16 == 0` and every `o + y.len() <= table.len()`.
+#[cfg(target_arch = "x86_64")]
+macro_rules! accumulate_vectors {
+    ($table:expr, $list:expr, $y:expr, $w:literal,
+     $zero:ident, $set1:ident, $load:ident, $fma:ident, $store:ident, [$($b:literal),*]) => {{
+        let (table, list, y): (&[f32], &[(f32, usize)], &mut [f32]) = ($table, $list, $y);
+        let m = y.len();
+        let base = table.as_ptr();
+        let mut i = 0;
+        $(
+            while i + $w * $b <= m {
+                let mut acc = [$zero(); $b];
+                for &(w, o) in list {
+                    let wv = $set1(w);
+                    for (b, a) in acc.iter_mut().enumerate() {
+                        // SAFETY: o + i + w (b + 1) <= o + m <= table.len() (the caller's check).
+                        let r = unsafe { $load(base.add(o + i + $w * b)) };
+                        *a = $fma(wv, r, *a);
+                    }
+                }
+                for (b, a) in acc.iter().enumerate() {
+                    // SAFETY: i + w (b + 1) <= m = y.len().
+                    unsafe { $store(y.as_mut_ptr().add(i + $w * b), *a) };
+                }
+                i += $w * $b;
+            }
+        )*
+    }};
+}
+#[cfg(target_arch = "x86_64")]
+use accumulate_vectors;
+
 /// Calls the version of `$f` for `$isa` (lowered by [`Isa::usable`] to one the CPU has).
 macro_rules! dispatch {
     ($isa:expr, $f:ident($($a:expr),* $(,)?)) => {
@@ -250,39 +287,37 @@ pub fn accumulate_on(isa: Isa, table: &[f32], list: &[(f32, usize)], y: &mut [f3
     dispatch!(isa, accumulate(table, list, y))
 }
 
-/// Packs `n` rows of `a` (row stride `lda`, `k` used values each) as the AMX tile
-/// product's left operand `[A_hi | A_lo]` (bf16 parts, see [`super::bf16::split`]),
-/// tile-major: row tile `rt`, chunk `q` (`c1 = kp / 32` chunks of hi, then `c1` of
-/// lo), then the tile's 16 rows of 32 bf16, at `dst[((rt * 2 c1 + q) * 16 + r) * 32 ..]`.
-/// Values past k and rows past n (up to `dst.len() / (2 kp)`) are zero. `sumsq[i]`
-/// gets row i's sum of squares in f64 (the same pass, so the caller need not read the
-/// rows again for norms or a finiteness check: a sum of squared finite f32 values
-/// cannot overflow f64). Bit-identical on every [`Isa`].
-pub fn pack_lhs_tiles(
-    a: &[f32],
-    n: usize,
-    lda: usize,
-    k: usize,
-    kp: usize,
-    dst: &mut [u16],
-    sumsq: &mut [f64],
-) {
-    pack_lhs_tiles_on(Isa::active(), a, n, lda, k, kp, dst, sumsq)
+/// The rows [`pack_lhs_tiles`] packs: `n` rows of `a` (row-major, stride `lda`), `k`
+/// used values each, padded to `kp` (k rounded up to 32).
+#[derive(Debug, Clone, Copy)]
+pub struct TileRows<'a> {
+    /// The matrix.
+    pub a: &'a [f32],
+    /// Rows.
+    pub n: usize,
+    /// Row stride (`>= k`).
+    pub lda: usize,
+    /// Used values per row.
+    pub k: usize,
+    /// `k` rounded up to a multiple of 32.
+    pub kp: usize,
+}
+
+/// Packs `rows` as the AMX tile product's left operand `[A_hi | A_lo]` (bf16 parts,
+/// see [`super::bf16::split`]), tile-major: row tile `rt`, chunk `q` (`c1 = kp / 32`
+/// chunks of hi, then `c1` of lo), then the tile's 16 rows of 32 bf16, at
+/// `dst[((rt * 2 c1 + q) * 16 + r) * 32 ..]`. Values past k and rows past n (up to
+/// `dst.len() / (2 kp)`) are zero. `sumsq[i]` gets row i's sum of squares in f64 (the
+/// same pass, so the caller need not read the rows again for norms or a finiteness
+/// check: a sum of squared finite f32 values cannot overflow f64). Bit-identical on
+/// every [`Isa`].
+pub fn pack_lhs_tiles(rows: &TileRows<'_>, dst: &mut [u16], sumsq: &mut [f64]) {
+    pack_lhs_tiles_on(Isa::active(), rows, dst, sumsq)
 }
 
 /// [`pack_lhs_tiles`] on the given instruction set.
-#[allow(clippy::too_many_arguments)]
-pub fn pack_lhs_tiles_on(
-    isa: Isa,
-    a: &[f32],
-    n: usize,
-    lda: usize,
-    k: usize,
-    kp: usize,
-    dst: &mut [u16],
-    sumsq: &mut [f64],
-) {
-    dispatch!(isa, pack_lhs_tiles(a, n, lda, k, kp, dst, sumsq))
+pub fn pack_lhs_tiles_on(isa: Isa, rows: &TileRows<'_>, dst: &mut [u16], sumsq: &mut [f64]) {
+    dispatch!(isa, pack_lhs_tiles(rows, dst, sumsq))
 }
 
 /// Offers rows `from..to` of `k` to `top` in ascending row order, skipping whole

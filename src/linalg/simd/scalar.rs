@@ -3,6 +3,7 @@
 //! explicit intrinsics are needed: per-lane operations are the same, and so are the
 //! results.
 
+use super::TileRows;
 use super::scan::{ColumnScan, LANES, TopSink};
 use crate::linalg::bf16::{KG, MT, split};
 
@@ -85,15 +86,8 @@ fn split_chunk(src: &[f32; KG], hi: &mut [u16; KG], lo: &mut [u16; KG], acc: &mu
 
 /// See [`super::pack_lhs_tiles`].
 #[inline(always)]
-pub(super) fn pack_lhs_tiles(
-    a: &[f32],
-    n: usize,
-    lda: usize,
-    k: usize,
-    kp: usize,
-    dst: &mut [u16],
-    sumsq: &mut [f64],
-) {
+pub(super) fn pack_lhs_tiles(rows: &TileRows<'_>, dst: &mut [u16], sumsq: &mut [f64]) {
+    let &TileRows { a, n, lda, k, kp } = rows;
     let c1 = kp / KG;
     let np = dst.len() / (2 * kp);
     for i in 0..np {
