@@ -1,7 +1,7 @@
 //! Structural mapping, units and up axis on the shared real data (skipped with a
 //! reason when it is absent): the built-in maps still win for Bandai, HDM05 and
 //! CMU, every take reads as y up in its known unit, and Bandai takes stripped of
-//! their End Sites (leaf hands, feet and head) map structurally (at least 90 %;
+//! their End Sites (leaf hands, feet and head) map structurally (every one;
 //! found in a frame of the take, since Bandai's zero-rotation pose is no
 //! posture) with features within 1e-4 of the original's.
 
@@ -9,7 +9,6 @@ mod common;
 
 use buyofu::features::{FeatureParams, Part, PartFrames};
 use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
-use buyofu::skeleton::{Motion, Skeleton, Take};
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
 
 fn bandai_files(d: &std::path::Path) -> Vec<std::path::PathBuf> {
@@ -25,45 +24,6 @@ fn bandai_files(d: &std::path::Path) -> Vec<std::path::PathBuf> {
     }
     out.sort();
     out
-}
-
-/// The take without its End Sites (and their motion columns).
-fn strip_end_sites(t: &Take) -> Take {
-    let keep: Vec<usize> = (0..t.skeleton.joints.len())
-        .filter(|&j| !t.skeleton.joints[j].is_end_site)
-        .collect();
-    let mut new_index = vec![usize::MAX; t.skeleton.joints.len()];
-    for (k, &j) in keep.iter().enumerate() {
-        new_index[j] = k;
-    }
-    let joints = keep
-        .iter()
-        .map(|&j| {
-            let mut jt = t.skeleton.joints[j].clone();
-            jt.parent = jt.parent.map(|p| new_index[p]);
-            jt
-        })
-        .collect();
-    let nj = t.skeleton.joints.len();
-    let m = &t.motion;
-    let mut rotations = Vec::new();
-    let mut translations = Vec::new();
-    for f in 0..m.n_frames {
-        for &j in &keep {
-            rotations.push(m.rotations[f * nj + j]);
-            translations.push(m.translations[f * nj + j]);
-        }
-    }
-    Take {
-        skeleton: Skeleton { joints },
-        motion: Motion {
-            n_frames: m.n_frames,
-            n_joints: keep.len(),
-            rotations,
-            translations,
-        },
-        ..t.clone()
-    }
 }
 
 fn features(st: &StandardisedTake) -> Vec<f64> {
@@ -100,7 +60,7 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
         warned += usize::from(!st.warnings.is_empty());
         // Every 10th take stripped of End Sites.
         if i % 10 == 0 {
-            let bare = strip_end_sites(&take);
+            let bare = common::strip_end_sites(&take);
             stripped += 1;
             let sb = match standardise(&bare, &StandardiseParams::default(), None) {
                 Ok(s) => s,
@@ -135,10 +95,9 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
         "{} Bandai takes: bandai map, cm, +y ({warned} with warnings); stripped of End Sites: {mapped} of {stripped} map structurally, features within {worst:.2e}",
         files.len()
     );
-    assert!(
-        mapped * 10 >= stripped * 9,
-        "only {mapped} of {stripped} stripped takes mapped"
-    );
+    // Regression (issue 15): run takes failed (the root stays at the origin
+    // while the body runs away; strides hide parallel legs): 55 of 60 mapped.
+    assert_eq!(mapped, stripped, "only {mapped} of {stripped} stripped takes mapped");
 }
 
 #[test]

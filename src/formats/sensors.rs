@@ -465,12 +465,13 @@ fn parse_header(lx: &mut Lexer<'_>) -> Result<Header, FormatError> {
     Ok(Header { fps, mpu, euler })
 }
 
-/// Splits one row (`line`: from its first token to before its LF, starting
-/// at `pos`) into its eight tokens, exactly as the lexer would; `None` when the
-/// row does not have eight tokens or one is longer than `max_token_len` (the
-/// lexer then reports it).
+/// Splits one row (`rest`: the file from the row's first token on, starting
+/// at `pos`) into its eight tokens, exactly as the lexer would, in one scan
+/// that stops at the row's LF; returns them with the row's length (up to the
+/// LF). `None` when the row does not have eight tokens or one is longer than
+/// `max_token_len` (the lexer then reports it).
 #[inline]
-fn split_row(line: &[u8], pos: Pos, max_token_len: usize) -> Option<[Token<'_>; 8]> {
+fn split_row(rest: &[u8], pos: Pos, max_token_len: usize) -> Option<([Token<'_>; 8], usize)> {
     const EMPTY: Token<'static> = Token {
         text: b"",
         pos: Pos { line: 0, column: 0 },
@@ -478,23 +479,23 @@ fn split_row(line: &[u8], pos: Pos, max_token_len: usize) -> Option<[Token<'_>; 
     let mut toks = [EMPTY; 8];
     let mut n = 0usize;
     let mut i = 0usize;
-    let len = line.len();
+    let len = rest.len();
     loop {
-        while i < len && matches!(line[i], b' ' | b'\t' | b'\r' | 0x0b | 0x0c) {
+        while i < len && matches!(rest[i], b' ' | b'\t' | b'\r' | 0x0b | 0x0c) {
             i += 1;
         }
-        if i >= len {
+        if i >= len || rest[i] == b'\n' {
             break;
         }
         let start = i;
-        while i < len && !matches!(line[i], b' ' | b'\t' | b'\r' | 0x0b | 0x0c) {
+        while i < len && !matches!(rest[i], b' ' | b'\t' | b'\r' | b'\n' | 0x0b | 0x0c) {
             i += 1;
         }
         if n == 8 || i - start > max_token_len {
             return None;
         }
         toks[n] = Token {
-            text: &line[start..i],
+            text: &rest[start..i],
             pos: Pos {
                 line: pos.line,
                 column: pos.column + start,
@@ -502,7 +503,7 @@ fn split_row(line: &[u8], pos: Pos, max_token_len: usize) -> Option<[Token<'_>; 
         };
         n += 1;
     }
-    (n == 8).then_some(toks)
+    (n == 8).then_some((toks, i))
 }
 
 /// One frame being collected.
@@ -533,6 +534,13 @@ pub fn parse_sensors(
     let mut first_incomplete: Option<FormatError> = None;
     let mut last_number: Option<u64> = None;
     let max_frames = limits.max_frames.min(limits.max_samples / N_SEGMENTS) as u64;
+    // Room for the frames the file's size allows at about 64 bytes a row (the
+    // writer's rows are 60-75), so the pose arrays are not regrown; from the
+    // bytes actually read, never from a header's claim.
+    let room = (bytes.len() / (64 * N_SEGMENTS)).min(max_frames as usize);
+    take.positions.reserve(room * N_SEGMENTS);
+    take.orientations.reserve(room * N_SEGMENTS);
+    take.interpolated.reserve(room);
 
     // Appends a complete frame (filling any gap before it).
     let push_frame = |take: &mut SensorTake,
@@ -613,10 +621,9 @@ pub fn parse_sensors(
         let line_pos = lx.pos();
         // Fast path: split the line in one scan (the same tokens the lexer
         // gives); anything unusual goes through the lexer for its error.
-        let line = lx.line_rest();
-        let toks: [Token<'_>; 8] = match split_row(line, line_pos, limits.max_token_len) {
-            Some(t) => {
-                lx.skip_line_of(line.len());
+        let toks: [Token<'_>; 8] = match split_row(lx.rest(), line_pos, limits.max_token_len) {
+            Some((t, len)) => {
+                lx.skip_line_of(len);
                 t
             }
             None => {

@@ -174,6 +174,12 @@ impl<'a> Lexer<'a> {
         matches!(self.bytes.get(self.i), None | Some(b'\n'))
     }
 
+    /// The bytes from the current position to the end of the file, not consumed.
+    #[inline]
+    pub fn rest(&self) -> &'a [u8] {
+        &self.bytes[self.i..]
+    }
+
     /// The bytes from the current position to the end of the line (without
     /// its LF), not consumed.
     #[inline]
@@ -305,6 +311,7 @@ impl<'a> Lexer<'a> {
 
     /// Parses a token as a finite `f64` of magnitude at most [`MAX_MAGNITUDE`]
     /// (`what` names the value in errors).
+    #[inline]
     pub fn number(&self, t: &Token<'_>, what: &str) -> Result<f64, FormatError> {
         match parse_f64(t.text) {
             Some(v) if v.is_finite() && v.abs() <= MAX_MAGNITUDE => Ok(v),
@@ -354,6 +361,7 @@ pub const MAX_MAGNITUDE: f64 = 1e9;
 
 /// Parses ASCII decimal/scientific notation (`1`, `-2.5`, `.5`, `1e-3`, `+4E2`;
 /// also `inf`/`nan`, which callers reject). `None` for anything else.
+#[inline]
 pub fn parse_f64(text: &[u8]) -> Option<f64> {
     if let Some(v) = parse_f64_fast(text) {
         return Some(v);
@@ -380,27 +388,45 @@ fn parse_f64_fast(text: &[u8]) -> Option<f64> {
         b'+' => (false, &text[1..]),
         _ => (false, text),
     };
-    if body.is_empty() || body.len() > 20 {
+    let n = body.len();
+    if n == 0 || n > 20 {
         return None;
     }
+    // Integer digits, then an optional `.` and fraction digits; wrapping
+    // arithmetic because more than 19 digits are refused below anyway.
     let mut m: u64 = 0;
-    let mut digits = 0usize;
-    let mut frac: Option<usize> = None;
-    for (i, &b) in body.iter().enumerate() {
-        match b {
-            b'0'..=b'9' => {
-                m = m * 10 + (b - b'0') as u64;
-                digits += 1;
-            }
-            b'.' if frac.is_none() => frac = Some(i),
-            _ => return None,
+    let mut i = 0usize;
+    while i < n {
+        let d = body[i].wrapping_sub(b'0');
+        if d > 9 {
+            break;
         }
+        m = m.wrapping_mul(10).wrapping_add(d as u64);
+        i += 1;
     }
-    // At most 19 digits: `m` fits in u64 without overflow.
+    let mut digits = i;
+    let mut k = 0usize;
+    if i < n {
+        if body[i] != b'.' {
+            return None;
+        }
+        i += 1;
+        let start = i;
+        while i < n {
+            let d = body[i].wrapping_sub(b'0');
+            if d > 9 {
+                return None;
+            }
+            m = m.wrapping_mul(10).wrapping_add(d as u64);
+            i += 1;
+        }
+        k = i - start;
+        digits += k;
+    }
+    // At most 19 digits: `m` did not wrap.
     if digits == 0 || digits > 19 || m > (1u64 << 53) {
         return None;
     }
-    let k = frac.map_or(0, |i| body.len() - i - 1);
     let v = m as f64 / *POW10.get(k)?;
     Some(if neg { -v } else { v })
 }
@@ -490,6 +516,8 @@ mod tests {
             "1e3",
             "inf",
             "99999999999999999999.5",
+            "12345678901234567890",
+            "-1234567890.123456789",
         ] {
             let want = t.parse::<f64>().ok();
             assert_eq!(

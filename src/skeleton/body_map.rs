@@ -378,6 +378,52 @@ fn extend_source(
     })
 }
 
+/// End points and the joint point they continue: a hand, head top or toe named
+/// by the same joint as its wrist, head or ankle would make a zero-length bone.
+const END_POINTS: [(Point, Point); 5] = [
+    (Point::HeadTop, Point::Head),
+    (Point::RHand, Point::RWrist),
+    (Point::LHand, Point::LWrist),
+    (Point::RToe, Point::RAnkle),
+    (Point::LToe, Point::LAnkle),
+];
+
+/// Turns an end point placed on the same joint as its base point (a leaf hand
+/// joint without an End Site named as both `l_wrist` and `l_hand`) into an
+/// extrapolation along that joint's incoming bone, as for zero-length End Sites
+/// ([`source_for`]): 0.07 m for a hand, 0.10 m for the head top. A toe cannot be
+/// continued along the shin (it points forward), so there the map must say how.
+fn extend_collapsed_ends(skeleton: &Skeleton, sources: &mut [PointSource]) -> Result<(), String> {
+    for (end, base) in END_POINTS {
+        let (PointSource::Joint(e), PointSource::Joint(b)) =
+            (sources[end.index()], sources[base.index()])
+        else {
+            continue;
+        };
+        if e != b {
+            continue;
+        }
+        let joint = &skeleton.joints[e];
+        let axis = joint.offset.normalize_or_zero();
+        if matches!(end, Point::RToe | Point::LToe) || axis == DVec3::ZERO {
+            return Err(format!(
+                "point `{}` names joint `{}`, the same as `{}` (a zero-length bone); give `{} = {{ extend = \"{}\", metres = M, axis = [x, y, z] }}` (axis in the joint's rest frame)",
+                end.name(),
+                joint.name,
+                base.name(),
+                end.name(),
+                joint.name
+            ));
+        }
+        sources[end.index()] = PointSource::Extrapolate {
+            joint: e,
+            axis,
+            length_m: extrapolation_length(end),
+        };
+    }
+    Ok(())
+}
+
 /// The first built-in map that places every point.
 fn built_in_full(skeleton: &Skeleton, index: &BTreeMap<String, usize>) -> Option<BodyMap> {
     BUILT_IN.iter().find_map(|map| {
@@ -436,7 +482,8 @@ impl BodyMap {
 
     /// [`BodyMap::detect`], and when the rest pose shows no body (rigs whose
     /// zero-rotation pose is no posture), the structural mapper on frames of the
-    /// take (the first, then 15 more spread over it). The rest pose's error is returned when no
+    /// take (the first, then 47 more spread over it: in a run the legs are
+    /// parallel enough only between strides). The rest pose's error is returned when no
     /// frame shows a body either.
     pub fn detect_in_take(take: &Take) -> Result<BodyMap, BodyMapError> {
         let first = match BodyMap::detect(&take.skeleton) {
@@ -448,8 +495,8 @@ impl BodyMap {
         if m.n_joints != nj || m.rotations.len() < m.n_frames * nj {
             return Err(first);
         }
-        // The first frame, then 15 more spread over the take.
-        let mut frames: Vec<usize> = (0..16).map(|k| k * m.n_frames / 16).collect();
+        // The first frame, then 47 more spread over the take.
+        let mut frames: Vec<usize> = (0..48).map(|k| k * m.n_frames / 48).collect();
         frames.dedup();
         for f in frames.into_iter().filter(|&f| f < m.n_frames) {
             let one = Motion {
@@ -475,7 +522,9 @@ impl BodyMap {
     /// point, e.g. `waist = "pelvis"`, `head_top = "head_end"`, or an
     /// extrapolation from a leaf joint, `l_hand = { extend = "LeftHand", metres =
     /// 0.07 }` (along the joint's own rest offset, i.e. its incoming bone, or
-    /// along `axis = [x, y, z]` in the joint's rest frame). Points left out are
+    /// along `axis = [x, y, z]` in the joint's rest frame). A hand or head top
+    /// named by the same joint as its wrist or head (a leaf joint without an End
+    /// Site) is extended that way by itself. Points left out are
     /// taken from the detected map ([`BodyMap::detect`]) when there is one.
     pub fn from_toml(skeleton: &Skeleton, text: &str, file: &str) -> Result<BodyMap, BodyMapError> {
         Self::from_toml_with(skeleton, text, file, &|| BodyMap::detect(skeleton).ok())
@@ -558,7 +607,8 @@ impl BodyMap {
                 joints: joint_names(skeleton),
             });
         }
-        let sources: Vec<PointSource> = chosen.into_iter().flatten().collect();
+        let mut sources: Vec<PointSource> = chosen.into_iter().flatten().collect();
+        extend_collapsed_ends(skeleton, &mut sources).map_err(bad)?;
         Ok(BodyMap {
             name: "user".into(),
             sources: sources
@@ -728,5 +778,51 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("unknown point `waste`"), "{err}");
+    }
+
+    /// A map naming every point, `l_hand` and `r_hand` on their wrist joints.
+    fn map_with(hand_l: &str, toe_l: &str) -> String {
+        let mut t = String::from("[points]\n");
+        for (k, p) in Point::ALL.iter().enumerate() {
+            let j = match *p {
+                Point::LHand => hand_l.to_string(),
+                Point::LToe => toe_l.to_string(),
+                Point::RHand => format!("j{}", Point::RWrist.index()),
+                _ => format!("j{k}"),
+            };
+            t.push_str(&format!("{} = \"{j}\"\n", p.name()));
+        }
+        t
+    }
+
+    #[test]
+    fn user_map_hand_named_as_its_wrist_joint_extends_along_the_forearm() {
+        let names: Vec<String> = (0..N_POINTS).map(|k| format!("j{k}")).collect();
+        let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+        let sk = named(&refs);
+        let lw = format!("j{}", Point::LWrist.index());
+        let lt = format!("j{}", Point::LToe.index());
+        let m = BodyMap::from_toml(&sk, &map_with(&lw, &lt), "map.toml").unwrap();
+        for (hand, wrist) in [(Point::LHand, Point::LWrist), (Point::RHand, Point::RWrist)] {
+            assert_eq!(
+                m.sources[hand.index()],
+                PointSource::Extrapolate {
+                    joint: wrist.index(),
+                    axis: DVec3::X,
+                    length_m: 0.07
+                },
+                "{hand:?}"
+            );
+        }
+        assert_eq!(m.sources[Point::LToe.index()], PointSource::Joint(Point::LToe.index()));
+        // A toe on its ankle joint cannot follow the shin: the message says how.
+        let la = format!("j{}", Point::LAnkle.index());
+        let err = BodyMap::from_toml(&sk, &map_with(&lw, &la), "map.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("map.toml") && err.contains("l_toe") && err.contains("axis"),
+            "{err}"
+        );
     }
 }

@@ -7,10 +7,10 @@
 //!    the same direction (similar reach, roughly parallel) and a third chain rising
 //!    the other way is the pelvis; "up" is from the feet to the pelvis.
 //! 2. **Spine**: the path from the pelvis to the highest joint above it.
-//! 3. **Arms**: the two chains of similar reach that leave that path on opposite
+//! 3. **Arms**: the two chains of similar length (along the bones, so any pose) that leave that path on opposite
 //!    sides (side = along the hip-to-hip line).
 //! 4. Along each leg: the hip starts the first long downward bone, the ankle is
-//!    where the chain turns forward or a short foot bone follows (or its leaf), the knee is the joint nearest the
+//!    where the chain turns away from the shin or a short foot bone follows (or its leaf), the knee is the joint nearest the
 //!    middle. Along each arm: shoulder, elbow and wrist are the three joints whose
 //!    bone lengths best fit arm proportions (upper arm 1.12 forearms; upper arm
 //!    0.36, forearm 0.32 of the leg), so clavicles, twist joints and fingers fall out. Above the arms: neck,
@@ -76,6 +76,8 @@ struct Geo<'a> {
     /// Path length of bones from the root (pose-invariant).
     cum: Vec<f64>,
     depth: Vec<usize>,
+    /// Size of the body (file units), see [`Geo::new`].
+    extent: f64,
     /// Positions closer than this count as one (file units).
     eps: f64,
 }
@@ -129,7 +131,11 @@ impl<'a> Geo<'a> {
                 a = sk.joints[ai].parent.filter(|&x| x < ai);
             }
         }
-        let extent = reach.first().copied().unwrap_or(0.0);
+        // The body's size: the reach from its first branching joint, not from
+        // the root, which some exporters (Bandai's `joint_Root`) leave on the
+        // floor at the origin while the body runs metres away from it.
+        let hub = (0..n).find(|&j| kids[j].len() >= 2).unwrap_or(0);
+        let extent = reach.get(hub).copied().unwrap_or(0.0);
         Geo {
             sk,
             p,
@@ -140,6 +146,7 @@ impl<'a> Geo<'a> {
             deep,
             cum,
             depth,
+            extent,
             eps: extent * 1e-6 + 1e-12,
         }
     }
@@ -151,6 +158,13 @@ impl<'a> Geo<'a> {
     /// Reach of child `c`'s chain measured from its parent `q`.
     fn chain_reach(&self, q: usize, c: usize) -> f64 {
         (self.p[c] - self.p[q]).length() + self.reach[c]
+    }
+
+    /// Length along the bones of child `c`'s longest chain, from its parent
+    /// `q`: the same for both arms whatever the pose (a bent arm reaches less
+    /// far than a straight one, but is as long).
+    fn chain_length(&self, q: usize, c: usize) -> f64 {
+        self.cum[self.deep[c]] - self.cum[q]
     }
 
     /// The path from `from` down to its descendant `to` (both included).
@@ -222,19 +236,22 @@ fn parse_leg(g: &Geo<'_>, hub: usize, child: usize, up: DVec3) -> Result<Leg, St
         .map(|w| (g.p[w[1]] - g.p[w[0]]).length())
         .sum();
     let down = -up;
+    // The thigh: the first long bone going down, within 72 degrees so that a
+    // thigh swung forward in a stride still counts (a sideways hip bone does not).
     let hi = (0..path.len().saturating_sub(1))
         .find(|&i| {
             let s = g.p[path[i + 1]] - g.p[path[i]];
-            s.length() > 0.1 * total && unit(s).dot(down) > 0.8
+            s.length() > 0.1 * total && unit(s).dot(down) > 0.3
         })
         .ok_or_else(|| err("leg", "no long downward thigh bone below the pelvis"))?;
     let mut ak = path.len() - 1;
-    // The ankle: where the chain turns forward, or where a short foot bone
-    // follows the long shin.
+    // The ankle: where the chain turns (by more than 60 degrees from the
+    // shin, whatever the pose), or where a short foot bone follows the long shin.
     for k in hi + 2..path.len().saturating_sub(1) {
         let next = g.p[path[k + 1]] - g.p[path[k]];
-        let prev = (g.p[path[k]] - g.p[path[k - 1]]).length();
-        if unit(next).dot(down) < 0.5 || next.length() < 0.45 * prev {
+        let prev_bone = g.p[path[k]] - g.p[path[k - 1]];
+        let prev = prev_bone.length();
+        if unit(next).dot(unit(prev_bone)) < 0.5 || next.length() < 0.45 * prev {
             ak = k;
             break;
         }
@@ -349,7 +366,7 @@ fn side_votes(g: &Geo<'_>, chains: &[&[usize]]) -> i32 {
 
 /// Finds the legs' hub, the two leg children and "up" (file axes).
 fn find_legs(g: &Geo<'_>) -> Result<(usize, usize, usize, DVec3, usize), StructuralError> {
-    let extent = g.reach[0];
+    let extent = g.extent;
     let mut order: Vec<usize> = (0..g.sk.joints.len()).collect();
     order.sort_by_key(|&j| g.depth[j]);
     for &j in &order {
@@ -367,7 +384,10 @@ fn find_legs(g: &Geo<'_>) -> Result<(usize, usize, usize, DVec3, usize), Structu
                 let ea = g.p[g.far[a]] - g.p[j];
                 let eb = g.p[g.far[b]] - g.p[j];
                 let (la, lb) = (ea.length(), eb.length());
-                if la.max(lb) > 1.25 * la.min(lb) || unit(ea).dot(unit(eb)) < 0.5 {
+                // Mirrored: as long along the bones (a bent knee in a stride
+                // shortens the reach, not the leg) and roughly parallel.
+                let (ca, cb) = (g.chain_length(j, a), g.chain_length(j, b));
+                if ca.max(cb) > 1.25 * ca.min(cb) || unit(ea).dot(unit(eb)) < 0.5 {
                     continue;
                 }
                 let up = unit(-(ea + eb));
@@ -434,7 +454,7 @@ pub fn map_posed(
         return Err(err("skeleton", "pose does not match the skeleton"));
     }
     let g = Geo::new(sk, positions, orientations);
-    if !(g.reach[0].is_finite() && g.reach[0] > 0.0) {
+    if !(g.extent.is_finite() && g.extent > 0.0) {
         return Err(err("skeleton", "the rest pose has no extent"));
     }
     let (pelvis, la, lb, up, spine_child) = find_legs(&g)?;
@@ -476,15 +496,17 @@ pub fn map_posed(
             break;
         }
         if arms.is_none() {
+            // Arms compared by their length along the bones, so that arms
+            // bent differently (a run's swing) still pair up.
             let sig: Vec<usize> = kids
                 .iter()
                 .copied()
-                .filter(|&c| g.chain_reach(q, c) > 0.4 * leg)
+                .filter(|&c| g.chain_length(q, c) > 0.4 * leg)
                 .collect();
             let mut best: Option<(f64, usize, usize)> = None;
             for &a in &sig {
                 for &b in &sig {
-                    let (ra, rb) = (g.chain_reach(q, a), g.chain_reach(q, b));
+                    let (ra, rb) = (g.chain_length(q, a), g.chain_length(q, b));
                     if a == b || ra.max(rb) > 1.3 * ra.min(rb) {
                         continue;
                     }

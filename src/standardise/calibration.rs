@@ -181,28 +181,54 @@ struct Normal {
     w: f64,
 }
 
-fn accumulate(rots: &[Rotations], joint: SensorJoint, weights: &[f64]) -> Normal {
-    let (si, sj) = joint.segments();
+/// One joint's per-frame terms over every frame of the session, fixed over
+/// the reweighting passes: the relative rotation `M = R_i^T R_j`,
+/// `u = R_i^T (p_i - p_j)` and `v = M^T u = R_j^T (p_i - p_j)`. The normal
+/// equations are then weighted sums of them, and the distance between the two
+/// sides' centres is `|R_i c + p_i - R_j l - p_j| = |c - M l + u|` (rotations
+/// keep lengths), so each pass costs a few multiply-adds per frame.
+struct JointFrames {
+    m: Vec<DMat3>,
+    u: Vec<DVec3>,
+    v: Vec<DVec3>,
+}
+
+impl JointFrames {
+    fn new(rots: &[Rotations], joint: SensorJoint, n_frames: usize) -> Self {
+        let (si, sj) = joint.segments();
+        let mut out = JointFrames {
+            m: Vec::with_capacity(n_frames),
+            u: Vec::with_capacity(n_frames),
+            v: Vec::with_capacity(n_frames),
+        };
+        for t in rots {
+            for f in 0..t.take.n_frames {
+                let ri = t.r[f * N_SEGMENTS + si.index()];
+                let rj = t.r[f * N_SEGMENTS + sj.index()];
+                let d = t.take.position(f, si) - t.take.position(f, sj);
+                out.m.push(ri.transpose() * rj);
+                out.u.push(ri.transpose() * d);
+                out.v.push(rj.transpose() * d);
+            }
+        }
+        out
+    }
+}
+
+fn accumulate(jf: &JointFrames, weights: &[f64]) -> Normal {
     let mut s = DMat3::ZERO;
     let mut bi = DVec3::ZERO;
     let mut bj = DVec3::ZERO;
     let mut w = 0.0;
-    let mut k = 0;
-    for t in rots {
-        for f in 0..t.take.n_frames {
-            let wk = weights[k];
-            k += 1;
-            if wk == 0.0 {
-                continue;
-            }
-            let ri = t.r[f * N_SEGMENTS + si.index()];
-            let rj = t.r[f * N_SEGMENTS + sj.index()];
-            let b = -(t.take.position(f, si) - t.take.position(f, sj)) * wk;
-            s += (ri.transpose() * rj) * wk;
-            bi += ri.transpose() * b;
-            bj -= rj.transpose() * b;
-            w += wk;
+    for (((m, u), v), &wk) in jf.m.iter().zip(&jf.u).zip(&jf.v).zip(weights) {
+        if wk == 0.0 {
+            continue;
         }
+        // b = -(p_i - p_j) w: R_i^T b = -w u, -R_j^T b = w v.
+        s += *m * wk;
+        bi -= *u * wk;
+        bj += *v * wk;
+        w += wk;
     }
     let mut n = [[0.0f64; 6]; 6];
     for r in 0..3 {
@@ -255,16 +281,13 @@ fn solve(
 }
 
 /// Per-frame distances between the two sides' centres, metres.
-fn distances(rots: &[Rotations], joint: SensorJoint, c: DVec3, l: DVec3, out: &mut Vec<f64>) {
-    let (si, sj) = joint.segments();
+fn distances(jf: &JointFrames, c: DVec3, l: DVec3, out: &mut Vec<f64>) {
     out.clear();
-    for t in rots {
-        for f in 0..t.take.n_frames {
-            let a = t.r[f * N_SEGMENTS + si.index()] * c + t.take.position(f, si);
-            let b = t.r[f * N_SEGMENTS + sj.index()] * l + t.take.position(f, sj);
-            out.push((a - b).length());
-        }
-    }
+    out.extend(
+        jf.m.iter()
+            .zip(&jf.u)
+            .map(|(m, u)| (c - *m * l + *u).length()),
+    );
 }
 
 /// Orientation jitter of a joint, radians per axis, from the second
@@ -352,8 +375,9 @@ fn fit_one(
     let mut mu_noise = 0.0f64;
     let jitter = relative_jitter(rots, joint);
     let mut last = None;
+    let jf = JointFrames::new(rots, joint, n_frames);
     for pass in 0..=p.robust_passes {
-        let nm = accumulate(rots, joint, &weights);
+        let nm = accumulate(&jf, &weights);
         if nm.w.is_nan() || nm.w <= 0.0 {
             return None;
         }
@@ -370,7 +394,7 @@ fn fit_one(
         }
         let c = DVec3::new(x[0], x[1], x[2]);
         let l = DVec3::new(x[3], x[4], x[5]);
-        distances(rots, joint, c, l, &mut d);
+        distances(&jf, c, l, &mut d);
         let med = median(&d);
         // Chi distribution with 3 degrees of freedom: median = 1.538 sigma.
         let sigma = med / 1.538;

@@ -260,3 +260,57 @@ pub fn import_json(db: &Path, args: &[&str]) -> (std::process::Output, serde_jso
     let v = serde_json::from_slice(&o.stdout).unwrap_or(serde_json::Value::Null);
     (o, v)
 }
+
+/// The take without its End Sites (and their motion columns): leaf hands, feet
+/// and head as many exporters write them.
+pub fn strip_end_sites(t: &buyofu::skeleton::Take) -> buyofu::skeleton::Take {
+    strip_end_sites_except(t, &|_| false)
+}
+
+/// [`strip_end_sites`], keeping the End Sites whose parent joint's name passes `keep`.
+pub fn strip_end_sites_except(
+    t: &buyofu::skeleton::Take,
+    keep: &dyn Fn(&str) -> bool,
+) -> buyofu::skeleton::Take {
+    let joints_in = &t.skeleton.joints;
+    let keep: Vec<usize> = (0..joints_in.len())
+        .filter(|&j| {
+            !joints_in[j].is_end_site
+                || joints_in[j]
+                    .parent
+                    .is_some_and(|p| p < joints_in.len() && keep(&joints_in[p].name))
+        })
+        .collect();
+    let mut new_index = vec![usize::MAX; t.skeleton.joints.len()];
+    for (k, &j) in keep.iter().enumerate() {
+        new_index[j] = k;
+    }
+    let joints = keep
+        .iter()
+        .map(|&j| {
+            let mut jt = t.skeleton.joints[j].clone();
+            jt.parent = jt.parent.map(|p| new_index[p]);
+            jt
+        })
+        .collect();
+    let nj = t.skeleton.joints.len();
+    let m = &t.motion;
+    let mut rotations = Vec::new();
+    let mut translations = Vec::new();
+    for f in 0..m.n_frames {
+        for &j in &keep {
+            rotations.push(m.rotations[f * nj + j]);
+            translations.push(m.translations[f * nj + j]);
+        }
+    }
+    buyofu::skeleton::Take {
+        skeleton: buyofu::skeleton::Skeleton { joints },
+        motion: buyofu::skeleton::Motion {
+            n_frames: m.n_frames,
+            n_joints: keep.len(),
+            rotations,
+            translations,
+        },
+        ..t.clone()
+    }
+}
