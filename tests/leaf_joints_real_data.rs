@@ -11,11 +11,10 @@
 
 mod common;
 
-use buyofu::features::{FeatureParams, Part, PartFrames};
 use buyofu::formats::bvh_write::write_bvh;
 use buyofu::formats::{ReadOptions, read_bvh};
 use buyofu::skeleton::standard_body::Point;
-use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
+use buyofu::standardise::{StandardiseParams, standardise};
 use std::path::{Path, PathBuf};
 
 /// Point tolerance, metres (measured deviation 0; float noise is ~1e-12).
@@ -32,24 +31,6 @@ fn dataset2(d: &Path) -> Vec<PathBuf> {
         .collect();
     out.sort();
     out
-}
-
-fn features(st: &StandardisedTake) -> Vec<f64> {
-    let params = FeatureParams::default();
-    let mut out = Vec::new();
-    for p in Part::ALL {
-        let pf = PartFrames::new(st, p, &params);
-        let mut v = vec![0.0; pf.dim()];
-        pf.vector_into(0, st.n_frames - 1, &mut v).unwrap();
-        out.extend(v.iter().map(|&x| x as f64));
-    }
-    out
-}
-
-fn relative_l2(a: &[f64], b: &[f64]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
-    let den: f64 = a.iter().map(|x| x * x).sum();
-    (num / den.max(1e-300)).sqrt()
 }
 
 #[test]
@@ -83,7 +64,10 @@ fn bandai_takes_without_end_sites_keep_their_points_and_features() {
                 dp = dp.max((st.point(f, pt) - sb.point(f, pt)).length());
             }
         }
-        let df = relative_l2(&features(&st), &features(&sb));
+        let df = common::relative_l2(
+            &common::whole_take_features(&st),
+            &common::whole_take_features(&sb),
+        );
         assert!(
             dp <= POINT_TOL_M && df <= FEATURE_TOL,
             "{}: points differ by {dp:.3e} m, features by {df:.3e}",
@@ -111,11 +95,8 @@ fn protocol_aps(data: &Path, json: &Path) -> Vec<f64> {
         .arg(json)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "eval: {err}");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
     fn walk(v: &serde_json::Value, out: &mut Vec<f64>) {
@@ -182,4 +163,3 @@ fn bandai_protocol_on_takes_without_end_sites_gives_the_same_ap() {
         assert!((x - y).abs() <= 1e-6, "AP {x} -> {y}");
     }
 }
-

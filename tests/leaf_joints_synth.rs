@@ -8,14 +8,13 @@
 
 mod common;
 
-use buyofu::features::{FeatureParams, Part, PartFrames};
 use buyofu::formats::bvh_write::write_bvh;
 use buyofu::formats::{ReadOptions, parse_bvh};
 use buyofu::skeleton::Take;
 use buyofu::skeleton::body_map::{BodyMap, PointSource};
 use buyofu::skeleton::standard_body::Point;
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
-use buyofu::synth::families::{Family, Up, family_take};
+use buyofu::synth::families::{Family, Up, families, family_take};
 
 /// Toe points of the bare take vs the End Site take's, standardised, metres.
 /// The generated foot End Site is 0.05 m down and 0.15 m forward of the
@@ -25,29 +24,30 @@ const TOE_TOL_M: f64 = 0.010;
 /// Whole-take features, relative L2 (only the toes differ).
 const FEATURE_TOL: f64 = 0.05;
 
-/// The issue's skeleton, both sides, End Sites on every leaf.
+/// The issue's skeleton, both sides, End Sites on every leaf (the rest as the
+/// `no_neck` family: cm, y up, arms down, no fingers, twist or face joints).
 fn issue_family() -> Family {
-    Family {
+    let base = families()
+        .into_iter()
+        .find(|f| f.name == "no_neck")
+        .unwrap();
+    let f = Family {
         name: "issue15_leaf_joints",
-        hips: "Hips",
-        hip_helper: None,
         leg: ["$Thigh", "$Leg", "$Foot"],
         toe: None,
         spine: &["SpineLow", "SpineMid", "Chest"],
         neck: &["Neck"],
-        head: "Head",
         collar: Some("$Shoulder"),
         arm: ["$Arm", "$Forearm", "$Hand"],
-        sides: ["Left", "Right"],
-        fingers: None,
-        twist: false,
-        face: false,
-        end_sites: true,
-        t_pose: false,
-        metres_per_unit: 0.01,
-        unit: "cm",
-        up: Up::PosY,
-    }
+        ..base
+    };
+    assert!(f.end_sites && !f.t_pose && f.fingers.is_none() && !f.twist && !f.face);
+    assert_eq!(
+        (f.hips, f.head, f.sides),
+        ("Hips", "Head", ["Left", "Right"])
+    );
+    assert_eq!((f.unit, f.up), ("cm", Up::PosY));
+    f
 }
 
 fn round_trip(t: &Take) -> Take {
@@ -69,18 +69,6 @@ fn takes() -> (Take, Take) {
     assert_eq!(names.iter().filter(|n| n.ends_with("_end")).count(), 1);
     assert!(names.contains(&"LeftHand") && names.contains(&"RightFoot"));
     (round_trip(&full), round_trip(&bare))
-}
-
-fn features(st: &StandardisedTake) -> Vec<f64> {
-    let params = FeatureParams::default();
-    let mut out = Vec::new();
-    for p in Part::ALL {
-        let pf = PartFrames::new(st, p, &params);
-        let mut v = vec![0.0; pf.dim()];
-        pf.vector_into(0, st.n_frames - 1, &mut v).unwrap();
-        out.extend(v.iter().map(|&x| x as f64));
-    }
-    out
 }
 
 fn max_dev(a: &StandardisedTake, b: &StandardisedTake, p: Point) -> f64 {
@@ -135,10 +123,10 @@ fn leaf_hands_and_feet_are_extrapolated_along_the_incoming_bone() {
         }
     }
     let toes = max_dev(&sf, &sb, Point::LToe).max(max_dev(&sf, &sb, Point::RToe));
-    let (a, b) = (features(&sf), features(&sb));
-    let num: f64 = a.iter().zip(&b).map(|(x, y)| (x - y) * (x - y)).sum();
-    let den: f64 = a.iter().map(|x| x * x).sum();
-    let df = (num / den).sqrt();
+    let df = common::relative_l2(
+        &common::whole_take_features(&sf),
+        &common::whole_take_features(&sb),
+    );
     eprintln!(
         "issue skeleton without hand/foot End Sites: hands and other points within {others:.2e} m, toes {toes:.4} m, features {df:.4} (relative L2)"
     );

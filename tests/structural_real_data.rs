@@ -7,9 +7,8 @@
 
 mod common;
 
-use buyofu::features::{FeatureParams, Part, PartFrames};
 use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
-use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
+use buyofu::standardise::{StandardiseParams, standardise};
 
 fn bandai_files(d: &std::path::Path) -> Vec<std::path::PathBuf> {
     let mut out = Vec::new();
@@ -23,18 +22,6 @@ fn bandai_files(d: &std::path::Path) -> Vec<std::path::PathBuf> {
         }
     }
     out.sort();
-    out
-}
-
-fn features(st: &StandardisedTake) -> Vec<f64> {
-    let params = FeatureParams::default();
-    let mut out = Vec::new();
-    for p in Part::ALL {
-        let pf = PartFrames::new(st, p, &params);
-        let mut v = vec![0.0; pf.dim()];
-        pf.vector_into(0, st.n_frames - 1, &mut v).unwrap();
-        out.extend(v.iter().map(|&x| x as f64));
-    }
     out
 }
 
@@ -80,7 +67,10 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
                     eprintln!("{}: {pt:?} differs by {d:.4} m", p.display());
                 }
             }
-            let (a, b) = (features(&st), features(&sb));
+            let (a, b) = (
+                common::whole_take_features(&st),
+                common::whole_take_features(&sb),
+            );
             assert_eq!(a.len(), b.len());
             let diff = a
                 .iter()
@@ -97,7 +87,10 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
     );
     // Regression (issue 15): run takes failed (the root stays at the origin
     // while the body runs away; strides hide parallel legs): 55 of 60 mapped.
-    assert_eq!(mapped, stripped, "only {mapped} of {stripped} stripped takes mapped");
+    assert_eq!(
+        mapped, stripped,
+        "only {mapped} of {stripped} stripped takes mapped"
+    );
 }
 
 #[test]

@@ -814,7 +814,10 @@ mod tests {
                 "{hand:?}"
             );
         }
-        assert_eq!(m.sources[Point::LToe.index()], PointSource::Joint(Point::LToe.index()));
+        assert_eq!(
+            m.sources[Point::LToe.index()],
+            PointSource::Joint(Point::LToe.index())
+        );
         // A toe on its ankle joint cannot follow the shin: the message says how.
         let la = format!("j{}", Point::LAnkle.index());
         let err = BodyMap::from_toml(&sk, &map_with(&lw, &la), "map.toml")

@@ -20,7 +20,8 @@
 //!   rest pose (which is what the skeletal body maps assume too):
 //!   - head: the trunk direction, waist -> neck centre (`head` and `head_top`
 //!     both lie on this axis from the neck centre);
-//!   - hand: the forearm direction, elbow -> wrist centre;
+//!   - hand: the forearm direction, elbow -> wrist centre, weighted to the
+//!     frames where the forearm hangs (the wrist is relaxed there);
 //!   - foot: the standard body's ankle -> toe direction (0.12 m forward, 0.045 m
 //!     down) built from the shank (knee -> ankle, "down") and the pelvis's
 //!     forward direction (left hip - right hip) x (waist -> neck).
@@ -111,6 +112,18 @@ pub fn extremity_axes(
     extremity_axes_session(&[(take, c)], mode)
 }
 
+/// Weight of a frame in the hand axes: how much the forearm (unit, world, y
+/// up) hangs, `HANG_FLOOR + max(0, -y)^4`. A hanging arm's wrist is relaxed,
+/// near the neutral pose the skeletal maps assume; a raised arm's is often
+/// bent back for the whole raise (raise up both hands), which pulls a plain
+/// mean off. The floor keeps the plain mean where the arms never hang.
+fn hang_weight(fore: DVec3) -> f64 {
+    HANG_FLOOR + (-fore.y).max(0.0).powi(4)
+}
+
+/// See [`hang_weight`].
+const HANG_FLOOR: f64 = 1e-3;
+
 /// Sums over one take of the reference directions seen from the head, hand
 /// and foot sensors (unnormalised).
 fn axis_sums(take: &SensorTake, c: &JointCentres, sums: &mut [DVec3; 5]) {
@@ -121,14 +134,13 @@ fn axis_sums(take: &SensorTake, c: &JointCentres, sums: &mut [DVec3; 5]) {
         let waist = 0.5 * (p(J::RHip) + p(J::LHip));
         let up = p(J::Neck) - waist;
         sums[0] += inv(Segment::Head, up.normalize_or_zero());
-        sums[1] += inv(
-            Segment::RHand,
-            (p(J::RWrist) - p(J::RElbow)).normalize_or_zero(),
-        );
-        sums[2] += inv(
-            Segment::LHand,
-            (p(J::LWrist) - p(J::LElbow)).normalize_or_zero(),
-        );
+        for (k, elbow, wrist, seg) in [
+            (1, J::RElbow, J::RWrist, Segment::RHand),
+            (2, J::LElbow, J::LWrist, Segment::LHand),
+        ] {
+            let fore = (p(wrist) - p(elbow)).normalize_or_zero();
+            sums[k] += inv(seg, fore) * hang_weight(fore);
+        }
         let fwd = (p(J::LHip) - p(J::RHip)).cross(up).normalize_or_zero();
         for (k, (knee, ankle)) in [(3, (J::RKnee, J::RAnkle)), (4, (J::LKnee, J::LAnkle))] {
             let down = (p(ankle) - p(knee)).normalize_or_zero();

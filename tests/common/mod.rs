@@ -314,3 +314,24 @@ pub fn strip_end_sites_except(
         ..t.clone()
     }
 }
+
+/// Every part's feature vector of the whole take (default parameters), joined.
+pub fn whole_take_features(st: &buyofu::standardise::StandardisedTake) -> Vec<f64> {
+    use buyofu::features::{FeatureParams, Part, PartFrames};
+    let params = FeatureParams::default();
+    let mut out = Vec::new();
+    for p in Part::ALL {
+        let pf = PartFrames::new(st, p, &params);
+        let mut v = vec![0.0; pf.dim()];
+        pf.vector_into(0, st.n_frames - 1, &mut v).unwrap();
+        out.extend(v.iter().map(|&x| x as f64));
+    }
+    out
+}
+
+/// `|a - b| / |a|` (L2).
+pub fn relative_l2(a: &[f64], b: &[f64]) -> f64 {
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    let den: f64 = a.iter().map(|x| x * x).sum();
+    (num / den.max(1e-300)).sqrt()
+}
