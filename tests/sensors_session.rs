@@ -13,7 +13,7 @@
 //!   not are flagged (`determined == false`) and within 25 mm clean;
 //! - features against the take's own BVH import: relative L2 difference of the
 //!   whole-body vector at most 0.15 clean and 0.25 noisy (session offsets and
-//!   extremity axes), except raise-up-both-hands (0.25 / 0.35: its hands stay
+//!   extremity axes), except raise-up-both-hands (0.23 / 0.33: its hands stay
 //!   bent, so the hand axes are off; see the README).
 //!
 //! `../shared/data` absent: skipped with a printed reason; with `CI=true` the
@@ -201,8 +201,9 @@ fn session_calibration_holds_every_joint_of_every_take() {
             }
             // The raise-both-hands take keeps its hands bent the whole take:
             // the hand axes (extrapolated hand points) are off and so are
-            // its features (measured 0.24 clean, 0.26 noisy; README).
-            let feat_tol = if k == 2 { feat_tol + 0.1 } else { feat_tol };
+            // its features (measured 0.213 clean, 0.251 noisy with the axes
+            // weighted to hanging forearms, 0.237 / 0.262 before; README).
+            let feat_tol = if k == 2 { feat_tol + 0.08 } else { feat_tol };
             if f_ses > feat_tol {
                 failures.push(format!("{name} {tag} session features {f_ses:.3}"));
             }

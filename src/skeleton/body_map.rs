@@ -9,7 +9,10 @@
 //! and toe ends) is extrapolated: it continues the incoming bone of its parent
 //! joint along that joint's own axis, `p = p_parent + G_parent * dir(t_parent) * len`,
 //! with `len` 0.10 m for the head top, 0.07 m for a hand and 0.10 m otherwise. Only
-//! the direction matters once bones are given standard lengths.
+//! the direction matters once bones are given standard lengths. Leaf joints
+//! without End Sites (many exporters' hands) are continued the same way from
+//! the joint itself: a user map's `{ extend = "JOINT" }`, a hand named by its
+//! wrist's joint, or the structural mapper.
 
 use super::fk::{GlobalPoses, forward_kinematics};
 use super::standard_body::{N_POINTS, Point};
