@@ -22,23 +22,12 @@ const POINT_TOL_M: f64 = 1e-6;
 /// Whole-take feature tolerance, relative L2 (measured deviation 0).
 const FEATURE_TOL: f64 = 1e-5;
 
-fn dataset2(d: &Path) -> Vec<PathBuf> {
-    let dir = d.join("bandai-namco/dataset-2/data");
-    let mut out: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "bvh"))
-        .collect();
-    out.sort();
-    out
-}
-
 #[test]
 fn bandai_takes_without_end_sites_keep_their_points_and_features() {
     let Some(d) = common::shared_data() else {
         return;
     };
-    let files = dataset2(&d);
+    let files = common::bandai_bvh_files(&d, &["dataset-2"]);
     assert!(!files.is_empty());
     let params = StandardiseParams::default();
     let (mut n, mut worst_point, mut worst_feature) = (0usize, 0.0f64, 0.0f64);
@@ -134,7 +123,7 @@ fn bandai_protocol_on_takes_without_end_sites_gives_the_same_ap() {
         .unwrap();
     }
     // Takes 001 and 002 of every content and style (a third of dataset-2).
-    let subset: Vec<PathBuf> = dataset2(&d)
+    let subset: Vec<PathBuf> = common::bandai_bvh_files(&d, &["dataset-2"])
         .into_iter()
         .filter(|p| {
             let s = p.file_stem().unwrap().to_string_lossy().to_string();

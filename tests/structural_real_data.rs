@@ -10,27 +10,12 @@ mod common;
 use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
 use buyofu::standardise::{StandardiseParams, standardise};
 
-fn bandai_files(d: &std::path::Path) -> Vec<std::path::PathBuf> {
-    let mut out = Vec::new();
-    for ds in ["dataset-1", "dataset-2"] {
-        let dir = d.join("bandai-namco").join(ds).join("data");
-        for e in std::fs::read_dir(&dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "bvh") {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
 #[test]
 fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurally() {
     let Some(d) = common::shared_data() else {
         return;
     };
-    let files = bandai_files(&d);
+    let files = common::bandai_bvh_files(&d, &["dataset-1", "dataset-2"]);
     assert!(!files.is_empty());
     let mut worst: f64 = 0.0;
     let mut warned = 0;

@@ -335,3 +335,20 @@ pub fn relative_l2(a: &[f64], b: &[f64]) -> f64 {
     let den: f64 = a.iter().map(|x| x * x).sum();
     (num / den.max(1e-300)).sqrt()
 }
+
+/// The Bandai BVH files of `datasets` (`dataset-1`, `dataset-2`) under the
+/// shared data folder `d`, sorted.
+pub fn bandai_bvh_files(d: &Path, datasets: &[&str]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for ds in datasets {
+        let dir = d.join("bandai-namco").join(ds).join("data");
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "bvh") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
