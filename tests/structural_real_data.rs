@@ -1,89 +1,21 @@
 //! Structural mapping, units and up axis on the shared real data (skipped with a
 //! reason when it is absent): the built-in maps still win for Bandai, HDM05 and
 //! CMU, every take reads as y up in its known unit, and Bandai takes stripped of
-//! their End Sites (leaf hands, feet and head) map structurally (at least 90 %;
+//! their End Sites (leaf hands, feet and head) map structurally (every one;
 //! found in a frame of the take, since Bandai's zero-rotation pose is no
 //! posture) with features within 1e-4 of the original's.
 
 mod common;
 
-use buyofu::features::{FeatureParams, Part, PartFrames};
 use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
-use buyofu::skeleton::{Motion, Skeleton, Take};
-use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
-
-fn bandai_files(d: &std::path::Path) -> Vec<std::path::PathBuf> {
-    let mut out = Vec::new();
-    for ds in ["dataset-1", "dataset-2"] {
-        let dir = d.join("bandai-namco").join(ds).join("data");
-        for e in std::fs::read_dir(&dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "bvh") {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-/// The take without its End Sites (and their motion columns).
-fn strip_end_sites(t: &Take) -> Take {
-    let keep: Vec<usize> = (0..t.skeleton.joints.len())
-        .filter(|&j| !t.skeleton.joints[j].is_end_site)
-        .collect();
-    let mut new_index = vec![usize::MAX; t.skeleton.joints.len()];
-    for (k, &j) in keep.iter().enumerate() {
-        new_index[j] = k;
-    }
-    let joints = keep
-        .iter()
-        .map(|&j| {
-            let mut jt = t.skeleton.joints[j].clone();
-            jt.parent = jt.parent.map(|p| new_index[p]);
-            jt
-        })
-        .collect();
-    let nj = t.skeleton.joints.len();
-    let m = &t.motion;
-    let mut rotations = Vec::new();
-    let mut translations = Vec::new();
-    for f in 0..m.n_frames {
-        for &j in &keep {
-            rotations.push(m.rotations[f * nj + j]);
-            translations.push(m.translations[f * nj + j]);
-        }
-    }
-    Take {
-        skeleton: Skeleton { joints },
-        motion: Motion {
-            n_frames: m.n_frames,
-            n_joints: keep.len(),
-            rotations,
-            translations,
-        },
-        ..t.clone()
-    }
-}
-
-fn features(st: &StandardisedTake) -> Vec<f64> {
-    let params = FeatureParams::default();
-    let mut out = Vec::new();
-    for p in Part::ALL {
-        let pf = PartFrames::new(st, p, &params);
-        let mut v = vec![0.0; pf.dim()];
-        pf.vector_into(0, st.n_frames - 1, &mut v).unwrap();
-        out.extend(v.iter().map(|&x| x as f64));
-    }
-    out
-}
+use buyofu::standardise::{StandardiseParams, standardise};
 
 #[test]
 fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurally() {
     let Some(d) = common::shared_data() else {
         return;
     };
-    let files = bandai_files(&d);
+    let files = common::bandai_bvh_files(&d, &["dataset-1", "dataset-2"]);
     assert!(!files.is_empty());
     let mut worst: f64 = 0.0;
     let mut warned = 0;
@@ -100,7 +32,7 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
         warned += usize::from(!st.warnings.is_empty());
         // Every 10th take stripped of End Sites.
         if i % 10 == 0 {
-            let bare = strip_end_sites(&take);
+            let bare = common::strip_end_sites(&take);
             stripped += 1;
             let sb = match standardise(&bare, &StandardiseParams::default(), None) {
                 Ok(s) => s,
@@ -120,7 +52,10 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
                     eprintln!("{}: {pt:?} differs by {d:.4} m", p.display());
                 }
             }
-            let (a, b) = (features(&st), features(&sb));
+            let (a, b) = (
+                common::whole_take_features(&st),
+                common::whole_take_features(&sb),
+            );
             assert_eq!(a.len(), b.len());
             let diff = a
                 .iter()
@@ -135,8 +70,10 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
         "{} Bandai takes: bandai map, cm, +y ({warned} with warnings); stripped of End Sites: {mapped} of {stripped} map structurally, features within {worst:.2e}",
         files.len()
     );
-    assert!(
-        mapped * 10 >= stripped * 9,
+    // Regression (issue 15): run takes failed (the root stays at the origin
+    // while the body runs away; strides hide parallel legs): 55 of 60 mapped.
+    assert_eq!(
+        mapped, stripped,
         "only {mapped} of {stripped} stripped takes mapped"
     );
 }
