@@ -18,6 +18,7 @@ pub mod index;
 pub mod ingest;
 pub mod linalg;
 pub mod segment;
+pub mod server;
 pub mod skeleton;
 pub mod standardise;
 pub mod store;

@@ -193,6 +193,14 @@ fn check_target(store: &Store, out: &Path, overwrite: bool) -> Result<(), Engine
     Ok(())
 }
 
+/// A motion's clip, ready to write: the take (re-read source or standard
+/// skeleton), the frame range of it to write, and `source` or `standard`.
+struct Clip {
+    take: Take,
+    range: std::ops::Range<usize>,
+    kind: &'static str,
+}
+
 /// Writes a basic motion as a BVH clip (see the module docs), refusing targets
 /// that would destroy data (see [`ExportOptions::overwrite`]). The file is
 /// written beside the target and renamed into place, so a failure never leaves
@@ -203,8 +211,38 @@ pub fn export_with(
     out: &Path,
     opts: &ExportOptions,
 ) -> Result<ExportSummary, EngineError> {
-    let from_source = opts.from_source;
     check_target(store, out, opts.overwrite)?;
+    let Clip { take, range, kind } = clip(store, motion_id, opts.from_source)?;
+    let file_err = |message: String| EngineError::File {
+        file: out.display().to_string(),
+        message,
+    };
+    let range_len = range.len();
+    let mut tmp = out.as_os_str().to_owned();
+    tmp.push(format!(".buyofu-tmp-{}", std::process::id()));
+    let tmp = std::path::PathBuf::from(tmp);
+    let written = std::fs::File::create(&tmp)
+        .map_err(|e| e.to_string())
+        .and_then(|f| {
+            let mut w = std::io::BufWriter::new(f);
+            write_bvh_frames(&take, range, &mut w).map_err(|e| e.to_string())?;
+            use std::io::Write;
+            w.flush().map_err(|e| e.to_string())
+        })
+        .and_then(|_| std::fs::rename(&tmp, out).map_err(|e| e.to_string()));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(file_err(e));
+    }
+    Ok(ExportSummary {
+        file: out.display().to_string(),
+        frames: range_len,
+        skeleton: kind.into(),
+    })
+}
+
+/// The clip of motion `motion_id` (see the module docs for which skeleton).
+fn clip(store: &Store, motion_id: i64, from_source: bool) -> Result<Clip, EngineError> {
     let m = store
         .motion(motion_id)?
         .ok_or(crate::store::StoreError::NoSuchMotion(motion_id))?;
@@ -212,40 +250,9 @@ pub fn export_with(
         .take(m.take)?
         .ok_or(crate::store::StoreError::NoSuchTake(m.take))?;
     let (start, end) = (m.start_frame.max(0) as usize, m.end_frame.max(0) as usize);
-    let file_err = |message: String| EngineError::File {
-        file: out.display().to_string(),
-        message,
-    };
     let use_source = from_source || (t.format == "bvh" && Path::new(&t.source_path).is_file());
-    let read = ReadOptions {
-        lenient: true,
-        amc_fps: t.fps,
-        ..Default::default()
-    };
-    let src_err = |e: crate::formats::FormatError| EngineError::File {
-        file: t.source_path.clone(),
-        message: e.to_string(),
-    };
     let (take, kind) = if use_source {
-        let take = match t.format.as_str() {
-            "bvh" => read_bvh(Path::new(&t.source_path), &read).map_err(src_err)?,
-            "amc" => {
-                let sk = t.skeleton.as_deref().ok_or_else(|| EngineError::File {
-                    file: t.source_path.clone(),
-                    message: "no ASF skeleton recorded for this take".into(),
-                })?;
-                let asf = read_asf(Path::new(sk), &read).map_err(src_err)?;
-                read_amc(Path::new(&t.source_path), &asf, &read).map_err(src_err)?
-            }
-            other => {
-                return Err(EngineError::File {
-                    file: t.source_path.clone(),
-                    message: format!(
-                        "--from-source cannot re-read a `{other}` take; export without it for the standard skeleton"
-                    ),
-                });
-            }
-        };
+        let take = source_take(&t)?;
         if end >= take.motion.n_frames {
             return Err(EngineError::File {
                 file: t.source_path.clone(),
@@ -265,25 +272,64 @@ pub fn export_with(
     } else {
         0..end + 1 - start
     };
-    let mut tmp = out.as_os_str().to_owned();
-    tmp.push(format!(".buyofu-tmp-{}", std::process::id()));
-    let tmp = std::path::PathBuf::from(tmp);
-    let written = std::fs::File::create(&tmp)
-        .map_err(|e| e.to_string())
-        .and_then(|f| {
-            let mut w = std::io::BufWriter::new(f);
-            write_bvh_frames(&take, range, &mut w).map_err(|e| e.to_string())?;
-            use std::io::Write;
-            w.flush().map_err(|e| e.to_string())
-        })
-        .and_then(|_| std::fs::rename(&tmp, out).map_err(|e| e.to_string()));
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(file_err(e));
-    }
-    Ok(ExportSummary {
-        file: out.display().to_string(),
-        frames: end + 1 - start,
-        skeleton: kind.into(),
+    Ok(Clip { take, range, kind })
+}
+
+/// The BVH text of motion `motion_id`, in memory (the HTTP server's download):
+/// the same clip [`export_with`] writes, with what it holds.
+pub fn export_bytes(
+    store: &Store,
+    motion_id: i64,
+    from_source: bool,
+) -> Result<(Vec<u8>, ExportSummary), EngineError> {
+    let Clip { take, range, kind } = clip(store, motion_id, from_source)?;
+    let frames = range.len();
+    let mut bytes = Vec::new();
+    write_bvh_frames(&take, range, &mut bytes).map_err(|e| EngineError::File {
+        file: format!("motion {motion_id}.bvh"),
+        message: e.to_string(),
+    })?;
+    Ok((
+        bytes,
+        ExportSummary {
+            file: format!("motion_{motion_id}.bvh"),
+            frames,
+            skeleton: kind.into(),
+        },
+    ))
+}
+
+
+/// Reads a take's source file again (BVH, or AMC with its ASF skeleton), as
+/// imported: file units, the file's own up axis. Sensor takes have no skeleton
+/// to re-read ([`EngineError::File`]).
+pub fn source_take(t: &crate::store::TakeRecord) -> Result<Take, EngineError> {
+    let read = ReadOptions {
+        lenient: true,
+        amc_fps: t.fps,
+        ..Default::default()
+    };
+    let src_err = |e: crate::formats::FormatError| EngineError::File {
+        file: t.source_path.clone(),
+        message: e.to_string(),
+    };
+    Ok(match t.format.as_str() {
+        "bvh" => read_bvh(Path::new(&t.source_path), &read).map_err(src_err)?,
+        "amc" => {
+            let sk = t.skeleton.as_deref().ok_or_else(|| EngineError::File {
+                file: t.source_path.clone(),
+                message: "no ASF skeleton recorded for this take".into(),
+            })?;
+            let asf = read_asf(Path::new(sk), &read).map_err(src_err)?;
+            read_amc(Path::new(&t.source_path), &asf, &read).map_err(src_err)?
+        }
+        other => {
+            return Err(EngineError::File {
+                file: t.source_path.clone(),
+                message: format!(
+                    "--from-source cannot re-read a `{other}` take; export without it for the standard skeleton"
+                ),
+            });
+        }
     })
 }

@@ -11,7 +11,9 @@ pub mod maintenance;
 pub mod register;
 pub mod search;
 pub mod segment;
+pub mod show;
 pub mod train;
+pub mod vocabulary;
 
 pub use search::{SearchHit, SearchMethod, SearchOptions, SearchOutput, motion_label, search};
 pub use segment::{SegmentOptions, SegmentSummary, segment, segment_with_progress};

@@ -13,6 +13,7 @@ pub mod index_tables;
 mod maintenance;
 pub mod records;
 pub mod schema;
+mod snapshot;
 mod synonyms;
 mod writes;
 

@@ -80,6 +80,8 @@ pub enum Command {
     Synonyms(crate::cmd_words::SynonymsArgs),
     /// Print a ready-to-edit body-map TOML for a BVH file (the mapper's guesses, unplaced points marked).
     BodyMap(crate::cmd_body_map::BodyMapArgs),
+    /// Serve a web page to search, watch and download motions, over an HTTP API (read-only, loopback by default).
+    Serve(crate::cmd_serve::ServeArgs),
 }
 
 impl Command {
@@ -99,6 +101,7 @@ impl Command {
             Command::Joints(a) => a.json,
             Command::Words(a) => a.json,
             Command::Motions(a) => a.json,
+            Command::Serve(a) => a.json,
             Command::Synth(_)
             | Command::Demo(_)
             | Command::SensorsSim(_)

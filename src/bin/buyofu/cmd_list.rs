@@ -2,7 +2,6 @@
 
 use crate::args::{ListArgs, ShowArgs};
 use crate::output;
-use anyhow::Context;
 use buyofu::store::{OpenMode, Store};
 use std::path::Path;
 
@@ -40,19 +39,16 @@ pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
 
 pub fn show(db: &Path, a: ShowArgs) -> anyhow::Result<()> {
     let store = Store::open_with(db, OpenMode::ReadOnly)?;
-    let m = store.motion(a.motion_id)?.with_context(|| {
-        format!(
-            "no basic motion with id {} in {}",
-            a.motion_id,
-            db.display()
-        )
-    })?;
-    let t = store
-        .take(m.take)?
-        .with_context(|| format!("take {} of motion {} is missing", m.take, m.id))?;
+    let d = match buyofu::engine::show::motion_detail(&store, a.motion_id) {
+        Err(buyofu::engine::EngineError::Store(buyofu::store::StoreError::NoSuchMotion(id))) => {
+            anyhow::bail!("no basic motion with id {id} in {}", db.display())
+        }
+        other => other?,
+    };
     if a.json {
-        return output::json(&serde_json::json!({ "motion": m, "take": t }));
+        return output::json(&d);
     }
+    let (m, t) = (&d.motion, &d.take);
     crate::outln!(
         "motion {} ({}): {}",
         m.id,

@@ -5,7 +5,7 @@ use crate::output;
 use anyhow::Context;
 use buyofu::features::Part;
 use buyofu::store::{MotionFilter, Store};
-use buyofu::words::{ClassKey, Synonyms};
+use buyofu::words::Synonyms;
 use clap::{Args, Subcommand};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -65,51 +65,40 @@ pub enum SynonymsAction {
 
 pub fn words(db: &Path, a: WordsArgs) -> anyhow::Result<()> {
     let store = Store::open_with(db, buyofu::store::OpenMode::ReadOnly)?;
-    let synonyms = store.synonyms()?;
-    let (model, _) = store.model(a.part)?.with_context(|| {
-        format!(
+    let v = match buyofu::engine::vocabulary::vocabulary(&store, a.part) {
+        Err(buyofu::engine::EngineError::NoModel(_)) => anyhow::bail!(
             "no trained model for part `{}` in {}; run `buyofu train` first",
             a.part,
             db.display()
-        )
-    })?;
-    let words: Vec<(&str, u32)> = model.vocabulary().iter().collect();
-    let mut pairs: Vec<(String, String, u32)> = model
-        .classes()
-        .iter()
-        .filter_map(|c| match &c.key {
-            ClassKey::Pair(x, y) => Some((x.clone(), y.clone(), c.count)),
-            _ => None,
-        })
-        .collect();
-    pairs.sort_by(|p, q| q.2.cmp(&p.2).then(p.0.cmp(&q.0)).then(p.1.cmp(&q.1)));
+        ),
+        other => other?,
+    };
     if a.json {
-        return output::json(&serde_json::json!({
-            "part": a.part.name(),
-            "words": words.iter().map(|(w, c)| serde_json::json!({"word": w, "count": c})).collect::<Vec<_>>(),
-            "pairs": pairs.iter().map(|(x, y, c)| serde_json::json!({"pair": [x, y], "count": c})).collect::<Vec<_>>(),
-            "synonyms": synonyms.iter().cloned().collect::<std::collections::BTreeMap<_, _>>(),
-        }));
+        return output::json(&v);
     }
+    let (words, pairs, synonyms) = (&v.words, &v.pairs, &v.synonyms);
     crate::outln!(
         "{} words, {} word pairs (part {}; counts are training motions):",
         words.len(),
         pairs.len(),
         a.part
     );
-    let cells: Vec<String> = words.iter().map(|(w, c)| format!("{w} ({c})")).collect();
+    let cells: Vec<String> = words
+        .iter()
+        .map(|w| format!("{} ({})", w.word, w.count))
+        .collect();
     print_wrapped("  ", &cells)?;
     crate::outln!("pairs:");
     let cells: Vec<String> = pairs
         .iter()
-        .map(|(x, y, c)| format!("{x}+{y} ({c})"))
+        .map(|p| format!("{}+{} ({})", p.pair[0], p.pair[1], p.count))
         .collect();
     print_wrapped("  ", &cells)?;
     if synonyms.is_empty() {
         crate::outln!("synonyms: none (buyofu synonyms set FILE.toml)");
     } else {
         crate::outln!("synonyms:");
-        for (k, v) in &synonyms {
+        for (k, v) in synonyms {
             crate::outln!("  {k} = {v}");
         }
     }

@@ -10,6 +10,7 @@ mod cmd_import;
 mod cmd_list;
 mod cmd_maintenance;
 mod cmd_search;
+mod cmd_serve;
 mod cmd_sensors;
 mod cmd_words;
 mod output;
@@ -71,5 +72,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Motions(a) => cmd_words::motions(&db, a),
         Command::Synonyms(a) => cmd_words::synonyms(&db, a),
         Command::BodyMap(a) => cmd_body_map::run(a),
+        Command::Serve(a) => cmd_serve::serve(&db, a),
     }
 }

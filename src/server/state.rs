@@ -1,0 +1,192 @@
+//! The server's state: a few read-only connections to the database, kept open,
+//! each noticing other processes' commits, and the one place that searches.
+//!
+//! Every request runs inside one read transaction on one connection
+//! ([`Store::read_snapshot`]), so it sees one committed state: an import that
+//! commits meanwhile is seen whole by the next request, never half. A
+//! connection's cache is dropped when `PRAGMA data_version` says another
+//! process committed; a connection whose file was replaced (another inode, or
+//! gone) is reopened; a missing database is retried at every request, so the
+//! page starts explaining what to run and works once the data is there.
+
+use super::error::ApiError;
+use crate::engine::vocabulary::Vocabulary;
+use crate::engine::{EngineError, SearchOptions, SearchOutput};
+use crate::features::Part;
+use crate::store::{OpenMode, Store, failpoint};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
+use std::time::Duration;
+
+/// What a connection keeps between requests; dropped when the data changes.
+#[derive(Debug, Default)]
+pub struct Cache {
+    /// Each part's vocabulary (the page asks for it at every load).
+    pub vocabulary: HashMap<Part, Arc<Vocabulary>>,
+}
+
+/// One pooled connection.
+#[derive(Debug, Default)]
+struct Slot {
+    store: Option<Store>,
+    /// The file's identity when opened (device, inode), to notice a replaced file.
+    file_id: Option<(u64, u64)>,
+    /// `PRAGMA data_version` at the last request.
+    seen: Option<i64>,
+    cache: Cache,
+}
+
+/// The file's (device, inode), or `None` when it is missing.
+fn file_id(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        std::fs::metadata(path).ok().map(|m| (m.len(), 0))
+    }
+}
+
+/// Shared by every handler.
+#[derive(Debug)]
+pub struct AppState {
+    db: PathBuf,
+    slots: Vec<Mutex<Slot>>,
+    next: AtomicUsize,
+    request_timeout: Duration,
+}
+
+impl AppState {
+    /// State over `db` with `connections` pooled connections (at least one).
+    pub fn new(db: PathBuf, connections: usize, request_timeout: Duration) -> Self {
+        AppState {
+            db,
+            slots: (0..connections.max(1))
+                .map(|_| Mutex::new(Slot::default()))
+                .collect(),
+            next: AtomicUsize::new(0),
+            request_timeout,
+        }
+    }
+
+    /// The database file served.
+    pub fn db(&self) -> &Path {
+        &self.db
+    }
+
+    /// A free connection slot if there is one, else the next one in turn
+    /// (waiting for it). A slot poisoned by a panic is reset (reopened).
+    fn slot(&self) -> MutexGuard<'_, Slot> {
+        let n = self.slots.len();
+        let first = self.next.fetch_add(1, Ordering::Relaxed) % n;
+        for k in 0..n {
+            match self.slots[(first + k) % n].try_lock() {
+                Ok(g) => return g,
+                Err(TryLockError::Poisoned(p)) => {
+                    let mut g = p.into_inner();
+                    *g = Slot::default();
+                    return g;
+                }
+                Err(TryLockError::WouldBlock) => {}
+            }
+        }
+        self.slots[first].lock().unwrap_or_else(|p| {
+            let mut g = p.into_inner();
+            *g = Slot::default();
+            g
+        })
+    }
+
+    /// Runs `work` on one connection inside one read transaction, with that
+    /// connection's cache (emptied first when another process has committed).
+    /// Blocking: call it through [`AppState::blocking`].
+    pub fn read<T>(
+        &self,
+        work: impl FnOnce(&Store, &mut Cache) -> Result<T, ApiError>,
+    ) -> Result<T, ApiError> {
+        let mut guard = self.slot();
+        let slot = &mut *guard;
+        let now = file_id(&self.db);
+        if slot.store.is_some() && slot.file_id != now {
+            *slot = Slot::default();
+        }
+        if slot.store.is_none() {
+            slot.store = Some(Store::open_with(&self.db, OpenMode::ReadOnly)?);
+            slot.file_id = now;
+        }
+        let Slot {
+            store: Some(store),
+            seen,
+            cache,
+            ..
+        } = slot
+        else {
+            return Err(ApiError::internal("database connection lost"));
+        };
+        let version = store.data_version()?;
+        if *seen != Some(version) {
+            *cache = Cache::default();
+            *seen = Some(version);
+        }
+        failpoint::pause("serve-read");
+        store.read_snapshot(|s| work(s, cache))
+    }
+
+    /// Runs `work` on a blocking thread, answering 503 when it takes longer
+    /// than the request time limit and 500 when it panics (the server goes on).
+    pub async fn blocking<T: Send + 'static>(
+        self: &Arc<Self>,
+        work: impl FnOnce(&AppState) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let st = Arc::clone(self);
+        let task = tokio::task::spawn_blocking(move || work(&st));
+        match tokio::time::timeout(self.request_timeout, task).await {
+            Err(_) => Err(ApiError::unavailable(format!(
+                "the request took longer than the server's limit of {} ms; try a narrower query",
+                self.request_timeout.as_millis()
+            ))),
+            Ok(Err(_)) => Err(ApiError::internal(
+                "the request failed inside the server (a panic); the server goes on",
+            )),
+            Ok(Ok(r)) => r,
+        }
+    }
+
+    /// The one search call of the server (a loaded, in-memory searcher can
+    /// replace it here without touching the handlers).
+    pub fn search(
+        &self,
+        store: &Store,
+        query: &str,
+        opts: &SearchOptions,
+    ) -> Result<SearchOutput, EngineError> {
+        crate::engine::search(store, query, opts)
+    }
+
+    /// The vocabulary of `part`, from the connection's cache when the data
+    /// has not changed.
+    pub fn vocabulary(
+        &self,
+        store: &Store,
+        cache: &mut Cache,
+        part: Part,
+    ) -> Result<Arc<Vocabulary>, EngineError> {
+        if let Some(v) = cache.vocabulary.get(&part) {
+            return Ok(Arc::clone(v));
+        }
+        let v = Arc::new(crate::engine::vocabulary::vocabulary(store, part)?);
+        cache.vocabulary.insert(part, Arc::clone(&v));
+        Ok(v)
+    }
+}
+
+impl AppState {
+    /// The longest time one request may take.
+    pub fn request_timeout(&self) -> Duration {
+        self.request_timeout
+    }
+}
