@@ -299,7 +299,6 @@ pub fn export_bytes(
     ))
 }
 
-
 /// Reads a take's source file again (BVH, or AMC with its ASF skeleton), as
 /// imported: file units, the file's own up axis. Sensor takes have no skeleton
 /// to re-read ([`EngineError::File`]).

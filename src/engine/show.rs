@@ -2,7 +2,7 @@
 //! `GET /api/motions/{id}` answers (one function, so the two cannot drift).
 
 use super::EngineError;
-use crate::store::{MotionRecord, StoreError, Store, TakeRecord};
+use crate::store::{MotionRecord, Store, StoreError, TakeRecord};
 
 /// A basic motion and the take it lies in.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -68,7 +68,10 @@ impl Params {
     pub fn one(&mut self, key: &str) -> Result<Option<String>, ApiError> {
         let mut v = self.all(key);
         if v.len() > 1 {
-            return Err(ApiError::bad_request(format!("`{key}` is given {} times", v.len())));
+            return Err(ApiError::bad_request(format!(
+                "`{key}` is given {} times",
+                v.len()
+            )));
         }
         Ok(v.pop())
     }

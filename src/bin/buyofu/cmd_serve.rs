@@ -74,7 +74,11 @@ pub fn serve(db: &Path, a: ServeArgs) -> anyhow::Result<()> {
     out.flush()?;
     drop(out);
     if a.open {
-        let opener = if cfg!(target_os = "macos") { "open" } else { "xdg-open" };
+        let opener = if cfg!(target_os = "macos") {
+            "open"
+        } else {
+            "xdg-open"
+        };
         if let Err(e) = std::process::Command::new(opener)
             .arg(&url)
             .stdout(std::process::Stdio::null())

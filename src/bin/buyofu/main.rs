@@ -10,8 +10,8 @@ mod cmd_import;
 mod cmd_list;
 mod cmd_maintenance;
 mod cmd_search;
-mod cmd_serve;
 mod cmd_sensors;
+mod cmd_serve;
 mod cmd_words;
 mod output;
 

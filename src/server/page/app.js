@@ -90,6 +90,7 @@ function moveSuggestion(delta) {
 class Figure {
   constructor(canvas) {
     this.canvas = canvas;
+    canvas.figure = this;
     this.ctx = canvas.getContext('2d');
     this.data = null;
     this.frame = 0;
@@ -437,6 +438,8 @@ window.buyofuCheck = {
     }
     return n;
   },
+  /** Camera [yaw, pitch] of card i, radians. */
+  camera(i) { const c = document.querySelectorAll('.card canvas')[i]; return c && c.figure ? [c.figure.yaw, c.figure.pitch] : null; },
   /** Current frame of card i. */
   frame(i) { const c = document.querySelectorAll('.card')[i]; return c ? +c.dataset.frame : -1; },
 };

@@ -22,10 +22,9 @@ type Answer = Result<Response, ApiError>;
 
 /// A path id: a positive 64-bit integer.
 fn id_of(what: &str, raw: &str) -> Result<i64, ApiError> {
-    raw.parse::<i64>()
-        .ok()
-        .filter(|v| *v >= 0)
-        .ok_or_else(|| ApiError::bad_request(format!("{what} id must be a whole number, got `{raw}`")))
+    raw.parse::<i64>().ok().filter(|v| *v >= 0).ok_or_else(|| {
+        ApiError::bad_request(format!("{what} id must be a whole number, got `{raw}`"))
+    })
 }
 
 fn part_param(p: &mut Params) -> Result<Part, ApiError> {
@@ -110,9 +109,7 @@ pub async fn motion(State(st): Shared, Path(id): Path<String>, RawQuery(raw): Ra
         panic!("failpoint serve-panic at motion {id}");
     }
     let d = st
-        .blocking(move |s| {
-            s.read(|store, _| Ok(crate::engine::show::motion_detail(store, id)?))
-        })
+        .blocking(move |s| s.read(|store, _| Ok(crate::engine::show::motion_detail(store, id)?)))
         .await?;
     Ok(Json(d).into_response())
 }
@@ -167,7 +164,10 @@ pub async fn export(State(st): Shared, Path(id): Path<String>, RawQuery(raw): Ra
         .map_err(|e| ApiError::internal(e.to_string()))?;
     Ok((
         [
-            (header::CONTENT_TYPE, HeaderValue::from_static("text/plain; charset=utf-8")),
+            (
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("text/plain; charset=utf-8"),
+            ),
             (header::CONTENT_DISPOSITION, disposition),
         ],
         bytes,
@@ -176,7 +176,11 @@ pub async fn export(State(st): Shared, Path(id): Path<String>, RawQuery(raw): Ra
 }
 
 /// `GET /api/takes/{id}/timeline`.
-pub async fn timeline(State(st): Shared, Path(id): Path<String>, RawQuery(raw): RawQuery) -> Answer {
+pub async fn timeline(
+    State(st): Shared,
+    Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> Answer {
     let id = id_of("take", &id)?;
     Params::parse(raw.as_deref())?.finish()?;
     let t = st
