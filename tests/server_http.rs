@@ -85,6 +85,15 @@ fn untimed(mut v: Value) -> Value {
     v
 }
 
+/// A JSON array of strings.
+fn strings(v: &Value) -> Vec<&str> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect()
+}
+
 fn trained(dir: &Path) -> PathBuf {
     trained_db_named(dir, "t", NAMES, 40)
 }
@@ -164,12 +173,7 @@ fn every_endpoint_answers_as_the_cli_does() {
         + 1) as usize;
     let f = get(s.addr, "/api/motions/1/frames").json();
     assert_eq!(f["fps"].as_f64(), Some(30.0));
-    let points: Vec<&str> = f["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| p.as_str().unwrap())
-        .collect();
+    let points = strings(&f["points"]);
     assert_eq!(points.len(), 20);
     assert_eq!(f["bones"].as_array().unwrap().len(), 19);
     let frames = f["frames"].as_array().unwrap();
@@ -200,12 +204,7 @@ fn every_endpoint_answers_as_the_cli_does() {
     // The source skeleton: the file's own joints (End Sites included), metres.
     let src = get(s.addr, "/api/motions/1/frames?skeleton=source").json();
     assert_eq!(src["skeleton"], "source");
-    let names: Vec<&str> = src["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| p.as_str().unwrap())
-        .collect();
+    let names = strings(&src["points"]);
     assert_eq!(names[0], "Hips");
     assert!(names.contains(&"Hand_L"), "{names:?}");
     assert_eq!(src["bones"].as_array().unwrap().len(), names.len() - 1);
