@@ -5,7 +5,7 @@
 //! The database is built here: `buyofu synth --performers P --takes T`, import,
 //! train, segment (P, T from BUYOFU_BENCH_PERFORMERS / BUYOFU_BENCH_TAKES,
 //! default 4 and 6: the demo's size), or BUYOFU_BENCH_DB names an existing one.
-//! BUYOFU_BENCH_REQUESTS sets the number of searches (default 200).
+//! BUYOFU_BENCH_REQUESTS sets the number of searches (default 96).
 //!
 //! Run: `cargo bench --bench serve_load`.
 
@@ -83,7 +83,10 @@ fn main() {
         Err(_) => build_db(dir.path()),
     };
     let addr: SocketAddr = "127.0.0.1:0".parse().expect("loopback");
-    let server = buyofu::server::bind(&buyofu::server::ServeOptions::new(db.clone(), addr))
+    let mut opts = buyofu::server::ServeOptions::new(db.clone(), addr);
+    // The bench measures latency; the request time limit must not cut it short.
+    opts.request_timeout = std::time::Duration::from_secs(300);
+    let server = buyofu::server::bind(&opts)
         .expect("bind loopback")
         .spawn()
         .expect("serve");
@@ -103,7 +106,7 @@ fn main() {
         })
         .collect();
     assert!(!queries.is_empty(), "no trained pairs");
-    let requests = env_usize("BUYOFU_BENCH_REQUESTS", 200);
+    let requests = env_usize("BUYOFU_BENCH_REQUESTS", 96);
     for q in queries.iter().take(4) {
         let r = http::get(server, &format!("/api/search?q={}", http::enc(q)));
         assert_eq!(r.status, 200, "{}", r.text());
