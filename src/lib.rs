@@ -52,6 +52,7 @@ pub mod ingest;
 pub mod linalg;
 pub mod rank;
 pub mod segment;
+pub mod server;
 pub mod skeleton;
 pub mod standardise;
 pub mod store;
