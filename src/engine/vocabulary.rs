@@ -41,9 +41,7 @@ pub struct Vocabulary {
 /// The vocabulary of `part`'s model; [`EngineError::NoModel`] when untrained.
 pub fn vocabulary(store: &Store, part: Part) -> Result<Vocabulary, EngineError> {
     let synonyms = store.synonyms()?.into_iter().collect();
-    let (model, _) = store
-        .model(part)?
-        .ok_or_else(|| EngineError::NoModel(part.name().into()))?;
+    let (model, _) = store.model(part)?.ok_or(EngineError::NoModel(part))?;
     let words = model
         .vocabulary()
         .iter()

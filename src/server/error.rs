@@ -65,9 +65,9 @@ impl From<EngineError> for ApiError {
             EngineError::NoModel(_) | EngineError::NoTraining(_) => {
                 ApiError::unavailable(e.to_string())
             }
-            EngineError::UnknownCollection { .. } | EngineError::Params(_) => {
-                ApiError::bad_request(e.to_string())
-            }
+            EngineError::UnknownCollection { .. }
+            | EngineError::Param { .. }
+            | EngineError::Rank(_) => ApiError::bad_request(e.to_string()),
             other => ApiError::internal(other.to_string()),
         }
     }

@@ -97,7 +97,7 @@ pub fn motion_frames(
             })
         }
         SkeletonKind::Source => {
-            if t.format != "bvh" && t.format != "amc" {
+            if t.format == crate::skeleton::SourceFormat::Sensors {
                 return Err(ApiError::bad_request(format!(
                     "take {} is a `{}` take: it has no source skeleton; ask for skeleton=standard",
                     t.id, t.format

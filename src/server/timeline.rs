@@ -4,7 +4,8 @@
 
 use super::error::ApiError;
 use crate::engine::motion_label;
-use crate::store::{MotionFilter, Store, StoreError, TakeRecord};
+use crate::features::Part;
+use crate::store::{MotionFilter, MotionSource, Store, StoreError, TakeRecord};
 
 /// One motion on the timeline.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -16,13 +17,13 @@ pub struct TimelineMotion {
     /// Last frame, inclusive.
     pub end_frame: i64,
     /// `manual` or `auto`.
-    pub source: String,
+    pub source: MotionSource,
     /// Name (null for candidates and unnamed takes).
     pub name: Option<String>,
     /// What listings call it.
     pub label: String,
     /// Part of its label.
-    pub part: String,
+    pub part: Part,
 }
 
 /// The timeline answer.
@@ -44,7 +45,7 @@ pub fn take_timeline(store: &Store, id: i64) -> Result<Timeline, ApiError> {
         })?
         .into_iter()
         .map(|m| TimelineMotion {
-            label: motion_label(m.name.as_deref(), &m.source, None),
+            label: motion_label(m.name.as_deref(), m.source, None),
             motion: m.id,
             start_frame: m.start_frame,
             end_frame: m.end_frame,
@@ -54,9 +55,9 @@ pub fn take_timeline(store: &Store, id: i64) -> Result<Timeline, ApiError> {
         })
         .collect();
     motions.sort_by(|a, b| {
-        (a.start_frame, a.source != "manual", a.motion).cmp(&(
+        (a.start_frame, a.source != MotionSource::Manual, a.motion).cmp(&(
             b.start_frame,
-            b.source != "manual",
+            b.source != MotionSource::Manual,
             b.motion,
         ))
     });
