@@ -63,7 +63,7 @@ impl From<EngineError> for ApiError {
         match e {
             EngineError::Store(s) => s.into(),
             EngineError::NoModel(_) | EngineError::NoTraining(_) => {
-                ApiError::unavailable(e.to_string())
+                ApiError::unavailable(format!("{e} (run `buyofu train` on this database)"))
             }
             EngineError::UnknownCollection { .. }
             | EngineError::Param { .. }

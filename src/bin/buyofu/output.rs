@@ -78,7 +78,14 @@ fn location(e: &anyhow::Error) -> (Option<String>, Option<usize>) {
 /// Reports an error on stderr: `buyofu: error: ...`, or under `--json` one
 /// JSON object `{"error":..,"file":..,"line":..}`.
 pub fn error(e: &anyhow::Error, json: bool) {
-    let msg = message(e);
+    let mut msg = message(e);
+    // The library names what is missing; the CLI says which command makes it.
+    if let Some(
+        buyofu::EngineError::NoModel(_) | buyofu::EngineError::NoTraining(_),
+    ) = e.downcast_ref::<buyofu::EngineError>()
+    {
+        msg.push_str(" (run `buyofu train`)");
+    }
     if json {
         let (file, line) = location(e);
         eprintln!(
