@@ -2,7 +2,8 @@
 
 use super::dictionary::Dictionary;
 use super::{IndexError, check_rows};
-use crate::subspace::{ClaficParams, DimRule, Scaling};
+use crate::subspace::factor_space::{coordinates, scaled_rows, shared_basis};
+use crate::subspace::{ClaficParams, DimRule, FactorSpace, Scaling, SharedBasis};
 use crate::words::{ClassKey, ClassMode, Side, Term, Vocabulary, classes_of, tokenize_with};
 use std::collections::{BTreeMap, HashMap};
 
@@ -182,6 +183,16 @@ const FACTOR_TOL: f64 = 1e-4;
 /// unchanged to three decimals (0.03 costs up to 0.017 on bandai-take).
 pub const FACTOR_TOL_DEFAULT: f64 = 3e-3;
 
+/// Most training rows `truncated_rank` checks: the check costs `rows r sum d`
+/// multiply-adds per trial rank, so with 10,000 motions it would cost more than the
+/// training itself; an even spread of 2,048 rows (every row when there are fewer)
+/// stands for the rest.
+const TRUNCATION_ROWS: usize = 2048;
+
+/// The factor `U = B C` of the trained bases: B is the shared basis the classes were
+/// fitted in (every such basis lies in its span exactly), extended by the directions
+/// of the classes fitted exactly that stick out of it; or, with no shared basis,
+/// every direction of the training rows.
 #[allow(clippy::too_many_arguments)]
 fn factorise(
     features: &[f32],
@@ -192,70 +203,72 @@ fn factorise(
     total_d: usize,
     classes: &[ClassInfo],
     tol: f64,
+    shared: Option<&SharedBasis>,
+    exact_classes: &[usize],
 ) -> Option<Factored> {
     use faer::linalg::matmul::matmul;
-    use faer::{Accum, Mat, MatRef, Par, Side};
+    use faer::{Accum, Mat, MatRef, Par};
     // Worth it only when it saves at least 20 % of the multiply-adds.
     let r_max = rows.min(dim);
     if tol == 0.0 && (dim * r_max + r_max * total_d) as f64 > 0.8 * (dim * total_d) as f64 {
         return None;
     }
-    let mut x = Vec::with_capacity(rows * dim);
-    for row in features.chunks_exact(dim) {
-        let sc = match scaling {
-            Scaling::Raw => 1.0,
-            Scaling::UnitLength => {
-                let n2: f64 = row.iter().map(|&a| a as f64 * a as f64).sum();
-                if n2 > 0.0 { 1.0 / n2.sqrt() } else { 0.0 }
+    let (bcols, extend): (Vec<f32>, bool) = match shared {
+        Some(s) => (s.basis.clone(), true),
+        None => {
+            let (x, _) = scaled_rows(features, dim, scaling);
+            (shared_basis(&x, rows, dim, 0.0, 1e-12).ok()?.basis, false)
+        }
+    };
+    let mut bcols: Vec<f64> = bcols.iter().map(|&v| v as f64).collect();
+    if extend {
+        for &j in exact_classes {
+            let c = &classes[j];
+            for k in c.offset as usize..(c.offset + c.d) as usize {
+                let u: Vec<f64> = basis[k * dim..(k + 1) * dim]
+                    .iter()
+                    .map(|&v| v as f64)
+                    .collect();
+                extend_orthonormal(&mut bcols, dim, &u);
             }
-        };
-        x.extend(row.iter().map(|&a| a as f64 * sc));
-    }
-    let xm = MatRef::from_row_major_slice(&x, rows, dim);
-    let xt = MatRef::from_column_major_slice(&x, dim, rows);
-    let mut g = Mat::<f64>::zeros(rows, rows);
-    matmul(&mut g, Accum::Replace, xm, xt, 1.0, Par::rayon(0));
-    let evd = g.self_adjoint_eigen(Side::Lower).ok()?;
-    let sv = evd.S().column_vector();
-    let top = sv[rows - 1];
-    if !(top.is_finite() && top > 0.0) {
-        return None;
-    }
-    let keep: Vec<usize> = (0..rows).rev().filter(|&i| sv[i] > 1e-12 * top).collect();
-    let r = keep.len();
-    let mut vs = Mat::<f64>::zeros(rows, r);
-    for (k, &i) in keep.iter().enumerate() {
-        let s = 1.0 / sv[i].sqrt();
-        for a in 0..rows {
-            vs[(a, k)] = evd.U()[(a, i)] * s;
         }
     }
-    let mut b = Mat::<f64>::zeros(dim, r);
-    matmul(&mut b, Accum::Replace, xt, vs.as_ref(), 1.0, Par::rayon(0));
+    let r = bcols.len() / dim;
+    if r == 0 {
+        return None;
+    }
+    let b = MatRef::from_column_major_slice(&bcols, dim, r);
     let u64v: Vec<f64> = basis.iter().map(|&v| v as f64).collect();
     let u = MatRef::from_column_major_slice(&u64v, dim, total_d);
     let mut c = Mat::<f64>::zeros(r, total_d);
     matmul(&mut c, Accum::Replace, b.transpose(), u, 1.0, Par::rayon(0));
     let mut back = Mat::<f64>::zeros(dim, total_d);
-    matmul(
-        &mut back,
-        Accum::Replace,
-        b.as_ref(),
-        c.as_ref(),
-        1.0,
-        Par::rayon(0),
-    );
+    matmul(&mut back, Accum::Replace, b, c.as_ref(), 1.0, Par::rayon(0));
     let mut err = 0.0f64;
     for j in 0..total_d {
         for i in 0..dim {
             err = err.max((back[(i, j)] - u[(i, j)]).abs());
         }
     }
+    drop(back);
     if err.is_nan() || err > FACTOR_TOL {
         return None;
     }
     let r = if tol > 0.0 {
-        truncated_rank(xm, &b, &c, u, classes, tol)
+        // The sampled rows' coordinates X B (f32); U = B C, so X U = (X B) C.
+        let step = rows.div_ceil(TRUNCATION_ROWS).max(1);
+        let picked: Vec<f32> = features
+            .chunks_exact(dim)
+            .step_by(step)
+            .flat_map(|row| row.iter().copied())
+            .collect();
+        let (xs, _) = scaled_rows(&picked, dim, scaling);
+        let b32: Vec<f32> = bcols.iter().map(|&v| v as f32).collect();
+        let ns = xs.len() / dim;
+        let z = coordinates(&xs, ns, dim, &b32);
+        let xb = MatRef::from_row_major_slice(&z, ns, r);
+        let xb = Mat::<f64>::from_fn(ns, r, |i, k| xb[(i, k)] as f64);
+        truncated_rank(&xb, &c, classes, tol)
     } else {
         r
     };
@@ -273,25 +286,47 @@ fn factorise(
     Some(Factored { r, b: bf, c: cf })
 }
 
+/// Appends to the orthonormal columns `b` (`dim` each) the part of `u` orthogonal to
+/// them, when that part is more than rounding (two Gram-Schmidt passes).
+fn extend_orthonormal(b: &mut Vec<f64>, dim: usize, u: &[f64]) {
+    let mut v = u.to_vec();
+    let n0: f64 = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    for _ in 0..2 {
+        for col in b.chunks_exact(dim) {
+            let p: f64 = col.iter().zip(&v).map(|(a, b)| a * b).sum();
+            for (vi, ci) in v.iter_mut().zip(col) {
+                *vi -= p * ci;
+            }
+        }
+    }
+    let n: f64 = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    if n > 1e-6 * n0.max(1e-300) && n > 0.0 {
+        b.extend(v.iter().map(|a| a / n));
+    }
+}
+
 /// Smallest rank r' (a multiple of 16, or the full r) whose truncated factor
 /// `B[:, :r'] C[:r', :]` reproduces every training row's similarities within `tol` of that
 /// row's largest similarity. B's columns come in descending eigenvalue order, so the
 /// leading ones carry most of the training data.
 fn truncated_rank(
-    x: faer::MatRef<'_, f64>,
-    b: &faer::Mat<f64>,
+    xb: &faer::Mat<f64>,
     c: &faer::Mat<f64>,
-    u: faer::MatRef<'_, f64>,
     classes: &[ClassInfo],
     tol: f64,
 ) -> usize {
     use faer::linalg::matmul::matmul;
     use faer::{Accum, Mat, Par};
-    let (rows, r, td) = (x.nrows(), b.ncols(), u.ncols());
+    let (rows, r, td) = (xb.nrows(), xb.ncols(), c.ncols());
     let mut exact = Mat::<f64>::zeros(rows, td);
-    matmul(&mut exact, Accum::Replace, x, u, 1.0, Par::rayon(0));
-    let mut xb = Mat::<f64>::zeros(rows, r);
-    matmul(&mut xb, Accum::Replace, x, b.as_ref(), 1.0, Par::rayon(0));
+    matmul(
+        &mut exact,
+        Accum::Replace,
+        xb.as_ref(),
+        c.as_ref(),
+        1.0,
+        Par::rayon(0),
+    );
     let sims = |p: &Mat<f64>| -> Vec<f64> {
         let mut s = vec![0.0; rows * classes.len()];
         for (j, cl) in classes.iter().enumerate() {
@@ -387,7 +422,12 @@ impl Model {
         }
         let keys: Vec<ClassKey> = members.keys().cloned().collect();
         let lists: Vec<Vec<usize>> = members.into_values().collect();
-        let subspaces = config.clafic.fit(features, dim, &lists)?;
+        let fit =
+            config
+                .clafic
+                .check()?
+                .fit_shared(features, dim, &lists, &FactorSpace::default())?;
+        let subspaces = fit.subspaces;
         let total_d: usize = subspaces.iter().map(|s| s.d()).sum();
         let mut basis = Vec::with_capacity(total_d * dim);
         let mut classes = Vec::with_capacity(keys.len());
@@ -414,6 +454,8 @@ impl Model {
             total_d,
             &classes,
             config.factor_tol,
+            fit.shared.as_ref(),
+            &fit.exact_classes,
         );
         let mut model = Model::assemble(*config, vocabulary, rows, dim, classes, basis)?;
         model.factored = factored;

@@ -16,6 +16,10 @@ pub struct Subspace {
     /// All positive eigenvalues of R = (1/n) sum x x^T (above the floor), descending.
     /// Units: squared feature units (dimensionless with unit-length x).
     pub eigenvalues: Vec<f64>,
+    /// The class's energy `tr R` (squared feature units): the sum of `eigenvalues`
+    /// when the class was solved exactly, more when it was solved in a shared basis
+    /// that lists only the leading ones ([`super::factor_space`]).
+    pub trace: f64,
     /// Number of training samples n_j.
     pub n_samples: usize,
 }
@@ -28,7 +32,7 @@ impl Subspace {
 
     /// Cumulative contribution a(d_j) actually kept (eq 8).
     pub fn contribution(&self) -> f64 {
-        let total: f64 = self.eigenvalues.iter().sum();
+        let total = self.trace;
         if total <= 0.0 {
             return 0.0;
         }
@@ -91,7 +95,7 @@ pub fn check_features(features: &[f32], dim: usize) -> Result<usize, SubspaceErr
 }
 
 /// Gather rows `idx` of `features`, scaled, as f64 row-major.
-fn gather(features: &[f32], dim: usize, idx: &[usize], scaling: Scaling) -> Vec<f64> {
+pub(crate) fn gather(features: &[f32], dim: usize, idx: &[usize], scaling: Scaling) -> Vec<f64> {
     let mut x = Vec::with_capacity(idx.len() * dim);
     for &r in idx {
         let row = &features[r * dim..(r + 1) * dim];
@@ -142,6 +146,7 @@ impl ClaficValidParams {
         Ok(Subspace {
             dim,
             basis: raw.basis.iter().map(|&v| v as f32).collect(),
+            trace: raw.eigenvalues.iter().sum(),
             eigenvalues: raw.eigenvalues,
             n_samples: members.len(),
         })

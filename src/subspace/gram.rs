@@ -75,6 +75,25 @@ pub(crate) fn fit_rows(
     route: Route,
     class: usize,
 ) -> Result<RawBasis, SubspaceError> {
+    fit_rows_against(params, x, n, dim, route, class, None)
+}
+
+/// [`fit_rows`], choosing d against the energy `total` when given (the class's exact
+/// `tr R` when `x` holds only its coordinates in a subspace) instead of the sum of
+/// the eigenvalues found.
+pub(crate) fn fit_rows_against(
+    params: &ClaficValidParams,
+    x: &[f64],
+    n: usize,
+    dim: usize,
+    route: Route,
+    class: usize,
+    total: Option<f64>,
+) -> Result<RawBasis, SubspaceError> {
+    let choose = |eig: &[f64]| match total {
+        Some(t) => params.choose_dim_of(eig, t),
+        None => params.choose_dim(eig),
+    };
     if n == 0 {
         return Err(SubspaceError::EmptyClass(class));
     }
@@ -96,7 +115,7 @@ pub(crate) fn fit_rows(
             return Err(SubspaceError::ZeroEnergy(class));
         }
         let eig_r: Vec<f64> = mu.iter().map(|m| m * inv_n).collect();
-        let d = params.choose_dim(&eig_r);
+        let d = choose(&eig_r);
         let mut vs = Mat::<f64>::zeros(n, d);
         for k in 0..d {
             let s = 1.0 / mu[k].sqrt();
@@ -125,7 +144,7 @@ pub(crate) fn fit_rows(
         if lam.is_empty() {
             return Err(SubspaceError::ZeroEnergy(class));
         }
-        let d = params.choose_dim(&lam);
+        let d = choose(&lam);
         let mut basis = Vec::with_capacity(dim * d);
         for k in 0..d {
             basis.extend((0..dim).map(|i| u[(i, k)]));

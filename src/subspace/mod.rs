@@ -11,10 +11,12 @@
 
 pub mod clafic;
 pub mod errors;
+pub mod factor_space;
 pub mod gram;
 pub mod params;
 
 pub use clafic::{Subspace, check_features};
 pub use errors::SubspaceError;
+pub use factor_space::{FactorSpace, SharedBasis, SharedFit};
 pub use gram::Route;
 pub use params::{ClaficParams, ClaficValidParams, DimRule, Scaling};

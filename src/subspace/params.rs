@@ -122,12 +122,21 @@ impl ClaficValidParams {
     /// Returns at least 1 when any eigenvalue is positive, never more than the
     /// number of positive eigenvalues or `max_dim`.
     pub fn choose_dim(&self, eig_desc: &[f64]) -> usize {
+        let rank = eig_desc.iter().take_while(|&&l| l > 0.0).count();
+        self.choose_dim_of(eig_desc, eig_desc[..rank].iter().sum())
+    }
+
+    /// [`ClaficValidParams::choose_dim`] against a given total energy `total`
+    /// (`tr R`), which may exceed the sum of the eigenvalues listed: the leading
+    /// eigenvalues of a problem solved in a subspace (see [`super::factor_space`]).
+    /// With only some of the energy listed, `SmallestAbove` may find no d reaching
+    /// kappa and then keeps every listed direction.
+    pub fn choose_dim_of(&self, eig_desc: &[f64], total: f64) -> usize {
         let p = &self.0;
         let rank = eig_desc.iter().take_while(|&&l| l > 0.0).count();
-        if rank == 0 {
+        if rank == 0 || !(total > 0.0) {
             return 0;
         }
-        let total: f64 = eig_desc[..rank].iter().sum();
         // Tolerance so that a(d) == kappa up to rounding counts as equal.
         let tol = 1e-12;
         let mut cum = 0.0;
