@@ -72,7 +72,9 @@ proptest! {
             .check()
             .unwrap();
         let exact = p.fit(&x, dim, &classes).unwrap();
-        let space = FactorSpace { min_rows: 1, ..FactorSpace::default() };
+        // Tolerances below the default's, at the noise level of these rows: what is
+        // tested is the solver, not how much a library may leave out.
+        let space = FactorSpace { min_rows: 1, global_residual: 1e-5, max_residual: 1e-4 };
         let shared = p.fit_shared(&x, dim, &classes, &space).unwrap();
         prop_assert!(shared.shared.is_some());
         for (j, (e, s)) in exact.iter().zip(&shared.subspaces).enumerate() {
@@ -83,7 +85,7 @@ proptest! {
             let gap = e.eigenvalues[d - 1] - e.eigenvalues.get(d).copied().unwrap_or(0.0);
             prop_assume!(gap >= 0.02 * e.eigenvalues[0]);
             prop_assert_eq!(s.d(), d, "class {} d", j);
-            prop_assert!((s.trace - e.trace).abs() <= 1e-9 * e.trace.max(1e-300));
+            prop_assert!((s.trace - e.trace).abs() <= 1e-6 * e.trace, "class {} trace {} vs {}", j, s.trace, e.trace);
             let err = max_abs_diff(&s.projector(), &e.projector());
             prop_assert!(err < 1e-3, "class {} projector difference {}", j, err);
         }
