@@ -322,7 +322,7 @@ impl ClaficValidParams {
         let n = members.len();
         let inv_n = 1.0 / n as f64;
         let trace: f64 = members.iter().map(|&i| energy[i]).sum::<f64>() * inv_n;
-        if !(trace > 0.0) {
+        if trace.is_nan() || trace <= 0.0 {
             return Err(SubspaceError::ZeroEnergy(class));
         }
         let zj: Vec<f64> = members

@@ -134,7 +134,7 @@ impl ClaficValidParams {
     pub fn choose_dim_of(&self, eig_desc: &[f64], total: f64) -> usize {
         let p = &self.0;
         let rank = eig_desc.iter().take_while(|&&l| l > 0.0).count();
-        if rank == 0 || !(total > 0.0) {
+        if rank == 0 || total.is_nan() || total <= 0.0 {
             return 0;
         }
         // Tolerance so that a(d) == kappa up to rounding counts as equal.
