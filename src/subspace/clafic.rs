@@ -142,7 +142,7 @@ impl ClaficValidParams {
             return Err(SubspaceError::RowOutOfRange { class, row, rows });
         }
         let x = gather(features, dim, members, self.params().scaling);
-        let raw = fit_rows(self, &x, members.len(), dim, route, class)?;
+        let raw = fit_rows(self, &x, members.len(), dim, route, class, None)?;
         Ok(Subspace {
             dim,
             basis: raw.basis.iter().map(|&v| v as f32).collect(),

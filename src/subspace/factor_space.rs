@@ -18,7 +18,7 @@
 
 use super::clafic::{Subspace, check_features, gather};
 use super::errors::SubspaceError;
-use super::gram::{Route, fit_rows, fit_rows_against};
+use super::gram::{Route, fit_rows};
 use super::params::{ClaficValidParams, Scaling};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par, Side};
@@ -278,7 +278,7 @@ impl ClaficValidParams {
                     return Ok((s, false));
                 }
                 let xj = gather(features, dim, m, scaling);
-                let raw = fit_rows(self, &xj, m.len(), dim, Route::Auto, j)?;
+                let raw = fit_rows(self, &xj, m.len(), dim, Route::Auto, j, None)?;
                 let trace = raw.eigenvalues.iter().sum();
                 Ok((
                     Subspace {
@@ -330,7 +330,7 @@ impl ClaficValidParams {
             .flat_map(|&i| z[i * r..(i + 1) * r].iter().map(|&v| v as f64))
             .collect();
         // The class's problem in coordinates: exact route on z (r columns).
-        let raw = fit_rows_against(self, &zj, n, r, Route::Auto, class, Some(trace))?;
+        let raw = fit_rows(self, &zj, n, r, Route::Auto, class, Some(trace))?;
         let kept: f64 = raw.eigenvalues.iter().sum();
         if trace - kept > space.max_residual * trace {
             return Ok(None);

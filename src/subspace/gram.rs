@@ -66,22 +66,11 @@ fn eigen_desc(
     Ok((vals, vecs))
 }
 
-/// Fit one class from its scaled samples `x` (row-major n x dim, f64).
-pub(crate) fn fit_rows(
-    params: &ClaficValidParams,
-    x: &[f64],
-    n: usize,
-    dim: usize,
-    route: Route,
-    class: usize,
-) -> Result<RawBasis, SubspaceError> {
-    fit_rows_against(params, x, n, dim, route, class, None)
-}
-
-/// [`fit_rows`], choosing d against the energy `total` when given (the class's exact
+/// Fit one class from its scaled samples `x` (row-major n x dim, f64), choosing d
+/// against the energy `total` when given (the class's exact
 /// `tr R` when `x` holds only its coordinates in a subspace) instead of the sum of
 /// the eigenvalues found.
-pub(crate) fn fit_rows_against(
+pub(crate) fn fit_rows(
     params: &ClaficValidParams,
     x: &[f64],
     n: usize,
