@@ -66,7 +66,10 @@ fn eigen_desc(
     Ok((vals, vecs))
 }
 
-/// Fit one class from its scaled samples `x` (row-major n x dim, f64).
+/// Fit one class from its scaled samples `x` (row-major n x dim, f64), choosing d
+/// against the energy `total` when given (the class's exact
+/// `tr R` when `x` holds only its coordinates in a subspace) instead of the sum of
+/// the eigenvalues found.
 pub(crate) fn fit_rows(
     params: &ClaficValidParams,
     x: &[f64],
@@ -74,7 +77,12 @@ pub(crate) fn fit_rows(
     dim: usize,
     route: Route,
     class: usize,
+    total: Option<f64>,
 ) -> Result<RawBasis, SubspaceError> {
+    let choose = |eig: &[f64]| match total {
+        Some(t) => params.choose_dim_of(eig, t),
+        None => params.choose_dim(eig),
+    };
     if n == 0 {
         return Err(SubspaceError::EmptyClass(class));
     }
@@ -96,7 +104,7 @@ pub(crate) fn fit_rows(
             return Err(SubspaceError::ZeroEnergy(class));
         }
         let eig_r: Vec<f64> = mu.iter().map(|m| m * inv_n).collect();
-        let d = params.choose_dim(&eig_r);
+        let d = choose(&eig_r);
         let mut vs = Mat::<f64>::zeros(n, d);
         for k in 0..d {
             let s = 1.0 / mu[k].sqrt();
@@ -125,7 +133,7 @@ pub(crate) fn fit_rows(
         if lam.is_empty() {
             return Err(SubspaceError::ZeroEnergy(class));
         }
-        let d = params.choose_dim(&lam);
+        let d = choose(&lam);
         let mut basis = Vec::with_capacity(dim * d);
         for k in 0..d {
             basis.extend((0..dim).map(|i| u[(i, k)]));
