@@ -205,6 +205,9 @@ fn key_words(k: &ClassKey) -> Vec<String> {
     }
 }
 
+/// A ranked motion: id, score, explanation.
+type Ranked = (i64, f64, Option<Vec<ExplainItem>>);
+
 /// Motion metadata of the whole store, read once per query.
 struct Catalogue {
     by_id: HashMap<i64, MotionRecord>,
@@ -314,12 +317,8 @@ pub fn search(
     let weight = rank::parse_query(&model, query, &params, &synonyms);
     let mut fused_parts = Vec::new();
     let mut prior_used = None;
-    let (ranked, load_ms, took_ms, per_source): (
-        Vec<(i64, f64, Option<Vec<ExplainItem>>)>,
-        f64,
-        f64,
-        bool,
-    ) = match params.method {
+    let (ranked, load_ms, took_ms, per_source): (Vec<Ranked>, f64, f64, bool) = match params.method
+    {
         Method::Clafic => {
             let (dict, ids) = store.dictionary(opts.part, &model, Some(&weight.columns()))?;
             let rows: Vec<RowInfo> = ids.iter().map(|&id| cat.row(id)).collect();
@@ -506,7 +505,7 @@ fn explain(
         .collect())
 }
 
-fn hits(cat: &Catalogue, ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>) -> Vec<SearchHit> {
+fn hits(cat: &Catalogue, ranked: Vec<Ranked>) -> Vec<SearchHit> {
     let mut out = Vec::with_capacity(ranked.len());
     for (id, score, explain) in ranked {
         let Some(m) = cat.by_id.get(&id) else {

@@ -266,6 +266,10 @@ fn judge(c: &Candidate, segs: &[(usize, usize, String)]) -> Option<(usize, f64)>
 
 type Judged = Option<(usize, usize, f64)>;
 
+/// One part of a fold: the part, its trained model or baseline, the CLAFIC
+/// dictionary (or the baseline's features) of the candidates, and the dimension.
+type TrainedPart = (Part, Trained, Option<Dictionary>, Vec<f32>, usize);
+
 /// One fold of a candidates protocol, trained and indexed: the rows the
 /// ranking path ranks (every candidate of every held-out take), each part's
 /// model and dictionary over them, and the training units.
@@ -275,7 +279,7 @@ pub struct FoldIndex {
     /// The segment each row is judged by: (take, segment, agreement).
     judged: Vec<Judged>,
     /// (part, trained model or baseline, CLAFIC dictionary or baseline features, dim).
-    parts: Vec<(Part, Trained, Option<Dictionary>, Vec<f32>, usize)>,
+    parts: Vec<TrainedPart>,
     /// The training units' names and durations.
     pub training: TrainingSet,
 }
@@ -524,7 +528,7 @@ pub fn run(
 ) -> Result<Report, EvalError> {
     let set = protocols::load(protocol, data).map_err(|source| EvalError::Load {
         protocol: protocol.name(),
-        source,
+        source: Box::new(source),
     })?;
     let mut results = Vec::new();
     let mut n_folds = 0;

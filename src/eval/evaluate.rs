@@ -78,7 +78,7 @@ pub fn run(
     } else {
         let set = protocols::load(protocol, data).map_err(|source| EvalError::Load {
             protocol: protocol.name(),
-            source,
+            source: Box::new(source),
         })?;
         let folds = protocols::folds(protocol, &set);
         let mut cache = FeatureCache::default();

@@ -28,7 +28,7 @@ pub enum EvalError {
         protocol: &'static str,
         /// Why.
         #[source]
-        source: crate::ingest::IngestError,
+        source: Box<crate::ingest::IngestError>,
     },
     /// Training or indexing a fold failed.
     #[error(transparent)]

@@ -2,9 +2,9 @@
 //!
 //! A candidate cut for the whole body is scored by every listed part's model
 //! (all trained on the same units; scores ZT-normed), summed with weights, minus
-//! `duration_prior` x the query's duration-prior penalty. The default (whole x 1
-//! + legs x 0.5, prior 0.4) is the configuration the candidates protocols
-//! measured best (README, Evaluation).
+//! `duration_prior` x the query's duration-prior penalty. The default (whole
+//! weighted 1, legs 0.5, prior 0.4) is the configuration the candidates
+//! protocols measured best (README, Evaluation).
 
 use crate::features::Part;
 

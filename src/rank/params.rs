@@ -28,8 +28,8 @@ pub struct RankParams {
     pub weighting: Option<Weighting>,
     /// ZT-norm (default: the model's, which is on for configuration V).
     pub zt_norm: Option<bool>,
-    /// How automatic candidates are scored (default [`Fusion::default`]: whole x 1
-    /// + legs x 0.5, duration prior 0.4). It applies when the primary part is the
+    /// How automatic candidates are scored (default [`Fusion::default`]: whole
+    /// weighted 1, legs 0.5, duration prior 0.4). It applies when the primary part is the
     /// fusion's first part (a listed part that is not indexed drops out);
     /// otherwise candidates are scored by the primary part alone, without the prior.
     pub fusion: Fusion,

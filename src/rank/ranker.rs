@@ -108,12 +108,12 @@ pub fn rank(
     top: usize,
 ) -> Result<Ranking, RankError> {
     let n = input.rows.len();
-    if let Some(a) = input.allowed {
-        if a.windows(2).any(|w| w[0] >= w[1]) || a.last().is_some_and(|&r| r as usize >= n) {
-            return Err(RankError::Input(
-                "allowed rows must be ascending row numbers",
-            ));
-        }
+    if let Some(a) = input.allowed
+        && (a.windows(2).any(|w| w[0] >= w[1]) || a.last().is_some_and(|&r| r as usize >= n))
+    {
+        return Err(RankError::Input(
+            "allowed rows must be ascending row numbers",
+        ));
     }
     let allowed: Vec<u32> = match input.allowed {
         Some(a) => a.to_vec(),

@@ -80,9 +80,8 @@ fn location(e: &anyhow::Error) -> (Option<String>, Option<usize>) {
 pub fn error(e: &anyhow::Error, json: bool) {
     let mut msg = message(e);
     // The library names what is missing; the CLI says which command makes it.
-    if let Some(
-        buyofu::EngineError::NoModel(_) | buyofu::EngineError::NoTraining(_),
-    ) = e.downcast_ref::<buyofu::EngineError>()
+    if let Some(buyofu::EngineError::NoModel(_) | buyofu::EngineError::NoTraining(_)) =
+        e.downcast_ref::<buyofu::EngineError>()
     {
         msg.push_str(" (run `buyofu train`)");
     }
