@@ -7,12 +7,14 @@
 //! basic motions in long takes; `export` writes a motion as a BVH clip.
 
 pub mod export;
+pub mod like;
 pub mod maintenance;
 pub mod register;
 pub mod search;
 pub mod segment;
 pub mod train;
 
+pub use like::{LikeExample, LikeUsed, search_like};
 pub use search::{SearchHit, SearchMethod, SearchOptions, SearchOutput, motion_label, search};
 pub use segment::{SegmentOptions, SegmentSummary, segment, segment_with_progress};
 pub use train::{TrainOptions, TrainSummary, train, train_with_progress};

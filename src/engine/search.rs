@@ -159,6 +159,9 @@ pub struct SearchOutput {
     pub load_ms: f64,
     /// Hits, best first.
     pub hits: Vec<SearchHit>,
+    /// Query by example (`search --like`): the example; absent for a word query.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub like: Option<super::like::LikeUsed>,
 }
 
 /// One class a query used.
@@ -189,7 +192,7 @@ pub fn motion_label(name: Option<&str>, source: &str, within: Option<&str>) -> S
     }
 }
 
-fn key_words(k: &ClassKey) -> Vec<String> {
+pub(crate) fn key_words(k: &ClassKey) -> Vec<String> {
     match k {
         ClassKey::Word(w) => vec![w.clone()],
         ClassKey::Pair(a, b) => vec![a.clone(), b.clone()],
@@ -212,7 +215,7 @@ fn allowed_ids(store: &Store, opts: &SearchOptions) -> Result<Option<Vec<i64>>, 
     Ok(Some(store.motions(&f)?.into_iter().map(|m| m.id).collect()))
 }
 
-fn finish(
+pub(crate) fn finish(
     store: &Store,
     ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)>,
     opts: &SearchOptions,
@@ -687,5 +690,6 @@ pub fn search(
         took_ms,
         load_ms,
         hits: finish(store, ranked, opts)?,
+        like: None,
     })
 }

@@ -7,9 +7,11 @@
 
 pub mod candidates;
 pub mod clips;
+pub mod dtw;
 pub mod methods;
 pub mod metrics;
 pub mod protocols;
+pub mod qbe;
 pub mod report;
 pub mod run;
 

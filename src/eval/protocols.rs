@@ -27,6 +27,12 @@ pub enum Protocol {
     ConcatBandai,
     /// buyofu's synthetic performers: folds by performer.
     Synthetic,
+    /// Query by example on HDM05: held-out performer's clips against the others'.
+    Hdm05Qbe,
+    /// Query by example on Bandai dataset-2: one performer group against the others.
+    BandaiQbe,
+    /// Query by example on mocap6: one subject's segments against the other's candidates.
+    Mocap6Qbe,
 }
 
 impl Protocol {
@@ -41,6 +47,9 @@ impl Protocol {
             Protocol::ConcatHdm05 => "concat-hdm05",
             Protocol::ConcatBandai => "concat-bandai",
             Protocol::Synthetic => "synthetic",
+            Protocol::Hdm05Qbe => "hdm05-qbe",
+            Protocol::BandaiQbe => "bandai-qbe",
+            Protocol::Mocap6Qbe => "mocap6-qbe",
         }
     }
 
@@ -52,11 +61,21 @@ impl Protocol {
         )
     }
 
-    /// The clip protocol whose folds a candidates protocol reuses.
+    /// True for the query-by-example protocols (`eval::qbe`).
+    pub fn is_qbe(self) -> bool {
+        matches!(
+            self,
+            Protocol::Hdm05Qbe | Protocol::BandaiQbe | Protocol::Mocap6Qbe
+        )
+    }
+
+    /// The clip protocol whose data and folds a candidates or query-by-example
+    /// protocol reuses.
     pub fn clip_base(self) -> Protocol {
         match self {
-            Protocol::ConcatHdm05 => Protocol::Hdm05,
-            Protocol::ConcatBandai => Protocol::BandaiPerformer,
+            Protocol::ConcatHdm05 | Protocol::Hdm05Qbe => Protocol::Hdm05,
+            Protocol::ConcatBandai | Protocol::BandaiQbe => Protocol::BandaiPerformer,
+            Protocol::Mocap6Qbe => Protocol::Mocap6,
             p => p,
         }
     }

@@ -22,6 +22,7 @@ pub mod dictionary;
 pub mod duration;
 pub mod model;
 pub mod query;
+pub mod similar;
 pub mod specific;
 pub mod stored;
 mod tile_route;

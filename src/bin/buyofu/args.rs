@@ -128,6 +128,23 @@ where
     }
 }
 
+/// `--frames A..B`: two frame numbers, the first at most the second.
+pub fn parse_frame_range(s: &str) -> Result<(usize, usize), String> {
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("expected frames as A..B (e.g. 0..120), got `{s}`"))?;
+    let num = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("expected frames as A..B with whole numbers, got `{s}`"))
+    };
+    let (a, b) = (num(a)?, num(b)?);
+    if a > b {
+        return Err(format!("expected A..B with A at most B, got `{s}`"));
+    }
+    Ok((a, b))
+}
+
 /// `--top`: 1 to 100,000 hits.
 pub fn parse_top(s: &str) -> Result<usize, String> {
     in_range(s, 1..=100_000, "a number of hits")
@@ -450,7 +467,18 @@ query, not across queries. With --source all over labelled motions and candidate
 scores are standardised within each source first.")]
 pub struct SearchArgs {
     /// The words.
-    pub query: String,
+    #[arg(required_unless_present = "like", conflicts_with = "like")]
+    pub query: Option<String>,
+    /// Query by example instead of words: a stored motion id, or a .bvh/.amc clip
+    /// file read in memory (not stored); the example is left out of its hits.
+    #[arg(long, value_name = "MOTION_ID|FILE")]
+    pub like: Option<String>,
+    /// With `--like FILE.amc`: its ASF skeleton [default: a lone .asf beside it].
+    #[arg(long, requires = "like")]
+    pub skeleton: Option<PathBuf>,
+    /// With `--like FILE`: the clip's frames `A..B`, 0-based, inclusive [default: all].
+    #[arg(long, requires = "like", value_parser = parse_frame_range)]
+    pub frames: Option<(usize, usize)>,
     /// Only motions of these collections (repeatable) [default: all].
     #[arg(long = "in")]
     pub collections: Vec<String>,

@@ -65,7 +65,13 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
             .clone()
             .context("--data DIR is required for this dataset")?
     };
-    let report = if a.dataset.is_candidates() {
+    let report = if a.dataset.is_qbe() {
+        let p = buyofu::eval::qbe::QbeParams {
+            segment: params.segment.clone(),
+            ..Default::default()
+        };
+        buyofu::eval::qbe::run(a.dataset, &data, &p)?
+    } else if a.dataset.is_candidates() {
         buyofu::eval::candidates::run(a.dataset, &data, &specs, &params, a.seed)?
     } else {
         let set = protocols::load(a.dataset, &data)?;
@@ -92,7 +98,12 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     };
     {
         use std::io::Write as _;
-        write!(std::io::stdout().lock(), "{}", report.markdown())?;
+        let md = if a.dataset.is_qbe() {
+            buyofu::eval::qbe::markdown(&report)
+        } else {
+            report.markdown()
+        };
+        write!(std::io::stdout().lock(), "{md}")?;
     }
     if let Some(f) = &a.json {
         std::fs::write(f, serde_json::to_string_pretty(&report)?)

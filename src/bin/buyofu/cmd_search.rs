@@ -105,7 +105,29 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
             ..Default::default()
         },
     };
-    let out = engine::search(&store, &a.query, &opts)?;
+    let out = match (&a.like, &a.query) {
+        (Some(like), _) => {
+            let example = match like.trim().parse::<i64>() {
+                Ok(id) => {
+                    if a.skeleton.is_some() || a.frames.is_some() {
+                        return Err(UsageError(
+                            "--skeleton and --frames go with --like FILE, not a motion id".into(),
+                        )
+                        .into());
+                    }
+                    engine::LikeExample::Motion(id)
+                }
+                Err(_) => engine::LikeExample::File {
+                    path: like.into(),
+                    skeleton: a.skeleton.clone(),
+                    frames: a.frames,
+                },
+            };
+            engine::search_like(&store, &example, &opts)?
+        }
+        (None, Some(q)) => engine::search(&store, q, &opts)?,
+        (None, None) => return Err(UsageError("give a query text or --like".into()).into()),
+    };
     if a.json {
         return output::json(&out);
     }
@@ -174,6 +196,12 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
 /// One line: the classes used (pairs, or single words where no pair is trained),
 /// the changes made to the query, unknown words with suggestions.
 fn what_happened(out: &engine::SearchOutput, part: Part) -> String {
+    if out.like.is_some() {
+        return format!(
+            "{} (part {part}): most alike first, the example left out",
+            out.query
+        );
+    }
     let mut s = format!("`{}` (part {part}): ", out.query);
     let pairs: Vec<String> = out
         .classes

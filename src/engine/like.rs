@@ -1,0 +1,360 @@
+//! "More like this": search a store with a motion instead of words.
+//!
+//! The example is a stored basic motion (its id) or a clip file read and
+//! standardised in memory (never stored). Both are turned into the two views of
+//! [`crate::index::similar`] with the part's stored model, every indexed motion
+//! is ranked through the compact table with the shipped method
+//! ([`crate::index::similar::DEFAULT_METHOD`], chosen by the query-by-example
+//! protocols of `eval`), and hits are built and suppressed exactly as for words.
+//! The example itself, and auto candidates of its take that agree with it by
+//! more than the suppression threshold, are left out of its hits.
+
+use super::EngineError;
+use super::register::motion_features;
+use super::search::{ExplainItem, SearchOptions, SearchOutput, finish};
+use crate::features::{FeatureParams, PartFrames};
+use crate::index::dictionary::Dictionary;
+use crate::index::model::Model;
+use crate::index::query::RowFilter;
+use crate::index::similar::{
+    CompactTable, LikeMethod, Views, block_name, joint_differences, profile_classes, profile_of,
+    shared_classes, unit_rows,
+};
+use crate::ingest::{self, ImportOptions};
+use crate::segment::agreement;
+use crate::store::{MotionFilter, MotionRecord, MotionSource, Store};
+use std::collections::{BTreeMap, HashSet};
+use std::path::PathBuf;
+
+/// What to find more of.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LikeExample {
+    /// A stored basic motion (any source).
+    Motion(i64),
+    /// Frames of a BVH or AMC file (AMC with its ASF `skeleton`, else a lone
+    /// `.asf` beside it); `frames` is 0-based inclusive, default the whole take.
+    File {
+        /// The clip file.
+        path: PathBuf,
+        /// ASF skeleton of an AMC file.
+        skeleton: Option<PathBuf>,
+        /// First and last frame, inclusive.
+        frames: Option<(usize, usize)>,
+    },
+}
+
+/// The example as reported in JSON: `{"motion":ID}` or
+/// `{"file":..,"start_frame":A,"end_frame":B}`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LikeUsed {
+    /// The stored motion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motion: Option<i64>,
+    /// The clip file, as given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// First frame of the file's clip.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_frame: Option<usize>,
+    /// Last frame of the file's clip, inclusive.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_frame: Option<usize>,
+}
+
+/// Explanation items a hit gets (the strongest few of each view).
+const EXPLAIN_ITEMS: usize = 3;
+
+/// The example's two views and, for a stored motion, what to leave out.
+struct Example {
+    profile: Vec<f32>,
+    shape: Vec<f32>,
+    used: LikeUsed,
+    own: Option<MotionRecord>,
+}
+
+fn file_example(
+    model: &Model,
+    params: &FeatureParams,
+    part: crate::features::Part,
+    path: &PathBuf,
+    skeleton: &Option<PathBuf>,
+    frames: Option<(usize, usize)>,
+) -> Result<(Vec<f32>, Vec<f32>, LikeUsed), EngineError> {
+    let file = ingest::display(path);
+    if !path.is_file() {
+        return Err(EngineError::File {
+            file,
+            message: "not a readable file (expected a .bvh or .amc clip)".into(),
+        });
+    }
+    let opts = ImportOptions {
+        skeleton: skeleton.clone(),
+        ..Default::default()
+    };
+    let takes = ingest::prepare(std::slice::from_ref(path), &opts, &|| {}).map_err(|e| {
+        EngineError::File {
+            file: file.clone(),
+            message: e.to_string(),
+        }
+    })?;
+    let take = takes.into_iter().next().ok_or_else(|| EngineError::File {
+        file: file.clone(),
+        message: "no motion read (expected a .bvh or .amc clip)".into(),
+    })?;
+    let n = take.frames.n_frames;
+    let (a, b) = frames.unwrap_or((0, n.saturating_sub(1)));
+    if n == 0 || a > b || b >= n {
+        return Err(EngineError::File {
+            file,
+            message: format!(
+                "frames {a}..{b} out of range: the take has {n} frames (0..{})",
+                n.saturating_sub(1)
+            ),
+        });
+    }
+    let pf = PartFrames::new(&take.frames, part, params);
+    let mut x = vec![0f32; pf.dim()];
+    pf.vector_into(a, b, &mut x)
+        .map_err(|e| EngineError::File {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+    let used = LikeUsed {
+        motion: None,
+        file: Some(file),
+        start_frame: Some(a),
+        end_frame: Some(b),
+    };
+    let (profile, shape) = views_of_features(model, &x)?;
+    Ok((profile, shape, used))
+}
+
+fn views_of_features(model: &Model, x: &[f32]) -> Result<(Vec<f32>, Vec<f32>), EngineError> {
+    let d = Dictionary::compute(model, x, x.len())?;
+    let classes = profile_classes(model);
+    Ok((
+        profile_of(model, &classes, |j| d.column(j)[0]),
+        unit_rows(x, x.len()),
+    ))
+}
+
+/// Answers a query by example with the shipped method.
+pub fn search_like(
+    store: &Store,
+    example: &LikeExample,
+    opts: &SearchOptions,
+) -> Result<SearchOutput, EngineError> {
+    search_like_with(store, example, opts, crate::index::similar::DEFAULT_METHOD)
+}
+
+/// Answers a query by example with a chosen similarity.
+pub fn search_like_with(
+    store: &Store,
+    example: &LikeExample,
+    opts: &SearchOptions,
+    method: LikeMethod,
+) -> Result<SearchOutput, EngineError> {
+    if opts.top == 0 {
+        return Err(EngineError::Params("top must be at least 1".into()));
+    }
+    super::check_collections(store, &opts.collections)?;
+    let (model, info) = store
+        .model(opts.part)?
+        .ok_or_else(|| EngineError::NoModel(opts.part.name().into()))?;
+    let params: FeatureParams = serde_json::from_value(info["features"].clone())
+        .map_err(|e| EngineError::Params(format!("stored model features: {e}")))?;
+    let t_load = std::time::Instant::now();
+    let (dict, ids) = store.dictionary(opts.part, &model, None)?;
+    let all = store.motions(&MotionFilter::default())?;
+    let by_id: BTreeMap<i64, &MotionRecord> = all.iter().map(|m| (m.id, m)).collect();
+    let recs: Vec<&MotionRecord> = ids
+        .iter()
+        .map(|id| {
+            by_id.get(id).copied().ok_or_else(|| {
+                EngineError::Params(format!(
+                    "dictionary row of motion {id}, which is not stored"
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let (feats, dim) = motion_features(store, &recs, opts.part, &params)?;
+    let gallery = Views::new(&model, &dict, &feats, dim)?;
+    let ex = match example {
+        LikeExample::Motion(id) => {
+            let m = store
+                .motion(*id)?
+                .ok_or_else(|| EngineError::Params(format!("no basic motion with id {id}")))?;
+            let (profile, shape) = match ids.iter().position(|x| x == id) {
+                Some(r) => (gallery.profile(r).to_vec(), gallery.shape(r).to_vec()),
+                None => {
+                    let (x, _) = motion_features(store, &[&m], opts.part, &params)?;
+                    views_of_features(&model, &x)?
+                }
+            };
+            Example {
+                profile,
+                shape,
+                used: LikeUsed {
+                    motion: Some(*id),
+                    file: None,
+                    start_frame: None,
+                    end_frame: None,
+                },
+                own: Some(m),
+            }
+        }
+        LikeExample::File {
+            path,
+            skeleton,
+            frames,
+        } => {
+            let (profile, shape, used) =
+                file_example(&model, &params, opts.part, path, skeleton, *frames)?;
+            Example {
+                profile,
+                shape,
+                used,
+                own: None,
+            }
+        }
+    };
+    let table = CompactTable::build(&gallery)?;
+    let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
+    let t0 = std::time::Instant::now();
+    let allowed: Option<HashSet<i64>> = if opts.collections.is_empty() && opts.source.is_none() {
+        None
+    } else {
+        let f = MotionFilter {
+            collections: opts.collections.clone(),
+            source: opts.source,
+            take: None,
+        };
+        Some(store.motions(&f)?.into_iter().map(|m| m.id).collect())
+    };
+    let threshold = opts.suppress.unwrap_or(1.0);
+    let excluded = |m: &MotionRecord| match &ex.own {
+        Some(o) if o.id == m.id => true,
+        Some(o) => {
+            o.take == m.take
+                && m.source == MotionSource::Auto.as_str()
+                && agreement(
+                    (o.start_frame.max(0) as usize, o.end_frame.max(0) as usize),
+                    (m.start_frame.max(0) as usize, m.end_frame.max(0) as usize),
+                ) > threshold
+        }
+        None => false,
+    };
+    let rows: Vec<u32> = recs
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| allowed.as_ref().is_none_or(|a| a.contains(&m.id)) && !excluded(m))
+        .map(|(r, _)| r as u32)
+        .collect();
+    let w = table.query(&ex.profile, &ex.shape, method);
+    let mut fetch = if opts.suppress.is_some() {
+        opts.top.saturating_mul(20).max(100)
+    } else {
+        opts.top
+    };
+    let classes = profile_classes(&model);
+    let hits = loop {
+        let found = table.search(&w, fetch, &RowFilter::Sorted(&rows))?;
+        let ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)> = found
+            .iter()
+            .map(|h| {
+                let r = h.row as usize;
+                let ex_items = opts
+                    .explain
+                    .then(|| explain(method, &model, &classes, &dict, &gallery, &ex, r, opts.part));
+                (ids[r], h.score as f64, ex_items)
+            })
+            .collect();
+        let hits = finish(store, ranked, opts)?;
+        if hits.len() >= opts.top || fetch >= rows.len() {
+            break hits;
+        }
+        fetch = fetch.saturating_mul(4).min(rows.len());
+    };
+    let took_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let query = match &ex.used {
+        LikeUsed {
+            motion: Some(id), ..
+        } => format!("like motion {id}"),
+        LikeUsed {
+            file: Some(f),
+            start_frame,
+            end_frame,
+            ..
+        } => format!(
+            "like {f} frames {}..{}",
+            start_frame.unwrap_or(0),
+            end_frame.unwrap_or(0)
+        ),
+        _ => "like".to_string(),
+    };
+    Ok(SearchOutput {
+        query,
+        words: Vec::new(),
+        pairs: Vec::new(),
+        unknown_words: Vec::new(),
+        classes: Vec::new(),
+        corrections: Vec::new(),
+        suggestions: BTreeMap::new(),
+        names: None,
+        score_scale: "raw".to_string(),
+        took_ms,
+        load_ms,
+        hits,
+        like: Some(ex.used),
+    })
+}
+
+/// A hit's explanation: for the profile view the classes the example and the
+/// hit share most (`pair` = the class words, `weight` = the class's share of the
+/// correlation, `similarity` = the hit's similarity S to the class,
+/// `normalised` = its Z-value); for the feature view the joints that differ most
+/// (`pair` = one joint name, `weight` = its share of the squared distance,
+/// `similarity` = the cosine of the joint's channels).
+#[allow(clippy::too_many_arguments)]
+fn explain(
+    method: LikeMethod,
+    model: &Model,
+    classes: &[usize],
+    dict: &Dictionary,
+    gallery: &Views,
+    ex: &Example,
+    row: usize,
+    part: crate::features::Part,
+) -> Vec<ExplainItem> {
+    let mut out = Vec::new();
+    if method != LikeMethod::Features {
+        for (i, share) in shared_classes(&ex.profile, gallery.profile(row))
+            .into_iter()
+            .take(EXPLAIN_ITEMS)
+        {
+            let j = classes[i];
+            let c = &model.classes()[j];
+            let s = dict.column(j)[row];
+            out.push(ExplainItem {
+                pair: super::search::key_words(&c.key),
+                weight: share,
+                similarity: s as f64,
+                normalised: Some(crate::index::znorm::znorm(s, c.z_mean, c.z_std)),
+            });
+        }
+    }
+    if method != LikeMethod::Profile {
+        for (b, share, cos) in joint_differences(part, &ex.shape, gallery.shape(row))
+            .into_iter()
+            .take(EXPLAIN_ITEMS)
+        {
+            out.push(ExplainItem {
+                pair: vec![block_name(part, b)],
+                weight: share,
+                similarity: cos,
+                normalised: None,
+            });
+        }
+    }
+    out
+}

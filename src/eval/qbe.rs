@@ -1,0 +1,446 @@
+//! Query-by-example protocols: a motion is the query, motions like it are the answer.
+//!
+//! - `hdm05-qbe`: each clip of the held-out performer is a query; the gallery is
+//!   the other performers' clips; relevant = same class. 5 folds.
+//! - `bandai-qbe`: queries from one performer group, the gallery the other groups;
+//!   relevant = same content and style (the full name). 3 folds.
+//! - `mocap6-qbe`: a labelled segment of one subject is the query; the gallery is
+//!   the automatic candidates of the other subject's takes. A candidate is judged
+//!   by the labelled segment it agrees with most when that agreement (eq 15)
+//!   exceeds 0.5, else it is a miss; walking the ranking, the first candidate to
+//!   reach a segment counts (relevant when the segment's class is the query's),
+//!   later ones reaching the same segment are skipped. |D| = the gallery segments
+//!   of the query's class that some candidate reaches. 2 folds.
+//!
+//! The model (configuration V) is trained on the labelled motions of the
+//! archive side of each fold: the gallery clips (hdm05, bandai), or, for mocap6
+//! where the gallery is unlabelled, the query subject's segments plus the
+//! candidates that agree with them by more than 0.5.
+//!
+//! Methods: the three similarities of [`crate::index::similar`] exact, the same
+//! through the compact table that `buyofu search --like` uses, and DTW
+//! ([`super::dtw`]). The shipped default is chosen by a rule fixed before any
+//! measurement: the compact method with the highest mean AP over the three
+//! protocols ([`DEFAULT_METHOD`] records the outcome; the README gives the tables).
+
+use super::clips::{Clip, EvalSet};
+use super::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
+use super::methods::{Algo, MethodSpec};
+use super::metrics::evaluate;
+use super::protocols::{self, Protocol};
+use super::report::Report;
+use super::run::{FoldMetrics, ResultRow, aggregate};
+use crate::features::{FeatureParams, Part};
+use crate::index::IndexError;
+use crate::index::dictionary::Dictionary;
+use crate::index::model::{Config, Model};
+use crate::index::query::RowFilter;
+use crate::index::similar::{CompactTable, LikeMethod, Views};
+use crate::ingest::IngestError;
+use crate::segment::{SegmentParams, agreement, segment_take};
+use rayon::prelude::*;
+use serde_json::json;
+use std::collections::{BTreeMap, BTreeSet, HashSet};
+use std::path::Path;
+use std::time::Instant;
+
+pub use crate::index::similar::DEFAULT_METHOD;
+
+/// Agreement (eq 15) above which a candidate belongs to a labelled segment.
+pub const AGREE: f64 = 0.5;
+
+/// Options of a query-by-example run; every default is stated.
+#[derive(Debug, Clone)]
+pub struct QbeParams {
+    /// Clips shorter than this many frames are neither queries nor gallery (default 10).
+    pub min_frames: usize,
+    /// DTW: at most this many queries per fold, evenly strided (default: all).
+    pub dtw_queries: Option<usize>,
+    /// Segmentation of mocap6 takes (default [`SegmentParams::default`]).
+    pub segment: SegmentParams,
+    /// Part whose features and model are compared (default whole).
+    pub part: Part,
+}
+
+impl Default for QbeParams {
+    fn default() -> Self {
+        QbeParams {
+            min_frames: 10,
+            dtw_queries: None,
+            segment: SegmentParams::default(),
+            part: Part::Whole,
+        }
+    }
+}
+
+/// A span of a take: (take index, first frame, last frame inclusive).
+type Span = (usize, usize, usize);
+
+/// One fold: training units (span, name), queries (span, key), gallery
+/// (span, judged (group, key) or a miss).
+struct QbeFold {
+    train: Vec<(Span, String)>,
+    queries: Vec<(Span, String)>,
+    gallery: Vec<(Span, Option<(usize, String)>)>,
+}
+
+fn clip_folds(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Vec<QbeFold> {
+    protocols::folds(protocol.clip_base(), set)
+        .into_iter()
+        .map(|f| {
+            let keep = |i: &usize| set.clips[*i].frames() >= p.min_frames;
+            let span = |c: &Clip| (c.take, c.start, c.end);
+            let gallery: Vec<usize> = f.train.iter().copied().filter(keep).collect();
+            QbeFold {
+                train: gallery
+                    .iter()
+                    .map(|&i| (span(&set.clips[i]), set.clips[i].name.clone()))
+                    .collect(),
+                gallery: gallery
+                    .iter()
+                    .map(|&i| (span(&set.clips[i]), Some((i, set.clips[i].name.clone()))))
+                    .collect(),
+                queries: f
+                    .test
+                    .iter()
+                    .copied()
+                    .filter(keep)
+                    .map(|i| (span(&set.clips[i]), set.clips[i].name.clone()))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// The labelled segment a candidate agrees with most, when above [`AGREE`].
+fn judge(set: &EvalSet, take: usize, s: usize, e: usize) -> Option<(usize, String)> {
+    set.clips
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.take == take)
+        .map(|(i, c)| (i, agreement((s, e), (c.start, c.end))))
+        .filter(|(_, a)| *a > AGREE)
+        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+        .map(|(i, _)| (i, set.clips[i].name.clone()))
+}
+
+fn mocap6_folds(set: &EvalSet, p: &QbeParams) -> Vec<QbeFold> {
+    let subjects: BTreeSet<&str> = set.takes.iter().map(|t| t.performer.as_str()).collect();
+    let cands: Vec<Vec<(usize, usize)>> = set
+        .takes
+        .iter()
+        .map(|t| {
+            segment_take(&t.frames, p.part, &p.segment)
+                .into_iter()
+                .map(|c| (c.start, c.end))
+                .collect()
+        })
+        .collect();
+    subjects
+        .iter()
+        .map(|&subject| {
+            let mut f = QbeFold {
+                train: Vec::new(),
+                queries: Vec::new(),
+                gallery: Vec::new(),
+            };
+            for (ti, t) in set.takes.iter().enumerate() {
+                let own = t.performer == subject;
+                for c in set.clips.iter().filter(|c| c.take == ti && own) {
+                    f.queries.push(((ti, c.start, c.end), c.name.clone()));
+                    f.train.push(((ti, c.start, c.end), c.name.clone()));
+                }
+                for &(s, e) in &cands[ti] {
+                    let judged = judge(set, ti, s, e);
+                    if own {
+                        if let Some((_, name)) = judged {
+                            f.train.push(((ti, s, e), name));
+                        }
+                    } else {
+                        f.gallery.push(((ti, s, e), judged));
+                    }
+                }
+            }
+            f
+        })
+        .filter(|f| !f.queries.is_empty() && !f.gallery.is_empty())
+        .collect()
+}
+
+/// Relevance flags of a ranking (gallery indices, best first) and |D|.
+fn judge_ranking(
+    order: &[usize],
+    gallery: &[(Span, Option<(usize, String)>)],
+    key: &str,
+) -> (Vec<bool>, usize) {
+    let n_rel = gallery
+        .iter()
+        .filter_map(|g| g.1.as_ref())
+        .filter(|(_, k)| k == key)
+        .map(|(grp, _)| *grp)
+        .collect::<HashSet<usize>>()
+        .len();
+    let mut reached = HashSet::new();
+    let mut flags = Vec::with_capacity(order.len());
+    for &i in order {
+        match &gallery[i].1 {
+            None => flags.push(false),
+            Some((grp, k)) => {
+                if reached.insert(*grp) {
+                    flags.push(k == key);
+                }
+            }
+        }
+    }
+    (flags, n_rel)
+}
+
+fn order_of(scores: &[f32]) -> Vec<usize> {
+    let mut o: Vec<usize> = (0..scores.len()).collect();
+    o.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]).then(a.cmp(&b)));
+    o
+}
+
+/// The rows a report has, in order: (method, label, kind).
+fn row_specs() -> Vec<(String, String, serde_json::Value)> {
+    let mut out = Vec::new();
+    for m in [
+        LikeMethod::Profile,
+        LikeMethod::Features,
+        LikeMethod::Combined,
+    ] {
+        out.push((
+            "ablation".to_string(),
+            format!("{} (exact)", m.name()),
+            json!({"similarity": m.name(), "table": "exact"}),
+        ));
+    }
+    for m in [
+        LikeMethod::Profile,
+        LikeMethod::Features,
+        LikeMethod::Combined,
+    ] {
+        out.push((
+            if m == DEFAULT_METHOD {
+                "default"
+            } else {
+                "ablation"
+            }
+            .to_string(),
+            format!("{} (compact)", m.name()),
+            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK}),
+        ));
+    }
+    out.push((
+        "dtw".to_string(),
+        "DTW".to_string(),
+        json!({"fps": DTW_FPS, "band": BAND, "frame_distance": "euclidean, 20 points, waist-relative, facing frame"}),
+    ));
+    out
+}
+
+/// Per-row metrics and query times of one fold.
+struct FoldOut {
+    metrics: Vec<FoldMetrics>,
+    times: Vec<Vec<f64>>,
+}
+
+fn run_fold(set: &EvalSet, f: &QbeFold, p: &QbeParams) -> Result<FoldOut, IndexError> {
+    let params = FeatureParams::default();
+    let clips = |spans: &mut dyn Iterator<Item = Span>| -> Vec<Clip> {
+        spans
+            .map(|(take, start, end)| Clip {
+                take,
+                start,
+                end,
+                name: String::new(),
+            })
+            .collect()
+    };
+    let (train_x, dim) = set.features(&clips(&mut f.train.iter().map(|u| u.0)), p.part, &params);
+    let names: Vec<&str> = f.train.iter().map(|u| u.1.as_str()).collect();
+    let model = Model::train(&Config::default_v(), &names, &train_x, dim)?;
+    let (gx, _) = set.features(&clips(&mut f.gallery.iter().map(|u| u.0)), p.part, &params);
+    let (qx, _) = set.features(&clips(&mut f.queries.iter().map(|u| u.0)), p.part, &params);
+    let gallery = Views::new(&model, &Dictionary::compute(&model, &gx, dim)?, &gx, dim)?;
+    let queries = Views::new(&model, &Dictionary::compute(&model, &qx, dim)?, &qx, dim)?;
+    let table = CompactTable::build(&gallery)?;
+    let methods = [
+        LikeMethod::Profile,
+        LikeMethod::Features,
+        LikeMethod::Combined,
+    ];
+    let n_rows = row_specs().len();
+    let mut out = FoldOut {
+        metrics: (0..n_rows).map(|_| FoldMetrics::default()).collect(),
+        times: vec![Vec::new(); n_rows],
+    };
+    let mut record = |row: usize, order: &[usize], key: &str, ms: f64| {
+        let (flags, n_rel) = judge_ranking(order, &f.gallery, key);
+        if let Some(m) = evaluate(&flags, n_rel) {
+            out.metrics[row].queries.push(m);
+            out.metrics[row].relevant.push(n_rel);
+            out.metrics[row].names.push(key.to_string());
+            out.times[row].push(ms);
+        }
+    };
+    for (q, (_, key)) in f.queries.iter().enumerate() {
+        for (k, &m) in methods.iter().enumerate() {
+            let t0 = Instant::now();
+            let order = order_of(&gallery.scores(&queries, q, m));
+            record(k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
+            let t0 = Instant::now();
+            let w = table.query(queries.profile(q), queries.shape(q), m);
+            let hits = table.search(&w, gallery.n, &RowFilter::All)?;
+            let order: Vec<usize> = hits.iter().map(|h| h.row as usize).collect();
+            record(3 + k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    // DTW, on an evenly strided subset of the queries when asked.
+    let take = |s: &Span| pose_sequence(&set.takes[s.0].frames, s.1, s.2, DTW_FPS);
+    let gseq: Vec<PoseSeq> = f.gallery.iter().map(|g| take(&g.0)).collect();
+    let nq = f.queries.len();
+    let stride = p
+        .dtw_queries
+        .map(|m| nq.div_ceil(m.max(1)).max(1))
+        .unwrap_or(1);
+    let picked: Vec<usize> = (0..nq).step_by(stride).collect();
+    let ranked: Vec<(usize, Vec<usize>, f64)> = picked
+        .par_iter()
+        .map(|&q| {
+            let t0 = Instant::now();
+            let qs = take(&f.queries[q].0);
+            let cost: Vec<f32> = gseq.iter().map(|g| -(dtw(&qs, g, BAND) as f32)).collect();
+            let order = order_of(&cost);
+            (q, order, t0.elapsed().as_secs_f64() * 1e3)
+        })
+        .collect();
+    for (q, order, ms) in ranked {
+        record(n_rows - 1, &order, &f.queries[q].1, ms);
+    }
+    Ok(out)
+}
+
+fn adapter_error(protocol: Protocol, e: impl std::fmt::Display) -> IngestError {
+    IngestError::Adapter {
+        file: protocol.name().into(),
+        message: e.to_string(),
+    }
+}
+
+/// Runs a query-by-example protocol on a data folder.
+pub fn run(protocol: Protocol, data: &Path, p: &QbeParams) -> Result<Report, IngestError> {
+    let t0 = Instant::now();
+    let set = protocols::load(protocol, data)?;
+    run_on(protocol, &set, p).map(|mut r| {
+        r.seconds = t0.elapsed().as_secs_f64();
+        r
+    })
+}
+
+/// Runs a query-by-example protocol on loaded data.
+pub fn run_on(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Result<Report, IngestError> {
+    let t0 = Instant::now();
+    let folds = match protocol {
+        Protocol::Mocap6Qbe => mocap6_folds(set, p),
+        Protocol::Hdm05Qbe | Protocol::BandaiQbe => clip_folds(protocol, set, p),
+        other => {
+            return Err(adapter_error(
+                other,
+                "not a query-by-example protocol (hdm05-qbe, bandai-qbe, mocap6-qbe)",
+            ));
+        }
+    };
+    let specs = row_specs();
+    let mut per_row: Vec<Vec<FoldMetrics>> = vec![Vec::new(); specs.len()];
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); specs.len()];
+    for f in &folds {
+        let out = run_fold(set, f, p).map_err(|e| adapter_error(protocol, e))?;
+        for (k, (m, t)) in out.metrics.into_iter().zip(out.times).enumerate() {
+            per_row[k].push(m);
+            times[k].extend(t);
+        }
+    }
+    let mut results = Vec::new();
+    for ((method, label, options), (fm, t)) in specs.into_iter().zip(per_row.iter().zip(&times)) {
+        let spec = MethodSpec {
+            method,
+            label,
+            options,
+            features: FeatureParams::default(),
+            algo: Algo::Clafic(Config::default_v()),
+        };
+        let mut row = aggregate(&spec, p.part, fm);
+        row.query_ms = super::metrics::median(t);
+        row.per_query_ap = BTreeMap::new();
+        results.push(row);
+    }
+    Ok(Report {
+        dataset: protocol.name().into(),
+        folds: folds.len(),
+        results,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Markdown of a query-by-example report: every method with its query time.
+pub fn markdown(r: &Report) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "### {} ({} folds, {:.1} s)\n",
+        r.dataset, r.folds, r.seconds
+    );
+    let _ = writeln!(
+        s,
+        "| method | AP | RR | R@1 | R@5 | R@10 | median rank | queries | relevant/query | query ms |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    for x in &r.results {
+        let _ = writeln!(
+            s,
+            "| {}{} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {:.1} | {:.3} |",
+            x.label,
+            if x.method == "default" {
+                " = default"
+            } else {
+                ""
+            },
+            x.ap,
+            x.rr,
+            x.r_at_1,
+            x.r_at_5,
+            x.r_at_10,
+            x.median_rank,
+            x.queries,
+            x.relevant_per_query,
+            x.query_ms.unwrap_or(f64::NAN)
+        );
+    }
+    s
+}
+
+/// Rows of a report by label, for checks.
+pub fn row<'a>(r: &'a Report, label: &str) -> Option<&'a ResultRow> {
+    r.results.iter().find(|x| x.label == label)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranking_judges_each_segment_once() {
+        let g: Vec<(Span, Option<(usize, String)>)> = vec![
+            ((0, 0, 9), Some((1, "jump".into()))),
+            ((0, 1, 9), Some((1, "jump".into()))),
+            ((0, 20, 29), None),
+            ((0, 40, 49), Some((2, "jump".into()))),
+            ((0, 60, 69), Some((3, "squat".into()))),
+        ];
+        let (flags, n) = judge_ranking(&[1, 0, 2, 4, 3], &g, "jump");
+        assert_eq!(n, 2);
+        assert_eq!(flags, vec![true, false, false, true]);
+    }
+}
