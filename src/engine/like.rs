@@ -17,8 +17,8 @@ use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
 use crate::index::query::RowFilter;
 use crate::index::similar::{
-    CompactTable, LikeMethod, Views, block_name, joint_differences, profile_classes, profile_of,
-    shared_classes, unit_rows,
+    CompactTable, FeatureScale, LikeMethod, Views, block_name, joint_differences, profile_classes,
+    profile_of, shared_classes,
 };
 use crate::ingest::{self, ImportOptions};
 use crate::segment::agreement;
@@ -75,6 +75,7 @@ struct Example {
 fn file_example(
     model: &Model,
     params: &FeatureParams,
+    scale: &FeatureScale,
     part: crate::features::Part,
     path: &PathBuf,
     skeleton: &Option<PathBuf>,
@@ -125,16 +126,20 @@ fn file_example(
         start_frame: Some(a),
         end_frame: Some(b),
     };
-    let (profile, shape) = views_of_features(model, &x)?;
+    let (profile, shape) = views_of_features(model, &x, scale)?;
     Ok((profile, shape, used))
 }
 
-fn views_of_features(model: &Model, x: &[f32]) -> Result<(Vec<f32>, Vec<f32>), EngineError> {
+fn views_of_features(
+    model: &Model,
+    x: &[f32],
+    scale: &FeatureScale,
+) -> Result<(Vec<f32>, Vec<f32>), EngineError> {
     let d = Dictionary::compute(model, x, x.len())?;
     let classes = profile_classes(model);
     Ok((
         profile_of(model, &classes, |j| d.column(j)[0]),
-        unit_rows(x, x.len()),
+        scale.shapes(x),
     ))
 }
 
@@ -178,7 +183,8 @@ pub fn search_like_with(
         })
         .collect::<Result<_, _>>()?;
     let (feats, dim) = motion_features(store, &recs, opts.part, &params)?;
-    let gallery = Views::new(&model, &dict, &feats, dim)?;
+    let scale = FeatureScale::fit(&feats, dim);
+    let gallery = Views::new(&model, &dict, &feats, dim, &scale)?;
     let ex = match example {
         LikeExample::Motion(id) => {
             let m = store
@@ -188,7 +194,7 @@ pub fn search_like_with(
                 Some(r) => (gallery.profile(r).to_vec(), gallery.shape(r).to_vec()),
                 None => {
                     let (x, _) = motion_features(store, &[&m], opts.part, &params)?;
-                    views_of_features(&model, &x)?
+                    views_of_features(&model, &x, &scale)?
                 }
             };
             Example {
@@ -209,7 +215,7 @@ pub fn search_like_with(
             frames,
         } => {
             let (profile, shape, used) =
-                file_example(&model, &params, opts.part, path, skeleton, *frames)?;
+                file_example(&model, &params, &scale, opts.part, path, skeleton, *frames)?;
             Example {
                 profile,
                 shape,

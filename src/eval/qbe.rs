@@ -3,7 +3,11 @@
 //! - `hdm05-qbe`: each clip of the held-out performer is a query; the gallery is
 //!   the other performers' clips; relevant = same class. 5 folds.
 //! - `bandai-qbe`: queries from one performer group, the gallery the other groups;
-//!   relevant = same content and style (the full name). 3 folds.
+//!   relevant = same content. 3 folds. (The issue asked for same content *and
+//!   style*, but in dataset-2 every style belongs to one performer group only:
+//!   g1 active/elderly/exhausted, g2 feminine/youthful, g3 masculine/normal, so
+//!   no query would have a relevant clip; the content is what the groups share,
+//!   as in `bandai-performer`.)
 //! - `mocap6-qbe`: a labelled segment of one subject is the query; the gallery is
 //!   the automatic candidates of the other subject's takes. A candidate is judged
 //!   by the labelled segment it agrees with most when that agreement (eq 15)
@@ -35,7 +39,7 @@ use crate::index::IndexError;
 use crate::index::dictionary::Dictionary;
 use crate::index::model::{Config, Model};
 use crate::index::query::RowFilter;
-use crate::index::similar::{CompactTable, LikeMethod, Views};
+use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views};
 use crate::ingest::IngestError;
 use crate::segment::{SegmentParams, agreement, segment_take};
 use rayon::prelude::*;
@@ -90,6 +94,7 @@ fn clip_folds(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Vec<QbeFold> 
         .map(|f| {
             let keep = |i: &usize| set.clips[*i].frames() >= p.min_frames;
             let span = |c: &Clip| (c.take, c.start, c.end);
+            let key = |i: usize| protocol.clip_base().query_key(&set.clips[i].name);
             let gallery: Vec<usize> = f.train.iter().copied().filter(keep).collect();
             QbeFold {
                 train: gallery
@@ -98,14 +103,14 @@ fn clip_folds(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Vec<QbeFold> 
                     .collect(),
                 gallery: gallery
                     .iter()
-                    .map(|&i| (span(&set.clips[i]), Some((i, set.clips[i].name.clone()))))
+                    .map(|&i| (span(&set.clips[i]), Some((i, key(i)))))
                     .collect(),
                 queries: f
                     .test
                     .iter()
                     .copied()
                     .filter(keep)
-                    .map(|i| (span(&set.clips[i]), set.clips[i].name.clone()))
+                    .map(|i| (span(&set.clips[i]), key(i)))
                     .collect(),
             }
         })
@@ -262,8 +267,21 @@ fn run_fold(set: &EvalSet, f: &QbeFold, p: &QbeParams) -> Result<FoldOut, IndexE
     let model = Model::train(&Config::default_v(), &names, &train_x, dim)?;
     let (gx, _) = set.features(&clips(&mut f.gallery.iter().map(|u| u.0)), p.part, &params);
     let (qx, _) = set.features(&clips(&mut f.queries.iter().map(|u| u.0)), p.part, &params);
-    let gallery = Views::new(&model, &Dictionary::compute(&model, &gx, dim)?, &gx, dim)?;
-    let queries = Views::new(&model, &Dictionary::compute(&model, &qx, dim)?, &qx, dim)?;
+    let scale = FeatureScale::fit(&gx, dim);
+    let gallery = Views::new(
+        &model,
+        &Dictionary::compute(&model, &gx, dim)?,
+        &gx,
+        dim,
+        &scale,
+    )?;
+    let queries = Views::new(
+        &model,
+        &Dictionary::compute(&model, &qx, dim)?,
+        &qx,
+        dim,
+        &scale,
+    )?;
     let table = CompactTable::build(&gallery)?;
     let methods = [
         LikeMethod::Profile,

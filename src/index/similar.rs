@@ -7,10 +7,11 @@
 //!   unit length over the classes of the model's mode (the T-norm cohort). The dot
 //!   product of two profiles is the Pearson correlation of their Z-normed rows,
 //!   i.e. the cosine of their ZT-normed rows (T-norm over the same classes).
-//! - its **shape**: the feature vector (configuration V) scaled to unit length, as
-//!   the CLAFIC subspaces see it. The dot product is `1 - d^2 / 2` for the
-//!   Euclidean distance `d` of the unit vectors, so ranking by it is ranking by
-//!   distance.
+//! - its **shape**: the feature vector (configuration V), each value standardised
+//!   with the searched rows' mean and standard deviation ([`FeatureScale`]: the
+//!   vector mixes metres, m/s and rotation-matrix entries), then scaled to unit
+//!   length. The dot product is `1 - d^2 / 2` for the Euclidean distance `d` of
+//!   the unit vectors, so ranking by it is ranking by distance.
 //!
 //! [`Combined`](LikeMethod::Combined) adds the two scores after standardising
 //! each over the searched rows (mean 0, sd 1 per query), with equal weights fixed
@@ -162,6 +163,59 @@ pub fn dot(a: &[f32], b: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
+/// Per-value standardisation of feature vectors: `(x - mean) / sd` with the
+/// searched rows' statistics (sd floored at 1e-6 of the largest sd, so a
+/// constant value contributes nothing instead of dividing by zero).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureScale {
+    mean: Vec<f32>,
+    inv_sd: Vec<f32>,
+}
+
+impl FeatureScale {
+    /// Statistics of the rows of `x` (row-major, `dim` wide).
+    pub fn fit(x: &[f32], dim: usize) -> FeatureScale {
+        let n = x.len().checked_div(dim).unwrap_or(0).max(1) as f64;
+        let mut m = vec![0f64; dim];
+        let mut q = vec![0f64; dim];
+        for r in x.chunks_exact(dim.max(1)) {
+            for (k, &v) in r.iter().enumerate() {
+                m[k] += v as f64;
+                q[k] += v as f64 * v as f64;
+            }
+        }
+        let sd: Vec<f64> = (0..dim)
+            .map(|k| (q[k] / n - (m[k] / n).powi(2)).max(0.0).sqrt())
+            .collect();
+        let floor = sd.iter().cloned().fold(0.0, f64::max) * 1e-6;
+        FeatureScale {
+            mean: m.iter().map(|v| (v / n) as f32).collect(),
+            inv_sd: sd
+                .iter()
+                .map(|&s| {
+                    if s > floor && s > 0.0 {
+                        (1.0 / s) as f32
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// Standardised unit-length shapes of the rows of `x`.
+    pub fn shapes(&self, x: &[f32]) -> Vec<f32> {
+        let dim = self.mean.len();
+        let mut out = x.to_vec();
+        for r in out.chunks_exact_mut(dim.max(1)) {
+            for (k, v) in r.iter_mut().enumerate() {
+                *v = (*v - self.mean[k]) * self.inv_sd[k];
+            }
+        }
+        unit_rows(&out, dim)
+    }
+}
+
 /// A gallery in both views: `n` rows of profiles (`c` wide) and unit-length
 /// feature vectors (`dim` wide).
 #[derive(Debug, Clone, Default)]
@@ -179,12 +233,14 @@ pub struct Views {
 }
 
 impl Views {
-    /// Both views of the rows of `dict` with raw `features` (row-major, `dim` wide).
+    /// Both views of the rows of `dict` with raw `features` (row-major, `dim`
+    /// wide), the shapes standardised by `scale` (the gallery's).
     pub fn new(
         model: &Model,
         dict: &Dictionary,
         features: &[f32],
         dim: usize,
+        scale: &FeatureScale,
     ) -> Result<Views, IndexError> {
         let classes = profile_classes(model);
         let n = dict.rows();
@@ -198,7 +254,7 @@ impl Views {
             n,
             profiles: profiles(model, dict, &classes)?,
             c: classes.len(),
-            shapes: unit_rows(features, dim),
+            shapes: scale.shapes(features),
             dim,
         })
     }
