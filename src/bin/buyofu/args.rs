@@ -242,6 +242,10 @@ pub struct EvalArgs {
     /// Parts to evaluate (repeatable): whole, head, right-arm, left-arm, chest, legs [default: all six].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,
+    /// Query-by-example protocols: DTW on at most this many queries per fold,
+    /// evenly strided, 1 to 100000 [default: all].
+    #[arg(long, value_parser = parse_top)]
+    pub dtw_queries: Option<usize>,
     /// Write the JSON report here [default: none].
     #[arg(long)]
     pub json: Option<PathBuf>,

@@ -68,6 +68,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     let report = if a.dataset.is_qbe() {
         let p = buyofu::eval::qbe::QbeParams {
             segment: params.segment.clone(),
+            dtw_queries: a.dtw_queries,
             ..Default::default()
         };
         buyofu::eval::qbe::run(a.dataset, &data, &p)?

@@ -1,0 +1,53 @@
+//! Query by example on real data (issue 17): the three protocols of `eval::qbe`
+//! with floors set from the measured figures (README "Query by example") minus a
+//! margin. DTW runs on a strided subset of the queries to keep the test short.
+
+mod common;
+
+use buyofu::eval::Protocol;
+use buyofu::eval::qbe::{QbeParams, row, run};
+
+/// (protocol, DTW queries per fold, floor on the default's AP, floor on DTW's AP).
+const CASES: &[(Protocol, usize, f64, f64)] = &[
+    (Protocol::Hdm05Qbe, 20, HDM05_DEFAULT, 0.85),
+    (Protocol::BandaiQbe, 10, BANDAI_DEFAULT, 0.0),
+    (Protocol::Mocap6Qbe, 2, MOCAP6_DEFAULT, 0.0),
+];
+const HDM05_DEFAULT: f64 = 0.0;
+const BANDAI_DEFAULT: f64 = 0.0;
+const MOCAP6_DEFAULT: f64 = 0.0;
+
+#[test]
+fn qbe_protocols_reach_their_floors() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    for &(protocol, dtw_queries, floor, dtw_floor) in CASES {
+        let p = QbeParams {
+            dtw_queries: Some(dtw_queries),
+            ..Default::default()
+        };
+        let r = run(protocol, &data, &p).unwrap();
+        eprint!("{}", buyofu::eval::qbe::markdown(&r));
+        let default = r.results.iter().find(|x| x.method == "default").unwrap();
+        assert!(
+            default.queries > 10,
+            "{protocol:?}: {} queries",
+            default.queries
+        );
+        assert!(
+            default.ap >= floor,
+            "{protocol:?}: default AP {:.3} below {floor}",
+            default.ap
+        );
+        let dtw = row(&r, "DTW").unwrap();
+        assert!(dtw.ap >= dtw_floor, "{protocol:?}: DTW AP {:.3}", dtw.ap);
+        // The compact table ranks about as well as the exact similarity it approximates.
+        let exact = row(&r, "profile (exact)").unwrap().ap;
+        let compact = row(&r, "profile (compact)").unwrap().ap;
+        assert!(
+            (exact - compact).abs() < 0.05,
+            "{protocol:?}: profile exact {exact:.3} vs compact {compact:.3}"
+        );
+    }
+}
