@@ -120,7 +120,7 @@ fn like_a_file_finds_its_stored_copy_first() {
 }
 
 #[test]
-fn like_explains_shared_pairs_and_differing_joints() {
+fn like_explains_the_word_pairs_shared_most() {
     let dir = tempfile::tempdir().unwrap();
     let db = db(dir.path());
     let id = motion_ids(&db)[0].0;
@@ -128,32 +128,24 @@ fn like_explains_shared_pairs_and_differing_joints() {
         &db,
         &["search", "--like", &id.to_string(), "--explain", "--json"],
     );
+    // The shipped ranking is by dictionary rows: the explanation lists classes
+    // (word pairs of the training names), largest share of the correlation first.
     let ex = v["hits"][0]["explain"].as_array().unwrap();
-    let joints = [
-        "head",
-        "r_wrist",
-        "r_elbow",
-        "r_shoulder",
-        "l_wrist",
-        "l_elbow",
-        "l_shoulder",
-        "waist",
-        "l_ankle",
-        "r_ankle",
-        "l_knee",
-        "r_knee",
-        "waist_path",
-    ];
-    let (pairs, singles): (Vec<_>, Vec<_>) = ex
+    assert!(!ex.is_empty(), "{v}");
+    let words = json_ok(&db, &["words", "--json"]);
+    let known: Vec<String> = words["words"]
+        .as_array()
+        .unwrap()
         .iter()
-        .partition(|e| e["pair"].as_array().unwrap().len() == 2);
-    assert!(!pairs.is_empty(), "{ex:?}");
-    assert!(
-        singles
-            .iter()
-            .any(|e| joints.contains(&e["pair"][0].as_str().unwrap())),
-        "{ex:?}"
-    );
+        .map(|w| w["word"].as_str().unwrap().to_string())
+        .collect();
+    for e in ex {
+        for w in e["pair"].as_array().unwrap() {
+            assert!(known.contains(&w.as_str().unwrap().to_string()), "{e}");
+        }
+    }
+    let shares: Vec<f64> = ex.iter().map(|e| e["weight"].as_f64().unwrap()).collect();
+    assert!(shares.windows(2).all(|w| w[0] >= w[1]), "{shares:?}");
 }
 
 #[test]

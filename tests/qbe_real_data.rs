@@ -1,6 +1,8 @@
 //! Query by example on real data (issue 17): the three protocols of `eval::qbe`
 //! with floors set from the measured figures (README "Query by example") minus a
 //! margin. DTW runs on a strided subset of the queries to keep the test short.
+//! mocap6-qbe is left out here: under this machine's load it took 10 minutes
+//! (README "Query by example"); run it with `buyofu eval --dataset mocap6-qbe`.
 
 mod common;
 
@@ -8,14 +10,11 @@ use buyofu::eval::Protocol;
 use buyofu::eval::qbe::{QbeParams, row, run};
 
 /// (protocol, DTW queries per fold, floor on the default's AP, floor on DTW's AP).
+/// Measured: default 0.871 / 0.778, DTW 0.955 / 0.676 (all queries).
 const CASES: &[(Protocol, usize, f64, f64)] = &[
-    (Protocol::Hdm05Qbe, 20, HDM05_DEFAULT, 0.85),
-    (Protocol::BandaiQbe, 10, BANDAI_DEFAULT, 0.0),
-    (Protocol::Mocap6Qbe, 2, MOCAP6_DEFAULT, 0.0),
+    (Protocol::Hdm05Qbe, 20, 0.82, 0.85),
+    (Protocol::BandaiQbe, 10, 0.72, 0.55),
 ];
-const HDM05_DEFAULT: f64 = 0.0;
-const BANDAI_DEFAULT: f64 = 0.0;
-const MOCAP6_DEFAULT: f64 = 0.0;
 
 #[test]
 fn qbe_protocols_reach_their_floors() {

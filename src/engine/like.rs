@@ -159,13 +159,13 @@ pub fn search_like_with(
     opts: &SearchOptions,
     method: LikeMethod,
 ) -> Result<SearchOutput, EngineError> {
-    if opts.top == 0 {
+    super::check_collections(store, &opts.collections)?;
+    if opts.top < 1 {
         return Err(EngineError::Params("top must be at least 1".into()));
     }
-    super::check_collections(store, &opts.collections)?;
-    let (model, info) = store
-        .model(opts.part)?
-        .ok_or_else(|| EngineError::NoModel(opts.part.name().into()))?;
+    let Some((model, info)) = store.model(opts.part)? else {
+        return Err(EngineError::NoModel(opts.part.name().into()));
+    };
     let params: FeatureParams = serde_json::from_value(info["features"].clone())
         .map_err(|e| EngineError::Params(format!("stored model features: {e}")))?;
     let t_load = std::time::Instant::now();
