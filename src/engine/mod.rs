@@ -7,6 +7,7 @@
 //! basic motions in long takes; `export` writes a motion as a BVH clip.
 
 pub mod export;
+pub mod like;
 pub mod maintenance;
 pub mod register;
 pub mod search;
@@ -15,6 +16,7 @@ pub mod show;
 pub mod train;
 pub mod vocabulary;
 
+pub use like::{LikeExample, LikeUsed, search_like};
 pub use search::{
     ExplainItem, SearchHit, SearchMethod, SearchOptions, SearchOutput, motion_label, search,
 };

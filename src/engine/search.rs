@@ -153,6 +153,9 @@ pub struct SearchOutput {
     pub load_ms: f64,
     /// Hits, best first.
     pub hits: Vec<SearchHit>,
+    /// Query by example (`search --like`): the example; absent for a word query.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub like: Option<super::like::LikeUsed>,
 }
 
 /// The duration prior a query used: a Gaussian on ln(seconds) of its training units.
@@ -194,7 +197,7 @@ pub fn motion_label(name: Option<&str>, source: MotionSource, within: Option<&st
     }
 }
 
-fn key_words(k: &ClassKey) -> Vec<String> {
+pub(crate) fn key_words(k: &ClassKey) -> Vec<String> {
     match k {
         ClassKey::Word(w) => vec![w.clone()],
         ClassKey::Pair(a, b) => vec![a.clone(), b.clone()],
@@ -484,6 +487,7 @@ pub fn search(
         took_ms,
         load_ms,
         hits: hits(&cat, ranked),
+        like: None,
     })
 }
 
@@ -535,4 +539,34 @@ fn hits(cat: &Catalogue, ranked: Vec<Ranked>) -> Vec<SearchHit> {
         });
     }
     out
+}
+
+/// Ranked (motion id, score, explanation), best first, as at most `opts.top`
+/// hits, near-copy auto candidates suppressed as the ranking path does (query
+/// by example ranks outside [`crate::rank`]).
+pub(crate) fn finish(
+    store: &Store,
+    ranked: Vec<Ranked>,
+    opts: &SearchOptions,
+) -> Result<Vec<SearchHit>, EngineError> {
+    let cat = Catalogue::load(store)?;
+    let spans: Vec<(i64, usize, usize)> = ranked
+        .iter()
+        .enumerate()
+        .map(|(i, (id, _, _))| match cat.by_id.get(id) {
+            Some(m) if m.source == MotionSource::Auto => (
+                m.take,
+                m.start_frame.max(0) as usize,
+                m.end_frame.max(0) as usize,
+            ),
+            _ => (i64::MIN + i as i64, 0, 0),
+        })
+        .collect();
+    let keep = match opts.rank.suppress {
+        Some(t) => crate::segment::suppress_overlaps(&spans, t, opts.top),
+        None => (0..ranked.len().min(opts.top)).collect(),
+    };
+    let mut slots: Vec<Option<Ranked>> = ranked.into_iter().map(Some).collect();
+    let kept: Vec<Ranked> = keep.into_iter().filter_map(|i| slots[i].take()).collect();
+    Ok(hits(&cat, kept))
 }

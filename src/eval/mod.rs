@@ -7,10 +7,12 @@
 
 pub mod candidates;
 pub mod clips;
+pub mod dtw;
 pub mod evaluate;
 pub mod methods;
 pub mod metrics;
 pub mod protocols;
+pub mod qbe;
 pub mod report;
 pub mod run;
 

@@ -84,6 +84,12 @@ pub enum ProtocolArg {
     ConcatBandai,
     /// buyofu's synthetic performers: folds by performer.
     Synthetic,
+    /// Query by example on HDM05: a held-out performer's clips against the others'.
+    Hdm05Qbe,
+    /// Query by example on Bandai: one performer group's clips against the others'.
+    BandaiQbe,
+    /// Query by example on mocap6: a labelled segment against the other subject's candidates.
+    Mocap6Qbe,
 }
 
 impl From<ProtocolArg> for Protocol {
@@ -97,6 +103,9 @@ impl From<ProtocolArg> for Protocol {
             ProtocolArg::ConcatHdm05 => Protocol::ConcatHdm05,
             ProtocolArg::ConcatBandai => Protocol::ConcatBandai,
             ProtocolArg::Synthetic => Protocol::Synthetic,
+            ProtocolArg::Hdm05Qbe => Protocol::Hdm05Qbe,
+            ProtocolArg::BandaiQbe => Protocol::BandaiQbe,
+            ProtocolArg::Mocap6Qbe => Protocol::Mocap6Qbe,
         }
     }
 }

@@ -54,8 +54,23 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     if a.data.is_none() && protocol != Protocol::Synthetic {
         return Err(UsageError("--data DIR is required for this dataset".into()).into());
     }
-    let report = buyofu::eval::run(protocol, a.data.as_deref(), &params)?;
-    crate::outln!("{}", report.markdown().trim_end());
+    let report = if protocol.is_qbe() {
+        let data = a.data.as_deref().unwrap_or(std::path::Path::new("."));
+        let p = buyofu::eval::qbe::QbeParams {
+            segment: params.segment.clone(),
+            dtw_queries: a.dtw_queries,
+            ..Default::default()
+        };
+        buyofu::eval::qbe::run(protocol, data, &p)?
+    } else {
+        buyofu::eval::run(protocol, a.data.as_deref(), &params)?
+    };
+    let md = if protocol.is_qbe() {
+        buyofu::eval::qbe::markdown(&report)
+    } else {
+        report.markdown()
+    };
+    crate::outln!("{}", md.trim_end());
     if let Some(f) = &a.json {
         std::fs::write(f, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("writing {}", f.display()))?;
