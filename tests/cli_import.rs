@@ -307,6 +307,8 @@ fn crash_during_import_keeps_earlier_takes() {
     assert!(!out.status.success(), "the failpoint should abort");
     assert_eq!(integrity(&db), "ok");
     assert_eq!(fingerprint(&db), before);
+    let earlier = earlier_rows(&db);
+    assert!(earlier.lines().count() >= 2);
     // A real SIGKILL at some point of a larger import: all or nothing.
     let many = write_takes(&dir.path().join("many"), 80, 1500);
     for delay_ms in [20u64, 80, 250, 800] {
@@ -332,9 +334,46 @@ fn crash_during_import_keeps_earlier_takes() {
             n == 0 || n == 80,
             "partial import of {n} takes after kill at {delay_ms} ms"
         );
-        assert!(
-            fp.contains(&before[before.find("1:").unwrap()..]),
-            "earlier takes changed"
-        );
+        // The earlier import's rows are untouched whether the killed import
+        // committed (n == 80, on a fast machine) or not (then the whole file is).
+        assert_eq!(earlier_rows(&db), earlier, "earlier takes changed");
+        if n == 0 {
+            assert!(
+                fp.contains(&before[before.find("1:").unwrap()..]),
+                "a killed import left something behind"
+            );
+        }
     }
+}
+
+/// The takes and motions of the first import (collection `default`), as text.
+fn earlier_rows(db: &std::path::Path) -> String {
+    let conn = rusqlite::Connection::open(db).unwrap();
+    let mut out = String::new();
+    let mut q = conn
+        .prepare(
+            "SELECT t.id, t.source_path, t.frames, m.id, m.start_frame, m.end_frame, COALESCE(m.name, '')
+             FROM takes t JOIN collections c ON c.id = t.collection_id
+             LEFT JOIN motions m ON m.take_id = t.id
+             WHERE c.name = 'default' ORDER BY t.id, m.id",
+        )
+        .unwrap();
+    let rows = q
+        .query_map([], |r| {
+            Ok(format!(
+                "{}|{}|{}|{:?}|{:?}|{:?}|{}\n",
+                r.get::<_, i64>(0)?,
+                r.get::<_, String>(1)?,
+                r.get::<_, i64>(2)?,
+                r.get::<_, Option<i64>>(3)?,
+                r.get::<_, Option<i64>>(4)?,
+                r.get::<_, Option<i64>>(5)?,
+                r.get::<_, String>(6)?
+            ))
+        })
+        .unwrap();
+    for r in rows {
+        out.push_str(&r.unwrap());
+    }
+    out
 }
