@@ -324,8 +324,9 @@ fn finish(
     };
     let mut fetch = top.saturating_mul(20).max(100).min(total);
     loop {
-        let mut prefix = hits.clone();
-        let sorted = select_top(&mut prefix, fetch, order);
+        // Selection only permutes `hits`, and the order is total (score, then
+        // row), so selecting again from the permuted rows gives the same prefix.
+        let sorted = select_top(&mut hits, fetch, order);
         let spans: Vec<(i64, usize, usize)> = sorted
             .iter()
             .map(|h| {
