@@ -6,11 +6,13 @@
 //! that say where they are and why they matched; `segment` finds candidate
 //! basic motions in long takes; `export` writes a motion as a BVH clip.
 
+mod catalogue;
 pub mod export;
 pub mod like;
 pub mod maintenance;
 pub mod register;
 pub mod search;
+pub mod searcher;
 pub mod segment;
 pub mod show;
 pub mod train;
@@ -20,6 +22,7 @@ pub use like::{LikeExample, LikeUsed, search_like};
 pub use search::{
     ExplainItem, SearchHit, SearchMethod, SearchOptions, SearchOutput, motion_label, search,
 };
+pub use searcher::Searcher;
 pub use segment::{SegmentOptions, SegmentSummary, segment, segment_with_progress};
 pub use train::{TrainOptions, TrainSummary, train, train_with_progress};
 

@@ -2,17 +2,18 @@
 //! one ranking path ([`crate::rank`]), and describe the hits.
 
 use super::EngineError;
+use super::catalogue::Catalogue;
 use super::register::{dictionary_motions, motion_features};
+use super::searcher::{Answer, Searcher, output};
 use super::train::training_motions;
 use crate::features::{FeatureParams, Part};
 use crate::index::baseline::Baseline;
-use crate::index::query::Weight;
 use crate::rank::{
-    self, Method, MotionSource, PartIndex, RankInput, RankParams, RowInfo, Scorer, ValidRankParams,
+    self, Method, MotionSource, RankInput, RankParams, RowInfo, Scorer, ValidRankParams,
 };
-use crate::store::{MotionFilter, MotionRecord, Store};
+use crate::store::{MotionFilter, Store};
 use crate::words::{ClassKey, ClassMode, Correction, Synonyms};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 /// Ranking method (the ranking path's [`Method`]).
 pub type SearchMethod = Method;
@@ -209,101 +210,34 @@ pub(crate) fn key_words(k: &ClassKey) -> Vec<String> {
 }
 
 /// A ranked motion: id, score, explanation.
-type Ranked = (i64, f64, Option<Vec<ExplainItem>>);
+pub(crate) type Ranked = (i64, f64, Option<Vec<ExplainItem>>);
 
-/// Motion metadata of the whole store, read once per query.
-struct Catalogue {
-    by_id: HashMap<i64, MotionRecord>,
-    fps: HashMap<i64, f64>,
-    stems: HashMap<i64, String>,
-}
-
-impl Catalogue {
-    fn load(store: &Store) -> Result<Catalogue, EngineError> {
-        let mut fps = HashMap::new();
-        let mut stems = HashMap::new();
-        for t in store.takes(&[])? {
-            fps.insert(t.id, if t.fps > 0.0 { t.fps } else { 30.0 });
-            stems.insert(t.id, t.stem);
-        }
-        let by_id = store
-            .motions(&MotionFilter::default())?
-            .into_iter()
-            .map(|m| (m.id, m))
-            .collect();
-        Ok(Catalogue { by_id, fps, stems })
-    }
-
-    fn seconds(&self, m: &MotionRecord) -> f64 {
-        (m.end_frame + 1 - m.start_frame).max(1) as f64
-            / self.fps.get(&m.take).copied().unwrap_or(30.0)
-    }
-
-    fn row(&self, id: i64) -> RowInfo {
-        match self.by_id.get(&id) {
-            Some(m) => RowInfo {
-                source: m.source,
-                take: m.take,
-                start: m.start_frame.max(0) as usize,
-                end: m.end_frame.max(0) as usize,
-                seconds: self.seconds(m),
-            },
-            // A dictionary row without a motion (never after a committed write).
-            None => RowInfo {
-                source: MotionSource::Manual,
-                take: -1,
-                start: 0,
-                end: 0,
-                seconds: 1.0,
-            },
-        }
-    }
-
-    fn passes(&self, id: i64, opts: &SearchOptions) -> bool {
-        self.by_id.get(&id).is_some_and(|m| {
-            opts.source.is_none_or(|s| m.source == s)
-                && (opts.collections.is_empty() || opts.collections.contains(&m.collection))
-        })
-    }
-
-    /// The name of the labelled motion of the same take that overlaps an auto
-    /// candidate most (at least half of the candidate), if any.
-    fn within(&self, m: &MotionRecord) -> Option<String> {
-        let len = (m.end_frame + 1 - m.start_frame).max(1);
-        self.by_id
-            .values()
-            .filter(|l| l.take == m.take && l.source == MotionSource::Manual)
-            .filter_map(|l| {
-                let o = l.end_frame.min(m.end_frame) + 1 - l.start_frame.max(m.start_frame);
-                Some((o, l.id, l.name.clone()?))
-            })
-            .filter(|(o, _, _)| 2 * o >= len)
-            .max_by_key(|(o, id, _)| (*o, *id))
-            .map(|b| b.2)
-    }
-}
-
-/// Allowed rows of `ids` under the filters, ascending; `None` when nothing is filtered.
-fn allowed_rows(cat: &Catalogue, ids: &[i64], opts: &SearchOptions) -> Option<Vec<u32>> {
-    if opts.collections.is_empty() && opts.source.is_none() {
-        return None;
-    }
-    Some(
-        ids.iter()
-            .enumerate()
-            .filter(|(_, id)| cat.passes(**id, opts))
-            .map(|(r, _)| r as u32)
-            .collect(),
-    )
-}
-
-/// Answers a word query.
+/// Answers a word query: loads the columns the query reads into a
+/// [`Searcher`] and ranks there (a long-lived reader keeps a
+/// [`Searcher::load`] instead and calls [`Searcher::search`]).
 pub fn search(
     store: &Store,
     query: &str,
     opts: &SearchOptions,
 ) -> Result<SearchOutput, EngineError> {
     let params = opts.check()?;
+    match params.method {
+        Method::Clafic => {
+            let s = Searcher::load_for_query(store, query, opts, &params)?;
+            s.search_checked(query, opts, &params, s.load_ms())
+        }
+        Method::Baseline => baseline(store, query, opts, &params),
+    }
+}
+
+/// The baseline method: trained from the training motions' frames at every
+/// query (it has no stored dictionary).
+fn baseline(
+    store: &Store,
+    query: &str,
+    opts: &SearchOptions,
+    params: &ValidRankParams,
+) -> Result<SearchOutput, EngineError> {
     super::check_collections(store, &opts.collections)?;
     let (model, info) = store
         .model(opts.part)?
@@ -316,229 +250,67 @@ pub fn search(
     )?;
     let t_load = std::time::Instant::now();
     let cat = Catalogue::load(store)?;
-    // The primary part's parse names the query's classes (also for the baseline).
-    let weight = rank::parse_query(&model, query, &params, &synonyms);
-    let mut fused_parts = Vec::new();
-    let mut prior_used = None;
-    let (ranked, load_ms, took_ms, per_source): (Vec<Ranked>, f64, f64, bool) = match params.method
-    {
-        Method::Clafic => {
-            let (dict, ids) = store.dictionary(opts.part, &model, Some(&weight.columns()))?;
-            let rows: Vec<RowInfo> = ids.iter().map(|&id| cat.row(id)).collect();
-            let allowed = allowed_rows(&cat, &ids, opts);
-            let any_auto = match &allowed {
-                Some(a) => a
-                    .iter()
-                    .any(|&r| rows[r as usize].source == MotionSource::Auto),
-                None => rows.iter().any(|r| r.source == MotionSource::Auto),
-            };
-            // The fused parts' models and dictionaries, rows mapped by motion id.
-            let mut others = Vec::new();
-            if any_auto && params.fusion.primary() == opts.part {
-                for p in params
-                    .fusion
-                    .parts()
-                    .into_iter()
-                    .filter(|&p| p != opts.part)
-                {
-                    let Some((m, _)) = store.model(p)? else {
-                        continue;
-                    };
-                    let w = rank::parse_query(&m, query, &params, &synonyms);
-                    let (d, pids) = store.dictionary(p, &m, Some(&w.columns()))?;
-                    let at: HashMap<i64, u32> = pids
-                        .iter()
-                        .enumerate()
-                        .map(|(r, &id)| (id, r as u32))
-                        .collect();
-                    let map: Vec<u32> = ids
-                        .iter()
-                        .map(|id| at.get(id).copied().unwrap_or(u32::MAX))
-                        .collect();
-                    others.push((p, m, d, map));
-                }
-            }
-            let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
-            let t0 = std::time::Instant::now();
-            let mut parts = vec![PartIndex {
-                part: opts.part,
-                model: &model,
-                dict: &dict,
-                rows: None,
-            }];
-            parts.extend(others.iter().map(|(p, m, d, map)| PartIndex {
-                part: *p,
-                model: m,
-                dict: d,
-                rows: Some(map.as_slice()),
-            }));
-            let input = RankInput {
-                rows: &rows,
-                allowed: allowed.as_deref(),
-                scorer: Scorer::Clafic(parts),
-                training: &info.units,
-                synonyms: &synonyms,
-            };
-            let ranking = rank::rank(query, &input, &params, opts.top)?;
-            let took = t0.elapsed().as_secs_f64() * 1e3;
-            fused_parts = ranking.fused.clone();
-            prior_used = ranking.prior.map(|p| PriorUsed {
-                strength: params.fusion.duration_prior,
-                mean_ln_s: p.mean,
-                sd_ln_s: p.sd,
-            });
-            let mut ranked = Vec::with_capacity(ranking.hits.len());
-            for h in &ranking.hits {
-                let ex = if opts.explain {
-                    Some(explain(&weight, &dict, h.row as usize)?)
-                } else {
-                    None
-                };
-                ranked.push((ids[h.row as usize], h.score as f64, ex));
-            }
-            (ranked, load_ms, took, ranking.per_source)
-        }
-        Method::Baseline => {
-            let params_f = FeatureParams {
-                normalise: false,
-                ..FeatureParams::paper()
-            };
-            let all: Vec<MotionRecord> = {
-                let mut v: Vec<MotionRecord> = cat.by_id.values().cloned().collect();
-                v.sort_by_key(|m| m.id);
-                v
-            };
-            let training = training_motions(&all, &info.from);
-            let names: Vec<&str> = training
-                .iter()
-                .map(|m| m.name.as_deref().unwrap_or(""))
-                .collect();
-            let (tf, dim) = motion_features(store, &training, opts.part, &params_f)?;
-            let mut cands = dictionary_motions(&all, opts.part);
-            cands.retain(|m| {
-                cat.passes(m.id, opts) || (opts.collections.is_empty() && opts.source.is_none())
-            });
-            let (cf, _) = motion_features(store, &cands, opts.part, &params_f)?;
-            let rows: Vec<RowInfo> = cands.iter().map(|m| cat.row(m.id)).collect();
-            let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
-            let t0 = std::time::Instant::now();
-            let b = Baseline::train(
-                &crate::index::baseline::BaselineParams {
-                    pairs: weight.options.mode != ClassMode::Words,
-                    ..params.baseline
-                },
-                &names,
-                &tf,
-                dim,
-            )?;
-            let input = RankInput {
-                rows: &rows,
-                allowed: None,
-                scorer: Scorer::Baseline {
-                    baseline: &b,
-                    features: &cf,
-                    dim,
-                },
-                training: &info.units,
-                synonyms: &synonyms,
-            };
-            let ranking = rank::rank(query, &input, &params, opts.top)?;
-            let took = t0.elapsed().as_secs_f64() * 1e3;
-            (
-                ranking
-                    .hits
-                    .iter()
-                    .map(|h| (cands[h.row as usize].id, h.score as f64, None))
-                    .collect(),
-                load_ms,
-                took,
-                false,
-            )
-        }
+    let weight = rank::parse_query(&model, query, params, &synonyms);
+    let params_f = FeatureParams {
+        normalise: false,
+        ..FeatureParams::paper()
     };
-    let classes = weight
-        .classes
+    let mut all = store.motions(&MotionFilter::default())?;
+    all.sort_by_key(|m| m.id);
+    let training = training_motions(&all, &info.from);
+    let names: Vec<&str> = training
         .iter()
-        .map(|c| ClassUsed {
-            words: key_words(&c.key),
-            kind: match c.key.mode() {
-                ClassMode::Words => "word",
-                ClassMode::Pairs => "pair",
-                ClassMode::DirectedPairs => "directed",
-            }
-            .to_string(),
-        })
+        .map(|m| m.name.as_deref().unwrap_or(""))
         .collect();
-    Ok(SearchOutput {
-        query: query.to_string(),
-        words: weight.words.iter().map(|w| w.text.clone()).collect(),
-        pairs: weight.classes.iter().map(|c| key_words(&c.key)).collect(),
-        unknown_words: weight.unknown_words.clone(),
-        classes,
-        corrections: weight.corrections.clone(),
-        suggestions: weight.suggestions.clone(),
-        names: weight.specific.as_ref().map(|s| NamesUsed {
-            own: s.own.len(),
-            rivals: s.rivals.len(),
-        }),
-        score_scale: if per_source { "per-source" } else { "raw" }.to_string(),
-        fused_parts,
-        duration_prior: prior_used,
-        took_ms,
-        load_ms,
-        hits: hits(&cat, ranked),
-        like: None,
-    })
-}
-
-/// One row's per-class shares.
-fn explain(
-    weight: &Weight,
-    dict: &crate::index::Dictionary,
-    row: usize,
-) -> Result<Vec<ExplainItem>, EngineError> {
-    let e = weight.explain(dict, row)?;
-    Ok(e.parts
-        .iter()
-        .map(|p| ExplainItem {
-            pair: key_words(&p.key),
-            weight: p.weight,
-            similarity: p.similarity,
-            normalised: p.z.map(|_| p.value),
-        })
-        .collect())
-}
-
-fn hits(cat: &Catalogue, ranked: Vec<Ranked>) -> Vec<SearchHit> {
-    let mut out = Vec::with_capacity(ranked.len());
-    for (id, score, explain) in ranked {
-        let Some(m) = cat.by_id.get(&id) else {
-            continue;
-        };
-        let within = match m.source {
-            MotionSource::Auto => cat.within(m),
-            MotionSource::Manual => None,
-        };
-        out.push(SearchHit {
-            rank: out.len() + 1,
-            label: motion_label(m.name.as_deref(), m.source, within.as_deref()),
-            take_stem: cat.stems.get(&m.take).cloned().unwrap_or_default(),
-            seconds: cat.seconds(m),
-            motion: m.id,
-            take: m.take,
-            take_path: m.take_path.clone(),
-            collection: m.collection.clone(),
-            performer: m.performer.clone(),
-            start_frame: m.start_frame,
-            end_frame: m.end_frame,
-            part: m.part,
-            name: m.name.clone(),
-            source: m.source,
-            score,
-            explain,
-        });
+    let (tf, dim) = motion_features(store, &training, opts.part, &params_f)?;
+    let mut cands = dictionary_motions(&all, opts.part);
+    let colls = cat.collection_indices(&opts.collections);
+    if !(opts.collections.is_empty() && opts.source.is_none()) {
+        cands.retain(|m| cat.passes(m.id, opts.source, &colls));
     }
-    out
+    let (cf, _) = motion_features(store, &cands, opts.part, &params_f)?;
+    let rows: Vec<RowInfo> = cands.iter().map(|m| cat.row(m.id)).collect();
+    let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
+    let t0 = std::time::Instant::now();
+    let b = Baseline::train(
+        &crate::index::baseline::BaselineParams {
+            pairs: weight.options.mode != ClassMode::Words,
+            ..params.baseline
+        },
+        &names,
+        &tf,
+        dim,
+    )?;
+    let input = RankInput {
+        rows: &rows,
+        allowed: None,
+        scorer: Scorer::Baseline {
+            baseline: &b,
+            features: &cf,
+            dim,
+        },
+        training: &info.units,
+        synonyms: &synonyms,
+    };
+    let ranking = rank::rank(query, &input, params, opts.top)?;
+    let took_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let ranked = ranking
+        .hits
+        .iter()
+        .map(|h| (cands[h.row as usize].id, h.score as f64, None))
+        .collect();
+    Ok(output(
+        query,
+        &weight,
+        Answer {
+            hits: cat.hits(ranked),
+            per_source: false,
+            fused_parts: Vec::new(),
+            prior: None,
+            took_ms,
+            load_ms,
+        },
+    ))
 }
 
 /// Ranked (motion id, score, explanation), best first, as at most `opts.top`
@@ -553,14 +325,7 @@ pub(crate) fn finish(
     let spans: Vec<(i64, usize, usize)> = ranked
         .iter()
         .enumerate()
-        .map(|(i, (id, _, _))| match cat.by_id.get(id) {
-            Some(m) if m.source == MotionSource::Auto => (
-                m.take,
-                m.start_frame.max(0) as usize,
-                m.end_frame.max(0) as usize,
-            ),
-            _ => (i64::MIN + i as i64, 0, 0),
-        })
+        .map(|(i, (id, _, _))| cat.span(*id, i as i64))
         .collect();
     let keep = match opts.rank.suppress {
         Some(t) => crate::segment::suppress_overlaps(&spans, t, opts.top),
@@ -568,5 +333,5 @@ pub(crate) fn finish(
     };
     let mut slots: Vec<Option<Ranked>> = ranked.into_iter().map(Some).collect();
     let kept: Vec<Ranked> = keep.into_iter().filter_map(|i| slots[i].take()).collect();
-    Ok(hits(&cat, kept))
+    Ok(cat.hits(kept))
 }

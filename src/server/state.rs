@@ -11,7 +11,7 @@
 
 use super::error::ApiError;
 use crate::engine::vocabulary::Vocabulary;
-use crate::engine::{EngineError, SearchOptions, SearchOutput};
+use crate::engine::{EngineError, SearchOptions, SearchOutput, Searcher};
 use crate::features::Part;
 use crate::store::{OpenMode, Store, failpoint};
 use std::collections::HashMap;
@@ -38,6 +38,16 @@ struct Slot {
     cache: Cache,
 }
 
+/// The loaded searcher and the connection that notices commits for it.
+#[derive(Debug, Default)]
+struct Hot {
+    store: Option<Store>,
+    file_id: Option<(u64, u64)>,
+    /// `PRAGMA data_version` of `store` when `searcher` was loaded.
+    seen: Option<i64>,
+    searcher: Option<Arc<Searcher>>,
+}
+
 /// The file's (device, inode), or `None` when it is missing.
 fn file_id(path: &Path) -> Option<(u64, u64)> {
     #[cfg(unix)]
@@ -57,6 +67,7 @@ pub struct AppState {
     db: PathBuf,
     slots: Vec<Mutex<Slot>>,
     next: AtomicUsize,
+    hot: Mutex<Hot>,
     request_timeout: Duration,
 }
 
@@ -69,6 +80,7 @@ impl AppState {
                 .map(|_| Mutex::new(Slot::default()))
                 .collect(),
             next: AtomicUsize::new(0),
+            hot: Mutex::new(Hot::default()),
             request_timeout,
         }
     }
@@ -156,15 +168,55 @@ impl AppState {
         }
     }
 
-    /// The one search call of the server (a loaded, in-memory searcher can
-    /// replace it here without touching the handlers).
+    /// The one search call of the server: CLAFIC queries rank in the loaded
+    /// [`Searcher`] (every part's columns in memory, reloaded when another
+    /// process has committed); the baseline, which re-trains from frames,
+    /// runs on `store`.
     pub fn search(
         &self,
         store: &Store,
         query: &str,
         opts: &SearchOptions,
     ) -> Result<SearchOutput, EngineError> {
-        crate::engine::search(store, query, opts)
+        if opts.rank.method != crate::rank::Method::Clafic {
+            return crate::engine::search(store, query, opts);
+        }
+        self.searcher()?.search(query, opts)
+    }
+
+    /// The searcher of the newest committed state, loaded on first use and
+    /// again after another process's commit (requests wait for a reload; a
+    /// reload reads one snapshot, so it never holds half of an import).
+    pub fn searcher(&self) -> Result<Arc<Searcher>, EngineError> {
+        let mut guard = self.hot.lock().unwrap_or_else(|p| {
+            let mut g = p.into_inner();
+            *g = Hot::default();
+            g
+        });
+        let hot = &mut *guard;
+        let now = file_id(&self.db);
+        if hot.store.is_some() && hot.file_id != now {
+            *hot = Hot::default();
+        }
+        if hot.store.is_none() {
+            hot.file_id = now;
+        }
+        let store: &Store = match &mut hot.store {
+            Some(s) => s,
+            none => none.insert(Store::open_with(&self.db, OpenMode::ReadOnly)?),
+        };
+        let version = store.data_version()?;
+        match &hot.searcher {
+            Some(s) if hot.seen == Some(version) => Ok(Arc::clone(s)),
+            _ => {
+                // Drop the old one first: two loaded states at once would double the memory.
+                hot.searcher = None;
+                let s = Arc::new(Searcher::load(store)?);
+                hot.searcher = Some(Arc::clone(&s));
+                hot.seen = Some(version);
+                Ok(s)
+            }
+        }
     }
 
     /// The vocabulary of `part`, from the connection's cache when the data

@@ -1,0 +1,246 @@
+//! The motions' metadata of one committed state of a store, compact and
+//! indexed: what a ranking needs per row (source, take, frames, seconds) and
+//! what a hit shows (names, take, collection), without a query per hit.
+//!
+//! Takes' strings are held once per take (a million candidates of a few hundred
+//! takes share them); each take lists its labelled motions, so naming the
+//! labelled motion an auto candidate lies within reads one take, not the store.
+
+use super::EngineError;
+use super::search::{SearchHit, motion_label};
+use crate::features::Part;
+use crate::rank::{MotionSource, RowInfo};
+use crate::store::{MotionFilter, Store};
+use std::collections::HashMap;
+
+/// Frames per second assumed for a take that stores none (never after import).
+const DEFAULT_FPS: f64 = 30.0;
+
+/// One take.
+#[derive(Debug, Clone)]
+struct TakeEntry {
+    id: i64,
+    path: String,
+    collection: u32,
+    performer: Option<String>,
+    stem: String,
+    fps: f64,
+    /// The take's labelled motions (indices into [`Catalogue::motions`]).
+    labelled: Vec<u32>,
+}
+
+/// One basic motion (labelled or candidate).
+#[derive(Debug, Clone)]
+struct MotionEntry {
+    id: i64,
+    /// Index into [`Catalogue::takes`].
+    take: u32,
+    start: i64,
+    end: i64,
+    part: Part,
+    name: Option<Box<str>>,
+    source: MotionSource,
+}
+
+/// Motion metadata of a whole store.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Catalogue {
+    takes: Vec<TakeEntry>,
+    motions: Vec<MotionEntry>,
+    by_id: HashMap<i64, u32>,
+    /// Every collection's name (also those without motions), by index.
+    collections: Vec<String>,
+}
+
+impl Catalogue {
+    /// Reads every take and motion of `store` (call inside one read snapshot).
+    pub(crate) fn load(store: &Store) -> Result<Catalogue, EngineError> {
+        let mut cat = Catalogue {
+            collections: store
+                .collections(None)?
+                .into_iter()
+                .map(|c| c.name)
+                .collect(),
+            ..Catalogue::default()
+        };
+        let coll: HashMap<String, u32> = cat
+            .collections
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), i as u32))
+            .collect();
+        let mut take_at = HashMap::new();
+        for t in store.takes(&[])? {
+            let collection = match coll.get(&t.collection) {
+                Some(&c) => c,
+                None => {
+                    cat.collections.push(t.collection.clone());
+                    (cat.collections.len() - 1) as u32
+                }
+            };
+            take_at.insert(t.id, cat.takes.len() as u32);
+            cat.takes.push(TakeEntry {
+                id: t.id,
+                path: t.source_path,
+                collection,
+                performer: t.performer,
+                stem: t.stem,
+                fps: if t.fps > 0.0 { t.fps } else { DEFAULT_FPS },
+                labelled: Vec::new(),
+            });
+        }
+        let motions = store.motions(&MotionFilter::default())?;
+        cat.motions.reserve(motions.len());
+        cat.by_id.reserve(motions.len());
+        for m in motions {
+            let Some(&take) = take_at.get(&m.take) else {
+                // A motion without its take (never after a committed write).
+                continue;
+            };
+            let at = cat.motions.len() as u32;
+            if m.source == MotionSource::Manual {
+                cat.takes[take as usize].labelled.push(at);
+            }
+            cat.by_id.insert(m.id, at);
+            cat.motions.push(MotionEntry {
+                id: m.id,
+                take,
+                start: m.start_frame,
+                end: m.end_frame,
+                part: m.part,
+                name: m.name.map(String::into_boxed_str),
+                source: m.source,
+            });
+        }
+        Ok(cat)
+    }
+
+    /// Whether a collection of this name exists.
+    pub(crate) fn has_collection(&self, name: &str) -> bool {
+        self.collections.iter().any(|c| c == name)
+    }
+
+    /// Every collection's name.
+    pub(crate) fn collection_names(&self) -> &[String] {
+        &self.collections
+    }
+
+    fn entry(&self, id: i64) -> Option<&MotionEntry> {
+        self.by_id.get(&id).map(|&i| &self.motions[i as usize])
+    }
+
+    fn seconds(&self, m: &MotionEntry) -> f64 {
+        (m.end + 1 - m.start).max(1) as f64 / self.takes[m.take as usize].fps
+    }
+
+    /// The ranking's view of motion `id`.
+    pub(crate) fn row(&self, id: i64) -> RowInfo {
+        match self.entry(id) {
+            Some(m) => RowInfo {
+                source: m.source,
+                take: self.takes[m.take as usize].id,
+                start: m.start.max(0) as usize,
+                end: m.end.max(0) as usize,
+                seconds: self.seconds(m),
+            },
+            // A dictionary row without a motion (never after a committed write).
+            None => RowInfo {
+                source: MotionSource::Manual,
+                take: -1,
+                start: 0,
+                end: 0,
+                seconds: 1.0,
+            },
+        }
+    }
+
+    /// Whether motion `id` passes a source filter and a collection filter
+    /// (collection indices, empty: every collection).
+    pub(crate) fn passes(
+        &self,
+        id: i64,
+        source: Option<MotionSource>,
+        collections: &[u32],
+    ) -> bool {
+        self.entry(id).is_some_and(|m| {
+            source.is_none_or(|s| m.source == s)
+                && (collections.is_empty()
+                    || collections.contains(&self.takes[m.take as usize].collection))
+        })
+    }
+
+    /// The indices of these collection names (unknown names are skipped).
+    pub(crate) fn collection_indices(&self, names: &[String]) -> Vec<u32> {
+        names
+            .iter()
+            .filter_map(|n| self.collections.iter().position(|c| c == n))
+            .map(|i| i as u32)
+            .collect()
+    }
+
+    /// The name of the labelled motion of the same take that overlaps an auto
+    /// candidate most (at least half of the candidate), if any.
+    fn within(&self, m: &MotionEntry) -> Option<&str> {
+        let len = (m.end + 1 - m.start).max(1);
+        self.takes[m.take as usize]
+            .labelled
+            .iter()
+            .map(|&i| &self.motions[i as usize])
+            .filter_map(|l| {
+                let o = l.end.min(m.end) + 1 - l.start.max(m.start);
+                Some((o, l.id, l.name.as_deref()?))
+            })
+            .filter(|(o, _, _)| 2 * o >= len)
+            .max_by_key(|(o, id, _)| (*o, *id))
+            .map(|b| b.2)
+    }
+
+    /// Hits for ranked (motion id, score, explanation), in order; an id
+    /// without a motion is skipped.
+    pub(crate) fn hits(&self, ranked: Vec<super::search::Ranked>) -> Vec<SearchHit> {
+        let mut out = Vec::with_capacity(ranked.len());
+        for (id, score, explain) in ranked {
+            let Some(m) = self.entry(id) else {
+                continue;
+            };
+            let t = &self.takes[m.take as usize];
+            let within = match m.source {
+                MotionSource::Auto => self.within(m),
+                MotionSource::Manual => None,
+            };
+            out.push(SearchHit {
+                rank: out.len() + 1,
+                label: motion_label(m.name.as_deref(), m.source, within),
+                take_stem: t.stem.clone(),
+                seconds: self.seconds(m),
+                motion: m.id,
+                take: t.id,
+                take_path: t.path.clone(),
+                collection: self.collections[t.collection as usize].clone(),
+                performer: t.performer.clone(),
+                start_frame: m.start,
+                end_frame: m.end,
+                part: m.part,
+                name: m.name.as_deref().map(str::to_string),
+                source: m.source,
+                score,
+                explain,
+            });
+        }
+        out
+    }
+
+    /// The group and span by which suppression compares motion `id`: an auto
+    /// candidate's (take, first, last frame); anything else a group of its own
+    /// (`own` must differ between rows).
+    pub(crate) fn span(&self, id: i64, own: i64) -> (i64, usize, usize) {
+        match self.entry(id) {
+            Some(m) if m.source == MotionSource::Auto => (
+                self.takes[m.take as usize].id,
+                m.start.max(0) as usize,
+                m.end.max(0) as usize,
+            ),
+            _ => (i64::MIN + own, 0, 0),
+        }
+    }
+}

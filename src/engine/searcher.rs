@@ -1,0 +1,379 @@
+//! A loaded searcher: the motions' metadata and each trained part's model and
+//! dictionary of one committed state of a store, held in memory, so that a
+//! word query only parses, filters and ranks.
+//!
+//! [`crate::engine::search`] builds one per call with only the columns the
+//! query reads (a CLI process); a long-lived reader (the server) loads one with
+//! every column of every part ([`Searcher::load`]) and keeps it until the
+//! store changes. Both rank through [`crate::rank::rank`], so they answer the
+//! same ids in the same order.
+
+use super::EngineError;
+use super::catalogue::Catalogue;
+use super::search::{
+    ClassUsed, ExplainItem, NamesUsed, PriorUsed, Ranked, SearchOptions, SearchOutput, key_words,
+};
+use crate::features::Part;
+use crate::index::Dictionary;
+use crate::index::model::Model;
+use crate::index::query::Weight;
+use crate::rank::{
+    self, MotionSource, PartIndex, RankInput, RowInfo, Scorer, ValidRankParams,
+    training::TrainingInfo,
+};
+use crate::store::Store;
+use crate::words::{ClassMode, Synonyms};
+use std::collections::{BTreeMap, HashMap};
+use std::sync::{Arc, Mutex, PoisonError};
+
+/// One part's model, training description and dictionary, with the ranking's
+/// view of each dictionary row.
+#[derive(Debug)]
+struct LoadedPart {
+    model: Model,
+    info: TrainingInfo,
+    dict: Dictionary,
+    /// Motion id of each dictionary row.
+    ids: Vec<i64>,
+    /// The ranking's view of each row.
+    rows: Vec<RowInfo>,
+}
+
+impl LoadedPart {
+    /// Reads part `part`'s model and dictionary (`columns`: which, `None` all).
+    /// `Ok(None)` when the part has no model.
+    fn read(
+        store: &Store,
+        cat: &Catalogue,
+        part: Part,
+        columns: impl FnOnce(&Model) -> Option<Vec<usize>>,
+    ) -> Result<Option<LoadedPart>, EngineError> {
+        let Some((model, info)) = store.model(part)? else {
+            return Ok(None);
+        };
+        let needed = columns(&model);
+        let (dict, ids) = store.dictionary(part, &model, needed.as_deref())?;
+        let rows = ids.iter().map(|&id| cat.row(id)).collect();
+        Ok(Some(LoadedPart {
+            model,
+            info,
+            dict,
+            ids,
+            rows,
+        }))
+    }
+}
+
+/// Motions, models and dictionaries in memory; see the module doc.
+#[derive(Debug)]
+pub struct Searcher {
+    catalogue: Catalogue,
+    parts: BTreeMap<Part, LoadedPart>,
+    synonyms: Synonyms,
+    /// Row maps between parts' dictionaries, (primary, other) -> the other's
+    /// row of each primary row (`u32::MAX`: not indexed there), made on first use.
+    maps: Mutex<HashMap<(Part, Part), Arc<[u32]>>>,
+    /// Milliseconds the load took.
+    load_ms: f64,
+}
+
+impl Searcher {
+    /// Loads every trained part with every column, inside one read snapshot
+    /// (so an import that commits meanwhile is seen whole or not at all).
+    pub fn load(store: &Store) -> Result<Searcher, EngineError> {
+        store.read_snapshot(|s| {
+            let t0 = std::time::Instant::now();
+            let mut me = Searcher::empty(s)?;
+            for part in s.indexed_parts()? {
+                if let Some(p) = LoadedPart::read(s, &me.catalogue, part, |_| None)? {
+                    me.parts.insert(part, p);
+                }
+            }
+            me.load_ms = ms(t0);
+            Ok(me)
+        })
+    }
+
+    /// Loads what `query` reads under `opts`: the primary part's columns of the
+    /// query, and the fused parts' when the filters leave any auto candidate.
+    /// Errors as [`Searcher::search`] (unknown collection, part not trained).
+    pub(crate) fn load_for_query(
+        store: &Store,
+        query: &str,
+        opts: &SearchOptions,
+        params: &ValidRankParams,
+    ) -> Result<Searcher, EngineError> {
+        let t0 = std::time::Instant::now();
+        let mut me = Searcher::empty(store)?;
+        me.check_collections(&opts.collections)?;
+        let columns = |m: &Model| Some(rank::parse_query(m, query, params, &me.synonyms).columns());
+        let primary = LoadedPart::read(store, &me.catalogue, opts.part, columns)?
+            .ok_or(EngineError::NoModel(opts.part))?;
+        let any_auto = me.allowed(&primary, opts).map_or_else(
+            || primary.rows.iter().any(|r| r.source == MotionSource::Auto),
+            |a| {
+                a.iter()
+                    .any(|&r| primary.rows[r as usize].source == MotionSource::Auto)
+            },
+        );
+        let mut others = Vec::new();
+        if any_auto && params.fusion.primary() == opts.part {
+            for p in params
+                .fusion
+                .parts()
+                .into_iter()
+                .filter(|&p| p != opts.part)
+            {
+                if let Some(lp) = LoadedPart::read(store, &me.catalogue, p, columns)? {
+                    others.push((p, lp));
+                }
+            }
+        }
+        me.parts.insert(opts.part, primary);
+        me.parts.extend(others);
+        me.load_ms = ms(t0);
+        Ok(me)
+    }
+
+    fn empty(store: &Store) -> Result<Searcher, EngineError> {
+        Ok(Searcher {
+            catalogue: Catalogue::load(store)?,
+            parts: BTreeMap::new(),
+            synonyms: Synonyms::from_pairs(
+                store
+                    .synonyms()?
+                    .iter()
+                    .map(|(k, v)| (k.as_str(), v.as_str())),
+            )?,
+            maps: Mutex::new(HashMap::new()),
+            load_ms: 0.0,
+        })
+    }
+
+    /// The parts loaded (those trained, for [`Searcher::load`]).
+    pub fn parts(&self) -> Vec<Part> {
+        self.parts.keys().copied().collect()
+    }
+
+    /// Milliseconds the load took.
+    pub fn load_ms(&self) -> f64 {
+        self.load_ms
+    }
+
+    /// Rows of `part`'s dictionary (0 when it is not loaded).
+    pub fn rows(&self, part: Part) -> usize {
+        self.parts.get(&part).map_or(0, |p| p.ids.len())
+    }
+
+    /// Answers a word query with the CLAFIC ranking of `opts` (the baseline
+    /// method re-trains from frames: use [`crate::engine::search`]).
+    pub fn search(&self, query: &str, opts: &SearchOptions) -> Result<SearchOutput, EngineError> {
+        let params = opts.check()?;
+        if params.method != rank::Method::Clafic {
+            return Err(EngineError::Param {
+                name: "method",
+                expected: "clafic for a loaded searcher (the baseline re-trains from the store)"
+                    .into(),
+            });
+        }
+        self.check_collections(&opts.collections)?;
+        self.search_checked(query, opts, &params, 0.0)
+    }
+
+    fn check_collections(&self, names: &[String]) -> Result<(), EngineError> {
+        match names.iter().find(|n| !self.catalogue.has_collection(n)) {
+            Some(n) => Err(EngineError::UnknownCollection {
+                name: n.clone(),
+                known: self.catalogue.collection_names().to_vec(),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Rows of `part` under the filters of `opts`, ascending; `None`: no filter.
+    fn allowed(&self, part: &LoadedPart, opts: &SearchOptions) -> Option<Vec<u32>> {
+        if opts.collections.is_empty() && opts.source.is_none() {
+            return None;
+        }
+        let colls = self.catalogue.collection_indices(&opts.collections);
+        if !opts.collections.is_empty() && colls.is_empty() {
+            return Some(Vec::new());
+        }
+        Some(
+            part.ids
+                .iter()
+                .enumerate()
+                .filter(|(_, id)| self.catalogue.passes(**id, opts.source, &colls))
+                .map(|(r, _)| r as u32)
+                .collect(),
+        )
+    }
+
+    /// `other`'s row of each of `primary`'s rows.
+    fn map(&self, primary: Part, other: Part) -> Arc<[u32]> {
+        let mut maps = self.maps.lock().unwrap_or_else(PoisonError::into_inner);
+        Arc::clone(maps.entry((primary, other)).or_insert_with(|| {
+            let at: HashMap<i64, u32> = self.parts[&other]
+                .ids
+                .iter()
+                .enumerate()
+                .map(|(r, &id)| (id, r as u32))
+                .collect();
+            self.parts[&primary]
+                .ids
+                .iter()
+                .map(|id| at.get(id).copied().unwrap_or(u32::MAX))
+                .collect()
+        }))
+    }
+
+    /// The query, with checked parameters and collections.
+    pub(crate) fn search_checked(
+        &self,
+        query: &str,
+        opts: &SearchOptions,
+        params: &ValidRankParams,
+        load_ms: f64,
+    ) -> Result<SearchOutput, EngineError> {
+        let primary = self
+            .parts
+            .get(&opts.part)
+            .ok_or(EngineError::NoModel(opts.part))?;
+        let t0 = std::time::Instant::now();
+        let weight = rank::parse_query(&primary.model, query, params, &self.synonyms);
+        let allowed = self.allowed(primary, opts);
+        let any_auto = match &allowed {
+            Some(a) => a
+                .iter()
+                .any(|&r| primary.rows[r as usize].source == MotionSource::Auto),
+            None => primary.rows.iter().any(|r| r.source == MotionSource::Auto),
+        };
+        let mut maps = Vec::new();
+        if any_auto && params.fusion.primary() == opts.part {
+            for p in params.fusion.parts() {
+                if p != opts.part && self.parts.contains_key(&p) {
+                    maps.push((p, self.map(opts.part, p)));
+                }
+            }
+        }
+        let mut parts = vec![PartIndex {
+            part: opts.part,
+            model: &primary.model,
+            dict: &primary.dict,
+            rows: None,
+        }];
+        parts.extend(maps.iter().map(|(p, map)| {
+            let lp = &self.parts[p];
+            PartIndex {
+                part: *p,
+                model: &lp.model,
+                dict: &lp.dict,
+                rows: Some(&map[..]),
+            }
+        }));
+        let input = RankInput {
+            rows: &primary.rows,
+            allowed: allowed.as_deref(),
+            scorer: Scorer::Clafic(parts),
+            training: &primary.info.units,
+            synonyms: &self.synonyms,
+        };
+        let ranking = rank::rank(query, &input, params, opts.top)?;
+        let mut ranked: Vec<Ranked> = Vec::with_capacity(ranking.hits.len());
+        for h in &ranking.hits {
+            let ex = if opts.explain {
+                Some(explain(&weight, &primary.dict, h.row as usize)?)
+            } else {
+                None
+            };
+            ranked.push((primary.ids[h.row as usize], h.score as f64, ex));
+        }
+        let took_ms = ms(t0);
+        let prior = ranking.prior.map(|p| PriorUsed {
+            strength: params.fusion.duration_prior,
+            mean_ln_s: p.mean,
+            sd_ln_s: p.sd,
+        });
+        Ok(output(
+            query,
+            &weight,
+            Answer {
+                hits: self.catalogue.hits(ranked),
+                per_source: ranking.per_source,
+                fused_parts: ranking.fused,
+                prior,
+                took_ms,
+                load_ms,
+            },
+        ))
+    }
+}
+
+/// What a ranking produced, beside the parsed query.
+pub(crate) struct Answer {
+    pub(crate) hits: Vec<super::search::SearchHit>,
+    pub(crate) per_source: bool,
+    pub(crate) fused_parts: Vec<Part>,
+    pub(crate) prior: Option<PriorUsed>,
+    pub(crate) took_ms: f64,
+    pub(crate) load_ms: f64,
+}
+
+/// The JSON contract's answer for a parsed query.
+pub(crate) fn output(query: &str, weight: &Weight, a: Answer) -> SearchOutput {
+    let classes = weight
+        .classes
+        .iter()
+        .map(|c| ClassUsed {
+            words: key_words(&c.key),
+            kind: match c.key.mode() {
+                ClassMode::Words => "word",
+                ClassMode::Pairs => "pair",
+                ClassMode::DirectedPairs => "directed",
+            }
+            .to_string(),
+        })
+        .collect();
+    SearchOutput {
+        query: query.to_string(),
+        words: weight.words.iter().map(|w| w.text.clone()).collect(),
+        pairs: weight.classes.iter().map(|c| key_words(&c.key)).collect(),
+        unknown_words: weight.unknown_words.clone(),
+        classes,
+        corrections: weight.corrections.clone(),
+        suggestions: weight.suggestions.clone(),
+        names: weight.specific.as_ref().map(|s| NamesUsed {
+            own: s.own.len(),
+            rivals: s.rivals.len(),
+        }),
+        score_scale: if a.per_source { "per-source" } else { "raw" }.to_string(),
+        fused_parts: a.fused_parts,
+        duration_prior: a.prior,
+        took_ms: a.took_ms,
+        load_ms: a.load_ms,
+        hits: a.hits,
+        like: None,
+    }
+}
+
+/// One row's per-class shares.
+fn explain(
+    weight: &Weight,
+    dict: &Dictionary,
+    row: usize,
+) -> Result<Vec<ExplainItem>, EngineError> {
+    let e = weight.explain(dict, row)?;
+    Ok(e.parts
+        .iter()
+        .map(|p| ExplainItem {
+            pair: key_words(&p.key),
+            weight: p.weight,
+            similarity: p.similarity,
+            normalised: p.z.map(|_| p.value),
+        })
+        .collect())
+}
+
+fn ms(t0: std::time::Instant) -> f64 {
+    t0.elapsed().as_secs_f64() * 1e3
+}

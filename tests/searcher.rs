@@ -1,0 +1,92 @@
+//! The loaded searcher (every column in memory, what the server keeps) answers
+//! exactly what a cold `engine::search` answers: the same hits in the same order
+//! with the same scores, for labelled motions, candidates and both, with and
+//! without filters.
+
+use buyofu::engine::{self, SearchOptions, Searcher, SegmentOptions, TrainOptions};
+use buyofu::features::Part;
+use buyofu::ingest::{ImportOptions, datasets::Dataset};
+use buyofu::store::{MotionSource, Store};
+use buyofu::synth::{SynthParams, generate, write_set};
+
+fn segmented_db(dir: &std::path::Path) -> std::path::PathBuf {
+    let set = generate(&SynthParams {
+        seed: 5,
+        performers: 3,
+        takes_per_performer: 4,
+        ..Default::default()
+    });
+    write_set(&set, &dir.join("data")).unwrap();
+    let db = dir.join("s.db");
+    let mut store = Store::open(&db).unwrap();
+    let opts = ImportOptions {
+        collection: "synth".into(),
+        dataset: Some(Dataset::Synth),
+        ..Default::default()
+    };
+    buyofu::ingest::import(&mut store, &[dir.join("data")], &opts, &|| {}).unwrap();
+    engine::train(&mut store, &TrainOptions::default()).unwrap();
+    engine::segment(&mut store, &SegmentOptions::default()).unwrap();
+    db
+}
+
+#[test]
+fn loaded_searcher_equals_cold_search() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = segmented_db(dir.path());
+    let store = Store::open(&db).unwrap();
+    let hot = Searcher::load(&store).unwrap();
+    assert!(hot.parts().contains(&Part::Whole) && hot.parts().contains(&Part::Legs));
+    assert!(hot.rows(Part::Whole) > 100, "{}", hot.rows(Part::Whole));
+    let mut checked = 0;
+    for q in ["mae geri", "jodan uke", "gedan barai kamae", "xyzzy"] {
+        for source in [None, Some(MotionSource::Auto), Some(MotionSource::Manual)] {
+            for collections in [vec![], vec!["synth".to_string()]] {
+                for explain in [false, true] {
+                    let opts = SearchOptions {
+                        top: 15,
+                        source,
+                        collections: collections.clone(),
+                        explain,
+                        ..Default::default()
+                    };
+                    let cold = engine::search(&store, q, &opts).unwrap();
+                    let warm = hot.search(q, &opts).unwrap();
+                    let key = |o: &engine::SearchOutput| {
+                        o.hits
+                            .iter()
+                            .map(|h| (h.motion, h.score.to_bits(), h.label.clone()))
+                            .collect::<Vec<_>>()
+                    };
+                    assert_eq!(key(&cold), key(&warm), "{q} {source:?} {collections:?}");
+                    assert_eq!(cold.hits, warm.hits);
+                    assert_eq!(cold.fused_parts, warm.fused_parts);
+                    assert_eq!(cold.duration_prior, warm.duration_prior);
+                    assert_eq!(cold.score_scale, warm.score_scale);
+                    assert_eq!(cold.pairs, warm.pairs);
+                    checked += cold.hits.len();
+                }
+            }
+        }
+    }
+    assert!(checked > 100, "{checked}");
+    // The part filter and errors match too.
+    let arms = SearchOptions {
+        part: Part::RightArm,
+        ..Default::default()
+    };
+    assert_eq!(
+        engine::search(&store, "jodan uke", &arms).unwrap().hits,
+        hot.search("jodan uke", &arms).unwrap().hits
+    );
+    let unknown = SearchOptions {
+        collections: vec!["nope".into()],
+        ..Default::default()
+    };
+    assert_eq!(
+        engine::search(&store, "mae geri", &unknown)
+            .unwrap_err()
+            .to_string(),
+        hot.search("mae geri", &unknown).unwrap_err().to_string()
+    );
+}
