@@ -64,6 +64,9 @@ impl LoadedPart {
     }
 }
 
+/// (primary part, other part) -> the other's row of each primary row.
+type RowMaps = HashMap<(Part, Part), Arc<[u32]>>;
+
 /// Motions, models and dictionaries in memory; see the module doc.
 #[derive(Debug)]
 pub struct Searcher {
@@ -72,7 +75,7 @@ pub struct Searcher {
     synonyms: Synonyms,
     /// Row maps between parts' dictionaries, (primary, other) -> the other's
     /// row of each primary row (`u32::MAX`: not indexed there), made on first use.
-    maps: Mutex<HashMap<(Part, Part), Arc<[u32]>>>,
+    maps: Mutex<RowMaps>,
     /// Milliseconds the load took.
     load_ms: f64,
 }
