@@ -9,78 +9,22 @@
 //!
 //! Run: `cargo bench --bench serve_load`.
 
+mod common;
 #[path = "../tests/common/http.rs"]
 mod http;
 
+use common::{env_usize, percentile};
+
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+
 use std::time::Instant;
 
 const CLIENTS: usize = 8;
 
-fn env_usize(name: &str, default: usize) -> usize {
-    std::env::var(name)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
-
-fn run(args: &[&str], db: &Path) {
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_buyofu"))
-        .arg("--db")
-        .arg(db)
-        .args(args)
-        .output()
-        .expect("buyofu runs");
-    assert!(
-        o.status.success(),
-        "buyofu {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
-
-fn build_db(dir: &Path) -> PathBuf {
-    let performers = env_usize("BUYOFU_BENCH_PERFORMERS", 4).to_string();
-    let takes = env_usize("BUYOFU_BENCH_TAKES", 6).to_string();
-    let data = dir.join("data");
-    let db = dir.join("bench.db");
-    let d = data.to_str().expect("utf-8 temp path");
-    let t0 = Instant::now();
-    run(
-        &[
-            "synth",
-            "--out",
-            d,
-            "--performers",
-            &performers,
-            "--takes",
-            &takes,
-        ],
-        &db,
-    );
-    run(&["import", "--dataset", "synth", d], &db);
-    run(&["train"], &db);
-    run(&["segment"], &db);
-    eprintln!("built the database in {:.1} s", t0.elapsed().as_secs_f64());
-    db
-}
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
-    sorted[i.min(sorted.len() - 1)]
-}
-
 fn main() {
-    // `cargo bench` passes `--bench`; `cargo test --benches` passes nothing
-    // useful either: only run the load when asked to bench.
-    if !std::env::args().any(|a| a == "--bench") {
-        eprintln!("serve_load: run with `cargo bench --bench serve_load`");
-        return;
-    }
     let dir = tempfile::tempdir().expect("temp dir");
-    let db = match std::env::var("BUYOFU_BENCH_DB") {
-        Ok(p) => PathBuf::from(p),
-        Err(_) => build_db(dir.path()),
+    let Some(db) = common::bench_db("serve_load", env!("CARGO_BIN_EXE_buyofu"), dir.path()) else {
+        return;
     };
     let addr: SocketAddr = "127.0.0.1:0".parse().expect("loopback");
     let mut opts = buyofu::server::ServeOptions::new(db.clone(), addr);

@@ -245,15 +245,18 @@ fn random_model(seed: u64, zt: bool, mode: ClassMode) -> (Model, Dictionary, Vec
     (model, dict, probe)
 }
 
+/// Seeds, ZT-norm and class modes of the random models the scan tests use.
+const MODELS: [(u64, bool, ClassMode); 5] = [
+    (1, true, ClassMode::Pairs),
+    (2, false, ClassMode::Pairs),
+    (3, true, ClassMode::Words),
+    (4, true, ClassMode::DirectedPairs),
+    (5, false, ClassMode::DirectedPairs),
+];
+
 #[test]
 fn scan_equals_brute_force_and_explain() {
-    for (seed, zt, mode) in [
-        (1, true, ClassMode::Pairs),
-        (2, false, ClassMode::Pairs),
-        (3, true, ClassMode::Words),
-        (4, true, ClassMode::DirectedPairs),
-        (5, false, ClassMode::DirectedPairs),
-    ] {
+    for (seed, zt, mode) in MODELS {
         let (model, dict, _) = random_model(seed, zt, mode);
         for q in [
             "walk left arm",
@@ -452,5 +455,40 @@ fn factored_rows_equal_direct_similarities() {
             }
         }
         assert_eq!(Model::from_bytes(&model.to_bytes()).unwrap(), model);
+    }
+}
+
+/// `score_rows` (runs of consecutive rows scored a chunk at a time, the rest
+/// row by row) gives the scan's score of every listed row, bit for bit.
+#[test]
+fn score_rows_equals_score_row_bit_for_bit() {
+    for (seed, zt, mode) in MODELS {
+        let (model, dict, _) = random_model(seed + 10, zt, mode);
+        let n = dict.rows() as u32;
+        // Long runs, short runs, single rows, unsorted, repeated, the last row.
+        let mut lists: Vec<Vec<u32>> = vec![(0..n).collect(), (5..n - 3).step_by(2).collect()];
+        lists.push(
+            (0..40)
+                .chain(100..101)
+                .chain(200..297)
+                .chain([n - 1, 3, 3])
+                .collect(),
+        );
+        lists.push(vec![]);
+        for q in ["walk left arm", "kick", "run -> punch leg right"] {
+            for rivals in [true, false] {
+                let w = Weight::new(&model, q, &QueryOptions::from_config(model.config()));
+                let w = if rivals { w } else { w.without_rivals() };
+                for rows in &lists {
+                    let got = w.score_rows(&dict, rows).unwrap();
+                    assert_eq!(got.len(), rows.len());
+                    for (&r, g) in rows.iter().zip(&got) {
+                        let want = w.score_row(&dict, r as usize).unwrap();
+                        assert_eq!(g.to_bits(), want.to_bits(), "{q} row {r}");
+                    }
+                }
+                assert!(w.score_rows(&dict, &[n]).is_err());
+            }
+        }
     }
 }

@@ -10,21 +10,20 @@ use buyofu::store::{MotionSource, Store};
 use buyofu::synth::{SynthParams, generate, write_set};
 
 fn segmented_db(dir: &std::path::Path) -> std::path::PathBuf {
-    let set = generate(&SynthParams {
+    let params = SynthParams {
         seed: 5,
         performers: 3,
         takes_per_performer: 4,
         ..Default::default()
-    });
-    write_set(&set, &dir.join("data")).unwrap();
+    };
+    write_set(&generate(&params), &dir.join("data")).unwrap();
     let db = dir.join("s.db");
     let mut store = Store::open(&db).unwrap();
-    let opts = ImportOptions {
-        collection: "synth".into(),
+    let synth = ImportOptions {
         dataset: Some(Dataset::Synth),
         ..Default::default()
     };
-    buyofu::ingest::import(&mut store, &[dir.join("data")], &opts, &|| {}).unwrap();
+    buyofu::import(&mut store, &[dir.join("data")], &synth).unwrap();
     engine::train(&mut store, &TrainOptions::default()).unwrap();
     engine::segment(&mut store, &SegmentOptions::default()).unwrap();
     db
@@ -41,7 +40,7 @@ fn loaded_searcher_equals_cold_search() {
     let mut checked = 0;
     for q in ["mae geri", "jodan uke", "gedan barai kamae", "xyzzy"] {
         for source in [None, Some(MotionSource::Auto), Some(MotionSource::Manual)] {
-            for collections in [vec![], vec!["synth".to_string()]] {
+            for collections in [vec![], vec!["default".to_string()]] {
                 for explain in [false, true] {
                     let opts = SearchOptions {
                         top: 15,

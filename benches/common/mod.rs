@@ -79,3 +79,77 @@ pub fn median_s(runs: usize, mut f: impl FnMut()) -> f64 {
     t.sort_by(f64::total_cmp);
     t[runs / 2]
 }
+
+/// An environment variable as a number, or `default`.
+pub fn env_usize(name: &str, default: usize) -> usize {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// Runs the `buyofu` binary at `bin` on `db`; panics with its stderr when it fails.
+pub fn run_buyofu(bin: &str, args: &[&str], db: &std::path::Path) {
+    let o = std::process::Command::new(bin)
+        .arg("--db")
+        .arg(db)
+        .args(args)
+        .output()
+        .expect("buyofu runs");
+    assert!(
+        o.status.success(),
+        "buyofu {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Builds a database as `buyofu demo` does: `synth --performers P --takes T`,
+/// import, train, segment, in `dir` (returns the database path).
+pub fn synth_db(
+    bin: &str,
+    dir: &std::path::Path,
+    performers: usize,
+    takes: usize,
+) -> std::path::PathBuf {
+    let data = dir.join("data");
+    let db = dir.join("bench.db");
+    let d = data.to_str().expect("utf-8 temp path");
+    let (p, t) = (performers.to_string(), takes.to_string());
+    run_buyofu(
+        bin,
+        &["synth", "--out", d, "--performers", &p, "--takes", &t],
+        &db,
+    );
+    run_buyofu(bin, &["import", "--dataset", "synth", d], &db);
+    run_buyofu(bin, &["train"], &db);
+    run_buyofu(bin, &["segment"], &db);
+    db
+}
+
+/// The `p` quantile of ascending `sorted` (nearest rank).
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
+    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+/// The database a load bench measures, or `None` when not run as a bench
+/// (`cargo bench` passes `--bench`; `cargo test --benches` does not): the one
+/// BUYOFU_BENCH_DB names, else a synth one built in `dir` (performers and
+/// takes from BUYOFU_BENCH_PERFORMERS / BUYOFU_BENCH_TAKES, default 4 x 6).
+pub fn bench_db(name: &str, bin: &str, dir: &std::path::Path) -> Option<std::path::PathBuf> {
+    if !std::env::args().any(|a| a == "--bench") {
+        eprintln!("{name}: run with `cargo bench --bench {name}`");
+        return None;
+    }
+    if let Ok(p) = std::env::var("BUYOFU_BENCH_DB") {
+        return Some(p.into());
+    }
+    let t0 = std::time::Instant::now();
+    let performers = env_usize("BUYOFU_BENCH_PERFORMERS", 4);
+    let db = synth_db(bin, dir, performers, env_usize("BUYOFU_BENCH_TAKES", 6));
+    eprintln!(
+        "{name}: built the database in {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
+    Some(db)
+}

@@ -169,6 +169,12 @@ impl Catalogue {
         })
     }
 
+    /// The collection index of motion `id`'s take.
+    pub(crate) fn collection_of(&self, id: i64) -> Option<u32> {
+        self.entry(id)
+            .map(|m| self.takes[m.take as usize].collection)
+    }
+
     /// The indices of these collection names (unknown names are skipped).
     pub(crate) fn collection_indices(&self, names: &[String]) -> Vec<u32> {
         names

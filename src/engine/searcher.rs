@@ -37,6 +37,9 @@ struct LoadedPart {
     ids: Vec<i64>,
     /// The ranking's view of each row.
     rows: Vec<RowInfo>,
+    /// Each row's collection index, times 2, plus 1 for an auto candidate: the
+    /// filters read this one array, not the catalogue.
+    tags: Vec<u32>,
 }
 
 impl LoadedPart {
@@ -53,13 +56,22 @@ impl LoadedPart {
         };
         let needed = columns(&model);
         let (dict, ids) = store.dictionary(part, &model, needed.as_deref())?;
-        let rows = ids.iter().map(|&id| cat.row(id)).collect();
+        let rows: Vec<RowInfo> = ids.iter().map(|&id| cat.row(id)).collect();
+        let tags = ids
+            .iter()
+            .zip(&rows)
+            .map(|(&id, r)| {
+                let c = cat.collection_of(id).unwrap_or(u32::MAX >> 1);
+                c << 1 | (r.source == MotionSource::Auto) as u32
+            })
+            .collect();
         Ok(Some(LoadedPart {
             model,
             info,
             dict,
             ids,
             rows,
+            tags,
         }))
     }
 }
@@ -112,13 +124,7 @@ impl Searcher {
         let columns = |m: &Model| Some(rank::parse_query(m, query, params, &me.synonyms).columns());
         let primary = LoadedPart::read(store, &me.catalogue, opts.part, columns)?
             .ok_or(EngineError::NoModel(opts.part))?;
-        let any_auto = me.allowed(&primary, opts).map_or_else(
-            || primary.rows.iter().any(|r| r.source == MotionSource::Auto),
-            |a| {
-                a.iter()
-                    .any(|&r| primary.rows[r as usize].source == MotionSource::Auto)
-            },
-        );
+        let (_, any_auto) = me.allowed(&primary, opts);
         let mut others = Vec::new();
         if any_auto && params.fusion.primary() == opts.part {
             for p in params
@@ -193,23 +199,24 @@ impl Searcher {
         }
     }
 
-    /// Rows of `part` under the filters of `opts`, ascending; `None`: no filter.
-    fn allowed(&self, part: &LoadedPart, opts: &SearchOptions) -> Option<Vec<u32>> {
+    /// Rows of `part` under the filters of `opts`, ascending (`None`: no
+    /// filter), and whether any of them is an auto candidate.
+    fn allowed(&self, part: &LoadedPart, opts: &SearchOptions) -> (Option<Vec<u32>>, bool) {
+        let is_auto = |t: u32| t & 1 == 1;
         if opts.collections.is_empty() && opts.source.is_none() {
-            return None;
+            return (None, part.tags.iter().any(|&t| is_auto(t)));
         }
         let colls = self.catalogue.collection_indices(&opts.collections);
-        if !opts.collections.is_empty() && colls.is_empty() {
-            return Some(Vec::new());
-        }
-        Some(
-            part.ids
-                .iter()
-                .enumerate()
-                .filter(|(_, id)| self.catalogue.passes(**id, opts.source, &colls))
-                .map(|(r, _)| r as u32)
-                .collect(),
-        )
+        let want_auto = opts.source.map(|s| s == MotionSource::Auto);
+        let pass = |t: u32| {
+            want_auto.is_none_or(|a| a == is_auto(t))
+                && (opts.collections.is_empty() || colls.contains(&(t >> 1)))
+        };
+        let rows: Vec<u32> = (0..part.tags.len() as u32)
+            .filter(|&r| pass(part.tags[r as usize]))
+            .collect();
+        let any_auto = rows.iter().any(|&r| is_auto(part.tags[r as usize]));
+        (Some(rows), any_auto)
     }
 
     /// `other`'s row of each of `primary`'s rows.
@@ -244,13 +251,7 @@ impl Searcher {
             .ok_or(EngineError::NoModel(opts.part))?;
         let t0 = std::time::Instant::now();
         let weight = rank::parse_query(&primary.model, query, params, &self.synonyms);
-        let allowed = self.allowed(primary, opts);
-        let any_auto = match &allowed {
-            Some(a) => a
-                .iter()
-                .any(|&r| primary.rows[r as usize].source == MotionSource::Auto),
-            None => primary.rows.iter().any(|r| r.source == MotionSource::Auto),
-        };
+        let (allowed, any_auto) = self.allowed(primary, opts);
         let mut maps = Vec::new();
         if any_auto && params.fusion.primary() == opts.part {
             for p in params.fusion.parts() {

@@ -34,10 +34,12 @@ impl DurationPrior {
         if q.is_empty() {
             return None;
         }
+        // Training units repeat a few names many times: test each name once.
+        let mut holds: std::collections::HashMap<&str, bool> = std::collections::HashMap::new();
         let logs: Vec<f64> = names
             .iter()
             .zip(seconds)
-            .filter(|(n, _)| q.is_subset(&word_set(n)))
+            .filter(|(n, _)| *holds.entry(n).or_insert_with(|| q.is_subset(&word_set(n))))
             .map(|(_, &s)| s.ln())
             .collect();
         if logs.is_empty() || logs.iter().any(|l| !l.is_finite()) {

@@ -493,6 +493,43 @@ impl Weight {
         })
     }
 
+    /// Scores of the listed rows, in list order (the same f32 arithmetic as the
+    /// scan and [`Weight::score_all`]): a ranking that reads a few rows of a
+    /// large dictionary (labelled motions among a million candidates) scores
+    /// only those.
+    pub fn score_rows(&self, dict: &Dictionary, rows: &[u32]) -> Result<Vec<f32>, IndexError> {
+        self.check(dict)?;
+        if rows.iter().any(|&r| r as usize >= dict.rows()) {
+            return Err(IndexError::Filter("row id past the end"));
+        }
+        if self.classes.is_empty() {
+            return Ok(vec![0.0; rows.len()]);
+        }
+        let kern = self.kernel(dict);
+        Ok(match self.specific_kernels(dict)? {
+            Some(sk) => rows
+                .iter()
+                .map(|&i| specific_score(&kern, &sk, i as usize))
+                .collect(),
+            None => {
+                // Runs of consecutive rows (candidates are indexed take by take)
+                // are scored a chunk at a time.
+                let mut out = Vec::with_capacity(rows.len());
+                let mut a = 0;
+                while a < rows.len() {
+                    let mut b = a + 1;
+                    while b < rows.len() && rows[b] == rows[b - 1].wrapping_add(1) {
+                        b += 1;
+                    }
+                    let from = rows[a] as usize;
+                    kern.score_range(from, from + (b - a), &mut out);
+                    a = b;
+                }
+                out
+            }
+        })
+    }
+
     /// Per-class weights, similarities and normalised values of one row, in f64.
     pub fn explain(&self, dict: &Dictionary, row: usize) -> Result<Explanation, IndexError> {
         self.check(dict)?;

@@ -115,12 +115,13 @@ pub fn rank(
             "allowed rows must be ascending row numbers",
         ));
     }
-    let allowed: Vec<u32> = match input.allowed {
-        Some(a) => a.to_vec(),
-        None => (0..n as u32).collect(),
+    // The allowed rows of each source, ascending.
+    let is_manual = |r: &u32| input.rows[*r as usize].source == MotionSource::Manual;
+    let (manual_rows, auto_rows): (Vec<u32>, Vec<u32>) = match input.allowed {
+        Some(a) => a.iter().partition(|r| is_manual(r)),
+        None => (0..n as u32).partition(is_manual),
     };
-    let has = |s: MotionSource| allowed.iter().any(|&r| input.rows[r as usize].source == s);
-    let (manual, auto) = (has(MotionSource::Manual), has(MotionSource::Auto));
+    let (manual, auto) = (!manual_rows.is_empty(), !auto_rows.is_empty());
     let mut out = Ranking {
         weight: None,
         hits: Vec::new(),
@@ -128,7 +129,7 @@ pub fn rank(
         fused: Vec::new(),
         prior: None,
     };
-    let scores: Vec<f32> = match &input.scorer {
+    match &input.scorer {
         Scorer::Baseline {
             baseline,
             features,
@@ -152,14 +153,15 @@ pub fn rank(
             for h in ranked {
                 s[h.row as usize] = h.score;
             }
-            let mut hits = Vec::new();
-            for &r in &allowed {
-                hits.push(Hit {
+            let hits = manual_rows
+                .iter()
+                .chain(&auto_rows)
+                .map(|&r| Hit {
                     row: r,
                     score: -s[r as usize],
-                });
-            }
-            return finish(out, hits, input, params, top);
+                })
+                .collect();
+            finish(out, hits, input, params, top)
         }
         Scorer::Clafic(parts) => {
             let Some(primary) = parts.first() else {
@@ -181,46 +183,37 @@ pub fn rank(
                 out.weight = Some(weight);
                 return Ok(out);
             }
-            let mut scores = vec![0.0f32; n];
-            if manual {
-                let s = weight.score_all(primary.dict)?;
-                for &r in &allowed {
-                    if input.rows[r as usize].source == MotionSource::Manual {
-                        scores[r as usize] = s[r as usize];
-                    }
-                }
-            }
-            let cand = candidate_scores(query, parts, input, params, &mut out)?;
-            for &r in &allowed {
-                if input.rows[r as usize].source == MotionSource::Auto {
-                    scores[r as usize] = cand[r as usize];
-                }
+            // Each source's allowed rows, scored by its own rule (only those rows
+            // are read: a few labelled motions among a million candidates).
+            let ms = if manual {
+                weight.score_rows(primary.dict, &manual_rows)?
+            } else {
+                Vec::new()
+            };
+            let cs = candidate_scores(query, parts, input, params, &mut out, &auto_rows)?;
+            let hit = |(&row, score): (&u32, f32)| Hit { row, score };
+            let mut hits: Vec<Hit> = Vec::with_capacity(manual_rows.len() + auto_rows.len());
+            hits.extend(manual_rows.iter().zip(ms).map(hit));
+            hits.extend(auto_rows.iter().zip(cs).map(hit));
+            if out.per_source {
+                let (m, a) = hits.split_at_mut(manual_rows.len());
+                standardise(m);
+                standardise(a);
             }
             out.weight = Some(weight);
-            scores
+            finish(out, hits, input, params, top)
         }
-    };
-    let mut scores = scores;
-    if out.per_source {
-        standardise_per_source(&mut scores, &allowed, input.rows);
     }
-    let hits = allowed
-        .iter()
-        .map(|&r| Hit {
-            row: r,
-            score: scores[r as usize],
-        })
-        .collect();
-    finish(out, hits, input, params, top)
 }
 
-/// Candidates' scores of every row (rows of other sources get garbage-free zeros).
+/// Candidates' scores of `rows` (auto candidates), in list order.
 fn candidate_scores(
     query: &str,
     parts: &[PartIndex<'_>],
     input: &RankInput<'_>,
     params: &ValidRankParams,
     out: &mut Ranking,
+    rows: &[u32],
 ) -> Result<Vec<f32>, RankError> {
     let n = input.rows.len();
     let primary = parts[0];
@@ -228,15 +221,24 @@ fn candidate_scores(
     let find = |p: Part| parts.iter().find(|x| x.part == p);
     let plain = |pi: &PartIndex<'_>| -> Result<Vec<f32>, RankError> {
         let w = parse_query(pi.model, query, params, input.synonyms).without_rivals();
-        let s = w.score_all(pi.dict)?;
         Ok(match pi.rows {
-            None => s,
+            None => w.score_rows(pi.dict, rows)?,
             Some(map) => {
                 if map.len() != n {
                     return Err(RankError::Input("a part's row map: one entry per row"));
                 }
-                map.iter()
-                    .map(|&m| s.get(m as usize).copied().unwrap_or(0.0))
+                // Rows not indexed in this part score 0 here.
+                let there: Vec<u32> = rows
+                    .iter()
+                    .map(|&r| map[r as usize])
+                    .filter(|&m| m != u32::MAX)
+                    .collect();
+                let mut s = w.score_rows(pi.dict, &there)?.into_iter();
+                rows.iter()
+                    .map(|&r| match map[r as usize] {
+                        u32::MAX => 0.0,
+                        _ => s.next().unwrap_or(0.0),
+                    })
                     .collect()
             }
         })
@@ -265,10 +267,8 @@ fn candidate_scores(
         let names = input.training.name_refs();
         DurationPrior::fit(query, &names, &input.training.seconds).map(|p| {
             out.prior = Some(p);
-            input
-                .rows
-                .iter()
-                .map(|r| p.penalty(r.seconds) as f32)
+            rows.iter()
+                .map(|&r| p.penalty(input.rows[r as usize].seconds) as f32)
                 .collect()
         })
     } else {
@@ -277,33 +277,22 @@ fn candidate_scores(
     Ok(fusion.combine(&per_part, penalty.as_deref()))
 }
 
-/// Scores standardised within each source over the allowed rows: thousands of
-/// candidate fragments no longer outrank the labelled motions merely by being
-/// many; a candidate comes first only when it stands out among the candidates
-/// more than the labelled motion does among its own.
-fn standardise_per_source(scores: &mut [f32], allowed: &[u32], rows: &[RowInfo]) {
-    let is_auto = |r: u32| (rows[r as usize].source == MotionSource::Auto) as usize;
-    let mut stats = [(0.0f64, 0.0f64, 0usize); 2];
-    for &r in allowed {
-        let s = &mut stats[is_auto(r)];
-        let x = scores[r as usize] as f64;
-        s.0 += x;
-        s.1 += x * x;
-        s.2 += 1;
+/// Scores of one source's rows (ascending) standardised among themselves:
+/// thousands of candidate fragments no longer outrank the labelled motions
+/// merely by being many; a candidate comes first only when it stands out among
+/// the candidates more than the labelled motion does among its own.
+fn standardise(hits: &mut [Hit]) {
+    let (mut sum, mut sq) = (0.0f64, 0.0f64);
+    for h in hits.iter() {
+        let x = h.score as f64;
+        sum += x;
+        sq += x * x;
     }
-    let norm: Vec<(f64, f64)> = stats
-        .iter()
-        .map(|&(sum, sq, n)| {
-            let n = n.max(1) as f64;
-            let mean = sum / n;
-            let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
-            (mean, sd)
-        })
-        .collect();
-    for &r in allowed {
-        let (m, sd) = norm[is_auto(r)];
-        let x = &mut scores[r as usize];
-        *x = ((*x as f64 - m) / sd) as f32;
+    let n = hits.len().max(1) as f64;
+    let mean = sum / n;
+    let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
+    for h in hits.iter_mut() {
+        h.score = ((h.score as f64 - mean) / sd) as f32;
     }
 }
 
