@@ -336,7 +336,10 @@ fn finish(
     }
 }
 
-/// The `k` best of `hits` in order (partial selection, then a sort of the prefix).
+/// The `k` best of `hits` in order (best score first, ties by lower row):
+/// for a few of many, one pass with a bounded heap; otherwise a partial
+/// selection, then a sort of the prefix. Both give the same hits (the order is
+/// total); the partial selection permutes `hits`.
 fn select_top(
     hits: &mut [Hit],
     k: usize,
@@ -345,10 +348,87 @@ fn select_top(
     if k == 0 {
         return Vec::new();
     }
+    if k.saturating_mul(16) < hits.len() {
+        return heap_top(hits, k);
+    }
     if k < hits.len() {
         hits.select_nth_unstable_by(k - 1, &order);
     }
     let mut head = hits[..k.min(hits.len())].to_vec();
     head.sort_by(&order);
     head
+}
+
+/// A hit's place in the ranking order as one integer, smaller first: the
+/// score's total order (as `f32::total_cmp`), descending, then the row.
+fn rank_key(h: &Hit) -> u64 {
+    let b = h.score.to_bits() as i32;
+    // Monotone in total_cmp order, as an unsigned number.
+    let ordered = (b ^ ((((b >> 31) as u32) >> 1) as i32)) as u32 ^ 0x8000_0000;
+    ((!ordered as u64) << 32) | h.row as u64
+}
+
+/// The `k` best of `hits` (k >= 1), sorted, by a bounded max-heap of keys.
+fn heap_top(hits: &[Hit], k: usize) -> Vec<Hit> {
+    let mut heap = std::collections::BinaryHeap::with_capacity(k + 1);
+    for h in hits {
+        let key = rank_key(h);
+        if heap.len() < k {
+            heap.push((key, h.score.to_bits()));
+        } else if heap.peek().is_some_and(|&(worst, _)| key < worst) {
+            heap.pop();
+            heap.push((key, h.score.to_bits()));
+        }
+    }
+    heap.into_sorted_vec()
+        .into_iter()
+        .map(|(key, score)| Hit {
+            row: key as u32,
+            score: f32::from_bits(score),
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The heap selection and the partial selection give the same hits in the
+    /// same order, with ties, negative zero, infinities and NaN among the scores.
+    #[test]
+    fn heap_top_equals_partial_selection() {
+        let order = |a: &Hit, b: &Hit| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row));
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        for n in [1usize, 2, 17, 100, 1000] {
+            let hits: Vec<Hit> = (0..n as u32)
+                .map(|row| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    let score = match x % 11 {
+                        0 => 1.0,
+                        1 => -0.0,
+                        2 => 0.0,
+                        3 => f32::INFINITY,
+                        4 => f32::NEG_INFINITY,
+                        5 => f32::NAN,
+                        _ => (x >> 40) as f32 / 1e4 - 500.0,
+                    };
+                    Hit { row, score }
+                })
+                .collect();
+            for k in [1usize, 2, 5, 10, n] {
+                let mut a = hits.clone();
+                a.sort_by(order);
+                a.truncate(k);
+                let b = heap_top(&hits, k.min(n));
+                let key = |v: &[Hit]| {
+                    v.iter()
+                        .map(|h| (h.row, h.score.to_bits()))
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(key(&a), key(&b), "n {n} k {k}");
+            }
+        }
+    }
 }
