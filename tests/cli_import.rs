@@ -6,14 +6,8 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn import(db: &Path, args: &[&str]) -> std::process::Output {
-    bin()
-        .arg("--db")
-        .arg(db)
-        .arg("import")
-        .args(args)
-        .output()
-        .unwrap()
+fn import(db: &Path, args: &[&str]) -> Cli {
+    Cli::new().db(db).arg("import").args(args)
 }
 
 #[test]
@@ -21,7 +15,7 @@ fn import_json_contract_and_list() {
     let dir = tempfile::tempdir().unwrap();
     let takes = write_takes(&dir.path().join("in"), 3, 40);
     let db = dir.path().join("t.db");
-    let out = import(
+    let v = import(
         &db,
         &[
             "--json",
@@ -31,50 +25,21 @@ fn import_json_contract_and_list() {
             "p1",
             takes[0].parent().unwrap().to_str().unwrap(),
         ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    )
+    .json();
     assert_eq!(v["collection"], "c1");
     assert_eq!(v["takes_added"], 3);
     assert_eq!(v["basic_motions_added"], 3);
     assert_eq!(v["frames_added"], 120);
     assert_eq!(v["take_ids"].as_array().unwrap().len(), 3);
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["list", "--json"])
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = Cli::new().db(&db).args(["list", "--json"]).json();
     assert_eq!(v["collections"][0]["name"], "c1");
     assert_eq!(v["collections"][0]["takes"], 3);
     assert_eq!(v["collections"][0]["frames"], 120);
     assert_eq!(v["collections"][0]["performers"][0], "p1");
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["show", "1", "--json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["show", "999"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["import", "--no-such-flag"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+    Cli::new().db(&db).args(["show", "1", "--json"]).ok();
+    Cli::new().db(&db).args(["show", "999"]).fails(1);
+    import(&db, &["--no-such-flag"]).fails(2);
 }
 
 #[test]
@@ -84,7 +49,7 @@ fn labels_file_cuts_named_motions() {
     let labels = dir.path().join("labels.tsv");
     std::fs::write(&labels, "take_000\t0\t39\twhole\thikite -> chudan tsuki\ntake_000\t40\t89\tright-arm\tchudan tsuki -> jodan uke\n").unwrap();
     let db = dir.path().join("t.db");
-    let out = import(
+    let v = import(
         &db,
         &[
             "--json",
@@ -92,21 +57,10 @@ fn labels_file_cuts_named_motions() {
             labels.to_str().unwrap(),
             takes[0].to_str().unwrap(),
         ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    )
+    .json();
     assert_eq!(v["basic_motions_added"], 2);
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["show", "2", "--json"])
-        .output()
-        .unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = Cli::new().db(&db).args(["show", "2", "--json"]).json();
     assert_eq!(v["motion"]["name"], "chudan tsuki -> jodan uke");
     assert_eq!(v["motion"]["part"], "right-arm");
     assert_eq!(v["motion"]["start_frame"], 40);
@@ -117,16 +71,15 @@ fn labels_file_cuts_named_motions() {
     )
     .unwrap();
     let db2 = dir.path().join("t2.db");
-    let out = import(
+    let err = import(
         &db2,
         &[
             "--labels",
             labels.to_str().unwrap(),
             takes[0].to_str().unwrap(),
         ],
-    );
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
+    )
+    .fails(1);
     assert!(
         err.contains("labels.tsv:2") && err.contains("90 frames"),
         "{err}"
@@ -140,8 +93,7 @@ fn bad_inputs_leave_database_unchanged() {
     let dir = tempfile::tempdir().unwrap();
     let good = write_takes(&dir.path().join("good"), 2, 30);
     let db = dir.path().join("t.db");
-    let out = import(&db, &[good[0].parent().unwrap().to_str().unwrap()]);
-    assert!(out.status.success());
+    import(&db, &[good[0].parent().unwrap().to_str().unwrap()]).ok();
     let before = fingerprint(&db);
     let valid = humanoid_bvh(5, 0.0);
     let motion_at = valid.find("MOTION").unwrap();
@@ -227,9 +179,9 @@ fn bad_inputs_leave_database_unchanged() {
         std::fs::write(&p, text).unwrap();
         // The bad file travels with a good one: nothing of either may be stored.
         let fresh = write_takes(&dir.path().join(format!("ok_{name}")), 1, 20);
-        let out = import(&db, &[fresh[0].to_str().unwrap(), p.to_str().unwrap()]);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        let err = import(&db, &[fresh[0].to_str().unwrap(), p.to_str().unwrap()])
+            .note(*name)
+            .fails(1);
         assert!(
             err.contains(&format!("{name}.bvh")),
             "{name}: error does not name the file: {err}"
@@ -247,8 +199,10 @@ fn bad_inputs_leave_database_unchanged() {
     // Line numbers where the problem is on a line.
     for name in ["nan_value", "bad_channel", "word_value", "short_frame_line"] {
         let p = dir.path().join(format!("{name}.bvh"));
-        let out = import(&db, &[p.to_str().unwrap()]);
-        let err = String::from_utf8_lossy(&out.stderr).to_lowercase();
+        let err = import(&db, &[p.to_str().unwrap()])
+            .run()
+            .stderr_text()
+            .to_lowercase();
         assert!(err.contains("line"), "{name}: no line in {err}");
     }
     // A non-buyofu SQLite file is refused, not overwritten.
@@ -258,9 +212,8 @@ fn bad_inputs_leave_database_unchanged() {
         c.execute_batch("CREATE TABLE x(a); INSERT INTO x VALUES (1);")
             .unwrap();
     }
-    let out = import(&foreign, &[good[0].to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not a buyofu database"));
+    let err = import(&foreign, &[good[0].to_str().unwrap()]).fails(1);
+    assert!(err.contains("not a buyofu database"), "{err}");
 }
 
 #[test]
@@ -268,7 +221,7 @@ fn newer_schema_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("t.db");
     let good = write_takes(&dir.path().join("good"), 1, 20);
-    assert!(import(&db, &[good[0].to_str().unwrap()]).status.success());
+    import(&db, &[good[0].to_str().unwrap()]).ok();
     {
         let c = rusqlite::Connection::open(&db).unwrap();
         c.execute(
@@ -277,9 +230,8 @@ fn newer_schema_is_refused() {
         )
         .unwrap();
     }
-    let out = bin().arg("--db").arg(&db).arg("list").output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("newer buyofu (schema 99)"));
+    let err = Cli::new().db(&db).arg("list").fails(1);
+    assert!(err.contains("newer buyofu (schema 99)"), "{err}");
 }
 
 /// A crash inside the import transaction (failpoint abort, like kill -9) leaves
@@ -289,21 +241,13 @@ fn crash_during_import_keeps_earlier_takes() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("t.db");
     let first = write_takes(&dir.path().join("first"), 2, 30);
-    assert!(
-        import(&db, &[first[0].parent().unwrap().to_str().unwrap()])
-            .status
-            .success()
-    );
+    import(&db, &[first[0].parent().unwrap().to_str().unwrap()]).ok();
     let before = fingerprint(&db);
     let second = write_takes(&dir.path().join("second"), 6, 30);
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .arg("import")
+    let out = import(&db, &[])
         .arg(second[0].parent().unwrap())
         .env("BUYOFU_FAILPOINT", "import-take=3")
-        .output()
-        .unwrap();
+        .run();
     assert!(!out.status.success(), "the failpoint should abort");
     assert_eq!(integrity(&db), "ok");
     assert_eq!(fingerprint(&db), before);
@@ -312,18 +256,10 @@ fn crash_during_import_keeps_earlier_takes() {
     // A real SIGKILL at some point of a larger import: all or nothing.
     let many = write_takes(&dir.path().join("many"), 80, 1500);
     for delay_ms in [20u64, 80, 250, 800] {
-        let mut child = bin()
-            .arg("--db")
-            .arg(&db)
-            .arg("import")
-            .arg("--collection")
-            .arg(format!("k{delay_ms}"))
+        let child = import(&db, &["--collection", &format!("k{delay_ms}")])
             .arg(many[0].parent().unwrap())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
-        let _ = child.kill();
-        let _ = child.wait();
+            .spawn();
+        kill_after(child, delay_ms);
         assert_eq!(integrity(&db), "ok");
         let fp = fingerprint(&db);
         let conn = rusqlite::Connection::open(&db).unwrap();

@@ -22,18 +22,12 @@ fn db(dir: &Path) -> PathBuf {
     trained_db_named(dir, "like", NAMES, 90)
 }
 
-fn run(db: &Path, args: &[&str]) -> std::process::Output {
-    bin().arg("--db").arg(db).args(args).output().unwrap()
+fn run(db: &Path, args: &[&str]) -> Cli {
+    Cli::new().db(db).args(args)
 }
 
 fn json_ok(db: &Path, args: &[&str]) -> serde_json::Value {
-    let o = run(db, args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).unwrap()
+    run(db, args).json()
 }
 
 /// Motion ids of the base takes in take order.
@@ -81,9 +75,7 @@ fn like_a_stored_motion_leaves_it_out_and_reports_it() {
     let ranks: Vec<i64> = hits.iter().map(|h| h["rank"].as_i64().unwrap()).collect();
     assert_eq!(ranks, vec![1, 2, 3, 4, 5]);
     // Text mode says what was asked.
-    let o = run(&db, &["search", "--like", &id.to_string()]);
-    assert!(o.status.success());
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = run(&db, &["search", "--like", &id.to_string()]).ok();
     assert!(text.contains(&format!("like motion {id}")), "{text}");
 }
 
@@ -152,8 +144,7 @@ fn like_explains_the_word_pairs_shared_most() {
 fn like_over_auto_candidates_skips_the_examples_own_frames() {
     let dir = tempfile::tempdir().unwrap();
     let db = db(dir.path());
-    let o = run(&db, &["segment"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run(&db, &["segment"]).ok();
     let ids = motion_ids(&db);
     let (id, stem) = ids[0].clone();
     let v = json_ok(
@@ -208,9 +199,7 @@ fn like_bad_inputs_get_clear_errors() {
     let copy = dir.path().join("base/take_001.bvh");
     let copy = copy.to_str().unwrap();
     let check = |args: &[&str], code: i32, needle: &str| {
-        let o = run(&db, args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+        let err = run(&db, args).fails(code);
         assert!(err.contains(needle), "{args:?}: {err}");
     };
     check(
@@ -246,8 +235,7 @@ fn like_bad_inputs_get_clear_errors() {
     );
     check(&["search"], 2, "required");
     // Under --json the error is one JSON object on stderr.
-    let o = run(&db, &["search", "--like", "999999", "--json"]);
-    assert_eq!(o.status.code(), Some(1));
-    let e: serde_json::Value = serde_json::from_slice(&o.stderr).unwrap();
+    let err = run(&db, &["search", "--like", "999999", "--json"]).fails(1);
+    let e: serde_json::Value = serde_json::from_str(&err).unwrap();
     assert!(e["error"].as_str().unwrap().contains("999999"));
 }

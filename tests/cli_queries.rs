@@ -31,14 +31,7 @@ fn trained_db(dir: &Path) -> PathBuf {
     let lf = dir.join("labels.tsv");
     std::fs::write(&lf, labels).unwrap();
     let db = dir.join("q.db");
-    let run = |args: &[&str]| {
-        let out = bin().arg("--db").arg(&db).args(args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    };
+    let run = |args: &[&str]| Cli::new().db(&db).args(args).ok();
     run(&[
         "import",
         "--labels",
@@ -50,19 +43,11 @@ fn trained_db(dir: &Path) -> PathBuf {
 }
 
 fn search(db: &Path, q: &str, extra: &[&str]) -> serde_json::Value {
-    let out = bin()
-        .arg("--db")
-        .arg(db)
+    Cli::new()
+        .db(db)
         .args(["search", q, "--json"])
         .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+        .json()
 }
 
 fn words(v: &serde_json::Value) -> Vec<String> {
@@ -128,13 +113,7 @@ fn inflections_typos_compounds_and_fallback() {
     assert_eq!(v["unknown_words"][0], "fast");
     assert!(!v["hits"].as_array().unwrap().is_empty());
     // The terminal says it in one line, before the hits.
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["search", "kicks rihgt"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = Cli::new().db(&db).args(["search", "kicks rihgt"]).ok();
     let first = text.lines().next().unwrap();
     assert!(
         first.contains("kicks -> kick") && first.contains("rihgt -> right"),
@@ -157,20 +136,13 @@ fn synonyms_words_motions_and_the_auto_hint() {
     let db = trained_db(dir.path());
     let syn = dir.path().join("syn.toml");
     std::fs::write(&syn, "stroll = \"walk\"\n").unwrap();
-    let ok = |args: &[&str]| {
-        let out = bin().arg("--db").arg(&db).args(args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8_lossy(&out.stdout).to_string()
-    };
+    let cli = |args: &[&str]| Cli::new().db(&db).args(args);
+    let ok = |args: &[&str]| cli(args).ok();
     ok(&["synonyms", "set", syn.to_str().unwrap()]);
     let v = search(&db, "strolling", &[]);
     assert_eq!(words(&v), ["walk"]);
     assert_eq!(reasons(&v), ["synonym"]);
-    let w: serde_json::Value = serde_json::from_str(&ok(&["words", "--json"])).unwrap();
+    let w = cli(&["words", "--json"]).json();
     assert_eq!(w["synonyms"]["stroll"], "walk");
     assert!(
         w["words"]
@@ -186,19 +158,12 @@ fn synonyms_words_motions_and_the_auto_hint() {
             .iter()
             .any(|x| x["pair"][0] == "left")
     );
-    let m: serde_json::Value =
-        serde_json::from_str(&ok(&["motions", "--name", "TURN", "--json"])).unwrap();
+    let m = cli(&["motions", "--name", "TURN", "--json"]).json();
     assert_eq!(m["motions"].as_array().unwrap().len(), 4);
     assert!(ok(&["motions"]).contains("walk turn left"));
     // A bad synonyms file is refused with exit 1 and the store keeps the old ones.
     std::fs::write(&syn, "stroll = 3\n").unwrap();
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["synonyms", "set", syn.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    cli(&["synonyms", "set", syn.to_str().unwrap()]).fails(1);
     assert!(ok(&["synonyms", "show"]).contains("stroll"));
     // Before `segment`, --source auto says why there is nothing.
     let text = ok(&["search", "walk", "--source", "auto"]);
@@ -214,14 +179,7 @@ fn sub_queries_rank_the_plain_motion_first_on_real_data() {
     };
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("b.db");
-    let run = |args: &[&str]| {
-        let out = bin().arg("--db").arg(&db).args(args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    };
+    let run = |args: &[&str]| Cli::new().db(&db).args(args).ok();
     let ds2 = d.join("bandai-namco/dataset-2");
     run(&[
         "import",

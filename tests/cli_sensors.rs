@@ -1,30 +1,36 @@
 //! CLI: `sensors-sim`, `import --format sensors --json` and `joints`.
 
-use std::process::Command;
+mod common;
 
-fn buyofu(db: &std::path::Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_buyofu"))
-        .arg("--db")
-        .arg(db)
-        .args(args)
-        .output()
-        .expect("run buyofu")
+use common::Cli;
+
+fn buyofu(db: &std::path::Path, args: &[&str]) -> Cli {
+    Cli::new().db(db).args(args)
+}
+
+/// A synthetic set of one performer's `takes` labelled takes, written under `dir/synth`.
+fn synth_set(
+    dir: &std::path::Path,
+    takes: usize,
+) -> (buyofu::synth::SynthSet, buyofu::synth::WrittenSet) {
+    let set = buyofu::synth::generate(&buyofu::synth::SynthParams {
+        performers: 1,
+        takes_per_performer: takes,
+        unlabelled_takes_per_performer: 0,
+        ..Default::default()
+    });
+    let written = buyofu::synth::write_set(&set, &dir.join("synth")).unwrap();
+    (set, written)
 }
 
 #[test]
 fn simulate_import_and_print_joints() {
     let dir = tempfile::tempdir().unwrap();
-    let set = buyofu::synth::generate(&buyofu::synth::SynthParams {
-        performers: 1,
-        takes_per_performer: 1,
-        unlabelled_takes_per_performer: 0,
-        ..Default::default()
-    });
-    let written = buyofu::synth::write_set(&set, &dir.path().join("synth")).unwrap();
+    let (set, written) = synth_set(dir.path(), 1);
     let bvh = written.bvh_files[0].to_str().unwrap().to_string();
     let tsv = dir.path().join("take.tsv");
     let db = dir.path().join("x.db");
-    let out = buyofu(
+    buyofu(
         &db,
         &[
             "sensors-sim",
@@ -37,13 +43,9 @@ fn simulate_import_and_print_joints() {
             "--seed",
             "4",
         ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = buyofu(
+    )
+    .ok();
+    let v = buyofu(
         &db,
         &[
             "import",
@@ -52,25 +54,14 @@ fn simulate_import_and_print_joints() {
             "--json",
             tsv.to_str().unwrap(),
         ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    )
+    .json();
     assert_eq!(v["takes_added"], 1);
     let res = v["joint_residuals_mm"].as_object().unwrap();
     assert_eq!(res.len(), 14);
     assert!(res["r_elbow"].as_f64().unwrap() < 10.0, "{res:?}");
     let id = v["take_ids"][0].as_i64().unwrap().to_string();
-    let out = buyofu(&db, &["joints", &id, "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let j = buyofu(&db, &["joints", &id, "--json"]).json();
     assert_eq!(j["fps"], 30.0);
     let joints = j["joints"].as_object().unwrap();
     let mut names: Vec<&str> = joints.keys().map(|k| k.as_str()).collect();
@@ -96,30 +87,13 @@ fn simulate_import_and_print_joints() {
     let frames = set.takes[0].take.motion.n_frames;
     assert_eq!(joints["r_knee"].as_array().unwrap().len(), frames);
     // A skeletal take is not a sensor take.
-    let out = buyofu(&db, &["import", "--json", &bvh]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = buyofu(&db, &["import", "--json", &bvh]).json();
     let id = v["take_ids"][0].as_i64().unwrap().to_string();
-    let out = buyofu(&db, &["joints", &id]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not a sensor take"));
+    let err = buyofu(&db, &["joints", &id]).fails(1);
+    assert!(err.contains("not a sensor take"), "{err}");
     // A wrong extension with --format sensors.
-    let out = buyofu(&db, &["import", "--format", "sensors", &bvh]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains(".tsv or .sensors"));
-}
-
-fn json_ok(out: &std::process::Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    let err = buyofu(&db, &["import", "--format", "sensors", &bvh]).fails(1);
+    assert!(err.contains(".tsv or .sensors"), "{err}");
 }
 
 /// Issue 16: takes sharing `--performer` are one session calibrated once;
@@ -128,19 +102,13 @@ fn json_ok(out: &std::process::Output) -> serde_json::Value {
 #[test]
 fn session_calibration_per_take_and_still_joint_warning() {
     let dir = tempfile::tempdir().unwrap();
-    let set = buyofu::synth::generate(&buyofu::synth::SynthParams {
-        performers: 1,
-        takes_per_performer: 3,
-        unlabelled_takes_per_performer: 0,
-        ..Default::default()
-    });
-    let written = buyofu::synth::write_set(&set, &dir.path().join("synth")).unwrap();
+    let (set, written) = synth_set(dir.path(), 3);
     let db = dir.path().join("s.db");
     let mut tsv = Vec::new();
     for (i, bvh) in written.bvh_files.iter().take(3).enumerate() {
         let out_path = dir.path().join(format!("take{i}.tsv"));
         let noise_seed = i.to_string();
-        let out = buyofu(
+        buyofu(
             &db,
             &[
                 "sensors-sim",
@@ -157,17 +125,13 @@ fn session_calibration_per_take_and_still_joint_warning() {
                 "--noise-seed",
                 &noise_seed,
             ],
-        );
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        )
+        .ok();
         tsv.push(out_path.to_str().unwrap().to_string());
     }
     let frames = |i: usize| set.takes[i].take.motion.n_frames as u64;
     // A session of two takes.
-    let v = json_ok(&buyofu(
+    let v = buyofu(
         &db,
         &[
             "import",
@@ -179,7 +143,8 @@ fn session_calibration_per_take_and_still_joint_warning() {
             &tsv[0],
             &tsv[1],
         ],
-    ));
+    )
+    .json();
     assert_eq!(v["takes_added"], 2);
     assert_eq!(v["calibration"]["takes"], 2);
     assert_eq!(v["calibration"]["frames"], frames(0) + frames(1));
@@ -196,7 +161,7 @@ fn session_calibration_per_take_and_still_joint_warning() {
         14
     );
     // A calibration take is used but not stored.
-    let v = json_ok(&buyofu(
+    let v = buyofu(
         &db,
         &[
             "import",
@@ -211,12 +176,13 @@ fn session_calibration_per_take_and_still_joint_warning() {
             &tsv[2],
             &tsv[0],
         ],
-    ));
+    )
+    .json();
     assert_eq!(v["takes_added"], 1);
     assert_eq!(v["calibration"]["takes"], 2);
     assert_eq!(v["calibration"]["frames"], frames(0) + frames(2));
     // Per take: one calibration each.
-    let v = json_ok(&buyofu(
+    let v = buyofu(
         &db,
         &[
             "import",
@@ -231,7 +197,8 @@ fn session_calibration_per_take_and_still_joint_warning() {
             &tsv[0],
             &tsv[1],
         ],
-    ));
+    )
+    .json();
     assert_eq!(v["sessions"].as_array().unwrap().len(), 2);
     assert_eq!(v["calibration"]["takes"], 2);
     // A still take: the first frame repeated. Every joint is undetermined.
@@ -264,9 +231,10 @@ fn session_calibration_per_take_and_still_joint_warning() {
             "c4",
             still_path.to_str().unwrap(),
         ],
-    );
-    let v = json_ok(&out);
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    )
+    .run();
+    let stderr = out.stderr_text();
+    let v = out.json();
     assert!(
         stderr.contains("warning: r_knee") && stderr.contains("knee bends"),
         "{stderr}"

@@ -21,12 +21,8 @@ fn family_file(dir: &Path, name: &str) -> PathBuf {
     p
 }
 
-fn run(db: &Path, args: &[&str]) -> std::process::Output {
-    bin().arg("--db").arg(db).args(args).output().unwrap()
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
+fn cli(db: &Path, args: &[&str]) -> Cli {
+    Cli::new().db(db).args(args)
 }
 
 #[test]
@@ -40,9 +36,7 @@ fn folder_lists_every_failing_file_once_and_skip_bad_imports_the_rest() {
         write(&inp.join(format!("{name}.bvh")), &t);
     }
     let db = dir.path().join("t.db");
-    let out = run(&db, &["import", inp.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
-    let err = text(&out.stderr);
+    let err = cli(&db, &["import", inp.to_str().unwrap()]).fails(1);
     assert!(err.contains("2 of 4 files"), "{err}");
     assert!(
         err.contains("hand.bvh") && err.contains("head_and_arms.bvh"),
@@ -52,28 +46,29 @@ fn folder_lists_every_failing_file_once_and_skip_bad_imports_the_rest() {
     assert_eq!(err.matches("no human body found").count(), 2, "{err}");
     assert!(err.contains("buyofu body-map"), "{err}");
     // Nothing was imported.
-    let out = run(&db, &["list", "--json"]);
+    let out = cli(&db, &["list", "--json"]).run();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_default();
     assert!(
         v["collections"].as_array().is_none_or(|c| c.is_empty()),
         "{v}"
     );
     // --json failure: JSON on stdout.
-    let out = run(&db, &["import", "--json", inp.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
+    let out = cli(&db, &["import", "--json", inp.to_str().unwrap()]).run();
+    assert_eq!(out.code(), 1, "{}", out.report());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["failures"].as_array().unwrap().len(), 2);
     assert!(v["error"].as_str().unwrap().contains("--skip-bad"));
     // --skip-bad imports the readable ones and lists the rest.
-    let out = run(
+    let out = cli(
         &db,
         &["import", "--json", "--skip-bad", inp.to_str().unwrap()],
-    );
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    )
+    .run();
+    let err = out.stderr_text();
+    let v = out.json();
     assert_eq!(v["takes_added"], 2);
     assert_eq!(v["skipped"].as_array().unwrap().len(), 2);
-    assert!(text(&out.stderr).contains("skipped"));
+    assert!(err.contains("skipped"), "{err}");
 }
 
 #[test]
@@ -81,10 +76,8 @@ fn show_reports_up_axis_and_units_and_up_forces() {
     let dir = tempfile::tempdir().unwrap();
     let p = family_file(dir.path(), "makehuman");
     let db = dir.path().join("t.db");
-    let out = run(&db, &["import", p.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    let out = run(&db, &["show", "1", "--json"]);
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    cli(&db, &["import", p.to_str().unwrap()]).ok();
+    let v = cli(&db, &["show", "1", "--json"]).json();
     assert_eq!(v["take"]["up_axis"], "+z");
     assert_eq!(v["take"]["units"], "dm");
     assert_eq!(v["take"]["body_map"], "structural");
@@ -92,26 +85,19 @@ fn show_reports_up_axis_and_units_and_up_forces() {
     assert!((0.7..1.1).contains(&leg), "{leg}");
     // --up forces the axis (here wrongly: the body then lies along z).
     let db2 = dir.path().join("t2.db");
-    let out = run(&db2, &["import", "--up", "+y", p.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    let out = run(&db2, &["show", "1", "--json"]);
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    cli(&db2, &["import", "--up", "+y", p.to_str().unwrap()]).ok();
+    let v = cli(&db2, &["show", "1", "--json"]).json();
     assert_eq!(v["take"]["up_axis"], "+y");
-    let out = run(&db2, &["import", "--up", "sideways", p.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2), "a bad --up is a usage error");
-    assert!(text(&out.stderr).contains("--up"));
+    // A bad --up is a usage error.
+    let err = cli(&db2, &["import", "--up", "sideways", p.to_str().unwrap()]).fails(2);
+    assert!(err.contains("--up"), "{err}");
 }
 
 #[test]
 fn body_map_command_writes_an_editable_map_that_imports() {
     let dir = tempfile::tempdir().unwrap();
     let p = family_file(dir.path(), "mixamo_lr_prefix");
-    let out = bin()
-        .args(["body-map", p.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    let toml = text(&out.stdout);
+    let toml = Cli::new().args(["body-map", p.to_str().unwrap()]).ok();
     assert!(
         toml.contains("[points]") && toml.contains("l_wrist = \"L_Hand\""),
         "{toml}"
@@ -125,7 +111,7 @@ fn body_map_command_writes_an_editable_map_that_imports() {
     )
     .unwrap();
     let db = dir.path().join("t.db");
-    let out = run(
+    cli(
         &db,
         &[
             "import",
@@ -133,12 +119,12 @@ fn body_map_command_writes_an_editable_map_that_imports() {
             map.to_str().unwrap(),
             p.to_str().unwrap(),
         ],
-    );
-    assert!(out.status.success(), "{}", text(&out.stderr));
+    )
+    .ok();
     // The full guessed map imports too.
     std::fs::write(&map, &toml).unwrap();
     let db2 = dir.path().join("t2.db");
-    let out = run(
+    cli(
         &db2,
         &[
             "import",
@@ -146,18 +132,13 @@ fn body_map_command_writes_an_editable_map_that_imports() {
             map.to_str().unwrap(),
             p.to_str().unwrap(),
         ],
-    );
-    assert!(out.status.success(), "{}", text(&out.stderr));
+    )
+    .ok();
     // A non-human file: unplaced points marked, reason given.
     let (_, hand) = non_human_takes(5).into_iter().next().unwrap();
     let h = dir.path().join("hand.bvh");
     write(&h, &hand);
-    let out = bin()
-        .args(["body-map", h.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let toml = text(&out.stdout);
+    let toml = Cli::new().args(["body-map", h.to_str().unwrap()]).ok();
     assert!(toml.contains("UNPLACED") && toml.contains("legs"), "{toml}");
 }
 
@@ -169,23 +150,14 @@ fn frame_rows_beyond_the_declared_count_warn_and_fewer_name_lenient() {
     let src = humanoid_bvh(11, 0.0).replace("Frames: 11", "Frames: 10");
     std::fs::write(&p, &src).unwrap();
     let db = dir.path().join("t.db");
-    let out = run(&db, &["import", "--json", p.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let out = cli(&db, &["import", "--json", p.to_str().unwrap()]).run();
+    let err = out.stderr_text();
+    let v = out.json();
     assert_eq!(v["frames_added"], 10);
-    assert!(
-        text(&out.stderr).contains("1 frame row(s)"),
-        "{}",
-        text(&out.stderr)
-    );
+    assert!(err.contains("1 frame row(s)"), "{err}");
     let src = humanoid_bvh(9, 0.0).replace("Frames: 9", "Frames: 10");
     std::fs::write(&p, &src).unwrap();
     let db2 = dir.path().join("t2.db");
-    let out = run(&db2, &["import", p.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        text(&out.stderr).contains("--lenient"),
-        "{}",
-        text(&out.stderr)
-    );
+    let err = cli(&db2, &["import", p.to_str().unwrap()]).fails(1);
+    assert!(err.contains("--lenient"), "{err}");
 }

@@ -32,24 +32,12 @@ fn assert_whole_or_absent(db: &Path, base_takes: i64, added: i64, what: &str) {
         "{what}: {n} takes, expected {base_takes} or {}",
         base_takes + added
     );
-    let o = bin().arg("--db").arg(db).arg("check").output().unwrap();
-    assert!(
-        o.status.success(),
-        "{what}: check: {}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let o = bin()
-        .arg("--db")
-        .arg(db)
+    Cli::new().db(db).arg("check").note(what).ok();
+    Cli::new()
+        .db(db)
         .args(["search", "walk left", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{what}: search: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+        .note(what)
+        .ok();
 }
 
 fn copy_image(db: &Path, to: &Path) {
@@ -71,16 +59,12 @@ fn crash_images_during_an_import_are_whole_or_absent() {
     let base_takes = takes_in(&db);
     let more = write_takes(&dir.path().join("more"), 30, 60);
     let folder = more[0].parent().unwrap().to_path_buf();
-    let mut child = bin()
-        .arg("--db")
-        .arg(&db)
+    let mut child = Cli::new()
+        .db(&db)
         .args(["import", "--collection", "more"])
         .arg(&folder)
         .env("BUYOFU_PAUSE", "import-take=20")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+        .spawn_quiet();
     let mut images = Vec::new();
     let mut after_exit = 0;
     loop {
@@ -128,34 +112,19 @@ fn kills_during_imports_and_segmentation_lose_nothing() {
     for k in 0..kills {
         let base_takes = takes_in(&db);
         let collection = format!("k{k}");
-        let mut child = bin()
-            .arg("--db")
-            .arg(&db)
+        let child = Cli::new()
+            .db(&db)
             .args(["import", "--collection", &collection])
             .arg(&folder)
             .env("BUYOFU_PAUSE", "import-take=5")
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(rng.index(250) as u64));
-        let _ = child.kill();
-        let _ = child.wait();
+            .spawn_quiet();
+        kill_after(child, rng.index(250) as u64);
         assert_whole_or_absent(&db, base_takes, 20, &format!("kill {k}"));
     }
     // Segmentation killed part-way: candidates and dictionary together or not.
     for k in 0..4 {
-        let mut child = bin()
-            .arg("--db")
-            .arg(&db)
-            .arg("segment")
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(rng.index(400) as u64));
-        let _ = child.kill();
-        let _ = child.wait();
+        let child = Cli::new().db(&db).arg("segment").spawn_quiet();
+        kill_after(child, rng.index(400) as u64);
         let t = takes_in(&db);
         assert_whole_or_absent(&db, t, 0, &format!("segment kill {k}"));
     }

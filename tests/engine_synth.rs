@@ -8,7 +8,7 @@ use buyofu::ingest::{ImportOptions, datasets::Dataset};
 use buyofu::segment::{SegmentParams, agreement, segment_take};
 use buyofu::store::{MotionSource, Store};
 use buyofu::synth::{SynthParams, generate, write_set};
-use common::bin;
+use common::Cli;
 
 fn synth_db(dir: &std::path::Path) -> (std::path::PathBuf, buyofu::synth::SynthSet) {
     let set = generate(&SynthParams {
@@ -31,24 +31,12 @@ fn synth_db(dir: &std::path::Path) -> (std::path::PathBuf, buyofu::synth::SynthS
 fn search_json_contract_and_ranking() {
     let dir = tempfile::tempdir().unwrap();
     let (db, _) = synth_db(dir.path());
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["train", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let t: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let t = Cli::new().db(&db).args(["train", "--json"]).json();
     assert!(t["pairs"].as_u64().unwrap() > 10 && t["words"].as_u64().unwrap() >= 10);
     assert_eq!(t["training_motions"], 120);
     assert!(t["took_ms"].as_f64().unwrap() > 0.0);
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
+    let v = Cli::new()
+        .db(&db)
         .args([
             "search",
             "mae geri kamae xyzzy",
@@ -57,14 +45,7 @@ fn search_json_contract_and_ranking() {
             "--top",
             "5",
         ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     assert_eq!(v["query"], "mae geri kamae xyzzy");
     assert_eq!(v["unknown_words"][0], "xyzzy");
     assert!(
@@ -106,9 +87,8 @@ fn search_json_contract_and_ranking() {
     let scores: Vec<f64> = hits.iter().map(|h| h["score"].as_f64().unwrap()).collect();
     assert!(scores.windows(2).all(|w| w[0] >= w[1]));
     // Baseline method and a part.
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
+    Cli::new()
+        .db(&db)
         .args([
             "search",
             "jodan uke",
@@ -118,31 +98,16 @@ fn search_json_contract_and_ranking() {
             "right-arm",
             "--json",
         ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .ok();
     // Usage errors exit 2, work errors 1.
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
+    Cli::new()
+        .db(&db)
         .args(["search", "x", "--part", "tail"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+        .fails(2);
     let empty = dir.path().join("empty.db");
-    let out = bin()
-        .arg("--db")
-        .arg(&empty)
-        .args(["search", "x"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    let err = Cli::new().db(&empty).args(["search", "x"]).fails(1);
     // A missing database is not created by a search (issue 10).
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no database"));
+    assert!(err.contains("no database"), "{err}");
     assert!(!empty.exists());
 }
 
@@ -336,9 +301,8 @@ fn segment_search_export_reimport() {
         worst < 2e-3,
         "standard-skeleton export moved a point by {worst} m"
     );
-    let out = bin()
-        .arg("--db")
-        .arg(&db)
+    Cli::new()
+        .db(&db)
         .args([
             "import",
             "--collection",
@@ -346,11 +310,5 @@ fn segment_search_export_reimport() {
             src.to_str().unwrap(),
             path.to_str().unwrap(),
         ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .ok();
 }

@@ -76,16 +76,13 @@ fn bandai_takes_without_end_sites_keep_their_points_and_features() {
 /// `eval --dataset bandai-performer --quick --part whole` on `data`: every
 /// number under an `ap` key of the JSON report, in report order.
 fn protocol_aps(data: &Path, json: &Path) -> Vec<f64> {
-    let out = common::bin()
+    common::Cli::new()
         .args(["eval", "--dataset", "bandai-performer", "--quick"])
         .args(["--part", "whole", "--data"])
         .arg(data)
         .arg("--json")
         .arg(json)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "eval: {err}");
+        .ok();
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
     fn walk(v: &serde_json::Value, out: &mut Vec<f64>) {

@@ -8,8 +8,12 @@ use common::*;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-fn run(db: &Path, args: &[&str]) -> Output {
-    bin().arg("--db").arg(db).args(args).output().unwrap()
+fn cli(db: &Path, args: &[&str]) -> Cli {
+    Cli::new().db(db).args(args)
+}
+
+fn run(db: &Path, args: &[&str]) -> Run {
+    cli(db, args).run()
 }
 
 fn stderr(o: &Output) -> String {
@@ -34,19 +38,20 @@ fn trained_db(dir: &Path) -> PathBuf {
     }
     std::fs::write(&labels, l).unwrap();
     let db = dir.join("t.db");
-    let (o, _) = import_json(
+    cli(
         &db,
         &[
+            "import",
+            "--json",
             "--collection",
             "base",
             "--labels",
             labels.to_str().unwrap(),
             dir.join("base").to_str().unwrap(),
         ],
-    );
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let o = run(&db, &["train"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    )
+    .json();
+    cli(&db, &["train"]).ok();
     db
 }
 
@@ -72,36 +77,31 @@ fn absurd_values_are_refused_with_file_and_line_and_commit_nothing() {
     let before = fingerprint(&db);
     let bad = dir.path().join("poison.bvh");
     std::fs::write(&bad, poisoned_bvh(30, 3, "1e300")).unwrap();
-    let o = run(&db, &["import", bad.to_str().unwrap()]);
-    assert_eq!(code(&o), 1, "{}", stderr(&o));
-    let e = stderr(&o);
+    let e = cli(&db, &["import", bad.to_str().unwrap()]).fails(1);
     assert!(e.contains("poison.bvh") && e.contains("magnitude"), "{e}");
     assert_eq!(fingerprint(&db), before);
     // Plausible to the reader (1e8 cm) but 1000 km from the origin.
     std::fs::write(&bad, poisoned_bvh(30, 3, "1e8")).unwrap();
-    let o = run(&db, &["import", bad.to_str().unwrap()]);
-    assert_eq!(code(&o), 1, "{}", stderr(&o));
-    assert!(stderr(&o).contains("poison.bvh"), "{}", stderr(&o));
+    let err = cli(&db, &["import", bad.to_str().unwrap()]).fails(1);
+    assert!(err.contains("poison.bvh"), "{err}");
     assert_eq!(fingerprint(&db), before);
     // Frame Time 1e-308.
     let text = humanoid_bvh(10, 0.0).replace("Frame Time: 0.0333333", "Frame Time: 1e-308");
     std::fs::write(&bad, text).unwrap();
-    let o = run(&db, &["import", bad.to_str().unwrap()]);
-    assert_eq!(code(&o), 1);
-    assert!(stderr(&o).contains("positive frame time"), "{}", stderr(&o));
+    let err = cli(&db, &["import", bad.to_str().unwrap()]).fails(1);
+    assert!(err.contains("positive frame time"), "{err}");
     assert_eq!(fingerprint(&db), before);
     // --amc-fps 1e308 is a usage error.
-    let o = run(
+    cli(
         &db,
         &["import", "--amc-fps", "1e308", bad.to_str().unwrap()],
-    );
-    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    )
+    .fails(2);
     // A later good import, train and segment still work.
     let good = write_takes(&dir.path().join("more"), 1, 40);
-    let o = run(&db, &["import", good[0].to_str().unwrap()]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    assert_eq!(code(&run(&db, &["train"])), 0);
-    assert_eq!(code(&run(&db, &["segment"])), 0);
+    cli(&db, &["import", good[0].to_str().unwrap()]).ok();
+    cli(&db, &["train"]).ok();
+    cli(&db, &["segment"]).ok();
 }
 
 /// Defect 1 (ASF): `:units length 1e-308` makes a leg 10^306 m long.
@@ -117,7 +117,7 @@ fn absurd_asf_unit_is_refused() {
     let amc = dir.path().join("t.amc");
     std::fs::copy(fx.join("tiny.amc"), &amc).unwrap();
     let db = dir.path().join("t.db");
-    let o = run(
+    let err = cli(
         &db,
         &[
             "import",
@@ -125,9 +125,9 @@ fn absurd_asf_unit_is_refused() {
             asf_path.to_str().unwrap(),
             amc.to_str().unwrap(),
         ],
-    );
-    assert_eq!(code(&o), 1, "{}", stderr(&o));
-    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    )
+    .fails(1);
+    assert!(!err.contains("panicked"), "{err}");
 }
 
 /// Defect 2: a kill after the takes committed left them listed but not
@@ -140,35 +140,23 @@ fn import_and_index_commit_together_or_not_at_all() {
     let before = fingerprint(&db);
     let more = write_takes(&dir.path().join("more"), 2, 40);
     let folder = more[0].parent().unwrap().to_str().unwrap().to_string();
-    let o = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["import", "--collection", "c", &folder])
+    let o = cli(&db, &["import", "--collection", "c", &folder])
         .env("BUYOFU_FAILPOINT", "before-commit=1")
-        .output()
-        .unwrap();
+        .run();
     assert!(!o.status.success(), "the failpoint should have killed it");
     assert_eq!(integrity(&db), "ok");
     assert_eq!(fingerprint(&db), before);
-    let o = run(&db, &["import", "--collection", "c", &folder]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let o = run(&db, &["search", "walk left", "--in", "c", "--json"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    cli(&db, &["import", "--collection", "c", &folder]).ok();
+    let v = cli(&db, &["search", "walk left", "--in", "c", "--json"]).json();
     assert_eq!(v["hits"].as_array().unwrap().len(), 2, "{v}");
     // Segment: candidates and their dictionary rows, the same rule.
     let before = fingerprint(&db);
-    let o = bin()
-        .arg("--db")
-        .arg(&db)
-        .arg("segment")
+    let o = cli(&db, &["segment"])
         .env("BUYOFU_FAILPOINT", "before-commit=1")
-        .output()
-        .unwrap();
+        .run();
     assert!(!o.status.success());
     assert_eq!(fingerprint(&db), before);
-    let o = run(&db, &["check"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    cli(&db, &["check"]).ok();
 }
 
 /// Defect 3: `--top 1000000000` aborted on a 320 GB allocation and
@@ -179,11 +167,11 @@ fn huge_top_is_a_usage_error_and_the_largest_allowed_runs() {
     let dir = tempfile::tempdir().unwrap();
     let db = trained_db(dir.path());
     for top in ["1000000000", "18446744073709551615", "0", "-3"] {
-        let o = run(&db, &["search", "walk", "--top", top]);
-        assert_eq!(code(&o), 2, "--top {top}: {}", stderr(&o));
+        cli(&db, &["search", "walk", "--top", top])
+            .note(format!("--top {top}"))
+            .fails(2);
     }
-    let o = run(&db, &["search", "walk", "--top", "100000", "--json"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    cli(&db, &["search", "walk", "--top", "100000", "--json"]).ok();
     // The library itself with an absurd k: no abort.
     let store = buyofu::store::Store::open(&db).unwrap();
     let opts = buyofu::engine::SearchOptions {
@@ -209,26 +197,22 @@ fn export_never_overwrites_the_database_or_a_source_file() {
         if force {
             args.push("--force");
         }
-        let o = run(&db, &args);
-        assert_eq!(code(&o), 1, "{}", stderr(&o));
-        assert!(stderr(&o).contains("database"), "{}", stderr(&o));
+        let err = cli(&db, &args).fails(1);
+        assert!(err.contains("database"), "{err}");
         let mut args = vec!["export", "1", src.to_str().unwrap()];
         if force {
             args.push("--force");
         }
-        let o = run(&db, &args);
-        assert_eq!(code(&o), 1, "{}", stderr(&o));
-        assert!(stderr(&o).contains("source file"), "{}", stderr(&o));
+        let err = cli(&db, &args).fails(1);
+        assert!(err.contains("source file"), "{err}");
     }
     assert_eq!(fingerprint(&db), before);
     assert_eq!(std::fs::read(&src).unwrap(), src_bytes);
     let out = dir.path().join("clip.bvh");
     std::fs::write(&out, "keep me").unwrap();
-    let o = run(&db, &["export", "1", out.to_str().unwrap()]);
-    assert_eq!(code(&o), 1);
+    cli(&db, &["export", "1", out.to_str().unwrap()]).fails(1);
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
-    let o = run(&db, &["export", "1", out.to_str().unwrap(), "--force"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    cli(&db, &["export", "1", out.to_str().unwrap(), "--force"]).ok();
     assert!(
         std::fs::read_to_string(&out)
             .unwrap()
@@ -238,19 +222,13 @@ fn export_never_overwrites_the_database_or_a_source_file() {
 
 /// Imports a folder with `--json`, failing the test if it takes over a minute
 /// (a blocked or exponential walk); the import must succeed.
-fn import_within_a_minute(db: &Path, folder: &Path) -> (Output, serde_json::Value) {
-    let o = run_with_deadline(
-        bin()
-            .arg("--db")
-            .arg(db)
-            .args(["import", "--json"])
-            .arg(folder),
-        60,
-    )
-    .expect("the import must finish: no blocking on a FIFO, no endless walk");
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v = serde_json::from_slice(&o.stdout).unwrap();
-    (o, v)
+fn import_within_a_minute(db: &Path, folder: &Path) -> (String, serde_json::Value) {
+    let o = cli(db, &["import", "--json"])
+        .arg(folder)
+        .run_with_deadline(60)
+        .expect("the import must finish: no blocking on a FIFO, no endless walk");
+    let err = o.stderr_text();
+    (err, o.json())
 }
 
 /// Defect 5: a folder linking to itself imported one file 41 times, and two
@@ -265,9 +243,9 @@ fn symlink_loops_import_each_real_file_once() {
     std::os::unix::fs::symlink(&data, data.join("loop2")).unwrap();
     std::os::unix::fs::symlink(data.join("take_000.bvh"), data.join("again.bvh")).unwrap();
     let db = dir.path().join("t.db");
-    let (o, v) = import_within_a_minute(&db, &data);
+    let (err, v) = import_within_a_minute(&db, &data);
     assert_eq!(v["takes_added"], 2, "{v}");
-    assert!(stderr(&o).contains("note:"), "{}", stderr(&o));
+    assert!(err.contains("note:"), "{err}");
 }
 
 /// Defect 6: a FIFO named `x.bvh` blocked the import forever and a link to
@@ -285,22 +263,17 @@ fn fifos_and_devices_are_skipped_not_read() {
         .unwrap_or(false);
     std::os::unix::fs::symlink("/dev/zero", data.join("zero.bvh")).unwrap();
     let db = dir.path().join("t.db");
-    let (o, v) = import_within_a_minute(&db, &data);
+    let (err, v) = import_within_a_minute(&db, &data);
     assert_eq!(v["takes_added"], 1);
-    assert!(stderr(&o).contains("zero.bvh"), "{}", stderr(&o));
+    assert!(err.contains("zero.bvh"), "{err}");
     if ok {
-        assert!(stderr(&o).contains("x.bvh"), "{}", stderr(&o));
+        assert!(err.contains("x.bvh"), "{err}");
         // Named explicitly: refused at once, not opened.
-        let o = run_with_deadline(
-            bin()
-                .arg("--db")
-                .arg(&db)
-                .args(["import", fifo.to_str().unwrap()]),
-            60,
-        )
-        .expect("must not block");
-        assert_eq!(code(&o), 1, "{}", stderr(&o));
-        assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+        let err = cli(&db, &["import", fifo.to_str().unwrap()])
+            .run_with_deadline(60)
+            .expect("must not block")
+            .fails(1);
+        assert!(err.contains("not a regular file"), "{err}");
     }
 }
 
@@ -313,19 +286,10 @@ fn a_locked_database_says_another_process_holds_it() {
     let conn = rusqlite::Connection::open(&db).unwrap();
     conn.execute_batch("BEGIN IMMEDIATE").unwrap();
     let more = write_takes(&dir.path().join("more"), 1, 30);
-    let o = bin()
-        .arg("--db")
-        .arg(&db)
-        .args(["import", more[0].to_str().unwrap()])
+    let err = cli(&db, &["import", more[0].to_str().unwrap()])
         .env("BUYOFU_BUSY_TIMEOUT_MS", "200")
-        .output()
-        .unwrap();
-    assert_eq!(code(&o), 1);
-    assert!(
-        stderr(&o).contains("another buyofu process"),
-        "{}",
-        stderr(&o)
-    );
+        .fails(1);
+    assert!(err.contains("another buyofu process"), "{err}");
     conn.execute_batch("ROLLBACK").unwrap();
 }
 
@@ -348,13 +312,8 @@ fn a_foreign_sqlite_file_is_refused_untouched() {
         vec!["train"],
         vec!["search", "walk"],
     ] {
-        let o = run(&foreign, &args);
-        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
-        assert!(
-            stderr(&o).contains("not a buyofu database"),
-            "{}",
-            stderr(&o)
-        );
+        let err = cli(&foreign, &args).note(format!("{args:?}")).fails(1);
+        assert!(err.contains("not a buyofu database"), "{err}");
         assert_eq!(std::fs::read(&foreign).unwrap(), bytes, "{args:?}");
     }
     // Not SQLite at all: refused naming the file, bytes unchanged.
@@ -362,9 +321,8 @@ fn a_foreign_sqlite_file_is_refused_untouched() {
     let bytes: Vec<u8> = (0..8192u32).map(|i| (i * 7 % 251) as u8).collect();
     std::fs::write(&junk, &bytes).unwrap();
     for args in [vec!["import", more[0].to_str().unwrap()], vec!["list"]] {
-        let o = run(&junk, &args);
-        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
-        assert!(stderr(&o).contains("junk.db"), "{}", stderr(&o));
+        let err = cli(&junk, &args).note(format!("{args:?}")).fails(1);
+        assert!(err.contains("junk.db"), "{err}");
         assert_eq!(std::fs::read(&junk).unwrap(), bytes, "{args:?}");
     }
 }
@@ -378,16 +336,11 @@ fn a_closed_output_pipe_is_a_quiet_exit() {
     for args in [vec!["list"], vec!["search", "walk left", "--top", "100"]] {
         let (reader, writer) = std::io::pipe().unwrap();
         drop(reader);
-        let o = bin()
-            .arg("--db")
-            .arg(&db)
-            .args(&args)
+        // `ok` also asserts that nothing panicked.
+        cli(&db, &args)
             .stdout(writer)
-            .stderr(std::process::Stdio::piped())
-            .output()
-            .unwrap();
-        assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
-        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+            .note(format!("{args:?}"))
+            .ok();
     }
 }
 
@@ -402,9 +355,8 @@ fn non_utf8_file_names_are_refused_at_import() {
     let name = std::ffi::OsStr::from_bytes(b"caf\xe9.bvh");
     std::fs::write(data.join(name), humanoid_bvh(30, 0.0)).unwrap();
     let db = dir.path().join("t.db");
-    let o = run(&db, &["import", data.to_str().unwrap()]);
-    assert_eq!(code(&o), 1, "{}", stderr(&o));
-    assert!(stderr(&o).contains("UTF-8"), "{}", stderr(&o));
+    let err = cli(&db, &["import", data.to_str().unwrap()]).fails(1);
+    assert!(err.contains("UTF-8"), "{err}");
     assert!(!db.exists() || fingerprint(&db).contains("takes=0"));
 }
 
@@ -427,17 +379,11 @@ fn labels_matching_no_take_fail_the_import() {
         labels.to_str().unwrap(),
         takes[0].to_str().unwrap(),
     ];
-    let o = run(&db, &args);
-    assert_eq!(code(&o), 1, "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("take_0O0") && stderr(&o).contains("line 2"),
-        "{}",
-        stderr(&o)
-    );
+    let err = cli(&db, &args).fails(1);
+    assert!(err.contains("take_0O0") && err.contains("line 2"), "{err}");
     let mut allowed = args.to_vec();
     allowed.insert(1, "--allow-unmatched-labels");
-    let o = run(&db, &allowed);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    cli(&db, &allowed).ok();
 }
 
 /// Also seen: a UTF-8 byte-order mark made a BVH fail to parse.
@@ -448,8 +394,7 @@ fn a_bvh_with_a_byte_order_mark_imports() {
     let mut bytes = vec![0xEF, 0xBB, 0xBF];
     bytes.extend(humanoid_bvh(30, 0.0).into_bytes());
     std::fs::write(&p, bytes).unwrap();
-    let o = run(&dir.path().join("t.db"), &["import", p.to_str().unwrap()]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    cli(&dir.path().join("t.db"), &["import", p.to_str().unwrap()]).ok();
 }
 
 /// Also seen: SQLite errors repeated their text
@@ -468,9 +413,7 @@ fn a_damaged_database_error_is_said_once() {
         *b = 0x5A;
     }
     std::fs::write(&db, &bytes).unwrap();
-    let o = run(&db, &["search", "walk"]);
-    assert_eq!(code(&o), 1, "{}", stderr(&o));
-    let e = stderr(&o);
+    let e = cli(&db, &["search", "walk"]).fails(1);
     let first = e.lines().next().unwrap_or("");
     for piece in first.split(": ") {
         if piece.len() > 12 {
@@ -497,8 +440,7 @@ fn read_commands_never_create_a_database() {
         vec!["train"],
         vec!["segment"],
     ] {
-        let o = run(&db, &args);
-        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
+        cli(&db, &args).note(format!("{args:?}")).fails(1);
         assert!(!db.exists(), "{args:?} created the database");
     }
 }
@@ -520,8 +462,7 @@ fn read_commands_leave_the_file_unmodified() {
         vec!["search", "walk left"],
         vec!["check"],
     ] {
-        let o = run(&db, &args);
-        assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
+        cli(&db, &args).note(format!("{args:?}")).ok();
     }
     assert_eq!(std::fs::read(&db).unwrap(), bytes);
 }
@@ -553,8 +494,7 @@ fn every_usage_error_exits_2() {
         vec!["demo", "--dir", "unused"],
         vec!["import", "--up", "sideways", f],
     ] {
-        let o = run(&db, &args);
-        assert_eq!(code(&o), 2, "{args:?}: {}", stderr(&o));
+        cli(&db, &args).note(format!("{args:?}")).fails(2);
     }
 }
 
@@ -570,9 +510,8 @@ fn an_unknown_collection_is_an_error_naming_the_known_ones() {
         vec!["list", "--collection", "bsae"],
         vec!["remove", "--collection", "bsae"],
     ] {
-        let o = run(&db, &args);
-        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
-        assert!(stderr(&o).contains("base"), "{args:?}: {}", stderr(&o));
+        let err = cli(&db, &args).note(format!("{args:?}")).fails(1);
+        assert!(err.contains("base"), "{args:?}: {}", err);
     }
 }
 
@@ -582,12 +521,12 @@ fn errors_under_json_are_json_on_stderr() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.bvh");
     std::fs::write(&bad, "HIERARCHY\nROOT a\n{\n OFFSET x 0 0\n").unwrap();
-    let o = run(
+    let err = cli(
         &dir.path().join("t.db"),
         &["import", "--json", bad.to_str().unwrap()],
-    );
-    assert_eq!(code(&o), 1);
-    let v: serde_json::Value = serde_json::from_slice(&o.stderr).unwrap();
+    )
+    .fails(1);
+    let v: serde_json::Value = serde_json::from_str(&err).unwrap();
     assert!(v["error"].as_str().unwrap().contains("bad.bvh"), "{v}");
     assert!(v["file"].as_str().unwrap().ends_with("bad.bvh"), "{v}");
     assert_eq!(v["line"], 4);
@@ -611,7 +550,7 @@ fn many_labels_on_one_take_import() {
     }
     std::fs::write(&labels, l).unwrap();
     let db = dir.path().join("t.db");
-    let o = run(
+    let v = cli(
         &db,
         &[
             "import",
@@ -620,9 +559,8 @@ fn many_labels_on_one_take_import() {
             labels.to_str().unwrap(),
             takes[0].to_str().unwrap(),
         ],
-    );
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    )
+    .json();
     assert_eq!(v["basic_motions_added"], 100_000);
 }
 
@@ -633,7 +571,7 @@ fn remove_and_check_keep_and_verify_a_whole_database() {
     let dir = tempfile::tempdir().unwrap();
     let db = trained_db(dir.path());
     let more = write_takes(&dir.path().join("more"), 2, 40);
-    let o = run(
+    cli(
         &db,
         &[
             "import",
@@ -641,25 +579,18 @@ fn remove_and_check_keep_and_verify_a_whole_database() {
             "extra",
             more[0].parent().unwrap().to_str().unwrap(),
         ],
-    );
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let o = run(&db, &["remove", "--take", "1", "--json"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    )
+    .ok();
+    let v = cli(&db, &["remove", "--take", "1", "--json"]).json();
     assert_eq!(v["takes_removed"], 1);
     assert_eq!(v["motions_removed"], 2);
-    let o = run(&db, &["remove", "--collection", "extra"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let o = run(&db, &["check", "--json"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    cli(&db, &["remove", "--collection", "extra"]).ok();
+    let v = cli(&db, &["check", "--json"]).json();
     assert_eq!(v["ok"], true);
     assert_eq!(v["takes"], 3);
-    let o = run(&db, &["search", "walk left", "--json"]);
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = cli(&db, &["search", "walk left", "--json"]).json();
     assert!(v["hits"].as_array().unwrap().iter().all(|h| h["take"] != 1));
-    let o = run(&db, &["remove", "--take", "999"]);
-    assert_eq!(code(&o), 1);
+    cli(&db, &["remove", "--take", "999"]).fails(1);
     // Damage: one part's dictionary loses its row map.
     {
         let c = rusqlite::Connection::open(&db).unwrap();
@@ -670,7 +601,7 @@ fn remove_and_check_keep_and_verify_a_whole_database() {
         .unwrap();
     }
     let o = run(&db, &["check", "--json"]);
-    assert_eq!(code(&o), 1);
+    assert_eq!(code(&o), 1, "{}", o.report());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["ok"], false);
     assert!(v["problems"][0].as_str().unwrap().contains("legs"), "{v}");
@@ -750,15 +681,13 @@ fn sensor_takes_imported_after_training_are_indexed() {
     let db = trained_db(dir.path());
     let src = dir.path().join("base/take_001.bvh");
     let tsv = dir.path().join("s.tsv");
-    let o = bin()
+    Cli::new()
         .args(["sensors-sim", "--from"])
         .arg(&src)
         .arg("--out")
         .arg(&tsv)
-        .output()
-        .unwrap();
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let o = run(
+        .ok();
+    cli(
         &db,
         &[
             "import",
@@ -768,19 +697,10 @@ fn sensor_takes_imported_after_training_are_indexed() {
             "s",
             tsv.to_str().unwrap(),
         ],
-    );
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let o = run(&db, &["check"]);
-    assert_eq!(
-        code(&o),
-        0,
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        stderr(&o)
-    );
-    let o = run(&db, &["search", "walk right", "--in", "s", "--json"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    )
+    .ok();
+    cli(&db, &["check"]).ok();
+    let v = cli(&db, &["search", "walk right", "--in", "s", "--json"]).json();
     assert_eq!(v["hits"].as_array().unwrap().len(), 1, "{v}");
 }
 
@@ -795,6 +715,5 @@ fn read_only_search_of_a_database_without_newer_tables() {
         let c = rusqlite::Connection::open(&db).unwrap();
         c.execute_batch("DROP TABLE IF EXISTS synonyms").unwrap();
     }
-    let o = run(&db, &["search", "walk left", "--json"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    cli(&db, &["search", "walk left", "--json"]).ok();
 }

@@ -273,33 +273,26 @@ fn buyofu_isa_is_refused_when_unknown_or_missing_and_searches_agree_otherwise() 
     let names = ["walk left", "raise right", "walk right", "raise left"];
     let db = common::trained_db_named(dir.path(), "base", &names, 40);
     let run = |isa: &str| {
-        common::bin()
+        common::Cli::new()
             .env("BUYOFU_ISA", isa)
-            .arg("--db")
-            .arg(&db)
+            .db(&db)
             .args(["search", "walk left", "--json"])
-            .output()
-            .unwrap()
+            .note(isa)
     };
-    let out = run("sse9");
-    assert_eq!(out.status.code(), Some(2), "{out:?}");
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = run("sse9").fails(2);
     assert!(
         err.contains("BUYOFU_ISA") && err.contains("sse9") && err.contains("avx512"),
         "{err}"
     );
     let mut first: Option<String> = None;
     for isa in Isa::ALL {
-        let out = run(isa.name());
         if !isa.supported() {
-            assert_eq!(out.status.code(), Some(2), "{isa}: {out:?}");
-            let err = String::from_utf8_lossy(&out.stderr);
+            let err = run(isa.name()).fails(2);
             assert!(err.contains("this CPU lacks"), "{err}");
             continue;
         }
-        assert!(out.status.success(), "{isa}: {out:?}");
         // Everything but the timings (`took_ms`, `load_ms`).
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let v = run(isa.name()).json();
         let hits = v["hits"].to_string();
         match &first {
             None => first = Some(hits),

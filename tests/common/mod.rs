@@ -2,6 +2,10 @@
 //! core tests need no licensed data) and a database fingerprint.
 #![allow(dead_code)]
 
+pub mod cli;
+#[allow(unused_imports)]
+pub use cli::{Cli, Run, kill_after};
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -191,7 +195,8 @@ pub fn integrity(db: &Path) -> String {
         .unwrap()
 }
 
-/// The buyofu binary.
+/// The buyofu binary as a bare [`std::process::Command`] (see [`Cli`] for
+/// the builder with assertions).
 pub fn bin() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_buyofu"))
 }
@@ -234,31 +239,14 @@ pub fn trained_db_named(dir: &Path, file: &str, names: &[&str], frames: usize) -
     }
     std::fs::write(&labels, l).unwrap();
     let db = dir.join(format!("{file}.db"));
-    let o = bin()
-        .arg("--db")
-        .arg(&db)
+    Cli::new()
+        .db(&db)
         .args(["import", "--collection", "base", "--labels"])
         .arg(&labels)
         .arg(dir.join("base"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = bin().arg("--db").arg(&db).arg("train").output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .ok();
+    Cli::new().db(&db).arg("train").ok();
     db
-}
-
-/// Imports `args` with `--json` and parses stdout (Null when it is not JSON).
-pub fn import_json(db: &Path, args: &[&str]) -> (std::process::Output, serde_json::Value) {
-    let o = bin()
-        .arg("--db")
-        .arg(db)
-        .args(["import", "--json"])
-        .args(args)
-        .output()
-        .unwrap();
-    let v = serde_json::from_slice(&o.stdout).unwrap_or(serde_json::Value::Null);
-    (o, v)
 }
 
 /// The take without its End Sites (and their motion columns): leaf hands, feet
