@@ -39,15 +39,7 @@ fn bench(c: &mut Criterion) {
             .map(|t| PartFrames::new(t, part, &params))
             .collect();
         let dim = frames[0].dim();
-        let (mut names, mut x) = (Vec::new(), Vec::new());
-        for (t, f) in set.takes.iter().zip(&frames).filter(|(t, _)| t.labelled) {
-            for s in &t.segments {
-                let mut v = vec![0.0; dim];
-                f.vector_into(s.start_frame, s.end_frame, &mut v).unwrap();
-                x.extend(v);
-                names.push(s.name.as_str());
-            }
-        }
+        let (names, x) = common::synth_rows::labelled_rows(&set, &frames);
         let model = Model::train(&Config::default_v(), &names, &x, dim).unwrap();
         let cands: Vec<Vec<Candidate>> = long
             .iter()

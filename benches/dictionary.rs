@@ -5,7 +5,6 @@
 //! The rows take the AMX bf16x3 tile route where the CPU has it (`buyofu::linalg`);
 //! run with `BUYOFU_NO_AMX=1` for faer's f32 route. GFLOP/s count the useful f32 work
 //! (the tile route does three bf16 products per f32 one), against the f32 GEMM peak.
-use buyofu::eval::protocols::{self, Protocol};
 use buyofu::features::{FeatureParams, Part};
 use buyofu::index::{Config, Dictionary, Model};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -32,21 +31,7 @@ fn gemm_gflops(n: usize, par: Par) -> f64 {
 /// Whole-body rows on HDM05, model trained on the first four-performer fold; the 287
 /// clips are tiled to `ROWS` rows so a run lasts long enough to time.
 fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, peak: f64) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hdm05");
-    if !path.exists() {
-        eprintln!("dictionary[hdm05]: skipped, {} not found", path.display());
-        return;
-    }
-    let set = match protocols::load(Protocol::Hdm05, &path) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("dictionary[hdm05]: skipped, loading failed: {e}");
-            return;
-        }
-    };
-    let folds = protocols::folds(Protocol::Hdm05, &set);
-    let Some(fold) = folds.first() else {
-        eprintln!("dictionary[hdm05]: skipped, no fold");
+    let Some((set, fold)) = common::hdm05_first_fold("dictionary") else {
         return;
     };
     const ROWS: usize = 30_000;

@@ -1,6 +1,5 @@
 //! CLAFIC training: all subspaces for ~250 motions, whole body and part sizes; and every
 //! subspace of the real HDM05 four-performer fold (skipped when the data is absent).
-use buyofu::eval::protocols::{self, Protocol};
 use buyofu::features::{FeatureParams, Part};
 use buyofu::index::{Config, Model};
 use buyofu::words::{ClassMode, classes_of, tokenize};
@@ -20,21 +19,7 @@ fn class_lists(names: &[String], mode: ClassMode) -> Vec<Vec<usize>> {
 }
 
 fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hdm05");
-    if !path.exists() {
-        eprintln!("train[hdm05]: skipped, {} not found", path.display());
-        return;
-    }
-    let set = match protocols::load(Protocol::Hdm05, &path) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("train[hdm05]: skipped, loading failed: {e}");
-            return;
-        }
-    };
-    let folds = protocols::folds(Protocol::Hdm05, &set);
-    let Some(fold) = folds.first() else {
-        eprintln!("train[hdm05]: skipped, no fold");
+    let Some((set, fold)) = common::hdm05_first_fold("train") else {
         return;
     };
     let train: Vec<_> = fold.train.iter().map(|&i| set.clips[i].clone()).collect();

@@ -1,5 +1,7 @@
 //! Candidate rows from per-frame projections equal `Dictionary::compute` on cut vectors.
 
+mod common;
+
 use buyofu::features::{FeatureParams, Part, PartFrames};
 use buyofu::index::candidate_rows::plan_rows;
 use buyofu::index::{
@@ -84,15 +86,7 @@ fn candidate_rows_equal_dictionary_rows_for_every_part() {
                 .map(|t| PartFrames::new(t, part, params))
                 .collect();
             let dim = frames[0].dim();
-            let (mut names, mut x) = (Vec::new(), Vec::new());
-            for (t, f) in set.takes.iter().zip(&frames).filter(|(t, _)| t.labelled) {
-                for s in &t.segments {
-                    let mut v = vec![0.0; dim];
-                    f.vector_into(s.start_frame, s.end_frame, &mut v).unwrap();
-                    x.extend(v);
-                    names.push(s.name.as_str());
-                }
-            }
+            let (names, x) = common::synth_rows::labelled_rows(&set, &frames);
             let model = Model::train(cfg, &names, &x, dim).unwrap();
             let cols = model.classes().len();
             for (ti, t) in set.takes.iter().enumerate().filter(|(_, t)| !t.labelled) {

@@ -8,6 +8,13 @@ fn buyofu(db: &std::path::Path, args: &[&str]) -> Cli {
     Cli::new().db(db).args(args)
 }
 
+/// `import --format sensors --json ARGS`, asserted to succeed.
+fn import_sensors(db: &std::path::Path, args: &[&str]) -> serde_json::Value {
+    buyofu(db, &["import", "--format", "sensors", "--json"])
+        .args(args)
+        .json()
+}
+
 /// A synthetic set of one performer's `takes` labelled takes, written under `dir/synth`.
 fn synth_set(
     dir: &std::path::Path,
@@ -45,17 +52,7 @@ fn simulate_import_and_print_joints() {
         ],
     )
     .ok();
-    let v = buyofu(
-        &db,
-        &[
-            "import",
-            "--format",
-            "sensors",
-            "--json",
-            tsv.to_str().unwrap(),
-        ],
-    )
-    .json();
+    let v = import_sensors(&db, &[tsv.to_str().unwrap()]);
     assert_eq!(v["takes_added"], 1);
     let res = v["joint_residuals_mm"].as_object().unwrap();
     assert_eq!(res.len(), 14);
@@ -131,20 +128,7 @@ fn session_calibration_per_take_and_still_joint_warning() {
     }
     let frames = |i: usize| set.takes[i].take.motion.n_frames as u64;
     // A session of two takes.
-    let v = buyofu(
-        &db,
-        &[
-            "import",
-            "--format",
-            "sensors",
-            "--json",
-            "--performer",
-            "p1",
-            &tsv[0],
-            &tsv[1],
-        ],
-    )
-    .json();
+    let v = import_sensors(&db, &["--performer", "p1", &tsv[0], &tsv[1]]);
     assert_eq!(v["takes_added"], 2);
     assert_eq!(v["calibration"]["takes"], 2);
     assert_eq!(v["calibration"]["frames"], frames(0) + frames(1));
@@ -161,13 +145,9 @@ fn session_calibration_per_take_and_still_joint_warning() {
         14
     );
     // A calibration take is used but not stored.
-    let v = buyofu(
+    let v = import_sensors(
         &db,
         &[
-            "import",
-            "--format",
-            "sensors",
-            "--json",
             "--collection",
             "c2",
             "--performer",
@@ -176,19 +156,14 @@ fn session_calibration_per_take_and_still_joint_warning() {
             &tsv[2],
             &tsv[0],
         ],
-    )
-    .json();
+    );
     assert_eq!(v["takes_added"], 1);
     assert_eq!(v["calibration"]["takes"], 2);
     assert_eq!(v["calibration"]["frames"], frames(0) + frames(2));
     // Per take: one calibration each.
-    let v = buyofu(
+    let v = import_sensors(
         &db,
         &[
-            "import",
-            "--format",
-            "sensors",
-            "--json",
             "--collection",
             "c3",
             "--performer",
@@ -197,8 +172,7 @@ fn session_calibration_per_take_and_still_joint_warning() {
             &tsv[0],
             &tsv[1],
         ],
-    )
-    .json();
+    );
     assert_eq!(v["sessions"].as_array().unwrap().len(), 2);
     assert_eq!(v["calibration"]["takes"], 2);
     // A still take: the first frame repeated. Every joint is undetermined.
@@ -220,19 +194,9 @@ fn session_calibration_per_take_and_still_joint_warning() {
     }
     let still_path = dir.path().join("still.tsv");
     std::fs::write(&still_path, still).unwrap();
-    let out = buyofu(
-        &db,
-        &[
-            "import",
-            "--format",
-            "sensors",
-            "--json",
-            "--collection",
-            "c4",
-            still_path.to_str().unwrap(),
-        ],
-    )
-    .run();
+    let out = buyofu(&db, &["import", "--format", "sensors", "--json"])
+        .args(["--collection", "c4", still_path.to_str().unwrap()])
+        .run();
     let stderr = out.stderr_text();
     let v = out.json();
     assert!(

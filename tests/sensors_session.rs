@@ -19,6 +19,8 @@
 //! `../shared/data` absent: skipped with a printed reason; with `CI=true` the
 //! test fails instead. Run with `--nocapture` for the measured table.
 
+mod common;
+
 use buyofu::features::{FeatureParams, Part, feature_vector};
 use buyofu::formats::sensors::{SensorMap, SensorTake, parse_sensors, write_sensors};
 use buyofu::formats::{ReadOptions, read_bvh};
@@ -123,14 +125,7 @@ fn feature_diff(
         .expect("sensor standardise");
     let a = feature_vector(&sk, 0, sk.n_frames - 1, Part::Whole, &p).expect("features");
     let b = feature_vector(&st.take, 0, st.take.n_frames - 1, Part::Whole, &p).expect("features");
-    let num: f64 = a
-        .iter()
-        .zip(&b)
-        .map(|(x, y)| ((x - y) as f64).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    let den: f64 = a.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt();
-    num / den.max(1e-12)
+    common::relative_l2_f32(&a, &b)
 }
 
 fn limb(j: SensorJoint) -> bool {

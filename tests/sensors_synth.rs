@@ -2,6 +2,8 @@
 //! virtual sensors to a `synth` take, write and read the file, estimate the
 //! joint centres and compare with the skeleton; then compare features.
 
+mod common;
+
 use buyofu::features::{FeatureParams, Part, feature_vector};
 use buyofu::formats::ReadOptions;
 use buyofu::formats::sensors::{SensorMap, parse_sensors, write_sensors};
@@ -84,15 +86,9 @@ fn synthetic_take_round_trip() {
         let p = FeatureParams::default();
         let a = feature_vector(&sk, 0, nf - 1, Part::Whole, &p).unwrap();
         let b = feature_vector(&st.take, 0, nf - 1, Part::Whole, &p).unwrap();
-        let num: f64 = a
-            .iter()
-            .zip(&b)
-            .map(|(x, y)| ((x - y) as f64).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let den: f64 = a.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt();
-        eprintln!("  whole-body feature relative difference {:.3}", num / den);
-        assert!(num / den < 0.3, "{}", num / den);
+        let rel = common::relative_l2_f32(&a, &b);
+        eprintln!("  whole-body feature relative difference {rel:.3}");
+        assert!(rel < 0.3, "{rel}");
     }
 }
 

@@ -1,6 +1,34 @@
 //! Shared seeded synthetic data for the benches.
 #![allow(dead_code)]
 
+#[path = "../../tests/common/synth_rows.rs"]
+pub mod synth_rows;
+
+use buyofu::eval::clips::EvalSet;
+use buyofu::eval::protocols::{self, Fold, Protocol};
+
+/// The HDM05 clips (`../shared/data/hdm05`) and their first fold, or `None`
+/// after printing why bench `what` skips.
+pub fn hdm05_first_fold(what: &str) -> Option<(EvalSet, Fold)> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hdm05");
+    if !path.exists() {
+        eprintln!("{what}[hdm05]: skipped, {} not found", path.display());
+        return None;
+    }
+    let set = match protocols::load(Protocol::Hdm05, &path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{what}[hdm05]: skipped, loading failed: {e}");
+            return None;
+        }
+    };
+    let Some(fold) = protocols::folds(Protocol::Hdm05, &set).into_iter().next() else {
+        eprintln!("{what}[hdm05]: skipped, no fold");
+        return None;
+    };
+    Some((set, fold))
+}
+
 /// SplitMix64.
 pub struct Rng(pub u64);
 impl Rng {

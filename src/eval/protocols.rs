@@ -38,20 +38,81 @@ pub enum Protocol {
 impl Protocol {
     /// The CLI name.
     pub fn name(self) -> &'static str {
-        match self {
-            Protocol::Hdm05 => "hdm05",
-            Protocol::BandaiPerformer => "bandai-performer",
-            Protocol::BandaiTake => "bandai-take",
-            Protocol::BandaiContent => "bandai-content",
-            Protocol::Mocap6 => "mocap6",
-            Protocol::ConcatHdm05 => "concat-hdm05",
-            Protocol::ConcatBandai => "concat-bandai",
-            Protocol::Synthetic => "synthetic",
-            Protocol::Hdm05Qbe => "hdm05-qbe",
-            Protocol::BandaiQbe => "bandai-qbe",
-            Protocol::Mocap6Qbe => "mocap6-qbe",
-        }
+        self.entry().1
     }
+
+    /// One line on what the protocol does (the CLI's help for its name).
+    pub fn summary(self) -> &'static str {
+        self.entry().2
+    }
+
+    /// This protocol's row of [`Protocol::TABLE`].
+    fn entry(self) -> &'static (Protocol, &'static str, &'static str) {
+        // Every protocol has a row (`every_protocol_has_one_table_row`).
+        Protocol::TABLE
+            .iter()
+            .find(|e| e.0 == self)
+            .unwrap_or(&Protocol::TABLE[0])
+    }
+
+    /// Every protocol with its CLI name and a one-line summary, in CLI order.
+    pub const TABLE: [(Protocol, &'static str, &'static str); 11] = [
+        (
+            Protocol::Hdm05,
+            "hdm05",
+            "HDM05: 5 folds by actor; query = class words; relevant = same class",
+        ),
+        (
+            Protocol::BandaiPerformer,
+            "bandai-performer",
+            "Bandai dataset-2: 3 folds by performer group; query = content words",
+        ),
+        (
+            Protocol::BandaiTake,
+            "bandai-take",
+            "Bandai dataset-2: 3 folds by take number; query = content and style words",
+        ),
+        (
+            Protocol::BandaiContent,
+            "bandai-content",
+            "Bandai dataset-2: query = the content words only; relevant = that content",
+        ),
+        (
+            Protocol::Mocap6,
+            "mocap6",
+            "CMU mocap6: train on one subject's segments, search the other's candidates",
+        ),
+        (
+            Protocol::ConcatHdm05,
+            "concat-hdm05",
+            "Held-out HDM05 clips joined into long takes, then the candidates protocol",
+        ),
+        (
+            Protocol::ConcatBandai,
+            "concat-bandai",
+            "Held-out Bandai clips joined into long takes, then the candidates protocol",
+        ),
+        (
+            Protocol::Synthetic,
+            "synthetic",
+            "buyofu's synthetic performers: folds by performer",
+        ),
+        (
+            Protocol::Hdm05Qbe,
+            "hdm05-qbe",
+            "Query by example on HDM05: a held-out performer's clips against the others'",
+        ),
+        (
+            Protocol::BandaiQbe,
+            "bandai-qbe",
+            "Query by example on Bandai: one performer group's clips against the others'",
+        ),
+        (
+            Protocol::Mocap6Qbe,
+            "mocap6-qbe",
+            "Query by example on mocap6: a labelled segment against the other subject's candidates",
+        ),
+    ];
 
     /// The paper's query rule: each pair of a query must occur this often in
     /// the training names. mocap6 has one labelled segment per class and
@@ -68,20 +129,16 @@ impl Protocol {
         Protocol::ALL.into_iter().find(|p| p.name() == s)
     }
 
-    /// Every protocol.
-    pub const ALL: [Protocol; 11] = [
-        Protocol::Hdm05,
-        Protocol::BandaiPerformer,
-        Protocol::BandaiTake,
-        Protocol::BandaiContent,
-        Protocol::Mocap6,
-        Protocol::ConcatHdm05,
-        Protocol::ConcatBandai,
-        Protocol::Synthetic,
-        Protocol::Hdm05Qbe,
-        Protocol::BandaiQbe,
-        Protocol::Mocap6Qbe,
-    ];
+    /// Every protocol, in CLI order.
+    pub const ALL: [Protocol; 11] = {
+        let mut all = [Protocol::Hdm05; 11];
+        let mut i = 0;
+        while i < all.len() {
+            all[i] = Protocol::TABLE[i].0;
+            i += 1;
+        }
+        all
+    };
 
     /// True for the protocols that search automatic candidates.
     pub fn is_candidates(self) -> bool {
@@ -195,4 +252,24 @@ pub fn folds(protocol: Protocol, set: &EvalSet) -> Vec<Fold> {
         })
         .filter(|f| !f.test.is_empty() && !f.train.is_empty())
         .collect()
+}
+
+#[cfg(test)]
+mod table_tests {
+    use super::Protocol;
+
+    #[test]
+    fn every_protocol_has_one_table_row() {
+        for (i, p) in Protocol::ALL.into_iter().enumerate() {
+            let rows = Protocol::TABLE.iter().filter(|e| e.0 == p).count();
+            assert_eq!(rows, 1, "{p:?}");
+            assert_eq!(Protocol::TABLE[i].0, p);
+            assert_eq!(Protocol::from_name(p.name()), Some(p));
+            assert!(!p.summary().is_empty());
+        }
+        let mut names: Vec<&str> = Protocol::ALL.iter().map(|p| p.name()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), Protocol::ALL.len());
+    }
 }

@@ -53,15 +53,20 @@ pub fn sample_times(start: usize, end: usize, arc: &[f32], mix: f64, out: &mut [
             f = lo;
             uf = clock(f);
         }
-        let un = clock(f + 1);
-        let frac = if un > uf {
-            ((target - uf) / (un - uf)).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        *o = f as f64 + frac;
+        *o = between(f, uf, clock(f + 1), target);
     }
     out[n - 1] = end as f64;
+}
+
+/// The fractional time in frame interval `[f, f + 1]` whose clock runs from `uf`
+/// to `un` where the clock reaches `target`.
+fn between(f: usize, uf: f64, un: f64, target: f64) -> f64 {
+    let frac = if un > uf {
+        ((target - uf) / (un - uf)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    f as f64 + frac
 }
 
 #[cfg(test)]
@@ -88,13 +93,7 @@ mod tests {
                 f += 1;
                 uf = clock(f);
             }
-            let un = clock(f + 1);
-            let frac = if un > uf {
-                ((target - uf) / (un - uf)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            *o = f as f64 + frac;
+            *o = between(f, uf, clock(f + 1), target);
         }
         out[n - 1] = end as f64;
     }

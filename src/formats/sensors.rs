@@ -810,6 +810,17 @@ pub fn write_sensors(take: &SensorTake) -> String {
 mod tests {
     use super::*;
 
+    /// `text` parsed with the default map and options.
+    fn read(text: &str) -> SensorTake {
+        parse_sensors(
+            text.as_bytes(),
+            "t.tsv",
+            &SensorMap::default(),
+            &ReadOptions::default(),
+        )
+        .unwrap()
+    }
+
     fn tiny(frames: &[u64]) -> String {
         let mut t = SensorTake {
             fps: 30.0,
@@ -836,14 +847,7 @@ mod tests {
 
     #[test]
     fn round_trip_and_euler_convention() {
-        let text = tiny(&[0, 1, 2]);
-        let t = parse_sensors(
-            text.as_bytes(),
-            "t.tsv",
-            &SensorMap::default(),
-            &ReadOptions::default(),
-        )
-        .unwrap();
+        let t = read(&tiny(&[0, 1, 2]));
         assert_eq!(t.n_frames, 3);
         let q = t.orientation(2, Segment::LFoot);
         let want = DQuat::from_rotation_y(0.1 * 14.0 + 0.02) * DQuat::from_rotation_x(0.2);
@@ -858,14 +862,7 @@ mod tests {
 
     #[test]
     fn gaps_are_interpolated() {
-        let text = tiny(&[0, 1]).replace("\n1\t", "\n3\t");
-        let t = parse_sensors(
-            text.as_bytes(),
-            "t.tsv",
-            &SensorMap::default(),
-            &ReadOptions::default(),
-        )
-        .unwrap();
+        let t = read(&tiny(&[0, 1]).replace("\n1\t", "\n3\t"));
         assert_eq!(t.n_frames, 4);
         assert_eq!(t.interpolated, vec![false, true, true, false]);
         let y = t.position(1, Segment::Head).y;

@@ -449,19 +449,7 @@ impl CandidatePlan {
             let cm = MatRef::from_column_major_slice(&f.c, f.r, td);
             let z = MatMut::from_column_major_slice_mut(&mut s.z[..nc * td], nc, td);
             matmul(z, Accum::Replace, y, cm, 1.0f32, Par::Seq);
-            for (j, cl) in model.classes.iter().enumerate() {
-                let o = &mut out[j * stride..j * stride + nc];
-                o.fill(0.0);
-                let a = cl.offset as usize;
-                for k in a..a + cl.d as usize {
-                    for (oi, &v) in o.iter_mut().zip(&s.z[k * nc..(k + 1) * nc]) {
-                        *oi += v * v;
-                    }
-                }
-                for (oi, &iv) in o.iter_mut().zip(&s.inv) {
-                    *oi *= iv;
-                }
-            }
+            super::dictionary::class_energies(model, &s.z[..nc * td], nc, &s.inv, out, stride);
         } else {
             for ci in 0..nc {
                 let y = &s.y[ci * mp..(ci + 1) * mp];

@@ -192,21 +192,36 @@ fn similarities_scaled(
             matmul(p, Accum::Replace, y, c, 1.0f32, Par::Seq);
         }
     }
+    class_energies(model, &scratch.proj, n, &scratch.inv_norm2, out, stride);
+    Ok(())
+}
+
+/// Each class's energy from a column-major projection `proj` (`n` rows, column `k`
+/// at `proj[k * n..]`): class j, row i at `out[j * stride + i]` is the sum of the
+/// squares of its columns, times `scale[i]`.
+#[inline]
+pub(crate) fn class_energies(
+    model: &Model,
+    proj: &[f32],
+    n: usize,
+    scale: &[f32],
+    out: &mut [f32],
+    stride: usize,
+) {
     for (j, c) in model.classes.iter().enumerate() {
         let o = &mut out[j * stride..j * stride + n];
         o.fill(0.0);
         let a = c.offset as usize;
         for k in a..a + c.d as usize {
-            let pc = &scratch.proj[k * n..(k + 1) * n];
+            let pc = &proj[k * n..(k + 1) * n];
             for (oi, &v) in o.iter_mut().zip(pc) {
                 *oi += v * v;
             }
         }
-        for (oi, &s) in o.iter_mut().zip(&scratch.inv_norm2) {
+        for (oi, &s) in o.iter_mut().zip(scale) {
             *oi *= s;
         }
     }
-    Ok(())
 }
 
 /// The AMX route of [`similarities_block`]: the product lands row-major (`n x total_d`
@@ -393,16 +408,7 @@ impl Dictionary {
                 got: self.columns.len(),
             });
         }
-        if dim == 0 {
-            return Err(IndexError::Config("feature dimension must be >= 1"));
-        }
-        if !features.len().is_multiple_of(dim) {
-            return Err(IndexError::Ragged {
-                len: features.len(),
-                dim,
-            });
-        }
-        let n = features.len() / dim;
+        let n = check_shape(features, dim)?;
         if self.rows + n > u32::MAX as usize {
             return Err(IndexError::TooLarge("dictionary rows (u32 row ids)"));
         }

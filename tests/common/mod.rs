@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod cli;
+pub mod synth_rows;
 #[allow(unused_imports)]
 pub use cli::{Cli, Run, kill_after};
 
@@ -322,6 +323,12 @@ pub fn relative_l2(a: &[f64], b: &[f64]) -> f64 {
     let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
     let den: f64 = a.iter().map(|x| x * x).sum();
     (num / den.max(1e-300)).sqrt()
+}
+
+/// [`relative_l2`] of two f32 vectors (feature vectors), in f64.
+pub fn relative_l2_f32(a: &[f32], b: &[f32]) -> f64 {
+    let wide = |v: &[f32]| v.iter().map(|&x| x as f64).collect::<Vec<_>>();
+    relative_l2(&wide(a), &wide(b))
 }
 
 /// The Bandai BVH files of `datasets` (`dataset-1`, `dataset-2`) under the

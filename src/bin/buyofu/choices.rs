@@ -65,48 +65,32 @@ impl From<MethodArg> for Method {
     }
 }
 
-/// `--dataset` of `eval`: a protocol by its name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ProtocolArg {
-    /// HDM05: 5 folds by actor; query = class words; relevant = same class.
-    Hdm05,
-    /// Bandai dataset-2: 3 folds by performer group; query = content words.
-    BandaiPerformer,
-    /// Bandai dataset-2: 3 folds by take number; query = content and style words.
-    BandaiTake,
-    /// Bandai dataset-2: query = the content words only; relevant = that content.
-    BandaiContent,
-    /// CMU mocap6: train on one subject's segments, search the other's candidates.
-    Mocap6,
-    /// Held-out HDM05 clips joined into long takes, then the candidates protocol.
-    ConcatHdm05,
-    /// Held-out Bandai clips joined into long takes, then the candidates protocol.
-    ConcatBandai,
-    /// buyofu's synthetic performers: folds by performer.
-    Synthetic,
-    /// Query by example on HDM05: a held-out performer's clips against the others'.
-    Hdm05Qbe,
-    /// Query by example on Bandai: one performer group's clips against the others'.
-    BandaiQbe,
-    /// Query by example on mocap6: a labelled segment against the other subject's candidates.
-    Mocap6Qbe,
+/// `--dataset` of `eval`: a protocol by its name ([`Protocol::TABLE`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProtocolArg(pub Protocol);
+
+impl clap::ValueEnum for ProtocolArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        const ALL: [ProtocolArg; Protocol::ALL.len()] = {
+            let mut all = [ProtocolArg(Protocol::Hdm05); Protocol::ALL.len()];
+            let mut i = 0;
+            while i < all.len() {
+                all[i] = ProtocolArg(Protocol::ALL[i]);
+                i += 1;
+            }
+            all
+        };
+        &ALL
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()).help(self.0.summary()))
+    }
 }
 
 impl From<ProtocolArg> for Protocol {
     fn from(p: ProtocolArg) -> Protocol {
-        match p {
-            ProtocolArg::Hdm05 => Protocol::Hdm05,
-            ProtocolArg::BandaiPerformer => Protocol::BandaiPerformer,
-            ProtocolArg::BandaiTake => Protocol::BandaiTake,
-            ProtocolArg::BandaiContent => Protocol::BandaiContent,
-            ProtocolArg::Mocap6 => Protocol::Mocap6,
-            ProtocolArg::ConcatHdm05 => Protocol::ConcatHdm05,
-            ProtocolArg::ConcatBandai => Protocol::ConcatBandai,
-            ProtocolArg::Synthetic => Protocol::Synthetic,
-            ProtocolArg::Hdm05Qbe => Protocol::Hdm05Qbe,
-            ProtocolArg::BandaiQbe => Protocol::BandaiQbe,
-            ProtocolArg::Mocap6Qbe => Protocol::Mocap6Qbe,
-        }
+        p.0
     }
 }
 
