@@ -312,3 +312,96 @@ fn segment_search_export_reimport() {
         ])
         .ok();
 }
+
+/// A dictionary round-trips through the store bit for bit, T-norm statistics
+/// included; a partial load holds exactly the asked columns; a lost column is a
+/// typed error.
+#[test]
+fn a_dictionary_round_trips_through_the_store_bit_for_bit() {
+    use buyofu::features::{FeatureParams, PartFrames};
+    use buyofu::index::stored::BlobKey;
+    use buyofu::index::{Config, Dictionary, Model};
+    use buyofu::rank::training::TrainingInfo;
+    use buyofu::standardise::{StandardiseParams, standardise};
+    use buyofu::store::{OpenMode, StoreError, StoredIndex};
+    let set = generate(&SynthParams {
+        seed: 5,
+        performers: 2,
+        takes_per_performer: 3,
+        unlabelled_takes_per_performer: 0,
+        ..Default::default()
+    });
+    let params = FeatureParams::default();
+    let frames: Vec<PartFrames> = set
+        .takes
+        .iter()
+        .map(|t| standardise(&t.take, &StandardiseParams::default(), None).unwrap())
+        .map(|st| PartFrames::new(&st, Part::Whole, &params))
+        .collect();
+    let (names, x) = common::synth_rows::labelled_rows(&set, &frames);
+    let dim = frames[0].dim();
+    let config = Config::default_v();
+    let model = Model::train(&config, &names, &x, dim).unwrap();
+    let dict = Dictionary::compute(&model, &x, dim).unwrap();
+    assert!(dict.rows() > 10 && dict.cols() > 2);
+    let cohorts: Vec<usize> = dict
+        .to_blobs()
+        .iter()
+        .filter(|(k, _)| matches!(k, BlobKey::Cohort(_)))
+        .map(|(_, b)| u64::from_le_bytes(b[..].try_into().unwrap()) as usize)
+        .collect();
+    assert!(cohorts.iter().any(|&c| c > 0), "stats must be exercised");
+    let ids: Vec<i64> = (1..=dict.rows() as i64).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("d.db");
+    let mut store = Store::open_with(&db, OpenMode::Create).unwrap();
+    let info = TrainingInfo {
+        version: TrainingInfo::VERSION,
+        features: params.clone(),
+        config,
+        from: Vec::new(),
+        training_motions: names.len(),
+        units: Default::default(),
+        pairs: 0,
+        classes: model.classes().len(),
+        words: model.vocabulary().len(),
+        dim,
+        total_d: model.total_d(),
+    };
+    store
+        .replace_indexes(&[StoredIndex {
+            part: Part::Whole,
+            info,
+            model: model.clone(),
+            ids: ids.clone(),
+            dictionary: dict.clone(),
+        }])
+        .unwrap();
+    drop(store);
+    let store = Store::open(&db).unwrap();
+    let (back, back_ids) = store.dictionary(Part::Whole, &model, None).unwrap();
+    assert_eq!(back_ids, ids);
+    assert_eq!(back, dict);
+    // Bit for bit: every blob, columns and statistics, byte-identical.
+    assert_eq!(back.to_blobs(), dict.to_blobs());
+    // Only the asked columns.
+    let (part, _) = store
+        .dictionary(Part::Whole, &model, Some(&[0, 2]))
+        .unwrap();
+    assert!(part.has_columns(&[0, 2]) && !part.has_columns(&[1]));
+    for j in [0, 2] {
+        let bits = |d: &Dictionary| d.column(j).iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&part), bits(&dict), "column {j}");
+    }
+    // A lost column the load needs: a typed error, no panic.
+    drop(store);
+    {
+        let c = rusqlite::Connection::open(&db).unwrap();
+        c.execute("DELETE FROM dict_columns WHERE col = 1", [])
+            .unwrap();
+    }
+    let store = Store::open(&db).unwrap();
+    let e = store.dictionary(Part::Whole, &model, None).unwrap_err();
+    assert!(matches!(e, StoreError::Corrupt(_)), "{e}");
+    assert!(store.dictionary(Part::Whole, &model, Some(&[0, 2])).is_ok());
+}

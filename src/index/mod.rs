@@ -97,6 +97,9 @@ pub enum IndexError {
     /// Model bytes are malformed.
     #[error("corrupt model bytes: {0}")]
     Corrupt(String),
+    /// A stored dictionary blob is missing or malformed.
+    #[error("stored dictionary blob {0}")]
+    Stored(String),
     /// A configuration value is out of range.
     #[error("invalid configuration: {0}")]
     Config(&'static str),

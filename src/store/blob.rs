@@ -1,25 +1,6 @@
-//! Little-endian f32 blobs.
+//! Little-endian f32 blobs (the codec of the index's stored dictionaries).
 
-/// Encodes f32 values little-endian.
-pub fn f32_to_bytes(v: &[f32]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(v.len() * 4);
-    for x in v {
-        out.extend_from_slice(&x.to_le_bytes());
-    }
-    out
-}
-
-/// Decodes little-endian f32 values; `None` when the length is not a multiple of 4.
-pub fn f32_from_bytes(b: &[u8]) -> Option<Vec<f32>> {
-    if !b.len().is_multiple_of(4) {
-        return None;
-    }
-    Some(
-        b.chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect(),
-    )
-}
+pub use crate::index::stored::{f32_from_bytes, f32_to_bytes};
 
 /// Encodes points (x, y, z) as f32 triples.
 pub fn points_to_bytes(v: &[[f32; 3]]) -> Vec<u8> {

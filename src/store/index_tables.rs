@@ -1,17 +1,19 @@
 //! Trained models and identification dictionaries, per body part.
 //!
-//! A dictionary is stored column by column (`dict_columns`, one blob of f32 per
-//! class) with the row -> motion id map (`dict_rows.ids`, i64) and the per-row
-//! T-norm statistics (negative column numbers), so that a query loads only the
-//! columns of its own classes.
+//! A dictionary is stored as the keyed blobs the index gives
+//! ([`Dictionary::to_blobs`]; table `dict_columns`, one row per blob under
+//! [`BlobKey::code`]) with the row -> motion id map (`dict_rows.ids`, i64), so
+//! that a query loads only the blobs of its own classes. What a blob holds is the
+//! index's business ([`crate::index::stored`]); the store keeps bytes.
 
-use super::blob;
 use super::{Store, StoreError};
 use crate::features::Part;
-use crate::index::dictionary::{Dictionary, RowStats};
+use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
+use crate::index::stored::BlobKey;
 use crate::rank::training::TrainingInfo;
 use rusqlite::{Connection, OptionalExtension, params};
+use std::collections::BTreeMap;
 
 pub(crate) const INDEX_TABLES: &str = "
 CREATE TABLE IF NOT EXISTS models (
@@ -62,7 +64,7 @@ fn i64s_from_bytes(b: &[u8]) -> Option<Vec<i64>> {
     )
 }
 
-/// Stats columns: -1 - 2*mode is the mean, -2 - 2*mode is M2; -100 - mode the cohort size.
+/// Replaces a part's dictionary: its row map and every blob of `dict`.
 fn write_dictionary(
     tx: &Connection,
     part: Part,
@@ -78,26 +80,8 @@ fn write_dictionary(
         params![part.name(), ids.len() as i64, i64s_to_bytes(ids)],
     )?;
     let mut ins = tx.prepare("INSERT INTO dict_columns(part, col, data) VALUES (?1, ?2, ?3)")?;
-    for j in 0..dict.cols() {
-        ins.execute(params![
-            part.name(),
-            j as i64,
-            blob::f32_to_bytes(dict.column(j))
-        ])?;
-    }
-    for (mode, s) in dict.all_stats().iter().enumerate() {
-        let m = mode as i64;
-        ins.execute(params![
-            part.name(),
-            -1 - 2 * m,
-            blob::f32_to_bytes(&s.mean)
-        ])?;
-        ins.execute(params![part.name(), -2 - 2 * m, blob::f32_to_bytes(&s.m2)])?;
-        ins.execute(params![
-            part.name(),
-            -100 - m,
-            (s.cohort as u64).to_le_bytes().to_vec()
-        ])?;
+    for (key, bytes) in dict.to_blobs() {
+        ins.execute(params![part.name(), key.code(), bytes])?;
     }
     Ok(())
 }
@@ -184,12 +168,13 @@ impl Store {
         }
     }
 
-    fn column_blob(&self, part: Part, col: i64) -> Result<Option<Vec<u8>>, StoreError> {
+    /// The blob of a part's dictionary filed under `key`.
+    fn dictionary_blob(&self, part: Part, key: BlobKey) -> Result<Option<Vec<u8>>, StoreError> {
         let mut stmt = self
             .conn
             .prepare_cached("SELECT data FROM dict_columns WHERE part = ?1 AND col = ?2")?;
         Ok(stmt
-            .query_row(params![part.name(), col], |r| r.get(0))
+            .query_row(params![part.name(), key.code()], |r| r.get(0))
             .optional()?)
     }
 
@@ -201,44 +186,14 @@ impl Store {
         needed: Option<&[usize]>,
     ) -> Result<(Dictionary, Vec<i64>), StoreError> {
         let ids = self.dictionary_ids(part)?;
-        let rows = ids.len();
-        let corrupt =
-            |what: &str| StoreError::Corrupt(format!("dictionary of part {part}: {what}"));
-        let n = model.classes().len();
-        let mut columns: Vec<Option<Vec<f32>>> = vec![None; n];
-        for (j, slot) in columns.iter_mut().enumerate() {
-            if needed.is_some_and(|s| !s.contains(&j)) {
-                continue;
+        let mut blobs = BTreeMap::new();
+        for key in Dictionary::blob_keys(model, ids.len(), needed) {
+            if let Some(b) = self.dictionary_blob(part, key)? {
+                blobs.insert(key, b);
             }
-            if rows == 0 {
-                *slot = Some(Vec::new());
-                continue;
-            }
-            let b = self
-                .column_blob(part, j as i64)?
-                .ok_or_else(|| corrupt("missing column"))?;
-            *slot = Some(blob::f32_from_bytes(&b).ok_or_else(|| corrupt("column blob"))?);
         }
-        let mut stats: [RowStats; 3] = Default::default();
-        for (mode, s) in stats.iter_mut().enumerate() {
-            let m = mode as i64;
-            let get = |col: i64| -> Result<Vec<f32>, StoreError> {
-                match self.column_blob(part, col)? {
-                    Some(b) => blob::f32_from_bytes(&b).ok_or_else(|| corrupt("stats blob")),
-                    None => Ok(Vec::new()),
-                }
-            };
-            s.mean = get(-1 - 2 * m)?;
-            s.m2 = get(-2 - 2 * m)?;
-            s.cohort = match self.column_blob(part, -100 - m)? {
-                Some(b) if b.len() == 8 => {
-                    u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as usize
-                }
-                _ => 0,
-            };
-        }
-        let d = Dictionary::from_stored(model, rows, columns, stats)
-            .map_err(|e| corrupt(&e.to_string()))?;
+        let d = Dictionary::from_blobs(model, ids.len(), needed, |key| blobs.remove(&key))
+            .map_err(|e| StoreError::Corrupt(format!("dictionary of part {part}: {e}")))?;
         Ok((d, ids))
     }
 }
