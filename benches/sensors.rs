@@ -11,16 +11,13 @@ use buyofu::standardise::from_sensors::{
 };
 use buyofu::standardise::joint_centres::centres_from_fits;
 use buyofu::synth::sensors::{SimParams, simulate};
-use buyofu::synth::{SynthParams, generate};
+
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
+mod common;
+
 fn bench(c: &mut Criterion) {
-    let set = generate(&SynthParams {
-        performers: 1,
-        takes_per_performer: 4,
-        unlabelled_takes_per_performer: 0,
-        ..Default::default()
-    });
+    let set = common::synth_rows::one_performer(4);
     let texts: Vec<String> = set
         .takes
         .iter()

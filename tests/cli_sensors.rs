@@ -20,12 +20,7 @@ fn synth_set(
     dir: &std::path::Path,
     takes: usize,
 ) -> (buyofu::synth::SynthSet, buyofu::synth::WrittenSet) {
-    let set = buyofu::synth::generate(&buyofu::synth::SynthParams {
-        performers: 1,
-        takes_per_performer: takes,
-        unlabelled_takes_per_performer: 0,
-        ..Default::default()
-    });
+    let set = common::synth_rows::one_performer(takes);
     let written = buyofu::synth::write_set(&set, &dir.join("synth")).unwrap();
     (set, written)
 }

@@ -110,30 +110,19 @@ fn body_map_command_writes_an_editable_map_that_imports() {
         "[points]\nl_hand = { extend = \"L_Hand\", metres = 0.07 }\n",
     )
     .unwrap();
-    let db = dir.path().join("t.db");
-    cli(
-        &db,
-        &[
+    let import_with_map = |db: &str| {
+        let args = [
             "import",
             "--body-map",
             map.to_str().unwrap(),
             p.to_str().unwrap(),
-        ],
-    )
-    .ok();
+        ];
+        cli(&dir.path().join(db), &args).ok();
+    };
+    import_with_map("t.db");
     // The full guessed map imports too.
     std::fs::write(&map, &toml).unwrap();
-    let db2 = dir.path().join("t2.db");
-    cli(
-        &db2,
-        &[
-            "import",
-            "--body-map",
-            map.to_str().unwrap(),
-            p.to_str().unwrap(),
-        ],
-    )
-    .ok();
+    import_with_map("t2.db");
     // A non-human file: unplaced points marked, reason given.
     let (_, hand) = non_human_takes(5).into_iter().next().unwrap();
     let h = dir.path().join("hand.bvh");

@@ -69,13 +69,24 @@ fn amc_err(name: &str) -> FormatError {
     }
 }
 
-macro_rules! bvh_case {
-    ($test:ident, $file:literal, $line:expr, $($needle:literal),+) => {
+#[track_caller]
+fn bvh_strict_err(name: &str) -> FormatError {
+    bvh_err(name, &strict())
+}
+
+/// A test that reading fixture `$file` with `$read` fails at `$line`, the error
+/// naming the file and holding every needle.
+macro_rules! bad_case {
+    ($read:ident; $test:ident, $file:literal, $line:expr, $($needle:literal),+) => {
         #[test]
         fn $test() {
-            check(bvh_err($file, &strict()), $file, $line, &[$($needle),+]);
+            check($read($file), $file, $line, &[$($needle),+]);
         }
     };
+}
+
+macro_rules! bvh_case {
+    ($($case:tt)*) => { bad_case!(bvh_strict_err; $($case)*); };
 }
 
 bvh_case!(
@@ -313,12 +324,7 @@ fn file_too_big_and_missing_file() {
 }
 
 macro_rules! asf_case {
-    ($test:ident, $file:literal, $line:expr, $($needle:literal),+) => {
-        #[test]
-        fn $test() {
-            check(asf_err($file), $file, $line, &[$($needle),+]);
-        }
-    };
+    ($($case:tt)*) => { bad_case!(asf_err; $($case)*); };
 }
 
 asf_case!(
@@ -373,12 +379,7 @@ fn asf_empty_and_garbage() {
 }
 
 macro_rules! amc_case {
-    ($test:ident, $file:literal, $line:expr, $($needle:literal),+) => {
-        #[test]
-        fn $test() {
-            check(amc_err($file), $file, $line, &[$($needle),+]);
-        }
-    };
+    ($($case:tt)*) => { bad_case!(amc_err; $($case)*); };
 }
 
 amc_case!(

@@ -11,16 +11,10 @@ use buyofu::standardise::from_sensors::{ExtremityAxes, standardise_sensors};
 use buyofu::standardise::joint_centres::{N_JOINTS, SensorJoint};
 use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::sensors::{SimParams, simulate};
-use buyofu::synth::{SynthParams, generate};
 
 #[test]
 fn synthetic_take_round_trip() {
-    let set = generate(&SynthParams {
-        performers: 1,
-        takes_per_performer: 1,
-        unlabelled_takes_per_performer: 0,
-        ..Default::default()
-    });
+    let set = common::synth_rows::one_performer(1);
     let take = &set.takes[0].take;
     for (noise_mm, noise_deg, dropout) in [(0.0, 0.0, 0.0), (5.0, 1.0, 0.05)] {
         let sim = simulate(
@@ -103,12 +97,7 @@ fn synthetic_take_round_trip() {
 fn regression_noisy_knee_free_along_hinge_axis() {
     use buyofu::standardise::calibration::{CalibrationParams, calibrate};
     use buyofu::standardise::joint_centres::centres_from_fits;
-    let set = generate(&SynthParams {
-        performers: 1,
-        takes_per_performer: 3,
-        unlabelled_takes_per_performer: 0,
-        ..Default::default()
-    });
+    let set = common::synth_rows::one_performer(3);
     for noisy in [false, true] {
         let sims: Vec<_> = set
             .takes

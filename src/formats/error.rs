@@ -152,33 +152,27 @@ pub enum FormatError {
 impl FormatError {
     /// The file the error is about.
     pub fn file(&self) -> &str {
-        match self {
-            FormatError::Io { file, .. }
-            | FormatError::Syntax { file, .. }
-            | FormatError::NonFinite { file, .. }
-            | FormatError::ValueCount { file, .. }
-            | FormatError::FrameCount { file, .. }
-            | FormatError::Limit { file, .. }
-            | FormatError::Unknown { file, .. }
-            | FormatError::Duplicate { file, .. }
-            | FormatError::Invalid { file, .. }
-            | FormatError::Missing { file, .. } => file,
-        }
+        self.location().0
     }
 
     /// Where in the file, when a position applies.
     pub fn pos(&self) -> Option<Pos> {
+        self.location().1
+    }
+
+    /// The file and, but for I/O errors, the position.
+    fn location(&self) -> (&str, Option<Pos>) {
         match self {
-            FormatError::Io { .. } => None,
-            FormatError::Syntax { pos, .. }
-            | FormatError::NonFinite { pos, .. }
-            | FormatError::ValueCount { pos, .. }
-            | FormatError::FrameCount { pos, .. }
-            | FormatError::Limit { pos, .. }
-            | FormatError::Unknown { pos, .. }
-            | FormatError::Duplicate { pos, .. }
-            | FormatError::Invalid { pos, .. }
-            | FormatError::Missing { pos, .. } => Some(*pos),
+            FormatError::Io { file, .. } => (file, None),
+            FormatError::Syntax { file, pos, .. }
+            | FormatError::NonFinite { file, pos, .. }
+            | FormatError::ValueCount { file, pos, .. }
+            | FormatError::FrameCount { file, pos, .. }
+            | FormatError::Limit { file, pos, .. }
+            | FormatError::Unknown { file, pos, .. }
+            | FormatError::Duplicate { file, pos, .. }
+            | FormatError::Invalid { file, pos, .. }
+            | FormatError::Missing { file, pos, .. } => (file, Some(*pos)),
         }
     }
 }

@@ -655,21 +655,23 @@ pub fn map_posed(
     set(&mut out, NeckBase, PointSource::Joint(neck));
     set(&mut out, Head, PointSource::Joint(head));
     set(&mut out, HeadTop, head_top);
-    set(&mut out, RShoulder, PointSource::Joint(ra.shoulder));
-    set(&mut out, RElbow, PointSource::Joint(ra.elbow));
-    set(&mut out, RWrist, PointSource::Joint(ra.wrist));
-    set(&mut out, RHand, hand(ra));
-    set(&mut out, LShoulder, PointSource::Joint(la_.shoulder));
-    set(&mut out, LElbow, PointSource::Joint(la_.elbow));
-    set(&mut out, LWrist, PointSource::Joint(la_.wrist));
-    set(&mut out, LHand, hand(la_));
-    set(&mut out, RHip, PointSource::Joint(rl.hip));
-    set(&mut out, RKnee, PointSource::Joint(rl.knee));
-    set(&mut out, RAnkle, PointSource::Joint(rl.ankle));
-    set(&mut out, RToe, toe(rl));
-    set(&mut out, LHip, PointSource::Joint(ll.hip));
-    set(&mut out, LKnee, PointSource::Joint(ll.knee));
-    set(&mut out, LAnkle, PointSource::Joint(ll.ankle));
-    set(&mut out, LToe, toe(ll));
+    for (arm, [shoulder, elbow, wrist, hand_point]) in [
+        (ra, [RShoulder, RElbow, RWrist, RHand]),
+        (la_, [LShoulder, LElbow, LWrist, LHand]),
+    ] {
+        set(&mut out, shoulder, PointSource::Joint(arm.shoulder));
+        set(&mut out, elbow, PointSource::Joint(arm.elbow));
+        set(&mut out, wrist, PointSource::Joint(arm.wrist));
+        set(&mut out, hand_point, hand(arm));
+    }
+    for (leg, [hip, knee, ankle, toe_point]) in [
+        (rl, [RHip, RKnee, RAnkle, RToe]),
+        (ll, [LHip, LKnee, LAnkle, LToe]),
+    ] {
+        set(&mut out, hip, PointSource::Joint(leg.hip));
+        set(&mut out, knee, PointSource::Joint(leg.knee));
+        set(&mut out, ankle, PointSource::Joint(leg.ankle));
+        set(&mut out, toe_point, toe(leg));
+    }
     Ok(out)
 }

@@ -1,8 +1,18 @@
-//! Training rows of a synthetic set, shared by the tests and the benches
+//! Small synthetic sets and their training rows, shared by the tests and the benches
 //! (`benches/common` includes this file by path).
 
 use buyofu::features::PartFrames;
-use buyofu::synth::SynthSet;
+use buyofu::synth::{SynthParams, SynthSet, generate};
+
+/// One performer's `takes` labelled takes (default synthesis otherwise).
+pub fn one_performer(takes: usize) -> SynthSet {
+    generate(&SynthParams {
+        performers: 1,
+        takes_per_performer: takes,
+        unlabelled_takes_per_performer: 0,
+        ..Default::default()
+    })
+}
 
 /// The names and row-major feature vectors (`frames[i]` of take i) of every
 /// labelled segment of the set's labelled takes, in take order.

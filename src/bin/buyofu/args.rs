@@ -1,6 +1,7 @@
 //! Command-line arguments. Every option's doc states its default.
 
 use crate::choices::{DatasetArg, InputFormatArg, MethodArg, ProtocolArg};
+use buyofu::features::Part;
 use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -166,6 +167,11 @@ pub fn parse_kappa(s: &str) -> Result<f64, String> {
     } else {
         Err("expected a cumulative contribution above 0, got 0".into())
     }
+}
+
+/// The `--part` values given, else `default`.
+pub fn parts_or(given: &[Part], default: &[Part]) -> Vec<Part> {
+    if given.is_empty() { default } else { given }.to_vec()
 }
 
 /// `--points`: 2 to 100 resampled points.

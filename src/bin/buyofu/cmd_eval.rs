@@ -32,11 +32,7 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
             threshold,
             ..Default::default()
         },
-        parts: if a.part.is_empty() {
-            Part::ALL.to_vec()
-        } else {
-            a.part.clone()
-        },
+        parts: crate::args::parts_or(&a.part, &Part::ALL),
         min_pair_count: a.min_pair_count,
         segment: buyofu::segment::SegmentParams {
             sigma: a.sigma,

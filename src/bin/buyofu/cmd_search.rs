@@ -37,11 +37,7 @@ pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
             ScalingArg::Raw => Scaling::Raw,
         });
     }
-    let parts = if a.part.is_empty() {
-        Part::ALL.to_vec()
-    } else {
-        a.part.clone()
-    };
+    let parts = crate::args::parts_or(&a.part, &Part::ALL);
     let opts = TrainOptions {
         from: a.from.clone(),
         config,
@@ -293,11 +289,7 @@ pub fn segment(db: &Path, a: SegmentArgs) -> anyhow::Result<()> {
         f_max: a.f_max,
         ..Default::default()
     };
-    let parts = if a.part.is_empty() {
-        vec![Part::Whole]
-    } else {
-        a.part.clone()
-    };
+    let parts = crate::args::parts_or(&a.part, &[Part::Whole]);
     let opts = SegmentOptions {
         collections: a.collections.clone(),
         parts,
