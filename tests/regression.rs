@@ -24,6 +24,19 @@ fn code(o: &Output) -> i32 {
     o.status.code().unwrap_or(-1)
 }
 
+/// Moves the WAL into the main file and empties it.
+fn checkpoint(db: &Path) {
+    let c = rusqlite::Connection::open(db).unwrap();
+    c.execute_batch("PRAGMA wal_checkpoint(TRUNCATE)").unwrap();
+}
+
+/// A temporary folder holding [`trained_db`]'s database.
+fn trained() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    (dir, db)
+}
+
 /// A trained database of four small takes (two labelled motions each) in `dir/t.db`.
 fn trained_db(dir: &Path) -> PathBuf {
     let takes = write_takes(&dir.join("base"), 4, 40);
@@ -72,8 +85,7 @@ fn poisoned_bvh(frames: usize, frame_line: usize, value: &str) -> String {
 /// file and line, nothing is committed, and later imports work.
 #[test]
 fn absurd_values_are_refused_with_file_and_line_and_commit_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (dir, db) = trained();
     let before = fingerprint(&db);
     let bad = dir.path().join("poison.bvh");
     std::fs::write(&bad, poisoned_bvh(30, 3, "1e300")).unwrap();
@@ -135,8 +147,7 @@ fn absurd_asf_unit_is_refused() {
 /// before the commit leaves the database exactly as it was, and a retry works.
 #[test]
 fn import_and_index_commit_together_or_not_at_all() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (dir, db) = trained();
     let before = fingerprint(&db);
     let more = write_takes(&dir.path().join("more"), 2, 40);
     let folder = more[0].parent().unwrap().to_str().unwrap().to_string();
@@ -164,8 +175,7 @@ fn import_and_index_commit_together_or_not_at_all() {
 /// the largest allowed one runs in memory proportional to the hits.
 #[test]
 fn huge_top_is_a_usage_error_and_the_largest_allowed_runs() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (_dir, db) = trained();
     for top in ["1000000000", "18446744073709551615", "0", "-3"] {
         cli(&db, &["search", "walk", "--top", top])
             .note(format!("--top {top}"))
@@ -187,8 +197,7 @@ fn huge_top_is_a_usage_error_and_the_largest_allowed_runs() {
 /// --force; any other existing file needs --force.
 #[test]
 fn export_never_overwrites_the_database_or_a_source_file() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (dir, db) = trained();
     let before = fingerprint(&db);
     let src = dir.path().join("base/take_000.bvh");
     let src_bytes = std::fs::read(&src).unwrap();
@@ -281,8 +290,7 @@ fn fifos_and_devices_are_skipped_not_read() {
 /// timeout. It now says another buyofu process holds the database.
 #[test]
 fn a_locked_database_says_another_process_holds_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (dir, db) = trained();
     let conn = rusqlite::Connection::open(&db).unwrap();
     conn.execute_batch("BEGIN IMMEDIATE").unwrap();
     let more = write_takes(&dir.path().join("more"), 1, 30);
@@ -331,8 +339,7 @@ fn a_foreign_sqlite_file_is_refused_untouched() {
 /// output pipe is now a quiet exit 0.
 #[test]
 fn a_closed_output_pipe_is_a_quiet_exit() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (_dir, db) = trained();
     for args in [vec!["list"], vec!["search", "walk left", "--top", "100"]] {
         let (reader, writer) = std::io::pipe().unwrap();
         drop(reader);
@@ -401,12 +408,8 @@ fn a_bvh_with_a_byte_order_mark_imports() {
 /// (`database disk image is malformed: database disk image is malformed`).
 #[test]
 fn a_damaged_database_error_is_said_once() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
-    {
-        let c = rusqlite::Connection::open(&db).unwrap();
-        c.execute_batch("PRAGMA wal_checkpoint(TRUNCATE)").unwrap();
-    }
+    let (_dir, db) = trained();
+    checkpoint(&db);
     let mut bytes = std::fs::read(&db).unwrap();
     let n = bytes.len();
     for b in &mut bytes[4096..n.min(4096 * 6)] {
@@ -449,12 +452,8 @@ fn read_commands_never_create_a_database() {
 /// read-only folder). They open it read-only: the file is not modified.
 #[test]
 fn read_commands_leave_the_file_unmodified() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
-    {
-        let c = rusqlite::Connection::open(&db).unwrap();
-        c.execute_batch("PRAGMA wal_checkpoint(TRUNCATE)").unwrap();
-    }
+    let (_dir, db) = trained();
+    checkpoint(&db);
     let bytes = std::fs::read(&db).unwrap();
     for args in [
         vec!["list"],
@@ -470,8 +469,7 @@ fn read_commands_leave_the_file_unmodified() {
 /// Also seen: range errors exited 1 while other usage errors exited 2.
 #[test]
 fn every_usage_error_exits_2() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (dir, db) = trained();
     let f = dir.path().join("base/take_000.bvh");
     let f = f.to_str().unwrap();
     for args in [
@@ -501,8 +499,7 @@ fn every_usage_error_exits_2() {
 /// Also seen: `--in nosuch` returned 0 hits with exit 0.
 #[test]
 fn an_unknown_collection_is_an_error_naming_the_known_ones() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (_dir, db) = trained();
     for args in [
         vec!["search", "walk", "--in", "bsae"],
         vec!["segment", "--in", "bsae"],
@@ -568,8 +565,7 @@ fn many_labels_on_one_take_import() {
 /// in one transaction, and `check` finds a database whose dictionary lost rows.
 #[test]
 fn remove_and_check_keep_and_verify_a_whole_database() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (dir, db) = trained();
     let more = write_takes(&dir.path().join("more"), 2, 40);
     cli(
         &db,
@@ -615,8 +611,7 @@ fn remove_and_check_keep_and_verify_a_whole_database() {
 #[test]
 fn read_commands_work_in_a_read_only_folder() {
     use std::os::unix::fs::PermissionsExt;
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (dir, db) = trained();
     {
         let c = rusqlite::Connection::open(&db).unwrap();
         c.execute_batch("PRAGMA wal_checkpoint(TRUNCATE); PRAGMA journal_mode=WAL;")
@@ -677,8 +672,7 @@ fn read_commands_work_in_a_read_only_folder() {
 /// now indexed in the import's own transaction.
 #[test]
 fn sensor_takes_imported_after_training_are_indexed() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (dir, db) = trained();
     let src = dir.path().join("base/take_001.bvh");
     let tsv = dir.path().join("s.tsv");
     Cli::new()
@@ -709,8 +703,7 @@ fn sensor_takes_imported_after_training_are_indexed() {
 /// by `search`, must still answer.
 #[test]
 fn read_only_search_of_a_database_without_newer_tables() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = trained_db(dir.path());
+    let (_dir, db) = trained();
     {
         let c = rusqlite::Connection::open(&db).unwrap();
         c.execute_batch("DROP TABLE IF EXISTS synonyms").unwrap();

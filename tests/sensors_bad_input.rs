@@ -40,6 +40,15 @@ fn err(text: &str) -> String {
     s
 }
 
+/// Asserts that `text` fails to parse with an error holding every needle.
+#[track_caller]
+fn err_has(text: &str, needles: &[&str]) {
+    let e = err(text);
+    for n in needles {
+        assert!(e.contains(n), "no {n:?} in: {e}");
+    }
+}
+
 #[test]
 fn good_file_reads() {
     let t = parse(&good()).unwrap();
@@ -57,11 +66,7 @@ fn missing_sensors_are_named() {
         rows(0, &["l_hand", "r_foot"]),
         rows(1, &["l_hand", "r_foot"])
     );
-    let e = err(&text);
-    assert!(
-        e.contains("l_hand") && e.contains("r_foot") && e.contains("whole file"),
-        "{e}"
-    );
+    err_has(&text, &["l_hand", "r_foot", "whole file"]);
 }
 
 #[test]
@@ -72,28 +77,17 @@ fn frame_missing_a_sensor() {
         rows(1, &["chest"]),
         rows(2, &[])
     );
-    let e = err(&text);
-    assert!(
-        e.contains("line 21") && e.contains("frame 1") && e.contains("no row for chest"),
-        "{e}"
-    );
+    err_has(&text, &["line 21", "frame 1", "no row for chest"]);
 }
 
 #[test]
 fn frames_out_of_order_and_duplicates() {
     let text = format!("{HEADER}{}{}{}", rows(0, &[]), rows(2, &[]), rows(1, &[]));
-    let e = err(&text);
-    assert!(
-        e.contains("line 36, column 1") && e.contains("increasing order") && e.contains("frame 1"),
-        "{e}"
-    );
+    err_has(&text, &["line 36, column 1", "increasing order", "frame 1"]);
     let text = format!("{HEADER}{}0\thead\t0\t0\t0\t0\t0\t0\n", rows(0, &[]));
-    let e = err(&text);
-    assert!(
-        e.contains("line 21, column 3")
-            && e.contains("duplicate")
-            && e.contains("frame 0, sensor head"),
-        "{e}"
+    err_has(
+        &text,
+        &["line 21, column 3", "duplicate", "frame 0, sensor head"],
     );
 }
 
@@ -107,55 +101,52 @@ fn non_finite_values() {
             "{bad}: {e}"
         );
     }
-    let e = err(&good().replacen("\t0.2\t", "\tabc\t", 1));
-    assert!(e.contains("a number (z)") && e.contains("`abc`"), "{e}");
+    err_has(
+        &good().replacen("\t0.2\t", "\tabc\t", 1),
+        &["a number (z)", "`abc`"],
+    );
 }
 
 #[test]
 fn bad_headers() {
-    let e = err(&good().replace("# buyofu sensors 1", "# buyofu sensors 2"));
-    assert!(
-        e.contains("line 1, column 1") && e.contains("`# buyofu sensors 1`"),
-        "{e}"
+    err_has(
+        &good().replace("# buyofu sensors 1", "# buyofu sensors 2"),
+        &["line 1, column 1", "`# buyofu sensors 1`"],
     );
-    let e = err(&good().replace("# fps: 30\n", ""));
-    assert!(e.contains("# fps: N"), "{e}");
-    let e = err(&good().replace("# fps: 30", "# fps: 0"));
-    assert!(
-        e.contains("line 2, column 8") && e.contains("frame rate"),
-        "{e}"
+    err_has(&good().replace("# fps: 30\n", ""), &["# fps: N"]);
+    err_has(
+        &good().replace("# fps: 30", "# fps: 0"),
+        &["line 2, column 8", "frame rate"],
     );
-    let e = err(&good().replace("# units: m", "# units: inch"));
-    assert!(
-        e.contains("line 3, column 10") && e.contains("`m`, `cm` or `mm`"),
-        "{e}"
+    err_has(
+        &good().replace("# units: m", "# units: inch"),
+        &["line 3, column 10", "`m`, `cm` or `mm`"],
     );
-    let e = err(&good().replace("ZYX deg", "ZZX deg"));
-    assert!(e.contains("line 4") && e.contains("axis order"), "{e}");
-    let e = err(&good().replace("ZYX deg", "ZYX grad"));
-    assert!(e.contains("`deg` or `rad`"), "{e}");
-    let e = err(&good().replace("azimuth", "heading"));
-    assert!(
-        e.contains("line 5") && e.contains("column `azimuth`"),
-        "{e}"
+    err_has(
+        &good().replace("ZYX deg", "ZZX deg"),
+        &["line 4", "axis order"],
     );
-    let e = err("");
-    assert!(e.contains("end of file"), "{e}");
+    err_has(&good().replace("ZYX deg", "ZYX grad"), &["`deg` or `rad`"]);
+    err_has(
+        &good().replace("azimuth", "heading"),
+        &["line 5", "column `azimuth`"],
+    );
+    err_has("", &["end of file"]);
 }
 
 #[test]
 fn wrong_column_count_and_unknown_sensor() {
-    let e = err(&good().replacen("\t2\n", "\n", 1));
-    assert!(
-        e.contains("line 6, column 1") && e.contains("expected 8 values") && e.contains("found 7"),
-        "{e}"
+    err_has(
+        &good().replacen("\t2\n", "\n", 1),
+        &["line 6, column 1", "expected 8 values", "found 7"],
     );
-    let e = err(&good().replacen("\t2\n", "\t2\t9\n", 1));
-    assert!(e.contains("line 6, column") && e.contains("found 9"), "{e}");
-    let e = err(&good().replace("\tr_forearm\t", "\tright_forearm\t"));
-    assert!(
-        e.contains("unknown sensor `right_forearm`") && e.contains("--sensor-map"),
-        "{e}"
+    err_has(
+        &good().replacen("\t2\n", "\t2\t9\n", 1),
+        &["line 6, column", "found 9"],
+    );
+    err_has(
+        &good().replace("\tr_forearm\t", "\tright_forearm\t"),
+        &["unknown sensor `right_forearm`", "--sensor-map"],
     );
     // A sensor map renames it.
     let map =
@@ -173,8 +164,7 @@ fn wrong_column_count_and_unknown_sensor() {
 fn limits_and_gaps() {
     // A frame-number jump claims many frames: refused, nothing allocated from it.
     let text = format!("{HEADER}{}{}", rows(0, &[]), rows(4_000_000_000, &[]));
-    let e = err(&text);
-    assert!(e.contains("missing frames"), "{e}");
+    err_has(&text, &["missing frames"]);
     let opts = ReadOptions {
         limits: Limits {
             max_frames: 2,

@@ -9,6 +9,7 @@ mod common;
 use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
 use buyofu::skeleton::standard_body::Point;
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
+use std::path::PathBuf;
 
 /// The 10th percentile over frames of the slower ankle's speed, m/s.
 fn planted_foot_speed(t: &StandardisedTake) -> f64 {
@@ -37,32 +38,45 @@ fn check_bones(t: &StandardisedTake) {
     }
 }
 
+/// The files of `dir` whose names pass `keep`, with their names.
+fn files_named(dir: &std::path::Path, keep: impl Fn(&str) -> bool) -> Vec<(PathBuf, String)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if keep(&name) {
+            out.push((p, name));
+        }
+    }
+    out
+}
+
+/// Standard bones, and a planted foot slower than `max_speed` m/s.
+fn check_planted_and_standard(name: &str, st: &StandardisedTake, max_speed: f64) {
+    check_bones(st);
+    let v = planted_foot_speed(st);
+    eprintln!(
+        "{name}: planted foot {v:.3} m/s, own leg {:.3} m",
+        st.own_leg_m
+    );
+    assert!(v < max_speed, "{name}: planted foot slides at {v} m/s");
+}
+
 #[test]
 fn bandai_walk_foot_is_planted_and_bones_are_standard() {
     let Some(d) = common::shared_data() else {
         return;
     };
-    let dir = d.join("bandai-namco/dataset-2/data");
-    let mut n = 0;
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        let name = p.file_name().unwrap().to_string_lossy().to_string();
-        if !(name.contains("_walk_") && name.ends_with(".bvh")) {
-            continue;
-        }
+    let files = files_named(&d.join("bandai-namco/dataset-2/data"), |name| {
+        name.contains("_walk_") && name.ends_with(".bvh")
+    });
+    assert!(!files.is_empty());
+    for (p, name) in files {
         let take = read_bvh(&p, &ReadOptions::default()).unwrap();
         let st = standardise(&take, &StandardiseParams::default(), None).unwrap();
         assert!((st.metres_per_unit - 0.01).abs() < 1e-12, "Bandai is in cm");
-        check_bones(&st);
-        let v = planted_foot_speed(&st);
-        eprintln!(
-            "{name}: planted foot {v:.3} m/s, own leg {:.3} m",
-            st.own_leg_m
-        );
-        assert!(v < 0.2, "{name}: planted foot slides at {v} m/s");
-        n += 1;
+        check_planted_and_standard(&name, &st, 0.2);
     }
-    assert!(n > 0);
 }
 
 #[test]
@@ -70,14 +84,11 @@ fn hdm05_jog_foot_is_planted_and_bones_are_standard() {
     let Some(d) = common::shared_data() else {
         return;
     };
-    let dir = d.join("hdm05/amc");
-    let mut n = 0;
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        let name = p.file_name().unwrap().to_string_lossy().to_string();
-        if !(name.contains("jogLeftCircle") || name.contains("sneak")) {
-            continue;
-        }
+    let files = files_named(&d.join("hdm05/amc"), |name| {
+        name.contains("jogLeftCircle") || name.contains("sneak")
+    });
+    let n = files.len();
+    for (p, name) in files {
         let actor = name.split('_').nth(1).unwrap();
         let asf = read_asf(
             &d.join(format!("hdm05/asf/HDM_{actor}.asf")),
@@ -86,19 +97,12 @@ fn hdm05_jog_foot_is_planted_and_bones_are_standard() {
         .unwrap();
         let take = read_amc(&p, &asf, &ReadOptions::default()).unwrap();
         let st = standardise(&take, &StandardiseParams::default(), None).unwrap();
-        check_bones(&st);
-        let v = planted_foot_speed(&st);
-        eprintln!(
-            "{name}: planted foot {v:.3} m/s, own leg {:.3} m",
-            st.own_leg_m
-        );
-        assert!(v < 0.3, "{name}: planted foot slides at {v} m/s");
+        check_planted_and_standard(&name, &st, 0.3);
         assert!(
             (0.7..0.95).contains(&st.own_leg_m),
             "{name}: leg {}",
             st.own_leg_m
         );
-        n += 1;
     }
     assert!(n > 0);
 }
