@@ -1,5 +1,7 @@
 //! Feature invariances on synthetic performers (no licensed data needed).
 
+mod common;
+
 use buyofu::features::{FeatureParams, Part, PartFrames, feature_vector};
 use buyofu::formats::{ReadOptions, bvh_write::write_bvh, parse_bvh};
 use buyofu::standardise::{StandardiseParams, StandardisedTake, standardise};
@@ -18,13 +20,7 @@ fn through_bvh(t: &buyofu::skeleton::Take) -> StandardisedTake {
 
 #[test]
 fn t_pose_and_arms_down_skeletons_give_the_same_features() {
-    let mut r = Rng::new(11);
-    let a = Performer::random("pa", &mut r, RestPose::ArmsDown);
-    let mut t = a.clone();
-    t.rest = RestPose::TPose;
-    let plan = takes::plan_sequence(&mut Rng::new(3), 6, &mut vec![0; TRANSITIONS.len()]);
-    let (ta, segs) = takes::perform(&a, &plan, 30.0, &mut Rng::new(4));
-    let (tt, _) = takes::perform(&t, &plan, 30.0, &mut Rng::new(4));
+    let [(ta, segs), (tt, _)] = common::synth_rows::rest_pose_twins(11, 3, 6, 4);
     let (sa, st) = (through_bvh(&ta), through_bvh(&tt));
     // Written in cm; units come from the leg (issue 18): snapped to cm within
     // 10 % of the standard leg, else the measured scale (a short or tall

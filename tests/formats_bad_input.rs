@@ -69,6 +69,16 @@ fn amc_err(name: &str) -> FormatError {
     }
 }
 
+/// Default read options but for the limits `set` changes.
+fn limited(set: impl FnOnce(&mut Limits)) -> ReadOptions {
+    let mut limits = Limits::default();
+    set(&mut limits);
+    ReadOptions {
+        limits,
+        ..ReadOptions::default()
+    }
+}
+
 #[track_caller]
 fn bvh_strict_err(name: &str) -> FormatError {
     bvh_err(name, &strict())
@@ -288,13 +298,7 @@ fn bvh_million_joints_deep() {
 
 #[test]
 fn bvh_too_many_samples() {
-    let opts = ReadOptions {
-        limits: Limits {
-            max_samples: 5,
-            ..Limits::default()
-        },
-        ..ReadOptions::default()
-    };
+    let opts = limited(|l| l.max_samples = 5);
     let e = read_bvh(&fixture("valid.bvh"), &opts).unwrap_err();
     check(e, "valid.bvh", 17, &["max_samples", "at most 5", "found 6"]);
 }
@@ -309,13 +313,7 @@ fn token_too_long() {
 
 #[test]
 fn file_too_big_and_missing_file() {
-    let opts = ReadOptions {
-        limits: Limits {
-            max_file_bytes: 100,
-            ..Limits::default()
-        },
-        ..ReadOptions::default()
-    };
+    let opts = limited(|l| l.max_file_bytes = 100);
     let e = read_bvh(&fixture("valid.bvh"), &opts).unwrap_err();
     check(e, "valid.bvh", 1, &["max_file_bytes", "at most 100"]);
     let e = read_bvh(&fixture("does_not_exist.bvh"), &strict()).unwrap_err();

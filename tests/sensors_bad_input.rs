@@ -109,28 +109,26 @@ fn non_finite_values() {
 
 #[test]
 fn bad_headers() {
-    err_has(
-        &good().replace("# buyofu sensors 1", "# buyofu sensors 2"),
-        &["line 1, column 1", "`# buyofu sensors 1`"],
-    );
-    err_has(&good().replace("# fps: 30\n", ""), &["# fps: N"]);
-    err_has(
-        &good().replace("# fps: 30", "# fps: 0"),
-        &["line 2, column 8", "frame rate"],
-    );
-    err_has(
-        &good().replace("# units: m", "# units: inch"),
-        &["line 3, column 10", "`m`, `cm` or `mm`"],
-    );
-    err_has(
-        &good().replace("ZYX deg", "ZZX deg"),
-        &["line 4", "axis order"],
-    );
-    err_has(&good().replace("ZYX deg", "ZYX grad"), &["`deg` or `rad`"]);
-    err_has(
-        &good().replace("azimuth", "heading"),
-        &["line 5", "column `azimuth`"],
-    );
+    let cases: [(&str, &str, &[&str]); 7] = [
+        (
+            "# buyofu sensors 1",
+            "# buyofu sensors 2",
+            &["line 1, column 1", "`# buyofu sensors 1`"],
+        ),
+        ("# fps: 30\n", "", &["# fps: N"]),
+        ("# fps: 30", "# fps: 0", &["line 2, column 8", "frame rate"]),
+        (
+            "# units: m",
+            "# units: inch",
+            &["line 3, column 10", "`m`, `cm` or `mm`"],
+        ),
+        ("ZYX deg", "ZZX deg", &["line 4", "axis order"]),
+        ("ZYX deg", "ZYX grad", &["`deg` or `rad`"]),
+        ("azimuth", "heading", &["line 5", "column `azimuth`"]),
+    ];
+    for (from, to, needles) in cases {
+        err_has(&good().replace(from, to), needles);
+    }
     err_has("", &["end of file"]);
 }
 

@@ -1,16 +1,16 @@
 //! Synthetic set: determinism, boundaries, skeleton consistency, BVH structure,
 //! rest-pose independence.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use buyofu::formats::bvh_write::{write_bvh, zxy_degrees_to_quat};
 use buyofu::skeleton::{Skeleton, Take};
-use buyofu::synth::performer::Performer;
 use buyofu::synth::postures::{POSTURE_NAMES, TRANSITIONS};
-use buyofu::synth::rng::Rng;
-use buyofu::synth::skeleton::{N_JOINTS, RestPose, j};
-use buyofu::synth::{RestChoice, SynthParams, generate, takes, write_set};
+use buyofu::synth::skeleton::{N_JOINTS, j};
+use buyofu::synth::{RestChoice, SynthParams, generate, write_set};
 use glam::{DQuat, DVec3};
 
 fn small() -> SynthParams {
@@ -205,13 +205,7 @@ fn bone_lengths_constant_and_feet_on_floor() {
 
 #[test]
 fn t_pose_and_arms_down_move_identically() {
-    let mut r = Rng::new(77);
-    let a = Performer::random("pa", &mut r, RestPose::ArmsDown);
-    let mut t = a.clone();
-    t.rest = RestPose::TPose;
-    let plan = takes::plan_sequence(&mut Rng::new(5), 10, &mut vec![0; TRANSITIONS.len()]);
-    let (ta, sa) = takes::perform(&a, &plan, 30.0, &mut Rng::new(9));
-    let (tt, st) = takes::perform(&t, &plan, 30.0, &mut Rng::new(9));
+    let [(ta, sa), (tt, st)] = common::synth_rows::rest_pose_twins(77, 5, 10, 9);
     assert_eq!(sa, st);
     assert_ne!(ta.skeleton, tt.skeleton);
     assert!(tt.skeleton.joints[j::LOWER_ARM_L].offset.x > 20.0);

@@ -2,7 +2,31 @@
 //! (`benches/common` includes this file by path).
 
 use buyofu::features::PartFrames;
-use buyofu::synth::{SynthParams, SynthSet, generate};
+use buyofu::skeleton::Take;
+use buyofu::synth::postures::TRANSITIONS;
+use buyofu::synth::rng::Rng;
+use buyofu::synth::skeleton::RestPose;
+use buyofu::synth::{Performer, Segment, SynthParams, SynthSet, generate, takes};
+
+/// A random performer (seed `seed`) with the arms-down rest pose and its T-pose
+/// twin each performing the same plan of `motions` motions at 30 fps (plan seed
+/// `plan_seed`, performance seed `perform_seed`): the arms-down take first.
+pub fn rest_pose_twins(
+    seed: u64,
+    plan_seed: u64,
+    motions: usize,
+    perform_seed: u64,
+) -> [(Take, Vec<Segment>); 2] {
+    let a = Performer::random("pa", &mut Rng::new(seed), RestPose::ArmsDown);
+    let mut t = a.clone();
+    t.rest = RestPose::TPose;
+    let plan = takes::plan_sequence(
+        &mut Rng::new(plan_seed),
+        motions,
+        &mut vec![0; TRANSITIONS.len()],
+    );
+    [a, t].map(|p| takes::perform(&p, &plan, 30.0, &mut Rng::new(perform_seed)))
+}
 
 /// One performer's `takes` labelled takes (default synthesis otherwise).
 pub fn one_performer(takes: usize) -> SynthSet {
