@@ -268,20 +268,16 @@ fn run_fold(set: &EvalSet, f: &QbeFold, p: &QbeParams) -> Result<FoldOut, IndexE
     let (gx, _) = set.features(&clips(&mut f.gallery.iter().map(|u| u.0)), p.part, &params);
     let (qx, _) = set.features(&clips(&mut f.queries.iter().map(|u| u.0)), p.part, &params);
     let scale = FeatureScale::fit(&gx, dim);
-    let gallery = Views::new(
-        &model,
-        &Dictionary::compute(&model, &gx, dim)?,
-        &gx,
-        dim,
-        &scale,
-    )?;
-    let queries = Views::new(
-        &model,
-        &Dictionary::compute(&model, &qx, dim)?,
-        &qx,
-        dim,
-        &scale,
-    )?;
+    let views = |x: &[f32]| -> Result<Views, IndexError> {
+        Views::new(
+            &model,
+            &Dictionary::compute(&model, x, dim)?,
+            x,
+            dim,
+            &scale,
+        )
+    };
+    let (gallery, queries) = (views(&gx)?, views(&qx)?);
     let table = CompactTable::build(&gallery)?;
     let methods = [
         LikeMethod::Profile,

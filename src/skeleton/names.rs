@@ -179,9 +179,6 @@ mod tests {
             "KneeLeft",
             "l_knee",
         ];
-        for n in left {
-            assert_eq!(side_of(n), Some(Side::Left), "{n}");
-        }
         let right = [
             "RightToe",
             "R_Foot",
@@ -191,8 +188,10 @@ mod tests {
             "rtibia",
             "foot.r",
         ];
-        for n in right {
-            assert_eq!(side_of(n), Some(Side::Right), "{n}");
+        for (names, side) in [(&left[..], Side::Left), (&right[..], Side::Right)] {
+            for n in names {
+                assert_eq!(side_of(n), Some(side), "{n}");
+            }
         }
         for n in [
             "Hips",

@@ -262,12 +262,21 @@ impl Store {
 
     /// One take's record.
     pub fn take(&self, id: i64) -> Result<Option<TakeRecord>, StoreError> {
+        self.record_by_id(records::TAKE_SELECT, "t", id, records::take_from_row)
+    }
+
+    /// The row of `select` (a query over table alias `alias`) whose id is `id`.
+    fn record_by_id<T>(
+        &self,
+        select: &str,
+        alias: &str,
+        id: i64,
+        from_row: fn(&rusqlite::Row<'_>) -> rusqlite::Result<T>,
+    ) -> Result<Option<T>, StoreError> {
         let mut stmt = self
             .conn
-            .prepare(&format!("{} WHERE t.id = ?1", records::TAKE_SELECT))?;
-        Ok(stmt
-            .query_row(params![id], records::take_from_row)
-            .optional()?)
+            .prepare(&format!("{select} WHERE {alias}.id = ?1"))?;
+        Ok(stmt.query_row(params![id], from_row).optional()?)
     }
 
     /// Every take of the given collections (all when empty), by id.
@@ -315,12 +324,7 @@ impl Store {
 
     /// One basic motion.
     pub fn motion(&self, id: i64) -> Result<Option<MotionRecord>, StoreError> {
-        let mut stmt = self
-            .conn
-            .prepare(&format!("{} WHERE m.id = ?1", records::MOTION_SELECT))?;
-        Ok(stmt
-            .query_row(params![id], records::motion_from_row)
-            .optional()?)
+        self.record_by_id(records::MOTION_SELECT, "m", id, records::motion_from_row)
     }
 
     /// Basic motions matching a filter, by id.
