@@ -140,48 +140,52 @@ pub fn all_methods(baseline: BaselineParams) -> Vec<MethodSpec> {
     ));
     out.push(paper_method());
     let d = default_method();
-    if let Algo::Clafic(cfg) = &d.algo {
-        out.push(MethodSpec {
+    let ablation =
+        |label: &str, options: serde_json::Value, features: &FeatureParams, algo| MethodSpec {
             method: "ablation".into(),
-            label: "default without ZT-norm".into(),
-            options: json!({"base": "default", "zt_norm": false}),
-            features: d.features.clone(),
-            algo: Algo::Clafic(Config {
+            label: label.into(),
+            options,
+            features: features.clone(),
+            algo,
+        };
+    if let Algo::Clafic(cfg) = &d.algo {
+        out.push(ablation(
+            "default without ZT-norm",
+            json!({"base": "default", "zt_norm": false}),
+            &d.features,
+            Algo::Clafic(Config {
                 zt_norm: false,
                 ..*cfg
             }),
-        });
-        out.push(MethodSpec {
-            method: "ablation".into(),
-            label: "default with Z-norm only".into(),
-            options: json!({"base": "default", "t_norm": false}),
-            features: d.features.clone(),
-            algo: Algo::Clafic(Config {
+        ));
+        out.push(ablation(
+            "default with Z-norm only",
+            json!({"base": "default", "t_norm": false}),
+            &d.features,
+            Algo::Clafic(Config {
                 min_tnorm_count: usize::MAX,
                 ..*cfg
             }),
-        });
+        ));
     }
-    out.push(MethodSpec {
-        method: "ablation".into(),
-        label: "default without velocity".into(),
-        options: json!({"base": "default", "velocity": false}),
-        features: FeatureParams {
+    out.push(ablation(
+        "default without velocity",
+        json!({"base": "default", "velocity": false}),
+        &FeatureParams {
             velocity: false,
             ..d.features.clone()
         },
-        algo: d.algo.clone(),
-    });
-    out.push(MethodSpec {
-        method: "ablation".into(),
-        label: "default with time resampling".into(),
-        options: json!({"base": "default", "arc_length_mix": 0.0}),
-        features: FeatureParams {
+        d.algo.clone(),
+    ));
+    out.push(ablation(
+        "default with time resampling",
+        json!({"base": "default", "arc_length_mix": 0.0}),
+        &FeatureParams {
             arc_length_mix: 0.0,
             ..d.features.clone()
         },
-        algo: d.algo.clone(),
-    });
+        d.algo.clone(),
+    ));
     out.push(d);
     out
 }

@@ -655,23 +655,39 @@ pub fn map_posed(
     set(&mut out, NeckBase, PointSource::Joint(neck));
     set(&mut out, Head, PointSource::Joint(head));
     set(&mut out, HeadTop, head_top);
-    for (arm, [shoulder, elbow, wrist, hand_point]) in [
-        (ra, [RShoulder, RElbow, RWrist, RHand]),
-        (la_, [LShoulder, LElbow, LWrist, LHand]),
-    ] {
-        set(&mut out, shoulder, PointSource::Joint(arm.shoulder));
-        set(&mut out, elbow, PointSource::Joint(arm.elbow));
-        set(&mut out, wrist, PointSource::Joint(arm.wrist));
-        set(&mut out, hand_point, hand(arm));
-    }
-    for (leg, [hip, knee, ankle, toe_point]) in [
-        (rl, [RHip, RKnee, RAnkle, RToe]),
-        (ll, [LHip, LKnee, LAnkle, LToe]),
-    ] {
-        set(&mut out, hip, PointSource::Joint(leg.hip));
-        set(&mut out, knee, PointSource::Joint(leg.knee));
-        set(&mut out, ankle, PointSource::Joint(leg.ankle));
-        set(&mut out, toe_point, toe(leg));
+    let joint = PointSource::Joint;
+    let limbs = [
+        (
+            [RShoulder, RElbow, RWrist, RHand],
+            [
+                joint(ra.shoulder),
+                joint(ra.elbow),
+                joint(ra.wrist),
+                hand(ra),
+            ],
+        ),
+        (
+            [LShoulder, LElbow, LWrist, LHand],
+            [
+                joint(la_.shoulder),
+                joint(la_.elbow),
+                joint(la_.wrist),
+                hand(la_),
+            ],
+        ),
+        (
+            [RHip, RKnee, RAnkle, RToe],
+            [joint(rl.hip), joint(rl.knee), joint(rl.ankle), toe(rl)],
+        ),
+        (
+            [LHip, LKnee, LAnkle, LToe],
+            [joint(ll.hip), joint(ll.knee), joint(ll.ankle), toe(ll)],
+        ),
+    ];
+    for (points, sources) in limbs {
+        for (p, src) in points.into_iter().zip(sources) {
+            set(&mut out, p, src);
+        }
     }
     Ok(out)
 }
