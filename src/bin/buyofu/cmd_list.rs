@@ -27,11 +27,7 @@ pub fn list(db: &Path, a: ListArgs) -> anyhow::Result<()> {
             c.takes,
             c.basic_motions,
             c.frames,
-            if c.performers.is_empty() {
-                "-".to_string()
-            } else {
-                c.performers.join(", ")
-            }
+            crate::output::joined_or(&c.performers, "-")
         );
     }
     Ok(())

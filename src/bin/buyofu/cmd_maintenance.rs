@@ -40,11 +40,7 @@ pub fn check(db: &Path, a: CheckArgs) -> anyhow::Result<()> {
             db.display(),
             r.takes,
             r.motions,
-            if r.indexed_parts.is_empty() {
-                "none".to_string()
-            } else {
-                r.indexed_parts.join(", ")
-            }
+            crate::output::joined_or(&r.indexed_parts, "none")
         );
     } else {
         for p in &r.problems {

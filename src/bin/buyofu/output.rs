@@ -96,6 +96,15 @@ pub fn error(e: &anyhow::Error, json: bool) {
     }
 }
 
+/// The items joined with `, `, or `none` when there are none.
+pub fn joined_or(items: &[String], none: &str) -> String {
+    if items.is_empty() {
+        none.to_string()
+    } else {
+        items.join(", ")
+    }
+}
+
 /// `s` cut to at most `width` characters (an ellipsis marks the cut).
 pub fn fit(s: &str, width: usize) -> String {
     if s.chars().count() <= width {
