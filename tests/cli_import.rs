@@ -4,10 +4,19 @@
 mod common;
 
 use common::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn import(db: &Path, args: &[&str]) -> Cli {
     Cli::new().db(db).arg("import").args(args)
+}
+
+/// `dir/t.db` holding the `n` takes of `frames` frames written to `dir/folder`
+/// (whose paths come back too), imported as a folder.
+fn imported(dir: &Path, folder: &str, n: usize, frames: usize) -> (PathBuf, Vec<PathBuf>) {
+    let takes = write_takes(&dir.join(folder), n, frames);
+    let db = dir.join("t.db");
+    import(&db, &[dir.join(folder).to_str().unwrap()]).ok();
+    (db, takes)
 }
 
 #[test]
@@ -91,9 +100,7 @@ fn labels_file_cuts_named_motions() {
 #[test]
 fn bad_inputs_leave_database_unchanged() {
     let dir = tempfile::tempdir().unwrap();
-    let good = write_takes(&dir.path().join("good"), 2, 30);
-    let db = dir.path().join("t.db");
-    import(&db, &[good[0].parent().unwrap().to_str().unwrap()]).ok();
+    let (db, good) = imported(dir.path(), "good", 2, 30);
     let before = fingerprint(&db);
     let valid = humanoid_bvh(5, 0.0);
     let motion_at = valid.find("MOTION").unwrap();
@@ -219,9 +226,7 @@ fn bad_inputs_leave_database_unchanged() {
 #[test]
 fn newer_schema_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("t.db");
-    let good = write_takes(&dir.path().join("good"), 1, 20);
-    import(&db, &[good[0].to_str().unwrap()]).ok();
+    let (db, _) = imported(dir.path(), "good", 1, 20);
     {
         let c = rusqlite::Connection::open(&db).unwrap();
         c.execute(
@@ -239,9 +244,7 @@ fn newer_schema_is_refused() {
 #[test]
 fn crash_during_import_keeps_earlier_takes() {
     let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("t.db");
-    let first = write_takes(&dir.path().join("first"), 2, 30);
-    import(&db, &[first[0].parent().unwrap().to_str().unwrap()]).ok();
+    let (db, _) = imported(dir.path(), "first", 2, 30);
     let before = fingerprint(&db);
     let second = write_takes(&dir.path().join("second"), 6, 30);
     let out = import(&db, &[])
