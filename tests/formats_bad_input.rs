@@ -69,13 +69,34 @@ fn amc_err(name: &str) -> FormatError {
     }
 }
 
-macro_rules! bvh_case {
-    ($test:ident, $file:literal, $line:expr, $($needle:literal),+) => {
+/// Default read options but for the limits `set` changes.
+fn limited(set: impl FnOnce(&mut Limits)) -> ReadOptions {
+    let mut limits = Limits::default();
+    set(&mut limits);
+    ReadOptions {
+        limits,
+        ..ReadOptions::default()
+    }
+}
+
+#[track_caller]
+fn bvh_strict_err(name: &str) -> FormatError {
+    bvh_err(name, &strict())
+}
+
+/// A test that reading fixture `$file` with `$read` fails at `$line`, the error
+/// naming the file and holding every needle.
+macro_rules! bad_case {
+    ($read:ident; $test:ident, $file:literal, $line:expr, $($needle:literal),+) => {
         #[test]
         fn $test() {
-            check(bvh_err($file, &strict()), $file, $line, &[$($needle),+]);
+            check($read($file), $file, $line, &[$($needle),+]);
         }
     };
+}
+
+macro_rules! bvh_case {
+    ($($case:tt)*) => { bad_case!(bvh_strict_err; $($case)*); };
 }
 
 bvh_case!(
@@ -277,13 +298,7 @@ fn bvh_million_joints_deep() {
 
 #[test]
 fn bvh_too_many_samples() {
-    let opts = ReadOptions {
-        limits: Limits {
-            max_samples: 5,
-            ..Limits::default()
-        },
-        ..ReadOptions::default()
-    };
+    let opts = limited(|l| l.max_samples = 5);
     let e = read_bvh(&fixture("valid.bvh"), &opts).unwrap_err();
     check(e, "valid.bvh", 17, &["max_samples", "at most 5", "found 6"]);
 }
@@ -298,13 +313,7 @@ fn token_too_long() {
 
 #[test]
 fn file_too_big_and_missing_file() {
-    let opts = ReadOptions {
-        limits: Limits {
-            max_file_bytes: 100,
-            ..Limits::default()
-        },
-        ..ReadOptions::default()
-    };
+    let opts = limited(|l| l.max_file_bytes = 100);
     let e = read_bvh(&fixture("valid.bvh"), &opts).unwrap_err();
     check(e, "valid.bvh", 1, &["max_file_bytes", "at most 100"]);
     let e = read_bvh(&fixture("does_not_exist.bvh"), &strict()).unwrap_err();
@@ -313,12 +322,7 @@ fn file_too_big_and_missing_file() {
 }
 
 macro_rules! asf_case {
-    ($test:ident, $file:literal, $line:expr, $($needle:literal),+) => {
-        #[test]
-        fn $test() {
-            check(asf_err($file), $file, $line, &[$($needle),+]);
-        }
-    };
+    ($($case:tt)*) => { bad_case!(asf_err; $($case)*); };
 }
 
 asf_case!(
@@ -373,12 +377,7 @@ fn asf_empty_and_garbage() {
 }
 
 macro_rules! amc_case {
-    ($test:ident, $file:literal, $line:expr, $($needle:literal),+) => {
-        #[test]
-        fn $test() {
-            check(amc_err($file), $file, $line, &[$($needle),+]);
-        }
-    };
+    ($($case:tt)*) => { bad_case!(amc_err; $($case)*); };
 }
 
 amc_case!(

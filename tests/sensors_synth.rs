@@ -2,6 +2,8 @@
 //! virtual sensors to a `synth` take, write and read the file, estimate the
 //! joint centres and compare with the skeleton; then compare features.
 
+mod common;
+
 use buyofu::features::{FeatureParams, Part, feature_vector};
 use buyofu::formats::ReadOptions;
 use buyofu::formats::sensors::{SensorMap, parse_sensors, write_sensors};
@@ -9,16 +11,10 @@ use buyofu::standardise::from_sensors::{ExtremityAxes, standardise_sensors};
 use buyofu::standardise::joint_centres::{N_JOINTS, SensorJoint};
 use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::sensors::{SimParams, simulate};
-use buyofu::synth::{SynthParams, generate};
 
 #[test]
 fn synthetic_take_round_trip() {
-    let set = generate(&SynthParams {
-        performers: 1,
-        takes_per_performer: 1,
-        unlabelled_takes_per_performer: 0,
-        ..Default::default()
-    });
+    let set = common::synth_rows::one_performer(1);
     let take = &set.takes[0].take;
     for (noise_mm, noise_deg, dropout) in [(0.0, 0.0, 0.0), (5.0, 1.0, 0.05)] {
         let sim = simulate(
@@ -84,15 +80,9 @@ fn synthetic_take_round_trip() {
         let p = FeatureParams::default();
         let a = feature_vector(&sk, 0, nf - 1, Part::Whole, &p).unwrap();
         let b = feature_vector(&st.take, 0, nf - 1, Part::Whole, &p).unwrap();
-        let num: f64 = a
-            .iter()
-            .zip(&b)
-            .map(|(x, y)| ((x - y) as f64).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let den: f64 = a.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt();
-        eprintln!("  whole-body feature relative difference {:.3}", num / den);
-        assert!(num / den < 0.3, "{}", num / den);
+        let rel = common::relative_l2_f32(&a, &b);
+        eprintln!("  whole-body feature relative difference {rel:.3}");
+        assert!(rel < 0.3, "{rel}");
     }
 }
 
@@ -107,12 +97,7 @@ fn synthetic_take_round_trip() {
 fn regression_noisy_knee_free_along_hinge_axis() {
     use buyofu::standardise::calibration::{CalibrationParams, calibrate};
     use buyofu::standardise::joint_centres::centres_from_fits;
-    let set = generate(&SynthParams {
-        performers: 1,
-        takes_per_performer: 3,
-        unlabelled_takes_per_performer: 0,
-        ..Default::default()
-    });
+    let set = common::synth_rows::one_performer(3);
     for noisy in [false, true] {
         let sims: Vec<_> = set
             .takes

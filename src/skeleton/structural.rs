@@ -655,21 +655,39 @@ pub fn map_posed(
     set(&mut out, NeckBase, PointSource::Joint(neck));
     set(&mut out, Head, PointSource::Joint(head));
     set(&mut out, HeadTop, head_top);
-    set(&mut out, RShoulder, PointSource::Joint(ra.shoulder));
-    set(&mut out, RElbow, PointSource::Joint(ra.elbow));
-    set(&mut out, RWrist, PointSource::Joint(ra.wrist));
-    set(&mut out, RHand, hand(ra));
-    set(&mut out, LShoulder, PointSource::Joint(la_.shoulder));
-    set(&mut out, LElbow, PointSource::Joint(la_.elbow));
-    set(&mut out, LWrist, PointSource::Joint(la_.wrist));
-    set(&mut out, LHand, hand(la_));
-    set(&mut out, RHip, PointSource::Joint(rl.hip));
-    set(&mut out, RKnee, PointSource::Joint(rl.knee));
-    set(&mut out, RAnkle, PointSource::Joint(rl.ankle));
-    set(&mut out, RToe, toe(rl));
-    set(&mut out, LHip, PointSource::Joint(ll.hip));
-    set(&mut out, LKnee, PointSource::Joint(ll.knee));
-    set(&mut out, LAnkle, PointSource::Joint(ll.ankle));
-    set(&mut out, LToe, toe(ll));
+    let joint = PointSource::Joint;
+    let limbs = [
+        (
+            [RShoulder, RElbow, RWrist, RHand],
+            [
+                joint(ra.shoulder),
+                joint(ra.elbow),
+                joint(ra.wrist),
+                hand(ra),
+            ],
+        ),
+        (
+            [LShoulder, LElbow, LWrist, LHand],
+            [
+                joint(la_.shoulder),
+                joint(la_.elbow),
+                joint(la_.wrist),
+                hand(la_),
+            ],
+        ),
+        (
+            [RHip, RKnee, RAnkle, RToe],
+            [joint(rl.hip), joint(rl.knee), joint(rl.ankle), toe(rl)],
+        ),
+        (
+            [LHip, LKnee, LAnkle, LToe],
+            [joint(ll.hip), joint(ll.knee), joint(ll.ankle), toe(ll)],
+        ),
+    ];
+    for (points, sources) in limbs {
+        for (p, src) in points.into_iter().zip(sources) {
+            set(&mut out, p, src);
+        }
+    }
     Ok(out)
 }
