@@ -21,11 +21,9 @@ impl MotionSource {
 
     /// Parses `manual` / `auto`.
     pub fn from_name(s: &str) -> Option<MotionSource> {
-        match s {
-            "manual" => Some(MotionSource::Manual),
-            "auto" => Some(MotionSource::Auto),
-            _ => None,
-        }
+        [MotionSource::Manual, MotionSource::Auto]
+            .into_iter()
+            .find(|m| m.as_str() == s)
     }
 }
 
