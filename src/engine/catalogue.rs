@@ -10,7 +10,7 @@ use super::EngineError;
 use super::search::{SearchHit, motion_label};
 use crate::features::Part;
 use crate::rank::{MotionSource, RowInfo};
-use crate::store::{MotionFilter, Store};
+use crate::store::Store;
 use std::collections::HashMap;
 
 /// Frames per second assumed for a take that stores none (never after import).
@@ -42,12 +42,57 @@ struct MotionEntry {
     source: MotionSource,
 }
 
+/// Motion id -> catalogue index. SQLite row ids grow by one per insert, so
+/// after imports and re-segmenting they are mostly dense: then a table indexed
+/// by `id - first` (`u32::MAX`: no motion), else a hash map.
+#[derive(Debug, Clone)]
+enum IdIndex {
+    Dense { first: i64, slots: Vec<u32> },
+    Sparse(HashMap<i64, u32>),
+}
+
+impl Default for IdIndex {
+    fn default() -> Self {
+        IdIndex::Sparse(HashMap::new())
+    }
+}
+
+impl IdIndex {
+    /// The index of distinct `ids` (position i holds the i-th id).
+    fn new(ids: impl ExactSizeIterator<Item = i64> + Clone) -> IdIndex {
+        let n = ids.len();
+        let (Some(first), Some(last)) = (ids.clone().min(), ids.clone().max()) else {
+            return IdIndex::default();
+        };
+        let span = last.saturating_sub(first).saturating_add(1);
+        if span > 0 && (span as u64) <= 8 * n as u64 + 1024 {
+            let mut slots = vec![u32::MAX; span as usize];
+            for (i, id) in ids.enumerate() {
+                slots[(id - first) as usize] = i as u32;
+            }
+            IdIndex::Dense { first, slots }
+        } else {
+            IdIndex::Sparse(ids.enumerate().map(|(i, id)| (id, i as u32)).collect())
+        }
+    }
+
+    fn get(&self, id: i64) -> Option<u32> {
+        match self {
+            IdIndex::Dense { first, slots } => {
+                let i = usize::try_from(id.checked_sub(*first)?).ok()?;
+                slots.get(i).copied().filter(|&s| s != u32::MAX)
+            }
+            IdIndex::Sparse(m) => m.get(&id).copied(),
+        }
+    }
+}
+
 /// Motion metadata of a whole store.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Catalogue {
     takes: Vec<TakeEntry>,
     motions: Vec<MotionEntry>,
-    by_id: HashMap<i64, u32>,
+    by_id: IdIndex,
     /// Every collection's name (also those without motions), by index.
     collections: Vec<String>,
 }
@@ -89,9 +134,8 @@ impl Catalogue {
                 labelled: Vec::new(),
             });
         }
-        let motions = store.motions(&MotionFilter::default())?;
+        let motions = store.motion_spans()?;
         cat.motions.reserve(motions.len());
-        cat.by_id.reserve(motions.len());
         for m in motions {
             let Some(&take) = take_at.get(&m.take) else {
                 // A motion without its take (never after a committed write).
@@ -101,17 +145,17 @@ impl Catalogue {
             if m.source == MotionSource::Manual {
                 cat.takes[take as usize].labelled.push(at);
             }
-            cat.by_id.insert(m.id, at);
             cat.motions.push(MotionEntry {
                 id: m.id,
                 take,
-                start: m.start_frame,
-                end: m.end_frame,
+                start: m.frames.0,
+                end: m.frames.1,
                 part: m.part,
                 name: m.name.map(String::into_boxed_str),
                 source: m.source,
             });
         }
+        cat.by_id = IdIndex::new(cat.motions.iter().map(|m| m.id));
         Ok(cat)
     }
 
@@ -126,7 +170,17 @@ impl Catalogue {
     }
 
     fn entry(&self, id: i64) -> Option<&MotionEntry> {
-        self.by_id.get(&id).map(|&i| &self.motions[i as usize])
+        self.by_id.get(id).map(|i| &self.motions[i as usize])
+    }
+
+    /// The catalogue index of motion `id` (dense: `0..len`).
+    pub(crate) fn index_of(&self, id: i64) -> Option<u32> {
+        self.by_id.get(id)
+    }
+
+    /// Number of motions.
+    pub(crate) fn len(&self) -> usize {
+        self.motions.len()
     }
 
     fn seconds(&self, m: &MotionEntry) -> f64 {
@@ -248,5 +302,48 @@ impl Catalogue {
             ),
             _ => (i64::MIN + own, 0, 0),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::IdIndex;
+
+    /// Dense and sparse indices answer alike: every id its position, ids in
+    /// gaps, before, after or far away none (no panic on any id).
+    #[test]
+    fn id_index_dense_and_sparse_agree() {
+        let cases: Vec<Vec<i64>> = vec![
+            vec![],
+            vec![7],
+            (1..=1000).collect(),
+            (1..=1000).filter(|i| i % 3 != 0).collect(),
+            vec![5, 3, 9, 1],
+            vec![1, 2, 3, 1 << 40],
+            vec![i64::MIN, 0, i64::MAX],
+        ];
+        for ids in cases {
+            let idx = IdIndex::new(ids.iter().copied());
+            for (i, &id) in ids.iter().enumerate() {
+                assert_eq!(idx.get(id), Some(i as u32), "{ids:?}");
+            }
+            for probe in [i64::MIN, -1, 0, 4, 6, 999, 1001, 1 << 41, i64::MAX] {
+                let want = ids.iter().position(|&x| x == probe).map(|p| p as u32);
+                assert_eq!(idx.get(probe), want, "{probe} in {ids:?}");
+            }
+        }
+        assert!(matches!(
+            IdIndex::new(
+                (1..=1000i64)
+                    .filter(|i| i % 3 != 0)
+                    .collect::<Vec<_>>()
+                    .into_iter()
+            ),
+            IdIndex::Dense { .. }
+        ));
+        assert!(matches!(
+            IdIndex::new([1i64, 1 << 40].into_iter()),
+            IdIndex::Sparse(_)
+        ));
     }
 }

@@ -223,16 +223,21 @@ impl Searcher {
     fn map(&self, primary: Part, other: Part) -> Arc<[u32]> {
         let mut maps = self.maps.lock().unwrap_or_else(PoisonError::into_inner);
         Arc::clone(maps.entry((primary, other)).or_insert_with(|| {
-            let at: HashMap<i64, u32> = self.parts[&other]
-                .ids
-                .iter()
-                .enumerate()
-                .map(|(r, &id)| (id, r as u32))
-                .collect();
+            // Through the catalogue's dense motion numbers, not a hash per row.
+            let mut at = vec![u32::MAX; self.catalogue.len()];
+            for (r, &id) in self.parts[&other].ids.iter().enumerate() {
+                if let Some(i) = self.catalogue.index_of(id) {
+                    at[i as usize] = r as u32;
+                }
+            }
             self.parts[&primary]
                 .ids
                 .iter()
-                .map(|id| at.get(id).copied().unwrap_or(u32::MAX))
+                .map(|&id| {
+                    self.catalogue
+                        .index_of(id)
+                        .map_or(u32::MAX, |i| at[i as usize])
+                })
                 .collect()
         }))
     }

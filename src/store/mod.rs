@@ -347,6 +347,16 @@ impl Store {
             .collect())
     }
 
+    /// Every motion's span and name, ascending id (one pass over `motions`,
+    /// no join: the catalogue of a search).
+    pub fn motion_spans(&self) -> Result<Vec<MotionSpan>, StoreError> {
+        let mut stmt = self.conn.prepare(records::SPAN_SELECT)?;
+        let all = stmt
+            .query_map([], records::span_from_row)?
+            .collect::<Result<_, _>>()?;
+        Ok(all)
+    }
+
     /// A value from the `meta` table.
     pub fn meta(&self, key: &str) -> Result<Option<String>, StoreError> {
         Ok(self

@@ -6,24 +6,6 @@ use crate::standardise::StandardisedTake;
 pub use crate::rank::MotionSource;
 use crate::skeleton::SourceFormat;
 
-/// A stored text column parsed into its enum; an unknown spelling is a
-/// conversion error (the store reports it as corrupt), never a default.
-fn decode<T>(
-    r: &rusqlite::Row<'_>,
-    i: usize,
-    parse: impl Fn(&str) -> Option<T>,
-    what: &'static str,
-) -> rusqlite::Result<T> {
-    let s: String = r.get(i)?;
-    parse(&s).ok_or_else(|| {
-        rusqlite::Error::FromSqlConversionFailure(
-            i,
-            rusqlite::types::Type::Text,
-            format!("unknown {what} `{s}`").into(),
-        )
-    })
-}
-
 /// One collection's contents.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CollectionSummary {
@@ -97,6 +79,58 @@ pub(crate) fn take_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<TakeRecor
         units: r.get::<_, Option<String>>(13)?.unwrap_or_else(|| {
             crate::standardise::units::name_of(r.get(10).unwrap_or(1.0), "declared").to_string()
         }),
+    })
+}
+
+/// A motion's place in its take and its name: the `motions` table's own
+/// columns, without the take's strings or the words (what a search's
+/// catalogue reads for a million candidates).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotionSpan {
+    /// Row id.
+    pub id: i64,
+    /// Take id.
+    pub take: i64,
+    /// First and last frame (0-based, inclusive).
+    pub frames: (i64, i64),
+    /// Part the label is about.
+    pub part: Part,
+    /// Name (`None` for auto candidates).
+    pub name: Option<String>,
+    /// Labelled or automatic.
+    pub source: MotionSource,
+}
+
+/// A stored text column parsed into its enum, read without copying it; an
+/// unknown spelling is a conversion error (the store reports it as corrupt),
+/// never a default.
+fn decode<T>(
+    r: &rusqlite::Row<'_>,
+    i: usize,
+    parse: impl Fn(&str) -> Option<T>,
+    what: &'static str,
+) -> rusqlite::Result<T> {
+    let s = r.get_ref(i)?.as_str()?;
+    parse(s).ok_or_else(|| {
+        rusqlite::Error::FromSqlConversionFailure(
+            i,
+            rusqlite::types::Type::Text,
+            format!("unknown {what} `{s}`").into(),
+        )
+    })
+}
+
+pub(crate) const SPAN_SELECT: &str =
+    "SELECT id, take_id, start_frame, end_frame, part, name, source FROM motions ORDER BY id";
+
+pub(crate) fn span_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<MotionSpan> {
+    Ok(MotionSpan {
+        id: r.get(0)?,
+        take: r.get(1)?,
+        frames: (r.get(2)?, r.get(3)?),
+        part: decode(r, 4, Part::from_name, "motion part")?,
+        name: r.get(5)?,
+        source: decode(r, 6, MotionSource::from_name, "motion source")?,
     })
 }
 
