@@ -23,7 +23,7 @@ pub mod training;
 
 pub use error::RankError;
 pub use fusion::Fusion;
-pub use params::{Method, RankParams, ValidRankParams};
+pub use params::{Method, QueryOverrides, RankParams, ValidRankParams};
 pub use ranker::{PartIndex, RankInput, Ranking, Scorer, parse_query, rank};
 pub use rows::{MotionSource, RowInfo};
 pub use training::TrainingSet;

@@ -4,6 +4,7 @@ use super::error::RankError;
 use super::fusion::Fusion;
 use crate::index::baseline::BaselineParams;
 use crate::index::model::Weighting;
+use crate::index::query::QueryOptions;
 use crate::words::ClassMode;
 
 /// The ranking algorithm.
@@ -16,18 +17,43 @@ pub enum Method {
     Baseline,
 }
 
+/// Query options that override the model's own configuration, applied
+/// together when a query is parsed; each `None` keeps the model's
+/// (configuration V: pairs, -log P weighting, ZT-norm on).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct QueryOverrides {
+    /// Classes: words, pairs or direction-aware pairs.
+    pub mode: Option<ClassMode>,
+    /// -log P weighting.
+    pub weighting: Option<Weighting>,
+    /// ZT-norm.
+    pub zt_norm: Option<bool>,
+}
+
+impl QueryOverrides {
+    /// The model's query options with these overrides.
+    pub fn apply(&self, mut qo: QueryOptions) -> QueryOptions {
+        if let Some(m) = self.mode {
+            qo = qo.mode(m);
+        }
+        if let Some(w) = self.weighting {
+            qo = qo.weighting(w);
+        }
+        if let Some(z) = self.zt_norm {
+            qo = qo.zt_norm(z);
+        }
+        qo
+    }
+}
+
 /// Unchecked ranking parameters; every default is the shipped, measured one.
 /// Call [`RankParams::check`] before ranking.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RankParams {
     /// Method (default CLAFIC).
     pub method: Method,
-    /// Classes: words, pairs or direction-aware pairs (default: the model's).
-    pub mode: Option<ClassMode>,
-    /// -log P weighting (default: the model's, which is on).
-    pub weighting: Option<Weighting>,
-    /// ZT-norm (default: the model's, which is on for configuration V).
-    pub zt_norm: Option<bool>,
+    /// Overrides of the model's query options (default none).
+    pub query: QueryOverrides,
     /// How automatic candidates are scored (default [`Fusion::default`]: whole
     /// weighted 1, legs 0.5, duration prior 0.4). It applies when the primary part is the
     /// fusion's first part (a listed part that is not indexed drops out);
@@ -43,21 +69,6 @@ pub struct RankParams {
     pub baseline: BaselineParams,
 }
 
-impl Default for RankParams {
-    fn default() -> Self {
-        RankParams {
-            method: Method::Clafic,
-            mode: None,
-            weighting: None,
-            zt_norm: None,
-            fusion: Fusion::default(),
-            rivals: true,
-            suppress: Some(0.5),
-            baseline: BaselineParams::default(),
-        }
-    }
-}
-
 /// Checked [`RankParams`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValidRankParams(RankParams);
@@ -66,6 +77,20 @@ impl std::ops::Deref for ValidRankParams {
     type Target = RankParams;
     fn deref(&self) -> &RankParams {
         &self.0
+    }
+}
+
+impl Default for RankParams {
+    /// The shipped ranking, as measured (README, "Evaluation").
+    fn default() -> Self {
+        RankParams {
+            method: Method::Clafic,
+            query: QueryOverrides::default(),
+            fusion: Fusion::default(),
+            rivals: true,
+            suppress: Some(0.5),
+            baseline: BaselineParams::default(),
+        }
     }
 }
 

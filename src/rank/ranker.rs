@@ -81,16 +81,9 @@ pub fn parse_query(
     params: &ValidRankParams,
     synonyms: &Synonyms,
 ) -> Weight {
-    let mut qo = QueryOptions::from_config(model.config());
-    if let Some(m) = params.mode {
-        qo = qo.mode(m);
-    }
-    if let Some(w) = params.weighting {
-        qo = qo.weighting(w);
-    }
-    if let Some(z) = params.zt_norm {
-        qo = qo.zt_norm(z);
-    }
+    let qo = params
+        .query
+        .apply(QueryOptions::from_config(model.config()));
     let w = Weight::with_synonyms(model, text, &qo, synonyms);
     if params.rivals { w } else { w.without_rivals() }
 }

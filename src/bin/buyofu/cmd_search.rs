@@ -93,17 +93,17 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         explain: a.explain,
         rank: buyofu::rank::RankParams {
             method: a.method.into(),
-            mode: a.classes.map(|c| match c {
-                ClassesArg::Pairs => ClassMode::Pairs,
-                ClassesArg::Words => ClassMode::Words,
-                ClassesArg::Directed => ClassMode::DirectedPairs,
-            }),
-            weighting: if a.no_weighting {
-                Some(buyofu::index::model::Weighting::None)
-            } else {
-                None
+            query: buyofu::rank::QueryOverrides {
+                mode: a.classes.map(|c| match c {
+                    ClassesArg::Pairs => ClassMode::Pairs,
+                    ClassesArg::Words => ClassMode::Words,
+                    ClassesArg::Directed => ClassMode::DirectedPairs,
+                }),
+                weighting: a
+                    .no_weighting
+                    .then_some(buyofu::index::model::Weighting::None),
+                zt_norm: a.no_zt_norm.then_some(false),
             },
-            zt_norm: if a.no_zt_norm { Some(false) } else { None },
             suppress: if a.suppress >= 1.0 {
                 None
             } else {
