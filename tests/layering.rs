@@ -4,91 +4,36 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Each library module and the modules it may use (the README's
-/// "Architecture" table, bottom-up).
-const ALLOWED: &[(&str, &[&str])] = &[
-    ("linalg", &[]),
-    ("words", &[]),
-    ("subspace", &[]),
-    ("skeleton", &[]),
-    ("formats", &["skeleton"]),
-    ("standardise", &["formats", "skeleton"]),
-    ("synth", &["formats", "skeleton", "standardise"]),
-    ("features", &["skeleton", "standardise"]),
-    ("segment", &["features", "skeleton", "standardise"]),
-    ("index", &["features", "linalg", "subspace", "words"]),
-    (
-        "rank",
-        &[
-            "features", "index", "segment", "words", "subspace", "linalg",
-        ],
-    ),
-    (
-        "store",
-        &[
-            "features",
-            "index",
-            "rank",
-            "skeleton",
-            "standardise",
-            "words",
-        ],
-    ),
+/// Each library module and the modules it may use, space-separated (the
+/// README's "Architecture" table, bottom-up).
+const ALLOWED: &[(&str, &str)] = &[
+    ("linalg", ""),
+    ("words", ""),
+    ("subspace", ""),
+    ("skeleton", ""),
+    ("formats", "skeleton"),
+    ("standardise", "formats skeleton"),
+    ("synth", "formats skeleton standardise"),
+    ("features", "skeleton standardise"),
+    ("segment", "features skeleton standardise"),
+    ("index", "features linalg subspace words"),
+    ("rank", "features index segment words subspace linalg"),
+    ("store", "features index rank skeleton standardise words"),
     (
         "ingest",
-        &[
-            "features",
-            "formats",
-            "skeleton",
-            "standardise",
-            "store",
-            "words",
-        ],
+        "features formats skeleton standardise store words",
     ),
     (
         "eval",
-        &[
-            "features",
-            "index",
-            "ingest",
-            "rank",
-            "segment",
-            "skeleton",
-            "standardise",
-            "synth",
-            "words",
-            "subspace",
-        ],
+        "features index ingest rank segment skeleton standardise synth words subspace",
     ),
     (
         "engine",
-        &[
-            "features",
-            "formats",
-            "index",
-            "ingest",
-            "rank",
-            "segment",
-            "skeleton",
-            "standardise",
-            "store",
-            "words",
-            "subspace",
-        ],
+        "features formats index ingest rank segment skeleton standardise store words subspace",
     ),
     (
         "server",
-        &[
-            "engine",
-            "features",
-            "formats",
-            "index",
-            "rank",
-            "skeleton",
-            "standardise",
-            "store",
-            "words",
-        ],
+        "engine features formats index rank skeleton standardise store words",
     ),
 ];
 
@@ -127,7 +72,10 @@ fn uses(dir: &Path, out: &mut BTreeMap<String, Vec<String>>) {
 #[test]
 fn every_module_uses_only_the_modules_below_it() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let allowed: BTreeMap<&str, &[&str]> = ALLOWED.iter().copied().collect();
+    let allowed: BTreeMap<&str, Vec<&str>> = ALLOWED
+        .iter()
+        .map(|&(m, deps)| (m, deps.split_whitespace().collect()))
+        .collect();
     let mut bad = Vec::new();
     for (module, ok) in &allowed {
         let mut found = BTreeMap::new();

@@ -69,21 +69,26 @@ const LEGS: [Block; 5] = [
     ff(Point::RKnee),
     ff(Point::Waist),
 ];
-const WHOLE: [Block; 13] = [
-    pf(Point::Head),
-    pf(Point::RWrist),
-    pf(Point::RElbow),
-    pf(Point::RShoulder),
-    pf(Point::LWrist),
-    pf(Point::LElbow),
-    pf(Point::LShoulder),
-    pf(Point::Waist),
-    ff(Point::LAnkle),
-    ff(Point::RAnkle),
-    ff(Point::LKnee),
-    ff(Point::RKnee),
-    ff(Point::Waist),
-];
+/// The five parts in order (the whole body's feature vector is their concatenation).
+const PARTS: [&[Block]; 5] = [&HEAD, &RIGHT_ARM, &LEFT_ARM, &CHEST, &LEGS];
+const WHOLE: [Block; 13] = concatenated();
+
+/// [`PARTS`] one after the other (a const fn: the table is built at compile
+/// time, and a part's change shows in the whole body's at once).
+const fn concatenated() -> [Block; 13] {
+    let mut out = [pf(Point::Head); 13];
+    let (mut k, mut p) = (0, 0);
+    while p < PARTS.len() {
+        let mut i = 0;
+        while i < PARTS[p].len() {
+            out[k] = PARTS[p][i];
+            k += 1;
+            i += 1;
+        }
+        p += 1;
+    }
+    out
+}
 
 impl Part {
     /// Every part, `whole` last.
@@ -157,5 +162,18 @@ impl std::str::FromStr for Part {
         Part::from_name(s).ok_or_else(|| {
             format!("unknown part `{s}`; expected head, right-arm, left-arm, chest, legs or whole")
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The whole body's blocks are the five parts' blocks in order, every
+    /// one of them (none left at the fill value).
+    #[test]
+    fn whole_is_the_parts_concatenated() {
+        assert_eq!(WHOLE.to_vec(), PARTS.concat());
+        assert_eq!(PARTS.iter().map(|p| p.len()).sum::<usize>(), WHOLE.len());
     }
 }
