@@ -227,27 +227,15 @@ pub fn body_points(
             let mut out = [DVec3::ZERO; N_POINTS];
             let mut set = |p: Point, v: DVec3| out[p.index()] = v;
             set(Point::Waist, 0.5 * (j(J::RHip) + j(J::LHip)));
-            set(Point::NeckBase, j(J::Neck));
+            for x in J::ALL {
+                if let Some(p) = x.body_point() {
+                    set(p, j(x));
+                }
+            }
             let head_dir = take.orientation(f, Segment::Head) * axes.head;
             let head = j(J::Neck) + head_dir * len(Point::Head);
             set(Point::Head, head);
             set(Point::HeadTop, head + head_dir * len(Point::HeadTop));
-            for (p, x) in [
-                (Point::RShoulder, J::RShoulder),
-                (Point::RElbow, J::RElbow),
-                (Point::RWrist, J::RWrist),
-                (Point::LShoulder, J::LShoulder),
-                (Point::LElbow, J::LElbow),
-                (Point::LWrist, J::LWrist),
-                (Point::RHip, J::RHip),
-                (Point::RKnee, J::RKnee),
-                (Point::RAnkle, J::RAnkle),
-                (Point::LHip, J::LHip),
-                (Point::LKnee, J::LKnee),
-                (Point::LAnkle, J::LAnkle),
-            ] {
-                set(p, j(x));
-            }
             for (p, base, seg, axis) in [
                 (Point::RHand, J::RWrist, Segment::RHand, axes.r_hand),
                 (Point::LHand, J::LWrist, Segment::LHand, axes.l_hand),

@@ -16,6 +16,7 @@
 
 use super::calibration::{CalibrationParams, calibrate};
 use crate::formats::sensors::{N_SEGMENTS, Segment, SensorTake};
+use crate::skeleton::standard_body::Point;
 use glam::DVec3;
 
 /// Number of estimated joints.
@@ -99,6 +100,28 @@ impl SensorJoint {
             LKnee => "l_knee",
             LAnkle => "l_ankle",
         }
+    }
+
+    /// The standard body's point at this joint's centre (the neck joint is the
+    /// neck base; the spine joint has no point of its own).
+    pub fn body_point(self) -> Option<Point> {
+        use SensorJoint::*;
+        Some(match self {
+            Neck => Point::NeckBase,
+            Spine => return None,
+            RShoulder => Point::RShoulder,
+            RElbow => Point::RElbow,
+            RWrist => Point::RWrist,
+            LShoulder => Point::LShoulder,
+            LElbow => Point::LElbow,
+            LWrist => Point::LWrist,
+            RHip => Point::RHip,
+            RKnee => Point::RKnee,
+            RAnkle => Point::RAnkle,
+            LHip => Point::LHip,
+            LKnee => Point::LKnee,
+            LAnkle => Point::LAnkle,
+        })
     }
 
     /// The two segments: (i nearer the waist, j beside it).
