@@ -10,7 +10,6 @@ use buyofu::standardise::from_sensors::{
     ExtremityAxes, extremity_axes_session, standardise_sensors, standardise_with_centres,
 };
 use buyofu::standardise::joint_centres::centres_from_fits;
-use buyofu::synth::sensors::{SimParams, simulate};
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
@@ -18,28 +17,9 @@ mod common;
 
 fn bench(c: &mut Criterion) {
     let set = common::synth_rows::one_performer(4);
-    let texts: Vec<String> = set
-        .takes
+    let texts: Vec<String> = common::synth_rows::sensor_session(&set, 4, 3, 5.0, 1.0)
         .iter()
-        .take(4)
-        .enumerate()
-        .map(|(i, t)| {
-            let s = simulate(
-                &t.take,
-                None,
-                &SimParams {
-                    seed: 3,
-                    offset_m: 0.08,
-                    offset_min_m: 0.03,
-                    noise_seed: Some(i as u64),
-                    noise_mm: 5.0,
-                    noise_deg: 1.0,
-                    ..Default::default()
-                },
-            )
-            .expect("simulate");
-            write_sensors(&s.sensors)
-        })
+        .map(|s| write_sensors(&s.sensors))
         .collect();
     let frames: usize = set
         .takes

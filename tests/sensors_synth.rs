@@ -99,28 +99,8 @@ fn regression_noisy_knee_free_along_hinge_axis() {
     use buyofu::standardise::joint_centres::centres_from_fits;
     let set = common::synth_rows::one_performer(3);
     for noisy in [false, true] {
-        let sims: Vec<_> = set
-            .takes
-            .iter()
-            .take(3)
-            .enumerate()
-            .map(|(i, t)| {
-                simulate(
-                    &t.take,
-                    None,
-                    &SimParams {
-                        seed: 5,
-                        offset_m: 0.08,
-                        offset_min_m: 0.03,
-                        noise_seed: Some(i as u64),
-                        noise_mm: if noisy { 5.0 } else { 0.0 },
-                        noise_deg: if noisy { 1.0 } else { 0.0 },
-                        ..Default::default()
-                    },
-                )
-                .unwrap()
-            })
-            .collect();
+        let (mm, deg) = if noisy { (5.0, 1.0) } else { (0.0, 0.0) };
+        let sims = common::synth_rows::sensor_session(&set, 3, 5, mm, deg);
         let refs: Vec<_> = sims.iter().map(|s| &s.sensors).collect();
         let cal = calibrate(&refs, &CalibrationParams::default()).unwrap();
         assert_eq!(cal.takes, 3);

@@ -143,6 +143,31 @@ fn joint_of(map: &BodyMap, p: Point) -> Option<usize> {
     }
 }
 
+/// Each limb's segments from the trunk outward, and the points along it (the
+/// i-th segment runs from point i to point i + 1).
+const LIMBS: [([Segment; 3], [Point; 4]); 4] = {
+    use Point as P;
+    use Segment as S;
+    [
+        (
+            [S::RUpperArm, S::RForearm, S::RHand],
+            [P::RShoulder, P::RElbow, P::RWrist, P::RHand],
+        ),
+        (
+            [S::LUpperArm, S::LForearm, S::LHand],
+            [P::LShoulder, P::LElbow, P::LWrist, P::LHand],
+        ),
+        (
+            [S::RThigh, S::RShank, S::RFoot],
+            [P::RHip, P::RKnee, P::RAnkle, P::RToe],
+        ),
+        (
+            [S::LThigh, S::LShank, S::LFoot],
+            [P::LHip, P::LKnee, P::LAnkle, P::LToe],
+        ),
+    ]
+};
+
 /// The skeleton joint carrying each segment, and the point toward which its
 /// sensor sits (None: on the joint).
 fn segment_joint(take: &Take, map: &BodyMap, s: Segment) -> Option<(usize, Option<Point>)> {
@@ -160,18 +185,11 @@ fn segment_joint(take: &Take, map: &BodyMap, s: Segment) -> Option<(usize, Optio
                 .map(|j| (j, Some(P::NeckBase)));
         }
         S::Head => (P::Head, Some(P::HeadTop)),
-        S::RUpperArm => (P::RShoulder, Some(P::RElbow)),
-        S::RForearm => (P::RElbow, Some(P::RWrist)),
-        S::RHand => (P::RWrist, Some(P::RHand)),
-        S::LUpperArm => (P::LShoulder, Some(P::LElbow)),
-        S::LForearm => (P::LElbow, Some(P::LWrist)),
-        S::LHand => (P::LWrist, Some(P::LHand)),
-        S::RThigh => (P::RHip, Some(P::RKnee)),
-        S::RShank => (P::RKnee, Some(P::RAnkle)),
-        S::RFoot => (P::RAnkle, Some(P::RToe)),
-        S::LThigh => (P::LHip, Some(P::LKnee)),
-        S::LShank => (P::LKnee, Some(P::LAnkle)),
-        S::LFoot => (P::LAnkle, Some(P::LToe)),
+        // A limb segment sits on its proximal point, toward the next one.
+        limb => LIMBS.iter().find_map(|(segs, pts)| {
+            let i = segs.iter().position(|&x| x == limb)?;
+            Some((pts[i], Some(pts[i + 1])))
+        })?,
     };
     Some((joint_of(map, p)?, distal))
 }

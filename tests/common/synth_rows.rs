@@ -53,3 +53,34 @@ pub fn labelled_rows<'a>(set: &'a SynthSet, frames: &[PartFrames]) -> (Vec<&'a s
     }
     (names, x)
 }
+
+/// One sensor session over the first `takes` takes of `set`: one placement for
+/// all (attachment seed `seed`, offsets 3-8 cm from the joint, as on the skin),
+/// each take its own noise (seed = its index; `noise_mm` per axis, `noise_deg`
+/// per rotation axis).
+pub fn sensor_session(
+    set: &SynthSet,
+    takes: usize,
+    seed: u64,
+    noise_mm: f64,
+    noise_deg: f64,
+) -> Vec<buyofu::synth::sensors::Simulated> {
+    use buyofu::synth::sensors::{SimParams, simulate};
+    set.takes
+        .iter()
+        .take(takes)
+        .enumerate()
+        .map(|(i, t)| {
+            let p = SimParams {
+                seed,
+                offset_m: 0.08,
+                offset_min_m: 0.03,
+                noise_seed: Some(i as u64),
+                noise_mm,
+                noise_deg,
+                ..Default::default()
+            };
+            simulate(&t.take, None, &p).expect("simulate a synthetic take")
+        })
+        .collect()
+}
