@@ -126,16 +126,9 @@ impl Searcher {
             .ok_or(EngineError::NoModel(opts.part))?;
         let (_, any_auto) = me.allowed(&primary, opts);
         let mut others = Vec::new();
-        if any_auto && params.fusion.primary() == opts.part {
-            for p in params
-                .fusion
-                .parts()
-                .into_iter()
-                .filter(|&p| p != opts.part)
-            {
-                if let Some(lp) = LoadedPart::read(store, &me.catalogue, p, columns)? {
-                    others.push((p, lp));
-                }
+        for p in fused_others(opts, params, any_auto) {
+            if let Some(lp) = LoadedPart::read(store, &me.catalogue, p, columns)? {
+                others.push((p, lp));
             }
         }
         me.parts.insert(opts.part, primary);
@@ -255,16 +248,12 @@ impl Searcher {
             .get(&opts.part)
             .ok_or(EngineError::NoModel(opts.part))?;
         let t0 = std::time::Instant::now();
-        let weight = rank::parse_query(&primary.model, query, params, &self.synonyms);
         let (allowed, any_auto) = self.allowed(primary, opts);
-        let mut maps = Vec::new();
-        if any_auto && params.fusion.primary() == opts.part {
-            for p in params.fusion.parts() {
-                if p != opts.part && self.parts.contains_key(&p) {
-                    maps.push((p, self.map(opts.part, p)));
-                }
-            }
-        }
+        let maps: Vec<(Part, Arc<[u32]>)> = fused_others(opts, params, any_auto)
+            .into_iter()
+            .filter(|p| self.parts.contains_key(p))
+            .map(|p| (p, self.map(opts.part, p)))
+            .collect();
         let mut parts = vec![PartIndex {
             part: opts.part,
             model: &primary.model,
@@ -288,6 +277,11 @@ impl Searcher {
             synonyms: &self.synonyms,
         };
         let ranking = rank::rank(query, &input, params, opts.top)?;
+        // The ranking parsed the query for the primary part already.
+        let weight = match ranking.weight {
+            Some(w) => w,
+            None => rank::parse_query(&primary.model, query, params, &self.synonyms),
+        };
         let mut ranked: Vec<Ranked> = Vec::with_capacity(ranking.hits.len());
         for h in &ranking.hits {
             let ex = if opts.explain {
@@ -316,6 +310,21 @@ impl Searcher {
             },
         ))
     }
+}
+
+/// The parts other than the primary whose scores the candidates' ranking
+/// fuses: none unless auto candidates are ranked and the fusion starts with
+/// the primary part.
+fn fused_others(opts: &SearchOptions, params: &ValidRankParams, any_auto: bool) -> Vec<Part> {
+    if !any_auto || params.fusion.primary() != opts.part {
+        return Vec::new();
+    }
+    params
+        .fusion
+        .parts()
+        .into_iter()
+        .filter(|&p| p != opts.part)
+        .collect()
 }
 
 /// What a ranking produced, beside the parsed query.

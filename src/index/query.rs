@@ -478,23 +478,8 @@ impl Weight {
         })
     }
 
-    /// Scores of every row, in row order (the same f32 arithmetic as the scan).
-    pub fn score_all(&self, dict: &Dictionary) -> Result<Vec<f32>, IndexError> {
-        self.check(dict)?;
-        if self.classes.is_empty() {
-            return Ok(vec![0.0; dict.rows()]);
-        }
-        let kern = self.kernel(dict);
-        Ok(match self.specific_kernels(dict)? {
-            Some(sk) => (0..dict.rows())
-                .map(|i| specific_score(&kern, &sk, i))
-                .collect(),
-            None => (0..dict.rows()).map(|i| kern.score_one(i)).collect(),
-        })
-    }
-
     /// Scores of the listed rows, in list order (the same f32 arithmetic as the
-    /// scan and [`Weight::score_all`]): a ranking that reads a few rows of a
+    /// scan and [`Weight::score_row`]): a ranking that reads a few rows of a
     /// large dictionary (labelled motions among a million candidates) scores
     /// only those.
     pub fn score_rows(&self, dict: &Dictionary, rows: &[u32]) -> Result<Vec<f32>, IndexError> {

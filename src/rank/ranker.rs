@@ -298,17 +298,16 @@ fn finish(
     params: &ValidRankParams,
     top: usize,
 ) -> Result<Ranking, RankError> {
-    let order = |a: &Hit, b: &Hit| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row));
     let total = hits.len();
     let Some(t) = params.suppress else {
-        out.hits = select_top(&mut hits, top.min(total), order);
+        out.hits = select_top(&mut hits, top.min(total));
         return Ok(out);
     };
     let mut fetch = top.saturating_mul(20).max(100).min(total);
     loop {
         // Selection only permutes `hits`, and the order is total (score, then
         // row), so selecting again from the permuted rows gives the same prefix.
-        let sorted = select_top(&mut hits, fetch, order);
+        let sorted = select_top(&mut hits, fetch);
         let spans: Vec<(i64, usize, usize)> = sorted
             .iter()
             .map(|h| {
@@ -333,11 +332,7 @@ fn finish(
 /// for a few of many, one pass with a bounded heap; otherwise a partial
 /// selection, then a sort of the prefix. Both give the same hits (the order is
 /// total); the partial selection permutes `hits`.
-fn select_top(
-    hits: &mut [Hit],
-    k: usize,
-    order: impl Fn(&Hit, &Hit) -> std::cmp::Ordering,
-) -> Vec<Hit> {
+fn select_top(hits: &mut [Hit], k: usize) -> Vec<Hit> {
     if k == 0 {
         return Vec::new();
     }
@@ -345,15 +340,24 @@ fn select_top(
         return heap_top(hits, k);
     }
     if k < hits.len() {
-        hits.select_nth_unstable_by(k - 1, &order);
+        hits.select_nth_unstable_by(k - 1, rank_order);
     }
     let mut head = hits[..k.min(hits.len())].to_vec();
-    head.sort_by(&order);
+    head.sort_by(rank_order);
     head
 }
 
-/// A hit's place in the ranking order as one integer, smaller first: the
-/// score's total order (as `f32::total_cmp`), descending, then the row.
+/// The ranking order: best score first by `f32::total_cmp` (so a NaN ranks
+/// above every number, unlike `index::topk`, which counts it as -inf), ties
+/// by lower row. Total, so any selection gives the same prefix.
+fn rank_order(a: &Hit, b: &Hit) -> std::cmp::Ordering {
+    b.score.total_cmp(&a.score).then(a.row.cmp(&b.row))
+}
+
+/// A hit's place in [`rank_order`] as one integer, smaller first (the heap
+/// compares keys, not hits; `index::topk::TopK` is not used because its NaN
+/// rule differs and it needs rows in ascending order, which the two sources'
+/// hits are not).
 fn rank_key(h: &Hit) -> u64 {
     let b = h.score.to_bits() as i32;
     // Monotone in total_cmp order, as an unsigned number.
@@ -390,7 +394,6 @@ mod tests {
     /// same order, with ties, negative zero, infinities and NaN among the scores.
     #[test]
     fn heap_top_equals_partial_selection() {
-        let order = |a: &Hit, b: &Hit| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row));
         let mut x = 0x9E37_79B9_7F4A_7C15u64;
         for n in [1usize, 2, 17, 100, 1000] {
             let hits: Vec<Hit> = (0..n as u32)
@@ -412,7 +415,7 @@ mod tests {
                 .collect();
             for k in [1usize, 2, 5, 10, n] {
                 let mut a = hits.clone();
-                a.sort_by(order);
+                a.sort_by(rank_order);
                 a.truncate(k);
                 let b = heap_top(&hits, k.min(n));
                 let key = |v: &[Hit]| {
