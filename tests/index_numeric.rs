@@ -7,24 +7,8 @@ use buyofu::index::{
 use buyofu::subspace::{ClaficParams, DimRule, Route, Scaling};
 use buyofu::words::{ClassKey, ClassMode};
 
-/// SplitMix64: a tiny seeded generator for reproducible synthetic data.
-struct Rng(u64);
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        z ^ (z >> 31)
-    }
-    fn unif(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self) -> f64 {
-        let (u, v) = (self.unif().max(1e-300), self.unif());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+mod common;
+use common::random_model::{Rng, random_model};
 
 fn tiny(config: &Config) -> (Model, Dictionary) {
     // a+b: (1,0,0), (0,2,0); a+c: (0,0,3). Query row 3: (1,1,1).
@@ -215,34 +199,6 @@ fn clafic_classifies_synthetic_classes() {
             .count();
         assert!(in_class >= n_test - 1, "zt={zt}: {in_class}");
     }
-}
-
-fn random_model(seed: u64, zt: bool, mode: ClassMode) -> (Model, Dictionary, Vec<f32>) {
-    let mut rng = Rng(seed);
-    let dim = 24;
-    let vocab = [
-        "walk", "run", "left", "right", "arm", "leg", "kick", "punch",
-    ];
-    let mut names = Vec::new();
-    for _ in 0..120 {
-        let k = 1 + (rng.next_u64() % 4) as usize;
-        let mut w: Vec<&str> = (0..k)
-            .map(|_| vocab[(rng.next_u64() % 8) as usize])
-            .collect();
-        if k >= 2 {
-            w.insert(1, "->");
-        }
-        names.push(w.join(" "));
-    }
-    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let feats: Vec<f32> = (0..120 * dim).map(|_| rng.gauss() as f32).collect();
-    let mut cfg = Config::default_v();
-    cfg.zt_norm = zt;
-    cfg.mode = mode;
-    let model = Model::train(&cfg, &refs, &feats, dim).unwrap();
-    let probe: Vec<f32> = (0..1000 * dim).map(|_| rng.gauss() as f32).collect();
-    let dict = Dictionary::compute(&model, &probe, dim).unwrap();
-    (model, dict, probe)
 }
 
 /// Seeds, ZT-norm and class modes of the random models the scan tests use.

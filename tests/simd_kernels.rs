@@ -9,7 +9,7 @@ use buyofu::index::TopK;
 use buyofu::linalg::bf16::split;
 use buyofu::linalg::simd::{
     self, ColumnScan, Isa, IsaError, TNorm, TileRows, accumulate_on, any_non_finite_on,
-    norm2_f64_on, pack_lhs_tiles_on, scan_on,
+    norm2_f64_on, pack_lhs_tiles_on, scan_on, score_into_on,
 };
 use proptest::prelude::*;
 
@@ -193,6 +193,14 @@ proptest! {
         prop_assert_eq!(run(Isa::Scalar), brute.clone());
         for isa in vector_isas() {
             prop_assert_eq!(run(isa), brute.clone(), "{}", isa);
+        }
+        // Every score of the range, as the fused candidates' ranking reads them.
+        let want: Vec<u32> = scores.iter().map(|s| s.0.to_bits()).collect();
+        for isa in Isa::host() {
+            let mut out = vec![f32::NAN; rows - from];
+            score_into_on(isa, &scan_k, from, &mut out);
+            let got: Vec<u32> = out.iter().map(|s| s.to_bits()).collect();
+            prop_assert_eq!(&got, &want, "score_into on {}", isa);
         }
     }
 }

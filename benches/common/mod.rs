@@ -29,24 +29,11 @@ pub fn hdm05_first_fold(what: &str) -> Option<(EvalSet, Fold)> {
     Some((set, fold))
 }
 
-/// SplitMix64.
-pub struct Rng(pub u64);
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        z ^ (z >> 31)
-    }
-    pub fn unif(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn gauss(&mut self) -> f64 {
-        let (u, v) = (self.unif().max(1e-300), self.unif());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+/// SplitMix64 (the integration tests' generator, one definition).
+#[path = "../../tests/common/random_model.rs"]
+#[allow(dead_code)]
+mod random_model;
+pub use random_model::Rng;
 
 /// `m` names of 3-4 words from a vocabulary of `v` words, and features in which every
 /// word adds its own random direction (plus noise), so classes have real structure.

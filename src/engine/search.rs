@@ -283,7 +283,8 @@ fn baseline(
     )?;
     let input = RankInput {
         rows: &rows,
-        allowed: None,
+        allowed: rank::RowSet::All,
+        index: None,
         scorer: Scorer::Baseline {
             baseline: &b,
             features: &cf,

@@ -17,13 +17,16 @@ use crate::features::Part;
 use crate::index::Dictionary;
 use crate::index::model::Model;
 use crate::index::query::Weight;
+use crate::rank::rows::{intersect_ranges, push_row};
 use crate::rank::{
-    self, MotionSource, PartIndex, RankInput, RowInfo, Scorer, ValidRankParams,
+    self, MotionSource, PartIndex, RankInput, RowIndex, RowInfo, RowSet, Scorer, ValidRankParams,
     training::TrainingInfo,
 };
 use crate::store::Store;
 use crate::words::{ClassMode, Synonyms};
+use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap};
+use std::ops::Range;
 use std::sync::{Arc, Mutex, PoisonError};
 
 /// One part's model, training description and dictionary, with the ranking's
@@ -37,9 +40,11 @@ struct LoadedPart {
     ids: Vec<i64>,
     /// The ranking's view of each row.
     rows: Vec<RowInfo>,
-    /// Each row's collection index, times 2, plus 1 for an auto candidate: the
-    /// filters read this one array, not the catalogue.
-    tags: Vec<u32>,
+    /// The rows of each source as ranges, and their log durations.
+    index: RowIndex,
+    /// The rows of each collection (by catalogue collection index) as ranges:
+    /// a collection filter reads these, not a row at a time.
+    collections: Vec<Vec<Range<u32>>>,
 }
 
 impl LoadedPart {
@@ -57,21 +62,23 @@ impl LoadedPart {
         let needed = columns(&model);
         let (dict, ids) = store.dictionary(part, &model, needed.as_deref())?;
         let rows: Vec<RowInfo> = ids.iter().map(|&id| cat.row(id)).collect();
-        let tags = ids
-            .iter()
-            .zip(&rows)
-            .map(|(&id, r)| {
-                let c = cat.collection_of(id).unwrap_or(u32::MAX >> 1);
-                c << 1 | (r.source == MotionSource::Auto) as u32
-            })
-            .collect();
+        let mut collections = vec![Vec::new(); cat.collection_names().len()];
+        for (r, &id) in ids.iter().enumerate() {
+            if let Some(list) = cat
+                .collection_of(id)
+                .and_then(|c| collections.get_mut(c as usize))
+            {
+                push_row(list, r as u32);
+            }
+        }
         Ok(Some(LoadedPart {
             model,
             info,
             dict,
             ids,
+            index: RowIndex::new(&rows),
             rows,
-            tags,
+            collections,
         }))
     }
 }
@@ -192,24 +199,42 @@ impl Searcher {
         }
     }
 
-    /// Rows of `part` under the filters of `opts`, ascending (`None`: no
-    /// filter), and whether any of them is an auto candidate.
-    fn allowed(&self, part: &LoadedPart, opts: &SearchOptions) -> (Option<Vec<u32>>, bool) {
-        let is_auto = |t: u32| t & 1 == 1;
-        if opts.collections.is_empty() && opts.source.is_none() {
-            return (None, part.tags.iter().any(|&t| is_auto(t)));
-        }
-        let colls = self.catalogue.collection_indices(&opts.collections);
-        let want_auto = opts.source.map(|s| s == MotionSource::Auto);
-        let pass = |t: u32| {
-            want_auto.is_none_or(|a| a == is_auto(t))
-                && (opts.collections.is_empty() || colls.contains(&(t >> 1)))
+    /// Rows of `part` under the filters of `opts` as ascending ranges (`None`:
+    /// no filter), and whether any of them is an auto candidate.
+    fn allowed<'p>(
+        &self,
+        part: &'p LoadedPart,
+        opts: &SearchOptions,
+    ) -> (Option<Cow<'p, [Range<u32>]>>, bool) {
+        let ix = &part.index;
+        let by_source = match opts.source {
+            None => None,
+            Some(MotionSource::Auto) => Some(&ix.auto[..]),
+            Some(MotionSource::Manual) => Some(&ix.manual[..]),
         };
-        let rows: Vec<u32> = (0..part.tags.len() as u32)
-            .filter(|&r| pass(part.tags[r as usize]))
-            .collect();
-        let any_auto = rows.iter().any(|&r| is_auto(part.tags[r as usize]));
-        (Some(rows), any_auto)
+        let allowed: Option<Cow<'p, [Range<u32>]>> = if opts.collections.is_empty() {
+            by_source.map(Cow::Borrowed)
+        } else {
+            let mut rows: Vec<Range<u32>> = self
+                .catalogue
+                .collection_indices(&opts.collections)
+                .into_iter()
+                .filter_map(|c| part.collections.get(c as usize))
+                .flatten()
+                .cloned()
+                .collect();
+            rows.sort_by_key(|r| r.start);
+            let rows = merge_ranges(rows);
+            Some(Cow::Owned(match by_source {
+                Some(src) => intersect_ranges(&rows, src),
+                None => rows,
+            }))
+        };
+        let any_auto = match &allowed {
+            None => !ix.auto.is_empty(),
+            Some(a) => !intersect_ranges(a, &ix.auto).is_empty(),
+        };
+        (allowed, any_auto)
     }
 
     /// `other`'s row of each of `primary`'s rows.
@@ -271,7 +296,8 @@ impl Searcher {
         }));
         let input = RankInput {
             rows: &primary.rows,
-            allowed: allowed.as_deref(),
+            allowed: allowed.as_deref().map_or(RowSet::All, RowSet::Ranges),
+            index: Some(&primary.index),
             scorer: Scorer::Clafic(parts),
             training: &primary.info.units,
             synonyms: &self.synonyms,
@@ -390,6 +416,18 @@ fn explain(
             normalised: p.z.map(|_| p.value),
         })
         .collect())
+}
+
+/// `ranges` sorted by start, overlapping or touching ones joined.
+fn merge_ranges(ranges: Vec<Range<u32>>) -> Vec<Range<u32>> {
+    let mut out: Vec<Range<u32>> = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        match out.last_mut() {
+            Some(last) if r.start <= last.end => last.end = last.end.max(r.end),
+            _ => out.push(r),
+        }
+    }
+    out
 }
 
 fn ms(t0: std::time::Instant) -> f64 {

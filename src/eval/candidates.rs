@@ -402,7 +402,8 @@ impl FoldIndex {
         let synonyms = Synonyms::default();
         let input = RankInput {
             rows: &self.rows,
-            allowed: None,
+            allowed: rank::RowSet::All,
+            index: None,
             scorer,
             training: &self.training,
             synonyms: &synonyms,

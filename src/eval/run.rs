@@ -352,7 +352,8 @@ pub fn run_clip_protocol(
         let synonyms = Synonyms::default();
         let input = RankInput {
             rows: &rows,
-            allowed: None,
+            allowed: rank::RowSet::All,
+            index: None,
             scorer,
             training: &training,
             synonyms: &synonyms,

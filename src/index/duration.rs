@@ -56,9 +56,22 @@ impl DurationPrior {
 
     /// z^2 / 2 of a duration in seconds (0 at the mean).
     pub fn penalty(&self, seconds: f64) -> f64 {
-        let z = (seconds.max(1e-9).ln() - self.mean) / self.sd;
+        self.penalty_ln(ln_seconds(seconds))
+    }
+
+    /// [`DurationPrior::penalty`] of a duration given as [`ln_seconds`] (a
+    /// ranking over many rows takes each row's logarithm once, not per query).
+    #[inline]
+    pub fn penalty_ln(&self, ln_s: f64) -> f64 {
+        let z = (ln_s - self.mean) / self.sd;
         0.5 * z * z
     }
+}
+
+/// The prior's argument: `ln(max(seconds, 1e-9))` (a zero duration stays finite).
+#[inline]
+pub fn ln_seconds(seconds: f64) -> f64 {
+    seconds.max(1e-9).ln()
 }
 
 #[cfg(test)]

@@ -393,11 +393,24 @@ impl Weight {
         if self.classes.is_empty() || k == 0 {
             return Ok(Vec::new());
         }
-        let kern = self.kernel(dict);
-        if let Some(sk) = self.specific_kernels(dict)? {
-            let score = |i: usize| specific_score(&kern, &sk, i);
+        if self.specific.is_some() {
+            // Sub-query ranking: every name kernel scored a block of rows at a time.
+            let scorer = self.scorer(dict)?;
+            let mut buf = vec![0.0f32; SPECIFIC_BLOCK];
+            let mut push_run = |from: usize, to: usize, top: &mut TopK| {
+                let mut s = from;
+                while s < to {
+                    let e = (s + SPECIFIC_BLOCK).min(to);
+                    let out = &mut buf[..e - s];
+                    scorer.score_into(s, out);
+                    for (i, &x) in out.iter().enumerate() {
+                        top.push((s + i) as u32, x);
+                    }
+                    s = e;
+                }
+            };
             match *filter {
-                RowFilter::All => (0..rows).for_each(|i| top.push(i as u32, score(i))),
+                RowFilter::All => push_run(0, rows, &mut top),
                 RowFilter::Sorted(ids) => {
                     if ids.windows(2).any(|w| w[0] >= w[1]) {
                         return Err(IndexError::Filter("row ids not strictly ascending"));
@@ -405,12 +418,20 @@ impl Weight {
                     if ids.last().is_some_and(|&r| r as usize >= rows) {
                         return Err(IndexError::Filter("row id past the end"));
                     }
-                    ids.iter().for_each(|&r| top.push(r, score(r as usize)));
+                    let mut a = 0;
+                    while a < ids.len() {
+                        let mut b = a + 1;
+                        while b < ids.len() && ids[b] == ids[b - 1] + 1 {
+                            b += 1;
+                        }
+                        push_run(ids[a] as usize, ids[b - 1] as usize + 1, &mut top);
+                        a = b;
+                    }
                 }
                 RowFilter::Bitmap(bits) => {
                     for i in 0..rows.min(bits.len() * 64) {
                         if bits[i / 64] >> (i % 64) & 1 == 1 {
-                            top.push(i as u32, score(i));
+                            top.push(i as u32, scorer.score_one(i));
                         }
                     }
                 }
@@ -421,6 +442,7 @@ impl Weight {
                 .map(|(score, row)| Hit { row, score })
                 .collect());
         }
+        let kern = self.kernel(dict);
         match *filter {
             RowFilter::All => scan(&kern, 0, rows, &mut top),
             RowFilter::Sorted(ids) => {
@@ -483,35 +505,40 @@ impl Weight {
     /// large dictionary (labelled motions among a million candidates) scores
     /// only those.
     pub fn score_rows(&self, dict: &Dictionary, rows: &[u32]) -> Result<Vec<f32>, IndexError> {
-        self.check(dict)?;
+        let scorer = self.scorer(dict)?;
         if rows.iter().any(|&r| r as usize >= dict.rows()) {
             return Err(IndexError::Filter("row id past the end"));
         }
-        if self.classes.is_empty() {
-            return Ok(vec![0.0; rows.len()]);
-        }
-        let kern = self.kernel(dict);
-        Ok(match self.specific_kernels(dict)? {
-            Some(sk) => rows
-                .iter()
-                .map(|&i| specific_score(&kern, &sk, i as usize))
-                .collect(),
-            None => {
-                // Runs of consecutive rows (candidates are indexed take by take)
-                // are scored a chunk at a time.
-                let mut out = Vec::with_capacity(rows.len());
-                let mut a = 0;
-                while a < rows.len() {
-                    let mut b = a + 1;
-                    while b < rows.len() && rows[b] == rows[b - 1].wrapping_add(1) {
-                        b += 1;
-                    }
-                    let from = rows[a] as usize;
-                    kern.score_range(from, from + (b - a), &mut out);
-                    a = b;
-                }
-                out
+        let mut out = vec![0.0f32; rows.len()];
+        // Runs of consecutive rows (candidates are indexed take by take) are
+        // scored a block at a time.
+        let mut a = 0;
+        while a < rows.len() {
+            let mut b = a + 1;
+            while b < rows.len() && rows[b] == rows[b - 1].wrapping_add(1) {
+                b += 1;
             }
+            scorer.score_into(rows[a] as usize, &mut out[a..b]);
+            a = b;
+        }
+        Ok(out)
+    }
+
+    /// This query bound to `dict`: scores any row, or a block of rows, with the
+    /// scan's f32 arithmetic (checked once here, not per call).
+    pub fn scorer<'a>(&self, dict: &'a Dictionary) -> Result<RowScorer<'a>, IndexError> {
+        self.check(dict)?;
+        if self.classes.is_empty() {
+            return Ok(RowScorer {
+                kern: None,
+                specific: None,
+                rows: dict.rows(),
+            });
+        }
+        Ok(RowScorer {
+            kern: Some(self.kernel(dict)),
+            specific: self.specific_kernels(dict)?,
+            rows: dict.rows(),
         })
     }
 
@@ -610,4 +637,81 @@ fn specific_score(base: &ColumnScan<'_>, sk: &(NameKernels<'_>, NameKernels<'_>)
     };
     let gap = best(&sk.1) - best(&sk.0);
     base.score_one(i) - SPECIFIC_WEIGHT * gap.max(0.0)
+}
+
+/// A [`Weight`] bound to one dictionary ([`Weight::scorer`]): the score of any
+/// row, alone or a block at a time, bit-identical to [`Weight::search`]'s.
+#[derive(Debug, Clone)]
+pub struct RowScorer<'a> {
+    /// `None`: no known class, every row scores 0.
+    kern: Option<ColumnScan<'a>>,
+    /// Sub-query ranking's name kernels.
+    specific: Option<(NameKernels<'a>, NameKernels<'a>)>,
+    rows: usize,
+}
+
+impl RowScorer<'_> {
+    /// Rows of the dictionary.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The score of row `i` (`i < rows()`; a row past the end panics).
+    #[inline]
+    pub fn score_one(&self, i: usize) -> f32 {
+        match (&self.kern, &self.specific) {
+            (None, _) => 0.0,
+            (Some(k), None) => k.score_one(i),
+            (Some(k), Some(sk)) => specific_score(k, sk, i),
+        }
+    }
+
+    /// The scores of rows `from..from + out.len()` into `out` (a row past the
+    /// end panics); whole vector chunks where no sub-query ranking applies.
+    pub fn score_into(&self, from: usize, out: &mut [f32]) {
+        assert!(from + out.len() <= self.rows, "rows past the end");
+        match (&self.kern, &self.specific) {
+            (None, _) => out.fill(0.0),
+            (Some(k), None) => crate::linalg::simd::score_into(k, from, out),
+            (Some(k), Some(sk)) => specific_block(k, sk, from, out),
+        }
+    }
+}
+
+/// Rows per block of the sub-query ranking's scans.
+const SPECIFIC_BLOCK: usize = 2048;
+
+/// [`specific_score`] of rows `from..from + out.len()`, each name kernel
+/// scanned a block at a time: the same operations in the same order per row
+/// (the best name by `f32::max` over the list in order), so the same bits.
+fn specific_block(
+    base: &ColumnScan<'_>,
+    sk: &(NameKernels<'_>, NameKernels<'_>),
+    from: usize,
+    out: &mut [f32],
+) {
+    let len = out.len();
+    let mut tmp = vec![0.0f32; len.min(SPECIFIC_BLOCK)];
+    let mut own = vec![0.0f32; len.min(SPECIFIC_BLOCK)];
+    let mut rival = vec![0.0f32; len.min(SPECIFIC_BLOCK)];
+    for (c, chunk) in out.chunks_mut(SPECIFIC_BLOCK).enumerate() {
+        let s = from + c * SPECIFIC_BLOCK;
+        let n = chunk.len();
+        crate::linalg::simd::score_into(base, s, chunk);
+        for (ks, best) in [(&sk.0, &mut own), (&sk.1, &mut rival)] {
+            let best = &mut best[..n];
+            best.fill(f32::NEG_INFINITY);
+            for (k, scale) in ks {
+                let t = &mut tmp[..n];
+                crate::linalg::simd::score_into(k, s, t);
+                for (b, &x) in best.iter_mut().zip(t.iter()) {
+                    *b = b.max(x * scale);
+                }
+            }
+        }
+        for ((o, &r), &w) in chunk.iter_mut().zip(&rival[..n]).zip(&own[..n]) {
+            let gap = r - w;
+            *o -= SPECIFIC_WEIGHT * gap.max(0.0);
+        }
+    }
 }

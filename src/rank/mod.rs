@@ -14,6 +14,7 @@
 //!
 //! Layering: below `eval`, `store` and `engine`; above `index` and `segment`.
 
+mod candidate_scan;
 pub mod error;
 pub mod fusion;
 pub mod params;
@@ -25,5 +26,5 @@ pub use error::RankError;
 pub use fusion::Fusion;
 pub use params::{Method, QueryOverrides, RankParams, ValidRankParams};
 pub use ranker::{PartIndex, RankInput, Ranking, Scorer, parse_query, rank};
-pub use rows::{MotionSource, RowInfo};
+pub use rows::{MotionSource, RowIndex, RowInfo, RowSet};
 pub use training::TrainingSet;

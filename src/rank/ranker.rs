@@ -1,8 +1,11 @@
 //! The ranking itself: scores per row, by source, then best first with suppression.
 
+use super::candidate_scan::{CandidateScorer, FusedPart, Moments};
 use super::error::RankError;
 use super::params::{Method, ValidRankParams};
-use super::rows::{MotionSource, RowInfo};
+use super::rows::{
+    MotionSource, RowIndex, RowInfo, RowSet, intersect_ranges, push_row, ranges_are_valid,
+};
 use super::training::TrainingSet;
 use crate::features::Part;
 use crate::index::baseline::Baseline;
@@ -12,6 +15,8 @@ use crate::index::model::Model;
 use crate::index::query::{Hit, QueryOptions, RowFilter, Weight};
 use crate::segment::suppress_overlaps;
 use crate::words::Synonyms;
+use std::borrow::Cow;
+use std::ops::Range;
 
 /// One part's model and dictionary.
 #[derive(Debug, Clone, Copy)]
@@ -48,8 +53,11 @@ pub enum Scorer<'a> {
 pub struct RankInput<'a> {
     /// One entry per ranked row.
     pub rows: &'a [RowInfo],
-    /// Rows that may be returned, strictly ascending (`None`: every row).
-    pub allowed: Option<&'a [u32]>,
+    /// Rows that may be returned.
+    pub allowed: RowSet<'a>,
+    /// `rows` grouped by source, with their log durations, when the caller keeps
+    /// them (`None`: worked out per query, in one pass over the allowed rows).
+    pub index: Option<&'a RowIndex>,
     /// Scores.
     pub scorer: Scorer<'a>,
     /// The training units (duration prior).
@@ -88,6 +96,52 @@ pub fn parse_query(
     if params.rivals { w } else { w.without_rivals() }
 }
 
+/// The allowed rows of each source: labelled motions listed (they are few and
+/// scored one by one), candidates as ascending ranges.
+type Split<'b> = (Vec<u32>, Cow<'b, [Range<u32>]>);
+
+fn split<'b>(input: &'b RankInput<'_>) -> Result<Split<'b>, RankError> {
+    let n = input.rows.len();
+    let bad = || RankError::Input("allowed rows must be ascending row numbers");
+    if input.index.is_some_and(|ix| ix.len() != n) {
+        return Err(RankError::Input("a row index: one entry per row"));
+    }
+    let expand = |r: &[Range<u32>]| r.iter().cloned().flatten().collect::<Vec<u32>>();
+    // Without an index: one pass over the allowed rows.
+    let by_source = |rows: &mut dyn Iterator<Item = u32>| {
+        let (mut manual, mut auto) = (Vec::new(), Vec::new());
+        for r in rows {
+            match input.rows[r as usize].source {
+                MotionSource::Manual => manual.push(r),
+                MotionSource::Auto => push_row(&mut auto, r),
+            }
+        }
+        (manual, Cow::Owned(auto))
+    };
+    Ok(match (input.allowed, input.index) {
+        (RowSet::All, Some(ix)) => (expand(&ix.manual), Cow::Borrowed(&ix.auto[..])),
+        (RowSet::All, None) => by_source(&mut (0..n as u32)),
+        (RowSet::Ranges(r), ix) => {
+            if !ranges_are_valid(r, n) {
+                return Err(bad());
+            }
+            match ix {
+                Some(ix) => (
+                    expand(&intersect_ranges(r, &ix.manual)),
+                    Cow::Owned(intersect_ranges(r, &ix.auto)),
+                ),
+                None => by_source(&mut r.iter().cloned().flatten()),
+            }
+        }
+        (RowSet::Rows(a), _) => {
+            if a.windows(2).any(|w| w[0] >= w[1]) || a.last().is_some_and(|&r| r as usize >= n) {
+                return Err(bad());
+            }
+            by_source(&mut a.iter().copied())
+        }
+    })
+}
+
 /// Ranks the allowed rows of `input` for `query`, returning at most `top`.
 ///
 /// Labelled motions score by the primary part's eq 11 (with sub-query ranking
@@ -101,20 +155,9 @@ pub fn rank(
     top: usize,
 ) -> Result<Ranking, RankError> {
     let n = input.rows.len();
-    if let Some(a) = input.allowed
-        && (a.windows(2).any(|w| w[0] >= w[1]) || a.last().is_some_and(|&r| r as usize >= n))
-    {
-        return Err(RankError::Input(
-            "allowed rows must be ascending row numbers",
-        ));
-    }
-    // The allowed rows of each source, ascending.
-    let is_manual = |r: &u32| input.rows[*r as usize].source == MotionSource::Manual;
-    let (manual_rows, auto_rows): (Vec<u32>, Vec<u32>) = match input.allowed {
-        Some(a) => a.iter().partition(|r| is_manual(r)),
-        None => (0..n as u32).partition(is_manual),
-    };
-    let (manual, auto) = (!manual_rows.is_empty(), !auto_rows.is_empty());
+    let (manual_rows, auto_ranges) = split(input)?;
+    let n_auto: usize = auto_ranges.iter().map(|r| r.len()).sum();
+    let (manual, auto) = (!manual_rows.is_empty(), n_auto > 0);
     let mut out = Ranking {
         weight: None,
         hits: Vec::new(),
@@ -146,15 +189,18 @@ pub fn rank(
             for h in ranked {
                 s[h.row as usize] = h.score;
             }
-            let hits = manual_rows
+            let mut hits: Vec<Hit> = manual_rows
                 .iter()
-                .chain(&auto_rows)
-                .map(|&r| Hit {
+                .copied()
+                .chain(auto_ranges.iter().cloned().flatten())
+                .map(|r| Hit {
                     row: r,
                     score: -s[r as usize],
                 })
                 .collect();
-            finish(out, hits, input, params, top)
+            let total = hits.len();
+            out.hits = finish(input, params, top, total, |k| Ok(select_top(&mut hits, k)))?;
+            Ok(out)
         }
         Scorer::Clafic(parts) => {
             let Some(primary) = parts.first() else {
@@ -169,145 +215,169 @@ pub fn rank(
             if !auto {
                 // Labelled motions only: the exact top-k scan, nothing suppressed.
                 let filter = match input.allowed {
-                    Some(a) => RowFilter::Sorted(a),
-                    None => RowFilter::All,
+                    RowSet::All => RowFilter::All,
+                    _ => RowFilter::Sorted(&manual_rows),
                 };
                 out.hits = weight.search(primary.dict, top, &filter)?;
                 out.weight = Some(weight);
                 return Ok(out);
             }
-            // Each source's allowed rows, scored by its own rule (only those rows
-            // are read: a few labelled motions among a million candidates).
-            let ms = if manual {
-                weight.score_rows(primary.dict, &manual_rows)?
-            } else {
-                Vec::new()
-            };
-            let cs = candidate_scores(query, parts, input, params, &mut out, &auto_rows)?;
-            let hit = |(&row, score): (&u32, f32)| Hit { row, score };
-            let mut hits: Vec<Hit> = Vec::with_capacity(manual_rows.len() + auto_rows.len());
-            hits.extend(manual_rows.iter().zip(ms).map(hit));
-            hits.extend(auto_rows.iter().zip(cs).map(hit));
+            // Labelled motions scored one by one (a few among a million
+            // candidates), candidates in one fused pass over their ranges.
+            let mut ms: Vec<Hit> = manual_rows
+                .iter()
+                .zip(weight.score_rows(primary.dict, &manual_rows)?)
+                .map(|(&row, score)| Hit { row, score })
+                .collect();
             if out.per_source {
-                let (m, a) = hits.split_at_mut(manual_rows.len());
-                standardise(m);
-                standardise(a);
+                standardise(&mut ms);
             }
+            let cs = candidate_scorer(query, parts, input, params, &mut out)?;
+            let per_source = out.per_source;
+            let total = ms.len() + n_auto;
+            out.hits = finish(input, params, top, total, |k| {
+                let auto = best_candidates(&cs, &auto_ranges, k, per_source)?;
+                if ms.is_empty() {
+                    return Ok(auto);
+                }
+                let mut union = ms.clone();
+                union.extend(auto);
+                Ok(select_top(&mut union, k))
+            })?;
             out.weight = Some(weight);
-            finish(out, hits, input, params, top)
+            Ok(out)
         }
     }
 }
 
-/// Candidates' scores of `rows` (auto candidates), in list order.
-fn candidate_scores(
+/// The `k` best candidates of `ranges` in rank order, their scores
+/// standardised among all of `ranges` when `per_source`. Exact: when the
+/// standardisation could tie the k-th kept candidate with a better one left
+/// out (they map to the same f32), the pass keeps more and looks again.
+fn best_candidates(
+    cs: &CandidateScorer<'_>,
+    ranges: &[Range<u32>],
+    k: usize,
+    per_source: bool,
+) -> Result<Vec<Hit>, RankError> {
+    let bad = |_| RankError::Input("a part's row map points past its dictionary");
+    let mut want = k;
+    loop {
+        let pass = cs.pass(ranges, want).map_err(bad)?;
+        if !per_source {
+            return Ok(pass.top);
+        }
+        let (mean, sd) = pass.moments.mean_sd();
+        let f = |x: f32| ((x as f64 - mean) / sd) as f32;
+        let exact = match (pass.best_rejected, pass.top.last()) {
+            (Some(b), Some(last)) => f(last.score).total_cmp(&f(b)).is_gt(),
+            (None, _) => true,
+            (Some(_), None) => k == 0,
+        };
+        if exact {
+            let mut hits: Vec<Hit> = pass
+                .top
+                .iter()
+                .map(|h| Hit {
+                    row: h.row,
+                    score: f(h.score),
+                })
+                .collect();
+            hits.sort_by(rank_order);
+            hits.truncate(k);
+            return Ok(hits);
+        }
+        want = want.saturating_mul(4).max(want + 1);
+    }
+}
+
+/// How candidates score for `query`: the fused parts (when the fusion starts
+/// with the primary part) minus the duration prior, else the primary part
+/// alone; records the fused parts and the prior in `out`.
+fn candidate_scorer<'a>(
     query: &str,
-    parts: &[PartIndex<'_>],
-    input: &RankInput<'_>,
+    parts: &[PartIndex<'a>],
+    input: &RankInput<'a>,
     params: &ValidRankParams,
     out: &mut Ranking,
-    rows: &[u32],
-) -> Result<Vec<f32>, RankError> {
+) -> Result<CandidateScorer<'a>, RankError> {
     let n = input.rows.len();
     let primary = parts[0];
     let fusion = &params.fusion;
     let find = |p: Part| parts.iter().find(|x| x.part == p);
-    let plain = |pi: &PartIndex<'_>| -> Result<Vec<f32>, RankError> {
+    let plain = |pi: &PartIndex<'a>, weight: f32| -> Result<FusedPart<'a>, RankError> {
         let w = parse_query(pi.model, query, params, input.synonyms).without_rivals();
-        Ok(match pi.rows {
-            None => w.score_rows(pi.dict, rows)?,
-            Some(map) => {
-                if map.len() != n {
-                    return Err(RankError::Input("a part's row map: one entry per row"));
-                }
-                // Rows not indexed in this part score 0 here.
-                let there: Vec<u32> = rows
-                    .iter()
-                    .map(|&r| map[r as usize])
-                    .filter(|&m| m != u32::MAX)
-                    .collect();
-                let mut s = w.score_rows(pi.dict, &there)?.into_iter();
-                rows.iter()
-                    .map(|&r| match map[r as usize] {
-                        u32::MAX => 0.0,
-                        _ => s.next().unwrap_or(0.0),
-                    })
-                    .collect()
-            }
+        if pi.rows.is_some_and(|m| m.len() != n) {
+            return Err(RankError::Input("a part's row map: one entry per row"));
+        }
+        Ok(FusedPart {
+            weight,
+            scorer: w.scorer(pi.dict)?,
+            map: pi.rows,
         })
     };
+    let mut cs = CandidateScorer {
+        parts: Vec::new(),
+        fused: false,
+        prior: None,
+        rows: input.rows,
+        ln_seconds: input.index.map(|ix| &ix.ln_seconds[..]),
+    };
     if fusion.primary() != primary.part {
-        return plain(&primary);
+        cs.parts.push(plain(&primary, 1.0)?);
+        return Ok(cs);
     }
     // The fusion's parts that are indexed (a part never trained drops out; the
     // primary part is always there).
-    let used: Vec<(Part, f32, &PartIndex<'_>)> = fusion
-        .weights
-        .iter()
-        .filter_map(|&(p, w)| find(p).map(|pi| (p, w, pi)))
-        .collect();
-    let mut per_part = Vec::with_capacity(used.len());
-    for (_, _, pi) in &used {
-        per_part.push(plain(pi)?);
+    for &(p, w) in &fusion.weights {
+        if let Some(pi) = find(p) {
+            cs.parts.push(plain(pi, w)?);
+            out.fused.push(p);
+        }
     }
-    out.fused = used.iter().map(|w| w.0).collect();
-    let used: Vec<(Part, f32)> = used.iter().map(|&(p, w, _)| (p, w)).collect();
-    let fusion = &super::Fusion {
-        weights: used,
-        duration_prior: fusion.duration_prior,
-    };
-    let penalty: Option<Vec<f32>> = if fusion.duration_prior != 0.0 {
+    cs.fused = true;
+    if fusion.duration_prior != 0.0 {
         let names = input.training.name_refs();
-        DurationPrior::fit(query, &names, &input.training.seconds).map(|p| {
+        if let Some(p) = DurationPrior::fit(query, &names, &input.training.seconds) {
             out.prior = Some(p);
-            rows.iter()
-                .map(|&r| p.penalty(input.rows[r as usize].seconds) as f32)
-                .collect()
-        })
-    } else {
-        None
-    };
-    Ok(fusion.combine(&per_part, penalty.as_deref()))
+            cs.prior = Some((fusion.duration_prior, p));
+        }
+    }
+    Ok(cs)
 }
 
 /// Scores of one source's rows (ascending) standardised among themselves:
 /// thousands of candidate fragments no longer outrank the labelled motions
 /// merely by being many; a candidate comes first only when it stands out among
-/// the candidates more than the labelled motion does among its own.
+/// the candidates more than the labelled motion does among its own. The
+/// moments are those of the candidates' pass ([`Moments`]).
 fn standardise(hits: &mut [Hit]) {
-    let (mut sum, mut sq) = (0.0f64, 0.0f64);
+    let mut m = Moments::default();
     for h in hits.iter() {
-        let x = h.score as f64;
-        sum += x;
-        sq += x * x;
+        m.add(h.row as usize, &[h.score]);
     }
-    let n = hits.len().max(1) as f64;
-    let mean = sum / n;
-    let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
+    let (mean, sd) = m.mean_sd();
     for h in hits.iter_mut() {
         h.score = ((h.score as f64 - mean) / sd) as f32;
     }
 }
 
 /// Best first (ties by lower row), then suppression of near-copy candidates,
-/// widening the sorted prefix until `top` survive or every row is sorted.
+/// widening the best prefix until `top` survive or all `total` rows are in it.
+/// `best(k)` gives the `k` best of the rows in rank order.
 fn finish(
-    mut out: Ranking,
-    mut hits: Vec<Hit>,
     input: &RankInput<'_>,
     params: &ValidRankParams,
     top: usize,
-) -> Result<Ranking, RankError> {
-    let total = hits.len();
+    total: usize,
+    mut best: impl FnMut(usize) -> Result<Vec<Hit>, RankError>,
+) -> Result<Vec<Hit>, RankError> {
     let Some(t) = params.suppress else {
-        out.hits = select_top(&mut hits, top.min(total));
-        return Ok(out);
+        return best(top.min(total));
     };
     let mut fetch = top.saturating_mul(20).max(100).min(total);
     loop {
-        // Selection only permutes `hits`, and the order is total (score, then
-        // row), so selecting again from the permuted rows gives the same prefix.
-        let sorted = select_top(&mut hits, fetch);
+        let sorted = best(fetch)?;
         let spans: Vec<(i64, usize, usize)> = sorted
             .iter()
             .map(|h| {
@@ -321,8 +391,7 @@ fn finish(
             .collect();
         let keep = suppress_overlaps(&spans, t, top);
         if keep.len() >= top || fetch >= total {
-            out.hits = keep.into_iter().map(|i| sorted[i]).collect();
-            return Ok(out);
+            return Ok(keep.into_iter().map(|i| sorted[i]).collect());
         }
         fetch = fetch.saturating_mul(4).min(total);
     }
@@ -358,11 +427,15 @@ fn rank_order(a: &Hit, b: &Hit) -> std::cmp::Ordering {
 /// compares keys, not hits; `index::topk::TopK` is not used because its NaN
 /// rule differs and it needs rows in ascending order, which the two sources'
 /// hits are not).
-fn rank_key(h: &Hit) -> u64 {
-    let b = h.score.to_bits() as i32;
-    // Monotone in total_cmp order, as an unsigned number.
-    let ordered = (b ^ ((((b >> 31) as u32) >> 1) as i32)) as u32 ^ 0x8000_0000;
-    ((!ordered as u64) << 32) | h.row as u64
+pub(super) fn rank_key(h: &Hit) -> u64 {
+    ((!ordered_score(h.score) as u64) << 32) | h.row as u64
+}
+
+/// A score as an unsigned number in `f32::total_cmp` order (bigger is better).
+#[inline(always)]
+pub(super) fn ordered_score(x: f32) -> u32 {
+    let b = x.to_bits() as i32;
+    (b ^ ((((b >> 31) as u32) >> 1) as i32)) as u32 ^ 0x8000_0000
 }
 
 /// The `k` best of `hits` (k >= 1), sorted, by a bounded max-heap of keys.
@@ -386,6 +459,29 @@ fn heap_top(hits: &[Hit], k: usize) -> Vec<Hit> {
         .collect()
 }
 
+/// `n` scores with ties, zeros of both signs, infinities and NaN among them
+/// (the selection tests' input), from a xorshift generator seeded `seed`.
+#[cfg(test)]
+pub(super) fn awkward_scores(n: usize, seed: u64) -> Vec<f32> {
+    let mut x = seed;
+    (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            match x % 11 {
+                0 => 1.0,
+                1 => -0.0,
+                2 => 0.0,
+                3 => f32::INFINITY,
+                4 => f32::NEG_INFINITY,
+                5 => f32::NAN,
+                _ => (x >> 40) as f32 / 1e4 - 500.0,
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -394,23 +490,13 @@ mod tests {
     /// same order, with ties, negative zero, infinities and NaN among the scores.
     #[test]
     fn heap_top_equals_partial_selection() {
-        let mut x = 0x9E37_79B9_7F4A_7C15u64;
         for n in [1usize, 2, 17, 100, 1000] {
-            let hits: Vec<Hit> = (0..n as u32)
-                .map(|row| {
-                    x ^= x << 13;
-                    x ^= x >> 7;
-                    x ^= x << 17;
-                    let score = match x % 11 {
-                        0 => 1.0,
-                        1 => -0.0,
-                        2 => 0.0,
-                        3 => f32::INFINITY,
-                        4 => f32::NEG_INFINITY,
-                        5 => f32::NAN,
-                        _ => (x >> 40) as f32 / 1e4 - 500.0,
-                    };
-                    Hit { row, score }
+            let hits: Vec<Hit> = awkward_scores(n, 0x9E37_79B9_7F4A_7C15)
+                .into_iter()
+                .enumerate()
+                .map(|(row, score)| Hit {
+                    row: row as u32,
+                    score,
                 })
                 .collect();
             for k in [1usize, 2, 5, 10, n] {

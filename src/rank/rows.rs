@@ -49,3 +49,119 @@ pub struct RowInfo {
     /// Duration, seconds.
     pub seconds: f64,
 }
+
+use crate::index::duration::ln_seconds;
+
+/// Rows a ranking may return.
+#[derive(Debug, Clone, Copy, Default)]
+pub enum RowSet<'a> {
+    /// Every row.
+    #[default]
+    All,
+    /// These rows, strictly ascending.
+    Rows(&'a [u32]),
+    /// These half-open ranges of rows, ascending and disjoint (a loaded
+    /// searcher's filters: a collection's takes, one source).
+    Ranges(&'a [std::ops::Range<u32>]),
+}
+
+/// What a ranking precomputes of its rows once, for every query over them (a
+/// loaded searcher keeps one per part): each source's rows as ascending ranges
+/// and each row's natural log duration, so a query over a million candidates
+/// neither partitions the rows nor takes a million logarithms.
+#[derive(Debug, Clone, Default)]
+pub struct RowIndex {
+    /// Labelled motions' rows.
+    pub manual: Vec<std::ops::Range<u32>>,
+    /// Automatic candidates' rows.
+    pub auto: Vec<std::ops::Range<u32>>,
+    /// `ln(max(seconds, 1e-9))` of each row (the duration prior's argument).
+    pub ln_seconds: Vec<f64>,
+}
+
+impl RowIndex {
+    /// The index of `rows`.
+    pub fn new(rows: &[RowInfo]) -> RowIndex {
+        let mut ix = RowIndex {
+            ln_seconds: rows.iter().map(|r| ln_seconds(r.seconds)).collect(),
+            ..RowIndex::default()
+        };
+        for (r, info) in rows.iter().enumerate() {
+            let list = match info.source {
+                MotionSource::Manual => &mut ix.manual,
+                MotionSource::Auto => &mut ix.auto,
+            };
+            push_row(list, r as u32);
+        }
+        ix
+    }
+
+    /// Rows this index was made for.
+    pub fn len(&self) -> usize {
+        self.ln_seconds.len()
+    }
+
+    /// Whether it indexes no row.
+    pub fn is_empty(&self) -> bool {
+        self.ln_seconds.is_empty()
+    }
+}
+
+/// Appends row `r` (greater than every row already in `list`) to ranges.
+pub(crate) fn push_row(list: &mut Vec<std::ops::Range<u32>>, r: u32) {
+    match list.last_mut() {
+        Some(last) if last.end == r => last.end = r + 1,
+        _ => list.push(r..r + 1),
+    }
+}
+
+/// The rows in both `a` and `b` (each ascending and disjoint), as ranges.
+pub fn intersect_ranges(
+    a: &[std::ops::Range<u32>],
+    b: &[std::ops::Range<u32>],
+) -> Vec<std::ops::Range<u32>> {
+    let (mut i, mut j) = (0, 0);
+    let mut out = Vec::new();
+    while i < a.len() && j < b.len() {
+        let lo = a[i].start.max(b[j].start);
+        let hi = a[i].end.min(b[j].end);
+        if lo < hi {
+            out.push(lo..hi);
+        }
+        if a[i].end < b[j].end {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+    out
+}
+
+/// Whether `ranges` are non-empty, ascending, disjoint and end at most at `n`.
+pub fn ranges_are_valid(ranges: &[std::ops::Range<u32>], n: usize) -> bool {
+    ranges.iter().all(|r| r.start < r.end)
+        && ranges.windows(2).all(|w| w[0].end <= w[1].start)
+        && ranges.last().is_none_or(|r| r.end as usize <= n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn intersection_of_ranges_is_the_rows_in_both() {
+        let a = [0..5, 8..12, 20..30];
+        let b = [3..9, 11..25];
+        let got = intersect_ranges(&a, &b);
+        assert_eq!(got, vec![3..5, 8..9, 11..12, 20..25]);
+        let rows = |v: &[std::ops::Range<u32>]| v.iter().cloned().flatten().collect::<Vec<_>>();
+        let want: Vec<u32> = rows(&a)
+            .into_iter()
+            .filter(|r| rows(&b).contains(r))
+            .collect();
+        assert_eq!(rows(&got), want);
+        assert!(intersect_ranges(&a, &[]).is_empty());
+        assert!(ranges_are_valid(&a, 30) && !ranges_are_valid(&a, 29));
+        assert!(!ranges_are_valid(&[0..5, 4..6], 10) && !ranges_are_valid(&[3..3, 4..5], 10));
+    }
+}

@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod cli;
+pub mod random_model;
 pub mod synth_rows;
 #[allow(unused_imports)]
 pub use cli::{Cli, Run, kill_after};

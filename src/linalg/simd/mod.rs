@@ -320,6 +320,20 @@ pub fn pack_lhs_tiles_on(isa: Isa, rows: &TileRows<'_>, dst: &mut [u16], sumsq: 
     dispatch!(isa, pack_lhs_tiles(rows, dst, sumsq))
 }
 
+/// The scores of rows `from..to` of `k` into `out` (`out.len()` = `to - from`),
+/// bit-identical to [`ColumnScan::score_one`] on every [`Isa`]: the fused
+/// candidates' ranking reads each part's scores a block at a time.
+pub fn score_into(k: &ColumnScan<'_>, from: usize, out: &mut [f32]) {
+    score_into_on(Isa::active(), k, from, out)
+}
+
+/// [`score_into`] on the given instruction set.
+pub fn score_into_on(isa: Isa, k: &ColumnScan<'_>, from: usize, out: &mut [f32]) {
+    let to = from + out.len();
+    let mut sink = scan::SliceSink { out, base: from };
+    scan_on(isa, k, from, to, &mut sink)
+}
+
 /// Offers rows `from..to` of `k` to `top` in ascending row order, skipping whole
 /// chunks that cannot enter it. Scores are bit-identical to [`ColumnScan::score_one`]
 /// on every [`Isa`]; the AVX-512 version of the T-norm scan also skips rows by a

@@ -175,3 +175,23 @@ fn finish_zt(zt: &TNorm<'_>, wz: f32, sz: f32, sq: f32, m: f32, m2: f32, inv_nw:
     let sd = var.sqrt().max(zt.std_floor as f32);
     (wz - mp * zt.sum_w) * inv_nw / sd
 }
+
+/// A sink that keeps every score: row `r` goes to `out[r - base]` (never full, so
+/// a scan offers it every row of its range; see [`super::score_into`]).
+pub(super) struct SliceSink<'s> {
+    pub(super) out: &'s mut [f32],
+    pub(super) base: usize,
+}
+
+impl TopSink for SliceSink<'_> {
+    fn threshold(&self) -> f32 {
+        f32::NEG_INFINITY
+    }
+    fn is_full(&self) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn push(&mut self, row: u32, score: f32) {
+        self.out[row as usize - self.base] = score;
+    }
+}

@@ -1,0 +1,380 @@
+//! The candidates' ranking in one pass over their rows.
+//!
+//! Why: at a million candidates, scoring each fused part into a vector of every
+//! row, gathering the other parts' rows, taking each row's logarithm, adding,
+//! standardising and selecting took about 70 ms, of which the column scan was
+//! 7 %. Here a block of rows is scored by every fused part into small buffers,
+//! fused and offered to a bounded heap, and its scores are added to the
+//! source's moments, so memory traffic is the columns read once and nothing
+//! allocated grows with the number of rows.
+//!
+//! The arithmetic per row is the one [`super::Fusion::combine`] defines (parts
+//! summed in listed order from 0, then the duration prior subtracted), so the
+//! scores are those of scoring every row into vectors first.
+
+use super::ranker::{ordered_score, rank_key};
+use super::rows::RowInfo;
+use crate::index::duration::{DurationPrior, ln_seconds};
+use crate::index::query::{Hit, RowScorer};
+use std::collections::BinaryHeap;
+use std::ops::Range;
+
+/// Rows per block: one buffer of this many f32 per fused part stays in cache.
+const BLOCK: usize = 2048;
+
+/// Independent f64 accumulators of [`Moments`]: row `r` adds to lane `r % LANES`.
+const LANES: usize = 8;
+
+/// One part's share of a candidate's score.
+#[derive(Debug, Clone)]
+pub(super) struct FusedPart<'a> {
+    /// Its weight in the sum.
+    pub weight: f32,
+    /// The part's query bound to its dictionary.
+    pub scorer: RowScorer<'a>,
+    /// This part's row of each ranked row (`u32::MAX`: not indexed there, the
+    /// part adds 0); `None`: the ranked rows themselves.
+    pub map: Option<&'a [u32]>,
+}
+
+/// How candidates are scored: the fused parts (or the first part alone) minus
+/// the duration prior.
+#[derive(Debug, Clone)]
+pub(super) struct CandidateScorer<'a> {
+    /// Parts, the primary first.
+    pub parts: Vec<FusedPart<'a>>,
+    /// `false`: the first part's score alone (no sum, no prior).
+    pub fused: bool,
+    /// `(strength, prior)`: the score loses `strength x penalty`.
+    pub prior: Option<(f32, DurationPrior)>,
+    /// The ranked rows (durations, when `ln_seconds` is not given).
+    pub rows: &'a [RowInfo],
+    /// Each row's [`ln_seconds`], precomputed.
+    pub ln_seconds: Option<&'a [f64]>,
+}
+
+/// Sum and sum of squares of scores in f64, in [`LANES`] accumulators by row
+/// number, each adding its rows in ascending order and combined in lane
+/// order: the same rows give the same moments however they are split into
+/// ranges and blocks.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Moments {
+    sum: [f64; LANES],
+    sq: [f64; LANES],
+    n: usize,
+}
+
+impl Moments {
+    /// Adds the scores of rows `first..first + scores.len()`.
+    #[inline]
+    pub(super) fn add(&mut self, first: usize, scores: &[f32]) {
+        let mut i = 0;
+        // Up to the first row of lane 0, then whole lane groups (vectorised), then the rest.
+        while i < scores.len() && !(first + i).is_multiple_of(LANES) {
+            self.add_one(first + i, scores[i]);
+            i += 1;
+        }
+        let whole = (scores.len() - i) / LANES * LANES;
+        for g in scores[i..i + whole].chunks_exact(LANES) {
+            for ((s, q), &x) in self.sum.iter_mut().zip(&mut self.sq).zip(g) {
+                let x = x as f64;
+                *s += x;
+                *q += x * x;
+            }
+        }
+        self.n += whole;
+        for (j, &x) in scores.iter().enumerate().skip(i + whole) {
+            self.add_one(first + j, x);
+        }
+    }
+
+    #[inline]
+    fn add_one(&mut self, row: usize, score: f32) {
+        let x = score as f64;
+        self.sum[row % LANES] += x;
+        self.sq[row % LANES] += x * x;
+        self.n += 1;
+    }
+
+    /// Mean and population standard deviation (at least 1e-6), as the
+    /// per-source standardisation uses them.
+    pub(super) fn mean_sd(&self) -> (f64, f64) {
+        let sum: f64 = self.sum.iter().sum();
+        let sq: f64 = self.sq.iter().sum();
+        let n = self.n.max(1) as f64;
+        let mean = sum / n;
+        let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
+        (mean, sd)
+    }
+}
+
+/// What one pass found.
+#[derive(Debug, Clone)]
+pub(super) struct Pass {
+    /// The best rows by score, at most the number asked for, in rank order.
+    pub top: Vec<Hit>,
+    /// The best score of the rows not in `top` (`None`: every row is there).
+    pub best_rejected: Option<f32>,
+    /// Moments of every scored row's score.
+    pub moments: Moments,
+}
+
+/// Why a pass could not score a row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct BadMap;
+
+impl CandidateScorer<'_> {
+    /// Scores every row of `ranges` (ascending, disjoint, within the rows) and
+    /// keeps the `k` best. Errors when a part's row map points past its
+    /// dictionary.
+    pub(super) fn pass(&self, ranges: &[Range<u32>], k: usize) -> Result<Pass, BadMap> {
+        let mut bufs = vec![vec![0.0f32; BLOCK]; self.parts.len()];
+        let mut fused = vec![0.0f32; BLOCK];
+        let mut top = Top::new(k);
+        let mut moments = Moments::default();
+        for range in ranges {
+            let mut s = range.start as usize;
+            let end = range.end as usize;
+            while s < end {
+                let e = (s + BLOCK).min(end);
+                let len = e - s;
+                for (part, buf) in self.parts.iter().zip(bufs.iter_mut()) {
+                    part.score_block(s, &mut buf[..len])?;
+                }
+                let out = &mut fused[..len];
+                if self.fused {
+                    out.fill(0.0);
+                    for (part, buf) in self.parts.iter().zip(&bufs) {
+                        let w = part.weight;
+                        for (t, &x) in out.iter_mut().zip(&buf[..len]) {
+                            *t += w * x;
+                        }
+                    }
+                    if let Some((strength, prior)) = self.prior {
+                        match self.ln_seconds {
+                            Some(ln) => {
+                                for (t, &l) in out.iter_mut().zip(&ln[s..e]) {
+                                    *t -= strength * prior.penalty_ln(l) as f32;
+                                }
+                            }
+                            None => {
+                                for (t, r) in out.iter_mut().zip(&self.rows[s..e]) {
+                                    *t -= strength * prior.penalty_ln(ln_seconds(r.seconds)) as f32;
+                                }
+                            }
+                        }
+                    }
+                } else {
+                    out.copy_from_slice(&bufs[0][..len]);
+                }
+                moments.add(s, out);
+                top.offer_block(s, out);
+                s = e;
+            }
+        }
+        Ok(top.finish(moments))
+    }
+}
+
+impl FusedPart<'_> {
+    /// This part's scores of ranked rows `first..first + out.len()`.
+    fn score_block(&self, first: usize, out: &mut [f32]) -> Result<(), BadMap> {
+        let Some(map) = self.map else {
+            self.scorer.score_into(first, out);
+            return Ok(());
+        };
+        let m = map.get(first..first + out.len()).ok_or(BadMap)?;
+        let rows = self.scorer.rows();
+        let m0 = m[0];
+        // The usual case: the block's rows are consecutive in this part too.
+        let consecutive = m0 != u32::MAX
+            && m0 as usize + m.len() <= rows
+            && m.iter()
+                .enumerate()
+                .fold(true, |ok, (i, &x)| ok & (x == m0.wrapping_add(i as u32)));
+        if consecutive {
+            self.scorer.score_into(m0 as usize, out);
+            return Ok(());
+        }
+        for (o, &x) in out.iter_mut().zip(m) {
+            *o = match x {
+                u32::MAX => 0.0,
+                x if (x as usize) < rows => self.scorer.score_one(x as usize),
+                _ => return Err(BadMap),
+            };
+        }
+        Ok(())
+    }
+}
+
+/// A bounded max-heap of the `k` best hits by [`rank_key`], remembering the
+/// best score it turned away.
+struct Top {
+    k: usize,
+    heap: BinaryHeap<(u64, u32)>,
+    /// [`ordered_score`] of the best score turned away (`None`: none).
+    rejected: Option<u32>,
+}
+
+impl Top {
+    fn new(k: usize) -> Top {
+        Top {
+            k,
+            heap: BinaryHeap::with_capacity(k.min(1 << 20) + 1),
+            rejected: None,
+        }
+    }
+
+    fn reject(&mut self, ordered: u32) {
+        self.rejected = Some(self.rejected.map_or(ordered, |r| r.max(ordered)));
+    }
+
+    /// Offers rows `first..first + scores.len()` (after every row offered
+    /// before). Once the heap is full, a row can enter only with a better score
+    /// than the worst kept one (a tie loses: its row is higher), so a block is
+    /// screened in one vectorised pass and only its entrants are pushed.
+    fn offer_block(&mut self, first: usize, scores: &[f32]) {
+        let mut i = 0;
+        while i < scores.len() && self.heap.len() < self.k {
+            let h = Hit {
+                row: (first + i) as u32,
+                score: scores[i],
+            };
+            self.heap.push((rank_key(&h), h.score.to_bits()));
+            i += 1;
+        }
+        if i == scores.len() {
+            return;
+        }
+        let Some(&(worst, _)) = self.heap.peek() else {
+            // k == 0: every row is turned away.
+            let best = scores.iter().map(|&x| ordered_score(x)).max();
+            if let Some(b) = best {
+                self.reject(b);
+            }
+            return;
+        };
+        let mut thr = !((worst >> 32) as u32);
+        let rest = &scores[i..];
+        let (mut any, mut best_out) = (false, 0u32);
+        let mut out_seen = false;
+        for &x in rest {
+            let o = ordered_score(x);
+            let enters = o > thr;
+            any |= enters;
+            out_seen |= !enters;
+            best_out = best_out.max(if enters { 0 } else { o });
+        }
+        if out_seen {
+            self.reject(best_out);
+        }
+        if !any {
+            return;
+        }
+        for (j, &x) in rest.iter().enumerate() {
+            let o = ordered_score(x);
+            if o <= thr {
+                continue;
+            }
+            let h = Hit {
+                row: (first + i + j) as u32,
+                score: x,
+            };
+            let key = rank_key(&h);
+            if let Some((out, _)) = self.heap.pop() {
+                self.reject(!((out >> 32) as u32));
+            }
+            self.heap.push((key, x.to_bits()));
+            if let Some(&(w, _)) = self.heap.peek() {
+                thr = !((w >> 32) as u32);
+            }
+        }
+    }
+
+    fn finish(self, moments: Moments) -> Pass {
+        let hit = |(key, bits): (u64, u32)| Hit {
+            row: key as u32,
+            score: f32::from_bits(bits),
+        };
+        Pass {
+            top: self.heap.into_sorted_vec().into_iter().map(hit).collect(),
+            best_rejected: self.rejected.map(score_of_ordered),
+            moments,
+        }
+    }
+}
+
+/// The score whose [`ordered_score`] is `o`.
+fn score_of_ordered(o: u32) -> f32 {
+    let b = o ^ 0x8000_0000;
+    // Inverse of the sign-magnitude flip of `ordered_score`.
+    let bits = if b & 0x8000_0000 != 0 {
+        b ^ 0x7FFF_FFFF
+    } else {
+        b
+    };
+    f32::from_bits(bits)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The block screen keeps exactly the k best of a brute-force sort, and
+    /// reports the best score left out, with ties, zeros of both signs,
+    /// infinities and NaN among the scores.
+    #[test]
+    fn block_top_equals_a_sort() {
+        let scores = super::super::ranker::awkward_scores(3000, 0x2545_F491_4F6C_DD1D);
+        for k in [0usize, 1, 7, 100, 2999, 3000, 5000] {
+            let mut top = Top::new(k);
+            for (c, block) in scores.chunks(97).enumerate() {
+                top.offer_block(c * 97, block);
+            }
+            let pass = top.finish(Moments::default());
+            let mut all: Vec<Hit> = scores
+                .iter()
+                .enumerate()
+                .map(|(r, &score)| Hit {
+                    row: r as u32,
+                    score,
+                })
+                .collect();
+            all.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.cmp(&b.row)));
+            let bits = |v: &[Hit]| {
+                v.iter()
+                    .map(|h| (h.row, h.score.to_bits()))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&pass.top), bits(&all[..k.min(all.len())]), "k {k}");
+            let want = all.get(k).map(|h| h.score.to_bits());
+            assert_eq!(pass.best_rejected.map(f32::to_bits), want, "k {k}");
+        }
+    }
+
+    /// However the same rows are split, the moments are the same bits, and
+    /// they are the sum and sum of squares.
+    #[test]
+    fn moments_do_not_depend_on_the_split() {
+        let scores: Vec<f32> = (0..1000)
+            .map(|i| ((i * 37 % 101) as f32).sin() * 3.0)
+            .collect();
+        let mut a = Moments::default();
+        a.add(5, &scores);
+        let mut b = Moments::default();
+        for (c, part) in scores.chunks(13).enumerate() {
+            b.add(5 + c * 13, part);
+        }
+        let mut c = Moments::default();
+        for (i, &x) in scores.iter().enumerate() {
+            c.add(5 + i, &[x]);
+        }
+        assert_eq!(a.mean_sd(), b.mean_sd());
+        assert_eq!(a.mean_sd(), c.mean_sd());
+        let n = scores.len() as f64;
+        let mean = scores.iter().map(|&x| x as f64).sum::<f64>() / n;
+        let var = scores.iter().map(|&x| (x as f64).powi(2)).sum::<f64>() / n - mean * mean;
+        let (m, sd) = a.mean_sd();
+        assert!((m - mean).abs() < 1e-12 && (sd - var.sqrt()).abs() < 1e-12);
+    }
+}

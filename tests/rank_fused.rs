@@ -1,0 +1,320 @@
+//! The candidates' ranking in one fused pass ([`rank::rank`]) equals the
+//! ranking it replaced: every row scored into vectors (each part, the other
+//! part's rows gathered through its row map), summed, the duration prior
+//! subtracted, each source standardised, sorted, suppressed. Checked on seeded
+//! random models with labelled motions and candidates, a second part whose
+//! rows are partly consecutive, partly scattered and partly missing, under
+//! every kind of row filter, with and without a precomputed row index.
+
+mod common;
+
+use buyofu::features::Part;
+use buyofu::index::duration::DurationPrior;
+use buyofu::index::{Dictionary, Hit, Model};
+use buyofu::rank::{
+    self, MotionSource, PartIndex, RankInput, RankParams, RowIndex, RowInfo, RowSet, Scorer,
+    TrainingSet, ValidRankParams,
+};
+use buyofu::segment::suppress_overlaps;
+use buyofu::words::{ClassMode, Synonyms};
+use common::random_model::random_model_rows;
+use std::ops::Range;
+
+const N: usize = 3000;
+const MANUAL: usize = 200;
+
+fn rows() -> Vec<RowInfo> {
+    (0..N)
+        .map(|r| {
+            if r < MANUAL {
+                RowInfo {
+                    source: MotionSource::Manual,
+                    take: (r / 20) as i64,
+                    start: 0,
+                    end: 50,
+                    seconds: 0.5 + (r % 7) as f64 * 0.3,
+                }
+            } else {
+                let c = r - MANUAL;
+                let start = (c % 100) * 4;
+                RowInfo {
+                    source: MotionSource::Auto,
+                    take: 100 + (c / 100) as i64,
+                    start,
+                    end: start + 10 + c % 31,
+                    seconds: 0.2 + (c % 17) as f64 * 0.15,
+                }
+            }
+        })
+        .collect()
+}
+
+/// The legs part's row of each ranked row: mostly a shifted run, a scattered
+/// stretch, and some rows not indexed there at all.
+fn legs_map(legs_rows: usize) -> Vec<u32> {
+    (0..N)
+        .map(|r| match r {
+            r if r % 97 == 3 => u32::MAX,
+            1000..1500 => ((r * 7919) % legs_rows) as u32,
+            r => (r + 100) as u32,
+        })
+        .collect()
+}
+
+fn training() -> TrainingSet {
+    let mut t = TrainingSet::default();
+    for (i, name) in [
+        "walk left",
+        "kick",
+        "run punch",
+        "walk left arm",
+        "kick leg",
+    ]
+    .iter()
+    .cycle()
+    .take(40)
+    .enumerate()
+    {
+        t.push(name, 0.4 + (i % 9) as f64 * 0.2);
+    }
+    t
+}
+
+struct Fixture {
+    whole: (Model, Dictionary),
+    legs: (Model, Dictionary),
+    map: Vec<u32>,
+    rows: Vec<RowInfo>,
+    training: TrainingSet,
+}
+
+fn fixture(seed: u64) -> Fixture {
+    let (wm, wd, _) = random_model_rows(seed, true, ClassMode::Pairs, N);
+    let (lm, ld, _) = random_model_rows(seed + 1, true, ClassMode::Pairs, N + 200);
+    Fixture {
+        map: legs_map(ld.rows()),
+        whole: (wm, wd),
+        legs: (lm, ld),
+        rows: rows(),
+        training: training(),
+    }
+}
+
+/// The previous ranking, row by row: scores into vectors, fused, each source
+/// standardised (sequential f64 sums), sorted, suppressed over the whole list.
+fn reference(
+    f: &Fixture,
+    query: &str,
+    allowed: &[u32],
+    params: &ValidRankParams,
+    top: usize,
+) -> Vec<Hit> {
+    let syn = Synonyms::default();
+    let w = rank::parse_query(&f.whole.0, query, params, &syn);
+    let cw = w.clone().without_rivals();
+    let cl = rank::parse_query(&f.legs.0, query, params, &syn).without_rivals();
+    let prior = DurationPrior::fit(query, &f.training.name_refs(), &f.training.seconds);
+    let (mut manual, mut auto): (Vec<Hit>, Vec<Hit>) = (Vec::new(), Vec::new());
+    for &r in allowed {
+        let ri = &f.rows[r as usize];
+        if ri.source == MotionSource::Manual {
+            let score = w.score_row(&f.whole.1, r as usize).unwrap();
+            manual.push(Hit { row: r, score });
+            continue;
+        }
+        let sw = cw.score_row(&f.whole.1, r as usize).unwrap();
+        let sl = match f.map[r as usize] {
+            u32::MAX => 0.0,
+            m => cl.score_row(&f.legs.1, m as usize).unwrap(),
+        };
+        let mut t = 0.0f32;
+        t += 1.0 * sw;
+        t += 0.5 * sl;
+        if let Some(p) = prior {
+            t -= 0.4 * p.penalty(ri.seconds) as f32;
+        }
+        auto.push(Hit { row: r, score: t });
+    }
+    if auto.is_empty() {
+        manual.sort_by(order);
+        manual.truncate(top);
+        return manual;
+    }
+    if !manual.is_empty() {
+        for list in [&mut manual, &mut auto] {
+            let n = list.len() as f64;
+            let sum: f64 = list.iter().map(|h| h.score as f64).sum();
+            let sq: f64 = list.iter().map(|h| (h.score as f64).powi(2)).sum();
+            let mean = sum / n;
+            let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
+            for h in list.iter_mut() {
+                h.score = ((h.score as f64 - mean) / sd) as f32;
+            }
+        }
+    }
+    let mut all: Vec<Hit> = manual.into_iter().chain(auto).collect();
+    all.sort_by(order);
+    let spans: Vec<(i64, usize, usize)> = all
+        .iter()
+        .map(|h| {
+            let r = &f.rows[h.row as usize];
+            match r.source {
+                MotionSource::Auto => (r.take, r.start, r.end),
+                MotionSource::Manual => (i64::MIN + h.row as i64, 0, 0),
+            }
+        })
+        .collect();
+    suppress_overlaps(&spans, params.suppress.unwrap(), top)
+        .into_iter()
+        .map(|i| all[i])
+        .collect()
+}
+
+/// The ranking's input over the fixture's rows.
+fn input<'a>(
+    f: &'a Fixture,
+    allowed: RowSet<'a>,
+    index: Option<&'a RowIndex>,
+    map: &'a [u32],
+    synonyms: &'a Synonyms,
+) -> RankInput<'a> {
+    RankInput {
+        rows: &f.rows,
+        allowed,
+        index,
+        scorer: scorer(f, map),
+        training: &f.training,
+        synonyms,
+    }
+}
+
+/// Whole (the ranked rows) and legs (through `map`).
+fn scorer<'a>(f: &'a Fixture, map: &'a [u32]) -> Scorer<'a> {
+    Scorer::Clafic(vec![
+        PartIndex {
+            part: Part::Whole,
+            model: &f.whole.0,
+            dict: &f.whole.1,
+            rows: None,
+        },
+        PartIndex {
+            part: Part::Legs,
+            model: &f.legs.0,
+            dict: &f.legs.1,
+            rows: Some(map),
+        },
+    ])
+}
+
+fn order(a: &Hit, b: &Hit) -> std::cmp::Ordering {
+    b.score.total_cmp(&a.score).then(a.row.cmp(&b.row))
+}
+
+fn ranges_of(rows: &[u32]) -> Vec<Range<u32>> {
+    let mut out: Vec<Range<u32>> = Vec::new();
+    for &r in rows {
+        match out.last_mut() {
+            Some(l) if l.end == r => l.end = r + 1,
+            _ => out.push(r..r + 1),
+        }
+    }
+    out
+}
+
+#[test]
+fn fused_pass_equals_the_previous_ranking() {
+    let params = RankParams::default().check().unwrap();
+    let syn = Synonyms::default();
+    let mut compared = 0;
+    for seed in [11u64, 12] {
+        let f = fixture(seed);
+        let index = RowIndex::new(&f.rows);
+        let every: Vec<u32> = (0..N as u32).collect();
+        let auto_only: Vec<u32> = (MANUAL as u32..N as u32).collect();
+        let mixed: Vec<u32> = (0..N as u32)
+            .filter(|r| r % 5 != 1 && !(700..900).contains(r))
+            .collect();
+        let manual_only: Vec<u32> = (0..MANUAL as u32).step_by(3).collect();
+        for (name, list) in [
+            ("every row", &every),
+            ("candidates", &auto_only),
+            ("mixed", &mixed),
+            ("labelled", &manual_only),
+        ] {
+            let ranges = ranges_of(list);
+            for q in ["walk left arm", "kick", "run punch leg"] {
+                for top in [1usize, 10, 40] {
+                    let want = reference(&f, q, list, &params, top);
+                    let mut got_all: Vec<Vec<Hit>> = Vec::new();
+                    for ix in [None, Some(&index)] {
+                        for allowed in [RowSet::Rows(list), RowSet::Ranges(&ranges)] {
+                            let allowed = if list.len() == N {
+                                RowSet::All
+                            } else {
+                                allowed
+                            };
+                            let input = input(&f, allowed, ix, &f.map, &syn);
+                            got_all.push(rank::rank(q, &input, &params, top).unwrap().hits);
+                        }
+                    }
+                    let bits = |v: &[Hit]| {
+                        v.iter()
+                            .map(|h| (h.row, h.score.to_bits()))
+                            .collect::<Vec<_>>()
+                    };
+                    for g in &got_all[1..] {
+                        assert_eq!(bits(g), bits(&got_all[0]), "{name} {q} top {top}");
+                    }
+                    let got = &got_all[0];
+                    let rows = |v: &[Hit]| v.iter().map(|h| h.row).collect::<Vec<_>>();
+                    assert_eq!(rows(got), rows(&want), "{name} {q} top {top}");
+                    let per_source = list.iter().any(|&r| (r as usize) < MANUAL)
+                        && list.iter().any(|&r| r as usize >= MANUAL);
+                    for (g, w) in got.iter().zip(&want) {
+                        if per_source {
+                            // Standardised: the moments are summed in another order.
+                            assert!(
+                                (g.score - w.score).abs() <= 1e-5 * w.score.abs().max(1.0),
+                                "{name} {q}: {} vs {}",
+                                g.score,
+                                w.score
+                            );
+                        } else {
+                            assert_eq!(g.score.to_bits(), w.score.to_bits(), "{name} {q}");
+                        }
+                    }
+                    assert_eq!(got.len(), want.len());
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(compared, 2 * 4 * 3 * 3);
+}
+
+/// A row filter that is not ascending, a range past the end and a row map
+/// pointing past its dictionary are errors, not panics.
+#[test]
+fn bad_filters_and_row_maps_are_errors() {
+    let params = RankParams::default().check().unwrap();
+    let syn = Synonyms::default();
+    let f = fixture(21);
+    let mut bad_map = f.map.clone();
+    bad_map[2500] = (f.legs.1.rows() + 5) as u32;
+    let backwards = [5u32, 3];
+    let past = [0..10u32, (N as u32)..(N as u32 + 1)];
+    let overlapping = [0..10u32, 5..12];
+    for allowed in [
+        RowSet::Rows(&backwards),
+        RowSet::Ranges(&past),
+        RowSet::Ranges(&overlapping),
+    ] {
+        let input = input(&f, allowed, None, &f.map, &syn);
+        assert!(
+            rank::rank("kick", &input, &params, 5).is_err(),
+            "{allowed:?}"
+        );
+    }
+    let input = input(&f, RowSet::All, None, &bad_map, &syn);
+    assert!(rank::rank("kick", &input, &params, 5).is_err());
+}
