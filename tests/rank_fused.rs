@@ -20,11 +20,10 @@ use buyofu::words::{ClassMode, Synonyms};
 use common::random_model::random_model_rows;
 use std::ops::Range;
 
-const N: usize = 3000;
 const MANUAL: usize = 200;
 
-fn rows() -> Vec<RowInfo> {
-    (0..N)
+fn rows(n: usize) -> Vec<RowInfo> {
+    (0..n)
         .map(|r| {
             if r < MANUAL {
                 RowInfo {
@@ -51,8 +50,8 @@ fn rows() -> Vec<RowInfo> {
 
 /// The legs part's row of each ranked row: mostly a shifted run, a scattered
 /// stretch, and some rows not indexed there at all.
-fn legs_map(legs_rows: usize) -> Vec<u32> {
-    (0..N)
+fn legs_map(n: usize, legs_rows: usize) -> Vec<u32> {
+    (0..n)
         .map(|r| match r {
             r if r % 97 == 3 => u32::MAX,
             1000..1500 => ((r * 7919) % legs_rows) as u32,
@@ -88,14 +87,14 @@ struct Fixture {
     training: TrainingSet,
 }
 
-fn fixture(seed: u64) -> Fixture {
-    let (wm, wd, _) = random_model_rows(seed, true, ClassMode::Pairs, N);
-    let (lm, ld, _) = random_model_rows(seed + 1, true, ClassMode::Pairs, N + 200);
+fn fixture(seed: u64, n: usize) -> Fixture {
+    let (wm, wd, _) = random_model_rows(seed, true, ClassMode::Pairs, n);
+    let (lm, ld, _) = random_model_rows(seed + 1, true, ClassMode::Pairs, n + 200);
     Fixture {
-        map: legs_map(ld.rows()),
+        map: legs_map(n, ld.rows()),
         whole: (wm, wd),
         legs: (lm, ld),
-        rows: rows(),
+        rows: rows(n),
         training: training(),
     }
 }
@@ -226,12 +225,13 @@ fn fused_pass_equals_the_previous_ranking() {
     let params = RankParams::default().check().unwrap();
     let syn = Synonyms::default();
     let mut compared = 0;
-    for seed in [11u64, 12] {
-        let f = fixture(seed);
+    // The last is more rows than one chunk of the parallel pass holds.
+    for (seed, n) in [(11u64, 3000usize), (12, 3000), (13, 150_000)] {
+        let f = fixture(seed, n);
         let index = RowIndex::new(&f.rows);
-        let every: Vec<u32> = (0..N as u32).collect();
-        let auto_only: Vec<u32> = (MANUAL as u32..N as u32).collect();
-        let mixed: Vec<u32> = (0..N as u32)
+        let every: Vec<u32> = (0..n as u32).collect();
+        let auto_only: Vec<u32> = (MANUAL as u32..n as u32).collect();
+        let mixed: Vec<u32> = (0..n as u32)
             .filter(|r| r % 5 != 1 && !(700..900).contains(r))
             .collect();
         let manual_only: Vec<u32> = (0..MANUAL as u32).step_by(3).collect();
@@ -248,7 +248,7 @@ fn fused_pass_equals_the_previous_ranking() {
                     let mut got_all: Vec<Vec<Hit>> = Vec::new();
                     for ix in [None, Some(&index)] {
                         for allowed in [RowSet::Rows(list), RowSet::Ranges(&ranges)] {
-                            let allowed = if list.len() == N {
+                            let allowed = if list.len() == n {
                                 RowSet::All
                             } else {
                                 allowed
@@ -289,7 +289,7 @@ fn fused_pass_equals_the_previous_ranking() {
             }
         }
     }
-    assert_eq!(compared, 2 * 4 * 3 * 3);
+    assert_eq!(compared, 3 * 4 * 3 * 3);
 }
 
 /// A row filter that is not ascending, a range past the end and a row map
@@ -298,11 +298,11 @@ fn fused_pass_equals_the_previous_ranking() {
 fn bad_filters_and_row_maps_are_errors() {
     let params = RankParams::default().check().unwrap();
     let syn = Synonyms::default();
-    let f = fixture(21);
+    let f = fixture(21, 3000);
     let mut bad_map = f.map.clone();
     bad_map[2500] = (f.legs.1.rows() + 5) as u32;
     let backwards = [5u32, 3];
-    let past = [0..10u32, (N as u32)..(N as u32 + 1)];
+    let past = [0..10u32, 3000..3001];
     let overlapping = [0..10u32, 5..12];
     for allowed in [
         RowSet::Rows(&backwards),

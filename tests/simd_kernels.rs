@@ -8,8 +8,9 @@ mod common;
 use buyofu::index::TopK;
 use buyofu::linalg::bf16::split;
 use buyofu::linalg::simd::{
-    self, ColumnScan, Isa, IsaError, TNorm, TileRows, accumulate_on, any_non_finite_on,
-    norm2_f64_on, pack_lhs_tiles_on, scan_on, score_into_on,
+    self, ColumnScan, Isa, IsaError, PenaltyPrior, TNorm, TileRows, accumulate_on,
+    any_non_finite_on, fuse_block_on, moments8_on, norm2_f64_on, pack_lhs_tiles_on, scan_on,
+    score_into_on,
 };
 use proptest::prelude::*;
 
@@ -37,6 +38,66 @@ fn finite_f32() -> impl Strategy<Value = f32> {
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// The fused candidates' block and the moments' lanes: every instruction set
+    /// gives the scalar version's bits, and the scalar version is the formula.
+    #[test]
+    fn fuse_block_and_moments_are_bit_identical_on_every_isa(
+        len in 0usize..200,
+        nparts in 1usize..4,
+        with_prior in any::<bool>(),
+        first in 0usize..20,
+        seed in any::<u64>(),
+    ) {
+        let mut rng = buyofu::synth::rng::Rng::new(seed);
+        let bufs: Vec<Vec<f32>> = (0..nparts)
+            .map(|_| (0..len).map(|_| rng.uniform(-4.0, 4.0) as f32).collect())
+            .collect();
+        let weights: Vec<f32> = (0..nparts).map(|_| rng.uniform(0.0, 2.0) as f32).collect();
+        let ln: Vec<f64> = (0..len).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let prior = with_prior.then(|| PenaltyPrior {
+            strength: rng.uniform(0.1, 1.0) as f32,
+            mean: rng.uniform(-1.0, 1.0),
+            sd: rng.uniform(0.1, 1.0),
+        });
+        let parts: Vec<(f32, &[f32])> =
+            weights.iter().zip(&bufs).map(|(&w, b)| (w, b.as_slice())).collect();
+        let run = |isa: Isa| {
+            let mut out = vec![f32::NAN; len];
+            fuse_block_on(isa, &parts, prior, &ln, &mut out);
+            let (mut sum, mut sq) = ([0.0f64; 8], [0.0f64; 8]);
+            moments8_on(isa, first, &out, &mut sum, &mut sq);
+            (
+                out.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                sum.map(f64::to_bits),
+                sq.map(f64::to_bits),
+            )
+        };
+        let want: Vec<u32> = (0..len)
+            .map(|i| {
+                let mut t = 0.0f32;
+                for (w, b) in &parts {
+                    t += w * b[i];
+                }
+                if let Some(p) = prior {
+                    let z = (ln[i] - p.mean) / p.sd;
+                    t -= p.strength * (0.5 * z * z) as f32;
+                }
+                t.to_bits()
+            })
+            .collect();
+        let scalar = run(Isa::Scalar);
+        prop_assert_eq!(&scalar.0, &want);
+        let mut lane_sum = [0.0f64; 8];
+        for (i, &b) in want.iter().enumerate() {
+            lane_sum[(first + i) % 8] += f32::from_bits(b) as f64;
+        }
+        prop_assert_eq!(scalar.1, lane_sum.map(f64::to_bits));
+        for isa in vector_isas() {
+            prop_assert_eq!(run(isa), scalar.clone(), "{}", isa);
+        }
+    }
+
 
     #[test]
     fn any_non_finite_is_identical_on_every_isa(

@@ -16,11 +16,17 @@ use super::ranker::{ordered_score, rank_key};
 use super::rows::RowInfo;
 use crate::index::duration::{DurationPrior, ln_seconds};
 use crate::index::query::{Hit, RowScorer};
+use crate::linalg::simd::{PenaltyPrior, fuse_block, moments8};
+use rayon::prelude::*;
 use std::collections::BinaryHeap;
 use std::ops::Range;
 
 /// Rows per block: one buffer of this many f32 per fused part stays in cache.
 const BLOCK: usize = 2048;
+
+/// Row numbers per chunk of the parallel pass (fixed, so results do not
+/// depend on the threads).
+const CHUNK: usize = 1 << 16;
 
 /// Independent f64 accumulators of [`Moments`]: row `r` adds to lane `r % LANES`.
 const LANES: usize = 8;
@@ -68,32 +74,17 @@ impl Moments {
     /// Adds the scores of rows `first..first + scores.len()`.
     #[inline]
     pub(super) fn add(&mut self, first: usize, scores: &[f32]) {
-        let mut i = 0;
-        // Up to the first row of lane 0, then whole lane groups (vectorised), then the rest.
-        while i < scores.len() && !(first + i).is_multiple_of(LANES) {
-            self.add_one(first + i, scores[i]);
-            i += 1;
-        }
-        let whole = (scores.len() - i) / LANES * LANES;
-        for g in scores[i..i + whole].chunks_exact(LANES) {
-            for ((s, q), &x) in self.sum.iter_mut().zip(&mut self.sq).zip(g) {
-                let x = x as f64;
-                *s += x;
-                *q += x * x;
-            }
-        }
-        self.n += whole;
-        for (j, &x) in scores.iter().enumerate().skip(i + whole) {
-            self.add_one(first + j, x);
-        }
+        moments8(first, scores, &mut self.sum, &mut self.sq);
+        self.n += scores.len();
     }
 
-    #[inline]
-    fn add_one(&mut self, row: usize, score: f32) {
-        let x = score as f64;
-        self.sum[row % LANES] += x;
-        self.sq[row % LANES] += x * x;
-        self.n += 1;
+    /// Adds `other`'s lanes to these (chunks combined in row order).
+    fn merge(&mut self, other: &Moments) {
+        for l in 0..LANES {
+            self.sum[l] += other.sum[l];
+            self.sq[l] += other.sq[l];
+        }
+        self.n += other.n;
     }
 
     /// Mean and population standard deviation (at least 1e-6), as the
@@ -127,11 +118,55 @@ impl CandidateScorer<'_> {
     /// Scores every row of `ranges` (ascending, disjoint, within the rows) and
     /// keeps the `k` best. Errors when a part's row map points past its
     /// dictionary.
+    ///
+    /// The rows are cut into fixed chunks of [`CHUNK`] row numbers, scored in
+    /// parallel, each with its own heap and moments, and merged in chunk
+    /// order: the result does not depend on the number of threads.
     pub(super) fn pass(&self, ranges: &[Range<u32>], k: usize) -> Result<Pass, BadMap> {
+        let mut chunks: Vec<Vec<Range<u32>>> = Vec::new();
+        let mut last_chunk = usize::MAX;
+        for r in ranges {
+            let mut a = r.start;
+            while a < r.end {
+                let c = a as usize / CHUNK;
+                let b = (((c + 1) * CHUNK) as u64).min(r.end as u64) as u32;
+                if c != last_chunk {
+                    chunks.push(Vec::new());
+                    last_chunk = c;
+                }
+                if let Some(list) = chunks.last_mut() {
+                    list.push(a..b);
+                }
+                a = b;
+            }
+        }
+        let parts: Vec<Result<(Top, Moments), BadMap>> = if chunks.len() > 1 {
+            chunks.par_iter().map(|c| self.pass_chunk(c, k)).collect()
+        } else {
+            chunks.iter().map(|c| self.pass_chunk(c, k)).collect()
+        };
+        let mut moments = Moments::default();
+        let mut tops = Vec::with_capacity(parts.len());
+        for p in parts {
+            let (top, m) = p?;
+            moments.merge(&m);
+            tops.push(top);
+        }
+        Ok(Top::merge(tops, k).finish(moments))
+    }
+
+    /// One chunk's rows.
+    fn pass_chunk(&self, ranges: &[Range<u32>], k: usize) -> Result<(Top, Moments), BadMap> {
         let mut bufs = vec![vec![0.0f32; BLOCK]; self.parts.len()];
         let mut fused = vec![0.0f32; BLOCK];
+        let mut ln_buf = Vec::new();
         let mut top = Top::new(k);
         let mut moments = Moments::default();
+        let prior = self.prior.map(|(strength, p)| PenaltyPrior {
+            strength,
+            mean: p.mean,
+            sd: p.sd,
+        });
         for range in ranges {
             let mut s = range.start as usize;
             let end = range.end as usize;
@@ -143,27 +178,22 @@ impl CandidateScorer<'_> {
                 }
                 let out = &mut fused[..len];
                 if self.fused {
-                    out.fill(0.0);
-                    for (part, buf) in self.parts.iter().zip(&bufs) {
-                        let w = part.weight;
-                        for (t, &x) in out.iter_mut().zip(&buf[..len]) {
-                            *t += w * x;
+                    let ln: &[f64] = match (prior, self.ln_seconds) {
+                        (None, _) => &[],
+                        (Some(_), Some(ln)) => &ln[s..e],
+                        (Some(_), None) => {
+                            ln_buf.clear();
+                            ln_buf.extend(self.rows[s..e].iter().map(|r| ln_seconds(r.seconds)));
+                            &ln_buf
                         }
-                    }
-                    if let Some((strength, prior)) = self.prior {
-                        match self.ln_seconds {
-                            Some(ln) => {
-                                for (t, &l) in out.iter_mut().zip(&ln[s..e]) {
-                                    *t -= strength * prior.penalty_ln(l) as f32;
-                                }
-                            }
-                            None => {
-                                for (t, r) in out.iter_mut().zip(&self.rows[s..e]) {
-                                    *t -= strength * prior.penalty_ln(ln_seconds(r.seconds)) as f32;
-                                }
-                            }
-                        }
-                    }
+                    };
+                    let weighted: Vec<(f32, &[f32])> = self
+                        .parts
+                        .iter()
+                        .zip(&bufs)
+                        .map(|(p, b)| (p.weight, &b[..len]))
+                        .collect();
+                    fuse_block(&weighted, prior, ln, out);
                 } else {
                     out.copy_from_slice(&bufs[0][..len]);
                 }
@@ -172,7 +202,7 @@ impl CandidateScorer<'_> {
                 s = e;
             }
         }
-        Ok(top.finish(moments))
+        Ok((top, moments))
     }
 }
 
@@ -289,6 +319,26 @@ impl Top {
                 thr = !((w >> 32) as u32);
             }
         }
+    }
+
+    /// The `k` best of several chunks' heaps, with the best score any of them
+    /// (or this merge) turned away.
+    fn merge(tops: Vec<Top>, k: usize) -> Top {
+        let mut out = Top::new(k);
+        let mut all: Vec<(u64, u32)> = Vec::new();
+        for t in tops {
+            if let Some(r) = t.rejected {
+                out.reject(r);
+            }
+            all.extend(t.heap);
+        }
+        all.sort_unstable();
+        for &(key, _) in all.iter().skip(k) {
+            out.reject(!((key >> 32) as u32));
+        }
+        all.truncate(k);
+        out.heap = all.into_iter().collect();
+        out
     }
 
     fn finish(self, moments: Moments) -> Pass {

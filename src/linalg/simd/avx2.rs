@@ -50,3 +50,20 @@ pub(super) fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
         [8, 2]
     )
 }
+
+/// [`scalar::fuse_block`] for 256-bit vectors.
+#[target_feature(enable = "avx2,fma")]
+pub(super) fn fuse_block(
+    parts: &[(f32, &[f32])],
+    prior: Option<super::PenaltyPrior>,
+    ln: &[f64],
+    out: &mut [f32],
+) {
+    scalar::fuse_block(parts, prior, ln, out)
+}
+
+/// [`scalar::moments8`] for 256-bit vectors.
+#[target_feature(enable = "avx2,fma")]
+pub(super) fn moments8(first: usize, scores: &[f32], sum: &mut [f64; 8], sq: &mut [f64; 8]) {
+    scalar::moments8(first, scores, sum, sq)
+}

@@ -320,6 +320,58 @@ pub fn pack_lhs_tiles_on(isa: Isa, rows: &TileRows<'_>, dst: &mut [u16], sumsq: 
     dispatch!(isa, pack_lhs_tiles(rows, dst, sumsq))
 }
 
+/// The duration prior of [`fuse_block`]: a score loses `strength x z^2 / 2`,
+/// `z = (ln seconds - mean) / sd`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PenaltyPrior {
+    /// Strength (the fusion's duration prior).
+    pub strength: f32,
+    /// Mean of ln(seconds).
+    pub mean: f64,
+    /// Standard deviation of ln(seconds).
+    pub sd: f64,
+}
+
+/// A block of fused candidate scores: `out = sum_p w_p b_p` (parts in order,
+/// from 0), minus the prior's penalty of each row's `ln` seconds. Every part's
+/// buffer, and `ln` when there is a prior, holds at least `out.len()` values.
+/// Bit-identical on every [`Isa`].
+pub fn fuse_block(
+    parts: &[(f32, &[f32])],
+    prior: Option<PenaltyPrior>,
+    ln: &[f64],
+    out: &mut [f32],
+) {
+    fuse_block_on(Isa::active(), parts, prior, ln, out)
+}
+
+/// [`fuse_block`] on the given instruction set.
+pub fn fuse_block_on(
+    isa: Isa,
+    parts: &[(f32, &[f32])],
+    prior: Option<PenaltyPrior>,
+    ln: &[f64],
+    out: &mut [f32],
+) {
+    assert!(
+        parts.iter().all(|p| p.1.len() >= out.len()) && (prior.is_none() || ln.len() >= out.len()),
+        "fuse_block: a buffer shorter than the block"
+    );
+    dispatch!(isa, fuse_block(parts, prior, ln, out))
+}
+
+/// Adds the scores of rows `first..first + scores.len()` to eight f64 lanes
+/// (row `r` to lane `r % 8`, each lane in row order): the same rows give the
+/// same lane sums however they are split. Bit-identical on every [`Isa`].
+pub fn moments8(first: usize, scores: &[f32], sum: &mut [f64; 8], sq: &mut [f64; 8]) {
+    moments8_on(Isa::active(), first, scores, sum, sq)
+}
+
+/// [`moments8`] on the given instruction set.
+pub fn moments8_on(isa: Isa, first: usize, scores: &[f32], sum: &mut [f64; 8], sq: &mut [f64; 8]) {
+    dispatch!(isa, moments8(first, scores, sum, sq))
+}
+
 /// The scores of rows `from..to` of `k` into `out` (`out.len()` = `to - from`),
 /// bit-identical to [`ColumnScan::score_one`] on every [`Isa`]: the fused
 /// candidates' ranking reads each part's scores a block at a time.

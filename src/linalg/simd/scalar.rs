@@ -149,3 +149,55 @@ pub(super) fn scan<S: TopSink>(k: &ColumnScan<'_>, from: usize, to: usize, top: 
         i += 1;
     }
 }
+
+/// `out = sum_p w_p b_p` (parts in order, from 0), then minus `strength x z^2 / 2`
+/// with `z = (ln - mean) / sd` per row: the fused candidates' score of a block
+/// (`rank::Fusion::combine` and `index::duration::DurationPrior::penalty_ln`,
+/// the same operations in the same order).
+#[inline(always)]
+pub(super) fn fuse_block(
+    parts: &[(f32, &[f32])],
+    prior: Option<super::PenaltyPrior>,
+    ln: &[f64],
+    out: &mut [f32],
+) {
+    out.fill(0.0);
+    for &(w, b) in parts {
+        for (t, &x) in out.iter_mut().zip(b) {
+            *t += w * x;
+        }
+    }
+    if let Some(p) = prior {
+        for (t, &l) in out.iter_mut().zip(ln) {
+            let z = (l - p.mean) / p.sd;
+            *t -= p.strength * (0.5 * z * z) as f32;
+        }
+    }
+}
+
+/// Adds scores of rows `first..first + scores.len()` to eight f64 lanes of sums
+/// and sums of squares, row `r` to lane `r % 8`, each lane in row order.
+#[inline(always)]
+pub(super) fn moments8(first: usize, scores: &[f32], sum: &mut [f64; 8], sq: &mut [f64; 8]) {
+    let mut i = 0;
+    while i < scores.len() && !(first + i).is_multiple_of(8) {
+        let x = scores[i] as f64;
+        sum[(first + i) % 8] += x;
+        sq[(first + i) % 8] += x * x;
+        i += 1;
+    }
+    let mut groups = scores[i..].chunks_exact(8);
+    for g in &mut groups {
+        let g: &[f32; 8] = g.try_into().expect("group of 8");
+        for l in 0..8 {
+            let x = g[l] as f64;
+            sum[l] += x;
+            sq[l] += x * x;
+        }
+    }
+    for (l, &x) in groups.remainder().iter().enumerate() {
+        let x = x as f64;
+        sum[l] += x;
+        sq[l] += x * x;
+    }
+}
