@@ -18,7 +18,6 @@ use crate::index::duration::{DurationPrior, ln_seconds};
 use crate::index::query::{Hit, RowScorer};
 use crate::linalg::simd::{PenaltyPrior, fuse_block, moments8};
 use rayon::prelude::*;
-use std::collections::BinaryHeap;
 use std::ops::Range;
 
 /// Rows per block: one buffer of this many f32 per fused part stays in cache.
@@ -237,11 +236,16 @@ impl FusedPart<'_> {
     }
 }
 
-/// A bounded max-heap of the `k` best hits by [`rank_key`], remembering the
-/// best score it turned away.
+/// The `k` best hits by [`rank_key`], remembering the best score it turned
+/// away: entrants go to a buffer, and when it holds `2k` the `k` best are
+/// selected and the rest dropped (linear time overall, where a binary heap
+/// paid a pop and a push for each of many early entrants).
 struct Top {
     k: usize,
-    heap: BinaryHeap<(u64, u32)>,
+    /// `(key, score bits)`; once `k` are kept, only better than `worst` enter.
+    buf: Vec<(u64, u32)>,
+    /// Key of the worst kept hit after the last selection (`u64::MAX`: none yet).
+    worst: u64,
     /// [`ordered_score`] of the best score turned away (`None`: none).
     rejected: Option<u32>,
 }
@@ -250,7 +254,8 @@ impl Top {
     fn new(k: usize) -> Top {
         Top {
             k,
-            heap: BinaryHeap::with_capacity(k.min(1 << 20) + 1),
+            buf: Vec::with_capacity((2 * k).min(1 << 20) + 1),
+            worst: u64::MAX,
             rejected: None,
         }
     }
@@ -259,95 +264,106 @@ impl Top {
         self.rejected = Some(self.rejected.map_or(ordered, |r| r.max(ordered)));
     }
 
+    /// Keeps the `k` best of the buffer.
+    fn compact(&mut self) {
+        if self.buf.len() <= self.k {
+            return;
+        }
+        if self.k == 0 {
+            let best = self.buf.iter().map(|e| e.0).min();
+            self.buf.clear();
+            if let Some(b) = best {
+                self.reject(!((b >> 32) as u32));
+            }
+            return;
+        }
+        self.buf.select_nth_unstable(self.k - 1);
+        let best_out = self.buf[self.k..].iter().map(|e| e.0).min();
+        self.buf.truncate(self.k);
+        if let Some(b) = best_out {
+            self.reject(!((b >> 32) as u32));
+        }
+        self.worst = self.buf.iter().map(|e| e.0).max().unwrap_or(u64::MAX);
+    }
+
     /// Offers rows `first..first + scores.len()` (after every row offered
-    /// before). Once the heap is full, a row can enter only with a better score
+    /// before). Once `k` are kept, a row can enter only with a better score
     /// than the worst kept one (a tie loses: its row is higher), so a block is
-    /// screened in one vectorised pass and only its entrants are pushed.
+    /// screened in one vectorised pass and only its entrants are buffered.
     fn offer_block(&mut self, first: usize, scores: &[f32]) {
         let mut i = 0;
-        while i < scores.len() && self.heap.len() < self.k {
+        while i < scores.len() && self.worst == u64::MAX {
             let h = Hit {
                 row: (first + i) as u32,
                 score: scores[i],
             };
-            self.heap.push((rank_key(&h), h.score.to_bits()));
+            self.buf.push((rank_key(&h), h.score.to_bits()));
             i += 1;
+            if self.buf.len() >= self.k.max(1) * 2 {
+                self.compact();
+                if self.k == 0 {
+                    self.worst = 0;
+                }
+            }
         }
         if i == scores.len() {
             return;
         }
-        let Some(&(worst, _)) = self.heap.peek() else {
-            // k == 0: every row is turned away.
-            let best = scores.iter().map(|&x| ordered_score(x)).max();
-            if let Some(b) = best {
+        if self.k == 0 {
+            if let Some(b) = scores[i..].iter().map(|&x| ordered_score(x)).max() {
                 self.reject(b);
             }
             return;
-        };
-        let mut thr = !((worst >> 32) as u32);
+        }
+        let mut thr = !((self.worst >> 32) as u32);
         let rest = &scores[i..];
-        let (mut any, mut best_out) = (false, 0u32);
-        let mut out_seen = false;
-        for &x in rest {
-            let o = ordered_score(x);
-            let enters = o > thr;
-            any |= enters;
-            out_seen |= !enters;
-            best_out = best_out.max(if enters { 0 } else { o });
-        }
-        if out_seen {
-            self.reject(best_out);
-        }
-        if !any {
+        // The block's best score (a max over unsigned lanes vectorises).
+        let best = rest.iter().fold(0u32, |m, &x| m.max(ordered_score(x)));
+        if best <= thr {
+            self.reject(best);
             return;
         }
         for (j, &x) in rest.iter().enumerate() {
             let o = ordered_score(x);
             if o <= thr {
+                self.reject(o);
                 continue;
             }
             let h = Hit {
                 row: (first + i + j) as u32,
                 score: x,
             };
-            let key = rank_key(&h);
-            if let Some((out, _)) = self.heap.pop() {
-                self.reject(!((out >> 32) as u32));
-            }
-            self.heap.push((key, x.to_bits()));
-            if let Some(&(w, _)) = self.heap.peek() {
-                thr = !((w >> 32) as u32);
+            self.buf.push((rank_key(&h), x.to_bits()));
+            if self.buf.len() >= 2 * self.k {
+                self.compact();
+                thr = !((self.worst >> 32) as u32);
             }
         }
     }
 
-    /// The `k` best of several chunks' heaps, with the best score any of them
-    /// (or this merge) turned away.
+    /// The `k` best of several chunks' buffers, with the best score any of
+    /// them (or this merge) turned away.
     fn merge(tops: Vec<Top>, k: usize) -> Top {
         let mut out = Top::new(k);
-        let mut all: Vec<(u64, u32)> = Vec::new();
         for t in tops {
             if let Some(r) = t.rejected {
                 out.reject(r);
             }
-            all.extend(t.heap);
+            out.buf.extend(t.buf);
         }
-        all.sort_unstable();
-        for &(key, _) in all.iter().skip(k) {
-            out.reject(!((key >> 32) as u32));
-        }
-        all.truncate(k);
-        out.heap = all.into_iter().collect();
+        out.compact();
         out
     }
 
-    fn finish(self, moments: Moments) -> Pass {
-        let hit = |(key, bits): (u64, u32)| Hit {
+    fn finish(mut self, moments: Moments) -> Pass {
+        self.compact();
+        self.buf.sort_unstable();
+        let hit = |&(key, bits): &(u64, u32)| Hit {
             row: key as u32,
             score: f32::from_bits(bits),
         };
         Pass {
-            top: self.heap.into_sorted_vec().into_iter().map(hit).collect(),
+            top: self.buf.iter().map(hit).collect(),
             best_rejected: self.rejected.map(score_of_ordered),
             moments,
         }
