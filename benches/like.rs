@@ -1,6 +1,6 @@
 //! Hot query by example: one example against 10^6 candidate rows of the compact
 //! table (`index::similar::CompactTable`, the `search --like` path), exact top-10,
-//! one thread; the peer in the same run is the exact profile correlation over
+//! one thread, for the default method (profile) and the combination; the peer in the same run is the exact profile correlation over
 //! full dictionary rows (200 classes) of the same rows.
 use buyofu::index::RowFilter;
 use buyofu::index::similar::{CompactTable, LikeMethod, Views, WIDTH, dot, unit_rows};
@@ -28,12 +28,18 @@ fn bench(c: &mut Criterion) {
     let (qp, qs) = (views.profile(3).to_vec(), views.shape(3).to_vec());
     eprintln!("like bench: {rows} rows x {WIDTH} values (compact); peer {classes} values");
     let mut grp = c.benchmark_group("like");
-    grp.bench_function("top10_compact_combined_1M", |b| {
-        b.iter(|| {
-            let w = table.query(&qp, &qs, LikeMethod::Combined);
-            table.search(&w, 10, &RowFilter::All).unwrap()
-        })
-    });
+    // The default method (profile: half of each row read) and the combination.
+    for (name, method) in [
+        ("top10_compact_profile_default_1M", LikeMethod::Profile),
+        ("top10_compact_combined_1M", LikeMethod::Combined),
+    ] {
+        grp.bench_function(name, |b| {
+            b.iter(|| {
+                let w = table.query(&qp, &qs, method);
+                table.search(&w, 10, &RowFilter::All).unwrap()
+            })
+        });
+    }
     grp.bench_function("top10_full_profile_rows_1M_peer", |b| {
         b.iter(|| {
             let mut top = buyofu::index::TopK::new(10);

@@ -354,6 +354,13 @@ fn project(x: &[f32], mean: &[f32], axes: &[f32], rank: usize, out: &mut [f32]) 
 
 /// The hot query-by-example table: per row `2 * RANK` values (the centred
 /// projections of its profile, then of its unit feature vector).
+///
+/// Stored as two halves (profile values, then feature values), each in blocks
+/// of [`BLOCK_ROWS`] rows, value-major inside a block (see [`value_at`]; the
+/// last block padded with zeros): a scan multiplies one value of 16 rows at
+/// once, with no sum across a vector, and a query that weights only one half
+/// reads only that half's memory (the default method reads 64 of the 128
+/// bytes of a row).
 #[derive(Debug, Clone)]
 pub struct CompactTable {
     rows: usize,
@@ -374,15 +381,15 @@ impl CompactTable {
     pub fn build(views: &Views) -> Result<CompactTable, IndexError> {
         let (p_mean, p_axes) = principal_axes(&views.profiles, views.c.max(1), RANK)?;
         let (s_mean, s_axes) = principal_axes(&views.shapes, views.dim.max(1), RANK)?;
-        let mut data = vec![0f32; views.n * WIDTH];
-        for (i, row) in data.chunks_exact_mut(WIDTH).enumerate() {
+        let mut rows = vec![0f32; views.n * WIDTH];
+        for (i, row) in rows.chunks_exact_mut(WIDTH).enumerate() {
             let (a, b) = row.split_at_mut(RANK);
             project(views.profile(i), &p_mean, &p_axes, RANK, a);
             project(views.shape(i), &s_mean, &s_axes, RANK, b);
         }
         let mut t = CompactTable {
             rows: views.n,
-            data,
+            data: to_blocks(&rows),
             p_mean,
             p_axes,
             s_mean,
@@ -407,7 +414,7 @@ impl CompactTable {
         }
         let mut t = CompactTable {
             rows: data.len() / WIDTH,
-            data,
+            data: to_blocks(&data),
             cov: Vec::new(),
             ..views_like.clone()
         };
@@ -418,7 +425,8 @@ impl CompactTable {
     fn covariance(&self) -> Vec<f64> {
         let mut mean = [0f64; WIDTH];
         let mut cov = vec![0f64; WIDTH * WIDTH];
-        for r in self.data.chunks_exact(WIDTH) {
+        for i in 0..self.rows {
+            let r = self.row(i);
             for a in 0..WIDTH {
                 mean[a] += r[a] as f64;
                 for b in a..WIDTH {
@@ -442,9 +450,17 @@ impl CompactTable {
         self.rows
     }
 
-    /// Row i's stored values.
-    pub fn row(&self, i: usize) -> &[f32] {
-        &self.data[i * WIDTH..(i + 1) * WIDTH]
+    /// Row i's stored values (`i < rows()`).
+    pub fn row(&self, i: usize) -> [f32; WIDTH] {
+        let blocks = self.rows.div_ceil(BLOCK_ROWS);
+        let (b, l) = (i / BLOCK_ROWS, i % BLOCK_ROWS);
+        std::array::from_fn(|v| self.data[value_at(blocks, b, v) + l])
+    }
+
+    /// The scores of the 16 rows of block `b` for `w` over values `lo..hi`.
+    #[inline(always)]
+    fn block_scores(&self, b: usize, w: &[f32; WIDTH], lo: usize, hi: usize) -> [f32; BLOCK_ROWS] {
+        block_scores(&self.data, self.rows.div_ceil(BLOCK_ROWS), b, w, lo, hi)
     }
 
     /// The query vector of an example (its profile and unit feature vector) for
@@ -481,40 +497,55 @@ impl CompactTable {
         w
     }
 
-    /// Every row's score for query vector `w` (see [`CompactTable::query`]).
-    pub fn score_all(&self, w: &[f32]) -> Vec<f32> {
-        self.data.chunks_exact(WIDTH).map(|r| dot32(w, r)).collect()
+    /// Every row's score for query vector `w` (see [`CompactTable::query`]):
+    /// `sum w_v x_v` over the values from the first to the last nonzero weight,
+    /// in order, in f32 (the scan's arithmetic).
+    pub fn score_all(&self, w: &[f32]) -> Result<Vec<f32>, IndexError> {
+        let w = as_query(w)?;
+        let (lo, hi) = active(w);
+        let mut out = Vec::with_capacity(self.rows);
+        for b in 0..self.rows.div_ceil(BLOCK_ROWS) {
+            let s = self.block_scores(b, w, lo, hi);
+            let n = (self.rows - b * BLOCK_ROWS).min(BLOCK_ROWS);
+            out.extend_from_slice(&s[..n]);
+        }
+        Ok(out)
     }
 
     /// The best `k` allowed rows for query vector `w`, best first (ties by row).
     pub fn search(&self, w: &[f32], k: usize, filter: &RowFilter) -> Result<Vec<Hit>, IndexError> {
-        if w.len() != WIDTH {
-            return Err(IndexError::Dimension {
-                expected: WIDTH,
-                got: w.len(),
-            });
-        }
-        let w: &[f32; WIDTH] = w
-            .try_into()
-            .map_err(|_| IndexError::Config("query width"))?;
+        let w = as_query(w)?;
+        let (lo, hi) = active(w);
         let mut top = TopK::new(k);
         match filter {
-            RowFilter::All => scan(&self.data, 0, w, &mut top),
+            RowFilter::All => scan(self, w, lo, hi, &mut top),
             RowFilter::Sorted(rows) => {
                 if rows.windows(2).any(|p| p[0] >= p[1]) {
                     return Err(IndexError::Filter("rows not strictly ascending"));
                 }
-                for &r in rows.iter() {
-                    if (r as usize) >= self.rows {
-                        return Err(IndexError::Filter("row past the end"));
+                if rows.last().is_some_and(|&r| r as usize >= self.rows) {
+                    return Err(IndexError::Filter("row past the end"));
+                }
+                // Each block holding an allowed row is scored once, whole.
+                let mut i = 0;
+                while i < rows.len() {
+                    let b = rows[i] as usize / BLOCK_ROWS;
+                    let s = self.block_scores(b, w, lo, hi);
+                    while i < rows.len() && rows[i] as usize / BLOCK_ROWS == b {
+                        top.push(rows[i], s[rows[i] as usize % BLOCK_ROWS]);
+                        i += 1;
                     }
-                    top.push(r, dot32(w, self.row(r as usize)));
                 }
             }
             RowFilter::Bitmap(bits) => {
-                for i in 0..self.rows {
-                    if bits.get(i / 64).is_some_and(|b| b >> (i % 64) & 1 == 1) {
-                        top.push(i as u32, dot32(w, self.row(i)));
+                for b in 0..self.rows.div_ceil(BLOCK_ROWS) {
+                    let s = self.block_scores(b, w, lo, hi);
+                    for (l, &x) in s.iter().enumerate() {
+                        let i = b * BLOCK_ROWS + l;
+                        if i < self.rows && bits.get(i / 64).is_some_and(|m| m >> (i % 64) & 1 == 1)
+                        {
+                            top.push(i as u32, x);
+                        }
                     }
                 }
             }
@@ -527,66 +558,114 @@ impl CompactTable {
     }
 }
 
+/// Rows per block of a [`CompactTable`].
+pub const BLOCK_ROWS: usize = 16;
+
+/// Where value `v` of block `b`'s 16 rows starts in a table of `blocks`
+/// blocks: half `v / RANK`, then the block, then the value within the half.
 #[inline(always)]
-fn dot32(w: &[f32], r: &[f32]) -> f32 {
-    let mut acc = [0f32; 16];
-    for l in 0..16 {
-        acc[l] = w[l] * r[l] + w[l + 16] * r[l + 16];
-    }
-    acc.iter().sum()
+fn value_at(blocks: usize, b: usize, v: usize) -> usize {
+    (((v / RANK) * blocks + b) * RANK + v % RANK) * BLOCK_ROWS
 }
 
-/// Scores every row of `data` into `top` (rows numbered from `first`).
-fn scan(data: &[f32], first: u32, w: &[f32; WIDTH], top: &mut TopK) {
+/// Row-major rows (`WIDTH` values each) into blocks (see [`CompactTable`]).
+fn to_blocks(rows: &[f32]) -> Vec<f32> {
+    let n = rows.len() / WIDTH;
+    let blocks = n.div_ceil(BLOCK_ROWS);
+    let mut data = vec![0f32; blocks * WIDTH * BLOCK_ROWS];
+    for (i, r) in rows.chunks_exact(WIDTH).enumerate() {
+        let (b, l) = (i / BLOCK_ROWS, i % BLOCK_ROWS);
+        for (v, &x) in r.iter().enumerate() {
+            data[value_at(blocks, b, v) + l] = x;
+        }
+    }
+    data
+}
+
+/// A query vector of the table's width.
+fn as_query(w: &[f32]) -> Result<&[f32; WIDTH], IndexError> {
+    w.try_into().map_err(|_| IndexError::Dimension {
+        expected: WIDTH,
+        got: w.len(),
+    })
+}
+
+/// The values a query reads: from its first to its last nonzero weight (the
+/// profile method reads only the profile half).
+fn active(w: &[f32; WIDTH]) -> (usize, usize) {
+    let lo = w.iter().position(|&x| x != 0.0).unwrap_or(0);
+    let hi = w.iter().rposition(|&x| x != 0.0).map_or(0, |i| i + 1);
+    (lo, hi.max(lo))
+}
+
+/// The scores of block `b`'s rows: per row `sum_{v in lo..hi} w_v x_v` in
+/// order, f32 multiply then add (no fused multiply-add, so every compile of it
+/// gives the same bits).
+#[inline(always)]
+fn block_scores(
+    data: &[f32],
+    blocks: usize,
+    b: usize,
+    w: &[f32; WIDTH],
+    lo: usize,
+    hi: usize,
+) -> [f32; BLOCK_ROWS] {
+    let mut acc = [0f32; BLOCK_ROWS];
+    for v in lo..hi {
+        let at = value_at(blocks, b, v);
+        let x: &[f32; BLOCK_ROWS] = data[at..at + BLOCK_ROWS].try_into().expect("a block value");
+        let wv = w[v];
+        for l in 0..BLOCK_ROWS {
+            acc[l] += wv * x[l];
+        }
+    }
+    acc
+}
+
+/// Scores every row into `top`, on the best instruction set the CPU has.
+fn scan(t: &CompactTable, w: &[f32; WIDTH], lo: usize, hi: usize, top: &mut TopK) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the feature was just detected.
-            return unsafe { scan_avx512(data, first, w, top) };
+            return unsafe { scan_avx512(t, w, lo, hi, top) };
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the features were just detected.
-            return unsafe { scan_avx2(data, first, w, top) };
+            return unsafe { scan_avx2(t, w, lo, hi, top) };
         }
     }
-    scan_impl(data, first, w, top)
+    scan_impl(t, w, lo, hi, top)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn scan_avx512(data: &[f32], first: u32, w: &[f32; WIDTH], top: &mut TopK) {
-    scan_impl(data, first, w, top)
+fn scan_avx512(t: &CompactTable, w: &[f32; WIDTH], lo: usize, hi: usize, top: &mut TopK) {
+    scan_impl(t, w, lo, hi, top)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn scan_avx2(data: &[f32], first: u32, w: &[f32; WIDTH], top: &mut TopK) {
-    scan_impl(data, first, w, top)
+fn scan_avx2(t: &CompactTable, w: &[f32; WIDTH], lo: usize, hi: usize, top: &mut TopK) {
+    scan_impl(t, w, lo, hi, top)
 }
 
 #[inline(always)]
-fn scan_impl(data: &[f32], first: u32, w: &[f32; WIDTH], top: &mut TopK) {
-    // Blocks of 8 rows: scores first (vectorised), then the rare pushes.
-    let mut scores = [0f32; 8];
-    let mut blocks = data.chunks_exact(8 * WIDTH);
-    let mut row = first;
-    for b in &mut blocks {
-        for (s, r) in scores.iter_mut().zip(b.chunks_exact(WIDTH)) {
-            *s = dot32(w, r);
-        }
-        let t = top.threshold();
-        let full = top.is_full();
-        for (j, &s) in scores.iter().enumerate() {
-            if !full || s > t {
-                top.push(row + j as u32, s);
+fn scan_impl(t: &CompactTable, w: &[f32; WIDTH], lo: usize, hi: usize, top: &mut TopK) {
+    let blocks = t.rows.div_ceil(BLOCK_ROWS);
+    for b in 0..blocks {
+        let s = block_scores(&t.data, blocks, b, w, lo, hi);
+        let first = b * BLOCK_ROWS;
+        let n = (t.rows - first).min(BLOCK_ROWS);
+        // The rare pushes after a branch-free screen.
+        let thr = top.threshold();
+        let any = s[..n].iter().fold(false, |a, &x| a | (x > thr));
+        if any || !top.is_full() {
+            for (l, &x) in s[..n].iter().enumerate() {
+                top.push((first + l) as u32, x);
             }
         }
-        row += 8;
-    }
-    for r in blocks.remainder().chunks_exact(WIDTH) {
-        top.push(row, dot32(w, r));
-        row += 1;
     }
 }
 
@@ -715,6 +794,85 @@ mod tests {
         let b = t.search(&w, 7, &RowFilter::Bitmap(&bits)).unwrap();
         assert_eq!(a, b);
         assert!(a.iter().all(|h| h.row % 3 == 0));
+    }
+
+    /// The blocked table scores every row as the per-row formula does (values
+    /// from the first to the last nonzero weight, in order), for all rows, a
+    /// sorted list and a bitmap, with a last block that is not full.
+    #[test]
+    fn blocked_scores_equal_the_row_formula() {
+        let mut st = 11u64;
+        let mut r = || {
+            st = st
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((st >> 33) as f64 / (1u64 << 31) as f64) as f32 - 0.5
+        };
+        let n = 16 * 7 + 5;
+        let rows: Vec<f32> = (0..n * WIDTH).map(|_| r()).collect();
+        let fit = CompactTable {
+            rows: 0,
+            data: Vec::new(),
+            p_mean: Vec::new(),
+            p_axes: Vec::new(),
+            s_mean: Vec::new(),
+            s_axes: Vec::new(),
+            cov: Vec::new(),
+        };
+        let t = CompactTable::from_rows(rows.clone(), &fit).unwrap();
+        assert_eq!(t.rows(), n);
+        for half in [0..RANK, RANK..WIDTH, 0..WIDTH, 3..9] {
+            let mut w = [0f32; WIDTH];
+            for v in half.clone() {
+                w[v] = r();
+            }
+            let want: Vec<f32> = rows
+                .chunks_exact(WIDTH)
+                .map(|x| {
+                    let mut acc = 0f32;
+                    for v in half.clone() {
+                        acc += w[v] * x[v];
+                    }
+                    acc
+                })
+                .collect();
+            let got = t.score_all(&w).unwrap();
+            assert_eq!(
+                got.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                want.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                "{half:?}"
+            );
+            assert_eq!(t.row(n - 1).to_vec(), rows[(n - 1) * WIDTH..].to_vec());
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            order.sort_by(|&a, &b| {
+                want[b as usize]
+                    .total_cmp(&want[a as usize])
+                    .then(a.cmp(&b))
+            });
+            let all: Vec<u32> = t
+                .search(&w, 9, &RowFilter::All)
+                .unwrap()
+                .iter()
+                .map(|h| h.row)
+                .collect();
+            assert_eq!(all, order[..9].to_vec());
+            let some: Vec<u32> = (0..n as u32).filter(|r| r % 5 != 2).collect();
+            let mut bits = vec![0u64; n.div_ceil(64)];
+            for &x in &some {
+                bits[x as usize / 64] |= 1 << (x % 64);
+            }
+            let a = t.search(&w, 9, &RowFilter::Sorted(&some)).unwrap();
+            let b = t.search(&w, 9, &RowFilter::Bitmap(&bits)).unwrap();
+            let want_some: Vec<u32> = order
+                .iter()
+                .copied()
+                .filter(|r| r % 5 != 2)
+                .take(9)
+                .collect();
+            assert_eq!(a, b);
+            assert_eq!(a.iter().map(|h| h.row).collect::<Vec<_>>(), want_some);
+        }
+        assert!(t.score_all(&[0.0; 3]).is_err());
     }
 
     #[test]
