@@ -611,10 +611,9 @@ fn block_scores(
     hi: usize,
 ) -> [f32; BLOCK_ROWS] {
     let mut acc = [0f32; BLOCK_ROWS];
-    for v in lo..hi {
+    for (v, &wv) in w.iter().enumerate().take(hi).skip(lo) {
         let at = value_at(blocks, b, v);
         let x: &[f32; BLOCK_ROWS] = data[at..at + BLOCK_ROWS].try_into().expect("a block value");
-        let wv = w[v];
         for l in 0..BLOCK_ROWS {
             acc[l] += wv * x[l];
         }
