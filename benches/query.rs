@@ -25,14 +25,18 @@ fn bench(c: &mut Criterion) {
             .collect();
         let dict = Dictionary::from_columns(&model, columns).unwrap();
         eprintln!("query bench: {rows} rows x {cols} classes");
-        for zt in [false, true] {
+        // With sub-query ranking (labelled motions' rule: the rival names'
+        // kernels too) and without (the candidates' rule: the scan alone).
+        for (zt, rivals) in [(false, true), (true, true), (false, false), (true, false)] {
             let opts = QueryOptions::from_config(model.config()).zt_norm(zt);
             let w = Weight::new(&model, &query, &opts);
+            let w = if rivals { w } else { w.without_rivals() };
             assert_eq!(w.classes.len(), 6);
             let name = format!(
-                "top10_6pairs_{}k{}",
+                "top10_6pairs_{}k{}{}",
                 rows / 1000,
-                if zt { "_ztnorm" } else { "" }
+                if zt { "_ztnorm" } else { "" },
+                if rivals { "" } else { "_scan" }
             );
             g.bench_function(name, |b| {
                 b.iter(|| w.search(&dict, 10, &RowFilter::All).unwrap())
