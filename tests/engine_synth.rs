@@ -319,11 +319,12 @@ fn segment_search_export_reimport() {
 #[test]
 fn a_dictionary_round_trips_through_the_store_bit_for_bit() {
     use buyofu::features::{FeatureParams, PartFrames};
-    use buyofu::index::stored::BlobKey;
+    use buyofu::index::stored::{BlobKey, Needed};
     use buyofu::index::{Config, Dictionary, Model};
     use buyofu::rank::training::TrainingInfo;
     use buyofu::standardise::{StandardiseParams, standardise};
     use buyofu::store::{OpenMode, StoreError, StoredIndex};
+    use buyofu::words::ClassMode;
     let set = generate(&SynthParams {
         seed: 5,
         performers: 2,
@@ -384,14 +385,32 @@ fn a_dictionary_round_trips_through_the_store_bit_for_bit() {
     assert_eq!(back, dict);
     // Bit for bit: every blob, columns and statistics, byte-identical.
     assert_eq!(back.to_blobs(), dict.to_blobs());
-    // Only the asked columns.
-    let (part, _) = store
-        .dictionary(Part::Whole, &model, Some(&[0, 2]))
-        .unwrap();
+    // Only the asked columns (and every mode's statistics).
+    let all_modes = [ClassMode::Words, ClassMode::Pairs, ClassMode::DirectedPairs];
+    let some = Needed {
+        columns: &[0, 2],
+        modes: &all_modes,
+    };
+    let (part, _) = store.dictionary(Part::Whole, &model, Some(some)).unwrap();
     assert!(part.has_columns(&[0, 2]) && !part.has_columns(&[1]));
     for j in [0, 2] {
         let bits = |d: &Dictionary| d.column(j).iter().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&part), bits(&dict), "column {j}");
+    }
+    // One mode's statistics only: that mode's come back whole, the others empty.
+    let pairs_only = Needed {
+        columns: &[0],
+        modes: &[ClassMode::Pairs],
+    };
+    let (one, _) = store
+        .dictionary(Part::Whole, &model, Some(pairs_only))
+        .unwrap();
+    assert_eq!(one.stats(ClassMode::Pairs), dict.stats(ClassMode::Pairs));
+    for m in [ClassMode::Words, ClassMode::DirectedPairs] {
+        assert!(
+            one.stats(m).mean.is_empty() && one.stats(m).cohort == 0,
+            "{m:?}"
+        );
     }
     // A lost column the load needs: a typed error, no panic.
     drop(store);
@@ -403,5 +422,5 @@ fn a_dictionary_round_trips_through_the_store_bit_for_bit() {
     let store = Store::open(&db).unwrap();
     let e = store.dictionary(Part::Whole, &model, None).unwrap_err();
     assert!(matches!(e, StoreError::Corrupt(_)), "{e}");
-    assert!(store.dictionary(Part::Whole, &model, Some(&[0, 2])).is_ok());
+    assert!(store.dictionary(Part::Whole, &model, Some(some)).is_ok());
 }

@@ -17,6 +17,7 @@ use crate::features::Part;
 use crate::index::Dictionary;
 use crate::index::model::Model;
 use crate::index::query::Weight;
+use crate::index::stored::Needed;
 use crate::rank::rows::{intersect_ranges, push_row};
 use crate::rank::{
     self, MotionSource, PartIndex, RankInput, RowIndex, RowInfo, RowSet, Scorer, ValidRankParams,
@@ -48,19 +49,22 @@ struct LoadedPart {
 }
 
 impl LoadedPart {
-    /// Reads part `part`'s model and dictionary (`columns`: which, `None` all).
-    /// `Ok(None)` when the part has no model.
+    /// Reads part `part`'s model and dictionary (`columns`: which columns and
+    /// class modes' statistics, `None` all). `Ok(None)` when the part has no model.
     fn read(
         store: &Store,
         cat: &Catalogue,
         part: Part,
-        columns: impl FnOnce(&Model) -> Option<Vec<usize>>,
+        columns: impl FnOnce(&Model) -> Option<(Vec<usize>, Vec<ClassMode>)>,
     ) -> Result<Option<LoadedPart>, EngineError> {
         let Some((model, info)) = store.model(part)? else {
             return Ok(None);
         };
         let needed = columns(&model);
-        let (dict, ids) = store.dictionary(part, &model, needed.as_deref())?;
+        let needed = needed
+            .as_ref()
+            .map(|(columns, modes)| Needed { columns, modes });
+        let (dict, ids) = store.dictionary(part, &model, needed)?;
         let rows: Vec<RowInfo> = ids.iter().map(|&id| cat.row(id)).collect();
         let mut collections = vec![Vec::new(); cat.collection_names().len()];
         for (r, &id) in ids.iter().enumerate() {
@@ -128,7 +132,10 @@ impl Searcher {
         let t0 = std::time::Instant::now();
         let mut me = Searcher::empty(store)?;
         me.check_collections(&opts.collections)?;
-        let columns = |m: &Model| Some(rank::parse_query(m, query, params, &me.synonyms).columns());
+        let columns = |m: &Model| {
+            let w = rank::parse_query(m, query, params, &me.synonyms);
+            Some((w.columns(), w.modes()))
+        };
         let primary = LoadedPart::read(store, &me.catalogue, opts.part, columns)?
             .ok_or(EngineError::NoModel(opts.part))?;
         let (_, any_auto) = me.allowed(&primary, opts);

@@ -292,6 +292,18 @@ impl Weight {
         c
     }
 
+    /// Every class mode whose T-norm statistics the score reads (the query's
+    /// cohort mode and its name queries').
+    pub fn modes(&self) -> Vec<ClassMode> {
+        let mut m = vec![self.cohort_mode];
+        if let Some(s) = &self.specific {
+            m.extend(s.own.iter().chain(&s.rivals).map(|w| w.cohort_mode));
+        }
+        m.sort_by_key(|c| c.code());
+        m.dedup();
+        m
+    }
+
     /// Kernels of the name queries, checked against `dict`.
     fn specific_kernels<'a>(
         &self,

@@ -12,6 +12,7 @@
 use super::IndexError;
 use super::dictionary::{Dictionary, RowStats};
 use super::model::Model;
+use crate::words::ClassMode;
 
 /// The class modes that have T-norm statistics (`ClassMode::code()` 0..3).
 const MODES: usize = 3;
@@ -77,10 +78,26 @@ pub fn f32_from_bytes(b: &[u8]) -> Option<Vec<f32>> {
     )
 }
 
+/// What a partial load of a dictionary reads: these class columns, and the
+/// T-norm statistics of these class modes only (a word query reads one mode's
+/// two per-row statistics, not all three modes': at 10^6 rows each is 4 MB).
+#[derive(Debug, Clone, Copy)]
+pub struct Needed<'a> {
+    /// Class columns.
+    pub columns: &'a [usize],
+    /// Class modes whose statistics are loaded.
+    pub modes: &'a [ClassMode],
+}
+
 /// True when column `j` is to be loaded: listed in `needed` (every column when `None`)
 /// and the dictionary has rows (an empty column needs no blob).
-fn loads_column(j: usize, rows: usize, needed: Option<&[usize]>) -> bool {
-    rows > 0 && needed.is_none_or(|s| s.contains(&j))
+fn loads_column(j: usize, rows: usize, needed: Option<Needed<'_>>) -> bool {
+    rows > 0 && needed.is_none_or(|s| s.columns.contains(&j))
+}
+
+/// True when mode `m`'s statistics are to be loaded.
+fn loads_mode(m: usize, needed: Option<Needed<'_>>) -> bool {
+    needed.is_none_or(|s| s.modes.iter().any(|c| c.code() as usize == m))
 }
 
 impl Dictionary {
@@ -104,12 +121,12 @@ impl Dictionary {
 
     /// The blobs [`Dictionary::from_blobs`] reads for a dictionary of `rows` rows of
     /// `model` with the columns `needed` (all when `None`).
-    pub fn blob_keys(model: &Model, rows: usize, needed: Option<&[usize]>) -> Vec<BlobKey> {
+    pub fn blob_keys(model: &Model, rows: usize, needed: Option<Needed<'_>>) -> Vec<BlobKey> {
         let mut keys: Vec<BlobKey> = (0..model.classes().len())
             .filter(|&j| loads_column(j, rows, needed))
             .map(BlobKey::Column)
             .collect();
-        for m in 0..MODES {
+        for m in (0..MODES).filter(|&m| loads_mode(m, needed)) {
             keys.extend([
                 BlobKey::StatsMean(m),
                 BlobKey::StatsM2(m),
@@ -126,7 +143,7 @@ impl Dictionary {
     pub fn from_blobs(
         model: &Model,
         rows: usize,
-        needed: Option<&[usize]>,
+        needed: Option<Needed<'_>>,
         mut blob: impl FnMut(BlobKey) -> Option<Vec<u8>>,
     ) -> Result<Self, IndexError> {
         let bad = |key: BlobKey, what: &str| IndexError::Stored(format!("{key:?}: {what}"));
@@ -147,12 +164,20 @@ impl Dictionary {
                 None
             });
         }
+        // A mode not loaded keeps no statistics and no cohort (a query of
+        // that mode would be refused by its check, never scored without them).
         let mut stats: [RowStats; MODES] = Default::default();
         for (m, s) in stats.iter_mut().enumerate() {
-            s.mean = floats(BlobKey::StatsMean(m), false)?;
-            s.m2 = floats(BlobKey::StatsM2(m), false)?;
+            if loads_mode(m, needed) {
+                s.mean = floats(BlobKey::StatsMean(m), false)?;
+                s.m2 = floats(BlobKey::StatsM2(m), false)?;
+            }
         }
-        for (m, s) in stats.iter_mut().enumerate() {
+        for (m, s) in stats
+            .iter_mut()
+            .enumerate()
+            .filter(|(m, _)| loads_mode(*m, needed))
+        {
             s.cohort = match blob(BlobKey::Cohort(m)) {
                 Some(b) => match <[u8; 8]>::try_from(b.as_slice()) {
                     Ok(a) => usize::try_from(u64::from_le_bytes(a))

@@ -10,7 +10,7 @@ use super::{Store, StoreError};
 use crate::features::Part;
 use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
-use crate::index::stored::BlobKey;
+use crate::index::stored::{BlobKey, Needed};
 use crate::rank::training::TrainingInfo;
 use rusqlite::{Connection, OptionalExtension, params};
 use std::collections::BTreeMap;
@@ -178,12 +178,13 @@ impl Store {
             .optional()?)
     }
 
-    /// Loads a part's dictionary with only the columns `needed` (all when `None`).
+    /// Loads a part's dictionary with only the columns and statistics `needed`
+    /// (all when `None`).
     pub fn dictionary(
         &self,
         part: Part,
         model: &Model,
-        needed: Option<&[usize]>,
+        needed: Option<Needed<'_>>,
     ) -> Result<(Dictionary, Vec<i64>), StoreError> {
         let ids = self.dictionary_ids(part)?;
         let mut blobs = BTreeMap::new();
