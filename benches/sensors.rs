@@ -11,6 +11,8 @@ use buyofu::standardise::from_sensors::{
 };
 use buyofu::standardise::joint_centres::centres_from_fits;
 
+use buyofu::ingest::ImportOptions;
+use buyofu::ingest::sensors::{SessionOptions, prepare_sessions};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 mod common;
@@ -84,6 +86,37 @@ fn bench(c: &mut Criterion) {
     g.bench_function("session_read_calibrate_standardise", |b| {
         b.iter(session_pass)
     });
+    // What `import --format sensors` does before it writes the store
+    // (`ingest::sensors::prepare_sessions`: the files read in parallel, each
+    // session calibrated once, every take estimated, standardised and cut in
+    // parallel), on the same four takes as files: one session (`--performer`)
+    // and each take alone (`--per-take`).
+    let dir = tempfile::tempdir().expect("temp dir");
+    let files: Vec<std::path::PathBuf> = texts
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let p = dir.path().join(format!("take{i}.tsv"));
+            std::fs::write(&p, t).expect("write a take");
+            p
+        })
+        .collect();
+    let opts = ImportOptions {
+        performer: Some("bench".into()),
+        ..Default::default()
+    };
+    for (name, per_take) in [
+        ("import_session_prepare", false),
+        ("import_per_take_prepare", true),
+    ] {
+        let session = SessionOptions {
+            per_take,
+            ..Default::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| prepare_sessions(&files, &opts, &session, &|| {}).expect("prepare"))
+        });
+    }
     g.finish();
 }
 
