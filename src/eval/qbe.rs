@@ -50,6 +50,10 @@ use std::time::Instant;
 
 pub use crate::index::similar::DEFAULT_METHOD;
 
+/// Whether the shipped query by example also compares the example's pieces
+/// (its candidates) and keeps each gallery row's best score.
+pub const DEFAULT_PIECES: bool = false;
+
 /// Agreement (eq 15) above which a candidate belongs to a labelled segment.
 pub const AGREE: f64 = 0.5;
 
@@ -86,6 +90,31 @@ struct QbeFold {
     train: Vec<(Span, String)>,
     queries: Vec<(Span, String)>,
     gallery: Vec<(Span, Option<(usize, String)>)>,
+}
+
+/// Each take's automatic candidates (the segmenter of `p`), as frame spans.
+fn take_candidates(set: &EvalSet, p: &QbeParams) -> Vec<Vec<(usize, usize)>> {
+    set.takes
+        .par_iter()
+        .map(|t| {
+            segment_take(&t.frames, p.part, &p.segment)
+                .into_iter()
+                .map(|c| (c.start, c.end))
+                .collect()
+        })
+        .collect()
+}
+
+/// The pieces of an example: its take's candidates that lie inside it (the
+/// example itself left out). A long example of many repetitions has one
+/// piece per repetition; a short one has few or none.
+fn pieces_of(cands: &[Vec<(usize, usize)>], q: Span) -> Vec<Span> {
+    let (t, s, e) = q;
+    cands[t]
+        .iter()
+        .filter(|&&(a, b)| a >= s && b <= e && (a, b) != (s, e))
+        .map(|&(a, b)| (t, a, b))
+        .collect()
 }
 
 fn clip_folds(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Vec<QbeFold> {
@@ -129,18 +158,8 @@ fn judge(set: &EvalSet, take: usize, s: usize, e: usize) -> Option<(usize, Strin
         .map(|(i, _)| (i, set.clips[i].name.clone()))
 }
 
-fn mocap6_folds(set: &EvalSet, p: &QbeParams) -> Vec<QbeFold> {
+fn mocap6_folds(set: &EvalSet, cands: &[Vec<(usize, usize)>]) -> Vec<QbeFold> {
     let subjects: BTreeSet<&str> = set.takes.iter().map(|t| t.performer.as_str()).collect();
-    let cands: Vec<Vec<(usize, usize)>> = set
-        .takes
-        .iter()
-        .map(|t| {
-            segment_take(&t.frames, p.part, &p.segment)
-                .into_iter()
-                .map(|c| (c.start, c.end))
-                .collect()
-        })
-        .collect();
     subjects
         .iter()
         .map(|&subject| {
@@ -226,7 +245,7 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
         LikeMethod::Combined,
     ] {
         out.push((
-            if m == DEFAULT_METHOD {
+            if m == DEFAULT_METHOD && !DEFAULT_PIECES {
                 "default"
             } else {
                 "ablation"
@@ -234,6 +253,22 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
             .to_string(),
             format!("{} (compact)", m.name()),
             json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK}),
+        ));
+    }
+    for m in [
+        LikeMethod::Profile,
+        LikeMethod::Features,
+        LikeMethod::Combined,
+    ] {
+        out.push((
+            if m == DEFAULT_METHOD && DEFAULT_PIECES {
+                "default"
+            } else {
+                "ablation"
+            }
+            .to_string(),
+            format!("{} + pieces (compact)", m.name()),
+            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK, "pieces": "the example's candidates, best of them and the example"}),
         ));
     }
     out.push((
@@ -250,7 +285,12 @@ struct FoldOut {
     times: Vec<Vec<f64>>,
 }
 
-fn run_fold(set: &EvalSet, f: &QbeFold, p: &QbeParams) -> Result<FoldOut, IndexError> {
+fn run_fold(
+    set: &EvalSet,
+    f: &QbeFold,
+    cands: &[Vec<(usize, usize)>],
+    p: &QbeParams,
+) -> Result<FoldOut, IndexError> {
     let params = FeatureParams::default();
     let clips = |spans: &mut dyn Iterator<Item = Span>| -> Vec<Clip> {
         spans
@@ -278,6 +318,20 @@ fn run_fold(set: &EvalSet, f: &QbeFold, p: &QbeParams) -> Result<FoldOut, IndexE
         )
     };
     let (gallery, queries) = (views(&gx)?, views(&qx)?);
+    // Every query's pieces, in one list (first piece of query q at offsets[q]).
+    let pieces: Vec<Vec<Span>> = f.queries.iter().map(|q| pieces_of(cands, q.0)).collect();
+    let mut offsets = Vec::with_capacity(pieces.len() + 1);
+    offsets.push(0usize);
+    for ps in &pieces {
+        offsets.push(offsets.last().copied().unwrap_or(0) + ps.len());
+    }
+    let all_pieces: Vec<Span> = pieces.iter().flatten().copied().collect();
+    let piece_views = if all_pieces.is_empty() {
+        None
+    } else {
+        let (px, _) = set.features(&clips(&mut all_pieces.iter().copied()), p.part, &params);
+        Some(views(&px)?)
+    };
     let table = CompactTable::build(&gallery)?;
     let methods = [
         LikeMethod::Profile,
@@ -308,6 +362,19 @@ fn run_fold(set: &EvalSet, f: &QbeFold, p: &QbeParams) -> Result<FoldOut, IndexE
             let hits = table.search(&w, gallery.n, &RowFilter::All)?;
             let order: Vec<usize> = hits.iter().map(|h| h.row as usize).collect();
             record(3 + k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
+            // The best of the example and its pieces, per gallery row.
+            let t0 = Instant::now();
+            let mut best = table.score_all(&w)?;
+            if let Some(pv) = &piece_views {
+                for i in offsets[q]..offsets[q + 1] {
+                    let wp = table.query(pv.profile(i), pv.shape(i), m);
+                    for (b, s) in best.iter_mut().zip(table.score_all(&wp)?) {
+                        *b = b.max(s);
+                    }
+                }
+            }
+            let order = order_of(&best);
+            record(6 + k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
         }
     }
     // DTW, on an evenly strided subset of the queries when asked.
@@ -355,8 +422,9 @@ pub fn run(protocol: Protocol, data: &Path, p: &QbeParams) -> Result<Report, Ing
 /// Runs a query-by-example protocol on loaded data.
 pub fn run_on(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Result<Report, IngestError> {
     let t0 = Instant::now();
+    let cands = take_candidates(set, p);
     let folds = match protocol {
-        Protocol::Mocap6Qbe => mocap6_folds(set, p),
+        Protocol::Mocap6Qbe => mocap6_folds(set, &cands),
         Protocol::Hdm05Qbe | Protocol::BandaiQbe => clip_folds(protocol, set, p),
         other => {
             return Err(adapter_error(
@@ -369,7 +437,7 @@ pub fn run_on(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Result<Report
     let mut per_row: Vec<Vec<FoldMetrics>> = vec![Vec::new(); specs.len()];
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); specs.len()];
     for f in &folds {
-        let out = run_fold(set, f, p).map_err(|e| adapter_error(protocol, e))?;
+        let out = run_fold(set, f, &cands, p).map_err(|e| adapter_error(protocol, e))?;
         for (k, (m, t)) in out.metrics.into_iter().zip(out.times).enumerate() {
             per_row[k].push(m);
             times[k].extend(t);
