@@ -149,6 +149,22 @@ fn every_endpoint_answers_as_the_cli_does() {
     );
     assert_eq!(untimed(api.json()), untimed(cli));
 
+    // "More like this": the `search --like ID --json` object, the motion left out.
+    let api = get(s.addr, "/api/search?like=2&top=4&explain=1");
+    assert_eq!(api.status, 200, "{}", api.text());
+    let cli = cli_json(
+        &db,
+        &["search", "--like", "2", "--top", "4", "--explain", "--json"],
+    );
+    assert_eq!(untimed(api.json()), untimed(cli));
+    let liked = api.json();
+    assert_eq!(liked["like"]["motion"], 2);
+    let hits = liked["hits"].as_array().unwrap();
+    assert!(
+        !hits.is_empty() && hits.iter().all(|h| h["motion"] != 2),
+        "{liked}"
+    );
+
     assert_eq!(
         get(s.addr, "/api/motions/2").json(),
         cli_json(&db, &["show", "2", "--json"])
@@ -310,6 +326,10 @@ fn errors_are_json_with_400_404_and_503() {
     let s = serve(&db);
     for (path, needle) in [
         ("/api/search", "missing `q`"),
+        ("/api/search?q=walk&like=2", "exclude each other"),
+        ("/api/search?like=two", "whole number"),
+        ("/api/search?like=-1", "whole number"),
+        ("/api/search?like=2&like=3", "given 2 times"),
         ("/api/search?q=", "empty"),
         ("/api/search?q=walk&top=0", "`top`"),
         ("/api/search?q=walk&top=100000", "`top`"),
@@ -342,6 +362,7 @@ fn errors_are_json_with_400_404_and_503() {
     }
     for (path, needle) in [
         ("/api/motions/999999", "no basic motion with id 999999"),
+        ("/api/search?like=999999", "999999"),
         ("/api/motions/999999/frames", "999999"),
         ("/api/motions/999999/export.bvh", "999999"),
         ("/api/takes/999999/timeline", "no take with id 999999"),

@@ -205,6 +205,23 @@ def run(args, c):
         overflow = page.eval("document.documentElement.scrollWidth - window.innerWidth")
         c.check("fits a phone's width (no sideways scrolling)", overflow <= 1, f"({overflow} px over)")
         print(f"screenshot: {phone}", flush=True)
+
+        # "More like this" on the first card: the motions most alike it, itself left out.
+        page.eval("document.body.dataset.results = ''")
+        liked = page.eval("(() => { const c = document.querySelector('.card');"
+                          " c.querySelector('button.like').click(); return +c.dataset.motion; })()")
+        page.wait_for(f"document.body.dataset.like === '{liked}' && +(document.body.dataset.results || 0) > 0",
+                      what="the more-like-this cards")
+        ids = page.eval("[...document.querySelectorAll('.card')].map(c => +c.dataset.motion)")
+        summary = page.eval("document.getElementById('summary').textContent")
+        c.check("more like this: cards of other motions", bool(ids) and liked not in ids and "like motion" in summary,
+                f"({len(ids)} cards like motion {liked}: {summary[:60]})")
+        like_png = os.path.abspath(os.path.join(args.out, "serve-like.png"))
+        screenshot(page, like_png, 1280, 900)
+        print(f"screenshot: {like_png}", flush=True)
+        errors = [e for e in page.events if e.get("method") == "Runtime.exceptionThrown"]
+        c.check("no uncaught script errors after more like this", not errors,
+                json.dumps(errors)[:300] if errors else "")
     finally:
         if chromium:
             chromium.kill()

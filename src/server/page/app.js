@@ -247,10 +247,12 @@ class Card {
     this.explain = el('div');
     this.timeline = el('div', { class: 'timeline', 'aria-label': 'take timeline' });
     this.download = el('a', { class: 'download', download: '' , text: 'download BVH' });
-    this.links = el('div', { class: 'links' }, this.download);
+    this.like = el('button', { type: 'button', class: 'like', text: 'more like this' });
+    this.links = el('div', { class: 'links' }, this.download, this.like);
     this.root.append(this.canvas, el('div', { class: 'controls' }, this.play, this.scrub), this.title, this.meta,
       this.explain, this.timeline, this.links);
     this.play.addEventListener('click', () => { this.fig.togglePin(); this.syncButton(); });
+    this.like.addEventListener('click', () => runLike(this.id));
     this.canvas.addEventListener('pointerup', () => setTimeout(() => this.syncButton(), 0));
     this.scrub.addEventListener('input', () => { this.fig.pinned = this.fig.playing = false; this.fig.setFrame(+this.scrub.value); this.syncButton(); });
     this.fig.listeners.push((f) => {
@@ -331,6 +333,7 @@ class Card {
 
 // ---------- search ----------
 let currentHits = [];
+let likeOf = null; // the motion of a "more like this" search, null for words
 let searchSeq = 0;
 let timer = null;
 function scheduleSearch() { clearTimeout(timer); timer = setTimeout(runSearch, 350); }
@@ -350,13 +353,32 @@ function describe(out) {
   return `${out.hits.length} hits for “${out.query}”: ${parts.join('; ')} · ${fmt(out.took_ms, 1)} ms`;
 }
 
+/** The selectors' search parameters, with `q` or `like` first. */
+function searchParams(first) {
+  const params = new URLSearchParams({ ...first, part: $('part').value, source: $('source').value, top: String(TOP), explain: '1' });
+  if ($('collection').value) params.append('in', $('collection').value);
+  return params;
+}
+
+/** "More like this": the motions most alike motion `id` (the motion itself left out). */
+async function runLike(id) {
+  clearTimeout(timer);
+  likeOf = id;
+  await showResults(searchParams({ like: String(id) }), (out) =>
+    `${out.hits.length} hits like motion ${id} · ${fmt(out.took_ms, 1)} ms`);
+}
+
 async function runSearch() {
   clearTimeout(timer);
   const q = $('q').value.trim();
   if (!q) return;
+  likeOf = null;
+  await showResults(searchParams({ q }), describe);
+}
+
+/** Runs the search of `params` and shows its hits as cards, `summarise` saying what was found. */
+async function showResults(params, summarise) {
   const seq = ++searchSeq;
-  const params = new URLSearchParams({ q, part: $('part').value, source: $('source').value, top: String(TOP), explain: '1' });
-  if ($('collection').value) params.append('in', $('collection').value);
   let out;
   try {
     out = await api(`/api/search?${params}`);
@@ -368,12 +390,13 @@ async function runSearch() {
   if (seq !== searchSeq) return;
   notice('');
   currentHits = out.hits;
-  $('summary').textContent = describe(out);
+  $('summary').textContent = summarise(out);
+  document.body.dataset.like = likeOf === null ? '' : String(likeOf);
   const grid = $('grid');
   for (const f of figures) figures.delete(f);
   grid.replaceChildren();
   if (!out.hits.length) {
-    grid.append(el('p', { class: 'muted', text: out.classes.length ? 'No hits among the selected motions.' : 'No query word is known: try a suggested word.' }));
+    grid.append(el('p', { class: 'muted', text: out.classes.length || out.like ? 'No hits among the selected motions.' : 'No query word is known: try a suggested word.' }));
   }
   const cards = out.hits.map((h) => new Card(h));
   for (const c of cards) grid.append(c.root);
@@ -418,7 +441,10 @@ async function start() {
   q.addEventListener('blur', () => { $('suggest').hidden = true; });
   $('search').addEventListener('submit', (e) => { e.preventDefault(); $('suggest').hidden = true; runSearch(); });
   for (const id of ['part', 'source', 'collection', 'skeleton']) {
-    $(id).addEventListener('change', async () => { if (id === 'part') await loadVocabulary(); runSearch(); });
+    $(id).addEventListener('change', async () => {
+      if (id === 'part') await loadVocabulary();
+      if (likeOf !== null) runLike(likeOf); else runSearch();
+    });
   }
   const initial = new URLSearchParams(location.search).get('q');
   if (initial) { q.value = initial; runSearch(); }

@@ -36,12 +36,41 @@ fn part_param(p: &mut Params) -> Result<Part, ApiError> {
     .unwrap_or(Part::Whole))
 }
 
+/// What `GET /api/search` asks: words (`q`) or more like a stored motion (`like`).
+enum Asked {
+    Words(String),
+    Like(i64),
+}
+
 /// The search options and query of `GET /api/search` (the CLI's defaults).
-fn search_request(raw: Option<&str>) -> Result<(String, SearchOptions), ApiError> {
+fn search_request(raw: Option<&str>) -> Result<(Asked, SearchOptions), ApiError> {
     let mut p = Params::parse(raw)?;
-    let q = p
-        .one("q")?
-        .ok_or_else(|| ApiError::bad_request("missing `q`: the words to search for"))?;
+    let like = p.one("like")?;
+    let q = p.one("q")?;
+    let asked = match (q, like) {
+        (Some(_), Some(_)) => {
+            return Err(ApiError::bad_request(
+                "`q` and `like` exclude each other: words, or more like one motion",
+            ));
+        }
+        (None, None) => {
+            return Err(ApiError::bad_request(
+                "missing `q` (the words to search for) or `like` (a motion id)",
+            ));
+        }
+        (None, Some(id)) => Asked::Like(id_of("`like` motion", &id)?),
+        (Some(q), None) => Asked::Words(q),
+    };
+    if let Asked::Words(q) = &asked {
+        check_words(q)?;
+    }
+    let options = search_options(&mut p)?;
+    p.finish()?;
+    Ok((asked, options))
+}
+
+/// A query text within the limits.
+fn check_words(q: &str) -> Result<(), ApiError> {
     if q.len() > limits::MAX_QUERY_BYTES {
         return Err(ApiError::bad_request(format!(
             "`q` is {} bytes; at most {}",
@@ -52,7 +81,12 @@ fn search_request(raw: Option<&str>) -> Result<(String, SearchOptions), ApiError
     if q.trim().is_empty() {
         return Err(ApiError::bad_request("`q` is empty: give some words"));
     }
-    let part = part_param(&mut p)?;
+    Ok(())
+}
+
+/// `part`, `top`, `source`, `in` and `explain` of a search.
+fn search_options(p: &mut Params) -> Result<SearchOptions, ApiError> {
+    let part = part_param(p)?;
     let what_top = format!("a number of hits from 1 to {}", limits::MAX_TOP);
     let top = p
         .parsed("top", &what_top, |v| {
@@ -76,26 +110,32 @@ fn search_request(raw: Option<&str>) -> Result<(String, SearchOptions), ApiError
         )));
     }
     let explain = p.flag("explain")?;
-    p.finish()?;
-    Ok((
-        q,
-        SearchOptions {
-            part,
-            top,
-            collections,
-            source,
-            explain,
-            ..SearchOptions::default()
-        },
-    ))
+    Ok(SearchOptions {
+        part,
+        top,
+        collections,
+        source,
+        explain,
+        ..SearchOptions::default()
+    })
 }
 
 /// `GET /api/search?q=..&part=..&top=..&source=..&in=..&explain=1`: the
-/// `search --json` object.
+/// `search --json` object; `like=ID` instead of `q` is "more like this" (the
+/// `search --like ID --json` object: the motion itself left out of its hits).
 pub async fn search(State(st): Shared, RawQuery(raw): RawQuery) -> Answer {
-    let (q, opts) = search_request(raw.as_deref())?;
+    let (asked, opts) = search_request(raw.as_deref())?;
     let out = st
-        .blocking(move |s| s.read(|store, _| Ok(s.search(store, &q, &opts)?)))
+        .blocking(move |s| {
+            s.read(|store, _| match &asked {
+                Asked::Words(q) => Ok(s.search(store, q, &opts)?),
+                Asked::Like(id) => Ok(crate::engine::like::search_like(
+                    store,
+                    &crate::engine::like::LikeExample::Motion(*id),
+                    &opts,
+                )?),
+            })
+        })
         .await?;
     Ok(Json(out).into_response())
 }
