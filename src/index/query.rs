@@ -430,14 +430,8 @@ impl Weight {
                     if ids.last().is_some_and(|&r| r as usize >= rows) {
                         return Err(IndexError::Filter("row id past the end"));
                     }
-                    let mut a = 0;
-                    while a < ids.len() {
-                        let mut b = a + 1;
-                        while b < ids.len() && ids[b] == ids[b - 1] + 1 {
-                            b += 1;
-                        }
+                    for (a, b) in runs(ids) {
                         push_run(ids[a] as usize, ids[b - 1] as usize + 1, &mut top);
-                        a = b;
                     }
                 }
                 RowFilter::Bitmap(bits) => {
@@ -524,14 +518,8 @@ impl Weight {
         let mut out = vec![0.0f32; rows.len()];
         // Runs of consecutive rows (candidates are indexed take by take) are
         // scored a block at a time.
-        let mut a = 0;
-        while a < rows.len() {
-            let mut b = a + 1;
-            while b < rows.len() && rows[b] == rows[b - 1].wrapping_add(1) {
-                b += 1;
-            }
+        for (a, b) in runs(rows) {
             scorer.score_into(rows[a] as usize, &mut out[a..b]);
-            a = b;
         }
         Ok(out)
     }
@@ -634,6 +622,24 @@ pub fn search(
         hits,
         unknown_words: w.unknown_words,
         unknown_classes: w.unknown_classes,
+    })
+}
+
+/// The runs of consecutive row numbers in `rows`, as index ranges `a..b` of
+/// `rows` (`rows[a..b]` is `rows[a], rows[a] + 1, ..`).
+fn runs(rows: &[u32]) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let mut a = 0;
+    std::iter::from_fn(move || {
+        if a >= rows.len() {
+            return None;
+        }
+        let mut b = a + 1;
+        while b < rows.len() && rows[b] == rows[b - 1].wrapping_add(1) {
+            b += 1;
+        }
+        let run = (a, b);
+        a = b;
+        Some(run)
     })
 }
 

@@ -733,6 +733,17 @@ pub fn shared_classes(a: &[f32], b: &[f32]) -> Vec<(usize, f64)> {
 mod tests {
     use super::*;
 
+    /// A seeded stream of values in [-0.5, 0.5) (a linear congruential generator).
+    fn uniform(seed: u64) -> impl FnMut() -> f32 {
+        let mut st = seed;
+        move || {
+            st = st
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((st >> 33) as f64 / (1u64 << 31) as f64) as f32 - 0.5
+        }
+    }
+
     #[test]
     fn profiles_correlate_and_shapes_rank_by_distance() {
         let z = centred_unit(&[1.0, 2.0, 3.0]);
@@ -750,13 +761,7 @@ mod tests {
     fn compact_table_ranks_like_the_exact_scores_when_rank_suffices() {
         // 300 rows in 6 profile classes and 12 feature values: the projections
         // keep everything, so compact and exact orders agree.
-        let mut st = 7u64;
-        let mut r = || {
-            st = st
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((st >> 33) as f64 / (1u64 << 31) as f64) as f32 - 0.5
-        };
+        let mut r = uniform(7);
         let n = 300;
         let p: Vec<f32> = (0..n * 6).map(|_| r()).collect();
         let f: Vec<f32> = (0..n * 12).map(|_| r()).collect();
@@ -800,13 +805,7 @@ mod tests {
     /// sorted list and a bitmap, with a last block that is not full.
     #[test]
     fn blocked_scores_equal_the_row_formula() {
-        let mut st = 11u64;
-        let mut r = || {
-            st = st
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((st >> 33) as f64 / (1u64 << 31) as f64) as f32 - 0.5
-        };
+        let mut r = uniform(11);
         let n = 16 * 7 + 5;
         let rows: Vec<f32> = (0..n * WIDTH).map(|_| r()).collect();
         let fit = CompactTable {

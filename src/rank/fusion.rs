@@ -2,7 +2,8 @@
 //!
 //! A candidate cut for the whole body is scored by every listed part's model
 //! (all trained on the same units; scores ZT-normed), summed with weights, minus
-//! `duration_prior` x the query's duration-prior penalty. The default (whole
+//! `duration_prior` x the query's duration-prior penalty (the arithmetic is
+//! `linalg::simd::fuse_block`, which the candidates' pass runs). The default (whole
 //! weighted 1, legs 0.5, prior 0.4) is the configuration the candidates
 //! protocols measured best (README, Evaluation).
 
@@ -108,25 +109,6 @@ impl Fusion {
             .collect();
         serde_json::json!({"fusion": w, "duration_prior": self.duration_prior, "candidates": self.primary().name()})
     }
-
-    /// Fused scores: `scores[i][row]` is part i's score; `penalty[row]` the
-    /// duration prior's. Sums in listed order, then subtracts the prior (the
-    /// arithmetic every caller shares, so rankings agree bit for bit).
-    pub fn combine(&self, scores: &[Vec<f32>], penalty: Option<&[f32]>) -> Vec<f32> {
-        let n = scores.first().map_or(0, |s| s.len());
-        let mut total = vec![0.0f32; n];
-        for ((_, w), s) in self.weights.iter().zip(scores) {
-            for (t, &x) in total.iter_mut().zip(s) {
-                *t += w * x;
-            }
-        }
-        if let Some(p) = penalty {
-            for (t, &x) in total.iter_mut().zip(p) {
-                *t -= self.duration_prior * x;
-            }
-        }
-        total
-    }
 }
 
 #[cfg(test)]
@@ -156,14 +138,34 @@ mod tests {
         assert_eq!(o["candidates"], "whole");
     }
 
+    /// The fused score weights the parts and subtracts the prior: the
+    /// arithmetic of `linalg::simd::fuse_block`, which the candidates' pass
+    /// runs (a penalty of 0.5 is `z = 1`: ln seconds one sd above the mean).
     #[test]
-    fn combine_weights_parts_and_subtracts_the_prior() {
+    fn fused_scores_weight_parts_and_subtract_the_prior() {
+        use crate::linalg::simd::{PenaltyPrior, fuse_block};
         let f = Fusion {
             weights: vec![(Part::Whole, 1.0), (Part::Legs, 0.5)],
             duration_prior: 2.0,
         };
-        let s = f.combine(&[vec![1.0, 2.0], vec![4.0, 0.0]], Some(&[0.5, 0.0]));
+        let fuse = |scores: &[&[f32]], ln: Option<&[f64]>| {
+            let parts: Vec<(f32, &[f32])> = f
+                .weights
+                .iter()
+                .zip(scores)
+                .map(|(w, s)| (w.1, *s))
+                .collect();
+            let prior = ln.map(|_| PenaltyPrior {
+                strength: f.duration_prior,
+                mean: 0.0,
+                sd: 1.0,
+            });
+            let mut out = vec![0.0; scores[0].len()];
+            fuse_block(&parts, prior, ln.unwrap_or(&[]), &mut out);
+            out
+        };
+        let s = fuse(&[&[1.0, 2.0], &[4.0, 0.0]], Some(&[1.0, 0.0]));
         assert_eq!(s, vec![2.0, 2.0]);
-        assert_eq!(f.combine(&[vec![1.0], vec![2.0]], None), vec![2.0]);
+        assert_eq!(fuse(&[&[1.0], &[2.0]], None), vec![2.0]);
     }
 }

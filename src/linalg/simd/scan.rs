@@ -100,20 +100,6 @@ impl ColumnScan<'_> {
         }
     }
 
-    /// Appends the scores of rows `from..to` to `out`, whole chunks at a time
-    /// (bit-identical to [`ColumnScan::score_one`] per row: the same operations
-    /// in the same order). Panics past the end of a column, as `score_one` does.
-    pub fn score_range(&self, from: usize, to: usize, out: &mut Vec<f32>) {
-        let mut i = from;
-        let mut buf = [0.0f32; LANES];
-        while i + LANES <= to {
-            self.chunk(i, &mut buf);
-            out.extend_from_slice(&buf);
-            i += LANES;
-        }
-        out.extend((i..to).map(|r| self.score_one(r)));
-    }
-
     /// `LANES` rows starting at `start` (all in range), with fixed-size arrays so the
     /// loops vectorise for whichever instruction set the caller is compiled for.
     #[inline(always)]
