@@ -11,20 +11,7 @@ use buyofu::synth::{SynthParams, generate, write_set};
 use common::Cli;
 
 fn synth_db(dir: &std::path::Path) -> (std::path::PathBuf, buyofu::synth::SynthSet) {
-    let set = generate(&SynthParams {
-        seed: 3,
-        ..Default::default()
-    });
-    write_set(&set, &dir.join("data")).unwrap();
-    let db = dir.join("s.db");
-    let mut store = Store::open(&db).unwrap();
-    let opts = ImportOptions {
-        collection: "synth".into(),
-        dataset: Some(Dataset::Synth),
-        ..Default::default()
-    };
-    buyofu::ingest::import(&mut store, &[dir.join("data")], &opts, &|| {}).unwrap();
-    (db, set)
+    common::synth_db(dir, 3)
 }
 
 #[test]

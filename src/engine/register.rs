@@ -6,6 +6,7 @@ use crate::features::{FeatureParams, Part, PartFrames};
 use crate::index::candidate_rows::{Route, candidate_columns};
 use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
+use crate::index::stored::BlobKey;
 use crate::segment::Candidate;
 use crate::store::{MotionRecord, MotionSource, Store};
 use std::collections::BTreeMap;
@@ -44,19 +45,24 @@ pub fn motion_features(
     Ok((out, dim))
 }
 
-/// The motions that belong in a part's dictionary: every manual motion, the
-/// auto candidates found for that part, and the candidates of the shipped
-/// fused ranking's primary part when `part` is one of its parts (the fused
-/// ranking scores a whole-body candidate by the legs' model too).
-pub fn dictionary_motions(all: &[MotionRecord], part: Part) -> Vec<&MotionRecord> {
+/// The parts whose auto candidates belong in `part`'s dictionary: its own,
+/// and the shipped fused ranking's primary part when `part` is one of its parts
+/// (the fused ranking scores a whole-body candidate by the legs' model too).
+pub fn auto_parts(part: Part) -> Vec<Part> {
     let fusion = crate::rank::Fusion::default();
-    let fused = fusion.parts().contains(&part);
+    let mut parts = vec![part];
+    if fusion.parts().contains(&part) && fusion.primary() != part {
+        parts.push(fusion.primary());
+    }
+    parts
+}
+
+/// The motions that belong in a part's dictionary: every manual motion and the
+/// auto candidates of [`auto_parts`].
+pub fn dictionary_motions(all: &[MotionRecord], part: Part) -> Vec<&MotionRecord> {
+    let auto = auto_parts(part);
     all.iter()
-        .filter(|m| {
-            m.source == MotionSource::Manual
-                || m.part == part
-                || (fused && m.part == fusion.primary())
-        })
+        .filter(|m| m.source == MotionSource::Manual || auto.contains(&m.part))
         .collect()
 }
 
@@ -115,30 +121,175 @@ pub fn build_dictionary(
     Ok((Dictionary::from_columns(model, columns)?, ids))
 }
 
+/// Rows of a part's dictionary computed at once while indexing into the store:
+/// the bound on indexing memory (about `BATCH_ROWS x classes x 4` bytes, twice,
+/// plus one batch of takes' frames), whatever the number of candidates.
+pub const BATCH_ROWS: usize = 65_536;
+
+/// [`BATCH_ROWS`], or `BUYOFU_INDEX_BATCH_ROWS` (at least 1) when set: tests
+/// make batches small to index a small library in many pieces.
+fn batch_rows() -> usize {
+    std::env::var("BUYOFU_INDEX_BATCH_ROWS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .map_or(BATCH_ROWS, |n| n.max(1))
+}
+
+/// Labelled motions whose features are computed at once (as [`build_dictionary`]).
+const MANUAL_CHUNK: usize = 4096;
+
+/// Which rows of a part's stored dictionary an indexing may copy instead of
+/// recomputing them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reuse {
+    /// Recompute every row (a new model, or takes that were replaced).
+    Nothing,
+    /// Copy the labelled motions' rows when the stored dictionary starts with
+    /// exactly those motions: a segmentation changes only candidates, and a row
+    /// depends only on its motion's frames and the model (both unchanged).
+    ManualRows,
+}
+
+/// Writes `part`'s dictionary over the stored motions (`manual`: every manual
+/// motion, by id; then the auto candidates of [`auto_parts`], by take, then id:
+/// the rows of [`build_dictionary`], bit for bit) into the store, one batch of
+/// rows at a time. `counts` is [`Store::auto_counts`] (read once for every
+/// part). Inside [`Store::atomically`]. Returns the rows written.
+pub fn index_part(
+    store: &mut Store,
+    part: Part,
+    model: &Model,
+    params: &FeatureParams,
+    manual: &[&MotionRecord],
+    counts: &[(i64, Part, usize)],
+    reuse: Reuse,
+) -> Result<usize, EngineError> {
+    use rayon::prelude::*;
+    let auto = auto_parts(part);
+    let mut takes: Vec<(i64, usize)> = Vec::new();
+    for &(t, _, c) in counts.iter().filter(|c| auto.contains(&c.1)) {
+        match takes.last_mut() {
+            Some(last) if last.0 == t => last.1 += c,
+            _ => takes.push((t, c)),
+        }
+    }
+    let n_auto: usize = takes.iter().map(|t| t.1).sum();
+    let rows = manual.len() + n_auto;
+    let sizes = Dictionary::row_blob_sizes(model);
+    let manual_ids: Vec<i64> = manual.iter().map(|m| m.id).collect();
+    // Rows kept from the stored dictionary are read before it is replaced.
+    let kept: Option<Vec<(BlobKey, Vec<u8>)>> = if reuse == Reuse::ManualRows
+        && !manual.is_empty()
+        && store.dictionary_ids_prefix(part, manual.len())?.as_deref() == Some(&manual_ids[..])
+    {
+        let mut pieces = Vec::with_capacity(sizes.len());
+        for &(key, per_row) in &sizes {
+            let bytes = store
+                .dictionary_bytes(part, key, 0, manual.len(), per_row)?
+                .ok_or_else(|| {
+                    crate::store::StoreError::Corrupt(format!(
+                        "dictionary of part {part}: blob {key:?} shorter than its row map"
+                    ))
+                })?;
+            pieces.push((key, bytes));
+        }
+        Some(pieces)
+    } else {
+        None
+    };
+    let mut sink = store.begin_dictionary(part, rows, &sizes, &Dictionary::fixed_blobs(model))?;
+    if let Some(pieces) = kept {
+        store.write_dictionary_rows(&mut sink, 0, &manual_ids, &pieces)?;
+    } else {
+        for (c, chunk) in manual.chunks(MANUAL_CHUNK).enumerate() {
+            let (f, dim) = motion_features(store, chunk, part, params)?;
+            let d = Dictionary::compute(model, &f, dim)?;
+            let start = c * MANUAL_CHUNK;
+            store.write_dictionary_rows(
+                &mut sink,
+                start,
+                &manual_ids[start..start + chunk.len()],
+                &d.row_pieces(),
+            )?;
+        }
+    }
+    let mut row = manual.len();
+    let mut i = 0;
+    let batch_rows = batch_rows();
+    let fail = crate::store::failpoint::armed("index-batch");
+    let mut batches = 0;
+    while i < takes.len() {
+        // One batch: takes until `batch_rows` candidates (at least one take).
+        let mut j = i;
+        let mut n = 0;
+        while j < takes.len() && (j == i || n + takes[j].1 <= batch_rows) {
+            n += takes[j].1;
+            j += 1;
+        }
+        let batch: Vec<i64> = takes[i..j].iter().map(|t| t.0).collect();
+        i = j;
+        let spans = store.auto_spans(&auto, &batch)?;
+        let frames = batch
+            .iter()
+            .map(|&t| store.take_frames(t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let pfs: Vec<PartFrames> = frames
+            .par_iter()
+            .map(|f| PartFrames::new(f, part, params))
+            .collect();
+        let mut cands: Vec<Vec<Candidate>> = vec![Vec::new(); batch.len()];
+        let mut ids = Vec::with_capacity(spans.len());
+        for &(id, take, start, end) in &spans {
+            let k = batch.binary_search(&take).map_err(|_| {
+                crate::store::StoreError::Corrupt(format!("candidate {id}: take {take} moved"))
+            })?;
+            cands[k].push(Candidate { start, end });
+            ids.push(id);
+        }
+        let inputs: Vec<(&PartFrames, &[Candidate])> = pfs
+            .iter()
+            .zip(&cands)
+            .filter(|(_, c)| !c.is_empty())
+            .map(|(p, c)| (p, c.as_slice()))
+            .collect();
+        let cols = candidate_columns(model, &inputs, Route::Auto)?;
+        let d = Dictionary::from_columns(model, cols)?;
+        store.write_dictionary_rows(&mut sink, row, &ids, &d.row_pieces())?;
+        row += ids.len();
+        batches += 1;
+        crate::store::failpoint::hit(fail, batches);
+    }
+    if row != rows {
+        return Err(crate::store::StoreError::Corrupt(format!(
+            "dictionary of part {part}: {row} rows written of {rows} counted"
+        ))
+        .into());
+    }
+    store.finish_dictionary(sink)?;
+    Ok(rows)
+}
+
 /// Rebuilds the dictionary of every trained part over all current motions (after
-/// an import or a segmentation), keeping the models.
+/// an import or a removal), keeping the models; batch by batch, in the store.
+/// Inside [`Store::atomically`].
 pub fn reindex(store: &mut Store) -> Result<usize, EngineError> {
-    let all = store.motions(&Default::default())?;
+    reindex_with(store, Reuse::Nothing)
+}
+
+/// [`reindex`], copying the rows `reuse` allows from the stored dictionaries.
+pub fn reindex_with(store: &mut Store, reuse: Reuse) -> Result<usize, EngineError> {
+    let manual = store.motions(&crate::store::MotionFilter {
+        source: Some(MotionSource::Manual),
+        ..Default::default()
+    })?;
+    let manual: Vec<&MotionRecord> = manual.iter().collect();
+    let counts = store.auto_counts()?;
     let mut n = 0;
-    let mut indexes = Vec::new();
     for part in store.indexed_parts()? {
         let Some((model, info)) = store.model(part)? else {
             continue;
         };
-        let params = info.features.clone();
-        let motions = dictionary_motions(&all, part);
-        let (dictionary, ids) = build_dictionary(store, &model, &motions, part, &params)?;
-        n += motions.len();
-        indexes.push(crate::store::StoredIndex {
-            part,
-            info,
-            model,
-            ids,
-            dictionary,
-        });
-    }
-    if !indexes.is_empty() {
-        store.replace_indexes(&indexes)?;
+        n += index_part(store, part, &model, &info.features, &manual, &counts, reuse)?;
     }
     Ok(n)
 }

@@ -4,6 +4,10 @@ use super::EngineError;
 use crate::features::Part;
 use crate::segment::{SegmentParams, segment_take};
 use crate::store::Store;
+use rayon::prelude::*;
+
+/// Takes cut at once (in parallel) before their candidates are written.
+const TAKE_BATCH: usize = 64;
 
 /// Segmentation options; every default is stated.
 #[derive(Debug, Clone)]
@@ -66,33 +70,49 @@ pub fn segment_with_progress(
     opts.params.check()?;
     super::check_collections(store, &opts.collections)?;
     let takes = store.takes(&opts.collections)?;
-    let mut rows = Vec::new();
-    let mut per_take = Vec::new();
-    for (done, t) in takes.iter().enumerate() {
-        progress(done, takes.len());
-        let frames = store.take_frames(t.id)?;
-        let mut n = 0;
-        for &part in &opts.parts {
-            for c in segment_take(&frames, part, &opts.params) {
-                rows.push((t.id, c.start, c.end, part));
-                n += 1;
+    let ids: Vec<i64> = takes.iter().map(|t| t.id).collect();
+    let mut per_take = Vec::with_capacity(takes.len());
+    let mut total = 0;
+    // Candidates and the dictionary rows that index them commit together. Takes
+    // are cut a batch at a time (in parallel) and their candidates written at
+    // once, so memory holds one batch, never every candidate.
+    store.atomically(|store| {
+        store.delete_auto_motions(&ids)?;
+        for (b, batch) in takes.chunks(TAKE_BATCH).enumerate() {
+            progress(b * TAKE_BATCH, takes.len());
+            let frames = batch
+                .iter()
+                .map(|t| store.take_frames(t.id))
+                .collect::<Result<Vec<_>, _>>()?;
+            let cut: Vec<Vec<(i64, usize, usize, Part)>> = frames
+                .par_iter()
+                .zip(batch)
+                .map(|(f, t)| {
+                    let mut rows = Vec::new();
+                    for &part in &opts.parts {
+                        for c in segment_take(f, part, &opts.params) {
+                            rows.push((t.id, c.start, c.end, part));
+                        }
+                    }
+                    rows
+                })
+                .collect();
+            for (rows, t) in cut.iter().zip(batch) {
+                store.insert_auto_motions(rows)?;
+                total += rows.len();
+                per_take.push(TakeCandidates {
+                    take: t.id,
+                    path: t.source_path.clone(),
+                    candidates: rows.len(),
+                });
             }
         }
-        per_take.push(TakeCandidates {
-            take: t.id,
-            path: t.source_path.clone(),
-            candidates: n,
-        });
-    }
-    let ids: Vec<i64> = takes.iter().map(|t| t.id).collect();
-    // Candidates and the dictionary rows that index them commit together.
-    store.atomically(|store| {
-        store.replace_auto_motions(&ids, &rows)?;
-        super::register::reindex(store)
+        progress(takes.len(), takes.len());
+        super::register::reindex_with(store, super::register::Reuse::ManualRows)
     })?;
     Ok(SegmentSummary {
         takes: takes.len(),
-        candidates: rows.len(),
+        candidates: total,
         took_ms: t0.elapsed().as_secs_f64() * 1e3,
         per_take,
     })

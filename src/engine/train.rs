@@ -1,12 +1,12 @@
 //! Training every part's model from the labelled basic motions of a database.
 
 use super::EngineError;
-use super::register::{build_dictionary, dictionary_motions, motion_features};
+use super::register::{Reuse, index_part, motion_features};
 use crate::features::{FeatureParams, Part};
 use crate::index::model::{Config, Model};
 use crate::rank::{TrainingSet, training::TrainingInfo};
 use crate::store::MotionRecord;
-use crate::store::{MotionFilter, MotionSource, Store, StoredIndex};
+use crate::store::{MotionFilter, MotionSource, Store};
 
 /// What to train; every default is stated.
 #[derive(Debug, Clone)]
@@ -62,7 +62,12 @@ pub fn train_with_progress(
     let t0 = std::time::Instant::now();
     opts.features.check()?;
     super::check_collections(store, &opts.from)?;
-    let all = store.motions(&MotionFilter::default())?;
+    // Only the labelled motions: the candidates (millions) are indexed batch by
+    // batch from the catalogue, never all held at once.
+    let all = store.motions(&MotionFilter {
+        source: Some(MotionSource::Manual),
+        ..Default::default()
+    })?;
     let training = training_motions(&all, &opts.from);
     if training.is_empty() {
         let which = if opts.from.is_empty() {
@@ -77,7 +82,7 @@ pub fn train_with_progress(
         .map(|m| m.name.as_deref().unwrap_or(""))
         .collect();
     let units = training_units(store, &training)?;
-    let mut indexes = Vec::new();
+    let mut trained: Vec<(Part, TrainingInfo, Model)> = Vec::new();
     let mut summary = TrainSummary {
         pairs: 0,
         words: 0,
@@ -89,8 +94,6 @@ pub fn train_with_progress(
         progress(done, opts.parts.len());
         let (feats, dim) = motion_features(store, &training, part, &opts.features)?;
         let model = Model::train(&opts.config, &names, &feats, dim)?;
-        let motions = dictionary_motions(&all, part);
-        let (dictionary, ids) = build_dictionary(store, &model, &motions, part, &opts.features)?;
         let pairs = model
             .classes()
             .iter()
@@ -104,7 +107,6 @@ pub fn train_with_progress(
         if part == Part::Whole || summary.pairs == 0 {
             summary.pairs = pairs;
             summary.words = model.vocabulary().len();
-            summary.indexed_motions = motions.len();
         }
         let info = TrainingInfo {
             version: TrainingInfo::VERSION,
@@ -119,15 +121,38 @@ pub fn train_with_progress(
             dim,
             total_d: model.total_d(),
         };
-        indexes.push(StoredIndex {
-            part,
-            info,
-            model,
-            ids,
-            dictionary,
-        });
+        trained.push((part, info, model));
     }
-    store.replace_indexes(&indexes)?;
+    // The models, then each part's dictionary written batch by batch (never
+    // every row at once), all in one transaction.
+    let manual: Vec<&MotionRecord> = all
+        .iter()
+        .filter(|m| m.source == MotionSource::Manual)
+        .collect();
+    let indexed = store.atomically(|store| {
+        let models: Vec<_> = trained.iter().map(|(p, i, m)| (*p, i, m)).collect();
+        store.replace_models(&models)?;
+        let counts = store.auto_counts()?;
+        let mut indexed = Vec::new();
+        for (part, info, model) in &trained {
+            let rows = index_part(
+                store,
+                *part,
+                model,
+                &info.features,
+                &manual,
+                &counts,
+                Reuse::Nothing,
+            )?;
+            indexed.push((*part, rows));
+        }
+        Ok::<_, EngineError>(indexed)
+    })?;
+    summary.indexed_motions = indexed
+        .iter()
+        .find(|(p, _)| *p == Part::Whole)
+        .or(indexed.first())
+        .map_or(0, |(_, n)| *n);
     summary.took_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(summary)
 }

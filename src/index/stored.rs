@@ -119,6 +119,44 @@ impl Dictionary {
         out
     }
 
+    /// The blobs of a dictionary of `model` that hold one value per row, with
+    /// their bytes per row (4 for a column or a mode's statistics, 0 for the
+    /// statistics of a mode with an empty cohort): [`Dictionary::to_blobs`]
+    /// less [`Dictionary::fixed_blobs`], for writing a dictionary in pieces.
+    pub fn row_blob_sizes(model: &Model) -> Vec<(BlobKey, usize)> {
+        let mut out: Vec<(BlobKey, usize)> = (0..model.classes().len())
+            .map(|j| (BlobKey::Column(j), 4))
+            .collect();
+        for m in 0..MODES {
+            let per_row = if model.cohorts[m].is_empty() { 0 } else { 4 };
+            out.push((BlobKey::StatsMean(m), per_row));
+            out.push((BlobKey::StatsM2(m), per_row));
+        }
+        out
+    }
+
+    /// The blobs of a dictionary of `model` that do not depend on its rows (each
+    /// mode's cohort size).
+    pub fn fixed_blobs(model: &Model) -> Vec<(BlobKey, Vec<u8>)> {
+        (0..MODES)
+            .map(|m| {
+                (
+                    BlobKey::Cohort(m),
+                    (model.cohorts[m].len() as u64).to_le_bytes().to_vec(),
+                )
+            })
+            .collect()
+    }
+
+    /// This dictionary's per-row blobs ([`Dictionary::row_blob_sizes`]'s keys,
+    /// in that order): the piece of a larger dictionary these rows fill.
+    pub fn row_pieces(&self) -> Vec<(BlobKey, Vec<u8>)> {
+        self.to_blobs()
+            .into_iter()
+            .filter(|(k, _)| !matches!(k, BlobKey::Cohort(_)))
+            .collect()
+    }
+
     /// The blobs [`Dictionary::from_blobs`] reads for a dictionary of `rows` rows of
     /// `model` with the columns `needed` (all when `None`).
     pub fn blob_keys(model: &Model, rows: usize, needed: Option<Needed<'_>>) -> Vec<BlobKey> {

@@ -64,6 +64,29 @@ fn i64s_from_bytes(b: &[u8]) -> Option<Vec<i64>> {
     )
 }
 
+/// A part's model with its training description, to be written.
+pub type ModelToWrite<'a> = (Part, &'a TrainingInfo, &'a Model);
+
+/// Replaces every model and dictionary by `models` (no dictionaries yet).
+fn write_models(tx: &Connection, models: &[ModelToWrite<'_>]) -> Result<(), StoreError> {
+    tx.execute("DELETE FROM models", [])?;
+    tx.execute("DELETE FROM dict_rows", [])?;
+    tx.execute("DELETE FROM dict_columns", [])?;
+    for (part, info, model) in models {
+        tx.execute(
+            "INSERT INTO models(part, info, blob) VALUES (?1, ?2, ?3)",
+            params![
+                part.name(),
+                serde_json::to_string(info).map_err(|e| StoreError::Corrupt(format!(
+                    "training info of part {part}: {e}"
+                )))?,
+                model.to_bytes()
+            ],
+        )?;
+    }
+    Ok(())
+}
+
 /// Replaces a part's dictionary: its row map and every blob of `dict`.
 fn write_dictionary(
     tx: &Connection,
@@ -87,29 +110,29 @@ fn write_dictionary(
 }
 
 impl Store {
-    /// Replaces every part's model and dictionary in one transaction (training).
+    /// Replaces every part's model and dictionary in one transaction (an
+    /// in-memory training; `engine::train` streams its dictionaries instead).
     /// Parts not listed lose their model.
     pub fn replace_indexes(&mut self, indexes: &[StoredIndex]) -> Result<(), StoreError> {
         let tx = self.conn.savepoint()?;
-        tx.execute("DELETE FROM models", [])?;
-        tx.execute("DELETE FROM dict_rows", [])?;
-        tx.execute("DELETE FROM dict_columns", [])?;
+        let models: Vec<_> = indexes
+            .iter()
+            .map(|ix| (ix.part, &ix.info, &ix.model))
+            .collect();
+        write_models(&tx, &models)?;
         for ix in indexes {
-            tx.execute(
-                "INSERT INTO models(part, info, blob) VALUES (?1, ?2, ?3)",
-                params![
-                    ix.part.name(),
-                    serde_json::to_string(&ix.info).map_err(|e| StoreError::Corrupt(format!(
-                        "training info of part {}: {e}",
-                        ix.part
-                    )))?,
-                    ix.model.to_bytes()
-                ],
-            )?;
             write_dictionary(&tx, ix.part, &ix.ids, &ix.dictionary)?;
         }
         tx.commit()?;
         Ok(())
+    }
+
+    /// Writes the models of a training, replacing every earlier model and
+    /// dictionary (parts not listed lose theirs); the dictionaries follow
+    /// through [`Store::begin_dictionary`]. Inside [`Store::atomically`] only.
+    pub fn replace_models(&mut self, models: &[ModelToWrite<'_>]) -> Result<(), StoreError> {
+        super::dictionary_sink::in_transaction(&self.conn, "replace_models")?;
+        write_models(&self.conn, models)
     }
 
     /// The parts that have a trained model.

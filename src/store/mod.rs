@@ -7,6 +7,8 @@
 //! exactly as it was before.
 
 pub mod blob;
+mod candidates;
+pub mod dictionary_sink;
 pub mod error;
 pub mod failpoint;
 pub mod index_tables;
@@ -17,8 +19,9 @@ mod snapshot;
 mod synonyms;
 mod writes;
 
+pub use dictionary_sink::DictionarySink;
 pub use error::StoreError;
-pub use index_tables::StoredIndex;
+pub use index_tables::{ModelToWrite, StoredIndex};
 pub use records::*;
 
 use rusqlite::{Connection, OptionalExtension, params};

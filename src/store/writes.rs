@@ -143,23 +143,33 @@ impl Store {
 }
 
 impl Store {
-    /// Deletes every auto candidate of `take_ids` and inserts `rows`
-    /// (take, start, end inclusive, part) as new auto candidates, in one transaction.
-    pub fn replace_auto_motions(
-        &mut self,
-        take_ids: &[i64],
-        rows: &[(i64, usize, usize, crate::features::Part)],
-    ) -> Result<usize, StoreError> {
+    /// Deletes the auto candidates of `take_ids` (before a segmentation writes
+    /// new ones; inside the same transaction).
+    pub fn delete_auto_motions(&mut self, take_ids: &[i64]) -> Result<usize, StoreError> {
         let tx = self.conn.savepoint()?;
+        let mut n = 0;
         {
             let mut del_f = tx.prepare("DELETE FROM features WHERE motion_id IN (SELECT id FROM motions WHERE take_id = ?1 AND source = 'auto')")?;
             let mut del =
                 tx.prepare("DELETE FROM motions WHERE take_id = ?1 AND source = 'auto'")?;
             for t in take_ids {
                 del_f.execute(params![t])?;
-                del.execute(params![t])?;
+                n += del.execute(params![t])?;
             }
-            let mut ins = tx.prepare(
+        }
+        tx.commit()?;
+        Ok(n)
+    }
+
+    /// Adds auto candidates `(take, first frame, last frame, part)`, in order
+    /// (ids ascending).
+    pub fn insert_auto_motions(
+        &mut self,
+        rows: &[(i64, usize, usize, crate::features::Part)],
+    ) -> Result<usize, StoreError> {
+        let tx = self.conn.savepoint()?;
+        {
+            let mut ins = tx.prepare_cached(
                 "INSERT INTO motions(take_id, start_frame, end_frame, part, name, words, source) VALUES (?1, ?2, ?3, ?4, NULL, '[]', 'auto')",
             )?;
             for (t, s, e, p) in rows {

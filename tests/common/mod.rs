@@ -348,3 +348,23 @@ pub fn bandai_bvh_files(d: &Path, datasets: &[&str]) -> Vec<PathBuf> {
     out.sort();
     out
 }
+
+/// A synthetic library (`synth::generate` with `seed`, default sizes) written
+/// under `dir/data` and imported into `dir/s.db` as collection `synth`.
+pub fn synth_db(dir: &Path, seed: u64) -> (PathBuf, buyofu::synth::SynthSet) {
+    use buyofu::ingest::{ImportOptions, datasets::Dataset};
+    let set = buyofu::synth::generate(&buyofu::synth::SynthParams {
+        seed,
+        ..Default::default()
+    });
+    buyofu::synth::write_set(&set, &dir.join("data")).unwrap();
+    let db = dir.join("s.db");
+    let mut store = buyofu::store::Store::open(&db).unwrap();
+    let opts = ImportOptions {
+        collection: "synth".into(),
+        dataset: Some(Dataset::Synth),
+        ..Default::default()
+    };
+    buyofu::ingest::import(&mut store, &[dir.join("data")], &opts, &|| {}).unwrap();
+    (db, set)
+}
