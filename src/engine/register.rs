@@ -177,7 +177,8 @@ pub fn index_part(
     let rows = manual.len() + n_auto;
     let sizes = Dictionary::row_blob_sizes(model);
     let manual_ids: Vec<i64> = manual.iter().map(|m| m.id).collect();
-    // Rows kept from the stored dictionary are read before it is replaced.
+    // Rows kept from the stored dictionary (which stays as it is until the
+    // new one is finished).
     let kept: Option<Vec<(BlobKey, Vec<u8>)>> = if reuse == Reuse::ManualRows
         && !manual.is_empty()
         && store.dictionary_ids_prefix(part, manual.len())?.as_deref() == Some(&manual_ids[..])
@@ -199,14 +200,13 @@ pub fn index_part(
     };
     let mut sink = store.begin_dictionary(part, rows, &sizes, &Dictionary::fixed_blobs(model))?;
     if let Some(pieces) = kept {
-        store.write_dictionary_rows(&mut sink, 0, &manual_ids, &pieces)?;
+        sink.write_rows(0, &manual_ids, &pieces)?;
     } else {
         for (c, chunk) in manual.chunks(MANUAL_CHUNK).enumerate() {
             let (f, dim) = motion_features(store, chunk, part, params)?;
             let d = Dictionary::compute(model, &f, dim)?;
             let start = c * MANUAL_CHUNK;
-            store.write_dictionary_rows(
-                &mut sink,
+            sink.write_rows(
                 start,
                 &manual_ids[start..start + chunk.len()],
                 &d.row_pieces(),
@@ -254,7 +254,7 @@ pub fn index_part(
             .collect();
         let cols = candidate_columns(model, &inputs, Route::Auto)?;
         let d = Dictionary::from_columns(model, cols)?;
-        store.write_dictionary_rows(&mut sink, row, &ids, &d.row_pieces())?;
+        sink.write_rows(row, &ids, &d.row_pieces())?;
         row += ids.len();
         batches += 1;
         crate::store::failpoint::hit(fail, batches);

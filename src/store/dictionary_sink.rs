@@ -2,23 +2,29 @@
 //! rows at a time, never the whole dictionary (issue 12: peak memory bounded
 //! independently of the number of candidates).
 //!
-//! [`Store::begin_dictionary`] replaces the part's dictionary by one whose
-//! blobs are allocated at their final size (zero filled, SQLite `zeroblob`);
-//! [`Store::write_dictionary_rows`] fills them piece by piece with SQLite's
-//! incremental blob I/O; [`Store::finish_dictionary`] checks every row was
-//! written. The stored layout is the one [`super::index_tables`] reads: one
-//! blob per key, the row map in `dict_rows.ids`. It runs inside
-//! [`Store::atomically`] only (it refuses otherwise): a failure part-way rolls
-//! back with the transaction and leaves the old dictionary as it was. Rows to
-//! be kept from the old dictionary are read before it is replaced
-//! ([`Store::dictionary_bytes`]).
+//! [`Store::begin_dictionary`] makes a scratch file laid out like the stored
+//! dictionary (each per-row blob at its own offset, then the row map);
+//! [`DictionarySink::write_rows`] writes each batch's pieces into it;
+//! [`Store::finish_dictionary`] replaces the part's stored dictionary with it,
+//! one blob at a time (so memory holds at most one column: 40 MB at 10^7 rows).
+//! The stored layout is the one [`super::index_tables`] reads: one blob per key,
+//! the row map in `dict_rows.ids`.
+//!
+//! Why a scratch file and not SQLite's incremental blob I/O into zero-filled
+//! blobs: every write through one blob handle makes SQLite save the other open
+//! cursors on the table, dropping their overflow-page caches, so each piece
+//! walked its column's overflow chain from the start: 10^7 candidates took
+//! 431 s (24,000/s) against 14.5 s for 10^6, and the zero fill doubled the
+//! bytes written. The scratch file is unlinked as soon as it is opened, so a
+//! kill leaves nothing behind; the old dictionary stays as it was until the
+//! transaction that finishes the new one commits ([`Store::atomically`]).
 
 use super::{Store, StoreError};
 use crate::features::Part;
 use crate::index::stored::BlobKey;
-use rusqlite::blob::ZeroBlob;
-use rusqlite::{MAIN_DB, params};
-use std::collections::BTreeMap;
+use rusqlite::params;
+use std::io::{Read, Seek, SeekFrom, Write};
+use std::path::PathBuf;
 
 /// Refuses a piecewise write outside a transaction: its pieces must commit
 /// (or roll back) together.
@@ -31,142 +37,119 @@ pub(crate) fn in_transaction(conn: &rusqlite::Connection, what: &str) -> Result<
     Ok(())
 }
 
-/// A dictionary being written: its blobs' row ids and byte lengths.
+/// A dictionary being written: the scratch file and where each blob lies in it.
 #[derive(Debug)]
 pub struct DictionarySink {
     part: Part,
     rows: usize,
-    /// Rowid in `dict_columns` and bytes per dictionary row of each per-row blob.
-    blobs: BTreeMap<BlobKey, (i64, usize)>,
-    /// Rowid of the row map in `dict_rows`.
-    ids_rowid: i64,
+    /// Each per-row blob: key, offset in the scratch file, bytes per row.
+    blobs: Vec<(BlobKey, u64, usize)>,
+    /// Offset of the row map (8 bytes per row) in the scratch file.
+    ids_at: u64,
+    /// Blobs written as given.
+    fixed: Vec<(BlobKey, Vec<u8>)>,
+    file: std::fs::File,
+    path: PathBuf,
     /// Rows written so far (each row once).
     written: usize,
 }
 
-impl DictionarySink {
-    /// Rows of the dictionary being written.
-    pub fn rows(&self) -> usize {
-        self.rows
-    }
-}
-
 impl Store {
     /// Starts a new dictionary of `rows` rows for `part`: each per-row blob
-    /// `(key, bytes per row)` of `per_row` is allocated at `rows x bytes`, each
-    /// of `fixed` is written as given. The part's current dictionary is gone
-    /// from here on (within the transaction).
+    /// `(key, bytes per row)` of `per_row` will hold `rows x bytes`, each of
+    /// `fixed` is stored as given. Nothing in the database changes until
+    /// [`Store::finish_dictionary`].
     pub fn begin_dictionary(
-        &mut self,
+        &self,
         part: Part,
         rows: usize,
         per_row: &[(BlobKey, usize)],
         fixed: &[(BlobKey, Vec<u8>)],
     ) -> Result<DictionarySink, StoreError> {
-        in_transaction(&self.conn, "begin_dictionary")?;
-        let name = part.name();
-        let size = |n: usize| -> Result<u64, StoreError> {
-            u64::try_from(n)
-                .ok()
-                .filter(|&b| b < i32::MAX as u64)
-                .ok_or_else(|| {
-                    StoreError::Corrupt(format!(
-                        "dictionary of part {part}: a blob of {n} bytes is over SQLite's limit"
-                    ))
-                })
+        let dir = match self.path.parent() {
+            Some(d) if self.path != std::path::Path::new(":memory:") => d.to_path_buf(),
+            _ => std::env::temp_dir(),
         };
-        self.conn
-            .execute("DELETE FROM dict_columns WHERE part = ?1", params![name])?;
-        self.conn
-            .execute("DELETE FROM dict_rows WHERE part = ?1", params![name])?;
-        self.conn.execute(
-            "INSERT INTO dict_rows(part, rows, ids) VALUES (?1, ?2, ?3)",
-            params![name, rows as i64, ZeroBlob(size(rows.saturating_mul(8))?)],
-        )?;
-        let ids_rowid = self.conn.last_insert_rowid();
-        let mut blobs = BTreeMap::new();
-        let mut ins = self
-            .conn
-            .prepare("INSERT INTO dict_columns(part, col, data) VALUES (?1, ?2, ?3)")?;
+        let dir = if dir.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            dir
+        };
+        let stem = self
+            .path
+            .file_name()
+            .map_or("buyofu".into(), |n| n.to_string_lossy().into_owned());
+        let path = dir.join(format!(
+            ".{stem}.{}-{}.index-scratch",
+            part.name(),
+            std::process::id()
+        ));
+        let spill = |source| StoreError::Spill {
+            path: path.clone(),
+            source,
+        };
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(&path)
+            .map_err(spill)?;
+        // Unlinked at once: the open handle keeps it, a kill leaves nothing.
+        let _ = std::fs::remove_file(&path);
+        let mut blobs = Vec::with_capacity(per_row.len());
+        let mut at = 0u64;
         for &(key, bytes) in per_row {
-            ins.execute(params![
-                name,
-                key.code(),
-                ZeroBlob(size(rows.saturating_mul(bytes))?)
-            ])?;
-            blobs.insert(key, (self.conn.last_insert_rowid(), bytes));
+            blobs.push((key, at, bytes));
+            at += (rows * bytes) as u64;
         }
-        for (key, bytes) in fixed {
-            ins.execute(params![name, key.code(), bytes])?;
-        }
+        let ids_at = at;
+        file.set_len(ids_at + rows as u64 * 8).map_err(spill)?;
         Ok(DictionarySink {
             part,
             rows,
             blobs,
-            ids_rowid,
+            ids_at,
+            fixed: fixed.to_vec(),
+            file,
+            path,
             written: 0,
         })
     }
 
-    /// Writes rows `first..first + ids.len()`: their motion ids and, for every
-    /// per-row blob, its bytes for those rows (`pieces`, each exactly
-    /// `ids.len() x bytes per row` long).
-    pub fn write_dictionary_rows(
-        &self,
-        sink: &mut DictionarySink,
-        first: usize,
-        ids: &[i64],
-        pieces: &[(BlobKey, Vec<u8>)],
-    ) -> Result<(), StoreError> {
-        let n = ids.len();
-        let bad =
-            |what: String| StoreError::Corrupt(format!("dictionary of part {}: {what}", sink.part));
-        if first + n > sink.rows {
-            return Err(bad(format!(
-                "rows {first}..{} written to a dictionary of {} rows",
-                first + n,
-                sink.rows
-            )));
-        }
-        if n == 0 {
-            return Ok(());
-        }
-        let mut b = self
-            .conn
-            .blob_open(MAIN_DB, c"dict_rows", c"ids", sink.ids_rowid, false)?;
-        let bytes: Vec<u8> = ids.iter().flat_map(|x| x.to_le_bytes()).collect();
-        b.write_at(&bytes, first * 8)?;
-        drop(b);
-        for (key, data) in pieces {
-            let Some(&(rowid, per_row)) = sink.blobs.get(key) else {
-                return Err(bad(format!("no blob {key:?} was allocated")));
-            };
-            if data.len() != n * per_row {
-                return Err(bad(format!(
-                    "blob {key:?}: {} bytes for {n} rows of {per_row}",
-                    data.len()
-                )));
-            }
-            if per_row == 0 {
-                continue;
-            }
-            let mut b = self
-                .conn
-                .blob_open(MAIN_DB, c"dict_columns", c"data", rowid, false)?;
-            b.write_at(data, first * per_row)?;
-        }
-        sink.written += n;
-        Ok(())
-    }
-
-    /// Ends a dictionary written through `sink`: an error unless every row was
-    /// written (once).
-    pub fn finish_dictionary(&mut self, sink: DictionarySink) -> Result<(), StoreError> {
+    /// Replaces the part's stored dictionary with the one written through
+    /// `sink` (an error unless every row was written once). Inside
+    /// [`Store::atomically`] only.
+    pub fn finish_dictionary(&mut self, mut sink: DictionarySink) -> Result<(), StoreError> {
+        in_transaction(&self.conn, "finish_dictionary")?;
+        let part = sink.part;
         if sink.written != sink.rows {
             return Err(StoreError::Corrupt(format!(
-                "dictionary of part {}: {} rows written of {}",
-                sink.part, sink.written, sink.rows
+                "dictionary of part {part}: {} rows written of {}",
+                sink.written, sink.rows
             )));
+        }
+        let name = part.name();
+        self.conn
+            .execute("DELETE FROM dict_columns WHERE part = ?1", params![name])?;
+        self.conn
+            .execute("DELETE FROM dict_rows WHERE part = ?1", params![name])?;
+        let ids = sink.read(sink.ids_at, sink.rows * 8)?;
+        self.conn.execute(
+            "INSERT INTO dict_rows(part, rows, ids) VALUES (?1, ?2, ?3)",
+            params![name, sink.rows as i64, ids],
+        )?;
+        drop(ids);
+        let mut ins = self
+            .conn
+            .prepare("INSERT INTO dict_columns(part, col, data) VALUES (?1, ?2, ?3)")?;
+        for i in 0..sink.blobs.len() {
+            let (key, at, per_row) = sink.blobs[i];
+            let bytes = sink.read(at, sink.rows * per_row)?;
+            ins.execute(params![name, key.code(), bytes])?;
+        }
+        for (key, bytes) in &sink.fixed {
+            ins.execute(params![name, key.code(), bytes])?;
         }
         Ok(())
     }
@@ -240,12 +223,93 @@ impl Store {
         let Some(rowid) = rowid else {
             return Ok(None);
         };
-        let b = self.conn.blob_open(MAIN_DB, table, column, rowid, true)?;
+        let b = self
+            .conn
+            .blob_open(rusqlite::MAIN_DB, table, column, rowid, true)?;
         if b.len() < start + len {
             return Ok(None);
         }
         let mut out = vec![0u8; len];
         b.read_at_exact(&mut out, start)?;
         Ok(Some(out))
+    }
+}
+
+impl DictionarySink {
+    /// Rows of the dictionary being written.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Writes rows `first..first + ids.len()`: their motion ids and, for every
+    /// per-row blob, its bytes for those rows (`pieces`, each exactly
+    /// `ids.len() x bytes per row` long).
+    pub fn write_rows(
+        &mut self,
+        first: usize,
+        ids: &[i64],
+        pieces: &[(BlobKey, Vec<u8>)],
+    ) -> Result<(), StoreError> {
+        let n = ids.len();
+        let part = self.part;
+        let bad = |what: String| StoreError::Corrupt(format!("dictionary of part {part}: {what}"));
+        if first + n > self.rows {
+            return Err(bad(format!(
+                "rows {first}..{} written to a dictionary of {} rows",
+                first + n,
+                self.rows
+            )));
+        }
+        if pieces.len() != self.blobs.len() {
+            return Err(bad(format!(
+                "{} pieces for {} blobs",
+                pieces.len(),
+                self.blobs.len()
+            )));
+        }
+        if n == 0 {
+            return Ok(());
+        }
+        let bytes: Vec<u8> = ids.iter().flat_map(|x| x.to_le_bytes()).collect();
+        self.write_at(self.ids_at + first as u64 * 8, &bytes)?;
+        for (key, data) in pieces {
+            let Some(&(_, at, per_row)) = self.blobs.iter().find(|b| b.0 == *key) else {
+                return Err(bad(format!("no blob {key:?} was allocated")));
+            };
+            if data.len() != n * per_row {
+                return Err(bad(format!(
+                    "blob {key:?}: {} bytes for {n} rows of {per_row}",
+                    data.len()
+                )));
+            }
+            self.write_at(at + (first * per_row) as u64, data)?;
+        }
+        self.written += n;
+        Ok(())
+    }
+
+    fn spill(&self, source: std::io::Error) -> StoreError {
+        StoreError::Spill {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    fn write_at(&mut self, at: u64, data: &[u8]) -> Result<(), StoreError> {
+        let r = self
+            .file
+            .seek(SeekFrom::Start(at))
+            .and_then(|_| self.file.write_all(data));
+        r.map_err(|e| self.spill(e))
+    }
+
+    fn read(&mut self, at: u64, len: usize) -> Result<Vec<u8>, StoreError> {
+        let mut out = vec![0u8; len];
+        let r = self
+            .file
+            .seek(SeekFrom::Start(at))
+            .and_then(|_| self.file.read_exact(&mut out));
+        r.map_err(|e| self.spill(e))?;
+        Ok(out)
     }
 }

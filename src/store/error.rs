@@ -39,6 +39,15 @@ pub enum StoreError {
         /// The file.
         path: PathBuf,
     },
+    /// The scratch file of a dictionary being written (beside the database)
+    /// could not be created, written or read.
+    #[error("cannot write the index's scratch file {}: {source} (is the disk full?)", path.display())]
+    Spill {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     /// A stored blob does not decode.
     #[error("database is damaged: {0}")]
     Corrupt(String),
