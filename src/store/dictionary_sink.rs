@@ -66,37 +66,11 @@ impl Store {
         per_row: &[(BlobKey, usize)],
         fixed: &[(BlobKey, Vec<u8>)],
     ) -> Result<DictionarySink, StoreError> {
-        let dir = match self.path.parent() {
-            Some(d) if self.path != std::path::Path::new(":memory:") => d.to_path_buf(),
-            _ => std::env::temp_dir(),
-        };
-        let dir = if dir.as_os_str().is_empty() {
-            PathBuf::from(".")
-        } else {
-            dir
-        };
-        let stem = self
-            .path
-            .file_name()
-            .map_or("buyofu".into(), |n| n.to_string_lossy().into_owned());
-        let path = dir.join(format!(
-            ".{stem}.{}-{}.index-scratch",
-            part.name(),
-            std::process::id()
-        ));
+        let (file, path) = self.scratch_file(part)?;
         let spill = |source| StoreError::Spill {
             path: path.clone(),
             source,
         };
-        let file = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&path)
-            .map_err(spill)?;
-        // Unlinked at once: the open handle keeps it, a kill leaves nothing.
-        let _ = std::fs::remove_file(&path);
         let mut blobs = Vec::with_capacity(per_row.len());
         let mut at = 0u64;
         for &(key, bytes) in per_row {
@@ -115,6 +89,61 @@ impl Store {
             path,
             written: 0,
         })
+    }
+
+    /// A new, already unlinked scratch file for `part`: beside the database (the
+    /// disk the user chose for it), else in the system's temporary folder.
+    fn scratch_file(&self, part: Part) -> Result<(std::fs::File, PathBuf), StoreError> {
+        let beside = (self.path != std::path::Path::new(":memory:"))
+            .then(|| self.path.parent().map(|d| d.to_path_buf()))
+            .flatten()
+            .map(|d| {
+                if d.as_os_str().is_empty() {
+                    PathBuf::from(".")
+                } else {
+                    d
+                }
+            });
+        let stem = self
+            .path
+            .file_name()
+            .map_or("buyofu".into(), |n| n.to_string_lossy().into_owned());
+        let name = format!(
+            ".{stem}.{}-{}.index-scratch",
+            part.name(),
+            std::process::id()
+        );
+        let mut last = None;
+        for dir in beside.into_iter().chain([std::env::temp_dir()]) {
+            let path = dir.join(&name);
+            // `create_new`: never write through an existing file or link.
+            let open = || {
+                std::fs::OpenOptions::new()
+                    .read(true)
+                    .write(true)
+                    .create_new(true)
+                    .open(&path)
+            };
+            let opened = match open() {
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    // A scratch file of an earlier process with this pid.
+                    let _ = std::fs::remove_file(&path);
+                    open()
+                }
+                r => r,
+            };
+            match opened {
+                Ok(file) => {
+                    // Unlinked at once: the open handle keeps it, a kill leaves nothing.
+                    let _ = std::fs::remove_file(&path);
+                    return Ok((file, path));
+                }
+                Err(source) => last = Some(StoreError::Spill { path, source }),
+            }
+        }
+        Err(last.unwrap_or(StoreError::Corrupt(
+            "no folder for the index's scratch file".into(),
+        )))
     }
 
     /// Replaces the part's stored dictionary with the one written through
