@@ -139,9 +139,16 @@ impl Searcher {
         let primary = LoadedPart::read(store, &me.catalogue, opts.part, columns)?
             .ok_or(EngineError::NoModel(opts.part))?;
         let (_, any_auto) = me.allowed(&primary, opts);
+        // The other fused parts score candidates only, which rank without
+        // sub-query rivals: their rival names' columns are never read (for "mae
+        // geri" on the scale library, 41 of the legs' 55 columns).
+        let candidate_columns = |m: &Model| {
+            let w = rank::parse_query(m, query, params, &me.synonyms).without_rivals();
+            Some((w.columns(), w.modes()))
+        };
         let mut others = Vec::new();
         for p in fused_others(opts, params, any_auto) {
-            if let Some(lp) = LoadedPart::read(store, &me.catalogue, p, columns)? {
+            if let Some(lp) = LoadedPart::read(store, &me.catalogue, p, candidate_columns)? {
                 others.push((p, lp));
             }
         }
