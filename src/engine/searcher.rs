@@ -132,23 +132,21 @@ impl Searcher {
         let t0 = std::time::Instant::now();
         let mut me = Searcher::empty(store)?;
         me.check_collections(&opts.collections)?;
-        let columns = |m: &Model| {
+        // The columns a part's score reads. The other fused parts score
+        // candidates only, which rank without sub-query rivals: their rival
+        // names' columns are never read (for "mae geri" on the scale library,
+        // 41 of the legs' 55 columns).
+        let columns = |m: &Model, rivals: bool| {
             let w = rank::parse_query(m, query, params, &me.synonyms);
+            let w = if rivals { w } else { w.without_rivals() };
             Some((w.columns(), w.modes()))
         };
-        let primary = LoadedPart::read(store, &me.catalogue, opts.part, columns)?
+        let primary = LoadedPart::read(store, &me.catalogue, opts.part, |m| columns(m, true))?
             .ok_or(EngineError::NoModel(opts.part))?;
         let (_, any_auto) = me.allowed(&primary, opts);
-        // The other fused parts score candidates only, which rank without
-        // sub-query rivals: their rival names' columns are never read (for "mae
-        // geri" on the scale library, 41 of the legs' 55 columns).
-        let candidate_columns = |m: &Model| {
-            let w = rank::parse_query(m, query, params, &me.synonyms).without_rivals();
-            Some((w.columns(), w.modes()))
-        };
         let mut others = Vec::new();
         for p in fused_others(opts, params, any_auto) {
-            if let Some(lp) = LoadedPart::read(store, &me.catalogue, p, candidate_columns)? {
+            if let Some(lp) = LoadedPart::read(store, &me.catalogue, p, |m| columns(m, false))? {
                 others.push((p, lp));
             }
         }

@@ -125,10 +125,7 @@ pub fn train_with_progress(
     }
     // The models, then each part's dictionary written batch by batch (never
     // every row at once), all in one transaction.
-    let manual: Vec<&MotionRecord> = all
-        .iter()
-        .filter(|m| m.source == MotionSource::Manual)
-        .collect();
+    let manual: Vec<&MotionRecord> = all.iter().collect();
     let indexed = store.atomically(|store| {
         let models: Vec<_> = trained.iter().map(|(p, i, m)| (*p, i, m)).collect();
         store.replace_models(&models)?;

@@ -265,11 +265,6 @@ impl Store {
 }
 
 impl DictionarySink {
-    /// Rows of the dictionary being written.
-    pub fn rows(&self) -> usize {
-        self.rows
-    }
-
     /// Writes rows `first..first + ids.len()`: their motion ids and, for every
     /// per-row blob, its bytes for those rows (`pieces`, each exactly
     /// `ids.len() x bytes per row` long).
