@@ -95,6 +95,16 @@ fn like_a_file_finds_its_stored_copy_first() {
     assert_eq!(v["like"]["end_frame"], 89);
     assert_eq!(v["hits"][0]["take_stem"], "take_005");
     assert_eq!(v["hits"].as_array().unwrap().len(), ids.len().min(10));
+    // The scan's best hits were re-ordered by DTW: every hit has its cost, the
+    // stored copy costs nothing, and the others cost more.
+    assert_eq!(v["refine"]["how"], "sum", "{v}");
+    assert_eq!(v["refine"]["top"], 100);
+    let costs = v["refine"]["dtw_costs"].as_object().unwrap();
+    let cost = |h: &serde_json::Value| costs[&h["motion"].to_string()].as_f64().unwrap();
+    let hits = v["hits"].as_array().unwrap();
+    assert_eq!(costs.len(), hits.len(), "{v}");
+    assert!(cost(&hits[0]) < 1e-6, "{v}");
+    assert!(hits[1..].iter().all(|h| cost(h) > cost(&hits[0])), "{v}");
     // A frame range is used and reported.
     let v = json_ok(
         &db,

@@ -1,8 +1,8 @@
 //! Query by example on real data (issue 17): the three protocols of `eval::qbe`
 //! with floors set from the measured figures (README "Query by example") minus a
-//! margin. DTW runs on a strided subset of the queries to keep the test short.
-//! mocap6-qbe is left out here: under this machine's load it took 10 minutes
-//! (README "Query by example"); run it with `buyofu eval --dataset mocap6-qbe`.
+//! margin. DTW runs on a strided subset of the queries to keep the test short
+//! (over every mocap6 query it takes minutes; the default refines only the
+//! scan's best 100 hits by DTW, which is seconds).
 
 mod common;
 
@@ -10,10 +10,13 @@ use buyofu::eval::Protocol;
 use buyofu::eval::qbe::{QbeParams, row, run};
 
 /// (protocol, DTW queries per fold, floor on the default's AP, floor on DTW's AP).
-/// Measured: default 0.871 / 0.778, DTW 0.955 / 0.676 (all queries).
+/// Measured: default (profile scan, best 100 refined by the standardised sum
+/// with DTW) 0.920 / 0.815 / 0.539, the scan alone 0.871 / 0.778 / 0.352, DTW
+/// 0.955 / 0.676 / 0.809 (all queries).
 const CASES: &[(Protocol, usize, f64, f64)] = &[
-    (Protocol::Hdm05Qbe, 20, 0.82, 0.85),
-    (Protocol::BandaiQbe, 10, 0.72, 0.55),
+    (Protocol::Hdm05Qbe, 20, 0.88, 0.85),
+    (Protocol::BandaiQbe, 10, 0.76, 0.55),
+    (Protocol::Mocap6Qbe, 2, 0.48, 0.6),
 ];
 
 #[test]
@@ -37,6 +40,13 @@ fn qbe_protocols_reach_their_floors() {
         assert!(
             default.ap >= floor,
             "{protocol:?}: default AP {:.3} below {floor}",
+            default.ap
+        );
+        // The refinement is what the default adds: it must rank better than the scan.
+        let scan = row(&r, "profile (compact)").unwrap().ap;
+        assert!(
+            default.ap > scan,
+            "{protocol:?}: default {:.3} not above the scan alone {scan:.3}",
             default.ap
         );
         let dtw = row(&r, "DTW").unwrap();

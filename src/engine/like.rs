@@ -14,6 +14,10 @@ use super::register::motion_features;
 use super::search::{ExplainItem, SearchOptions, SearchOutput, finish};
 use crate::features::{FeatureParams, PartFrames};
 use crate::index::dictionary::Dictionary;
+use crate::index::dtw::{
+    BAND, DEFAULT_REFINE, DTW_FPS, PoseSeq, REFINE_TOP, Refine, dtw, keys_past_refined,
+    pose_sequence, refine,
+};
 use crate::index::model::Model;
 use crate::index::query::RowFilter;
 use crate::index::similar::{
@@ -70,6 +74,46 @@ struct Example {
     shape: Vec<f32>,
     used: LikeUsed,
     own: Option<MotionRecord>,
+    /// The example's poses, for the DTW refinement.
+    poses: PoseSeq,
+}
+
+/// How a query by example's best hits were re-ordered (`"refine"` in JSON).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RefineUsed {
+    /// `sum` (scan score plus minus DTW cost, each standardised over the refined
+    /// hits) or `dtw` (DTW cost alone).
+    pub how: &'static str,
+    /// How many of the scan's best hits were re-ordered.
+    pub top: usize,
+    /// Milliseconds of the refinement (poses read and DTW), part of `took_ms`.
+    pub ms: f64,
+    /// The refined hits' DTW costs to the example by motion id (metres per
+    /// aligned pose pair, lower is more alike); a hit's `score` is its refined
+    /// key (standardised, higher is better).
+    pub dtw_costs: BTreeMap<i64, f64>,
+}
+
+/// The poses of stored motions' spans, each take's frames read once.
+fn stored_poses(store: &Store, motions: &[&MotionRecord]) -> Result<Vec<PoseSeq>, EngineError> {
+    let mut by_take: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
+    for (i, m) in motions.iter().enumerate() {
+        by_take.entry(m.take).or_default().push(i);
+    }
+    let mut out: Vec<Option<PoseSeq>> = vec![None; motions.len()];
+    for (take, idx) in by_take {
+        let frames = store.take_frames(take)?;
+        for i in idx {
+            let m = motions[i];
+            out[i] = Some(pose_sequence(
+                &frames,
+                m.start_frame.max(0) as usize,
+                m.end_frame.max(0) as usize,
+                DTW_FPS,
+            ));
+        }
+    }
+    Ok(out.into_iter().flatten().collect())
 }
 
 fn file_example(
@@ -80,7 +124,7 @@ fn file_example(
     path: &PathBuf,
     skeleton: &Option<PathBuf>,
     frames: Option<(usize, usize)>,
-) -> Result<(Vec<f32>, Vec<f32>, LikeUsed), EngineError> {
+) -> Result<(Vec<f32>, Vec<f32>, LikeUsed, PoseSeq), EngineError> {
     let file = ingest::display(path);
     if !path.is_file() {
         return Err(EngineError::File {
@@ -127,7 +171,8 @@ fn file_example(
         end_frame: Some(b),
     };
     let (profile, shape) = views_of_features(model, &x, scale)?;
-    Ok((profile, shape, used))
+    let poses = pose_sequence(&take.frames, a, b, DTW_FPS);
+    Ok((profile, shape, used, poses))
 }
 
 fn views_of_features(
@@ -143,21 +188,29 @@ fn views_of_features(
     ))
 }
 
-/// Answers a query by example with the shipped method.
+/// Answers a query by example with the shipped method and refinement.
 pub fn search_like(
     store: &Store,
     example: &LikeExample,
     opts: &SearchOptions,
 ) -> Result<SearchOutput, EngineError> {
-    search_like_with(store, example, opts, crate::index::similar::DEFAULT_METHOD)
+    search_like_with(
+        store,
+        example,
+        opts,
+        crate::index::similar::DEFAULT_METHOD,
+        DEFAULT_REFINE,
+    )
 }
 
-/// Answers a query by example with a chosen similarity.
+/// Answers a query by example with a chosen similarity and refinement (`None`:
+/// the compact scan's order).
 pub fn search_like_with(
     store: &Store,
     example: &LikeExample,
     opts: &SearchOptions,
     method: LikeMethod,
+    refine_how: Option<Refine>,
 ) -> Result<SearchOutput, EngineError> {
     super::check_collections(store, &opts.collections)?;
     opts.check()?;
@@ -194,6 +247,7 @@ pub fn search_like_with(
                     views_of_features(&model, &x, &scale)?
                 }
             };
+            let poses = stored_poses(store, &[&m])?.remove(0);
             Example {
                 profile,
                 shape,
@@ -204,6 +258,7 @@ pub fn search_like_with(
                     end_frame: None,
                 },
                 own: Some(m),
+                poses,
             }
         }
         LikeExample::File {
@@ -211,13 +266,14 @@ pub fn search_like_with(
             skeleton,
             frames,
         } => {
-            let (profile, shape, used) =
+            let (profile, shape, used, poses) =
                 file_example(&model, &params, &scale, opts.part, path, skeleton, *frames)?;
             Example {
                 profile,
                 shape,
                 used,
                 own: None,
+                poses,
             }
         }
     };
@@ -254,22 +310,63 @@ pub fn search_like_with(
         .map(|(r, _)| r as u32)
         .collect();
     let w = table.query(&ex.profile, &ex.shape, method);
+    let top_refined = if refine_how.is_some() { REFINE_TOP } else { 0 };
     let mut fetch = if opts.rank.suppress.is_some() {
         opts.top.saturating_mul(20).max(100)
     } else {
         opts.top
-    };
+    }
+    .max(top_refined);
     let classes = profile_classes(&model);
+    let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(r, &id)| (id, r)).collect();
+    // DTW costs of the refined rows, kept across fetches (row -> cost).
+    let mut costs: BTreeMap<usize, f64> = BTreeMap::new();
+    let mut refine_ms = 0.0;
     let hits = loop {
         let found = table.search(&w, fetch, &RowFilter::Sorted(&rows))?;
-        let ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)> = found
+        // (row, key): the refined order's keys, then the rest of the scan's.
+        let mut keyed: Vec<(usize, f64)> = found
             .iter()
-            .map(|h| {
-                let r = h.row as usize;
+            .map(|h| (h.row as usize, h.score as f64))
+            .collect();
+        if let Some(how) = refine_how {
+            let t_refine = std::time::Instant::now();
+            let n = found.len().min(top_refined);
+            let missing: Vec<usize> = found[..n]
+                .iter()
+                .map(|h| h.row as usize)
+                .filter(|r| !costs.contains_key(r))
+                .collect();
+            let motions: Vec<&MotionRecord> = missing.iter().map(|&r| recs[r]).collect();
+            for (r, poses) in missing.iter().zip(stored_poses(store, &motions)?) {
+                costs.insert(*r, dtw(&ex.poses, &poses, BAND));
+            }
+            let scored: Vec<(f32, f64)> = found[..n]
+                .iter()
+                .map(|h| (h.score, costs[&(h.row as usize)]))
+                .collect();
+            let keys = refine(&scored, how);
+            let rest: Vec<f32> = found[n..].iter().map(|h| h.score).collect();
+            let past = keys_past_refined(&scored, &keys, &rest);
+            keyed = keys
+                .iter()
+                .map(|&(i, k)| (found[i].row as usize, k))
+                .chain(
+                    found[n..]
+                        .iter()
+                        .zip(past)
+                        .map(|(h, k)| (h.row as usize, k)),
+                )
+                .collect();
+            refine_ms += t_refine.elapsed().as_secs_f64() * 1e3;
+        }
+        let ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)> = keyed
+            .iter()
+            .map(|&(r, key)| {
                 let ex_items = opts
                     .explain
                     .then(|| explain(method, &model, &classes, &dict, &gallery, &ex, r, opts.part));
-                (ids[r], h.score as f64, ex_items)
+                (ids[r], key, ex_items)
             })
             .collect();
         let hits = finish(store, ranked, opts)?;
@@ -309,8 +406,20 @@ pub fn search_like_with(
         duration_prior: None,
         took_ms,
         load_ms,
-        hits,
         like: Some(ex.used),
+        refine: refine_how.map(|how| RefineUsed {
+            how: how.name(),
+            top: top_refined,
+            ms: refine_ms,
+            dtw_costs: hits
+                .iter()
+                .filter_map(|h| {
+                    let c = row_of.get(&h.motion).and_then(|r| costs.get(r))?;
+                    Some((h.motion, *c))
+                })
+                .collect(),
+        }),
+        hits,
     })
 }
 

@@ -157,6 +157,10 @@ pub struct SearchOutput {
     /// Query by example (`search --like`): the example; absent for a word query.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub like: Option<super::like::LikeUsed>,
+    /// Query by example: how its best hits were re-ordered by DTW; absent for a
+    /// word query (and for an unrefined ranking).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refine: Option<super::like::RefineUsed>,
 }
 
 /// The duration prior a query used: a Gaussian on ln(seconds) of its training units.

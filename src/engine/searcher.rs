@@ -409,6 +409,7 @@ pub(crate) fn output(query: &str, weight: &Weight, a: Answer) -> SearchOutput {
         load_ms: a.load_ms,
         hits: a.hits,
         like: None,
+        refine: None,
     }
 }
 

@@ -7,7 +7,6 @@
 
 pub mod candidates;
 pub mod clips;
-pub mod dtw;
 pub mod evaluate;
 pub mod methods;
 pub mod metrics;

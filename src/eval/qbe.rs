@@ -28,7 +28,6 @@
 //! protocols ([`DEFAULT_METHOD`] records the outcome; the README gives the tables).
 
 use super::clips::{Clip, EvalSet};
-use super::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use super::methods::{Algo, MethodSpec};
 use super::metrics::evaluate;
 use super::protocols::{self, Protocol};
@@ -37,6 +36,9 @@ use super::run::{FoldMetrics, ResultRow, aggregate};
 use crate::features::{FeatureParams, Part};
 use crate::index::IndexError;
 use crate::index::dictionary::Dictionary;
+use crate::index::dtw::{
+    BAND, DEFAULT_REFINE, DTW_FPS, PoseSeq, REFINE_TOP, Refine, dtw, pose_sequence, refine,
+};
 use crate::index::model::{Config, Model};
 use crate::index::query::RowFilter;
 use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views};
@@ -245,7 +247,7 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
         LikeMethod::Combined,
     ] {
         out.push((
-            if m == DEFAULT_METHOD && !DEFAULT_PIECES {
+            if m == DEFAULT_METHOD && !DEFAULT_PIECES && DEFAULT_REFINE.is_none() {
                 "default"
             } else {
                 "ablation"
@@ -271,12 +273,44 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
             json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK, "pieces": "the example's candidates, best of them and the example"}),
         ));
     }
+    for (how, top) in refines() {
+        out.push((
+            if DEFAULT_REFINE == Some(how) && top == REFINE_TOP && !DEFAULT_PIECES {
+                "default"
+            } else {
+                "ablation"
+            }
+            .to_string(),
+            format!(
+                "{} (compact) {} DTW top {top}",
+                DEFAULT_METHOD.name(),
+                match how {
+                    Refine::Dtw => "->",
+                    Refine::Sum => "+",
+                }
+            ),
+            json!({"similarity": DEFAULT_METHOD.name(), "table": "compact", "rank": crate::index::similar::RANK,
+                   "refine": how.name(), "refine_top": top, "fps": DTW_FPS, "band": BAND}),
+        ));
+    }
     out.push((
         "dtw".to_string(),
         "DTW".to_string(),
         json!({"fps": DTW_FPS, "band": BAND, "frame_distance": "euclidean, 20 points, waist-relative, facing frame"}),
     ));
     out
+}
+
+/// How many of the scan's best hits a report's refined rows re-order: the
+/// shipped [`REFINE_TOP`] and larger ones, to show the trend.
+const REFINE_TOPS: [usize; 3] = [REFINE_TOP, 300, 1000];
+
+/// The refinements every report measures, in row order: (how, top).
+fn refines() -> Vec<(Refine, usize)> {
+    REFINE_TOPS
+        .iter()
+        .flat_map(|&t| [(Refine::Dtw, t), (Refine::Sum, t)])
+        .collect()
 }
 
 /// Per-row metrics and query times of one fold.
@@ -352,7 +386,27 @@ fn run_fold(
             out.times[row].push(ms);
         }
     };
-    for (q, (_, key)) in f.queries.iter().enumerate() {
+    let take = |s: &Span| pose_sequence(&set.takes[s.0].frames, s.1, s.2, DTW_FPS);
+    let gseq: Vec<PoseSeq> = f.gallery.iter().map(|g| take(&g.0)).collect();
+    for (q, (span, key)) in f.queries.iter().enumerate() {
+        // The shipped scan, its best hits re-ordered by DTW.
+        let w = table.query(queries.profile(q), queries.shape(q), DEFAULT_METHOD);
+        for (k, (how, top)) in refines().into_iter().enumerate() {
+            let t0 = Instant::now();
+            let qs = take(span);
+            let hits = table.search(&w, gallery.n, &RowFilter::All)?;
+            let top = hits.len().min(top);
+            let scored: Vec<(f32, f64)> = hits[..top]
+                .iter()
+                .map(|h| (h.score, dtw(&qs, &gseq[h.row as usize], BAND)))
+                .collect();
+            let mut order: Vec<usize> = refine(&scored, how)
+                .into_iter()
+                .map(|(i, _)| hits[i].row as usize)
+                .collect();
+            order.extend(hits[top..].iter().map(|h| h.row as usize));
+            record(9 + k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
+        }
         for (k, &m) in methods.iter().enumerate() {
             let t0 = Instant::now();
             let order = order_of(&gallery.scores(&queries, q, m));
@@ -378,8 +432,6 @@ fn run_fold(
         }
     }
     // DTW, on an evenly strided subset of the queries when asked.
-    let take = |s: &Span| pose_sequence(&set.takes[s.0].frames, s.1, s.2, DTW_FPS);
-    let gseq: Vec<PoseSeq> = f.gallery.iter().map(|g| take(&g.0)).collect();
     let nq = f.queries.len();
     let stride = p
         .dtw_queries

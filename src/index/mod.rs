@@ -19,6 +19,7 @@
 pub mod baseline;
 pub mod candidate_rows;
 pub mod dictionary;
+pub mod dtw;
 pub mod duration;
 pub mod model;
 pub mod query;
