@@ -1,8 +1,14 @@
 //! Hot query by example: one example against 10^6 candidate rows of the compact
 //! table (`index::similar::CompactTable`, the `search --like` path), exact top-10,
-//! one thread, for the default method (profile) and the combination; the peer in the same run is the exact profile correlation over
-//! full dictionary rows (200 classes) of the same rows.
+//! one thread, for the scan of the default method (profile) and the combination;
+//! the shipped default then re-orders the scan's best 100 by DTW against the
+//! example (`index::dtw::refine`; poses in memory, their reading from the store
+//! not counted), measured for a clip-length example (2 s, 20 poses at 10 fps)
+//! and a long one (30 s, 300 poses) against candidates of 1.2-2.7 s. The peer
+//! in the same run is the exact profile correlation over full dictionary rows
+//! (200 classes) of the same rows.
 use buyofu::index::RowFilter;
+use buyofu::index::dtw::{BAND, POSE, PoseSeq, REFINE_TOP, Refine, dtw, refine};
 use buyofu::index::similar::{CompactTable, LikeMethod, Views, WIDTH, dot, unit_rows};
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -37,6 +43,40 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 let w = table.query(&qp, &qs, method);
                 table.search(&w, 10, &RowFilter::All).unwrap()
+            })
+        });
+    }
+    // Candidate poses: 12..27 poses (1.2-2.7 s at 10 fps), smooth as motion is.
+    let mut seq = |n: usize| -> PoseSeq {
+        let mut data = g(POSE);
+        for k in 1..n {
+            let step = g(POSE);
+            let next: Vec<f32> = (0..POSE)
+                .map(|v| data[(k - 1) * POSE + v] + 0.05 * step[v])
+                .collect();
+            data.extend(next);
+        }
+        PoseSeq { frames: n, data }
+    };
+    let poses: Vec<PoseSeq> = (0..1_000).map(|i| seq(12 + i % 16)).collect();
+    for (name, example) in [
+        ("top10_default_refined_clip_example_1M", seq(20)),
+        ("top10_default_refined_long_example_1M", seq(300)),
+    ] {
+        grp.bench_function(name, |b| {
+            b.iter(|| {
+                let w = table.query(&qp, &qs, LikeMethod::Profile);
+                let hits = table.search(&w, REFINE_TOP, &RowFilter::All).unwrap();
+                let scored: Vec<(f32, f64)> = hits
+                    .iter()
+                    .map(|h| {
+                        let p = &poses[h.row as usize % poses.len()];
+                        (h.score, dtw(&example, p, BAND))
+                    })
+                    .collect();
+                let mut keys = refine(&scored, Refine::Sum);
+                keys.truncate(10);
+                keys
             })
         });
     }
