@@ -273,9 +273,13 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
             json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK, "pieces": "the example's candidates, best of them and the example"}),
         ));
     }
-    for (how, top) in refines() {
+    for (m, how, top) in refines() {
         out.push((
-            if DEFAULT_REFINE == Some(how) && top == REFINE_TOP && !DEFAULT_PIECES {
+            if m == DEFAULT_METHOD
+                && DEFAULT_REFINE == Some(how)
+                && top == REFINE_TOP
+                && !DEFAULT_PIECES
+            {
                 "default"
             } else {
                 "ablation"
@@ -283,13 +287,13 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
             .to_string(),
             format!(
                 "{} (compact) {} DTW top {top}",
-                DEFAULT_METHOD.name(),
+                m.name(),
                 match how {
                     Refine::Dtw => "->",
                     Refine::Sum => "+",
                 }
             ),
-            json!({"similarity": DEFAULT_METHOD.name(), "table": "compact", "rank": crate::index::similar::RANK,
+            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK,
                    "refine": how.name(), "refine_top": top, "fps": DTW_FPS, "band": BAND}),
         ));
     }
@@ -306,10 +310,19 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
 const REFINE_TOPS: [usize; 3] = [REFINE_TOP, 300, 1000];
 
 /// The refinements every report measures, in row order: (how, top).
-fn refines() -> Vec<(Refine, usize)> {
+fn refines() -> Vec<(LikeMethod, Refine, usize)> {
+    let firsts = [LikeMethod::Features, LikeMethod::Combined]
+        .into_iter()
+        .flat_map(|m| [(m, Refine::Dtw, REFINE_TOP), (m, Refine::Sum, REFINE_TOP)]);
     REFINE_TOPS
         .iter()
-        .flat_map(|&t| [(Refine::Dtw, t), (Refine::Sum, t)])
+        .flat_map(|&t| {
+            [
+                (DEFAULT_METHOD, Refine::Dtw, t),
+                (DEFAULT_METHOD, Refine::Sum, t),
+            ]
+        })
+        .chain(firsts)
         .collect()
 }
 
@@ -390,9 +403,9 @@ fn run_fold(
     let gseq: Vec<PoseSeq> = f.gallery.iter().map(|g| take(&g.0)).collect();
     for (q, (span, key)) in f.queries.iter().enumerate() {
         // The shipped scan, its best hits re-ordered by DTW.
-        let w = table.query(queries.profile(q), queries.shape(q), DEFAULT_METHOD);
-        for (k, (how, top)) in refines().into_iter().enumerate() {
+        for (k, (m, how, top)) in refines().into_iter().enumerate() {
             let t0 = Instant::now();
+            let w = table.query(queries.profile(q), queries.shape(q), m);
             let qs = take(span);
             let hits = table.search(&w, gallery.n, &RowFilter::All)?;
             let top = hits.len().min(top);
