@@ -49,11 +49,12 @@ fn rows(n: usize) -> Vec<RowInfo> {
 }
 
 /// The legs part's row of each ranked row: mostly a shifted run, a scattered
-/// stretch, and some rows not indexed there at all.
+/// stretch, and some rows not indexed there at all (among the first 3,000
+/// rows; past them one long run, as a real library's candidates are).
 fn legs_map(n: usize, legs_rows: usize) -> Vec<u32> {
     (0..n)
         .map(|r| match r {
-            r if r % 97 == 3 => u32::MAX,
+            r if r % 97 == 3 && r < 3000 => u32::MAX,
             1000..1500 => ((r * 7919) % legs_rows) as u32,
             r => (r + 100) as u32,
         })
@@ -175,32 +176,35 @@ fn input<'a>(
     allowed: RowSet<'a>,
     index: Option<&'a RowIndex>,
     map: &'a [u32],
+    runs: Option<&'a [u32]>,
     synonyms: &'a Synonyms,
 ) -> RankInput<'a> {
     RankInput {
         rows: &f.rows,
         allowed,
         index,
-        scorer: scorer(f, map),
+        scorer: scorer(f, map, runs),
         training: &f.training,
         synonyms,
     }
 }
 
 /// Whole (the ranked rows) and legs (through `map`).
-fn scorer<'a>(f: &'a Fixture, map: &'a [u32]) -> Scorer<'a> {
+fn scorer<'a>(f: &'a Fixture, map: &'a [u32], runs: Option<&'a [u32]>) -> Scorer<'a> {
     Scorer::Clafic(vec![
         PartIndex {
             part: Part::Whole,
             model: &f.whole.0,
             dict: &f.whole.1,
             rows: None,
+            runs: None,
         },
         PartIndex {
             part: Part::Legs,
             model: &f.legs.0,
             dict: &f.legs.1,
             rows: Some(map),
+            runs,
         },
     ])
 }
@@ -229,6 +233,7 @@ fn fused_pass_equals_the_previous_ranking() {
     for (seed, n) in [(11u64, 3000usize), (12, 3000), (13, 150_000)] {
         let f = fixture(seed, n);
         let index = RowIndex::new(&f.rows);
+        let runs = rank::consecutive_runs(&f.map);
         let every: Vec<u32> = (0..n as u32).collect();
         let auto_only: Vec<u32> = (MANUAL as u32..n as u32).collect();
         let mixed: Vec<u32> = (0..n as u32)
@@ -253,8 +258,11 @@ fn fused_pass_equals_the_previous_ranking() {
                             } else {
                                 allowed
                             };
-                            let input = input(&f, allowed, ix, &f.map, &syn);
-                            got_all.push(rank::rank(q, &input, &params, top).unwrap().hits);
+                            // The map's runs known or not: the same bits.
+                            for r in [None, Some(&runs[..])] {
+                                let input = input(&f, allowed, ix, &f.map, r, &syn);
+                                got_all.push(rank::rank(q, &input, &params, top).unwrap().hits);
+                            }
                         }
                     }
                     let bits = |v: &[Hit]| {
@@ -309,12 +317,12 @@ fn bad_filters_and_row_maps_are_errors() {
         RowSet::Ranges(&past),
         RowSet::Ranges(&overlapping),
     ] {
-        let input = input(&f, allowed, None, &f.map, &syn);
+        let input = input(&f, allowed, None, &f.map, None, &syn);
         assert!(
             rank::rank("kick", &input, &params, 5).is_err(),
             "{allowed:?}"
         );
     }
-    let input = input(&f, RowSet::All, None, &bad_map, &syn);
+    let input = input(&f, RowSet::All, None, &bad_map, None, &syn);
     assert!(rank::rank("kick", &input, &params, 5).is_err());
 }

@@ -54,7 +54,7 @@ proptest! {
             .map(|_| (0..len).map(|_| rng.uniform(-4.0, 4.0) as f32).collect())
             .collect();
         let weights: Vec<f32> = (0..nparts).map(|_| rng.uniform(0.0, 2.0) as f32).collect();
-        let ln: Vec<f64> = (0..len).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let ln: Vec<f32> = (0..len).map(|_| rng.uniform(-2.0, 2.0) as f32).collect();
         let prior = with_prior.then(|| PenaltyPrior {
             strength: rng.uniform(0.1, 1.0) as f32,
             mean: rng.uniform(-1.0, 1.0),
@@ -80,7 +80,7 @@ proptest! {
                     t += w * b[i];
                 }
                 if let Some(p) = prior {
-                    let z = (ln[i] - p.mean) / p.sd;
+                    let z = (ln[i] as f64 - p.mean) / p.sd;
                     t -= p.strength * (0.5 * z * z) as f32;
                 }
                 t.to_bits()

@@ -88,7 +88,15 @@ impl LoadedPart {
 }
 
 /// (primary part, other part) -> the other's row of each primary row.
-type RowMaps = HashMap<(Part, Part), Arc<[u32]>>;
+type RowMaps = HashMap<(Part, Part), Arc<RowMap>>;
+
+/// The other part's row of each primary row (`u32::MAX`: not indexed there)
+/// and its [`crate::rank::consecutive_runs`].
+#[derive(Debug)]
+struct RowMap {
+    rows: Vec<u32>,
+    runs: Vec<u32>,
+}
 
 /// Motions, models and dictionaries in memory; see the module doc.
 #[derive(Debug)]
@@ -250,7 +258,7 @@ impl Searcher {
     }
 
     /// `other`'s row of each of `primary`'s rows.
-    fn map(&self, primary: Part, other: Part) -> Arc<[u32]> {
+    fn map(&self, primary: Part, other: Part) -> Arc<RowMap> {
         let mut maps = self.maps.lock().unwrap_or_else(PoisonError::into_inner);
         Arc::clone(maps.entry((primary, other)).or_insert_with(|| {
             // Through the catalogue's dense motion numbers, not a hash per row.
@@ -260,7 +268,7 @@ impl Searcher {
                     at[i as usize] = r as u32;
                 }
             }
-            self.parts[&primary]
+            let rows: Vec<u32> = self.parts[&primary]
                 .ids
                 .iter()
                 .map(|&id| {
@@ -268,7 +276,9 @@ impl Searcher {
                         .index_of(id)
                         .map_or(u32::MAX, |i| at[i as usize])
                 })
-                .collect()
+                .collect();
+            let runs = crate::rank::consecutive_runs(&rows);
+            Arc::new(RowMap { rows, runs })
         }))
     }
 
@@ -286,7 +296,7 @@ impl Searcher {
             .ok_or(EngineError::NoModel(opts.part))?;
         let t0 = std::time::Instant::now();
         let (allowed, any_auto) = self.allowed(primary, opts);
-        let maps: Vec<(Part, Arc<[u32]>)> = fused_others(opts, params, any_auto)
+        let maps: Vec<(Part, Arc<RowMap>)> = fused_others(opts, params, any_auto)
             .into_iter()
             .filter(|p| self.parts.contains_key(p))
             .map(|p| (p, self.map(opts.part, p)))
@@ -296,6 +306,7 @@ impl Searcher {
             model: &primary.model,
             dict: &primary.dict,
             rows: None,
+            runs: None,
         }];
         parts.extend(maps.iter().map(|(p, map)| {
             let lp = &self.parts[p];
@@ -303,7 +314,8 @@ impl Searcher {
                 part: *p,
                 model: &lp.model,
                 dict: &lp.dict,
-                rows: Some(&map[..]),
+                rows: Some(&map.rows[..]),
+                runs: Some(&map.runs[..]),
             }
         }));
         let input = RankInput {

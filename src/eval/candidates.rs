@@ -393,6 +393,7 @@ impl FoldIndex {
                             model: m,
                             dict: d,
                             rows: None,
+                            runs: None,
                         }),
                         _ => None,
                     })

@@ -255,6 +255,7 @@ impl Trained {
                 model: m,
                 dict: d,
                 rows: None,
+                runs: None,
             }])),
             (Trained::Baseline(b), _) => Some(Scorer::Baseline {
                 baseline: b,

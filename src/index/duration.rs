@@ -68,10 +68,13 @@ impl DurationPrior {
     }
 }
 
-/// The prior's argument: `ln(max(seconds, 1e-9))` (a zero duration stays finite).
+/// The prior's argument: `ln(max(seconds, 1e-9))` (a zero duration stays
+/// finite), rounded to f32: the candidates' pass keeps one per row in f32
+/// (half the bytes it reads of them), and every other path rounds the same
+/// way, so all give the same penalty bits.
 #[inline]
 pub fn ln_seconds(seconds: f64) -> f64 {
-    seconds.max(1e-9).ln()
+    (seconds.max(1e-9).ln() as f32) as f64
 }
 
 #[cfg(test)]
@@ -87,12 +90,13 @@ mod tests {
         ];
         let secs = [2.0, 100.0, 2.0];
         let p = DurationPrior::fit("raise left", &names, &secs).unwrap();
-        assert!((p.mean - 2f64.ln()).abs() < 1e-12);
+        // ln seconds are rounded to f32 (about 1e-7 relative).
+        assert!((p.mean - 2f64.ln()).abs() < 1e-7);
         assert_eq!(p.sd, LOG_SD_FLOOR);
-        assert_eq!(p.penalty(2.0), 0.0);
+        assert!(p.penalty(2.0).abs() < 1e-9);
         // One sd (0.1 in ln) away either side costs 0.5.
-        assert!((p.penalty(2.0 * 0.1f64.exp()) - 0.5).abs() < 1e-9);
-        assert!((p.penalty(2.0 / 0.1f64.exp()) - 0.5).abs() < 1e-9);
+        assert!((p.penalty(2.0 * 0.1f64.exp()) - 0.5).abs() < 1e-5);
+        assert!((p.penalty(2.0 / 0.1f64.exp()) - 0.5).abs() < 1e-5);
         assert!(DurationPrior::fit("sit", &names, &secs).is_none());
         assert!(DurationPrior::fit("", &names, &secs).is_none());
     }
@@ -100,8 +104,8 @@ mod tests {
     #[test]
     fn spread_is_the_population_sd_of_the_logs() {
         let p = DurationPrior::fit("walk", &["walk a", "walk b"], &[1.0, 4.0]).unwrap();
-        assert!((p.mean - 2f64.ln()).abs() < 1e-12);
-        assert!((p.sd - 2f64.ln()).abs() < 1e-12);
+        assert!((p.mean - 2f64.ln()).abs() < 1e-7);
+        assert!((p.sd - 2f64.ln()).abs() < 1e-7);
         assert!(p.penalty(0.5) > p.penalty(1.0) && p.penalty(1.0) > p.penalty(2.0));
     }
 }

@@ -23,6 +23,9 @@ use std::ops::Range;
 /// Rows per block: one buffer of this many f32 per fused part stays in cache.
 const BLOCK: usize = 2048;
 
+/// Rows screened together by [`Top::offer_block`] once its heap is full.
+const SCREEN: usize = 32;
+
 /// Row numbers per chunk of the parallel pass (fixed, so results do not
 /// depend on the threads).
 const CHUNK: usize = 1 << 16;
@@ -40,6 +43,8 @@ pub(super) struct FusedPart<'a> {
     /// This part's row of each ranked row (`u32::MAX`: not indexed there, the
     /// part adds 0); `None`: the ranked rows themselves.
     pub map: Option<&'a [u32]>,
+    /// `ranker::consecutive_runs` of `map`, when known.
+    pub runs: Option<&'a [u32]>,
 }
 
 /// How candidates are scored: the fused parts (or the first part alone) minus
@@ -55,7 +60,7 @@ pub(super) struct CandidateScorer<'a> {
     /// The ranked rows (durations, when `ln_seconds` is not given).
     pub rows: &'a [RowInfo],
     /// Each row's [`ln_seconds`], precomputed.
-    pub ln_seconds: Option<&'a [f64]>,
+    pub ln_seconds: Option<&'a [f32]>,
 }
 
 /// Sum and sum of squares of scores in f64, in [`LANES`] accumulators by row
@@ -177,12 +182,14 @@ impl CandidateScorer<'_> {
                 }
                 let out = &mut fused[..len];
                 if self.fused {
-                    let ln: &[f64] = match (prior, self.ln_seconds) {
+                    let ln: &[f32] = match (prior, self.ln_seconds) {
                         (None, _) => &[],
                         (Some(_), Some(ln)) => &ln[s..e],
                         (Some(_), None) => {
                             ln_buf.clear();
-                            ln_buf.extend(self.rows[s..e].iter().map(|r| ln_seconds(r.seconds)));
+                            ln_buf.extend(
+                                self.rows[s..e].iter().map(|r| ln_seconds(r.seconds) as f32),
+                            );
                             &ln_buf
                         }
                     };
@@ -215,12 +222,17 @@ impl FusedPart<'_> {
         let m = map.get(first..first + out.len()).ok_or(BadMap)?;
         let rows = self.scorer.rows();
         let m0 = m[0];
-        // The usual case: the block's rows are consecutive in this part too.
+        // The usual case: the block's rows are consecutive in this part too
+        // (one read of the runs when they are known).
         let consecutive = m0 != u32::MAX
             && m0 as usize + m.len() <= rows
-            && m.iter()
-                .enumerate()
-                .fold(true, |ok, (i, &x)| ok & (x == m0.wrapping_add(i as u32)));
+            && match self.runs.and_then(|r| r.get(first)) {
+                Some(&run) => run as usize >= m.len(),
+                None => m
+                    .iter()
+                    .enumerate()
+                    .fold(true, |ok, (i, &x)| ok & (x == m0.wrapping_add(i as u32))),
+            };
         if consecutive {
             self.scorer.score_into(m0 as usize, out);
             return Ok(());
@@ -323,20 +335,29 @@ impl Top {
             self.reject(best);
             return;
         }
-        for (j, &x) in rest.iter().enumerate() {
-            let o = ordered_score(x);
-            if o <= thr {
-                self.reject(o);
+        // Groups of SCREEN rows: one whose best cannot enter is turned away
+        // whole (the best rejected score is a max, so one value stands for it).
+        for (g, group) in rest.chunks(SCREEN).enumerate() {
+            let best = group.iter().fold(0u32, |m, &x| m.max(ordered_score(x)));
+            if best <= thr {
+                self.reject(best);
                 continue;
             }
-            let h = Hit {
-                row: (first + i + j) as u32,
-                score: x,
-            };
-            self.buf.push((rank_key(&h), x.to_bits()));
-            if self.buf.len() >= 2 * self.k {
-                self.compact();
-                thr = !((self.worst >> 32) as u32);
+            for (j, &x) in group.iter().enumerate() {
+                let o = ordered_score(x);
+                if o <= thr {
+                    self.reject(o);
+                    continue;
+                }
+                let h = Hit {
+                    row: (first + i + g * SCREEN + j) as u32,
+                    score: x,
+                };
+                self.buf.push((rank_key(&h), x.to_bits()));
+                if self.buf.len() >= 2 * self.k {
+                    self.compact();
+                    thr = !((self.worst >> 32) as u32);
+                }
             }
         }
     }

@@ -148,7 +148,7 @@ mod tests {
             weights: vec![(Part::Whole, 1.0), (Part::Legs, 0.5)],
             duration_prior: 2.0,
         };
-        let fuse = |scores: &[&[f32]], ln: Option<&[f64]>| {
+        let fuse = |scores: &[&[f32]], ln: Option<&[f32]>| {
             let parts: Vec<(f32, &[f32])> = f
                 .weights
                 .iter()

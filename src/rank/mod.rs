@@ -25,6 +25,6 @@ pub mod training;
 pub use error::RankError;
 pub use fusion::Fusion;
 pub use params::{Method, QueryOverrides, RankParams, ValidRankParams};
-pub use ranker::{PartIndex, RankInput, Ranking, Scorer, parse_query, rank};
+pub use ranker::{PartIndex, RankInput, Ranking, Scorer, consecutive_runs, parse_query, rank};
 pub use rows::{MotionSource, RowIndex, RowInfo, RowSet};
 pub use training::TrainingSet;

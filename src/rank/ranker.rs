@@ -30,6 +30,29 @@ pub struct PartIndex<'a> {
     /// This dictionary's row of each ranked row (`u32::MAX`: not indexed here).
     /// `None`: the same row numbers. The primary part (the first) must be `None`.
     pub rows: Option<&'a [u32]>,
+    /// [`consecutive_runs`] of `rows`, when the caller keeps them: lets the
+    /// candidates' pass see in one read that a block's rows are consecutive
+    /// here too (`None`: it checks the block's map entries).
+    pub runs: Option<&'a [u32]>,
+}
+
+/// For each entry of a row map, how many entries from it on are consecutive
+/// rows (`map[i + k] == map[i] + k`); 0 where `map[i]` is `u32::MAX`.
+pub fn consecutive_runs(map: &[u32]) -> Vec<u32> {
+    let mut runs = vec![0u32; map.len()];
+    for i in (0..map.len()).rev() {
+        if map[i] == u32::MAX {
+            continue;
+        }
+        let next = map.get(i + 1).copied();
+        runs[i] = match (next, runs.get(i + 1)) {
+            (Some(x), Some(&r)) if x != u32::MAX && x == map[i].wrapping_add(1) => {
+                r.saturating_add(1)
+            }
+            _ => 1,
+        };
+    }
+    runs
 }
 
 /// Where the scores come from.
@@ -310,10 +333,19 @@ fn candidate_scorer<'a>(
         if pi.rows.is_some_and(|m| m.len() != n) {
             return Err(RankError::Input("a part's row map: one entry per row"));
         }
+        if pi
+            .runs
+            .is_some_and(|r| Some(r.len()) != pi.rows.map(<[u32]>::len))
+        {
+            return Err(RankError::Input(
+                "a part's map runs: one entry per map entry",
+            ));
+        }
         Ok(FusedPart {
             weight,
             scorer: w.scorer(pi.dict)?,
             map: pi.rows,
+            runs: pi.runs,
         })
     };
     let mut cs = CandidateScorer {
@@ -484,6 +516,13 @@ pub(super) fn awkward_scores(n: usize, seed: u64) -> Vec<f32> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn consecutive_runs_count_the_rows_that_follow_on() {
+        let m = 5u32;
+        let map = [3, 4, 5, 9, u32::MAX, 10, 11, m];
+        assert_eq!(super::consecutive_runs(&map), vec![3, 2, 1, 1, 0, 2, 1, 1]);
+        assert!(super::consecutive_runs(&[]).is_empty());
+    }
     use super::*;
 
     /// The heap selection and the partial selection give the same hits in the

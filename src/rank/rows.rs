@@ -76,14 +76,14 @@ pub struct RowIndex {
     /// Automatic candidates' rows.
     pub auto: Vec<std::ops::Range<u32>>,
     /// `ln(max(seconds, 1e-9))` of each row (the duration prior's argument).
-    pub ln_seconds: Vec<f64>,
+    pub ln_seconds: Vec<f32>,
 }
 
 impl RowIndex {
     /// The index of `rows`.
     pub fn new(rows: &[RowInfo]) -> RowIndex {
         let mut ix = RowIndex {
-            ln_seconds: rows.iter().map(|r| ln_seconds(r.seconds)).collect(),
+            ln_seconds: rows.iter().map(|r| ln_seconds(r.seconds) as f32).collect(),
             ..RowIndex::default()
         };
         for (r, info) in rows.iter().enumerate() {

@@ -56,7 +56,7 @@ pub(super) fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
 pub(super) fn fuse_block(
     parts: &[(f32, &[f32])],
     prior: Option<super::PenaltyPrior>,
-    ln: &[f64],
+    ln: &[f32],
     out: &mut [f32],
 ) {
     scalar::fuse_block(parts, prior, ln, out)

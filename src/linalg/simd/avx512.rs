@@ -150,9 +150,7 @@ unsafe fn scan_zt<S: TopSink>(
                 _mm512_storeu_ps(buf.as_mut_ptr(), o0);
                 _mm512_storeu_ps(buf.as_mut_ptr().add(W), o1);
             }
-            for (l, &s) in buf.iter().enumerate() {
-                top.push((i + l) as u32, s);
-            }
+            top.push_run(i as u32, &buf);
         }
         i += 2 * W;
     }
@@ -187,7 +185,7 @@ pub(super) fn accumulate(table: &[f32], list: &[(f32, usize)], y: &mut [f32]) {
 pub(super) fn fuse_block(
     parts: &[(f32, &[f32])],
     prior: Option<super::PenaltyPrior>,
-    ln: &[f64],
+    ln: &[f32],
     out: &mut [f32],
 ) {
     scalar::fuse_block(parts, prior, ln, out)

@@ -339,7 +339,7 @@ pub struct PenaltyPrior {
 pub fn fuse_block(
     parts: &[(f32, &[f32])],
     prior: Option<PenaltyPrior>,
-    ln: &[f64],
+    ln: &[f32],
     out: &mut [f32],
 ) {
     fuse_block_on(Isa::active(), parts, prior, ln, out)
@@ -350,7 +350,7 @@ pub fn fuse_block_on(
     isa: Isa,
     parts: &[(f32, &[f32])],
     prior: Option<PenaltyPrior>,
-    ln: &[f64],
+    ln: &[f32],
     out: &mut [f32],
 ) {
     assert!(

@@ -158,7 +158,7 @@ pub(super) fn scan<S: TopSink>(k: &ColumnScan<'_>, from: usize, to: usize, top: 
 pub(super) fn fuse_block(
     parts: &[(f32, &[f32])],
     prior: Option<super::PenaltyPrior>,
-    ln: &[f64],
+    ln: &[f32],
     out: &mut [f32],
 ) {
     out.fill(0.0);
@@ -169,7 +169,7 @@ pub(super) fn fuse_block(
     }
     if let Some(p) = prior {
         for (t, &l) in out.iter_mut().zip(ln) {
-            let z = (l - p.mean) / p.sd;
+            let z = (l as f64 - p.mean) / p.sd;
             *t -= p.strength * (0.5 * z * z) as f32;
         }
     }

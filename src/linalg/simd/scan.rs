@@ -16,6 +16,14 @@ pub trait TopSink {
     fn is_full(&self) -> bool;
     /// Offer row `row` with `score` (rows arrive in ascending order).
     fn push(&mut self, row: u32, score: f32);
+    /// Offer rows `first..first + scores.len()` (in ascending order, after
+    /// every row offered before); the same as pushing each.
+    #[inline(always)]
+    fn push_run(&mut self, first: u32, scores: &[f32]) {
+        for (l, &s) in scores.iter().enumerate() {
+            self.push(first + l as u32, s);
+        }
+    }
 }
 
 /// Constants of the fused scan over `cols`.
@@ -179,5 +187,10 @@ impl TopSink for SliceSink<'_> {
     #[inline(always)]
     fn push(&mut self, row: u32, score: f32) {
         self.out[row as usize - self.base] = score;
+    }
+    #[inline(always)]
+    fn push_run(&mut self, first: u32, scores: &[f32]) {
+        let a = first as usize - self.base;
+        self.out[a..a + scores.len()].copy_from_slice(scores);
     }
 }
