@@ -9,8 +9,8 @@ use buyofu::index::TopK;
 use buyofu::linalg::bf16::split;
 use buyofu::linalg::simd::{
     self, ColumnScan, Isa, IsaError, PenaltyPrior, TNorm, TileRows, accumulate_on,
-    any_non_finite_on, fuse_block_on, moments8_on, norm2_f64_on, pack_lhs_tiles_on, scan_on,
-    score_into_on,
+    any_non_finite_on, fuse_block_on, max_ordered_on, moments8_on, norm2_f64_on, ordered_f32,
+    pack_lhs_tiles_on, scan_on, score_into_on,
 };
 use proptest::prelude::*;
 
@@ -98,6 +98,21 @@ proptest! {
         }
     }
 
+
+    #[test]
+    fn max_ordered_is_identical_on_every_isa(
+        v in proptest::collection::vec(any_f32(), 0..200),
+    ) {
+        let want = v.iter().fold(0u32, |m, &x| m.max(ordered_f32(x)));
+        prop_assert_eq!(max_ordered_on(Isa::Scalar, &v), want);
+        for isa in vector_isas() {
+            prop_assert_eq!(max_ordered_on(isa, &v), want, "{}", isa);
+        }
+        // The order is f32::total_cmp's.
+        if let Some(best) = v.iter().copied().max_by(|a, b| a.total_cmp(b)) {
+            prop_assert_eq!(ordered_f32(best), want);
+        }
+    }
 
     #[test]
     fn any_non_finite_is_identical_on_every_isa(

@@ -16,7 +16,7 @@ use super::ranker::{ordered_score, rank_key};
 use super::rows::RowInfo;
 use crate::index::duration::{DurationPrior, ln_seconds};
 use crate::index::query::{Hit, RowScorer};
-use crate::linalg::simd::{PenaltyPrior, fuse_block, moments8};
+use crate::linalg::simd::{PenaltyPrior, fuse_block, max_ordered, moments8};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -329,8 +329,8 @@ impl Top {
         }
         let mut thr = !((self.worst >> 32) as u32);
         let rest = &scores[i..];
-        // The block's best score (a max over unsigned lanes vectorises).
-        let best = rest.iter().fold(0u32, |m, &x| m.max(ordered_score(x)));
+        // The block's best score (a max over unsigned lanes).
+        let best = max_ordered(rest);
         if best <= thr {
             self.reject(best);
             return;
@@ -338,7 +338,7 @@ impl Top {
         // Groups of SCREEN rows: one whose best cannot enter is turned away
         // whole (the best rejected score is a max, so one value stands for it).
         for (g, group) in rest.chunks(SCREEN).enumerate() {
-            let best = group.iter().fold(0u32, |m, &x| m.max(ordered_score(x)));
+            let best = max_ordered(group);
             if best <= thr {
                 self.reject(best);
                 continue;

@@ -466,8 +466,7 @@ pub(super) fn rank_key(h: &Hit) -> u64 {
 /// A score as an unsigned number in `f32::total_cmp` order (bigger is better).
 #[inline(always)]
 pub(super) fn ordered_score(x: f32) -> u32 {
-    let b = x.to_bits() as i32;
-    (b ^ ((((b >> 31) as u32) >> 1) as i32)) as u32 ^ 0x8000_0000
+    crate::linalg::simd::ordered_f32(x)
 }
 
 /// The `k` best of `hits` (k >= 1), sorted, by a bounded max-heap of keys.

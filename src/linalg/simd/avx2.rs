@@ -13,6 +13,12 @@ pub(super) fn any_non_finite(v: &[f32]) -> bool {
     scalar::any_non_finite(v)
 }
 
+/// [`scalar::max_ordered`] for 256-bit vectors.
+#[target_feature(enable = "avx2")]
+pub(super) fn max_ordered(v: &[f32]) -> u32 {
+    scalar::max_ordered(v)
+}
+
 /// [`scalar::norm2_f64`] for 256-bit vectors (same lanes, same sums).
 #[target_feature(enable = "avx2,fma")]
 pub(super) fn norm2_f64(v: &[f32]) -> f64 {

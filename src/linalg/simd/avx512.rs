@@ -13,6 +13,12 @@ pub(super) fn any_non_finite(v: &[f32]) -> bool {
     scalar::any_non_finite(v)
 }
 
+/// [`scalar::max_ordered`] for 512-bit vectors.
+#[target_feature(enable = "avx512f")]
+pub(super) fn max_ordered(v: &[f32]) -> u32 {
+    scalar::max_ordered(v)
+}
+
 /// [`scalar::norm2_f64`] for 512-bit vectors; eight independent f64 lanes as in the
 /// portable loop, no fused multiply-add, so the sums are bit-identical.
 #[target_feature(enable = "avx512f")]

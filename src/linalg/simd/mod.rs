@@ -245,6 +245,19 @@ macro_rules! dispatch {
     };
 }
 
+pub use scalar::ordered_f32;
+
+/// The largest [`ordered_f32`] of `v`, 0 when it is empty (the same on every
+/// [`Isa`]): one pass that tells whether any score of a block beats a bound.
+pub fn max_ordered(v: &[f32]) -> u32 {
+    max_ordered_on(Isa::active(), v)
+}
+
+/// [`max_ordered`] on the given instruction set.
+pub fn max_ordered_on(isa: Isa, v: &[f32]) -> u32 {
+    dispatch!(isa, max_ordered(v))
+}
+
 /// True when some value of `v` is NaN or infinite (bit-identical on every [`Isa`]).
 pub fn any_non_finite(v: &[f32]) -> bool {
     any_non_finite_on(Isa::active(), v)

@@ -7,6 +7,31 @@ use super::TileRows;
 use super::scan::{ColumnScan, LANES, TopSink};
 use crate::linalg::bf16::{KG, MT, split};
 
+/// A score as an unsigned number in `f32::total_cmp` order (bigger is better).
+#[inline(always)]
+pub fn ordered_f32(x: f32) -> u32 {
+    let b = x.to_bits() as i32;
+    (b ^ ((((b >> 31) as u32) >> 1) as i32)) as u32 ^ 0x8000_0000
+}
+
+/// The largest [`ordered_f32`] of `v` (0 for an empty slice), in 16 lanes.
+#[inline(always)]
+pub(super) fn max_ordered(v: &[f32]) -> u32 {
+    let mut acc = [0u32; 16];
+    let mut chunks = v.chunks_exact(16);
+    for c in &mut chunks {
+        let c: &[f32; 16] = c.try_into().expect("chunk of 16");
+        for l in 0..16 {
+            acc[l] = acc[l].max(ordered_f32(c[l]));
+        }
+    }
+    let tail = chunks
+        .remainder()
+        .iter()
+        .fold(0u32, |m, &x| m.max(ordered_f32(x)));
+    acc.iter().fold(tail, |m, &x| m.max(x))
+}
+
 /// True when some value is NaN or infinite: the largest `|bits|` reaches the all-ones
 /// exponent. A branch-free unsigned max over 16 lanes vectorises; the early-exit
 /// `all(is_finite)` did not and cost a third of the dictionary's time.
