@@ -134,12 +134,21 @@ impl Catalogue {
                 labelled: Vec::new(),
             });
         }
-        let motions = store.motion_spans()?;
-        cat.motions.reserve(motions.len());
-        for m in motions {
-            let Some(&take) = take_at.get(&m.take) else {
-                // A motion without its take (never after a committed write).
-                continue;
+        cat.motions.reserve(store.motion_count()?);
+        // Motions come in id order, mostly in runs of one take's: the last
+        // take's index is reused instead of hashing its id again.
+        let mut last: Option<(i64, u32)> = None;
+        store.for_each_motion_span(|m| {
+            let take = match last {
+                Some((id, at)) if id == m.take => at,
+                _ => match take_at.get(&m.take) {
+                    Some(&at) => {
+                        last = Some((m.take, at));
+                        at
+                    }
+                    // A motion without its take (never after a committed write).
+                    None => return,
+                },
             };
             let at = cat.motions.len() as u32;
             if m.source == MotionSource::Manual {
@@ -154,7 +163,7 @@ impl Catalogue {
                 name: m.name.map(String::into_boxed_str),
                 source: m.source,
             });
-        }
+        })?;
         cat.by_id = IdIndex::new(cat.motions.iter().map(|m| m.id));
         Ok(cat)
     }

@@ -149,7 +149,10 @@ impl Searcher {
             let w = if rivals { w } else { w.without_rivals() };
             Some((w.columns(), w.modes()))
         };
-        let primary = LoadedPart::read(store, &me.catalogue, opts.part, |m| columns(m, true))?
+        // Labelled motions rank with their rival names; with `--source auto`
+        // none is ranked, so none of those columns is read.
+        let rivals = opts.source != Some(MotionSource::Auto);
+        let primary = LoadedPart::read(store, &me.catalogue, opts.part, |m| columns(m, rivals))?
             .ok_or(EngineError::NoModel(opts.part))?;
         let (_, any_auto) = me.allowed(&primary, opts);
         let mut others = Vec::new();
@@ -332,10 +335,19 @@ impl Searcher {
             Some(w) => w,
             None => rank::parse_query(&primary.model, query, params, &self.synonyms),
         };
+        // Candidates rank without rival names: when those columns were not
+        // loaded, hits are explained by the query's own classes.
+        let plain;
+        let explained = if primary.dict.has_columns(&weight.columns()) {
+            &weight
+        } else {
+            plain = weight.clone().without_rivals();
+            &plain
+        };
         let mut ranked: Vec<Ranked> = Vec::with_capacity(ranking.hits.len());
         for h in &ranking.hits {
             let ex = if opts.explain {
-                Some(explain(&weight, &primary.dict, h.row as usize)?)
+                Some(explain(explained, &primary.dict, h.row as usize)?)
             } else {
                 None
             };

@@ -115,6 +115,11 @@ impl Part {
 
     /// Parses a part name (also accepts `right_arm`, `rarm`, `larm`, `body`).
     pub fn from_name(s: &str) -> Option<Part> {
+        // The stored spelling first, without allocating (a catalogue parses
+        // one per motion).
+        if let Some(p) = Part::ALL.iter().copied().find(|p| p.name() == s) {
+            return Some(p);
+        }
         Some(match s.to_ascii_lowercase().replace('_', "-").as_str() {
             "head" => Part::Head,
             "right-arm" | "rarm" | "r-arm" => Part::RightArm,

@@ -78,6 +78,27 @@ pub fn f32_from_bytes(b: &[u8]) -> Option<Vec<f32>> {
     )
 }
 
+/// A stored blob as the store hands it over: its bytes, or, for a blob of
+/// f32 values, the values themselves (read straight into place, one copy of a
+/// column instead of two).
+#[derive(Debug, Clone, PartialEq)]
+pub enum StoredBlob {
+    /// Little-endian bytes.
+    Bytes(Vec<u8>),
+    /// The f32 values the bytes hold.
+    Floats(Vec<f32>),
+}
+
+impl StoredBlob {
+    /// The bytes (f32 values back to little-endian bytes).
+    pub fn into_bytes(self) -> Vec<u8> {
+        match self {
+            StoredBlob::Bytes(b) => b,
+            StoredBlob::Floats(v) => f32_to_bytes(&v),
+        }
+    }
+}
+
 /// What a partial load of a dictionary reads: these class columns, and the
 /// T-norm statistics of these class modes only (a word query reads one mode's
 /// two per-row statistics, not all three modes': at 10^6 rows each is 4 MB).
@@ -182,12 +203,15 @@ impl Dictionary {
         model: &Model,
         rows: usize,
         needed: Option<Needed<'_>>,
-        mut blob: impl FnMut(BlobKey) -> Option<Vec<u8>>,
+        mut blob: impl FnMut(BlobKey) -> Option<StoredBlob>,
     ) -> Result<Self, IndexError> {
         let bad = |key: BlobKey, what: &str| IndexError::Stored(format!("{key:?}: {what}"));
         let mut floats = |key: BlobKey, required: bool| -> Result<Vec<f32>, IndexError> {
             match blob(key) {
-                Some(b) => f32_from_bytes(&b).ok_or_else(|| bad(key, "not whole f32 values")),
+                Some(StoredBlob::Floats(v)) => Ok(v),
+                Some(StoredBlob::Bytes(b)) => {
+                    f32_from_bytes(&b).ok_or_else(|| bad(key, "not whole f32 values"))
+                }
                 None if required => Err(bad(key, "missing")),
                 None => Ok(Vec::new()),
             }
@@ -216,7 +240,7 @@ impl Dictionary {
             .enumerate()
             .filter(|(m, _)| loads_mode(*m, needed))
         {
-            s.cohort = match blob(BlobKey::Cohort(m)) {
+            s.cohort = match blob(BlobKey::Cohort(m)).map(StoredBlob::into_bytes) {
                 Some(b) => match <[u8; 8]>::try_from(b.as_slice()) {
                     Ok(a) => usize::try_from(u64::from_le_bytes(a))
                         .map_err(|_| bad(BlobKey::Cohort(m), "too large"))?,

@@ -235,6 +235,12 @@ pub fn rank(
                 ));
             }
             let weight = parse_query(primary.model, query, params, input.synonyms);
+            if !auto && manual_rows.is_empty() && !matches!(input.allowed, RowSet::All) {
+                // Nothing allowed: nothing scored (a caller may have loaded
+                // no column of this query's rival names).
+                out.weight = Some(weight);
+                return Ok(out);
+            }
             if !auto {
                 // Labelled motions only: the exact top-k scan, nothing suppressed.
                 let filter = match input.allowed {
@@ -247,11 +253,17 @@ pub fn rank(
             }
             // Labelled motions scored one by one (a few among a million
             // candidates), candidates in one fused pass over their ranges.
-            let mut ms: Vec<Hit> = manual_rows
-                .iter()
-                .zip(weight.score_rows(primary.dict, &manual_rows)?)
-                .map(|(&row, score)| Hit { row, score })
-                .collect();
+            // (No labelled motion allowed: their rival names' columns are
+            // never read, and may not be loaded.)
+            let mut ms: Vec<Hit> = if manual_rows.is_empty() {
+                Vec::new()
+            } else {
+                manual_rows
+                    .iter()
+                    .zip(weight.score_rows(primary.dict, &manual_rows)?)
+                    .map(|(&row, score)| Hit { row, score })
+                    .collect()
+            };
             if out.per_source {
                 standardise(&mut ms);
             }

@@ -207,6 +207,42 @@ impl Store {
         )
     }
 
+    /// The f32 values of a part's column or statistics blob, read straight
+    /// into the vector (`None` when there is no such blob).
+    pub fn dictionary_floats(
+        &self,
+        part: Part,
+        key: BlobKey,
+    ) -> Result<Option<Vec<f32>>, StoreError> {
+        let Some(rowid) = self.blob_rowid(
+            "SELECT rowid FROM dict_columns WHERE part = ?1 AND col = ?2",
+            params![part.name(), key.code()],
+        )?
+        else {
+            return Ok(None);
+        };
+        let b = self
+            .conn
+            .blob_open(rusqlite::MAIN_DB, c"dict_columns", c"data", rowid, true)?;
+        let n = b.len();
+        if !n.is_multiple_of(4) {
+            return Err(StoreError::Corrupt(format!(
+                "dictionary of part {part}: {key:?}: {n} bytes, not whole f32 values"
+            )));
+        }
+        let mut v = vec![0f32; n / 4];
+        // SAFETY: the byte view covers exactly `v`'s initialised memory, and
+        // every bit pattern is a valid f32.
+        let bytes = unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<u8>(), n) };
+        b.read_at_exact(bytes, 0)?;
+        if cfg!(target_endian = "big") {
+            for x in &mut v {
+                *x = f32::from_bits(u32::from_le(x.to_bits()));
+            }
+        }
+        Ok(Some(v))
+    }
+
     /// The first `n` motion ids of the part's stored row map (`None` when it has
     /// fewer rows or none).
     pub fn dictionary_ids_prefix(

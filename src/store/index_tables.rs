@@ -10,10 +10,9 @@ use super::{Store, StoreError};
 use crate::features::Part;
 use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
-use crate::index::stored::{BlobKey, Needed};
+use crate::index::stored::{BlobKey, Needed, StoredBlob};
 use crate::rank::training::TrainingInfo;
 use rusqlite::{Connection, OptionalExtension, params};
-use std::collections::BTreeMap;
 
 pub(crate) const INDEX_TABLES: &str = "
 CREATE TABLE IF NOT EXISTS models (
@@ -210,14 +209,31 @@ impl Store {
         needed: Option<Needed<'_>>,
     ) -> Result<(Dictionary, Vec<i64>), StoreError> {
         let ids = self.dictionary_ids(part)?;
-        let mut blobs = BTreeMap::new();
-        for key in Dictionary::blob_keys(model, ids.len(), needed) {
-            if let Some(b) = self.dictionary_blob(part, key)? {
-                blobs.insert(key, b);
+        // Each blob is read when the dictionary asks for it: f32 columns and
+        // statistics straight into their vectors, so at most one column's
+        // bytes are in flight (the first error is kept and returned).
+        let mut failed: Option<StoreError> = None;
+        let d = Dictionary::from_blobs(model, ids.len(), needed, |key| {
+            if failed.is_some() {
+                return None;
             }
+            let read = match key {
+                BlobKey::Cohort(_) => self
+                    .dictionary_blob(part, key)
+                    .map(|b| b.map(StoredBlob::Bytes)),
+                _ => self
+                    .dictionary_floats(part, key)
+                    .map(|v| v.map(StoredBlob::Floats)),
+            };
+            read.unwrap_or_else(|e| {
+                failed = Some(e);
+                None
+            })
+        });
+        if let Some(e) = failed {
+            return Err(e);
         }
-        let d = Dictionary::from_blobs(model, ids.len(), needed, |key| blobs.remove(&key))
-            .map_err(|e| StoreError::Corrupt(format!("dictionary of part {part}: {e}")))?;
+        let d = d.map_err(|e| StoreError::Corrupt(format!("dictionary of part {part}: {e}")))?;
         Ok((d, ids))
     }
 }

@@ -353,11 +353,31 @@ impl Store {
     /// Every motion's span and name, ascending id (one pass over `motions`,
     /// no join: the catalogue of a search).
     pub fn motion_spans(&self) -> Result<Vec<MotionSpan>, StoreError> {
-        let mut stmt = self.conn.prepare(records::SPAN_SELECT)?;
-        let all = stmt
-            .query_map([], records::span_from_row)?
-            .collect::<Result<_, _>>()?;
+        let mut all = Vec::new();
+        self.for_each_motion_span(|m| all.push(m))?;
         Ok(all)
+    }
+
+    /// Every motion's span in id order, handed to `f` one at a time (a
+    /// catalogue of 10^6 motions is built without a second list of them).
+    /// Returns how many there were.
+    pub fn for_each_motion_span(&self, mut f: impl FnMut(MotionSpan)) -> Result<usize, StoreError> {
+        let mut stmt = self.conn.prepare(records::SPAN_SELECT)?;
+        let mut rows = stmt.query([])?;
+        let mut n = 0;
+        while let Some(r) = rows.next()? {
+            f(records::span_from_row(r)?);
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// How many motions are stored (all sources).
+    pub fn motion_count(&self) -> Result<usize, StoreError> {
+        let n: i64 = self
+            .conn
+            .query_row("SELECT count(*) FROM motions", [], |r| r.get(0))?;
+        Ok(n.max(0) as usize)
     }
 
     /// A value from the `meta` table.
