@@ -2,13 +2,14 @@
 //! table (`index::similar::CompactTable`, the `search --like` path), exact top-10,
 //! one thread, for the scan of the default method (profile) and the combination;
 //! the shipped default then re-orders the scan's best 100 by DTW against the
-//! example (`index::dtw::refine`; poses in memory, their reading from the store
+//! example (`index::refine`; poses in memory, their reading from the store
 //! not counted), measured for a clip-length example (2 s, 20 poses at 10 fps)
 //! and a long one (30 s, 300 poses) against candidates of 1.2-2.7 s. The peer
 //! in the same run is the exact profile correlation over full dictionary rows
 //! (200 classes) of the same rows.
+use buyofu::features::dtw::{BAND, POSE, PoseSeq, dtw};
 use buyofu::index::RowFilter;
-use buyofu::index::dtw::{BAND, POSE, PoseSeq, REFINE_TOP, Refine, dtw, refine};
+use buyofu::index::refine::{REFINE_TOP, Refine, refine};
 use buyofu::index::similar::{CompactTable, LikeMethod, Views, WIDTH, dot, unit_rows};
 use criterion::{Criterion, criterion_group, criterion_main};
 

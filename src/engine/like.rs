@@ -12,14 +12,12 @@
 use super::EngineError;
 use super::register::motion_features;
 use super::search::{ExplainItem, SearchOptions, SearchOutput, finish};
+use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use crate::features::{FeatureParams, PartFrames};
 use crate::index::dictionary::Dictionary;
-use crate::index::dtw::{
-    BAND, DEFAULT_REFINE, DTW_FPS, PoseSeq, REFINE_TOP, Refine, dtw, keys_past_refined,
-    pose_sequence, refine,
-};
 use crate::index::model::Model;
 use crate::index::query::RowFilter;
+use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine, keys_past_refined, refine};
 use crate::index::similar::{
     CompactTable, FeatureScale, LikeMethod, Views, block_name, joint_differences, profile_classes,
     profile_of, shared_classes,

@@ -22,10 +22,12 @@
 //! candidates that agree with them by more than 0.5.
 //!
 //! Methods: the three similarities of [`crate::index::similar`] exact, the same
-//! through the compact table that `buyofu search --like` uses, and DTW
-//! ([`super::dtw`]). The shipped default is chosen by a rule fixed before any
-//! measurement: the compact method with the highest mean AP over the three
-//! protocols ([`DEFAULT_METHOD`] records the outcome; the README gives the tables).
+//! through the compact table that `buyofu search --like` uses, DTW
+//! ([`crate::features::dtw`]), and the compact scans' best hits re-ordered by
+//! DTW ([`crate::index::refine`]). The shipped default is chosen by a rule
+//! fixed before any measurement: the method with the highest mean AP over the
+//! three protocols among the shipped-speed ones ([`DEFAULT_METHOD`] and
+//! [`DEFAULT_REFINE`] record the outcome; the README gives the tables).
 
 use super::clips::{Clip, EvalSet};
 use super::methods::{Algo, MethodSpec};
@@ -33,14 +35,13 @@ use super::metrics::evaluate;
 use super::protocols::{self, Protocol};
 use super::report::Report;
 use super::run::{FoldMetrics, ResultRow, aggregate};
+use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use crate::features::{FeatureParams, Part};
 use crate::index::IndexError;
 use crate::index::dictionary::Dictionary;
-use crate::index::dtw::{
-    BAND, DEFAULT_REFINE, DTW_FPS, PoseSeq, REFINE_TOP, Refine, dtw, pose_sequence, refine,
-};
 use crate::index::model::{Config, Model};
 use crate::index::query::RowFilter;
+use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine, refine};
 use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views};
 use crate::ingest::IngestError;
 use crate::segment::{SegmentParams, agreement, segment_take};

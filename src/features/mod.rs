@@ -13,6 +13,7 @@
 //! Layout of a vector: block-major, then sample, then channel:
 //! `index = (block * n + sample) * channels + channel`.
 
+pub mod dtw;
 pub mod frames;
 pub mod frames_linear;
 pub mod params;

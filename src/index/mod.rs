@@ -19,10 +19,10 @@
 pub mod baseline;
 pub mod candidate_rows;
 pub mod dictionary;
-pub mod dtw;
 pub mod duration;
 pub mod model;
 pub mod query;
+pub mod refine;
 pub mod similar;
 pub mod specific;
 pub mod stored;
