@@ -82,6 +82,9 @@ fn untimed(mut v: Value) -> Value {
     let o = v.as_object_mut().unwrap();
     o.remove("took_ms");
     o.remove("load_ms");
+    if let Some(r) = o.get_mut("refine").and_then(Value::as_object_mut) {
+        r.remove("ms");
+    }
     v
 }
 
