@@ -180,10 +180,14 @@ fn views_of_features(
 ) -> Result<(Vec<f32>, Vec<f32>), EngineError> {
     let d = Dictionary::compute(model, x, x.len())?;
     let classes = profile_classes(model);
-    Ok((
-        profile_of(model, &classes, |j| d.column(j)[0]),
-        scale.shapes(x),
-    ))
+    // A profile-only gallery's scale is one value wide: the example's shape
+    // is then that zero value too.
+    let shape = if scale.dim() == x.len() {
+        scale.shapes(x)
+    } else {
+        vec![0.0; scale.dim()]
+    };
+    Ok((profile_of(model, &classes, |j| d.column(j)[0]), shape))
 }
 
 /// Answers a query by example with the shipped method and refinement.
@@ -230,7 +234,15 @@ pub fn search_like_with(
             })
         })
         .collect::<Result<_, _>>()?;
-    let (feats, dim) = motion_features(store, &recs, opts.part, &params)?;
+    // The profile method ranks by dictionary rows alone: the gallery's
+    // feature vectors (1,755 values a motion, every take read) are computed
+    // only for a method that reads them. A profile-only gallery carries one
+    // zero shape value a row, which the profile's scores never read.
+    let (feats, dim) = if method == LikeMethod::Profile {
+        (vec![0f32; recs.len()], 1)
+    } else {
+        motion_features(store, &recs, opts.part, &params)?
+    };
     let scale = FeatureScale::fit(&feats, dim);
     let gallery = Views::new(&model, &dict, &feats, dim, &scale)?;
     let ex = match example {

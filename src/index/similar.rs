@@ -173,6 +173,11 @@ pub struct FeatureScale {
 }
 
 impl FeatureScale {
+    /// Values a row has.
+    pub fn dim(&self) -> usize {
+        self.mean.len()
+    }
+
     /// Statistics of the rows of `x` (row-major, `dim` wide).
     pub fn fit(x: &[f32], dim: usize) -> FeatureScale {
         let n = x.len().checked_div(dim).unwrap_or(0).max(1) as f64;
@@ -798,6 +803,46 @@ mod tests {
         let b = t.search(&w, 7, &RowFilter::Bitmap(&bits)).unwrap();
         assert_eq!(a, b);
         assert!(a.iter().all(|h| h.row % 3 == 0));
+    }
+
+    /// Regression (`search --like` at 10^6 motions took 74 s and 21 GB: it
+    /// computed every motion's feature vector for a profile ranking that never
+    /// reads them): a gallery whose shapes are one zero value a row gives the
+    /// profile method the same hits, bit for bit, as one with real shapes.
+    #[test]
+    fn like_profile_ranking_needs_no_feature_vectors() {
+        let mut r = uniform(5);
+        let n = 700;
+        let p: Vec<f32> = (0..n * 6).map(|_| r()).collect();
+        let f: Vec<f32> = (0..n * 12).map(|_| r()).collect();
+        let full = Views {
+            n,
+            profiles: unit_rows(&p, 6),
+            c: 6,
+            shapes: unit_rows(&f, 12),
+            dim: 12,
+        };
+        let bare = Views {
+            shapes: vec![0.0; n],
+            dim: 1,
+            ..full.clone()
+        };
+        let (a, b) = (
+            CompactTable::build(&full).unwrap(),
+            CompactTable::build(&bare).unwrap(),
+        );
+        for q in [0, 17, 699] {
+            let wa = a.query(full.profile(q), full.shape(q), LikeMethod::Profile);
+            let wb = b.query(bare.profile(q), bare.shape(q), LikeMethod::Profile);
+            let ha = a.search(&wa, 25, &RowFilter::All).unwrap();
+            let hb = b.search(&wb, 25, &RowFilter::All).unwrap();
+            let bits = |h: &[Hit]| {
+                h.iter()
+                    .map(|x| (x.row, x.score.to_bits()))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&ha), bits(&hb), "query {q}");
+        }
     }
 
     /// The blocked table scores every row as the per-row formula does (values
