@@ -27,6 +27,14 @@ pub const BAND: f64 = 0.1;
 /// Values per pose.
 pub const POSE: usize = 3 * N_POINTS;
 
+/// Most poses a sequence has: a span longer than 60 s at [`DTW_FPS`] is
+/// sampled at this many evenly spaced frames instead, so one comparison costs
+/// at most `MAX_POSES^2` frame distances whatever a library's takes hold (an
+/// unnamed take is one motion as long as the take). Every clip of the
+/// query-by-example protocols is shorter (the longest, a mocap6 segment, is
+/// 10.8 s).
+pub const MAX_POSES: usize = 600;
+
 /// A pose sequence (`frames x POSE`, metres).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseSeq {
@@ -47,6 +55,11 @@ pub fn pose_sequence(take: &StandardisedTake, start: usize, end: usize, fps: f64
         1.0
     };
     let n = ((end - start) as f64 / step).floor() as usize + 1;
+    let (n, step) = if n > MAX_POSES {
+        (MAX_POSES, (end - start) as f64 / (MAX_POSES - 1) as f64)
+    } else {
+        (n, step)
+    };
     let mut data = Vec::with_capacity(n * POSE);
     for k in 0..n {
         let f = (start + (k as f64 * step).round() as usize).min(end);
@@ -115,6 +128,39 @@ mod tests {
                 .flat_map(|&v| std::iter::repeat_n(v, POSE))
                 .collect(),
         }
+    }
+
+    /// Regression: a like query compares the example with up to 100 hits by
+    /// DTW, and an unnamed take's motion spans the whole take, so an hour at
+    /// 10 fps would have been 36,000 poses a side.
+    #[test]
+    fn long_spans_are_capped_short_ones_kept() {
+        let n_frames = 120 * 60 * 10; // ten minutes at 120 fps
+        let take = StandardisedTake {
+            fps: 120.0,
+            n_frames,
+            points: (0..n_frames * N_POINTS)
+                .map(|i| {
+                    [
+                        (i / N_POINTS) as f32 * 1e-3,
+                        1.0,
+                        (i % N_POINTS) as f32 * 0.01,
+                    ]
+                })
+                .collect(),
+            rest: Vec::new(),
+            own_leg_m: 0.9,
+            metres_per_unit: 1.0,
+            body_map: String::new(),
+            up_axis: "+y".into(),
+            units: "m".into(),
+            warnings: Vec::new(),
+        };
+        let long = pose_sequence(&take, 0, n_frames - 1, DTW_FPS);
+        assert_eq!(long.frames, MAX_POSES);
+        assert_eq!(long.data.len(), MAX_POSES * POSE);
+        // Two seconds: 21 poses at 10 fps, as before.
+        assert_eq!(pose_sequence(&take, 0, 240, DTW_FPS).frames, 21);
     }
 
     #[test]
