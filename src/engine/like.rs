@@ -328,7 +328,6 @@ pub fn search_like_with(
     }
     .max(top_refined);
     let classes = profile_classes(&model);
-    let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(r, &id)| (id, r)).collect();
     // DTW costs of the refined rows, kept across fetches (row -> cost).
     let mut costs: BTreeMap<usize, f64> = BTreeMap::new();
     let mut refine_ms = 0.0;
@@ -421,13 +420,14 @@ pub fn search_like_with(
             how: how.name(),
             top: top_refined,
             ms: refine_ms,
-            dtw_costs: hits
-                .iter()
-                .filter_map(|h| {
-                    let c = row_of.get(&h.motion).and_then(|r| costs.get(r))?;
-                    Some((h.motion, *c))
-                })
-                .collect(),
+            dtw_costs: {
+                let shown: HashSet<i64> = hits.iter().map(|h| h.motion).collect();
+                costs
+                    .iter()
+                    .map(|(&r, &c)| (ids[r], c))
+                    .filter(|(id, _)| shown.contains(id))
+                    .collect()
+            },
         }),
         hits,
     })
