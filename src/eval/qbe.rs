@@ -57,6 +57,10 @@ pub use crate::index::similar::DEFAULT_METHOD;
 /// (its candidates) and keeps each gallery row's best score.
 pub const DEFAULT_PIECES: bool = false;
 
+/// Best hits of each piece of the example added to the refined set, in the
+/// `... and pieces' top` rows (fixed before measuring them).
+const PIECE_TOP: usize = 20;
+
 /// Agreement (eq 15) above which a candidate belongs to a labelled segment.
 pub const AGREE: f64 = 0.5;
 
@@ -298,6 +302,18 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
                    "refine": how.name(), "refine_top": top, "fps": DTW_FPS, "band": BAND}),
         ));
     }
+    for (how, name) in [("->", "dtw"), ("+", "sum")] {
+        out.push((
+            "ablation".to_string(),
+            format!(
+                "{} (compact) top {REFINE_TOP} and pieces' top {PIECE_TOP} {how} DTW",
+                DEFAULT_METHOD.name()
+            ),
+            json!({"similarity": DEFAULT_METHOD.name(), "table": "compact", "refine": name,
+                   "refine_top": REFINE_TOP, "piece_top": PIECE_TOP,
+                   "pieces": "the example's candidates, each one's best hits added to the refined set"}),
+        ));
+    }
     out.push((
         "dtw".to_string(),
         "DTW".to_string(),
@@ -420,6 +436,45 @@ fn run_fold(
                 .collect();
             order.extend(hits[top..].iter().map(|h| h.row as usize));
             record(9 + k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
+        }
+        // The example's best hits and each of its pieces' best, re-ordered by
+        // DTW against the whole example (measured after the default was
+        // chosen; README "Query by example").
+        for (k, how) in [Refine::Dtw, Refine::Sum].into_iter().enumerate() {
+            let t0 = Instant::now();
+            let w = table.query(queries.profile(q), queries.shape(q), DEFAULT_METHOD);
+            let qs = take(span);
+            let hits = table.search(&w, gallery.n, &RowFilter::All)?;
+            let mut pick: HashSet<u32> = hits.iter().take(REFINE_TOP).map(|h| h.row).collect();
+            if let Some(pv) = &piece_views {
+                for i in offsets[q]..offsets[q + 1] {
+                    let wp = table.query(pv.profile(i), pv.shape(i), DEFAULT_METHOD);
+                    for h in table.search(&wp, PIECE_TOP, &RowFilter::All)? {
+                        pick.insert(h.row);
+                    }
+                }
+            }
+            let chosen: Vec<&crate::index::query::Hit> =
+                hits.iter().filter(|h| pick.contains(&h.row)).collect();
+            let scored: Vec<(f32, f64)> = chosen
+                .iter()
+                .map(|h| (h.score, dtw(&qs, &gseq[h.row as usize], BAND)))
+                .collect();
+            let mut order: Vec<usize> = refine(&scored, how)
+                .into_iter()
+                .map(|(i, _)| chosen[i].row as usize)
+                .collect();
+            order.extend(
+                hits.iter()
+                    .filter(|h| !pick.contains(&h.row))
+                    .map(|h| h.row as usize),
+            );
+            record(
+                n_rows - 3 + k,
+                &order,
+                key,
+                t0.elapsed().as_secs_f64() * 1e3,
+            );
         }
         for (k, &m) in methods.iter().enumerate() {
             let t0 = Instant::now();
