@@ -134,7 +134,6 @@ impl Catalogue {
                 labelled: Vec::new(),
             });
         }
-        cat.motions.reserve(store.motion_count()?);
         // Motions come in id order, mostly in runs of one take's: the last
         // take's index is reused instead of hashing its id again.
         let mut last: Option<(i64, u32)> = None;

@@ -10,7 +10,7 @@
 //! more than the suppression threshold, are left out of its hits.
 
 use super::EngineError;
-use super::register::motion_features;
+use super::register::{for_each_take, motion_features};
 use super::search::{ExplainItem, SearchOptions, SearchOutput, finish};
 use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use crate::features::{FeatureParams, PartFrames};
@@ -94,23 +94,19 @@ pub struct RefineUsed {
 
 /// The poses of stored motions' spans, each take's frames read once.
 fn stored_poses(store: &Store, motions: &[&MotionRecord]) -> Result<Vec<PoseSeq>, EngineError> {
-    let mut by_take: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
-    for (i, m) in motions.iter().enumerate() {
-        by_take.entry(m.take).or_default().push(i);
-    }
     let mut out: Vec<Option<PoseSeq>> = vec![None; motions.len()];
-    for (take, idx) in by_take {
-        let frames = store.take_frames(take)?;
-        for i in idx {
+    for_each_take(store, motions, |frames, idx| {
+        for &i in idx {
             let m = motions[i];
             out[i] = Some(pose_sequence(
-                &frames,
+                frames,
                 m.start_frame.max(0) as usize,
                 m.end_frame.max(0) as usize,
                 DTW_FPS,
             ));
         }
-    }
+        Ok(())
+    })?;
     Ok(out.into_iter().flatten().collect())
 }
 

@@ -8,8 +8,26 @@ use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
 use crate::index::stored::BlobKey;
 use crate::segment::Candidate;
+use crate::standardise::StandardisedTake;
 use crate::store::{MotionRecord, MotionSource, Store};
 use std::collections::BTreeMap;
+
+/// Calls `f` once per take of `motions` with its standardised frames (read
+/// once) and the indices into `motions` of the motions in it.
+pub(crate) fn for_each_take(
+    store: &Store,
+    motions: &[&MotionRecord],
+    mut f: impl FnMut(&StandardisedTake, &[usize]) -> Result<(), EngineError>,
+) -> Result<(), EngineError> {
+    let mut by_take: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
+    for (i, m) in motions.iter().enumerate() {
+        by_take.entry(m.take).or_default().push(i);
+    }
+    for (take, idx) in by_take {
+        f(&store.take_frames(take)?, &idx)?;
+    }
+    Ok(())
+}
 
 /// Row-major feature vectors of `motions` for one part, computed from their
 /// takes' standardised frames (each take read once).
@@ -19,16 +37,11 @@ pub fn motion_features(
     part: Part,
     params: &FeatureParams,
 ) -> Result<(Vec<f32>, usize), EngineError> {
-    let mut by_take: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
-    for (i, m) in motions.iter().enumerate() {
-        by_take.entry(m.take).or_default().push(i);
-    }
     let dim = part.blocks().len() * params.points * params.channels();
     let mut out = vec![0.0f32; motions.len() * dim];
-    for (take, idx) in by_take {
-        let frames = store.take_frames(take)?;
-        let pf = PartFrames::new(&frames, part, params);
-        for i in idx {
+    for_each_take(store, motions, |frames, idx| {
+        let pf = PartFrames::new(frames, part, params);
+        for &i in idx {
             let m = motions[i];
             pf.vector_into(
                 m.start_frame.max(0) as usize,
@@ -41,7 +54,8 @@ pub fn motion_features(
                 message: e.to_string(),
             })?;
         }
-    }
+        Ok(())
+    })?;
     Ok((out, dim))
 }
 

@@ -40,7 +40,7 @@ use crate::features::{FeatureParams, Part};
 use crate::index::IndexError;
 use crate::index::dictionary::Dictionary;
 use crate::index::model::{Config, Model};
-use crate::index::query::RowFilter;
+use crate::index::query::{Hit, RowFilter};
 use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine, refine};
 use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views};
 use crate::ingest::IngestError;
@@ -343,6 +343,27 @@ fn refines() -> Vec<(LikeMethod, Refine, usize)> {
         .collect()
 }
 
+/// Gallery rows, best first: the `chosen` hits (in scan order) re-ordered by
+/// `how` with their DTW cost to `example` (gallery poses `gseq`), then `rest`.
+fn refined_order(
+    chosen: &[&Hit],
+    rest: impl Iterator<Item = usize>,
+    example: &PoseSeq,
+    gseq: &[PoseSeq],
+    how: Refine,
+) -> Vec<usize> {
+    let scored: Vec<(f32, f64)> = chosen
+        .iter()
+        .map(|h| (h.score, dtw(example, &gseq[h.row as usize], BAND)))
+        .collect();
+    let mut order: Vec<usize> = refine(&scored, how)
+        .into_iter()
+        .map(|(i, _)| chosen[i].row as usize)
+        .collect();
+    order.extend(rest);
+    order
+}
+
 /// Per-row metrics and query times of one fold.
 struct FoldOut {
     metrics: Vec<FoldMetrics>,
@@ -426,15 +447,9 @@ fn run_fold(
             let qs = take(span);
             let hits = table.search(&w, gallery.n, &RowFilter::All)?;
             let top = hits.len().min(top);
-            let scored: Vec<(f32, f64)> = hits[..top]
-                .iter()
-                .map(|h| (h.score, dtw(&qs, &gseq[h.row as usize], BAND)))
-                .collect();
-            let mut order: Vec<usize> = refine(&scored, how)
-                .into_iter()
-                .map(|(i, _)| hits[i].row as usize)
-                .collect();
-            order.extend(hits[top..].iter().map(|h| h.row as usize));
+            let chosen: Vec<&Hit> = hits[..top].iter().collect();
+            let rest = hits[top..].iter().map(|h| h.row as usize);
+            let order = refined_order(&chosen, rest, &qs, &gseq, how);
             record(9 + k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
         }
         // The example's best hits and each of its pieces' best, re-ordered by
@@ -454,21 +469,12 @@ fn run_fold(
                     }
                 }
             }
-            let chosen: Vec<&crate::index::query::Hit> =
-                hits.iter().filter(|h| pick.contains(&h.row)).collect();
-            let scored: Vec<(f32, f64)> = chosen
+            let chosen: Vec<&Hit> = hits.iter().filter(|h| pick.contains(&h.row)).collect();
+            let rest = hits
                 .iter()
-                .map(|h| (h.score, dtw(&qs, &gseq[h.row as usize], BAND)))
-                .collect();
-            let mut order: Vec<usize> = refine(&scored, how)
-                .into_iter()
-                .map(|(i, _)| chosen[i].row as usize)
-                .collect();
-            order.extend(
-                hits.iter()
-                    .filter(|h| !pick.contains(&h.row))
-                    .map(|h| h.row as usize),
-            );
+                .filter(|h| !pick.contains(&h.row))
+                .map(|h| h.row as usize);
+            let order = refined_order(&chosen, rest, &qs, &gseq, how);
             record(
                 n_rows - 3 + k,
                 &order,

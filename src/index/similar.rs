@@ -762,21 +762,26 @@ mod tests {
         assert!((s.iter().sum::<f32>()).abs() < 1e-6 && s[2] > 1.2);
     }
 
-    #[test]
-    fn compact_table_ranks_like_the_exact_scores_when_rank_suffices() {
-        // 300 rows in 6 profile classes and 12 feature values: the projections
-        // keep everything, so compact and exact orders agree.
-        let mut r = uniform(7);
-        let n = 300;
+    /// `n` random rows of 6 profile classes and 12 feature values, unit length.
+    fn random_views(seed: u64, n: usize) -> Views {
+        let mut r = uniform(seed);
         let p: Vec<f32> = (0..n * 6).map(|_| r()).collect();
         let f: Vec<f32> = (0..n * 12).map(|_| r()).collect();
-        let views = Views {
+        Views {
             n,
             profiles: unit_rows(&p, 6),
             c: 6,
             shapes: unit_rows(&f, 12),
             dim: 12,
-        };
+        }
+    }
+
+    #[test]
+    fn compact_table_ranks_like_the_exact_scores_when_rank_suffices() {
+        // 300 rows in 6 profile classes and 12 feature values: the projections
+        // keep everything, so compact and exact orders agree.
+        let n = 300;
+        let views = random_views(7, n);
         let t = CompactTable::build(&views).unwrap();
         for method in [
             LikeMethod::Profile,
@@ -811,17 +816,8 @@ mod tests {
     /// profile method the same hits, bit for bit, as one with real shapes.
     #[test]
     fn like_profile_ranking_needs_no_feature_vectors() {
-        let mut r = uniform(5);
         let n = 700;
-        let p: Vec<f32> = (0..n * 6).map(|_| r()).collect();
-        let f: Vec<f32> = (0..n * 12).map(|_| r()).collect();
-        let full = Views {
-            n,
-            profiles: unit_rows(&p, 6),
-            c: 6,
-            shapes: unit_rows(&f, 12),
-            dim: 12,
-        };
+        let full = random_views(5, n);
         let bare = Views {
             shapes: vec![0.0; n],
             dim: 1,

@@ -372,14 +372,6 @@ impl Store {
         Ok(n)
     }
 
-    /// How many motions are stored (all sources).
-    pub fn motion_count(&self) -> Result<usize, StoreError> {
-        let n: i64 = self
-            .conn
-            .query_row("SELECT count(*) FROM motions", [], |r| r.get(0))?;
-        Ok(n.max(0) as usize)
-    }
-
     /// A value from the `meta` table.
     pub fn meta(&self, key: &str) -> Result<Option<String>, StoreError> {
         Ok(self
