@@ -101,11 +101,7 @@ impl Catalogue {
     /// Reads every take and motion of `store` (call inside one read snapshot).
     pub(crate) fn load(store: &Store) -> Result<Catalogue, EngineError> {
         let mut cat = Catalogue {
-            collections: store
-                .collections(None)?
-                .into_iter()
-                .map(|c| c.name)
-                .collect(),
+            collections: store.collection_names()?,
             ..Catalogue::default()
         };
         let coll: HashMap<String, u32> = cat

@@ -74,6 +74,7 @@ pub struct CheckReport {
 pub fn check(store: &Store) -> Result<CheckReport, EngineError> {
     let mut problems = store.integrity_problems()?;
     problems.extend(store.take_problems()?);
+    problems.extend(store.motion_snapshot_problems()?);
     let takes = store.takes(&[])?;
     for t in &takes {
         if let Err(e) = store.take_frames(t.id) {

@@ -9,6 +9,7 @@ impl Store {
     /// the same transaction (see [`Store::atomically`]). Returns (takes, motions)
     /// deleted.
     pub fn remove_takes(&mut self, take_ids: &[i64]) -> Result<(usize, usize), StoreError> {
+        let in_atomic = self.in_atomic;
         let tx = self.conn.savepoint()?;
         let mut motions = 0usize;
         let mut takes = 0usize;
@@ -32,8 +33,43 @@ impl Store {
             "DELETE FROM collections WHERE id NOT IN (SELECT collection_id FROM takes)",
             [],
         )?;
+        let later = motions > 0 && Store::motions_written(&tx, in_atomic)?;
         tx.commit()?;
+        self.motions_dirty |= later;
         Ok((takes, motions))
+    }
+
+    /// Whether the motions' snapshot blob is there and current (readers use
+    /// it instead of the table; see `motion_snapshot`).
+    pub fn motion_snapshot_is_current(&self) -> Result<bool, StoreError> {
+        Ok(super::motion_snapshot::for_each(&self.conn, |_| ())?.is_some())
+    }
+
+    /// A current motions' snapshot that differs from the `motions` table (a
+    /// file written by another program that bypassed the generation); empty
+    /// when it agrees or is not current (then readers use the table).
+    pub fn motion_snapshot_problems(&self) -> Result<Vec<String>, StoreError> {
+        let key = |m: super::MotionSpan| (m.id, m.take, m.frames, m.part, m.name, m.source);
+        let mut snap = Vec::new();
+        if super::motion_snapshot::for_each(&self.conn, |m| snap.push(key(m)))?.is_none() {
+            return Ok(Vec::new());
+        }
+        let mut table = Vec::new();
+        self.for_each_motion_span_in_table(|m| table.push(key(m)))?;
+        if snap == table {
+            return Ok(Vec::new());
+        }
+        let first = snap.iter().zip(&table).position(|(a, b)| a != b);
+        Ok(vec![format!(
+            "the motions' snapshot ({} motions) differs from the motions table ({} motions){}: \
+             run any write (e.g. `buyofu segment` or an import) with this build to rewrite it",
+            snap.len(),
+            table.len(),
+            first.map_or(String::new(), |i| format!(
+                ", first at motion {}",
+                table[i].0
+            ))
+        )])
     }
 
     /// SQLite's own `PRAGMA integrity_check`: empty when the file is sound.

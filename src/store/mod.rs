@@ -13,6 +13,7 @@ pub mod error;
 pub mod failpoint;
 pub mod index_tables;
 mod maintenance;
+mod motion_snapshot;
 pub mod records;
 pub mod schema;
 mod snapshot;
@@ -56,6 +57,11 @@ fn uri_path(path: &Path) -> String {
 pub struct Store {
     conn: Connection,
     path: PathBuf,
+    /// Inside [`Store::atomically`]: writes nest as savepoints of its transaction.
+    in_atomic: bool,
+    /// A write inside [`Store::atomically`] changed `motions`: its snapshot
+    /// blob is rewritten before the transaction commits.
+    motions_dirty: bool,
 }
 
 impl std::fmt::Debug for Store {
@@ -164,7 +170,7 @@ impl Store {
                 });
             }
             schema::check_version(&conn, &path).map_err(|e| e.with_path(&path))?;
-            return Ok(Store { conn, path });
+            return Ok(Store::wrap(conn, path));
         }
         if path.as_os_str() != ":memory:" {
             let mode: String = conn
@@ -180,7 +186,28 @@ impl Store {
         conn.pragma_update(None, "synchronous", "NORMAL")
             .map_err(sql)?;
         schema::ensure(&conn, &path).map_err(|e| e.with_path(&path))?;
-        Ok(Store { conn, path })
+        Ok(Store::wrap(conn, path))
+    }
+
+    fn wrap(conn: Connection, path: PathBuf) -> Store {
+        Store {
+            conn,
+            path,
+            in_atomic: false,
+            motions_dirty: false,
+        }
+    }
+
+    /// After a write to `motions` inside `conn`'s transaction (taken before the
+    /// savepoint as `in_atomic`): bumps the generation, and rewrites the
+    /// snapshot now unless [`Store::atomically`] will before it commits.
+    /// Returns whether it is left to `atomically`.
+    fn motions_written(conn: &Connection, in_atomic: bool) -> Result<bool, StoreError> {
+        motion_snapshot::bump_generation(conn)?;
+        if !in_atomic {
+            motion_snapshot::write(conn)?;
+        }
+        Ok(in_atomic)
     }
 
     /// Runs `work` as ONE write transaction (`BEGIN IMMEDIATE`): every store
@@ -199,8 +226,17 @@ impl Store {
         self.conn
             .execute_batch("BEGIN IMMEDIATE")
             .map_err(|e| StoreError::from_sql(&path, e))?;
-        match work(self) {
+        self.in_atomic = true;
+        self.motions_dirty = false;
+        let out = work(self);
+        let dirty = std::mem::take(&mut self.motions_dirty);
+        self.in_atomic = false;
+        match out {
             Ok(v) => {
+                if dirty && let Err(e) = motion_snapshot::write(&self.conn) {
+                    let _ = self.conn.execute_batch("ROLLBACK");
+                    return Err(e.with_path(&path).into());
+                }
                 failpoint::hit(failpoint::armed("before-commit"), 1);
                 if let Err(e) = self.conn.execute_batch("COMMIT") {
                     let _ = self.conn.execute_batch("ROLLBACK");
@@ -218,6 +254,18 @@ impl Store {
     /// The file path (`:memory:` for an in-memory store).
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Every collection's name, in name order (as [`Store::collections`]
+    /// lists them, without counting their motions).
+    pub fn collection_names(&self) -> Result<Vec<String>, StoreError> {
+        let mut stmt = self
+            .conn
+            .prepare("SELECT name FROM collections ORDER BY name")?;
+        let names = stmt
+            .query_map([], |r| r.get(0))?
+            .collect::<Result<Vec<String>, _>>()?;
+        Ok(names)
     }
 
     /// Summaries of every collection (or just `only`).
@@ -362,6 +410,18 @@ impl Store {
     /// catalogue of 10^6 motions is built without a second list of them).
     /// Returns how many there were.
     pub fn for_each_motion_span(&self, mut f: impl FnMut(MotionSpan)) -> Result<usize, StoreError> {
+        if let Some(n) = motion_snapshot::for_each(&self.conn, &mut f)? {
+            return Ok(n);
+        }
+        self.for_each_motion_span_in_table(f)
+    }
+
+    /// [`Store::for_each_motion_span`] from the `motions` table itself, never
+    /// its snapshot blob (tests compare the two).
+    pub fn for_each_motion_span_in_table(
+        &self,
+        mut f: impl FnMut(MotionSpan),
+    ) -> Result<usize, StoreError> {
         let mut stmt = self.conn.prepare(records::SPAN_SELECT)?;
         let mut rows = stmt.query([])?;
         let mut n = 0;

@@ -19,6 +19,7 @@ pub(crate) fn create_later_tables(tx: &Connection) -> Result<(), StoreError> {
     tx.execute_batch(super::index_tables::INDEX_TABLES)?;
     tx.execute_batch(super::synonyms::SYNONYM_TABLE)?;
     tx.execute_batch(TAKE_AXES)?;
+    tx.execute_batch(super::motion_snapshot::SNAPSHOT_TABLE)?;
     Ok(())
 }
 
@@ -57,6 +58,7 @@ impl Store {
         mut on_take: impl FnMut(usize),
     ) -> Result<ImportSummary, StoreError> {
         let fail = super::failpoint::armed("import-take");
+        let in_atomic = self.in_atomic;
         let tx = self.conn.savepoint()?;
         tx.execute(
             "INSERT OR IGNORE INTO collections(name) VALUES (?1)",
@@ -137,7 +139,9 @@ impl Store {
                 on_take(i);
             }
         }
+        let later = summary.basic_motions_added > 0 && Store::motions_written(&tx, in_atomic)?;
         tx.commit()?;
+        self.motions_dirty |= later;
         Ok(summary)
     }
 }
@@ -146,6 +150,7 @@ impl Store {
     /// Deletes the auto candidates of `take_ids` (before a segmentation writes
     /// new ones; inside the same transaction).
     pub fn delete_auto_motions(&mut self, take_ids: &[i64]) -> Result<usize, StoreError> {
+        let in_atomic = self.in_atomic;
         let tx = self.conn.savepoint()?;
         let mut n = 0;
         {
@@ -157,7 +162,9 @@ impl Store {
                 n += del.execute(params![t])?;
             }
         }
+        let later = n > 0 && Store::motions_written(&tx, in_atomic)?;
         tx.commit()?;
+        self.motions_dirty |= later;
         Ok(n)
     }
 
@@ -167,6 +174,7 @@ impl Store {
         &mut self,
         rows: &[(i64, usize, usize, crate::features::Part)],
     ) -> Result<usize, StoreError> {
+        let in_atomic = self.in_atomic;
         let tx = self.conn.savepoint()?;
         {
             let mut ins = tx.prepare_cached(
@@ -176,7 +184,9 @@ impl Store {
                 ins.execute(params![t, *s as i64, *e as i64, p.name()])?;
             }
         }
+        let later = !rows.is_empty() && Store::motions_written(&tx, in_atomic)?;
         tx.commit()?;
+        self.motions_dirty |= later;
         Ok(rows.len())
     }
 }
