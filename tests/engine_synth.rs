@@ -374,10 +374,7 @@ fn a_dictionary_round_trips_through_the_store_bit_for_bit() {
     assert_eq!(back.to_blobs(), dict.to_blobs());
     // Only the asked columns (and every mode's statistics).
     let all_modes = [ClassMode::Words, ClassMode::Pairs, ClassMode::DirectedPairs];
-    let some = Needed {
-        columns: &[0, 2],
-        modes: &all_modes,
-    };
+    let some = Needed::whole(&[0, 2], &all_modes);
     let (part, _) = store.dictionary(Part::Whole, &model, Some(some)).unwrap();
     assert!(part.has_columns(&[0, 2]) && !part.has_columns(&[1]));
     for j in [0, 2] {
@@ -385,10 +382,18 @@ fn a_dictionary_round_trips_through_the_store_bit_for_bit() {
         assert_eq!(bits(&part), bits(&dict), "column {j}");
     }
     // One mode's statistics only: that mode's come back whole, the others empty.
-    let pairs_only = Needed {
-        columns: &[0],
-        modes: &[ClassMode::Pairs],
+    // A prefix column: its first rows only, exactly the stored values.
+    let prefix = Needed {
+        prefix_columns: &[1],
+        prefix_rows: 3,
+        ..Needed::whole(&[0], &all_modes)
     };
+    let (pre, _) = store.dictionary(Part::Whole, &model, Some(prefix)).unwrap();
+    assert_eq!(pre.column(1), &dict.column(1)[..3]);
+    assert_eq!(pre.column(0), dict.column(0));
+    assert!(!pre.has_columns(&[0, 1]) && pre.has_columns_at(&[0, 1], 2));
+    assert!(!pre.has_columns_at(&[0, 1], 3) && pre.has_columns_at(&[0], 3));
+    let pairs_only = Needed::whole(&[0], &[ClassMode::Pairs]);
     let (one, _) = store
         .dictionary(Part::Whole, &model, Some(pairs_only))
         .unwrap();

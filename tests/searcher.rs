@@ -34,13 +34,36 @@ fn loaded_searcher_equals_cold_search() {
     let dir = tempfile::tempdir().unwrap();
     let db = segmented_db(dir.path());
     let store = Store::open(&db).unwrap();
-    let hot = Searcher::load(&store).unwrap();
+    assert_cold_equals_loaded(&store, &["default"]);
+}
+
+/// Labelled motions imported after the candidates lie at the end of the
+/// dictionaries: the cold search, which loads the rival names' columns only up
+/// to the last labelled row, must still answer as the loaded searcher.
+#[test]
+fn loaded_searcher_equals_cold_search_with_labelled_rows_after_candidates() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = segmented_db(dir.path());
+    let mut store = Store::open(&db).unwrap();
+    let more = ImportOptions {
+        dataset: Some(Dataset::Synth),
+        collection: "more".into(),
+        ..Default::default()
+    };
+    buyofu::import(&mut store, &[dir.path().join("data")], &more).unwrap();
+    assert_cold_equals_loaded(&store, &["default", "more"]);
+}
+
+fn assert_cold_equals_loaded(store: &Store, collections_to_try: &[&str]) {
+    let hot = Searcher::load(store).unwrap();
     assert!(hot.parts().contains(&Part::Whole) && hot.parts().contains(&Part::Legs));
     assert!(hot.rows(Part::Whole) > 100, "{}", hot.rows(Part::Whole));
     let mut checked = 0;
     for q in ["mae geri", "jodan uke", "gedan barai kamae", "xyzzy"] {
         for source in [None, Some(MotionSource::Auto), Some(MotionSource::Manual)] {
-            for collections in [vec![], vec!["default".to_string()]] {
+            let filters = std::iter::once(vec![])
+                .chain(collections_to_try.iter().map(|c| vec![c.to_string()]));
+            for collections in filters {
                 for explain in [false, true] {
                     let opts = SearchOptions {
                         top: 15,
@@ -49,7 +72,7 @@ fn loaded_searcher_equals_cold_search() {
                         explain,
                         ..Default::default()
                     };
-                    let cold = engine::search(&store, q, &opts).unwrap();
+                    let cold = engine::search(store, q, &opts).unwrap();
                     let warm = hot.search(q, &opts).unwrap();
                     let key = |o: &engine::SearchOutput| {
                         o.hits
@@ -75,7 +98,7 @@ fn loaded_searcher_equals_cold_search() {
         ..Default::default()
     };
     assert_eq!(
-        engine::search(&store, "jodan uke", &arms).unwrap().hits,
+        engine::search(store, "jodan uke", &arms).unwrap().hits,
         hot.search("jodan uke", &arms).unwrap().hits
     );
     let unknown = SearchOptions {
@@ -83,7 +106,7 @@ fn loaded_searcher_equals_cold_search() {
         ..Default::default()
     };
     assert_eq!(
-        engine::search(&store, "mae geri", &unknown)
+        engine::search(store, "mae geri", &unknown)
             .unwrap_err()
             .to_string(),
         hot.search("mae geri", &unknown).unwrap_err().to_string()

@@ -48,6 +48,15 @@ struct LoadedPart {
     collections: Vec<Vec<Range<u32>>>,
 }
 
+/// What [`LoadedPart::read`] loads of a dictionary: these columns for every
+/// row, those only for the labelled motions' rows, and these modes'
+/// statistics.
+struct Wanted {
+    columns: Vec<usize>,
+    labelled_only: Vec<usize>,
+    modes: Vec<ClassMode>,
+}
+
 impl LoadedPart {
     /// Reads part `part`'s model and dictionary (`columns`: which columns and
     /// class modes' statistics, `None` all). `Ok(None)` when the part has no model.
@@ -55,17 +64,28 @@ impl LoadedPart {
         store: &Store,
         cat: &Catalogue,
         part: Part,
-        columns: impl FnOnce(&Model) -> Option<(Vec<usize>, Vec<ClassMode>)>,
+        columns: impl FnOnce(&Model) -> Option<Wanted>,
     ) -> Result<Option<LoadedPart>, EngineError> {
         let Some((model, info)) = store.model(part)? else {
             return Ok(None);
         };
-        let needed = columns(&model);
-        let needed = needed
-            .as_ref()
-            .map(|(columns, modes)| Needed { columns, modes });
-        let (dict, ids) = store.dictionary(part, &model, needed)?;
+        let ids = store.dictionary_ids(part)?;
         let rows: Vec<RowInfo> = ids.iter().map(|&id| cat.row(id)).collect();
+        let wanted = columns(&model);
+        // Columns read for labelled motions only are loaded up to the last
+        // labelled row (labelled motions are usually imported before long
+        // takes are segmented, so that is a short prefix).
+        let labelled_end = rows
+            .iter()
+            .rposition(|r| r.source == MotionSource::Manual)
+            .map_or(0, |r| r + 1);
+        let needed = wanted.as_ref().map(|w| Needed {
+            columns: &w.columns,
+            modes: &w.modes,
+            prefix_columns: &w.labelled_only,
+            prefix_rows: labelled_end,
+        });
+        let dict = store.dictionary_of_rows(part, &model, ids.len(), needed)?;
         let mut collections = vec![Vec::new(); cat.collection_names().len()];
         for (r, &id) in ids.iter().enumerate() {
             if let Some(list) = cat
@@ -146,8 +166,22 @@ impl Searcher {
         // 41 of the legs' 55 columns).
         let columns = |m: &Model, rivals: bool| {
             let w = rank::parse_query(m, query, params, &me.synonyms);
-            let w = if rivals { w } else { w.without_rivals() };
-            Some((w.columns(), w.modes()))
+            let (all, modes) = (w.columns(), w.modes());
+            let plain = w.without_rivals();
+            let columns = plain.columns();
+            let (labelled_only, modes) = if rivals {
+                (
+                    all.into_iter().filter(|j| !columns.contains(j)).collect(),
+                    modes,
+                )
+            } else {
+                (Vec::new(), plain.modes())
+            };
+            Some(Wanted {
+                columns,
+                labelled_only,
+                modes,
+            })
         };
         // Labelled motions rank with their rival names; with `--source auto`
         // none is ranked, so none of those columns is read.
@@ -335,19 +369,21 @@ impl Searcher {
             Some(w) => w,
             None => rank::parse_query(&primary.model, query, params, &self.synonyms),
         };
-        // Candidates rank without rival names: when those columns were not
-        // loaded, hits are explained by the query's own classes.
-        let plain;
-        let explained = if primary.dict.has_columns(&weight.columns()) {
-            &weight
-        } else {
-            plain = weight.clone().without_rivals();
-            &plain
-        };
+        // Candidates rank without rival names: where those columns were not
+        // loaded (none, or only the labelled motions' rows), a hit is
+        // explained by the query's own classes (the shares are the same).
+        let plain = weight.clone().without_rivals();
+        let rival_columns = weight.columns();
         let mut ranked: Vec<Ranked> = Vec::with_capacity(ranking.hits.len());
         for h in &ranking.hits {
             let ex = if opts.explain {
-                Some(explain(explained, &primary.dict, h.row as usize)?)
+                let row = h.row as usize;
+                let w = if primary.dict.has_columns_at(&rival_columns, row) {
+                    &weight
+                } else {
+                    &plain
+                };
+                Some(explain(w, &primary.dict, row)?)
             } else {
                 None
             };

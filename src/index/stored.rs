@@ -108,12 +108,37 @@ pub struct Needed<'a> {
     pub columns: &'a [usize],
     /// Class modes whose statistics are loaded.
     pub modes: &'a [ClassMode],
+    /// Class columns (not in `columns`) loaded for the first `prefix_rows`
+    /// rows only: a query's rival names' columns, which score the labelled
+    /// motions alone, when those all lie in the first rows (at 10^6
+    /// candidates, 41 columns of 4 MB read as 40 KB each).
+    pub prefix_columns: &'a [usize],
+    /// Rows of each `prefix_columns` column loaded.
+    pub prefix_rows: usize,
+}
+
+impl<'a> Needed<'a> {
+    /// These columns and modes' statistics, every row of each.
+    pub fn whole(columns: &'a [usize], modes: &'a [ClassMode]) -> Needed<'a> {
+        Needed {
+            columns,
+            modes,
+            prefix_columns: &[],
+            prefix_rows: 0,
+        }
+    }
 }
 
 /// True when column `j` is to be loaded: listed in `needed` (every column when `None`)
 /// and the dictionary has rows (an empty column needs no blob).
 fn loads_column(j: usize, rows: usize, needed: Option<Needed<'_>>) -> bool {
     rows > 0 && needed.is_none_or(|s| s.columns.contains(&j))
+}
+
+/// The rows of column `j` to load when it is a prefix column of `needed`.
+fn prefix_of(j: usize, rows: usize, needed: Option<Needed<'_>>) -> Option<usize> {
+    let s = needed?;
+    (rows > 0 && s.prefix_columns.contains(&j)).then_some(s.prefix_rows.min(rows))
 }
 
 /// True when mode `m`'s statistics are to be loaded.
@@ -196,30 +221,42 @@ impl Dictionary {
     }
 
     /// Rebuilds a dictionary of `rows` rows of `model` from its blobs (`blob` gives
-    /// the bytes stored under a key, `None` when there are none), loading only the
+    /// the bytes stored under a key, at most the given number of f32 values of it
+    /// when that is `Some`, `None` when there are none), loading only the
     /// columns `needed` (all when `None`). A needed column must be present; missing
     /// statistics are empty (no cohort).
     pub fn from_blobs(
         model: &Model,
         rows: usize,
         needed: Option<Needed<'_>>,
-        mut blob: impl FnMut(BlobKey) -> Option<StoredBlob>,
+        mut blob: impl FnMut(BlobKey, Option<usize>) -> Option<StoredBlob>,
     ) -> Result<Self, IndexError> {
         let bad = |key: BlobKey, what: &str| IndexError::Stored(format!("{key:?}: {what}"));
-        let mut floats = |key: BlobKey, required: bool| -> Result<Vec<f32>, IndexError> {
-            match blob(key) {
-                Some(StoredBlob::Floats(v)) => Ok(v),
-                Some(StoredBlob::Bytes(b)) => {
-                    f32_from_bytes(&b).ok_or_else(|| bad(key, "not whole f32 values"))
+        let mut floats =
+            |key: BlobKey, limit: Option<usize>, required: bool| -> Result<Vec<f32>, IndexError> {
+                let mut v = match blob(key, limit) {
+                    Some(StoredBlob::Floats(v)) => v,
+                    Some(StoredBlob::Bytes(b)) => {
+                        f32_from_bytes(&b).ok_or_else(|| bad(key, "not whole f32 values"))?
+                    }
+                    None if required => return Err(bad(key, "missing")),
+                    None => Vec::new(),
+                };
+                if let Some(n) = limit {
+                    v.truncate(n);
                 }
-                None if required => Err(bad(key, "missing")),
-                None => Ok(Vec::new()),
-            }
-        };
+                Ok(v)
+            };
         let mut columns = Vec::with_capacity(model.classes().len());
+        let mut lengths = Vec::with_capacity(model.classes().len());
         for j in 0..model.classes().len() {
+            let prefix = prefix_of(j, rows, needed);
+            lengths.push(prefix.unwrap_or(rows));
             columns.push(if loads_column(j, rows, needed) {
-                Some(floats(BlobKey::Column(j), true)?)
+                lengths[j] = rows;
+                Some(floats(BlobKey::Column(j), None, true)?)
+            } else if let Some(n) = prefix {
+                Some(floats(BlobKey::Column(j), Some(n), true)?)
             } else if rows == 0 {
                 Some(Vec::new())
             } else {
@@ -231,8 +268,8 @@ impl Dictionary {
         let mut stats: [RowStats; MODES] = Default::default();
         for (m, s) in stats.iter_mut().enumerate() {
             if loads_mode(m, needed) {
-                s.mean = floats(BlobKey::StatsMean(m), false)?;
-                s.m2 = floats(BlobKey::StatsM2(m), false)?;
+                s.mean = floats(BlobKey::StatsMean(m), None, false)?;
+                s.m2 = floats(BlobKey::StatsM2(m), None, false)?;
             }
         }
         for (m, s) in stats
@@ -240,7 +277,7 @@ impl Dictionary {
             .enumerate()
             .filter(|(m, _)| loads_mode(*m, needed))
         {
-            s.cohort = match blob(BlobKey::Cohort(m)).map(StoredBlob::into_bytes) {
+            s.cohort = match blob(BlobKey::Cohort(m), None).map(StoredBlob::into_bytes) {
                 Some(b) => match <[u8; 8]>::try_from(b.as_slice()) {
                     Ok(a) => usize::try_from(u64::from_le_bytes(a))
                         .map_err(|_| bad(BlobKey::Cohort(m), "too large"))?,
@@ -249,15 +286,17 @@ impl Dictionary {
                 None => 0,
             };
         }
-        Dictionary::from_parts(model, rows, columns, stats)
+        Dictionary::from_parts(model, rows, columns, &lengths, stats)
     }
 
     /// A dictionary of `rows` rows from its parts: `columns[j]` is `Some` for the
-    /// loaded classes (each `rows` long), `None` for the others.
+    /// loaded classes (each `lengths[j]` long: `rows`, or fewer for a prefix
+    /// column), `None` for the others.
     fn from_parts(
         model: &Model,
         rows: usize,
         columns: Vec<Option<Vec<f32>>>,
+        lengths: &[usize],
         stats: [RowStats; MODES],
     ) -> Result<Self, IndexError> {
         if columns.len() != model.classes().len() {
@@ -266,7 +305,11 @@ impl Dictionary {
                 got: columns.len(),
             });
         }
-        if columns.iter().flatten().any(|c| c.len() != rows) {
+        if columns
+            .iter()
+            .zip(lengths)
+            .any(|(c, &n)| c.as_ref().is_some_and(|c| c.len() != n))
+        {
             return Err(IndexError::Config(
                 "stored column length differs from the row count",
             ));
@@ -287,10 +330,19 @@ impl Dictionary {
         })
     }
 
-    /// True when every listed column is loaded.
+    /// True when every listed column is loaded (for every row).
     pub fn has_columns(&self, cols: &[usize]) -> bool {
         cols.iter()
             .all(|&j| j < self.columns.len() && self.columns[j].len() == self.rows)
+    }
+
+    /// True when every listed column is loaded at least up to row `row`
+    /// (a prefix column covers the rows it was loaded for).
+    pub fn has_columns_at(&self, cols: &[usize], row: usize) -> bool {
+        row < self.rows
+            && cols
+                .iter()
+                .all(|&j| j < self.columns.len() && self.columns[j].len() > row)
     }
 
     /// Moves the columns out (to extend them).

@@ -208,11 +208,13 @@ impl Store {
     }
 
     /// The f32 values of a part's column or statistics blob, read straight
-    /// into the vector (`None` when there is no such blob).
+    /// into the vector (its first `limit` values when that is `Some`; `None`
+    /// when there is no such blob).
     pub fn dictionary_floats(
         &self,
         part: Part,
         key: BlobKey,
+        limit: Option<usize>,
     ) -> Result<Option<Vec<f32>>, StoreError> {
         let Some(rowid) = self.blob_rowid(
             "SELECT rowid FROM dict_columns WHERE part = ?1 AND col = ?2",
@@ -230,6 +232,9 @@ impl Store {
                 "dictionary of part {part}: {key:?}: {n} bytes, not whole f32 values"
             )));
         }
+        // A prefix is read as its first bytes only (SQLite reads the blob's
+        // first overflow pages, not all of them).
+        let n = limit.map_or(n, |l| n.min(l.saturating_mul(4)));
         let mut v = vec![0f32; n / 4];
         // SAFETY: the byte view covers exactly `v`'s initialised memory, and
         // every bit pattern is a valid f32.

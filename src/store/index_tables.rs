@@ -209,11 +209,24 @@ impl Store {
         needed: Option<Needed<'_>>,
     ) -> Result<(Dictionary, Vec<i64>), StoreError> {
         let ids = self.dictionary_ids(part)?;
+        let d = self.dictionary_of_rows(part, model, ids.len(), needed)?;
+        Ok((d, ids))
+    }
+
+    /// [`Store::dictionary`] without its row map, for a caller that read
+    /// [`Store::dictionary_ids`] (`rows` long) itself.
+    pub fn dictionary_of_rows(
+        &self,
+        part: Part,
+        model: &Model,
+        rows: usize,
+        needed: Option<Needed<'_>>,
+    ) -> Result<Dictionary, StoreError> {
         // Each blob is read when the dictionary asks for it: f32 columns and
         // statistics straight into their vectors, so at most one column's
         // bytes are in flight (the first error is kept and returned).
         let mut failed: Option<StoreError> = None;
-        let d = Dictionary::from_blobs(model, ids.len(), needed, |key| {
+        let d = Dictionary::from_blobs(model, rows, needed, |key, limit| {
             if failed.is_some() {
                 return None;
             }
@@ -222,7 +235,7 @@ impl Store {
                     .dictionary_blob(part, key)
                     .map(|b| b.map(StoredBlob::Bytes)),
                 _ => self
-                    .dictionary_floats(part, key)
+                    .dictionary_floats(part, key, limit)
                     .map(|v| v.map(StoredBlob::Floats)),
             };
             read.unwrap_or_else(|e| {
@@ -233,7 +246,6 @@ impl Store {
         if let Some(e) = failed {
             return Err(e);
         }
-        let d = d.map_err(|e| StoreError::Corrupt(format!("dictionary of part {part}: {e}")))?;
-        Ok((d, ids))
+        d.map_err(|e| StoreError::Corrupt(format!("dictionary of part {part}: {e}")))
     }
 }
