@@ -133,32 +133,38 @@ impl Catalogue {
         // Motions come in id order, mostly in runs of one take's: the last
         // take's index is reused instead of hashing its id again.
         let mut last: Option<(i64, u32)> = None;
-        store.for_each_motion_span(|m| {
-            let take = match last {
-                Some((id, at)) if id == m.take => at,
-                _ => match take_at.get(&m.take) {
-                    Some(&at) => {
-                        last = Some((m.take, at));
-                        at
-                    }
-                    // A motion without its take (never after a committed write).
-                    None => return,
-                },
-            };
-            let at = cat.motions.len() as u32;
-            if m.source == MotionSource::Manual {
-                cat.takes[take as usize].labelled.push(at);
-            }
-            cat.motions.push(MotionEntry {
-                id: m.id,
-                take,
-                start: m.frames.0,
-                end: m.frames.1,
-                part: m.part,
-                name: m.name.map(String::into_boxed_str),
-                source: m.source,
-            });
-        })?;
+        let motions = std::cell::RefCell::new(std::mem::take(&mut cat.motions));
+        store.for_each_motion_span_sized(
+            |n| motions.borrow_mut().reserve_exact(n),
+            |m| {
+                let take = match last {
+                    Some((id, at)) if id == m.take => at,
+                    _ => match take_at.get(&m.take) {
+                        Some(&at) => {
+                            last = Some((m.take, at));
+                            at
+                        }
+                        // A motion without its take (never after a committed write).
+                        None => return,
+                    },
+                };
+                let mut motions = motions.borrow_mut();
+                let at = motions.len() as u32;
+                if m.source == MotionSource::Manual {
+                    cat.takes[take as usize].labelled.push(at);
+                }
+                motions.push(MotionEntry {
+                    id: m.id,
+                    take,
+                    start: m.frames.0,
+                    end: m.frames.1,
+                    part: m.part,
+                    name: m.name.map(String::into_boxed_str),
+                    source: m.source,
+                });
+            },
+        )?;
+        cat.motions = motions.into_inner();
         cat.by_id = IdIndex::new(cat.motions.iter().map(|m| m.id));
         Ok(cat)
     }

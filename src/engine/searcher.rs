@@ -60,17 +60,27 @@ struct Wanted {
 impl LoadedPart {
     /// Reads part `part`'s model and dictionary (`columns`: which columns and
     /// class modes' statistics, `None` all). `Ok(None)` when the part has no model.
+    ///
+    /// `ranked: false` for a part whose rows only add to another part's
+    /// candidates (a fused part of a cold query): its rows' ranking view,
+    /// source and collection ranges are left empty (at 10^6 rows they cost
+    /// about 20 ms), so such a part must never be searched as the primary.
     fn read(
         store: &Store,
         cat: &Catalogue,
         part: Part,
+        ranked: bool,
         columns: impl FnOnce(&Model) -> Option<Wanted>,
     ) -> Result<Option<LoadedPart>, EngineError> {
         let Some((model, info)) = store.model(part)? else {
             return Ok(None);
         };
         let ids = store.dictionary_ids(part)?;
-        let rows: Vec<RowInfo> = ids.iter().map(|&id| cat.row(id)).collect();
+        let rows: Vec<RowInfo> = if ranked {
+            ids.iter().map(|&id| cat.row(id)).collect()
+        } else {
+            Vec::new()
+        };
         let wanted = columns(&model);
         // Columns read for labelled motions only are loaded up to the last
         // labelled row (labelled motions are usually imported before long
@@ -87,7 +97,7 @@ impl LoadedPart {
         });
         let dict = store.dictionary_of_rows(part, &model, ids.len(), needed)?;
         let mut collections = vec![Vec::new(); cat.collection_names().len()];
-        for (r, &id) in ids.iter().enumerate() {
+        for (r, &id) in ids.iter().enumerate().filter(|_| ranked) {
             if let Some(list) = cat
                 .collection_of(id)
                 .and_then(|c| collections.get_mut(c as usize))
@@ -139,7 +149,7 @@ impl Searcher {
             let t0 = std::time::Instant::now();
             let mut me = Searcher::empty(s)?;
             for part in s.indexed_parts()? {
-                if let Some(p) = LoadedPart::read(s, &me.catalogue, part, |_| None)? {
+                if let Some(p) = LoadedPart::read(s, &me.catalogue, part, true, |_| None)? {
                     me.parts.insert(part, p);
                 }
             }
@@ -186,12 +196,16 @@ impl Searcher {
         // Labelled motions rank with their rival names; with `--source auto`
         // none is ranked, so none of those columns is read.
         let rivals = opts.source != Some(MotionSource::Auto);
-        let primary = LoadedPart::read(store, &me.catalogue, opts.part, |m| columns(m, rivals))?
-            .ok_or(EngineError::NoModel(opts.part))?;
+        let primary = LoadedPart::read(store, &me.catalogue, opts.part, true, |m| {
+            columns(m, rivals)
+        })?
+        .ok_or(EngineError::NoModel(opts.part))?;
         let (_, any_auto) = me.allowed(&primary, opts);
         let mut others = Vec::new();
         for p in fused_others(opts, params, any_auto) {
-            if let Some(lp) = LoadedPart::read(store, &me.catalogue, p, |m| columns(m, false))? {
+            if let Some(lp) =
+                LoadedPart::read(store, &me.catalogue, p, false, |m| columns(m, false))?
+            {
                 others.push((p, lp));
             }
         }

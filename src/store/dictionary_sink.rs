@@ -248,6 +248,38 @@ impl Store {
         Ok(Some(v))
     }
 
+    /// The part's stored row map (motion id of each dictionary row), read
+    /// straight into the vector (`None` when the part has none).
+    pub(crate) fn dictionary_ids_direct(&self, part: Part) -> Result<Option<Vec<i64>>, StoreError> {
+        let Some(rowid) = self.blob_rowid(
+            "SELECT rowid FROM dict_rows WHERE part = ?1",
+            params![part.name()],
+        )?
+        else {
+            return Ok(None);
+        };
+        let b = self
+            .conn
+            .blob_open(rusqlite::MAIN_DB, c"dict_rows", c"ids", rowid, true)?;
+        let n = b.len();
+        if !n.is_multiple_of(8) {
+            return Err(StoreError::Corrupt(format!(
+                "dictionary ids of part {part}: {n} bytes, not whole i64 values"
+            )));
+        }
+        let mut v = vec![0i64; n / 8];
+        // SAFETY: the byte view covers exactly `v`'s initialised memory, and
+        // every bit pattern is a valid i64.
+        let bytes = unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<u8>(), n) };
+        b.read_at_exact(bytes, 0)?;
+        if cfg!(target_endian = "big") {
+            for x in &mut v {
+                *x = i64::from_le(*x);
+            }
+        }
+        Ok(Some(v))
+    }
+
     /// The first `n` motion ids of the part's stored row map (`None` when it has
     /// fewer rows or none).
     pub fn dictionary_ids_prefix(

@@ -52,17 +52,6 @@ fn i64s_to_bytes(v: &[i64]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-fn i64s_from_bytes(b: &[u8]) -> Option<Vec<i64>> {
-    if !b.len().is_multiple_of(8) {
-        return None;
-    }
-    Some(
-        b.chunks_exact(8)
-            .map(|c| i64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
-            .collect(),
-    )
-}
-
 /// A part's model with its training description, to be written.
 pub type ModelToWrite<'a> = (Part, &'a TrainingInfo, &'a Model);
 
@@ -175,19 +164,7 @@ impl Store {
 
     /// The row -> motion id map of a part's dictionary.
     pub fn dictionary_ids(&self, part: Part) -> Result<Vec<i64>, StoreError> {
-        let b: Option<Vec<u8>> = self
-            .conn
-            .query_row(
-                "SELECT ids FROM dict_rows WHERE part = ?1",
-                params![part.name()],
-                |r| r.get(0),
-            )
-            .optional()?;
-        match b {
-            None => Ok(Vec::new()),
-            Some(b) => i64s_from_bytes(&b)
-                .ok_or_else(|| StoreError::Corrupt(format!("dictionary ids of part {part}"))),
-        }
+        Ok(self.dictionary_ids_direct(part)?.unwrap_or_default())
     }
 
     /// The blob of a part's dictionary filed under `key`.

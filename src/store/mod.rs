@@ -409,8 +409,19 @@ impl Store {
     /// Every motion's span in id order, handed to `f` one at a time (a
     /// catalogue of 10^6 motions is built without a second list of them).
     /// Returns how many there were.
-    pub fn for_each_motion_span(&self, mut f: impl FnMut(MotionSpan)) -> Result<usize, StoreError> {
-        if let Some(n) = motion_snapshot::for_each(&self.conn, &mut f)? {
+    pub fn for_each_motion_span(&self, f: impl FnMut(MotionSpan)) -> Result<usize, StoreError> {
+        self.for_each_motion_span_sized(|_| (), f)
+    }
+
+    /// [`Store::for_each_motion_span`], telling `size` how many spans follow
+    /// when that is known before the first (from the snapshot blob), so the
+    /// caller can reserve room once.
+    pub fn for_each_motion_span_sized(
+        &self,
+        size: impl FnOnce(usize),
+        mut f: impl FnMut(MotionSpan),
+    ) -> Result<usize, StoreError> {
+        if let Some(n) = motion_snapshot::for_each_sized(&self.conn, size, &mut f)? {
             return Ok(n);
         }
         self.for_each_motion_span_in_table(f)

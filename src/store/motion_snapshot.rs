@@ -97,6 +97,15 @@ pub(crate) fn for_each(
     conn: &Connection,
     f: impl FnMut(MotionSpan),
 ) -> Result<Option<usize>, StoreError> {
+    for_each_sized(conn, |_| (), f)
+}
+
+/// [`for_each`], telling `size` how many spans will follow before the first.
+pub(crate) fn for_each_sized(
+    conn: &Connection,
+    size: impl FnOnce(usize),
+    f: impl FnMut(MotionSpan),
+) -> Result<Option<usize>, StoreError> {
     let stored = conn
         .query_row(
             "SELECT generation, max_id FROM motion_snapshot WHERE id = 1",
@@ -117,9 +126,10 @@ pub(crate) fn for_each(
         })?;
     // Checked whole before any span is handed over, so a damaged blob never
     // hands over half of its spans.
-    if decode_each(&bytes, |_| ()).is_none() {
+    let Some(n) = decode_each(&bytes, |_| ()) else {
         return Ok(None);
-    }
+    };
+    size(n);
     Ok(decode_each(&bytes, f))
 }
 
