@@ -177,3 +177,39 @@ fn check_reports_a_motion_snapshot_that_differs_from_the_table() {
         report.problems
     );
 }
+
+/// A blob whose header is sound but whose spans break off part-way: the
+/// one-pass reader has handed some spans over when it finds out, and must
+/// start over from the table (the catalogue of a search does), not keep them.
+#[test]
+fn motion_snapshot_damaged_part_way_restarts_from_the_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = common::synth_db(dir.path(), 7).0;
+    let clean = {
+        let store = Store::open(&db).unwrap();
+        engine::train(&mut Store::open(&db).unwrap(), &TrainOptions::default()).unwrap();
+        engine::search(&store, "mae geri", &Default::default()).unwrap()
+    };
+    let c = rusqlite::Connection::open(&db).unwrap();
+    c.execute_batch("UPDATE motion_snapshot SET bytes = substr(bytes, 1, length(bytes) - 3)")
+        .unwrap();
+    drop(c);
+    let store = Store::open(&db).unwrap();
+    let got = std::cell::RefCell::new(Vec::new());
+    let mut starts = Vec::new();
+    store
+        .for_each_motion_span_restartable(
+            |n| {
+                starts.push(n);
+                got.borrow_mut().clear();
+            },
+            |m| got.borrow_mut().push(key(m)),
+        )
+        .unwrap();
+    let (_, table) = read_both(&store);
+    assert_eq!(got.into_inner(), table);
+    assert_eq!(starts.len(), 2, "one attempt on the blob, one on the table");
+    assert_eq!(starts[1], None);
+    let again = engine::search(&store, "mae geri", &Default::default()).unwrap();
+    assert_eq!(again.hits, clean.hits);
+}

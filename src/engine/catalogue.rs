@@ -38,7 +38,6 @@ struct MotionEntry {
     start: i64,
     end: i64,
     part: Part,
-    name: Option<Box<str>>,
     source: MotionSource,
 }
 
@@ -92,6 +91,9 @@ impl IdIndex {
 pub(crate) struct Catalogue {
     takes: Vec<TakeEntry>,
     motions: Vec<MotionEntry>,
+    /// `(index into motions, name)` of every named motion (the labelled
+    /// ones), by index: a million candidates carry no name field.
+    names: Vec<(u32, Box<str>)>,
     by_id: IdIndex,
     /// Every collection's name (also those without motions), by index.
     collections: Vec<String>,
@@ -133,38 +135,51 @@ impl Catalogue {
         // Motions come in id order, mostly in runs of one take's: the last
         // take's index is reused instead of hashing its id again.
         let mut last: Option<(i64, u32)> = None;
-        let motions = std::cell::RefCell::new(std::mem::take(&mut cat.motions));
-        store.for_each_motion_span_sized(
-            |n| motions.borrow_mut().reserve_exact(n),
-            |m| {
-                let take = match last {
-                    Some((id, at)) if id == m.take => at,
-                    _ => match take_at.get(&m.take) {
-                        Some(&at) => {
-                            last = Some((m.take, at));
-                            at
-                        }
-                        // A motion without its take (never after a committed write).
-                        None => return,
-                    },
-                };
-                let mut motions = motions.borrow_mut();
-                let at = motions.len() as u32;
-                if m.source == MotionSource::Manual {
-                    cat.takes[take as usize].labelled.push(at);
-                }
-                motions.push(MotionEntry {
-                    id: m.id,
-                    take,
-                    start: m.frames.0,
-                    end: m.frames.1,
-                    part: m.part,
-                    name: m.name.map(String::into_boxed_str),
-                    source: m.source,
-                });
-            },
-        )?;
+        let motions = std::cell::RefCell::new(Vec::new());
+        let names = std::cell::RefCell::new(Vec::new());
+        let labelled = std::cell::RefCell::new(vec![Vec::new(); cat.takes.len()]);
+        // (Re)start: what an earlier attempt handed over is dropped.
+        let start = |n: Option<usize>| {
+            let mut m = motions.borrow_mut();
+            m.clear();
+            m.reserve_exact(n.unwrap_or(0));
+            names.borrow_mut().clear();
+            labelled.borrow_mut().iter_mut().for_each(Vec::clear);
+        };
+        store.for_each_motion_span_restartable(start, |m| {
+            let take = match last {
+                Some((id, at)) if id == m.take => at,
+                _ => match take_at.get(&m.take) {
+                    Some(&at) => {
+                        last = Some((m.take, at));
+                        at
+                    }
+                    // A motion without its take (never after a committed write).
+                    None => return,
+                },
+            };
+            let mut motions = motions.borrow_mut();
+            let at = motions.len() as u32;
+            if m.source == MotionSource::Manual {
+                labelled.borrow_mut()[take as usize].push(at);
+            }
+            if let Some(name) = m.name {
+                names.borrow_mut().push((at, name.into_boxed_str()));
+            }
+            motions.push(MotionEntry {
+                id: m.id,
+                take,
+                start: m.frames.0,
+                end: m.frames.1,
+                part: m.part,
+                source: m.source,
+            });
+        })?;
         cat.motions = motions.into_inner();
+        cat.names = names.into_inner();
+        for (t, l) in cat.takes.iter_mut().zip(labelled.into_inner()) {
+            t.labelled = l;
+        }
         cat.by_id = IdIndex::new(cat.motions.iter().map(|m| m.id));
         Ok(cat)
     }
@@ -181,6 +196,14 @@ impl Catalogue {
 
     fn entry(&self, id: i64) -> Option<&MotionEntry> {
         self.by_id.get(id).map(|i| &self.motions[i as usize])
+    }
+
+    /// The name of the motion at catalogue index `at`, if it has one.
+    fn name_at(&self, at: u32) -> Option<&str> {
+        self.names
+            .binary_search_by_key(&at, |(i, _)| *i)
+            .ok()
+            .map(|k| &*self.names[k].1)
     }
 
     /// The catalogue index of motion `id` (dense: `0..len`).
@@ -255,10 +278,10 @@ impl Catalogue {
         self.takes[m.take as usize]
             .labelled
             .iter()
-            .map(|&i| &self.motions[i as usize])
-            .filter_map(|l| {
+            .filter_map(|&i| {
+                let l = &self.motions[i as usize];
                 let o = l.end.min(m.end) + 1 - l.start.max(m.start);
-                Some((o, l.id, l.name.as_deref()?))
+                Some((o, l.id, self.name_at(i)?))
             })
             .filter(|(o, _, _)| 2 * o >= len)
             .max_by_key(|(o, id, _)| (*o, *id))
@@ -270,9 +293,11 @@ impl Catalogue {
     pub(crate) fn hits(&self, ranked: Vec<super::search::Ranked>) -> Vec<SearchHit> {
         let mut out = Vec::with_capacity(ranked.len());
         for (id, score, explain) in ranked {
-            let Some(m) = self.entry(id) else {
+            let Some(at) = self.by_id.get(id) else {
                 continue;
             };
+            let m = &self.motions[at as usize];
+            let name = self.name_at(at);
             let t = &self.takes[m.take as usize];
             let within = match m.source {
                 MotionSource::Auto => self.within(m),
@@ -280,7 +305,7 @@ impl Catalogue {
             };
             out.push(SearchHit {
                 rank: out.len() + 1,
-                label: motion_label(m.name.as_deref(), m.source, within),
+                label: motion_label(name, m.source, within),
                 take_stem: t.stem.clone(),
                 seconds: self.seconds(m),
                 motion: m.id,
@@ -291,7 +316,7 @@ impl Catalogue {
                 start_frame: m.start,
                 end_frame: m.end,
                 part: m.part,
-                name: m.name.as_deref().map(str::to_string),
+                name: name.map(str::to_string),
                 source: m.source,
                 score,
                 explain,

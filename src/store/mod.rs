@@ -409,21 +409,28 @@ impl Store {
     /// Every motion's span in id order, handed to `f` one at a time (a
     /// catalogue of 10^6 motions is built without a second list of them).
     /// Returns how many there were.
-    pub fn for_each_motion_span(&self, f: impl FnMut(MotionSpan)) -> Result<usize, StoreError> {
-        self.for_each_motion_span_sized(|_| (), f)
-    }
-
-    /// [`Store::for_each_motion_span`], telling `size` how many spans follow
-    /// when that is known before the first (from the snapshot blob), so the
-    /// caller can reserve room once.
-    pub fn for_each_motion_span_sized(
-        &self,
-        size: impl FnOnce(usize),
-        mut f: impl FnMut(MotionSpan),
-    ) -> Result<usize, StoreError> {
-        if let Some(n) = motion_snapshot::for_each_sized(&self.conn, size, &mut f)? {
+    pub fn for_each_motion_span(&self, mut f: impl FnMut(MotionSpan)) -> Result<usize, StoreError> {
+        if let Some(n) = motion_snapshot::for_each(&self.conn, &mut f)? {
             return Ok(n);
         }
+        self.for_each_motion_span_in_table(f)
+    }
+
+    /// [`Store::for_each_motion_span`] in one pass, for a caller that can
+    /// start over: `start` is called before the first span of each attempt
+    /// (with the count of spans to follow when it is known) and must drop
+    /// whatever the attempt before handed over. A snapshot blob found damaged
+    /// part-way is abandoned for the table that way, with no second pass
+    /// over a sound one.
+    pub fn for_each_motion_span_restartable(
+        &self,
+        mut start: impl FnMut(Option<usize>),
+        mut f: impl FnMut(MotionSpan),
+    ) -> Result<usize, StoreError> {
+        if let Some(n) = motion_snapshot::for_each_restartable(&self.conn, &mut start, &mut f)? {
+            return Ok(n);
+        }
+        start(None);
         self.for_each_motion_span_in_table(f)
     }
 

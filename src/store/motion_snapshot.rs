@@ -92,20 +92,41 @@ pub(crate) fn write(conn: &Connection) -> Result<(), StoreError> {
 
 /// Calls `f` with every span of the blob when it is current; `Ok(None)` when
 /// there is none, it is stale or it does not decode (the caller reads the
-/// table), `Ok(Some(n))` after `n` spans.
+/// table), `Ok(Some(n))` after `n` spans. The blob is checked whole before
+/// the first span is handed over, so a damaged one hands over none.
 pub(crate) fn for_each(
     conn: &Connection,
-    f: impl FnMut(MotionSpan),
+    mut f: impl FnMut(MotionSpan),
 ) -> Result<Option<usize>, StoreError> {
-    for_each_sized(conn, |_| (), f)
+    let Some(bytes) = current_bytes(conn)? else {
+        return Ok(None);
+    };
+    if decode_each(&bytes, |_| ()).is_none() {
+        return Ok(None);
+    }
+    Ok(decode_each(&bytes, &mut f))
 }
 
-/// [`for_each`], telling `size` how many spans will follow before the first.
-pub(crate) fn for_each_sized(
+/// [`for_each`] in one pass: `start` is called with the blob's span count
+/// before the first span; a blob found damaged part-way gives `Ok(None)`
+/// after some spans were handed over (the caller starts over from the table).
+pub(crate) fn for_each_restartable(
     conn: &Connection,
-    size: impl FnOnce(usize),
-    f: impl FnMut(MotionSpan),
+    start: &mut impl FnMut(Option<usize>),
+    f: &mut impl FnMut(MotionSpan),
 ) -> Result<Option<usize>, StoreError> {
+    let Some(bytes) = current_bytes(conn)? else {
+        return Ok(None);
+    };
+    let Some(n) = span_count(&bytes) else {
+        return Ok(None);
+    };
+    start(Some(n));
+    Ok(decode_each(&bytes, f))
+}
+
+/// The blob when it is there and its stamp is the table's.
+fn current_bytes(conn: &Connection) -> Result<Option<Vec<u8>>, StoreError> {
     let stored = conn
         .query_row(
             "SELECT generation, max_id FROM motion_snapshot WHERE id = 1",
@@ -120,17 +141,11 @@ pub(crate) fn for_each_sized(
     if stamp != table_stamp(conn)? {
         return Ok(None);
     }
-    let bytes: Vec<u8> =
-        conn.query_row("SELECT bytes FROM motion_snapshot WHERE id = 1", [], |r| {
-            r.get(0)
-        })?;
-    // Checked whole before any span is handed over, so a damaged blob never
-    // hands over half of its spans.
-    let Some(n) = decode_each(&bytes, |_| ()) else {
-        return Ok(None);
-    };
-    size(n);
-    Ok(decode_each(&bytes, f))
+    Ok(Some(conn.query_row(
+        "SELECT bytes FROM motion_snapshot WHERE id = 1",
+        [],
+        |r| r.get(0),
+    )?))
 }
 
 /// Builds the blob a span at a time.
@@ -179,18 +194,24 @@ pub(crate) fn decode(b: &[u8]) -> Option<Vec<MotionSpan>> {
     Some(spans)
 }
 
-/// Calls `f` with each span of a blob in order; `None` (after calling it for
-/// the spans before the damage) when it is not one this build wrote whole.
-fn decode_each(b: &[u8], mut f: impl FnMut(MotionSpan)) -> Option<usize> {
+/// The span count of a blob's header (`None`: not a blob of this version, or
+/// a count its length cannot hold, each span taking at least 5 bytes).
+fn span_count(b: &[u8]) -> Option<usize> {
     if b.len() < 13 || &b[..4] != MAGIC || b[4] != VERSION {
         return None;
     }
     let n = u64::from_le_bytes(b[5..13].try_into().ok()?);
-    let mut r = Reader { b, at: 13 };
-    // Each row takes at least 5 bytes: a count beyond that is damage.
     if n > (b.len() as u64) / 5 + 1 {
         return None;
     }
+    usize::try_from(n).ok()
+}
+
+/// Calls `f` with each span of a blob in order; `None` (after calling it for
+/// the spans before the damage) when it is not one this build wrote whole.
+fn decode_each(b: &[u8], mut f: impl FnMut(MotionSpan)) -> Option<usize> {
+    let n = span_count(b)?;
+    let mut r = Reader { b, at: 13 };
     let (mut id, mut take) = (0i64, 0i64);
     for _ in 0..n {
         id = id.wrapping_add(r.signed()?);
@@ -223,7 +244,7 @@ fn decode_each(b: &[u8], mut f: impl FnMut(MotionSpan)) -> Option<usize> {
             source,
         });
     }
-    (r.at == b.len()).then_some(n as usize)
+    (r.at == b.len()).then_some(n)
 }
 
 fn put_unsigned(out: &mut Vec<u8>, mut v: u64) {
