@@ -47,6 +47,7 @@ pub mod engine;
 pub mod eval;
 pub mod features;
 pub mod formats;
+pub mod huge_pages;
 pub mod index;
 pub mod ingest;
 pub mod linalg;

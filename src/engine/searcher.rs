@@ -312,6 +312,13 @@ impl Searcher {
     fn map(&self, primary: Part, other: Part) -> Arc<RowMap> {
         let mut maps = self.maps.lock().unwrap_or_else(PoisonError::into_inner);
         Arc::clone(maps.entry((primary, other)).or_insert_with(|| {
+            let (p, o) = (&self.parts[&primary].ids, &self.parts[&other].ids);
+            // Stored row maps list their ids ascending: one merge of the two
+            // lists, no lookup per row.
+            if let Some(rows) = merge_rows(p, o) {
+                let runs = crate::rank::consecutive_runs(&rows);
+                return Arc::new(RowMap { rows, runs });
+            }
             // Through the catalogue's dense motion numbers, not a hash per row.
             let mut at = vec![u32::MAX; self.catalogue.len()];
             for (r, &id) in self.parts[&other].ids.iter().enumerate() {
@@ -505,6 +512,29 @@ fn explain(
         .collect())
 }
 
+/// `other`'s row of each of `primary`'s ids (`u32::MAX`: not there), by
+/// merging the two lists; `None` unless both are strictly ascending (then the
+/// caller maps through the catalogue).
+fn merge_rows(primary: &[i64], other: &[i64]) -> Option<Vec<u32>> {
+    let ascending = |v: &[i64]| v.windows(2).all(|w| w[0] < w[1]);
+    if !ascending(primary) || !ascending(other) || other.len() > u32::MAX as usize {
+        return None;
+    }
+    let mut out = Vec::with_capacity(primary.len());
+    let mut j = 0;
+    for &id in primary {
+        while j < other.len() && other[j] < id {
+            j += 1;
+        }
+        out.push(if other.get(j) == Some(&id) {
+            j as u32
+        } else {
+            u32::MAX
+        });
+    }
+    Some(out)
+}
+
 /// `ranges` sorted by start, overlapping or touching ones joined.
 fn merge_ranges(ranges: Vec<Range<u32>>) -> Vec<Range<u32>> {
     let mut out: Vec<Range<u32>> = Vec::with_capacity(ranges.len());
@@ -519,4 +549,31 @@ fn merge_ranges(ranges: Vec<Range<u32>>) -> Vec<Range<u32>> {
 
 fn ms(t0: std::time::Instant) -> f64 {
     t0.elapsed().as_secs_f64() * 1e3
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge_rows;
+    use proptest::prelude::*;
+    use std::collections::HashMap;
+
+    proptest! {
+        /// The merge maps each id to its row in the other list exactly as a
+        /// lookup by id does, and refuses lists that are not ascending.
+        #[test]
+        fn merged_row_map_equals_a_lookup(
+            a in proptest::collection::btree_set(0i64..400, 0..200),
+            b in proptest::collection::btree_set(0i64..400, 0..200),
+        ) {
+            let (a, b): (Vec<i64>, Vec<i64>) = (a.into_iter().collect(), b.into_iter().collect());
+            let at: HashMap<i64, u32> = b.iter().enumerate().map(|(r, &id)| (id, r as u32)).collect();
+            let want: Vec<u32> = a.iter().map(|id| at.get(id).copied().unwrap_or(u32::MAX)).collect();
+            prop_assert_eq!(merge_rows(&a, &b), Some(want));
+            if b.len() > 1 {
+                let mut shuffled = b.clone();
+                shuffled.swap(0, 1);
+                prop_assert_eq!(merge_rows(&a, &shuffled), None);
+            }
+        }
+    }
 }

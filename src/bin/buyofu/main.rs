@@ -17,6 +17,11 @@ mod cmd_words;
 mod output;
 
 use args::{Cli, Command};
+
+/// Large vectors (columns, row maps, the catalogue) on transparent huge pages:
+/// a cold query at 10^6 candidates spent half its time faulting 4 KiB pages.
+#[global_allocator]
+static ALLOC: buyofu::huge_pages::HugePageAlloc = buyofu::huge_pages::HugePageAlloc;
 use std::process::ExitCode;
 
 /// An argument that parsed but is out of range: exit 2, like clap's own errors.
