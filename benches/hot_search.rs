@@ -13,6 +13,10 @@
 
 mod common;
 
+/// The allocator the `buyofu` binary (and so its server) runs with.
+#[global_allocator]
+static ALLOC: buyofu::huge_pages::HugePageAlloc = buyofu::huge_pages::HugePageAlloc;
+
 use buyofu::engine::{SearchOptions, Searcher};
 use buyofu::features::Part;
 use buyofu::store::{MotionSource, OpenMode, Store};

@@ -15,6 +15,10 @@ use criterion::{Criterion, criterion_group, criterion_main};
 
 mod common;
 
+/// The allocator the `buyofu` binary (and so its server) runs with.
+#[global_allocator]
+static ALLOC: buyofu::huge_pages::HugePageAlloc = buyofu::huge_pages::HugePageAlloc;
+
 fn bench(c: &mut Criterion) {
     let mut rng = common::Rng(17);
     // Axes fitted on 2,000 rows with 200 profile classes and 1,755 feature values

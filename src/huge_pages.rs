@@ -30,8 +30,11 @@ pub struct HugePageAlloc;
 #[cfg(target_os = "linux")]
 fn advise(ptr: *mut u8, size: usize) {
     unsafe extern "C" {
-        fn madvise(addr: *mut std::ffi::c_void, len: usize, advice: std::ffi::c_int)
-        -> std::ffi::c_int;
+        fn madvise(
+            addr: *mut std::ffi::c_void,
+            len: usize,
+            advice: std::ffi::c_int,
+        ) -> std::ffi::c_int;
     }
     /// `MADV_HUGEPAGE` of Linux's `<sys/mman.h>`.
     const MADV_HUGEPAGE: std::ffi::c_int = 14;
@@ -97,7 +100,12 @@ mod tests {
     #[test]
     fn huge_page_alloc_keeps_contents_through_alloc_and_realloc() {
         let a = HugePageAlloc;
-        for (size, align) in [(64, 8), (HUGE_MIN_BYTES, 64), (9 << 20, 4096), (3 << 20, 16)] {
+        for (size, align) in [
+            (64, 8),
+            (HUGE_MIN_BYTES, 64),
+            (9 << 20, 4096),
+            (3 << 20, 16),
+        ] {
             let layout = Layout::from_size_align(size, align).unwrap();
             // SAFETY: a non-zero layout; the block is written only within
             // its size and freed with the layout it has at that point.
@@ -111,10 +119,18 @@ mod tests {
                 let bigger = size * 2 + 12345;
                 let q = a.realloc(p, layout, bigger);
                 assert!(!q.is_null());
-                assert!((0..size).step_by(4093).all(|i| *q.add(i) == (i % 251) as u8));
+                assert!(
+                    (0..size)
+                        .step_by(4093)
+                        .all(|i| *q.add(i) == (i % 251) as u8)
+                );
                 let grown = Layout::from_size_align(bigger, align).unwrap();
                 let r = a.realloc(q, grown, size / 2 + 1);
-                assert!((0..size / 2).step_by(4093).all(|i| *r.add(i) == (i % 251) as u8));
+                assert!(
+                    (0..size / 2)
+                        .step_by(4093)
+                        .all(|i| *r.add(i) == (i % 251) as u8)
+                );
                 a.dealloc(r, Layout::from_size_align(size / 2 + 1, align).unwrap());
             }
         }
