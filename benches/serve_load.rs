@@ -10,6 +10,10 @@
 //! Run: `cargo bench --bench serve_load`.
 
 mod common;
+
+/// The allocator the `buyofu` binary (and so its server) runs with.
+#[global_allocator]
+static ALLOC: buyofu::huge_pages::HugePageAlloc = buyofu::huge_pages::HugePageAlloc;
 #[path = "../tests/common/http.rs"]
 mod http;
 
