@@ -472,6 +472,63 @@ fn a_panicking_handler_is_a_500_and_the_server_stays_up() {
     assert_eq!(get(s.addr, "/api/search?q=walk+left").status, 200);
 }
 
+/// "More like this" loads the part's gallery once per committed state and
+/// answers later queries from it, exactly as the CLI answers them; after
+/// another process commits, the next query loads the new state's gallery and
+/// answers as the CLI does on it (a kept gallery of the old state would give
+/// the removed take's motions, or fail on them).
+#[test]
+fn more_like_this_gallery_is_kept_per_committed_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained(dir.path());
+    let s = serve(&db);
+    let loads = |s: &Server| get(s.addr, "/api/status").json()["like_galleries_loaded"].clone();
+    assert_eq!(loads(&s), 0);
+    let like = |s: &Server, id: i64| {
+        let r = get(s.addr, &format!("/api/search?like={id}&top=5&explain=1"));
+        assert_eq!(r.status, 200, "{}", r.text());
+        untimed(r.json())
+    };
+    let cli = |id: i64| {
+        untimed(cli_json(
+            &db,
+            &[
+                "search",
+                "--like",
+                &id.to_string(),
+                "--top",
+                "5",
+                "--explain",
+                "--json",
+            ],
+        ))
+    };
+    assert_eq!(like(&s, 2), cli(2));
+    assert_eq!(like(&s, 3), cli(3));
+    assert_eq!(like(&s, 2), cli(2));
+    assert_eq!(loads(&s), 1, "one gallery for three queries of one state");
+    // Another process removes the take of motion 3: the next query sees it gone.
+    let take = cli_json(&db, &["show", "3", "--json"])["take"]["id"].clone();
+    let o = bin()
+        .arg("--db")
+        .arg(&db)
+        .args(["remove", "--take", &take.to_string()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let after = like(&s, 2);
+    assert_eq!(after, cli(2));
+    assert_eq!(loads(&s), 2);
+    assert!(
+        after["hits"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|h| h["take"] != take),
+        "a hit of the removed take {take}: {after}"
+    );
+}
+
 #[test]
 fn serving_never_writes_and_sees_other_processes_commits() {
     let dir = tempfile::tempdir().unwrap();

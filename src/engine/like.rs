@@ -201,6 +201,103 @@ pub fn search_like(
     )
 }
 
+/// What a query by example reads of one part, loaded once: the model, the
+/// dictionary, every indexed motion's record in row order, the gallery's two
+/// views and its compact table. At 10^6 candidates this is the slow part of a
+/// query (1.6-2 s); a server keeps one per committed state
+/// ([`crate::store::DataStamp`]) and answers each "more like this" from it.
+#[derive(Debug)]
+pub struct LikeGallery {
+    part: crate::features::Part,
+    method: LikeMethod,
+    model: Model,
+    params: FeatureParams,
+    dict: Dictionary,
+    ids: Vec<i64>,
+    /// The record of each dictionary row.
+    recs: Vec<MotionRecord>,
+    scale: FeatureScale,
+    views: Views,
+    table: CompactTable,
+    load_ms: f64,
+}
+
+impl LikeGallery {
+    /// Loads part `part`'s gallery for `method` (call inside the read
+    /// snapshot the searches will use, or keep it with the snapshot's
+    /// [`Store::data_stamp`]).
+    pub fn load(
+        store: &Store,
+        part: crate::features::Part,
+        method: LikeMethod,
+    ) -> Result<LikeGallery, EngineError> {
+        let t_load = std::time::Instant::now();
+        let Some((model, info)) = store.model(part)? else {
+            return Err(EngineError::NoModel(part));
+        };
+        let params: FeatureParams = info.features.clone();
+        let (dict, ids) = store.dictionary(part, &model, None)?;
+        let mut by_id: BTreeMap<i64, MotionRecord> = store
+            .motions(&MotionFilter::default())?
+            .into_iter()
+            .map(|m| (m.id, m))
+            .collect();
+        let recs: Vec<MotionRecord> = ids
+            .iter()
+            .map(|id| {
+                by_id.remove(id).ok_or_else(|| {
+                    EngineError::Store(crate::store::StoreError::Corrupt(format!(
+                        "dictionary row of motion {id}, which is not stored"
+                    )))
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        drop(by_id);
+        // The profile method ranks by dictionary rows alone: the gallery's
+        // feature vectors (1,755 values a motion, every take read) are computed
+        // only for a method that reads them. A profile-only gallery carries one
+        // zero shape value a row, which the profile's scores never read.
+        let (feats, dim) = if method == LikeMethod::Profile {
+            (vec![0f32; recs.len()], 1)
+        } else {
+            let refs: Vec<&MotionRecord> = recs.iter().collect();
+            motion_features(store, &refs, part, &params)?
+        };
+        let scale = FeatureScale::fit(&feats, dim);
+        let views = Views::new(&model, &dict, &feats, dim, &scale)?;
+        drop(feats);
+        let table = CompactTable::build(&views)?;
+        Ok(LikeGallery {
+            part,
+            method,
+            model,
+            params,
+            dict,
+            ids,
+            recs,
+            scale,
+            views,
+            table,
+            load_ms: t_load.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+
+    /// The part it ranks.
+    pub fn part(&self) -> crate::features::Part {
+        self.part
+    }
+
+    /// The similarity it was loaded for.
+    pub fn method(&self) -> LikeMethod {
+        self.method
+    }
+
+    /// Milliseconds the load took.
+    pub fn load_ms(&self) -> f64 {
+        self.load_ms
+    }
+}
+
 /// Answers a query by example with a chosen similarity and refinement (`None`:
 /// the compact scan's order).
 pub fn search_like_with(
@@ -212,35 +309,53 @@ pub fn search_like_with(
 ) -> Result<SearchOutput, EngineError> {
     super::check_collections(store, &opts.collections)?;
     opts.check()?;
-    let Some((model, info)) = store.model(opts.part)? else {
-        return Err(EngineError::NoModel(opts.part));
-    };
-    let params: FeatureParams = info.features.clone();
+    let gallery = LikeGallery::load(store, opts.part, method)?;
+    search_like_in(
+        store,
+        &gallery,
+        example,
+        opts,
+        refine_how,
+        gallery.load_ms(),
+    )
+}
+
+/// Answers a query by example from a loaded gallery (of `opts.part`, loaded
+/// from the same committed state as `store`'s snapshot), with the gallery's
+/// similarity and refinement `refine_how`. Its `load_ms` is
+/// `gallery_load_ms` (the gallery's [`LikeGallery::load_ms`] when it was
+/// loaded for this query, 0 for one kept from an earlier query) plus the
+/// example's preparation.
+pub fn search_like_in(
+    store: &Store,
+    gallery: &LikeGallery,
+    example: &LikeExample,
+    opts: &SearchOptions,
+    refine_how: Option<Refine>,
+    gallery_load_ms: f64,
+) -> Result<SearchOutput, EngineError> {
+    super::check_collections(store, &opts.collections)?;
+    opts.check()?;
+    if gallery.part != opts.part {
+        return Err(EngineError::Param {
+            name: "part",
+            expected: format!("{} (the part the gallery was loaded for)", gallery.part),
+        });
+    }
+    let LikeGallery {
+        method,
+        model,
+        params,
+        dict,
+        ids,
+        recs,
+        scale,
+        views,
+        table,
+        ..
+    } = gallery;
+    let (method, gallery) = (*method, views);
     let t_load = std::time::Instant::now();
-    let (dict, ids) = store.dictionary(opts.part, &model, None)?;
-    let all = store.motions(&MotionFilter::default())?;
-    let by_id: BTreeMap<i64, &MotionRecord> = all.iter().map(|m| (m.id, m)).collect();
-    let recs: Vec<&MotionRecord> = ids
-        .iter()
-        .map(|id| {
-            by_id.get(id).copied().ok_or_else(|| {
-                EngineError::Store(crate::store::StoreError::Corrupt(format!(
-                    "dictionary row of motion {id}, which is not stored"
-                )))
-            })
-        })
-        .collect::<Result<_, _>>()?;
-    // The profile method ranks by dictionary rows alone: the gallery's
-    // feature vectors (1,755 values a motion, every take read) are computed
-    // only for a method that reads them. A profile-only gallery carries one
-    // zero shape value a row, which the profile's scores never read.
-    let (feats, dim) = if method == LikeMethod::Profile {
-        (vec![0f32; recs.len()], 1)
-    } else {
-        motion_features(store, &recs, opts.part, &params)?
-    };
-    let scale = FeatureScale::fit(&feats, dim);
-    let gallery = Views::new(&model, &dict, &feats, dim, &scale)?;
     let ex = match example {
         LikeExample::Motion(id) => {
             let m = store.motion(*id)?.ok_or(EngineError::Store(
@@ -249,8 +364,8 @@ pub fn search_like_with(
             let (profile, shape) = match ids.iter().position(|x| x == id) {
                 Some(r) => (gallery.profile(r).to_vec(), gallery.shape(r).to_vec()),
                 None => {
-                    let (x, _) = motion_features(store, &[&m], opts.part, &params)?;
-                    views_of_features(&model, &x, &scale)?
+                    let (x, _) = motion_features(store, &[&m], opts.part, params)?;
+                    views_of_features(model, &x, scale)?
                 }
             };
             let poses = stored_poses(store, &[&m])?.remove(0);
@@ -273,7 +388,7 @@ pub fn search_like_with(
             frames,
         } => {
             let (profile, shape, used, poses) =
-                file_example(&model, &params, &scale, opts.part, path, skeleton, *frames)?;
+                file_example(model, params, scale, opts.part, path, skeleton, *frames)?;
             Example {
                 profile,
                 shape,
@@ -283,8 +398,7 @@ pub fn search_like_with(
             }
         }
     };
-    let table = CompactTable::build(&gallery)?;
-    let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
+    let load_ms = gallery_load_ms + t_load.elapsed().as_secs_f64() * 1e3;
     let t0 = std::time::Instant::now();
     let allowed: Option<HashSet<i64>> = if opts.collections.is_empty() && opts.source.is_none() {
         None
@@ -323,7 +437,7 @@ pub fn search_like_with(
         opts.top
     }
     .max(top_refined);
-    let classes = profile_classes(&model);
+    let classes = profile_classes(model);
     // DTW costs of the refined rows, kept across fetches (row -> cost).
     let mut costs: BTreeMap<usize, f64> = BTreeMap::new();
     let mut refine_ms = 0.0;
@@ -342,7 +456,7 @@ pub fn search_like_with(
                 .map(|h| h.row as usize)
                 .filter(|r| !costs.contains_key(r))
                 .collect();
-            let motions: Vec<&MotionRecord> = missing.iter().map(|&r| recs[r]).collect();
+            let motions: Vec<&MotionRecord> = missing.iter().map(|&r| &recs[r]).collect();
             for (r, poses) in missing.iter().zip(stored_poses(store, &motions)?) {
                 costs.insert(*r, dtw(&ex.poses, &poses, BAND));
             }
@@ -370,7 +484,7 @@ pub fn search_like_with(
             .map(|&(r, key)| {
                 let ex_items = opts
                     .explain
-                    .then(|| explain(method, &model, &classes, &dict, &gallery, &ex, r, opts.part));
+                    .then(|| explain(method, model, &classes, dict, gallery, &ex, r, opts.part));
                 (ids[r], key, ex_items)
             })
             .collect();

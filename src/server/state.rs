@@ -10,10 +10,11 @@
 //! page starts explaining what to run and works once the data is there.
 
 use super::error::ApiError;
+use crate::engine::like::{LikeExample, LikeGallery};
 use crate::engine::vocabulary::Vocabulary;
 use crate::engine::{EngineError, SearchOptions, SearchOutput, Searcher};
 use crate::features::Part;
-use crate::store::{OpenMode, Store, failpoint};
+use crate::store::{DataStamp, OpenMode, Store, failpoint};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -48,6 +49,14 @@ struct Hot {
     searcher: Option<Arc<Searcher>>,
 }
 
+/// The "more like this" gallery of one part, with the committed state it was
+/// loaded from.
+#[derive(Debug)]
+struct LikeCache {
+    stamp: DataStamp,
+    gallery: Arc<LikeGallery>,
+}
+
 /// The file's (device, inode), or `None` when it is missing.
 fn file_id(path: &Path) -> Option<(u64, u64)> {
     #[cfg(unix)]
@@ -68,6 +77,11 @@ pub struct AppState {
     slots: Vec<Mutex<Slot>>,
     next: AtomicUsize,
     hot: Mutex<Hot>,
+    /// The last "more like this" gallery (one part at a time: at 10^6
+    /// candidates it holds about 0.6 GB).
+    like: Mutex<Option<LikeCache>>,
+    /// Galleries loaded so far (`/api/status` reports it).
+    like_loads: AtomicUsize,
     request_timeout: Duration,
 }
 
@@ -81,6 +95,8 @@ impl AppState {
                 .collect(),
             next: AtomicUsize::new(0),
             hot: Mutex::new(Hot::default()),
+            like: Mutex::new(None),
+            like_loads: AtomicUsize::new(0),
             request_timeout,
         }
     }
@@ -217,6 +233,69 @@ impl AppState {
                 Ok(s)
             }
         }
+    }
+
+    /// "More like this" stored motion `id`, from the gallery kept for the
+    /// committed state `store`'s snapshot reads (loaded, and kept, when there
+    /// is none for that state and part: the first query after a commit pays
+    /// the load, 1.6-2 s at 10^6 candidates, the others about 50 ms).
+    ///
+    /// The gallery is matched by the state's [`DataStamp`] read inside this
+    /// request's snapshot, so a request never mixes a gallery of one state
+    /// with motions or poses of another, whichever connection it runs on.
+    pub fn like(
+        &self,
+        store: &Store,
+        id: i64,
+        opts: &SearchOptions,
+    ) -> Result<SearchOutput, EngineError> {
+        let stamp = store.data_stamp()?;
+        let method = crate::index::similar::DEFAULT_METHOD;
+        // Held while loading: concurrent first queries wait for one load
+        // instead of each holding a gallery.
+        let mut guard = self.like.lock().unwrap_or_else(|p| {
+            let mut g = p.into_inner();
+            *g = None;
+            g
+        });
+        let (gallery, load_ms) = match &*guard {
+            Some(c)
+                if c.stamp == stamp
+                    && c.gallery.part() == opts.part
+                    && c.gallery.method() == method =>
+            {
+                (Arc::clone(&c.gallery), 0.0)
+            }
+            _ => {
+                // Drop the old one first: two galleries at once would double the memory.
+                *guard = None;
+                crate::engine::check_collections(store, &opts.collections)?;
+                opts.check()?;
+                let g = Arc::new(LikeGallery::load(store, opts.part, method)?);
+                self.like_loads.fetch_add(1, Ordering::Relaxed);
+                let ms = g.load_ms();
+                *guard = Some(LikeCache {
+                    stamp,
+                    gallery: Arc::clone(&g),
+                });
+                (g, ms)
+            }
+        };
+        drop(guard);
+        crate::engine::like::search_like_in(
+            store,
+            &gallery,
+            &LikeExample::Motion(id),
+            opts,
+            crate::index::refine::DEFAULT_REFINE,
+            load_ms,
+        )
+    }
+
+    /// How many "more like this" galleries were loaded since the start (one
+    /// per committed state and part asked for).
+    pub fn like_loads(&self) -> usize {
+        self.like_loads.load(Ordering::Relaxed)
     }
 
     /// The vocabulary of `part`, from the connection's cache when the data

@@ -159,6 +159,7 @@ impl Store {
             )));
         }
         let name = part.name();
+        super::generation::bump(&self.conn, super::generation::INDEX)?;
         self.conn
             .execute("DELETE FROM dict_columns WHERE part = ?1", params![name])?;
         self.conn

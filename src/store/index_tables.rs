@@ -57,6 +57,7 @@ pub type ModelToWrite<'a> = (Part, &'a TrainingInfo, &'a Model);
 
 /// Replaces every model and dictionary by `models` (no dictionaries yet).
 fn write_models(tx: &Connection, models: &[ModelToWrite<'_>]) -> Result<(), StoreError> {
+    super::generation::bump(tx, super::generation::INDEX)?;
     tx.execute("DELETE FROM models", [])?;
     tx.execute("DELETE FROM dict_rows", [])?;
     tx.execute("DELETE FROM dict_columns", [])?;
@@ -82,6 +83,7 @@ fn write_dictionary(
     ids: &[i64],
     dict: &Dictionary,
 ) -> Result<(), StoreError> {
+    super::generation::bump(tx, super::generation::INDEX)?;
     tx.execute(
         "DELETE FROM dict_columns WHERE part = ?1",
         params![part.name()],

@@ -11,6 +11,7 @@ mod candidates;
 pub mod dictionary_sink;
 pub mod error;
 pub mod failpoint;
+mod generation;
 pub mod index_tables;
 mod maintenance;
 mod motion_snapshot;
@@ -22,6 +23,7 @@ mod writes;
 
 pub use dictionary_sink::DictionarySink;
 pub use error::StoreError;
+pub use generation::DataStamp;
 pub use index_tables::{ModelToWrite, StoredIndex};
 pub use records::*;
 
@@ -203,7 +205,7 @@ impl Store {
     /// snapshot now unless [`Store::atomically`] will before it commits.
     /// Returns whether it is left to `atomically`.
     fn motions_written(conn: &Connection, in_atomic: bool) -> Result<bool, StoreError> {
-        motion_snapshot::bump_generation(conn)?;
+        generation::bump(conn, generation::MOTIONS)?;
         if !in_atomic {
             motion_snapshot::write(conn)?;
         }

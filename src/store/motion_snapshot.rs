@@ -44,28 +44,9 @@ pub(crate) const SNAPSHOT_TABLE: &str = "CREATE TABLE IF NOT EXISTS motion_snaps
 
 const MAGIC: &[u8; 4] = b"BYMS";
 const VERSION: u8 = 1;
-const GENERATION_KEY: &str = "motions_generation";
-
-/// Marks `motions` as changed (inside the writing transaction).
-pub(crate) fn bump_generation(conn: &Connection) -> Result<(), StoreError> {
-    conn.execute(
-        "INSERT INTO meta(key, value) VALUES (?1, '1')
-         ON CONFLICT(key) DO UPDATE SET value = CAST(CAST(value AS INTEGER) + 1 AS TEXT)",
-        params![GENERATION_KEY],
-    )?;
-    Ok(())
-}
-
 /// `(generation, largest motion id)` of the table now (`-1`: no motion).
 fn table_stamp(conn: &Connection) -> Result<(i64, i64), StoreError> {
-    let generation: i64 = conn
-        .query_row(
-            "SELECT CAST(value AS INTEGER) FROM meta WHERE key = ?1",
-            params![GENERATION_KEY],
-            |r| r.get(0),
-        )
-        .optional()?
-        .unwrap_or(0);
+    let generation = super::generation::get(conn, super::generation::MOTIONS)?;
     let max_id: i64 = conn.query_row("SELECT COALESCE(MAX(id), -1) FROM motions", [], |r| {
         r.get(0)
     })?;

@@ -129,11 +129,7 @@ pub async fn search(State(st): Shared, RawQuery(raw): RawQuery) -> Answer {
         .blocking(move |s| {
             s.read(|store, _| match &asked {
                 Asked::Words(q) => Ok(s.search(store, q, &opts)?),
-                Asked::Like(id) => Ok(crate::engine::like::search_like(
-                    store,
-                    &crate::engine::like::LikeExample::Motion(*id),
-                    &opts,
-                )?),
+                Asked::Like(id) => Ok(s.like(store, *id, &opts)?),
             })
         })
         .await?;
@@ -281,12 +277,13 @@ pub async fn status(State(st): Shared, RawQuery(raw): RawQuery) -> Answer {
             serde_json::json!({
                 "database": db, "ready": message.is_none(), "message": message,
                 "collections": cols.len(), "takes": takes, "motions": motions,
-                "trained_parts": parts,
+                "trained_parts": parts, "like_galleries_loaded": st.like_loads(),
             })
         }
         Err(e) => serde_json::json!({
             "database": db, "ready": false, "message": e.message,
             "collections": 0, "takes": 0, "motions": 0, "trained_parts": [],
+            "like_galleries_loaded": st.like_loads(),
         }),
     };
     Ok(Json(v).into_response())
