@@ -25,7 +25,7 @@ use crate::index::similar::{
 use crate::ingest::{self, ImportOptions};
 use crate::segment::agreement;
 use crate::store::{MotionFilter, MotionRecord, MotionSource, Store};
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::PathBuf;
 
 /// What to find more of.
@@ -201,6 +201,17 @@ pub fn search_like(
     )
 }
 
+/// What the filters, the example's exclusion and the pose reads need of a
+/// gallery row (a full record of every row cost 1.35 s at 10^6 candidates).
+#[derive(Debug, Clone, Copy)]
+struct GalleryRow {
+    id: i64,
+    take: i64,
+    start: i64,
+    end: i64,
+    source: MotionSource,
+}
+
 /// What a query by example reads of one part, loaded once: the model, the
 /// dictionary, every indexed motion's record in row order, the gallery's two
 /// views and its compact table. At 10^6 candidates this is the slow part of a
@@ -214,8 +225,10 @@ pub struct LikeGallery {
     params: FeatureParams,
     dict: Dictionary,
     ids: Vec<i64>,
-    /// The record of each dictionary row.
-    recs: Vec<MotionRecord>,
+    /// The span of each dictionary row.
+    rows: Vec<GalleryRow>,
+    /// Each take's collection (for `--in`).
+    collection_of_take: HashMap<i64, String>,
     scale: FeatureScale,
     views: Views,
     table: CompactTable,
@@ -237,29 +250,51 @@ impl LikeGallery {
         };
         let params: FeatureParams = info.features.clone();
         let (dict, ids) = store.dictionary(part, &model, None)?;
-        let mut by_id: BTreeMap<i64, MotionRecord> = store
-            .motions(&MotionFilter::default())?
-            .into_iter()
-            .map(|m| (m.id, m))
-            .collect();
-        let recs: Vec<MotionRecord> = ids
+        // Spans come in id order (the motions' snapshot, or the table by id).
+        let mut spans: Vec<GalleryRow> = Vec::new();
+        store.for_each_motion_span(|m| {
+            spans.push(GalleryRow {
+                id: m.id,
+                take: m.take,
+                start: m.frames.0,
+                end: m.frames.1,
+                source: m.source,
+            })
+        })?;
+        let not_stored = |id: i64| {
+            EngineError::Store(crate::store::StoreError::Corrupt(format!(
+                "dictionary row of motion {id}, which is not stored"
+            )))
+        };
+        let rows: Vec<GalleryRow> = ids
             .iter()
-            .map(|id| {
-                by_id.remove(id).ok_or_else(|| {
-                    EngineError::Store(crate::store::StoreError::Corrupt(format!(
-                        "dictionary row of motion {id}, which is not stored"
-                    )))
-                })
+            .map(|&id| match spans.binary_search_by_key(&id, |r| r.id) {
+                Ok(k) => Ok(spans[k]),
+                Err(_) => Err(not_stored(id)),
             })
             .collect::<Result<_, _>>()?;
-        drop(by_id);
+        drop(spans);
+        let collection_of_take: HashMap<i64, String> = store
+            .takes(&[])?
+            .into_iter()
+            .map(|t| (t.id, t.collection))
+            .collect();
         // The profile method ranks by dictionary rows alone: the gallery's
         // feature vectors (1,755 values a motion, every take read) are computed
         // only for a method that reads them. A profile-only gallery carries one
         // zero shape value a row, which the profile's scores never read.
         let (feats, dim) = if method == LikeMethod::Profile {
-            (vec![0f32; recs.len()], 1)
+            (vec![0f32; rows.len()], 1)
         } else {
+            let mut by_id: BTreeMap<i64, MotionRecord> = store
+                .motions(&MotionFilter::default())?
+                .into_iter()
+                .map(|m| (m.id, m))
+                .collect();
+            let recs: Vec<MotionRecord> = ids
+                .iter()
+                .map(|&id| by_id.remove(&id).ok_or_else(|| not_stored(id)))
+                .collect::<Result<_, _>>()?;
             let refs: Vec<&MotionRecord> = recs.iter().collect();
             motion_features(store, &refs, part, &params)?
         };
@@ -274,7 +309,8 @@ impl LikeGallery {
             params,
             dict,
             ids,
-            recs,
+            rows,
+            collection_of_take,
             scale,
             views,
             table,
@@ -348,7 +384,8 @@ pub fn search_like_in(
         params,
         dict,
         ids,
-        recs,
+        rows: spans,
+        collection_of_take,
         scale,
         views,
         table,
@@ -400,33 +437,30 @@ pub fn search_like_in(
     };
     let load_ms = gallery_load_ms + t_load.elapsed().as_secs_f64() * 1e3;
     let t0 = std::time::Instant::now();
-    let allowed: Option<HashSet<i64>> = if opts.collections.is_empty() && opts.source.is_none() {
-        None
-    } else {
-        let f = MotionFilter {
-            collections: opts.collections.clone(),
-            source: opts.source,
-            take: None,
-        };
-        Some(store.motions(&f)?.into_iter().map(|m| m.id).collect())
+    let allowed = |g: &GalleryRow| {
+        opts.source.is_none_or(|src| g.source == src)
+            && (opts.collections.is_empty()
+                || collection_of_take
+                    .get(&g.take)
+                    .is_some_and(|c| opts.collections.contains(c)))
     };
     let threshold = opts.rank.suppress.unwrap_or(1.0);
-    let excluded = |m: &MotionRecord| match &ex.own {
-        Some(o) if o.id == m.id => true,
+    let excluded = |g: &GalleryRow| match &ex.own {
+        Some(o) if o.id == g.id => true,
         Some(o) => {
-            o.take == m.take
-                && m.source == MotionSource::Auto
+            o.take == g.take
+                && g.source == MotionSource::Auto
                 && agreement(
                     (o.start_frame.max(0) as usize, o.end_frame.max(0) as usize),
-                    (m.start_frame.max(0) as usize, m.end_frame.max(0) as usize),
+                    (g.start.max(0) as usize, g.end.max(0) as usize),
                 ) > threshold
         }
         None => false,
     };
-    let rows: Vec<u32> = recs
+    let rows: Vec<u32> = spans
         .iter()
         .enumerate()
-        .filter(|(_, m)| allowed.as_ref().is_none_or(|a| a.contains(&m.id)) && !excluded(m))
+        .filter(|(_, g)| allowed(g) && !excluded(g))
         .map(|(r, _)| r as u32)
         .collect();
     let w = table.query(&ex.profile, &ex.shape, method);
@@ -456,7 +490,17 @@ pub fn search_like_in(
                 .map(|h| h.row as usize)
                 .filter(|r| !costs.contains_key(r))
                 .collect();
-            let motions: Vec<&MotionRecord> = missing.iter().map(|&r| &recs[r]).collect();
+            // Only the refined rows' full records are read (100 point queries).
+            let records: Vec<MotionRecord> = missing
+                .iter()
+                .map(|&r| {
+                    let id = spans[r].id;
+                    store.motion(id)?.ok_or(EngineError::Store(
+                        crate::store::StoreError::NoSuchMotion(id),
+                    ))
+                })
+                .collect::<Result<_, _>>()?;
+            let motions: Vec<&MotionRecord> = records.iter().collect();
             for (r, poses) in missing.iter().zip(stored_poses(store, &motions)?) {
                 costs.insert(*r, dtw(&ex.poses, &poses, BAND));
             }
