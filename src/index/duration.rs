@@ -26,21 +26,57 @@ fn word_set(text: &str) -> BTreeSet<String> {
     tokenize(text).into_iter().map(|w| w.text).collect()
 }
 
+/// A training set's distinct names, each with its words and its units'
+/// positions (ascending): a prior fitted for many queries against one set
+/// tests each name once per query instead of hashing every unit's name (at
+/// 9,900 units that hashing was about 0.3 ms of a 3 ms search).
+#[derive(Debug, Clone, Default)]
+pub struct NameGroups {
+    groups: Vec<(BTreeSet<String>, Vec<u32>)>,
+}
+
+impl NameGroups {
+    /// The groups of `names` (in first-seen order).
+    pub fn new(names: &[&str]) -> NameGroups {
+        let mut at: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+        let mut groups: Vec<(BTreeSet<String>, Vec<u32>)> = Vec::new();
+        for (i, n) in names.iter().enumerate() {
+            let g = *at.entry(n).or_insert_with(|| {
+                groups.push((word_set(n), Vec::new()));
+                groups.len() - 1
+            });
+            groups[g].1.push(i as u32);
+        }
+        NameGroups { groups }
+    }
+}
+
 impl DurationPrior {
     /// Fits the durations (seconds) of the training motions whose names hold every
     /// word of `query`; `None` when there is none (or a duration is not positive).
     pub fn fit(query: &str, names: &[&str], seconds: &[f64]) -> Option<DurationPrior> {
+        Self::fit_grouped(query, &NameGroups::new(names), seconds)
+    }
+
+    /// [`DurationPrior::fit`] against a training set's [`NameGroups`] (the
+    /// units' log durations summed in unit order, so the prior is the same
+    /// bits).
+    pub fn fit_grouped(query: &str, groups: &NameGroups, seconds: &[f64]) -> Option<DurationPrior> {
         let q = word_set(query);
         if q.is_empty() {
             return None;
         }
-        // Training units repeat a few names many times: test each name once.
-        let mut holds: std::collections::HashMap<&str, bool> = std::collections::HashMap::new();
-        let logs: Vec<f64> = names
+        let mut units: Vec<u32> = groups
+            .groups
             .iter()
-            .zip(seconds)
-            .filter(|(n, _)| *holds.entry(n).or_insert_with(|| q.is_subset(&word_set(n))))
-            .map(|(_, &s)| s.ln())
+            .filter(|(words, _)| q.is_subset(words))
+            .flat_map(|(_, u)| u.iter().copied())
+            .collect();
+        units.sort_unstable();
+        let logs: Vec<f64> = units
+            .iter()
+            .filter_map(|&i| seconds.get(i as usize))
+            .map(|s| s.ln())
             .collect();
         if logs.is_empty() || logs.iter().any(|l| !l.is_finite()) {
             return None;
@@ -80,6 +116,54 @@ pub fn ln_seconds(seconds: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// The fit as it was before the name groups: every unit's name tested
+    /// through a map, logs in unit order.
+    fn fit_by_units(query: &str, names: &[&str], seconds: &[f64]) -> Option<DurationPrior> {
+        let q = word_set(query);
+        if q.is_empty() {
+            return None;
+        }
+        let mut holds: std::collections::HashMap<&str, bool> = std::collections::HashMap::new();
+        let logs: Vec<f64> = names
+            .iter()
+            .zip(seconds)
+            .filter(|(n, _)| *holds.entry(n).or_insert_with(|| q.is_subset(&word_set(n))))
+            .map(|(_, &s)| s.ln())
+            .collect();
+        if logs.is_empty() || logs.iter().any(|l| !l.is_finite()) {
+            return None;
+        }
+        let n = logs.len() as f64;
+        let mean = logs.iter().sum::<f64>() / n;
+        let var = logs.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / n;
+        Some(DurationPrior {
+            mean,
+            sd: var.sqrt().max(LOG_SD_FLOOR),
+        })
+    }
+
+    proptest! {
+        /// Grouped by name, the prior is the same bits as unit by unit, for
+        /// repeated and interleaved names, more names than durations and
+        /// non-positive durations.
+        #[test]
+        fn grouped_prior_equals_the_unit_by_unit_fit(
+            units in proptest::collection::vec((0usize..6, -1.0f64..20.0), 0..60),
+            extra in 0usize..3,
+            query in 0usize..6,
+        ) {
+            let pool = ["mae geri", "geri", "jodan uke", "mae geri kamae", "kamae", "uke jodan mae"];
+            let names: Vec<&str> = units.iter().map(|&(n, _)| pool[n]).chain(pool.iter().copied().take(extra)).collect();
+            let seconds: Vec<f64> = units.iter().map(|&(_, s)| s).collect();
+            let queries = ["mae geri", "geri", "uke", "kamae mae", "", "nothing"];
+            let q = queries[query];
+            let a = DurationPrior::fit_grouped(q, &NameGroups::new(&names), &seconds);
+            let b = fit_by_units(q, &names, &seconds);
+            prop_assert_eq!(a.map(|p| (p.mean.to_bits(), p.sd.to_bits())), b.map(|p| (p.mean.to_bits(), p.sd.to_bits())));
+        }
+    }
 
     #[test]
     fn fits_only_names_holding_every_query_word() {

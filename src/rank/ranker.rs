@@ -381,8 +381,8 @@ fn candidate_scorer<'a>(
     }
     cs.fused = true;
     if fusion.duration_prior != 0.0 {
-        let names = input.training.name_refs();
-        if let Some(p) = DurationPrior::fit(query, &names, &input.training.seconds) {
+        let groups = input.training.name_groups();
+        if let Some(p) = DurationPrior::fit_grouped(query, groups, &input.training.seconds) {
             out.prior = Some(p);
             cs.prior = Some((fusion.duration_prior, p));
         }

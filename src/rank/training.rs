@@ -1,15 +1,26 @@
 //! What the ranking needs of the training set: each training unit's name and
 //! duration, for the duration prior of candidates.
 
+use crate::index::duration::NameGroups;
 use serde::{Deserialize, Serialize};
 
 /// The training units of a model: names and durations in seconds, parallel.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct TrainingSet {
     /// The name of each training unit.
     pub names: Vec<String>,
     /// Its duration, seconds.
     pub seconds: Vec<f64>,
+    /// The names grouped, made on first use by [`TrainingSet::name_groups`]
+    /// (a loaded searcher fits every query's duration prior against them).
+    #[serde(skip)]
+    groups: std::sync::OnceLock<NameGroups>,
+}
+
+impl PartialEq for TrainingSet {
+    fn eq(&self, other: &Self) -> bool {
+        self.names == other.names && self.seconds == other.seconds
+    }
 }
 
 impl TrainingSet {
@@ -17,6 +28,14 @@ impl TrainingSet {
     pub fn push(&mut self, name: &str, seconds: f64) {
         self.names.push(name.to_string());
         self.seconds.push(seconds);
+        self.groups = std::sync::OnceLock::new();
+    }
+
+    /// The distinct names with their units (made once; `names` must not be
+    /// changed except through [`TrainingSet::push`] after the first call).
+    pub fn name_groups(&self) -> &NameGroups {
+        self.groups
+            .get_or_init(|| NameGroups::new(&self.name_refs()))
     }
 
     /// The names as string slices.
