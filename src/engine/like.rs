@@ -10,8 +10,9 @@
 //! more than the suppression threshold, are left out of its hits.
 
 use super::EngineError;
+use super::catalogue::Catalogue;
 use super::register::{for_each_take, motion_features};
-use super::search::{ExplainItem, SearchOptions, SearchOutput, finish};
+use super::search::{ExplainItem, SearchOptions, SearchOutput, finish_in};
 use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use crate::features::{FeatureParams, PartFrames};
 use crate::index::dictionary::Dictionary;
@@ -227,6 +228,9 @@ pub struct LikeGallery {
     ids: Vec<i64>,
     /// The span of each dictionary row.
     rows: Vec<GalleryRow>,
+    /// The motions' metadata of the same state, for the hits (loading it
+    /// was about 50 ms of each query at 10^6).
+    catalogue: Catalogue,
     /// Each take's collection (for `--in`).
     collection_of_take: HashMap<i64, String>,
     scale: FeatureScale,
@@ -250,17 +254,7 @@ impl LikeGallery {
         };
         let params: FeatureParams = info.features.clone();
         let (dict, ids) = store.dictionary(part, &model, None)?;
-        // Spans come in id order (the motions' snapshot, or the table by id).
-        let mut spans: Vec<GalleryRow> = Vec::new();
-        store.for_each_motion_span(|m| {
-            spans.push(GalleryRow {
-                id: m.id,
-                take: m.take,
-                start: m.frames.0,
-                end: m.frames.1,
-                source: m.source,
-            })
-        })?;
+        let catalogue = Catalogue::load(store)?;
         let not_stored = |id: i64| {
             EngineError::Store(crate::store::StoreError::Corrupt(format!(
                 "dictionary row of motion {id}, which is not stored"
@@ -268,12 +262,18 @@ impl LikeGallery {
         };
         let rows: Vec<GalleryRow> = ids
             .iter()
-            .map(|&id| match spans.binary_search_by_key(&id, |r| r.id) {
-                Ok(k) => Ok(spans[k]),
-                Err(_) => Err(not_stored(id)),
+            .map(|&id| {
+                catalogue.index_of(id).ok_or_else(|| not_stored(id))?;
+                let r = catalogue.row(id);
+                Ok(GalleryRow {
+                    id,
+                    take: r.take,
+                    start: r.start as i64,
+                    end: r.end as i64,
+                    source: r.source,
+                })
             })
-            .collect::<Result<_, _>>()?;
-        drop(spans);
+            .collect::<Result<_, EngineError>>()?;
         let collection_of_take: HashMap<i64, String> = store
             .takes(&[])?
             .into_iter()
@@ -310,6 +310,7 @@ impl LikeGallery {
             dict,
             ids,
             rows,
+            catalogue,
             collection_of_take,
             scale,
             views,
@@ -385,6 +386,7 @@ pub fn search_like_in(
         dict,
         ids,
         rows: spans,
+        catalogue,
         collection_of_take,
         scale,
         views,
@@ -532,7 +534,7 @@ pub fn search_like_in(
                 (ids[r], key, ex_items)
             })
             .collect();
-        let hits = finish(store, ranked, opts)?;
+        let hits = finish_in(catalogue, ranked, opts);
         if hits.len() >= opts.top || fetch >= rows.len() {
             break hits;
         }

@@ -321,12 +321,12 @@ fn baseline(
 /// Ranked (motion id, score, explanation), best first, as at most `opts.top`
 /// hits, near-copy auto candidates suppressed as the ranking path does (query
 /// by example ranks outside [`crate::rank`]).
-pub(crate) fn finish(
-    store: &Store,
+/// `cat` is the motions' metadata of the state the ranking read.
+pub(crate) fn finish_in(
+    cat: &Catalogue,
     ranked: Vec<Ranked>,
     opts: &SearchOptions,
-) -> Result<Vec<SearchHit>, EngineError> {
-    let cat = Catalogue::load(store)?;
+) -> Vec<SearchHit> {
     let spans: Vec<(i64, usize, usize)> = ranked
         .iter()
         .enumerate()
@@ -338,5 +338,5 @@ pub(crate) fn finish(
     };
     let mut slots: Vec<Option<Ranked>> = ranked.into_iter().map(Some).collect();
     let kept: Vec<Ranked> = keep.into_iter().filter_map(|i| slots[i].take()).collect();
-    Ok(cat.hits(kept))
+    cat.hits(kept)
 }
