@@ -214,9 +214,9 @@ struct GalleryRow {
 }
 
 /// What a query by example reads of one part, loaded once: the model, the
-/// dictionary, every indexed motion's record in row order, the gallery's two
+/// dictionary, each row's span and the motions' catalogue, the gallery's two
 /// views and its compact table. At 10^6 candidates this is the slow part of a
-/// query (1.6-2 s); a server keeps one per committed state
+/// query (about 1.1-1.3 s); a server keeps one per committed state
 /// ([`crate::store::DataStamp`]) and answers each "more like this" from it.
 #[derive(Debug)]
 pub struct LikeGallery {

@@ -78,6 +78,12 @@ impl DurationPrior {
             .filter_map(|&i| seconds.get(i as usize))
             .map(|s| s.ln())
             .collect();
+        Self::from_logs(&logs)
+    }
+
+    /// The Gaussian of these log durations, in their order (`None` when there
+    /// is none or one is not finite).
+    fn from_logs(logs: &[f64]) -> Option<DurationPrior> {
         if logs.is_empty() || logs.iter().any(|l| !l.is_finite()) {
             return None;
         }
@@ -119,7 +125,7 @@ mod tests {
     use proptest::prelude::*;
 
     /// The fit as it was before the name groups: every unit's name tested
-    /// through a map, logs in unit order.
+    /// through a map, logs in unit order (the moments are the shared part).
     fn fit_by_units(query: &str, names: &[&str], seconds: &[f64]) -> Option<DurationPrior> {
         let q = word_set(query);
         if q.is_empty() {
@@ -132,16 +138,7 @@ mod tests {
             .filter(|(n, _)| *holds.entry(n).or_insert_with(|| q.is_subset(&word_set(n))))
             .map(|(_, &s)| s.ln())
             .collect();
-        if logs.is_empty() || logs.iter().any(|l| !l.is_finite()) {
-            return None;
-        }
-        let n = logs.len() as f64;
-        let mean = logs.iter().sum::<f64>() / n;
-        let var = logs.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / n;
-        Some(DurationPrior {
-            mean,
-            sd: var.sqrt().max(LOG_SD_FLOOR),
-        })
+        DurationPrior::from_logs(&logs)
     }
 
     proptest! {

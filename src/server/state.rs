@@ -238,7 +238,7 @@ impl AppState {
     /// "More like this" stored motion `id`, from the gallery kept for the
     /// committed state `store`'s snapshot reads (loaded, and kept, when there
     /// is none for that state and part: the first query after a commit pays
-    /// the load, 1.6-2 s at 10^6 candidates, the others about 50 ms).
+    /// the load, about 1.1 s at 10^6 candidates, the others about 20 ms).
     ///
     /// The gallery is matched by the state's [`DataStamp`] read inside this
     /// request's snapshot, so a request never mixes a gallery of one state

@@ -217,66 +217,62 @@ impl Store {
         key: BlobKey,
         limit: Option<usize>,
     ) -> Result<Option<Vec<f32>>, StoreError> {
-        let Some(rowid) = self.blob_rowid(
+        let rowid = self.blob_rowid(
             "SELECT rowid FROM dict_columns WHERE part = ?1 AND col = ?2",
             params![part.name(), key.code()],
-        )?
-        else {
-            return Ok(None);
-        };
-        let b = self
-            .conn
-            .blob_open(rusqlite::MAIN_DB, c"dict_columns", c"data", rowid, true)?;
-        let n = b.len();
-        if !n.is_multiple_of(4) {
-            return Err(StoreError::Corrupt(format!(
-                "dictionary of part {part}: {key:?}: {n} bytes, not whole f32 values"
-            )));
-        }
-        // A prefix is read as its first bytes only (SQLite reads the blob's
-        // first overflow pages, not all of them).
-        let n = limit.map_or(n, |l| n.min(l.saturating_mul(4)));
-        let mut v = vec![0f32; n / 4];
-        // SAFETY: the byte view covers exactly `v`'s initialised memory, and
-        // every bit pattern is a valid f32.
-        let bytes = unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<u8>(), n) };
-        b.read_at_exact(bytes, 0)?;
-        if cfg!(target_endian = "big") {
-            for x in &mut v {
-                *x = f32::from_bits(u32::from_le(x.to_bits()));
-            }
-        }
-        Ok(Some(v))
+        )?;
+        self.blob_words(c"dict_columns", c"data", rowid, limit, || {
+            format!("dictionary of part {part}: {key:?}")
+        })
     }
 
     /// The part's stored row map (motion id of each dictionary row), read
     /// straight into the vector (`None` when the part has none).
     pub(crate) fn dictionary_ids_direct(&self, part: Part) -> Result<Option<Vec<i64>>, StoreError> {
-        let Some(rowid) = self.blob_rowid(
+        let rowid = self.blob_rowid(
             "SELECT rowid FROM dict_rows WHERE part = ?1",
             params![part.name()],
-        )?
-        else {
+        )?;
+        self.blob_words(c"dict_rows", c"ids", rowid, None, || {
+            format!("dictionary ids of part {part}")
+        })
+    }
+
+    /// The little-endian words of the blob in `table.column` at `rowid` (its
+    /// first `limit` words when that is `Some`; `None` when there is no such
+    /// row), read straight into the vector with SQLite's incremental blob I/O:
+    /// one copy, and a prefix reads only the blob's first pages. A length that
+    /// is not whole words is [`StoreError::Corrupt`], named by `what`.
+    fn blob_words<W: LeWord>(
+        &self,
+        table: &std::ffi::CStr,
+        column: &std::ffi::CStr,
+        rowid: Option<i64>,
+        limit: Option<usize>,
+        what: impl FnOnce() -> String,
+    ) -> Result<Option<Vec<W>>, StoreError> {
+        let Some(rowid) = rowid else {
             return Ok(None);
         };
         let b = self
             .conn
-            .blob_open(rusqlite::MAIN_DB, c"dict_rows", c"ids", rowid, true)?;
+            .blob_open(rusqlite::MAIN_DB, table, column, rowid, true)?;
+        let size = std::mem::size_of::<W>();
         let n = b.len();
-        if !n.is_multiple_of(8) {
+        if !n.is_multiple_of(size) {
             return Err(StoreError::Corrupt(format!(
-                "dictionary ids of part {part}: {n} bytes, not whole i64 values"
+                "{}: {n} bytes, not whole {size}-byte values",
+                what()
             )));
         }
-        let mut v = vec![0i64; n / 8];
+        let n = limit.map_or(n, |l| n.min(l.saturating_mul(size)));
+        let mut v = vec![W::default(); n / size];
         // SAFETY: the byte view covers exactly `v`'s initialised memory, and
-        // every bit pattern is a valid i64.
+        // every bit pattern is a valid `W` (f32 or i64, see `LeWord`).
         let bytes = unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<u8>(), n) };
         b.read_at_exact(bytes, 0)?;
         if cfg!(target_endian = "big") {
-            for x in &mut v {
-                *x = i64::from_le(*x);
-            }
+            v.iter_mut().for_each(|x| *x = x.le_to_native());
         }
         Ok(Some(v))
     }
@@ -409,5 +405,24 @@ impl DictionarySink {
             .and_then(|_| self.file.read_exact(&mut out));
         r.map_err(|e| self.spill(e))?;
         Ok(out)
+    }
+}
+
+/// A fixed-size value every bit pattern of which is valid, stored little-endian
+/// in a blob (the column and row-map words).
+trait LeWord: Copy + Default {
+    /// The value whose little-endian bytes these native ones are.
+    fn le_to_native(self) -> Self;
+}
+
+impl LeWord for f32 {
+    fn le_to_native(self) -> Self {
+        f32::from_bits(u32::from_le(self.to_bits()))
+    }
+}
+
+impl LeWord for i64 {
+    fn le_to_native(self) -> Self {
+        i64::from_le(self)
     }
 }

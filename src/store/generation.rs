@@ -37,6 +37,15 @@ pub(crate) fn get(conn: &Connection, key: &str) -> Result<i64, StoreError> {
         .unwrap_or(0))
 }
 
+/// The largest motion id (-1: no motion).
+pub(crate) fn max_motion_id(conn: &Connection) -> Result<i64, StoreError> {
+    Ok(
+        conn.query_row("SELECT COALESCE(MAX(id), -1) FROM motions", [], |r| {
+            r.get(0)
+        })?,
+    )
+}
+
 /// Both generations of one committed state, and its largest motion id:
 /// equal stamps read in two read snapshots mean the motions, models and
 /// dictionaries are the same for files written by this build (an older build
@@ -58,11 +67,7 @@ impl Store {
         Ok(DataStamp {
             motions: get(&self.conn, MOTIONS)?,
             index: get(&self.conn, INDEX)?,
-            max_motion_id: self.conn.query_row(
-                "SELECT COALESCE(MAX(id), -1) FROM motions",
-                [],
-                |r| r.get(0),
-            )?,
+            max_motion_id: max_motion_id(&self.conn)?,
         })
     }
 }

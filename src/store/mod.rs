@@ -440,16 +440,9 @@ impl Store {
     /// its snapshot blob (tests compare the two).
     pub fn for_each_motion_span_in_table(
         &self,
-        mut f: impl FnMut(MotionSpan),
+        f: impl FnMut(MotionSpan),
     ) -> Result<usize, StoreError> {
-        let mut stmt = self.conn.prepare(records::SPAN_SELECT)?;
-        let mut rows = stmt.query([])?;
-        let mut n = 0;
-        while let Some(r) = rows.next()? {
-            f(records::span_from_row(r)?);
-            n += 1;
-        }
-        Ok(n)
+        records::for_each_span_in_table(&self.conn, f)
     }
 
     /// A value from the `meta` table.

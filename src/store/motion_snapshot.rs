@@ -4,7 +4,7 @@
 //!
 //! Why: a cold `buyofu search` at 10^6 candidates spent about 300 ms of its
 //! 0.6 s reading `SELECT .. FROM motions` (SQLite's row decoding and one call
-//! per column per row); the blob of the same spans is about 7 bytes a
+//! per column per row); the blob of the same spans is about 6.2 bytes a
 //! candidate and decodes in a few milliseconds.
 //!
 //! Consistency: the blob is a cache of the table, never the truth. Every
@@ -46,24 +46,17 @@ const MAGIC: &[u8; 4] = b"BYMS";
 const VERSION: u8 = 1;
 /// `(generation, largest motion id)` of the table now (`-1`: no motion).
 fn table_stamp(conn: &Connection) -> Result<(i64, i64), StoreError> {
-    let generation = super::generation::get(conn, super::generation::MOTIONS)?;
-    let max_id: i64 = conn.query_row("SELECT COALESCE(MAX(id), -1) FROM motions", [], |r| {
-        r.get(0)
-    })?;
-    Ok((generation, max_id))
+    Ok((
+        super::generation::get(conn, super::generation::MOTIONS)?,
+        super::generation::max_motion_id(conn)?,
+    ))
 }
 
 /// Rewrites the blob from the table (inside the writing transaction).
 pub(crate) fn write(conn: &Connection) -> Result<(), StoreError> {
     let (generation, max_id) = table_stamp(conn)?;
     let mut enc = Encoder::default();
-    {
-        let mut stmt = conn.prepare(records::SPAN_SELECT)?;
-        let mut rows = stmt.query([])?;
-        while let Some(r) = rows.next()? {
-            enc.push(&records::span_from_row(r)?);
-        }
-    }
+    records::for_each_span_in_table(conn, |m| enc.push(&m))?;
     conn.execute(
         "INSERT OR REPLACE INTO motion_snapshot(id, generation, max_id, bytes) VALUES (1, ?1, ?2, ?3)",
         params![generation, max_id, enc.finish()],

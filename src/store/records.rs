@@ -123,6 +123,22 @@ fn decode<T>(
 pub(crate) const SPAN_SELECT: &str =
     "SELECT id, take_id, start_frame, end_frame, part, name, source FROM motions ORDER BY id";
 
+/// Calls `f` with every row of `motions` as a span, in id order; returns how
+/// many there were.
+pub(crate) fn for_each_span_in_table(
+    conn: &rusqlite::Connection,
+    mut f: impl FnMut(MotionSpan),
+) -> Result<usize, super::StoreError> {
+    let mut stmt = conn.prepare(SPAN_SELECT)?;
+    let mut rows = stmt.query([])?;
+    let mut n = 0;
+    while let Some(r) = rows.next()? {
+        f(span_from_row(r)?);
+        n += 1;
+    }
+    Ok(n)
+}
+
 pub(crate) fn span_from_row(r: &rusqlite::Row<'_>) -> rusqlite::Result<MotionSpan> {
     Ok(MotionSpan {
         id: r.get(0)?,
