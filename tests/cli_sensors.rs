@@ -208,3 +208,132 @@ fn session_calibration_per_take_and_still_joint_warning() {
             .any(|j| j == "l_elbow")
     );
 }
+
+/// `sensors-sim` with the session's seed, `extra` flags added.
+fn simulate_to(db: &std::path::Path, bvh: &str, out: &std::path::Path, extra: &[&str]) {
+    buyofu(
+        db,
+        &[
+            "sensors-sim",
+            "--from",
+            bvh,
+            "--out",
+            out.to_str().unwrap(),
+            "--seed",
+            "9",
+            "--offset-m",
+            "0.08",
+            "--offset-min-m",
+            "0.03",
+        ],
+    )
+    .args(extra)
+    .ok();
+}
+
+/// Issue 16: a reference-pose take (`sensors-sim --pose`, `import --pose`)
+/// gives the hand axes, is not stored, and is reported; a pose that moves is
+/// named in a warning; a missing pose file or a bad length is an error that
+/// names it and stores nothing.
+#[test]
+fn reference_pose_gives_the_hand_axes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_set, written) = synth_set(dir.path(), 2);
+    let db = dir.path().join("p.db");
+    let bvh: Vec<String> = written
+        .bvh_files
+        .iter()
+        .take(2)
+        .map(|p| p.to_str().unwrap().to_string())
+        .collect();
+    let takes: Vec<std::path::PathBuf> = (0..2)
+        .map(|i| dir.path().join(format!("take{i}.tsv")))
+        .collect();
+    for (b, t) in bvh.iter().zip(&takes) {
+        simulate_to(&db, b, t, &[]);
+    }
+    let pose = dir.path().join("pose.tsv");
+    simulate_to(&db, &bvh[0], &pose, &["--pose", "--pose-seconds", "1.5"]);
+    let t0 = takes[0].to_str().unwrap();
+    let t1 = takes[1].to_str().unwrap();
+    let v = import_sensors(
+        &db,
+        &[
+            "--performer",
+            "p1",
+            "--pose",
+            pose.to_str().unwrap(),
+            t0,
+            t1,
+        ],
+    );
+    assert_eq!(v["takes_added"], 2, "the pose is not stored: {v}");
+    let c = &v["calibration"];
+    assert_eq!(c["hand_axes"], "pose", "{c}");
+    assert_eq!(c["pose_frames"], 45, "1.5 s at 30 fps: {c}");
+    assert!(c["pose_spread_deg"].as_f64().unwrap() < 1.0, "{c}");
+    assert_eq!(c["takes"], 2, "the pose does not join the offsets' fit");
+    // Without a pose the hand axes come from the takes.
+    let v = import_sensors(&db, &["--collection", "c2", "--performer", "p1", t0]);
+    assert_eq!(v["calibration"]["hand_axes"], "hanging forearms");
+    assert!(v["calibration"]["pose_spread_deg"].is_null());
+    // Per take, every take uses the pose too.
+    let v = import_sensors(
+        &db,
+        &[
+            "--collection",
+            "c3",
+            "--per-take",
+            "--pose",
+            pose.to_str().unwrap(),
+            t0,
+            t1,
+        ],
+    );
+    for s in v["sessions"].as_array().unwrap() {
+        assert_eq!(s["hand_axes"], "pose", "{s}");
+    }
+    // A pose whose wrists move (the hand sensors tilted back and forth by
+    // up to 40 degrees): used, and warned about.
+    let moving = dir.path().join("moving.tsv");
+    let text = std::fs::read_to_string(&pose).unwrap();
+    let mut bent = String::new();
+    for line in text.lines() {
+        let cells: Vec<&str> = line.split('\t').collect();
+        if cells.len() == 8 && matches!(cells[1], "r_hand" | "l_hand") {
+            let f: f64 = cells[0].parse().unwrap();
+            let elevation: f64 = cells[6].parse().unwrap();
+            let mut c: Vec<String> = cells.iter().map(|c| c.to_string()).collect();
+            c[6] = format!("{:.4}", elevation + 40.0 * (f / 4.0).sin());
+            bent.push_str(&c.join("\t"));
+        } else {
+            bent.push_str(line);
+        }
+        bent.push('\n');
+    }
+    std::fs::write(&moving, bent).unwrap();
+    let out = buyofu(&db, &["import", "--format", "sensors", "--json"])
+        .args(["--collection", "c4", "--performer", "p1", "--pose"])
+        .args([moving.to_str().unwrap(), t1])
+        .run();
+    let v = out.json();
+    let spread = v["calibration"]["pose_spread_deg"].as_f64().unwrap();
+    assert!(spread > 10.0, "{spread}");
+    let warned = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("not held still"));
+    assert!(warned, "{v}");
+    // Bad input: a missing pose file, a bad --pose-seconds.
+    let before = buyofu(&db, &["list", "--json"]).json();
+    let err = buyofu(&db, &["import", "--format", "sensors"])
+        .args(["--collection", "c5", "--pose", "nowhere.tsv", t0])
+        .fails(1);
+    assert!(err.contains("nowhere.tsv"), "{err}");
+    assert_eq!(buyofu(&db, &["list", "--json"]).json(), before);
+    let err = buyofu(&db, &["sensors-sim", "--from", &bvh[0], "--pose"])
+        .args(["--out", pose.to_str().unwrap(), "--pose-seconds", "0"])
+        .fails(1);
+    assert!(err.contains("--pose-seconds"), "{err}");
+}

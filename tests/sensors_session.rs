@@ -12,9 +12,12 @@
 //! - per take, the wave: joints that move within 5 mm clean; the joints that do
 //!   not are flagged (`determined == false`) and within 25 mm clean;
 //! - features against the take's own BVH import: relative L2 difference of the
-//!   whole-body vector at most 0.15 clean and 0.25 noisy (session offsets and
-//!   extremity axes), except raise-up-both-hands (0.23 / 0.33: its hands stay
-//!   bent, so the hand axes are off; see the README).
+//!   whole-body vector at most 0.15 clean and 0.25 noisy on every take, with
+//!   session offsets and extremity axes and a reference-pose take (the first
+//!   frame of the walk with straight wrists, `synth::pose`, held 2 s, same
+//!   placement) for the hand axes. Without the pose the hand axes come from the
+//!   hanging forearms and raise-up-both-hands, whose wrists stay bent in every
+//!   take, is held only to 0.23 / 0.33 (README).
 //!
 //! `../shared/data` absent: skipped with a printed reason; with `CI=true` the
 //! test fails instead. Run with `--nocapture` for the measured table.
@@ -32,7 +35,9 @@ use buyofu::standardise::from_sensors::{
 use buyofu::standardise::joint_centres::{
     JointCentres, JointFit, N_JOINTS, SensorJoint, centres_from_fits,
 };
+use buyofu::standardise::reference_pose::{PoseHands, STILL_SPREAD_DEG, hand_axes_from_pose};
 use buyofu::standardise::{StandardiseParams, standardise};
+use buyofu::synth::pose::reference_pose;
 use buyofu::synth::sensors::{SimParams, Simulated, simulate};
 use std::path::{Path, PathBuf};
 
@@ -103,13 +108,21 @@ fn errors(take: &SensorTake, sim: &Simulated, fits: &[JointFit; N_JOINTS]) -> [f
     })
 }
 
+/// The pose's hand axes under offsets `fits`.
+fn pose_hands(pose: &SensorTake, fits: &[JointFit; N_JOINTS]) -> PoseHands {
+    let c = centres_from_fits(pose, fits).expect("pose centres");
+    hand_axes_from_pose(&[(pose, &c)]).expect("pose hands")
+}
+
 /// Relative whole-body feature difference of `take` (offsets `fits`, axes
-/// over `axes_from`) against its skeleton's import.
+/// over `axes_from`, hand axes from `pose` when given) against its
+/// skeleton's import.
 fn feature_diff(
     skel: &Take,
     take: &SensorTake,
     fits: &[JointFit; N_JOINTS],
     axes_from: &[&SensorTake],
+    pose: Option<&PoseHands>,
 ) -> f64 {
     let p = FeatureParams::default();
     let sk = standardise(skel, &StandardiseParams::default(), None).expect("skeletal");
@@ -121,6 +134,7 @@ fn feature_diff(
     let pairs: Vec<(&SensorTake, &JointCentres)> =
         axes_from.iter().copied().zip(all.iter()).collect();
     let axes = extremity_axes_session(&pairs, ExtremityAxes::Calibrated);
+    let axes = pose.map_or(axes, |p| p.apply(&axes));
     let st = standardise_with_centres(take, c, &axes, &StandardiseParams::default())
         .expect("sensor standardise");
     let a = feature_vector(&sk, 0, sk.n_frames - 1, Part::Whole, &p).expect("features");
@@ -165,19 +179,40 @@ fn session_calibration_holds_every_joint_of_every_take() {
         let read: Vec<SensorTake> = sims.iter().map(through_text).collect();
         let refs: Vec<&SensorTake> = read.iter().collect();
         let session = calibrate(&refs, &params).expect("session calibration");
+        let pose_take = reference_pose(&skel[0], None, 2 * skel[0].fps.round() as usize)
+            .expect("reference pose");
+        let pose = through_text(
+            &simulate(&pose_take, None, &sim_params(noisy, 8)).expect("simulate pose"),
+        );
+        let hands = pose_hands(&pose, &session.fits);
+        eprintln!(
+            "pose: {} frames, hand spread {:.2} degrees",
+            hands.frames, hands.spread_deg
+        );
+        if hands.moved() {
+            failures.push(format!(
+                "{} pose: spread {:.2} degrees over {STILL_SPREAD_DEG}",
+                if noisy { "noisy" } else { "clean" },
+                hands.spread_deg
+            ));
+        }
         let tag = if noisy { "noisy" } else { "clean" };
         let (tol, feat_tol) = if noisy { (15.0, 0.25) } else { (5.0, 0.15) };
         for (k, name) in SESSION.iter().enumerate() {
             let per = calibrate(&[&read[k]], &params).expect("per take");
             let e_per = errors(&read[k], &sims[k], &per.fits);
             let e_ses = errors(&read[k], &sims[k], &session.fits);
-            let f_per = feature_diff(&skel[k], &read[k], &per.fits, &[&read[k]]);
-            let f_ses = feature_diff(&skel[k], &read[k], &session.fits, &refs);
+            let f_per = feature_diff(&skel[k], &read[k], &per.fits, &[&read[k]], None);
+            let f_ses = feature_diff(&skel[k], &read[k], &session.fits, &refs, None);
+            let per_hands = pose_hands(&pose, &per.fits);
+            let f_per_pose =
+                feature_diff(&skel[k], &read[k], &per.fits, &[&read[k]], Some(&per_hands));
+            let f_ses_pose = feature_diff(&skel[k], &read[k], &session.fits, &refs, Some(&hands));
             eprintln!("{}", row(&format!("{name} {tag} per-take"), &e_per));
             eprintln!("{}", row(&format!("{name} {tag} session"), &e_ses));
             let flagged: Vec<&str> = per.undetermined().iter().map(|j| j.name()).collect();
             eprintln!(
-                "    features per-take {f_per:.3} session {f_ses:.3}; per-take undetermined {flagged:?}"
+                "    features per-take {f_per:.3} session {f_ses:.3}; with the pose: per-take {f_per_pose:.3} session {f_ses_pose:.3}; per-take undetermined {flagged:?}"
             );
             for j in SensorJoint::ALL.into_iter().filter(|j| limb(*j)) {
                 let i = j.index();
@@ -194,12 +229,17 @@ fn session_calibration_holds_every_joint_of_every_take() {
                     ));
                 }
             }
-            // The raise-both-hands take keeps its hands bent the whole take:
-            // the hand axes (extrapolated hand points) are off and so are
-            // its features (measured 0.213 clean, 0.251 noisy with the axes
-            // weighted to hanging forearms, 0.237 / 0.262 before; README).
-            let feat_tol = if k == 2 { feat_tol + 0.08 } else { feat_tol };
-            if f_ses > feat_tol {
+            if f_ses_pose > feat_tol {
+                failures.push(format!(
+                    "{name} {tag} session features with the pose {f_ses_pose:.3}"
+                ));
+            }
+            // Without the pose, the raise-both-hands take keeps its hands bent
+            // the whole take: the hand axes (extrapolated hand points) are off
+            // and so are its features (measured 0.213 clean, 0.251 noisy with
+            // the axes weighted to hanging forearms; README).
+            let loose = if k == 2 { feat_tol + 0.08 } else { feat_tol };
+            if f_ses > loose {
                 failures.push(format!("{name} {tag} session features {f_ses:.3}"));
             }
             // The wave, per take: still joints are flagged and stay within 25 mm clean.
@@ -240,7 +280,7 @@ fn session_calibration_holds_every_joint_of_every_take() {
         );
         eprintln!(
             "    features per-take {:.3}",
-            feature_diff(&walk, &r, &per.fits, &[&r])
+            feature_diff(&walk, &r, &per.fits, &[&r], None)
         );
         let undetermined: Vec<&str> = session.undetermined().iter().map(|j| j.name()).collect();
         eprintln!(

@@ -15,6 +15,7 @@ use crate::standardise::from_sensors::{
 use crate::standardise::joint_centres::{
     JointCentres, SensorJoint, centres_from_fits, residuals_mm,
 };
+use crate::standardise::reference_pose::{PoseHands, STILL_SPREAD_DEG, hand_axes_from_pose};
 use crate::store::{ImportSummary, NewTake, Store};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -96,6 +97,11 @@ pub struct SessionOptions {
     /// Range-of-motion takes used only for calibration (not stored); they join
     /// every session of the import (default none).
     pub calibration: Vec<PathBuf>,
+    /// Reference-pose takes (default none): the performer standing still with
+    /// straight wrists; used only for the hand axes
+    /// (`standardise::reference_pose`), not stored. They join every session
+    /// of the import, and every take of a per-take import.
+    pub pose: Vec<PathBuf>,
     /// Estimate every take from its own frames only, the paper's per-take
     /// least squares (default false: one calibration per session).
     pub per_take: bool,
@@ -121,7 +127,22 @@ pub struct CalibrationSummary {
     pub observability: Residuals,
     /// Joints whose centre the motion does not determine.
     pub undetermined: Vec<String>,
+    /// Where the hand axes came from: `"pose"` (reference-pose takes) or
+    /// `"hanging forearms"` (the takes' own frames, weighted to hanging arms).
+    pub hand_axes: &'static str,
+    /// Frames of the reference-pose takes used (0 without any).
+    pub pose_frames: usize,
+    /// Hand directions' spread over the pose frames, degrees (`null` without a
+    /// pose); above 10 the pose was not held still.
+    pub pose_spread_deg: Option<f64>,
 }
+
+/// [`CalibrationSummary::hand_axes`] without a pose.
+const HAND_AXES_HANGING: &str = "hanging forearms";
+/// [`CalibrationSummary::hand_axes`] with a pose.
+const HAND_AXES_POSE: &str = "pose";
+/// [`CalibrationSummary::hand_axes`] of a merge where the sources differ.
+const HAND_AXES_MIXED: &str = "mixed";
 
 impl CalibrationSummary {
     fn new(performer: Option<String>, c: &Calibration) -> Self {
@@ -144,16 +165,40 @@ impl CalibrationSummary {
                 .iter()
                 .map(|j| j.name().to_string())
                 .collect(),
+            hand_axes: HAND_AXES_HANGING,
+            pose_frames: 0,
+            pose_spread_deg: None,
         }
     }
 
+    fn with_pose(mut self, pose: Option<&PoseHands>) -> Self {
+        if let Some(p) = pose {
+            self.hand_axes = HAND_AXES_POSE;
+            self.pose_frames = p.frames;
+            self.pose_spread_deg = Some(p.spread_deg);
+        }
+        self
+    }
+
     /// Several calibrations in one: takes and frames summed, residuals
-    /// averaged, observability the worst.
+    /// averaged, observability the worst; the hand axes' source when all
+    /// agree (else `"mixed"`), the largest pose frames and spread.
     fn merge(all: &[CalibrationSummary]) -> Self {
-        let mut out = CalibrationSummary::default();
+        let mut out = CalibrationSummary {
+            hand_axes: all.first().map_or(HAND_AXES_HANGING, |s| s.hand_axes),
+            ..Default::default()
+        };
         for s in all {
             out.takes += s.takes;
             out.frames += s.frames;
+            if s.hand_axes != out.hand_axes {
+                out.hand_axes = HAND_AXES_MIXED;
+            }
+            out.pose_frames = out.pose_frames.max(s.pose_frames);
+            out.pose_spread_deg = match (out.pose_spread_deg, s.pose_spread_deg) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
             for (k, v) in &s.joint_residuals_mm {
                 *out.joint_residuals_mm.entry(k.clone()).or_insert(0.0) += v / all.len() as f64;
             }
@@ -292,8 +337,24 @@ pub fn prepare_sessions(
     } else {
         sensor_files(&session.calibration)?
     };
+    let pose_files = if session.pose.is_empty() {
+        Vec::new()
+    } else {
+        sensor_files(&session.pose)?
+    };
     let takes = read_all(&files, &map, opts)?;
     let extra = read_all(&calib_files, &map, opts)?;
+    let poses = read_all(&pose_files, &map, opts)?;
+    // The pose's hand axes under one calibration's offsets (None: no pose).
+    let pose_hands = |cal: &Calibration| -> Option<PoseHands> {
+        let centres: Vec<(&SensorTake, JointCentres)> = poses
+            .iter()
+            .filter_map(|t| centres_from_fits(t, &cal.fits).ok().map(|c| (t, c)))
+            .collect();
+        let list: Vec<(&SensorTake, &JointCentres)> =
+            centres.iter().map(|(t, c)| (*t, c)).collect();
+        hand_axes_from_pose(&list)
+    };
     // Session key of each take: None = calibrated alone.
     let keys: Vec<Option<String>> = infos
         .iter()
@@ -362,10 +423,16 @@ pub fn prepare_sessions(
         .collect::<Result<_, IngestError>>()?;
     // Extremity axes: per session, over its takes and the calibration takes
     // (their centres with the session's offsets; an empty one is skipped).
+    let session_pose: Vec<Option<PoseHands>> = calibrated.par_iter().map(pose_hands).collect();
+    let own_pose: Vec<Option<PoseHands>> = own
+        .par_iter()
+        .map(|c| c.as_ref().and_then(pose_hands))
+        .collect();
     let session_axes: Vec<ExtremityAxesFit> = session_list
         .iter()
         .zip(&calibrated)
-        .map(|((_, members), cal)| {
+        .zip(&session_pose)
+        .map(|(((_, members), cal), pose)| {
             let extra_centres: Vec<(&SensorTake, JointCentres)> = extra
                 .iter()
                 .filter_map(|t| centres_from_fits(t, &cal.fits).ok().map(|c| (t, c)))
@@ -373,7 +440,8 @@ pub fn prepare_sessions(
             let mut list: Vec<(&SensorTake, &JointCentres)> =
                 members.iter().map(|&i| (&takes[i], &centres[i])).collect();
             list.extend(extra_centres.iter().map(|(t, c)| (*t, c)));
-            extremity_axes_session(&list, ExtremityAxes::Calibrated)
+            let axes = extremity_axes_session(&list, ExtremityAxes::Calibrated);
+            pose.as_ref().map_or(axes, |p| p.apply(&axes))
         })
         .collect();
     let per_take: Vec<(NewTake, Residuals)> = centres
@@ -391,7 +459,10 @@ pub fn prepare_sessions(
                 .collect();
             let axes = match session_of[i] {
                 Some(s) => session_axes[s],
-                None => extremity_axes(take, &centres, ExtremityAxes::Calibrated),
+                None => {
+                    let axes = extremity_axes(take, &centres, ExtremityAxes::Calibrated);
+                    own_pose[i].as_ref().map_or(axes, |p| p.apply(&axes))
+                }
             };
             let st = standardise_with_centres(take, centres, &axes, &opts.standardise)
                 .map_err(|e| standardise_error(&file, e))?;
@@ -408,7 +479,13 @@ pub fn prepare_sessions(
         })
         .collect::<Result<_, IngestError>>()?;
     let mut out = PreparedSensors::default();
-    for ((name, _), c) in session_list.iter().zip(&calibrated) {
+    if !poses.is_empty() && session_pose.iter().chain(&own_pose).all(Option::is_none) {
+        out.warnings.push(format!(
+            "{}: no frame of the reference pose gives both forearms; the hand axes come from the takes' hanging forearms",
+            pose_list(&pose_files)
+        ));
+    }
+    for (((name, _), c), pose) in session_list.iter().zip(&calibrated).zip(&session_pose) {
         let performer = (!name.is_empty()).then(|| (*name).clone());
         out.warnings.extend(warnings(
             performer.as_deref(),
@@ -416,22 +493,48 @@ pub fn prepare_sessions(
             c,
             session.params.observable_rad,
         ));
-        out.calibrations.push(CalibrationSummary::new(performer, c));
+        out.warnings.extend(pose_warning(
+            &pose_files,
+            performer.as_deref(),
+            pose.as_ref(),
+        ));
+        out.calibrations
+            .push(CalibrationSummary::new(performer, c).with_pose(pose.as_ref()));
     }
-    for (i, ((t, r), own)) in per_take.into_iter().zip(own).enumerate() {
+    for (i, (((t, r), own), pose)) in per_take.into_iter().zip(own).zip(&own_pose).enumerate() {
         if let Some(c) = own {
-            out.warnings.extend(warnings(
-                None,
-                &format!("take {}", files[i].display()),
-                &c,
-                session.params.observable_rad,
-            ));
-            out.calibrations.push(CalibrationSummary::new(None, &c));
+            let who = format!("take {}", files[i].display());
+            out.warnings
+                .extend(warnings(None, &who, &c, session.params.observable_rad));
+            out.warnings
+                .extend(pose_warning(&pose_files, Some(&who), pose.as_ref()));
+            out.calibrations
+                .push(CalibrationSummary::new(None, &c).with_pose(pose.as_ref()));
         }
         out.takes.push(t);
         out.residuals.push(r);
     }
     Ok(out)
+}
+
+fn pose_list(files: &[PathBuf]) -> String {
+    files
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A warning when the reference pose was not held still.
+fn pose_warning(files: &[PathBuf], who: Option<&str>, pose: Option<&PoseHands>) -> Option<String> {
+    let p = pose.filter(|p| p.moved())?;
+    Some(format!(
+        "{}: {}the reference pose was not held still (hand directions spread {:.1} degrees, {:.0} allowed); the hand axes use it anyway: record it again standing still with straight wrists",
+        pose_list(files),
+        who.map(|w| format!("{w}: ")).unwrap_or_default(),
+        p.spread_deg,
+        STILL_SPREAD_DEG
+    ))
 }
 
 /// Imports sensor files into `store` in one transaction (per-performer

@@ -13,6 +13,7 @@ pub mod from_sensors;
 pub mod hinge;
 pub mod joint_centres;
 pub mod plausible;
+pub mod reference_pose;
 pub mod scale;
 pub mod smooth;
 pub mod take;

@@ -19,6 +19,7 @@
 pub mod families;
 pub mod labels;
 pub mod performer;
+pub mod pose;
 pub mod postures;
 pub mod rng;
 pub mod sensors;

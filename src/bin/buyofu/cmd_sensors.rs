@@ -34,6 +34,13 @@ pub struct SensorSessionArgs {
     /// [default: none]. Repeat the flag for several.
     #[arg(long, value_name = "FILE")]
     pub calibration: Vec<PathBuf>,
+    /// Reference-pose sensor takes (files or folders): the performer standing
+    /// still with straight wrists, e.g. at the start of the session (`sensors-sim
+    /// --pose` makes one). Used only for the hand axes, which no motion shows;
+    /// not stored; they join every session of the import [default: none: the
+    /// hand axes come from the takes' hanging forearms]. Repeat for several.
+    #[arg(long, value_name = "FILE")]
+    pub pose: Vec<PathBuf>,
     /// Estimate each sensor take from its own frames (the paper's per-take
     /// least squares) instead of once per session (`--performer`) [default: off].
     #[arg(long)]
@@ -79,6 +86,15 @@ pub struct SensorsSimArgs {
     /// Frame rate of an AMC take [default: 120].
     #[arg(long, default_value_t = 120.0)]
     pub amc_fps: f64,
+    /// Write the performer's reference pose instead of the take: its first
+    /// frame with straight wrists (the skeleton's rest rotation), held still
+    /// for --pose-seconds; give it the session's --seed for the session's
+    /// placement, and import it with `import --pose` [default: off].
+    #[arg(long)]
+    pub pose: bool,
+    /// Length of the --pose take, seconds [default: 2].
+    #[arg(long, default_value_t = buyofu::synth::pose::DEFAULT_POSE_SECONDS)]
+    pub pose_seconds: f64,
 }
 
 pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result<()> {
@@ -90,6 +106,7 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
     let t0 = std::time::Instant::now();
     let session = ingest::sensors::SessionOptions {
         calibration: a.sensors.calibration.clone(),
+        pose: a.sensors.pose.clone(),
         per_take: a.sensors.per_take,
         ..Default::default()
     };
@@ -125,10 +142,15 @@ pub fn import(db: &Path, a: &ImportArgs, opts: &ImportOptions) -> anyhow::Result
         crate::outln!("joint residuals (mm, mean over takes): {}", r.join(", "));
         let c = &summary.calibration;
         crate::outln!(
-            "calibration: {} calibrations over {} takes, {} frames",
+            "calibration: {} calibrations over {} takes, {} frames; hand axes from {}",
             summary.sessions.len(),
             c.takes,
-            c.frames
+            c.frames,
+            if c.pose_frames > 0 {
+                format!("the reference pose ({} frames)", c.pose_frames)
+            } else {
+                c.hand_axes.to_string()
+            }
         );
     }
     Ok(())
@@ -215,6 +237,19 @@ pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
         buyofu::formats::read_amc(&a.from, &asf, &opts)?
     } else {
         buyofu::formats::read_bvh(&a.from, &opts)?
+    };
+    let take = if a.pose {
+        if !(a.pose_seconds.is_finite() && a.pose_seconds > 0.0 && a.pose_seconds <= 3600.0) {
+            bail!(
+                "--pose-seconds must be a number of seconds in (0, 3600], got {}",
+                a.pose_seconds
+            );
+        }
+        let frames = ((a.pose_seconds * take.fps).round() as usize).max(2);
+        buyofu::synth::pose::reference_pose(&take, None, frames)
+            .with_context(|| a.from.display().to_string())?
+    } else {
+        take
     };
     let params = SimParams {
         seed: a.seed,
