@@ -337,3 +337,66 @@ fn reference_pose_gives_the_hand_axes() {
         .fails(1);
     assert!(err.contains("--pose-seconds"), "{err}");
 }
+
+/// Regression (issue 16): `joints` re-estimated a session take from its own
+/// frames, so it printed other centres than the ones its import used; it now
+/// reads the offsets the import stored (`"offsets":"import"`).
+#[test]
+fn joints_prints_the_centres_of_the_session_calibration() {
+    use buyofu::formats::ReadOptions;
+    use buyofu::formats::sensors::{SensorMap, read_sensors};
+    use buyofu::standardise::calibration::{CalibrationParams, calibrate};
+    use buyofu::standardise::joint_centres::{
+        SensorJoint, centres_from_fits, estimate_joint_centres,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (_set, written) = synth_set(dir.path(), 2);
+    let db = dir.path().join("j.db");
+    let takes: Vec<std::path::PathBuf> = (0..2)
+        .map(|i| dir.path().join(format!("take{i}.tsv")))
+        .collect();
+    for (b, t) in written.bvh_files.iter().zip(&takes) {
+        simulate_to(&db, b.to_str().unwrap(), t, &["--noise-mm", "3"]);
+    }
+    let t0 = takes[0].to_str().unwrap();
+    let t1 = takes[1].to_str().unwrap();
+    let v = import_sensors(&db, &["--performer", "p1", t0, t1]);
+    let id = v["take_ids"][0].as_i64().unwrap().to_string();
+    let j = buyofu(&db, &["joints", &id, "--json"]).json();
+    assert_eq!(j["offsets"], "import");
+    let read = |p: &str| {
+        read_sensors(
+            std::path::Path::new(p),
+            &SensorMap::default(),
+            &ReadOptions::default(),
+        )
+        .unwrap()
+    };
+    let (a, b) = (read(t0), read(t1));
+    let session = calibrate(&[&a, &b], &CalibrationParams::default()).unwrap();
+    let want = centres_from_fits(&a, &session.fits).unwrap();
+    let alone = estimate_joint_centres(&a).unwrap();
+    let (mut to_session, mut to_alone) = (0.0f64, 0.0f64);
+    for jt in SensorJoint::ALL {
+        let got = j["joints"][jt.name()].as_array().unwrap();
+        for (f, p) in got.iter().enumerate() {
+            let p: Vec<f64> = p
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            let p = glam::DVec3::new(p[0], p[1], p[2]);
+            to_session = to_session.max((p - want.position(f, jt)).length());
+            to_alone = to_alone.max((p - alone.position(f, jt)).length());
+        }
+    }
+    assert!(
+        to_session < 1e-5,
+        "{to_session} m from the session's centres"
+    );
+    assert!(
+        to_alone > 1e-4,
+        "the take alone gives other centres: {to_alone} m"
+    );
+}

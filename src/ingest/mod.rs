@@ -327,6 +327,7 @@ pub(crate) fn cut_take(
         skeleton: job.info.skeleton.as_ref().map(|p| p.display().to_string()),
         frames,
         motions,
+        sensor_fits: None,
     })
 }
 

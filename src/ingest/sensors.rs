@@ -16,6 +16,7 @@ use crate::standardise::joint_centres::{
     JointCentres, SensorJoint, centres_from_fits, residuals_mm,
 };
 use crate::standardise::reference_pose::{PoseHands, STILL_SPREAD_DEG, hand_axes_from_pose};
+use crate::standardise::stored_fits::fits_to_json;
 use crate::store::{ImportSummary, NewTake, Store};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -466,7 +467,7 @@ pub fn prepare_sessions(
             };
             let st = standardise_with_centres(take, centres, &axes, &opts.standardise)
                 .map_err(|e| standardise_error(&file, e))?;
-            let t = cut_take(
+            let mut t = cut_take(
                 path,
                 &infos[i],
                 crate::skeleton::SourceFormat::Sensors,
@@ -474,6 +475,7 @@ pub fn prepare_sessions(
                 &labels,
                 opts,
             )?;
+            t.sensor_fits = Some(fits_to_json(&cal.fits));
             progress();
             Ok((t, residuals))
         })

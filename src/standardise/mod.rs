@@ -16,6 +16,7 @@ pub mod plausible;
 pub mod reference_pose;
 pub mod scale;
 pub mod smooth;
+pub mod stored_fits;
 pub mod take;
 pub mod units;
 

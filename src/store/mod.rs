@@ -17,6 +17,7 @@ mod maintenance;
 mod motion_snapshot;
 pub mod records;
 pub mod schema;
+mod sensor_fits;
 mod snapshot;
 mod synonyms;
 mod writes;

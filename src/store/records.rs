@@ -246,6 +246,9 @@ pub struct NewTake {
     pub frames: StandardisedTake,
     /// Basic motions.
     pub motions: Vec<NewMotion>,
+    /// A sensor take's offsets (`standardise::stored_fits` text), `None` for
+    /// skeletal takes.
+    pub sensor_fits: Option<String>,
 }
 
 /// What an import added.

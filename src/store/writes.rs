@@ -20,6 +20,7 @@ pub(crate) fn create_later_tables(tx: &Connection) -> Result<(), StoreError> {
     tx.execute_batch(super::synonyms::SYNONYM_TABLE)?;
     tx.execute_batch(TAKE_AXES)?;
     tx.execute_batch(super::motion_snapshot::SNAPSHOT_TABLE)?;
+    tx.execute_batch(super::sensor_fits::SENSOR_FITS_TABLE)?;
     Ok(())
 }
 
@@ -82,6 +83,8 @@ impl Store {
             )?;
             let mut ins_axes =
                 tx.prepare("INSERT INTO take_axes(take_id, up_axis, units) VALUES (?1, ?2, ?3)")?;
+            let mut ins_fits =
+                tx.prepare("INSERT INTO sensor_fits(take_id, fits) VALUES (?1, ?2)")?;
             let mut ins_frames =
                 tx.prepare("INSERT INTO take_frames(take_id, points, rest) VALUES (?1, ?2, ?3)")?;
             let mut ins_motion = tx.prepare(
@@ -114,6 +117,9 @@ impl Store {
                 ])?;
                 let tid = tx.last_insert_rowid();
                 ins_axes.execute(params![tid, f.up_axis, f.units])?;
+                if let Some(fits) = &t.sensor_fits {
+                    ins_fits.execute(params![tid, fits])?;
+                }
                 ins_frames.execute(params![
                     tid,
                     blob::points_to_bytes(&f.points),

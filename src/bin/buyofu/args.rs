@@ -69,7 +69,8 @@ pub enum Command {
     Check(CheckArgs),
     /// Reproduce the paper's experiments on a data folder (Markdown on stdout).
     Eval(EvalArgs),
-    /// Print the estimated joint centres of an imported sensor take (JSON, metres).
+    /// Print the joint centres of an imported sensor take (JSON, metres), with the
+    /// sensor offsets its import used (its session's calibration).
     Joints(crate::cmd_sensors::JointsArgs),
     /// Attach virtual 6-DOF sensors to a BVH or AMC take and write a sensor file.
     SensorsSim(crate::cmd_sensors::SensorsSimArgs),

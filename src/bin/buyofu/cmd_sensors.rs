@@ -180,11 +180,35 @@ pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
     let path = PathBuf::from(&t.source_path);
     let take = read_sensors(&path, &map, &ReadOptions::default())
         .with_context(|| format!("re-reading the source file of take {}", t.id))?;
-    let c = estimate_joint_centres(&take).with_context(|| t.source_path.clone())?;
+    // The offsets the import used (a session's, when the take was one of a
+    // session); takes imported before they were stored are estimated alone.
+    let stored = match store.sensor_fits(t.id)? {
+        Some(text) => Some(
+            buyofu::standardise::stored_fits::fits_from_json(&text).map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: the stored sensor offsets of take {} are damaged ({e}); import the take again",
+                    db.display(),
+                    t.id
+                )
+            })?,
+        ),
+        None => None,
+    };
+    let (c, offsets) = match &stored {
+        Some(fits) => (
+            buyofu::standardise::joint_centres::centres_from_fits(&take, fits)
+                .with_context(|| t.source_path.clone())?,
+            "import",
+        ),
+        None => (
+            estimate_joint_centres(&take).with_context(|| t.source_path.clone())?,
+            "estimated",
+        ),
+    };
     let mut out = String::with_capacity(c.n_frames * 14 * 40 + 64);
     let _ = write!(
         out,
-        "{{\"fps\":{},\"joints\":{{",
+        "{{\"fps\":{},\"offsets\":\"{offsets}\",\"joints\":{{",
         serde_json::to_string(&c.fps)?
     );
     for (k, j) in SensorJoint::ALL.iter().enumerate() {
