@@ -4,7 +4,7 @@
 //! (`Isa::usable`).
 
 use super::scalar;
-use super::scan::{ColumnScan, TopSink};
+use super::scan::{ColumnScan, TNorm, TopSink};
 use super::{TileRows, accumulate_vectors};
 
 /// [`scalar::any_non_finite`] for 256-bit vectors.
@@ -31,10 +31,146 @@ pub(super) fn pack_lhs_tiles(rows: &TileRows<'_>, dst: &mut [u16], sumsq: &mut [
     scalar::pack_lhs_tiles(rows, dst, sumsq)
 }
 
+/// The scan: explicit vectors for the T-norm path, the portable chunks otherwise.
+///
+/// # Safety
+/// The CPU has AVX2 and FMA; every column (and T-norm statistic) holds at least `to`
+/// values.
+pub(super) unsafe fn scan<S: TopSink>(k: &ColumnScan<'_>, from: usize, to: usize, top: &mut S) {
+    match &k.zt {
+        // SAFETY: the caller's contract.
+        Some(zt) => unsafe { scan_zt(k, zt, from, to, top) },
+        // SAFETY: the caller's contract.
+        None => unsafe { scan_linear(k, from, to, top) },
+    }
+}
+
 /// [`scalar::scan`] for 256-bit vectors.
 #[target_feature(enable = "avx2,fma")]
-pub(super) fn scan<S: TopSink>(k: &ColumnScan<'_>, from: usize, to: usize, top: &mut S) {
+fn scan_linear<S: TopSink>(k: &ColumnScan<'_>, from: usize, to: usize, top: &mut S) {
     scalar::scan(k, from, to, top)
+}
+
+/// The T-norm scan with explicit 8-float vectors, 16 rows per step with the
+/// accumulators in registers (the portable 32-row chunk keeps its three accumulator
+/// arrays on the stack and reloads them for every column: on a CPU without AVX-512
+/// that loop was 43 % of a hot query). Same operations in the same order as
+/// [`ColumnScan::score_one`] (separate multiply and add, IEEE sqrt and division, and
+/// `max` that maps NaN to the other operand like `f32::max`), so scores are identical.
+///
+/// # Safety
+/// Every column, `zt.mean` and `zt.m2` hold at least `to` values.
+#[target_feature(enable = "avx2,fma")]
+unsafe fn scan_zt<S: TopSink>(
+    k: &ColumnScan<'_>,
+    zt: &TNorm<'_>,
+    from: usize,
+    to: usize,
+    top: &mut S,
+) {
+    use std::arch::x86_64::*;
+    const W: usize = 8;
+    let nc = k.n_cohort;
+    let cols: Vec<*const f32> = k.cols.iter().map(|c| c.as_ptr()).collect();
+    let n = _mm256_set1_ps(zt.n);
+    let np = _mm256_set1_ps(zt.np);
+    let inv_np = _mm256_set1_ps(zt.inv_np);
+    let sum_w = _mm256_set1_ps(zt.sum_w);
+    let inv_nw = _mm256_set1_ps(k.inv_nw);
+    let zero = _mm256_setzero_ps();
+    let floor = _mm256_set1_ps(zt.std_floor as f32);
+    // Slightly below floor^2 so that rsqrt never exceeds 1 / floor by more than its error.
+    let floor2 = _mm256_set1_ps((zt.std_floor * zt.std_floor) as f32 * (1.0 - 1e-6));
+    // `_mm256_rsqrt_ps` is within 1.5 x 2^-12 of the exact value: a 2^-10 margin covers it.
+    let margin = _mm256_set1_ps(1.0 / 1024.0);
+    let abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
+    let mut buf = [0.0f32; 2 * W];
+    let mut i = from;
+    while i + 2 * W <= to {
+        // SAFETY (all loads below): i + 2W <= to <= every column's length (the contract).
+        let (m0, m1) = unsafe {
+            (
+                _mm256_loadu_ps(zt.mean.as_ptr().add(i)),
+                _mm256_loadu_ps(zt.mean.as_ptr().add(i + W)),
+            )
+        };
+        let (mut wz0, mut wz1, mut sz0, mut sz1, mut sq0, mut sq1) =
+            (zero, zero, zero, zero, zero, zero);
+        for (j, &c) in cols.iter().enumerate() {
+            let (a, b, w) = (
+                _mm256_set1_ps(k.alpha[j]),
+                _mm256_set1_ps(k.beta[j]),
+                _mm256_set1_ps(k.w[j]),
+            );
+            let (s0, s1) = unsafe { (_mm256_loadu_ps(c.add(i)), _mm256_loadu_ps(c.add(i + W))) };
+            let z0 = _mm256_add_ps(_mm256_mul_ps(s0, a), b);
+            let z1 = _mm256_add_ps(_mm256_mul_ps(s1, a), b);
+            wz0 = _mm256_add_ps(wz0, _mm256_mul_ps(w, z0));
+            wz1 = _mm256_add_ps(wz1, _mm256_mul_ps(w, z1));
+            if j < nc {
+                sz0 = _mm256_add_ps(sz0, z0);
+                sz1 = _mm256_add_ps(sz1, z1);
+                let d0 = _mm256_sub_ps(z0, m0);
+                let d1 = _mm256_sub_ps(z1, m1);
+                sq0 = _mm256_add_ps(sq0, _mm256_mul_ps(d0, d0));
+                sq1 = _mm256_add_ps(sq1, _mm256_mul_ps(d1, d1));
+            }
+        }
+        let (q0, q1) = unsafe {
+            (
+                _mm256_loadu_ps(zt.m2.as_ptr().add(i)),
+                _mm256_loadu_ps(zt.m2.as_ptr().add(i + W)),
+            )
+        };
+        // Numerator and variance of the T-norm, exactly as `scan::finish_zt`.
+        let parts = |wz: __m256, sz: __m256, sq: __m256, m: __m256, m2: __m256| {
+            let mp = _mm256_mul_ps(_mm256_sub_ps(_mm256_mul_ps(n, m), sz), inv_np);
+            let dm = _mm256_sub_ps(mp, m);
+            let m2p = _mm256_sub_ps(
+                _mm256_sub_ps(m2, sq),
+                _mm256_mul_ps(np, _mm256_mul_ps(dm, dm)),
+            );
+            let var = _mm256_max_ps(_mm256_mul_ps(m2p, inv_np), zero);
+            let num = _mm256_mul_ps(_mm256_sub_ps(wz, _mm256_mul_ps(mp, sum_w)), inv_nw);
+            (num, var)
+        };
+        let (n0, v0) = parts(wz0, sz0, sq0, m0, q0);
+        let (n1, v1) = parts(wz1, sz1, sq1, m1, q1);
+        let thr = top.threshold();
+        let t = _mm256_set1_ps(thr);
+        if top.is_full() {
+            // Cheap screen before the exact sqrt and division: `num *
+            // rsqrt(max(var, floor^2))` is within 1.5 x 2^-12 of the exact score, so a
+            // lane whose estimate plus a 2^-10 relative margin stays below the threshold
+            // cannot enter the top k (NaN lanes compare false, like -inf in `TopK`).
+            let screen = |num: __m256, var: __m256| {
+                let est = _mm256_mul_ps(num, _mm256_rsqrt_ps(_mm256_max_ps(var, floor2)));
+                let up = _mm256_add_ps(est, _mm256_mul_ps(_mm256_and_ps(est, abs_mask), margin));
+                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(up, t))
+            };
+            if screen(n0, v0) | screen(n1, v1) == 0 {
+                i += 2 * W;
+                continue;
+            }
+        }
+        let o0 = _mm256_div_ps(n0, _mm256_max_ps(_mm256_sqrt_ps(v0), floor));
+        let o1 = _mm256_div_ps(n1, _mm256_max_ps(_mm256_sqrt_ps(v1), floor));
+        let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(o0, t))
+            | _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(o1, t));
+        if hit != 0 || !top.is_full() {
+            // SAFETY: buf holds 2W floats.
+            unsafe {
+                _mm256_storeu_ps(buf.as_mut_ptr(), o0);
+                _mm256_storeu_ps(buf.as_mut_ptr().add(W), o1);
+            }
+            top.push_run(i as u32, &buf);
+        }
+        i += 2 * W;
+    }
+    while i < to {
+        top.push(i as u32, k.score_one(i));
+        i += 1;
+    }
 }
 
 /// `y = sum w * row` with explicit 8-float vectors, 64 floats per pass over the rows
