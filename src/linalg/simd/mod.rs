@@ -165,19 +165,22 @@ impl Isa {
     }
 
     /// `self` if the CPU has it, else the best it has below it: what a `_on` entry
-    /// runs, so that no instruction the CPU lacks is ever executed.
+    /// runs, so that no instruction the CPU lacks is ever executed. Decided once per
+    /// instruction set and process (a hot query calls a kernel per block of rows, and
+    /// the feature tests showed as 1 % of its profile).
     #[inline]
     fn usable(self) -> Isa {
-        if self.supported() {
-            self
-        } else {
-            Isa::ALL[..self as usize]
-                .iter()
-                .rev()
-                .copied()
-                .find(|i| i.supported())
-                .unwrap_or(Isa::Scalar)
-        }
+        static USABLE: OnceLock<[Isa; 3]> = OnceLock::new();
+        USABLE.get_or_init(|| {
+            Isa::ALL.map(|isa| {
+                Isa::ALL[..=isa as usize]
+                    .iter()
+                    .rev()
+                    .copied()
+                    .find(|i| i.supported())
+                    .unwrap_or(Isa::Scalar)
+            })
+        })[self as usize]
     }
 }
 
