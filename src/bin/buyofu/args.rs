@@ -289,6 +289,11 @@ pub struct EvalArgs {
     /// [default: whole:1,legs:0.5,duration=0.4].
     #[arg(long, default_value = "whole:1,legs:0.5,duration=0.4")]
     pub fusion: String,
+    /// Clip protocols: rank labelled motions by eq 11 alone, without the sub-query
+    /// ranking against rival names that `search` ships (for comparing with the
+    /// method as specified, e.g. the numpy reference) [default: off].
+    #[arg(long)]
+    pub no_rivals: bool,
 }
 
 /// `buyofu import`.

@@ -12,7 +12,10 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
         .threshold
         .parse()
         .map_err(|e| UsageError(format!("--threshold: {e}")))?;
-    let mut rank = buyofu::rank::RankParams::default();
+    let mut rank = buyofu::rank::RankParams {
+        rivals: !a.no_rivals,
+        ..Default::default()
+    };
     let fused = match a.fusion.as_str() {
         "off" | "none" => false,
         s => {
