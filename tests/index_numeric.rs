@@ -448,3 +448,41 @@ fn score_rows_equals_score_row_bit_for_bit() {
         }
     }
 }
+
+/// Regression (parity with the numpy reference, issue 15): a one-word query in a
+/// pairs model fell back to its single-word class and was T-normed against the
+/// other single words; method.md 12 T-norms against the training pairs (>= 5
+/// members), and so does the query now.
+#[test]
+fn a_one_word_query_is_t_normed_against_the_pairs_cohort() {
+    let (model, dict, _) = random_model(9, true, ClassMode::Pairs);
+    let w =
+        Weight::new(&model, "kick", &QueryOptions::from_config(model.config())).without_rivals();
+    assert_eq!(w.modes(), vec![ClassMode::Pairs]);
+    assert_eq!(w.classes.len(), 1, "the word's own class");
+    assert!(matches!(w.classes[0].key, ClassKey::Word(_)));
+    let cohort: Vec<usize> = model
+        .classes()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.key.mode() == ClassMode::Pairs && c.count >= 5)
+        .map(|(j, _)| j)
+        .collect();
+    assert!(cohort.len() > 3);
+    for row in [0usize, 17, 999] {
+        let z = |j: usize| {
+            let c = &model.classes()[j];
+            (dict.column(j)[row] as f64 - c.z_mean as f64) / c.z_std as f64
+        };
+        let zs: Vec<f64> = cohort.iter().map(|&j| z(j)).collect();
+        let m = zs.iter().sum::<f64>() / zs.len() as f64;
+        let sd = (zs.iter().map(|v| (v - m).powi(2)).sum::<f64>() / zs.len() as f64).sqrt();
+        let c = &w.classes[0];
+        let want = c.weight as f64 * (z(c.column) - m) / sd;
+        let got = w.score_row(&dict, row).unwrap() as f64;
+        assert!(
+            (got - want).abs() < 1e-3 * (1.0 + want.abs()),
+            "row {row}: {got} against {want}"
+        );
+    }
+}

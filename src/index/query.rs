@@ -229,10 +229,20 @@ impl Weight {
                 }
             }
         }
-        let cohort_mode = keys
-            .iter()
-            .find(|k| k.mode() != ClassMode::Words && model.class_index(k).is_some())
-            .map_or(ClassMode::Words, |k| k.mode());
+        // The T-norm cohort is the query mode's (method.md 12: "every other training
+        // pair with at least 5 members"), also when the query falls back to single-word
+        // classes: a one-word query such as `walk` T-normed against the other single
+        // words instead ranked every walking clip alike (bandai-performer `walk` AP 0.171
+        // without sub-query ranking, against 0.846 with the pairs' cohort and 0.705 in
+        // the numpy reference; docs/experiments.md, "Parity with the numpy reference").
+        // A mode without a cohort falls back to the first known class's mode.
+        let cohort_mode = if !model.cohort(options.mode).is_empty() {
+            options.mode
+        } else {
+            keys.iter()
+                .find(|k| k.mode() != ClassMode::Words && model.class_index(k).is_some())
+                .map_or(ClassMode::Words, |k| k.mode())
+        };
         let cohort = model.cohort(cohort_mode);
         let mut classes = Vec::new();
         let mut unknown_classes = Vec::new();
