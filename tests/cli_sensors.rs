@@ -100,25 +100,12 @@ fn session_calibration_per_take_and_still_joint_warning() {
     for (i, bvh) in written.bvh_files.iter().take(3).enumerate() {
         let out_path = dir.path().join(format!("take{i}.tsv"));
         let noise_seed = i.to_string();
-        buyofu(
+        simulate_to(
             &db,
-            &[
-                "sensors-sim",
-                "--from",
-                bvh.to_str().unwrap(),
-                "--out",
-                out_path.to_str().unwrap(),
-                "--seed",
-                "9",
-                "--offset-m",
-                "0.08",
-                "--offset-min-m",
-                "0.03",
-                "--noise-seed",
-                &noise_seed,
-            ],
-        )
-        .ok();
+            bvh.to_str().unwrap(),
+            &out_path,
+            &["--noise-seed", &noise_seed],
+        );
         tsv.push(out_path.to_str().unwrap().to_string());
     }
     let frames = |i: usize| set.takes[i].take.motion.n_frames as u64;

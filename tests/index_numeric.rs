@@ -266,6 +266,30 @@ fn scan_equals_brute_force_and_explain() {
     }
 }
 
+/// The ZT-normed score of `row` for `w` by its definition (method.md 12): each
+/// class's Z-value, T-normed with the mean and population deviation of the row's
+/// Z-values over `cohort`, weighted, averaged over the query's classes.
+fn zt_by_definition(
+    model: &Model,
+    dict: &Dictionary,
+    row: usize,
+    cohort: &[usize],
+    w: &Weight,
+) -> f64 {
+    let z = |j: usize| {
+        let c = &model.classes()[j];
+        (dict.column(j)[row] as f64 - c.z_mean as f64) / c.z_std as f64
+    };
+    let zs: Vec<f64> = cohort.iter().map(|&j| z(j)).collect();
+    let m = zs.iter().sum::<f64>() / zs.len() as f64;
+    let sd = (zs.iter().map(|v| (v - m).powi(2)).sum::<f64>() / zs.len() as f64).sqrt();
+    w.classes
+        .iter()
+        .map(|c| c.weight as f64 * (z(c.column) - m) / sd)
+        .sum::<f64>()
+        / w.classes.len() as f64
+}
+
 #[test]
 fn zt_norm_matches_definition() {
     // Recompute ZT by its definition from the dictionary row and the model's statistics.
@@ -287,19 +311,7 @@ fn zt_norm_matches_definition() {
         .collect();
     assert!(cohort.len() > 3);
     for row in [0usize, 17, 999] {
-        let z = |j: usize| {
-            let c = &model.classes()[j];
-            (dict.column(j)[row] as f64 - c.z_mean as f64) / c.z_std as f64
-        };
-        let zs: Vec<f64> = cohort.iter().map(|&j| z(j)).collect();
-        let m = zs.iter().sum::<f64>() / zs.len() as f64;
-        let sd = (zs.iter().map(|v| (v - m).powi(2)).sum::<f64>() / zs.len() as f64).sqrt();
-        let want: f64 = w
-            .classes
-            .iter()
-            .map(|c| c.weight as f64 * (z(c.column) - m) / sd)
-            .sum::<f64>()
-            / own.len() as f64;
+        let want = zt_by_definition(&model, &dict, row, &cohort, &w);
         let got = w.score_row(&dict, row).unwrap() as f64;
         assert!(
             (got - want).abs() < 1e-3 * (1.0 + want.abs()),
@@ -470,15 +482,7 @@ fn a_one_word_query_is_t_normed_against_the_pairs_cohort() {
         .collect();
     assert!(cohort.len() > 3);
     for row in [0usize, 17, 999] {
-        let z = |j: usize| {
-            let c = &model.classes()[j];
-            (dict.column(j)[row] as f64 - c.z_mean as f64) / c.z_std as f64
-        };
-        let zs: Vec<f64> = cohort.iter().map(|&j| z(j)).collect();
-        let m = zs.iter().sum::<f64>() / zs.len() as f64;
-        let sd = (zs.iter().map(|v| (v - m).powi(2)).sum::<f64>() / zs.len() as f64).sqrt();
-        let c = &w.classes[0];
-        let want = c.weight as f64 * (z(c.column) - m) / sd;
+        let want = zt_by_definition(&model, &dict, row, &cohort, &w);
         let got = w.score_row(&dict, row).unwrap() as f64;
         assert!(
             (got - want).abs() < 1e-3 * (1.0 + want.abs()),

@@ -17,7 +17,6 @@
 mod common;
 
 use buyofu::features::{FeatureParams, Part, feature_vector};
-use buyofu::formats::sensors::{SensorMap, SensorTake, parse_sensors, write_sensors};
 use buyofu::formats::{ReadOptions, read_bvh};
 use buyofu::skeleton::Take;
 use buyofu::standardise::calibration::{CalibrationParams, calibrate};
@@ -26,7 +25,7 @@ use buyofu::standardise::joint_centres::centres_from_fits;
 use buyofu::standardise::reference_pose::hand_axes_from_pose;
 use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::pose::reference_pose;
-use buyofu::synth::sensors::{SimParams, Simulated, simulate};
+use buyofu::synth::sensors::{SimParams, simulate};
 
 const TAKES: [&str; 12] = [
     "dataset-1_bow_normal_001",
@@ -46,15 +45,7 @@ const TAKES: [&str; 12] = [
 /// Largest clean whole-body feature difference with the pose (the target).
 const CLEAN_TOL: f64 = 0.15;
 
-fn through_text(s: &Simulated) -> SensorTake {
-    parse_sensors(
-        write_sensors(&s.sensors).as_bytes(),
-        "sim.tsv",
-        &SensorMap::default(),
-        &ReadOptions::default(),
-    )
-    .expect("read back")
-}
+use common::sensors_through_text as through_text;
 
 /// Whole-body feature difference of `take`'s sensor import (per-take offsets;
 /// hand axes from the pose when `pose`) against its BVH import.

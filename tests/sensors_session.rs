@@ -25,7 +25,7 @@
 mod common;
 
 use buyofu::features::{FeatureParams, Part, feature_vector};
-use buyofu::formats::sensors::{SensorMap, SensorTake, parse_sensors, write_sensors};
+use buyofu::formats::sensors::SensorTake;
 use buyofu::formats::{ReadOptions, read_bvh};
 use buyofu::skeleton::Take;
 use buyofu::standardise::calibration::{CalibrationParams, calibrate};
@@ -84,15 +84,7 @@ fn sim_params(noisy: bool, take_index: u64) -> SimParams {
     }
 }
 
-fn through_text(s: &Simulated) -> SensorTake {
-    parse_sensors(
-        write_sensors(&s.sensors).as_bytes(),
-        "sim.tsv",
-        &SensorMap::default(),
-        &ReadOptions::default(),
-    )
-    .expect("read back")
-}
+use common::sensors_through_text as through_text;
 
 /// Mean over frames of |estimate - truth|, mm, per joint.
 fn errors(take: &SensorTake, sim: &Simulated, fits: &[JointFit; N_JOINTS]) -> [f64; N_JOINTS] {

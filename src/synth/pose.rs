@@ -13,7 +13,7 @@
 //!
 //! Units and frames: those of the take (file units, its world frame).
 
-use super::sensors::SimError;
+use super::sensors::{SimError, checked_take_map};
 use crate::skeleton::Take;
 use crate::skeleton::body_map::{BodyMap, PointSource};
 use crate::skeleton::standard_body::Point;
@@ -26,24 +26,13 @@ pub const DEFAULT_POSE_SECONDS: f64 = 2.0;
 /// with the wrist joints' local rotations set to identity (their rest).
 /// `map` places the wrists (`None`: the built-in maps).
 pub fn reference_pose(take: &Take, map: Option<&BodyMap>, frames: usize) -> Result<Take, SimError> {
-    let m = &take.motion;
-    let nj = take.skeleton.joints.len();
-    if frames == 0
-        || m.n_frames == 0
-        || m.n_joints != nj
-        || m.rotations.len() != m.n_frames * nj
-        || m.translations.len() != m.n_frames * nj
-    {
+    if frames == 0 {
         return Err(SimError::Empty);
     }
-    let detected;
-    let map = match map {
-        Some(m) => m,
-        None => {
-            detected = BodyMap::detect(&take.skeleton)?;
-            &detected
-        }
-    };
+    let mut detected = None;
+    let map = checked_take_map(take, map, &mut detected)?;
+    let m = &take.motion;
+    let nj = take.skeleton.joints.len();
     let mut rotations = m.rotations[..nj].to_vec();
     for p in [Point::RWrist, Point::LWrist] {
         match map.sources[p.index()] {

@@ -240,6 +240,28 @@ fn truth_at(points: &[DVec3; N_POINTS], chest: DVec3) -> [DVec3; N_JOINTS] {
     })
 }
 
+/// Checks that `take` has frames that fit its skeleton, and returns `map` or, when
+/// `None`, the built-in map detected for it (kept in `detected`).
+pub(super) fn checked_take_map<'m>(
+    take: &Take,
+    map: Option<&'m BodyMap>,
+    detected: &'m mut Option<BodyMap>,
+) -> Result<&'m BodyMap, SimError> {
+    let m = &take.motion;
+    let nj = take.skeleton.joints.len();
+    if m.n_frames == 0
+        || m.n_joints != nj
+        || m.rotations.len() != m.n_frames * nj
+        || m.translations.len() != m.n_frames * nj
+    {
+        return Err(SimError::Empty);
+    }
+    match map {
+        Some(m) => Ok(m),
+        None => Ok(detected.insert(BodyMap::detect(&take.skeleton)?)),
+    }
+}
+
 /// Attaches virtual sensors to `take` (body points from `map`, or the built-in
 /// maps) and records them for every frame.
 pub fn simulate(
@@ -271,23 +293,9 @@ pub fn simulate(
             params.dropout
         )));
     }
+    let mut detected = None;
+    let map = checked_take_map(take, map, &mut detected)?;
     let m = &take.motion;
-    let nj = take.skeleton.joints.len();
-    if m.n_frames == 0
-        || m.n_joints != nj
-        || m.rotations.len() != m.n_frames * nj
-        || m.translations.len() != m.n_frames * nj
-    {
-        return Err(SimError::Empty);
-    }
-    let detected;
-    let map = match map {
-        Some(m) => m,
-        None => {
-            detected = BodyMap::detect(&take.skeleton)?;
-            &detected
-        }
-    };
     let mpu = take_metres_per_unit(take, map, params.metres_per_unit);
     let poses: GlobalPoses = forward_kinematics(&take.skeleton, m, mpu);
     let points: Vec<[DVec3; N_POINTS]> =

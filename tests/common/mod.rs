@@ -368,3 +368,17 @@ pub fn synth_db(dir: &Path, seed: u64) -> (PathBuf, buyofu::synth::SynthSet) {
     buyofu::ingest::import(&mut store, &[dir.join("data")], &opts, &|| {}).unwrap();
     (db, set)
 }
+
+/// A simulated sensor take written to the text format and read back, as an
+/// import would see it.
+pub fn sensors_through_text(
+    s: &buyofu::synth::sensors::Simulated,
+) -> buyofu::formats::sensors::SensorTake {
+    buyofu::formats::sensors::parse_sensors(
+        buyofu::formats::sensors::write_sensors(&s.sensors).as_bytes(),
+        "sim.tsv",
+        &buyofu::formats::sensors::SensorMap::default(),
+        &buyofu::formats::ReadOptions::default(),
+    )
+    .expect("read back")
+}
