@@ -84,3 +84,54 @@ fn after_normalisation_the_waist_faces_plus_z() {
         "expected a non-zero yaw or offset in synthetic takes"
     );
 }
+
+/// The take turned about the vertical by `angle` radians (every point, every frame).
+fn turned(st: &StandardisedTake, angle: f64) -> StandardisedTake {
+    let (s, c) = angle.sin_cos();
+    let mut out = st.clone();
+    for p in out.points.iter_mut() {
+        let (x, z) = (p[0] as f64, p[2] as f64);
+        p[0] = (c * x + s * z) as f32;
+        p[2] = (-s * x + c * z) as f32;
+    }
+    out
+}
+
+/// Regression (parity with the numpy reference, issue 15): the swing of head and
+/// arm joints was taken in the world frame and then turned by the facing, so a
+/// performer facing another way gave other rotation channels for the same pose.
+/// Now (`SwingFrame::Facing`, the default) the per-frame parts do not change when
+/// the whole take is turned; the old frame (`SwingFrame::World`) still does.
+#[test]
+fn head_and_arm_rotations_do_not_depend_on_the_facing() {
+    use buyofu::features::SwingFrame;
+    let mut r = Rng::new(5);
+    let a = Performer::random("pa", &mut r, RestPose::ArmsDown);
+    let plan = takes::plan_sequence(&mut Rng::new(8), 5, &mut vec![0; TRANSITIONS.len()]);
+    let (take, _) = takes::perform(&a, &plan, 30.0, &mut Rng::new(2));
+    let st = through_bvh(&take);
+    let other = turned(&st, 1.2);
+    let worst = |params: &FeatureParams| {
+        let mut worst = 0.0f32;
+        for part in [Part::Head, Part::RightArm, Part::LeftArm, Part::Chest] {
+            for s in (0..st.n_frames - 30).step_by(23) {
+                let va = feature_vector(&st, s, s + 29, part, params).unwrap();
+                let vb = feature_vector(&other, s, s + 29, part, params).unwrap();
+                for (x, y) in va.iter().zip(&vb) {
+                    worst = worst.max((x - y).abs());
+                }
+            }
+        }
+        worst
+    };
+    let facing = worst(&FeatureParams::default());
+    assert!(facing < 1e-3, "turned take: largest difference {facing}");
+    let world = worst(&FeatureParams {
+        swing: SwingFrame::World,
+        ..FeatureParams::default()
+    });
+    assert!(
+        world > 0.05,
+        "the world-frame swing shows the facing: {world}"
+    );
+}

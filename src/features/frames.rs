@@ -8,7 +8,7 @@
 //! rotation per sample.
 
 use super::FeatureError;
-use super::params::{FeatureParams, RestDirections};
+use super::params::{FeatureParams, RestDirections, SwingFrame};
 use super::part::{NormMode, Part};
 use super::resample::sample_times;
 use super::rotation::{facing_yaw, swing, waist_frame};
@@ -104,9 +104,16 @@ impl PartFrames {
                     ),
                 };
                 let (x, r) = match block.norm {
-                    NormMode::PerFrame => {
-                        (to_facing * (pts[p.index()] - shift), to_facing * rot_world)
-                    }
+                    NormMode::PerFrame => (
+                        to_facing * (pts[p.index()] - shift),
+                        match (direction_child(p), params.swing) {
+                            (Some(c), SwingFrame::Facing) => swing(
+                                rest_dir(p, c),
+                                to_facing * (pts[c.index()] - pts[p.index()]),
+                            ),
+                            _ => to_facing * rot_world,
+                        },
+                    ),
                     NormMode::FirstFrame => (pts[p.index()], rot_world),
                 };
                 pos[f * blocks.len() + b] = x;

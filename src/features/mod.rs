@@ -23,7 +23,7 @@ pub mod rotation;
 pub mod span;
 
 pub use frames::PartFrames;
-pub use params::{FeatureParams, FeatureParamsError, RestDirections};
+pub use params::{FeatureParams, FeatureParamsError, RestDirections, SwingFrame};
 pub use part::{Block, NormMode, Part};
 pub use span::Span;
 

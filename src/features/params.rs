@@ -11,6 +11,29 @@ pub enum RestDirections {
     Own,
 }
 
+/// In which frame the swing rotation of a block normalised every frame (head,
+/// arms) is taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SwingFrame {
+    /// The swing from the rest direction to the bone's direction *in the facing
+    /// frame* (default): method.md 2-3 read literally, the body is turned to face
+    /// +z and then each joint's rotation is the one that turns q into v. The same
+    /// pose gives the same rotation whatever way the performer faces.
+    Facing,
+    /// The swing in the world frame, then turned by the facing rotation (builds
+    /// before 2026-12-22, and models they trained): a hanging arm read as the
+    /// facing's yaw, so the rotation channels still carried the facing.
+    World,
+}
+
+impl SwingFrame {
+    /// What feature parameters stored without the field meant.
+    fn legacy() -> Self {
+        SwingFrame::World
+    }
+}
+
 /// Feature options. `Default` is buyofu's measured best ("V", method.md
 /// section 12); [`FeatureParams::paper`] is the paper's.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -30,6 +53,10 @@ pub struct FeatureParams {
     pub arc_length_mix: f64,
     /// Rest directions of the swing rotations (default standard).
     pub rest: RestDirections,
+    /// Frame of the per-frame blocks' swing rotations (default facing; parameters
+    /// stored without it, by older builds, read as world).
+    #[serde(default = "SwingFrame::legacy")]
+    pub swing: SwingFrame,
 }
 
 impl Default for FeatureParams {
@@ -42,6 +69,7 @@ impl Default for FeatureParams {
             velocity_window_s: 0.1,
             arc_length_mix: 0.5,
             rest: RestDirections::Standard,
+            swing: SwingFrame::Facing,
         }
     }
 }
