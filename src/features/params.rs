@@ -145,3 +145,26 @@ impl FeatureParams {
         if self.velocity { 15 } else { 12 }
     }
 }
+
+#[cfg(test)]
+mod swing_frame_tests {
+    use super::*;
+
+    /// Parameters stored by builds before `swing` existed read as the world frame,
+    /// so a model they trained keeps computing the features its dictionary holds.
+    #[test]
+    fn stored_parameters_without_the_swing_frame_read_as_world() {
+        let mut v = serde_json::to_value(FeatureParams::default()).expect("to json");
+        assert_eq!(v["swing"], "facing");
+        v.as_object_mut().expect("object").remove("swing");
+        let old: FeatureParams = serde_json::from_value(v).expect("old parameters decode");
+        assert_eq!(old.swing, SwingFrame::World);
+        assert_eq!(
+            FeatureParams {
+                swing: SwingFrame::Facing,
+                ..old
+            },
+            FeatureParams::default()
+        );
+    }
+}
