@@ -134,7 +134,7 @@ pub struct CalibrationSummary {
     /// Frames of the reference-pose takes used (0 without any).
     pub pose_frames: usize,
     /// Hand directions' spread over the pose frames, degrees (`null` without a
-    /// pose); above 10 the pose was not held still.
+    /// pose); above [`STILL_SPREAD_DEG`] the pose was not held still.
     pub pose_spread_deg: Option<f64>,
 }
 
@@ -333,16 +333,16 @@ pub fn prepare_sessions(
         info.skeleton = None;
         infos.push(info);
     }
-    let calib_files = if session.calibration.is_empty() {
-        Vec::new()
-    } else {
-        sensor_files(&session.calibration)?
+    // Optional inputs: no paths, no files (an empty list is not "no .tsv found").
+    let optional = |paths: &[PathBuf]| {
+        if paths.is_empty() {
+            Ok(Vec::new())
+        } else {
+            sensor_files(paths)
+        }
     };
-    let pose_files = if session.pose.is_empty() {
-        Vec::new()
-    } else {
-        sensor_files(&session.pose)?
-    };
+    let calib_files = optional(&session.calibration)?;
+    let pose_files = optional(&session.pose)?;
     let takes = read_all(&files, &map, opts)?;
     let extra = read_all(&calib_files, &map, opts)?;
     let poses = read_all(&pose_files, &map, opts)?;

@@ -70,14 +70,7 @@ pub fn check_ours(conn: &Connection, path: &Path) -> Result<bool, StoreError> {
         [],
         |r| r.get(0),
     )?;
-    let has_meta: bool = conn
-        .query_row(
-            "SELECT 1 FROM sqlite_master WHERE type='table' AND name='meta'",
-            [],
-            |_| Ok(true),
-        )
-        .optional()?
-        .unwrap_or(false);
+    let has_meta = has_table(conn, "meta")?;
     if tables > 0 && !has_meta {
         return Err(foreign(
             "is an SQLite file but not a buyofu database (no meta table); choose another --db"
@@ -144,4 +137,14 @@ pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
     crate::store::writes::create_later_tables(&tx)?;
     tx.commit()?;
     Ok(())
+}
+
+/// Whether the file has a table `name`: tables added after schema 1 are created
+/// on a read-write open, so a read-only open of an older file may lack them.
+pub(crate) fn has_table(conn: &Connection, name: &str) -> Result<bool, rusqlite::Error> {
+    conn.query_row(
+        "SELECT EXISTS (SELECT 1 FROM sqlite_master WHERE type='table' AND name=?1)",
+        [name],
+        |r| r.get(0),
+    )
 }

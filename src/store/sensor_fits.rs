@@ -16,12 +16,7 @@ impl Store {
     /// sensor take imported before offsets were stored, or a file written before
     /// the table existed and opened read-only.
     pub fn sensor_fits(&self, take_id: i64) -> Result<Option<String>, StoreError> {
-        let exists: bool = self.conn.query_row(
-            "SELECT EXISTS (SELECT 1 FROM sqlite_master WHERE type='table' AND name='sensor_fits')",
-            [],
-            |r| r.get(0),
-        )?;
-        if !exists {
+        if !super::schema::has_table(&self.conn, "sensor_fits")? {
             return Ok(None);
         }
         Ok(self

@@ -14,12 +14,7 @@ impl Store {
     /// A database written before the table existed and opened read-only has
     /// none: no synonyms.
     pub fn synonyms(&self) -> Result<Vec<(String, String)>, StoreError> {
-        let exists: bool = self.conn.query_row(
-            "SELECT EXISTS (SELECT 1 FROM sqlite_master WHERE type='table' AND name='synonyms')",
-            [],
-            |r| r.get(0),
-        )?;
-        if !exists {
+        if !super::schema::has_table(&self.conn, "synonyms")? {
             return Ok(Vec::new());
         }
         let mut stmt = self
