@@ -46,13 +46,18 @@ fn t_pose_and_arms_down_skeletons_give_the_same_features() {
     assert!(worst < 2e-3, "largest feature difference {worst}");
 }
 
-#[test]
-fn after_normalisation_the_waist_faces_plus_z() {
+/// One arms-down performer's take of five motions, through the import path.
+fn five_motion_take() -> StandardisedTake {
     let mut r = Rng::new(5);
     let a = Performer::random("pa", &mut r, RestPose::ArmsDown);
     let plan = takes::plan_sequence(&mut Rng::new(8), 5, &mut vec![0; TRANSITIONS.len()]);
     let (take, _) = takes::perform(&a, &plan, 30.0, &mut Rng::new(2));
-    let st = through_bvh(&take);
+    through_bvh(&take)
+}
+
+#[test]
+fn after_normalisation_the_waist_faces_plus_z() {
+    let st = five_motion_take();
     let params = FeatureParams::paper();
     let chest = PartFrames::new(&st, Part::Chest, &params);
     let n = params.points;
@@ -105,11 +110,7 @@ fn turned(st: &StandardisedTake, angle: f64) -> StandardisedTake {
 #[test]
 fn head_and_arm_rotations_do_not_depend_on_the_facing() {
     use buyofu::features::SwingFrame;
-    let mut r = Rng::new(5);
-    let a = Performer::random("pa", &mut r, RestPose::ArmsDown);
-    let plan = takes::plan_sequence(&mut Rng::new(8), 5, &mut vec![0; TRANSITIONS.len()]);
-    let (take, _) = takes::perform(&a, &plan, 30.0, &mut Rng::new(2));
-    let st = through_bvh(&take);
+    let st = five_motion_take();
     let other = turned(&st, 1.2);
     let worst = |params: &FeatureParams| {
         let mut worst = 0.0f32;
