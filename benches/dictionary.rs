@@ -35,8 +35,14 @@ fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>
         return;
     };
     const ROWS: usize = 30_000;
+    let linear = Config {
+        kernel: None,
+        ..Config::default_v()
+    };
+    let mut linear_rps = None;
     for (label, cfg, params) in [
         ("paper", Config::paper(), FeatureParams::paper()),
+        ("v-linear", linear, FeatureParams::default()),
         ("v", Config::default_v(), FeatureParams::default()),
     ] {
         let train: Vec<_> = fold.train.iter().map(|&i| set.clips[i].clone()).collect();
@@ -49,20 +55,25 @@ fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>
             let take = (ROWS * dim - probe.len()).min(all.len());
             probe.extend_from_slice(&all[..take]);
         }
-        let td = model.total_d() as f64;
-        let flops_per_row = match model.factor_rank() {
-            None => 2.0 * dim as f64 * td,
-            Some(r) => 2.0 * r as f64 * (dim as f64 + td),
-        };
+        let flops_per_row = flops_per_row(&model);
         let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
         let s = common::median_s(7, || {
             drop(Dictionary::compute(&model, &probe, dim).unwrap())
         });
         let rps = ROWS as f64 / s;
+        if label == "v-linear" {
+            linear_rps = Some(rps);
+        }
+        let ratio = match (label, linear_rps) {
+            ("v", Some(l)) => format!(" = {:.2}x the time of v-linear", l / rps),
+            _ => String::new(),
+        };
         eprintln!(
-            "dictionary[hdm05 {label}]: whole body dim {dim}, {} train clips, {} classes, sum d = {}, factor rank {:?}: median of 7 {:.0} rows/s, {:.1} GFLOP/s = {:.0}% of GEMM peak; loadavg {}",
+            "dictionary[hdm05 {label}]: whole body dim {dim}, {} train clips, {} classes, kernel landmarks {:?}, space dim {}, sum d = {}, factor rank {:?}: median of 7 {:.0} rows/s{ratio}, {:.1} GFLOP/s = {:.0}% of GEMM peak; loadavg {}",
             train.len(),
             model.classes().len(),
+            model.kernel().map(|k| k.m),
+            model.space_dim(),
             model.total_d(),
             model.factor_rank(),
             rps,
@@ -74,6 +85,20 @@ fn hdm05(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>
         g.bench_function(format!("hdm05_whole_{label}"), |b| {
             b.iter(|| Dictionary::compute(&model, &probe, dim).unwrap())
         });
+    }
+}
+
+/// Useful multiply-adds x 2 per row: the kernel map's (`2 m (dim + r)`) and the
+/// product in the bases' space as the chosen route does it.
+fn flops_per_row(model: &Model) -> f64 {
+    let dim = model.space_dim() as f64;
+    let td = model.total_d() as f64;
+    let map = model
+        .kernel()
+        .map_or(0.0, |k| 2.0 * k.m as f64 * (k.dim + k.r) as f64);
+    map + match model.factor_rank() {
+        None => 2.0 * dim * td,
+        Some(r) => 2.0 * r as f64 * (dim + td),
     }
 }
 
@@ -100,12 +125,7 @@ fn bench(c: &mut Criterion) {
         let model = Model::train(&cfg, &refs, &x, dim).unwrap();
         let rows = 40_000;
         let (_, probe) = common::training_set(3, rows, dim, 30);
-        // Useful work as the direct product would do it, and what the chosen route does.
-        let td = model.total_d() as f64;
-        let flops_per_row = match model.factor_rank() {
-            None => 2.0 * dim as f64 * td,
-            Some(r) => 2.0 * r as f64 * (dim as f64 + td),
-        };
+        let flops_per_row = flops_per_row(&model);
         // Direct timing for the report line.
         let _ = Dictionary::compute(&model, &probe, dim).unwrap();
         let t = Instant::now();

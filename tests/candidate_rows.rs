@@ -57,6 +57,7 @@ fn candidate_rows_equal_dictionary_rows_for_every_part() {
             "v-raw-arc",
             Config {
                 clafic: Config::paper().clafic,
+                kernel: None,
                 ..Config::default_v()
             },
             FeatureParams::default(),
@@ -68,6 +69,15 @@ fn candidate_rows_equal_dictionary_rows_for_every_part() {
                 ..Config::paper()
             },
             no_norm,
+        ),
+        // Linear CLAFIC (the default is the RBF kernel's map).
+        (
+            "v-linear",
+            Config {
+                kernel: None,
+                ..Config::default_v()
+            },
+            FeatureParams::default(),
         ),
         // Exact factor: the direct route projects on U itself.
         (
@@ -101,6 +111,10 @@ fn candidate_rows_equal_dictionary_rows_for_every_part() {
                     frames[ti].vector_into(c.start, c.end, o).unwrap();
                 }
                 let dict = Dictionary::compute(&model, &feats, dim).unwrap();
+                // The RBF map divides by sqrt(lambda) of the landmarks' kernel matrix, so
+                // the two routes' f32 rounding of x.l (per-frame projections against cut
+                // vectors) grows by up to 1 / sqrt(lambda_min): a wider tolerance.
+                let tol = if model.kernel().is_some() { 5e-4 } else { 5e-5 };
                 let mut want = vec![0.0f32; n * cols];
                 for j in 0..cols {
                     want[j * n..(j + 1) * n].copy_from_slice(dict.column(j));
@@ -119,7 +133,7 @@ fn candidate_rows_equal_dictionary_rows_for_every_part() {
                     .unwrap();
                     let w = worst(&got, &want, n, cols);
                     assert!(
-                        w < 5e-5,
+                        w < tol,
                         "{part} {label} {} {route:?} (factored {}): relative error {w}",
                         t.name,
                         plan.is_factored()
@@ -129,7 +143,7 @@ fn candidate_rows_equal_dictionary_rows_for_every_part() {
                     candidate_columns(&model, &[(&frames[ti], &cands[..])], Route::Auto).unwrap();
                 let got: Vec<f32> = columns.concat();
                 let w = worst(&got, &want, n, cols);
-                assert!(w < 5e-5, "{part} {label} parallel: relative error {w}");
+                assert!(w < tol, "{part} {label} parallel: relative error {w}");
             }
         }
     }

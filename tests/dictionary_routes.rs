@@ -36,7 +36,11 @@ fn whole_body_sized_rows_match_f64_on_both_routes() {
         }
     }
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    for cfg in [Config::default_v(), Config::paper()] {
+    let linear = Config {
+        kernel: None,
+        ..Config::default_v()
+    };
+    for cfg in [linear, Config::default_v(), Config::paper()] {
         let model = Model::train(&cfg, &refs, &x, dim).unwrap();
         // Probes: training-like rows (large similarities) and pure noise (small ones),
         // 97 rows so the tile route's 32-row padding is exercised.
@@ -56,7 +60,17 @@ fn whole_body_sized_rows_match_f64_on_both_routes() {
         for (product, route) in routes {
             let dict = Dictionary::compute_on(product, &model, &probe, dim).unwrap();
             default_is_one |= dict == default;
-            let worst = worst_error(&model, &cfg, &probe, dim, &dict, route);
+            // With the RBF kernel the product runs on the mapped rows, unscaled.
+            let worst = match model.kernel() {
+                Some(map) => {
+                    let phi = map.map(&probe).unwrap();
+                    worst_error(&model, false, &phi, model.space_dim(), &dict, route)
+                }
+                None => {
+                    let unit = cfg.clafic.scaling == Scaling::UnitLength;
+                    worst_error(&model, unit, &probe, dim, &dict, route)
+                }
+            };
             eprintln!(
                 "{route}: factor rank {:?}, sum d {}: worst error {worst:.2e} of the row maximum",
                 model.factor_rank(),
@@ -71,7 +85,7 @@ fn whole_body_sized_rows_match_f64_on_both_routes() {
 /// fails above 1e-4.
 fn worst_error(
     model: &Model,
-    cfg: &Config,
+    unit: bool,
     probe: &[f32],
     dim: usize,
     dict: &Dictionary,
@@ -80,7 +94,7 @@ fn worst_error(
     let mut worst = 0.0f64;
     for (i, p) in probe.chunks_exact(dim).enumerate() {
         let n2: f64 = p.iter().map(|&a| a as f64 * a as f64).sum();
-        let scale = if cfg.clafic.scaling == Scaling::UnitLength {
+        let scale = if unit {
             1.0 / n2
         } else {
             1.0

@@ -66,7 +66,7 @@ fn eq9_by_hand_literal_rule_and_unit_length() {
     assert!((d.column(ab)[3] - 1.0).abs() < 1e-6);
     assert!(d.column(ab)[0].abs() < 1e-6);
     // Unit length: (1,1,1)/sqrt 3 -> S_ab = 2/3, S_ac = 1/3.
-    let mut c = Config::default_v();
+    let mut c = linear_v();
     c.zt_norm = false;
     let (m, d) = tiny(&c);
     let ab = col(&m, ClassKey::Pair("a".into(), "b".into()));
@@ -346,7 +346,7 @@ fn model_bytes_round_trip_and_corruption() {
 
 #[test]
 fn bad_inputs_are_errors() {
-    let c = Config::default_v();
+    let c = linear_v();
     assert!(Model::train(&c, &[], &[], 3).is_err());
     assert!(Model::train(&c, &["a b"], &[1.0, f32::NAN, 0.0], 3).is_err());
     assert!(Model::train(&c, &["a b"], &[1.0, 2.0], 3).is_err());
@@ -390,7 +390,7 @@ fn factored_rows_equal_direct_similarities() {
         .collect();
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
     let x: Vec<f32> = (0..40 * dim).map(|_| rng.gauss() as f32).collect();
-    for cfg in [Config::default_v(), Config::paper()] {
+    for cfg in [linear_v(), Config::paper()] {
         let model = Model::train(&cfg, &refs, &x, dim).unwrap();
         assert!(model.factor_rank().is_some(), "sum d = {}", model.total_d());
         let probe: Vec<f32> = (0..50 * dim).map(|_| rng.gauss() as f32).collect();
@@ -488,5 +488,14 @@ fn a_one_word_query_is_t_normed_against_the_pairs_cohort() {
             (got - want).abs() < 1e-3 * (1.0 + want.abs()),
             "row {row}: {got} against {want}"
         );
+    }
+}
+
+/// Configuration V with linear CLAFIC: these tests check eq 9 on the features
+/// themselves (`tests/kernel_clafic.rs` checks the RBF kernel's map).
+fn linear_v() -> Config {
+    Config {
+        kernel: None,
+        ..Config::default_v()
     }
 }

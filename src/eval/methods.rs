@@ -43,7 +43,7 @@ pub fn default_method() -> MethodSpec {
     MethodSpec {
         method: "default".into(),
         label: "default (V)".into(),
-        options: json!({"features": "v", "scaling": "unit", "rule": "smallest-above 0.95", "pairs": true, "weighting": true, "zt_norm": true, "normalisation": true}),
+        options: json!({"features": "v", "scaling": "unit", "rule": "smallest-above 0.95", "pairs": true, "weighting": true, "zt_norm": true, "normalisation": true, "kernel": "rbf"}),
         features: FeatureParams::default(),
         algo: Algo::Clafic(Config::default_v()),
     }
@@ -155,6 +155,15 @@ pub fn all_methods(baseline: BaselineParams) -> Vec<MethodSpec> {
             &d.features,
             Algo::Clafic(Config {
                 zt_norm: false,
+                ..*cfg
+            }),
+        ));
+        out.push(ablation(
+            "default with linear CLAFIC",
+            json!({"base": "default", "kernel": "linear"}),
+            &d.features,
+            Algo::Clafic(Config {
+                kernel: None,
                 ..*cfg
             }),
         ));

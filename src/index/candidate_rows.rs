@@ -30,7 +30,6 @@ use crate::features::PartFrames;
 use crate::features::Span as Candidate;
 use crate::features::frames_linear::{LinearFrames, LinearLayout};
 use crate::linalg::simd::accumulate;
-use crate::subspace::Scaling;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
@@ -84,18 +83,19 @@ impl CandidatePlan {
     /// Plan for `model` and the layout of `frames` (any take of the same part and
     /// feature parameters).
     pub fn new(model: &Model, frames: &PartFrames, route: Route) -> Result<Self, IndexError> {
-        if frames.dim() != model.dim {
+        if frames.dim() != model.input_dim {
             return Err(IndexError::Dimension {
-                expected: model.dim,
+                expected: model.input_dim,
                 got: frames.dim(),
             });
         }
         let layout = frames.linear_layout();
         let n = layout.points;
         let ch = layout.channels;
-        let dim = model.dim;
+        let dim = model.input_dim;
         let td = model.total_d;
         let factored = match (route, &model.factored) {
+            _ if model.kernel.is_some() => false,
             (Route::Direct, _) | (_, None) => false,
             (Route::Factored, Some(_)) => true,
             (Route::Auto, Some(f)) => {
@@ -112,13 +112,16 @@ impl CandidatePlan {
         // (`Config::factor_tol`); the direct route then uses `B C` too, so every route
         // gives the dictionary's rows.
         let owned: Vec<f32>;
-        let (m, w): (usize, &[f32]) = match (&model.factored, factored) {
-            (Some(f), true) => (f.r, &f.b),
-            (Some(f), false) => {
+        // With a kernel the linear stage is the landmarks' dot products: the landmarks,
+        // row-major `m x dim`, are W column-major.
+        let (m, w): (usize, &[f32]) = match (&model.kernel, &model.factored, factored) {
+            (Some(k), _, _) => (k.m, &k.landmarks),
+            (None, Some(f), true) => (f.r, &f.b),
+            (None, Some(f), false) => {
                 owned = f.product(dim, td);
                 (td, &owned)
             }
-            (None, _) => (td, &model.basis),
+            (None, None, _) => (td, &model.basis),
         };
         // W is dim x m column-major: entry (row, col) at w[col * dim + row].
         let row_of = |b: usize, k: usize, c: usize| (b * n + k) * ch + c;
@@ -173,7 +176,7 @@ impl CandidatePlan {
             wq,
             gx,
             gz,
-            unit: model.config.clafic.scaling == Scaling::UnitLength,
+            unit: model.kernel.is_some() || model.space_unit(),
             dim,
         })
     }
@@ -363,7 +366,7 @@ impl CandidatePlan {
                 &mut out[sub - range.start..],
                 stride,
                 scratch,
-            );
+            )?;
         }
         Ok(())
     }
@@ -378,7 +381,7 @@ impl CandidatePlan {
         out: &mut [f32],
         stride: usize,
         s: &mut CandidateScratch,
-    ) {
+    ) -> Result<(), IndexError> {
         let (n, m, mp, nc) = (self.n, self.m, self.mp, range.len());
         let rs = self.variants * mp;
         let nf = t.n_frames;
@@ -438,6 +441,38 @@ impl CandidatePlan {
                 1.0
             };
         }
+        if let Some(map) = &model.kernel {
+            // y = x.l per landmark and inv = 1 / |x|^2, so for the unit row x / |x|:
+            // |x/|x| - l|^2 = |x/|x||^2 + 1 - 2 y / |x|.
+            s.k.resize(nc * m, 0.0);
+            for ci in 0..nc {
+                let inv = s.inv[ci];
+                let krow = &mut s.k[ci * m..(ci + 1) * m];
+                if inv <= 0.0 {
+                    // A zero vector has no direction: its mapped row is zero.
+                    krow.fill(0.0);
+                    continue;
+                }
+                let (xx, sc) = (1.0f32, inv.sqrt());
+                let y = &s.y[ci * mp..ci * mp + m];
+                for (kv, &yv) in krow.iter_mut().zip(y) {
+                    // Clamp rounding below zero, keeping a NaN (reported by the scoring).
+                    let d = xx + 1.0 - 2.0 * yv * sc;
+                    let d2 = if d < 0.0 { 0.0 } else { d as f64 };
+                    *kv = (-map.gamma * d2).exp() as f32;
+                }
+            }
+            s.phi.resize(nc * map.r, 0.0);
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut s.phi, map.r, nc),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&map.w, map.m, map.r).transpose(),
+                MatRef::from_column_major_slice(&s.k, map.m, nc),
+                1.0f32,
+                Par::Seq,
+            );
+            return super::dictionary::space_similarities(model, &s.phi, out, stride, &mut s.dict);
+        }
         if self.factored {
             let f = model
                 .factored
@@ -462,6 +497,7 @@ impl CandidatePlan {
                 }
             }
         }
+        Ok(())
     }
 }
 
@@ -506,6 +542,11 @@ pub struct CandidateScratch {
     y: Vec<f32>,
     z: Vec<f32>,
     inv: Vec<f32>,
+    /// Kernel values and mapped rows (`Config::kernel`), and the scratch of the
+    /// mapped rows' scoring.
+    k: Vec<f32>,
+    phi: Vec<f32>,
+    dict: super::dictionary::Scratch,
 }
 
 impl CandidateScratch {

@@ -12,7 +12,6 @@ use super::tile_route::TileRoute;
 use super::{IndexError, check_shape};
 use crate::linalg::simd::norm2_f64;
 use crate::linalg::{TileScratch, amx, tile_gemm};
-use crate::subspace::Scaling;
 use crate::words::ClassMode;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
@@ -59,6 +58,8 @@ pub struct Scratch {
     proj: Vec<f32>,
     y: Vec<f32>,
     inv_norm2: Vec<f32>,
+    /// Kernel-mapped rows (`Config::kernel`).
+    phi: Vec<f32>,
     tiles: TileScratch,
     product: RowProduct,
 }
@@ -89,7 +90,7 @@ pub fn similarities_into(
     stride: usize,
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
-    check_shape(features, model.dim)?;
+    check_shape(features, model.input_dim)?;
     similarities_block(model, features, out, stride, scratch)
 }
 
@@ -102,12 +103,38 @@ fn similarities_block(
     stride: usize,
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
-    let dim = model.dim;
-    let n = features.len() / dim;
+    let n = features.len() / model.input_dim;
     let cols = model.classes.len();
     if stride < n || out.len() < cols.saturating_sub(1) * stride + n {
         return Err(IndexError::Config("output buffer too small"));
     }
+    if let Some(map) = &model.kernel {
+        // Rows enter the bases' space through the kernel map, which names a
+        // non-finite input row.
+        let mut phi = std::mem::take(&mut scratch.phi);
+        phi.resize(n * map.r, 0.0);
+        let r = match map.map_into(features, &mut phi) {
+            Err(crate::subspace::SubspaceError::NonFinite { row }) => {
+                Err(IndexError::NonFinite { row })
+            }
+            Err(e) => Err(e.into()),
+            Ok(()) => space_similarities(model, &phi, out, stride, scratch),
+        };
+        scratch.phi = phi;
+        return r;
+    }
+    space_similarities(model, features, out, stride, scratch)
+}
+
+/// [`similarities_block`] for rows already in the bases' space (`model.dim` wide).
+pub(crate) fn space_similarities(
+    model: &Model,
+    features: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    scratch: &mut Scratch,
+) -> Result<(), IndexError> {
+    let n = features.len() / model.dim;
     let route = match scratch.product {
         RowProduct::Auto if amx::available() => model.tiles.get(model),
         RowProduct::Auto | RowProduct::F32 => None,
@@ -136,7 +163,7 @@ fn row_scales(model: &Model, features: &[f32], scratch: &mut Scratch) -> Result<
     let dim = model.dim;
     let n = features.len() / dim;
     scratch.inv_norm2.resize(n, 1.0);
-    let unit = model.config.clafic.scaling == Scaling::UnitLength;
+    let unit = model.space_unit();
     for (row, (r, s)) in features
         .chunks_exact(dim)
         .zip(scratch.inv_norm2.iter_mut())
@@ -236,7 +263,7 @@ fn tile_similarities(
     scratch: &mut Scratch,
 ) -> Result<(), IndexError> {
     let dim = model.dim;
-    let unit = model.config.clafic.scaling == Scaling::UnitLength;
+    let unit = model.space_unit();
     // Row norms come from the packing pass of the first product (one read of the rows).
     let scales = |scratch: &mut Scratch| -> Result<(), IndexError> {
         scratch.inv_norm2.resize(n, 1.0);
@@ -396,9 +423,9 @@ impl Dictionary {
         features: &[f32],
         dim: usize,
     ) -> Result<(), IndexError> {
-        if dim != model.dim {
+        if dim != model.input_dim {
             return Err(IndexError::Dimension {
-                expected: model.dim,
+                expected: model.input_dim,
                 got: dim,
             });
         }

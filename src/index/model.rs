@@ -3,7 +3,7 @@
 use super::dictionary::Dictionary;
 use super::{IndexError, check_rows};
 use crate::subspace::factor_space::{coordinates, scaled_rows, shared_basis};
-use crate::subspace::{ClaficParams, DimRule, FactorSpace, Scaling, SharedBasis};
+use crate::subspace::{ClaficParams, DimRule, FactorSpace, RbfMap, RbfParams, Scaling, SharedBasis};
 use crate::words::{ClassKey, ClassMode, Side, Term, Vocabulary, classes_of, tokenize_with};
 use std::collections::{BTreeMap, HashMap};
 
@@ -42,6 +42,12 @@ pub struct Config {
     /// directions than the data needs: on HDM05 whole-body the default keeps about half
     /// of the 225 (see the dictionary bench and the README for the AP check).
     pub factor_tol: f64,
+    /// RBF-kernel CLAFIC ([`crate::subspace::kernel`]): rows are mapped by a Nystrom
+    /// map fitted on the training rows (unit-length scaled before the map), and the
+    /// subspaces live in the map's space, where rows are scored unscaled. `None` =
+    /// linear CLAFIC on the features themselves.
+    #[serde(default)]
+    pub kernel: Option<RbfParams>,
 }
 
 impl Config {
@@ -60,6 +66,7 @@ impl Config {
             min_tnorm_count: 5,
             min_class_count: 1,
             factor_tol: FACTOR_TOL_DEFAULT,
+            kernel: Some(RbfParams::default()),
         }
     }
 
@@ -69,12 +76,21 @@ impl Config {
         Self {
             clafic: ClaficParams::paper(),
             zt_norm: false,
+            kernel: None,
             ..Self::default_v()
         }
     }
 
     fn check(&self) -> Result<(), IndexError> {
         self.clafic.check()?;
+        if let Some(k) = &self.kernel {
+            k.check()?;
+            if self.clafic.scaling != Scaling::UnitLength {
+                return Err(IndexError::Config(
+                    "the RBF kernel needs unit-length scaling",
+                ));
+            }
+        }
         if self.min_class_count == 0 {
             return Err(IndexError::Config("min_class_count must be >= 1"));
         }
@@ -124,7 +140,13 @@ pub struct Model {
     pub(crate) config: Config,
     pub(crate) vocabulary: Vocabulary,
     pub(crate) n_train: usize,
+    /// Dimension of the space the bases live in: the features', or the kernel map's
+    /// output (then rows enter through [`Model::kernel`]).
     pub(crate) dim: usize,
+    /// Dimension of the feature rows the model takes (`dim` without a kernel).
+    pub(crate) input_dim: usize,
+    /// The Nystrom map of RBF-kernel CLAFIC (`Config::kernel`).
+    pub(crate) kernel: Option<RbfMap>,
     pub(crate) classes: Vec<ClassInfo>,
     pub(crate) index: HashMap<ClassKey, usize>,
     /// dim x total_d, column-major (basis vector c is `basis[c*dim..(c+1)*dim]`).
@@ -397,6 +419,22 @@ impl Model {
         if rows > u32::MAX as usize {
             return Err(IndexError::TooLarge("training rows"));
         }
+        if let Some(kp) = &config.kernel {
+            // Fit the map, then linear CLAFIC on the mapped rows, scored unscaled
+            // (every mapped row has length at most 1, see `subspace::kernel`).
+            let map = kp.fit(features, dim)?;
+            let phi = map.map(features)?;
+            let inner = Config {
+                kernel: None,
+                clafic: config.clafic.scaling(Scaling::Raw),
+                ..*config
+            };
+            let mut model = Model::train(&inner, names, &phi, map.r)?;
+            model.config = *config;
+            model.input_dim = dim;
+            model.kernel = Some(map);
+            return Ok(model);
+        }
         let vocabulary = Vocabulary::learn(names.iter().copied());
         let mut members: BTreeMap<ClassKey, Vec<usize>> = BTreeMap::new();
         let mut modes = vec![ClassMode::Words, ClassMode::Pairs];
@@ -510,6 +548,8 @@ impl Model {
             vocabulary,
             n_train,
             dim,
+            input_dim: dim,
+            kernel: None,
             classes,
             index,
             basis,
@@ -538,9 +578,23 @@ impl Model {
     pub fn n_train(&self) -> usize {
         self.n_train
     }
-    /// Feature dimension.
+    /// Feature dimension of the rows the model takes.
     pub fn dim(&self) -> usize {
+        self.input_dim
+    }
+    /// Dimension of the space the bases live in (the kernel map's output with
+    /// `Config::kernel`, else [`Model::dim`]).
+    pub fn space_dim(&self) -> usize {
         self.dim
+    }
+    /// The RBF kernel map, when the model was trained with one.
+    pub fn kernel(&self) -> Option<&RbfMap> {
+        self.kernel.as_ref()
+    }
+    /// True when rows are scaled to unit length in the bases' space (unit-length
+    /// scaling without a kernel; a kernel map scales its input instead).
+    pub(crate) fn space_unit(&self) -> bool {
+        self.kernel.is_none() && self.config.clafic.scaling == Scaling::UnitLength
     }
     /// All classes (dictionary columns), sorted: words, pairs, directed pairs.
     pub fn classes(&self) -> &[ClassInfo] {
@@ -550,7 +604,7 @@ impl Model {
     pub fn class_index(&self, key: &ClassKey) -> Option<usize> {
         self.index.get(key).copied()
     }
-    /// Concatenated bases, `dim x total_d` column-major.
+    /// Concatenated bases, `space_dim x total_d` column-major.
     pub fn basis(&self) -> &[f32] {
         &self.basis
     }
@@ -566,7 +620,7 @@ impl Model {
     pub fn cohort(&self, mode: ClassMode) -> &[u32] {
         &self.cohorts[mode.code() as usize]
     }
-    /// Basis of class j, `dim x d_j` column-major.
+    /// Basis of class j, `space_dim x d_j` column-major.
     pub fn class_basis(&self, j: usize) -> &[f32] {
         let c = &self.classes[j];
         let a = c.offset as usize * self.dim;
@@ -656,6 +710,22 @@ impl Model {
             }
             put_u32(&mut w, *count);
         }
+        match (&self.config.kernel, &self.kernel) {
+            (Some(p), Some(k)) => {
+                w.push(1);
+                put_f64(&mut w, p.gscale);
+                put_u64(&mut w, p.max_landmarks as u64);
+                put_f64(&mut w, p.rel_floor);
+                put_u64(&mut w, k.dim as u64);
+                put_u64(&mut w, k.m as u64);
+                put_u64(&mut w, k.r as u64);
+                put_f64(&mut w, k.gamma);
+                for &v in k.landmarks.iter().chain(&k.w) {
+                    put_f32(&mut w, v);
+                }
+            }
+            _ => w.push(0),
+        }
         let h = fnv1a(&w);
         put_u64(&mut w, h);
         w
@@ -728,6 +798,7 @@ impl Model {
             min_tnorm_count,
             min_class_count,
             factor_tol,
+            kernel: None,
         };
         config
             .check()
@@ -827,8 +898,55 @@ impl Model {
                 names.push((words, r.u32()?));
             }
         }
+        let kernel = if version >= 4 && r.bool()? {
+            let params = RbfParams {
+                gscale: r.f64()?,
+                max_landmarks: r.usize()?,
+                rel_floor: r.f64()?,
+            };
+            params.check().map_err(|_| bad("kernel parameters"))?;
+            let (kd, km, kr) = (r.usize()?, r.usize()?, r.usize()?);
+            let gamma = r.f64()?;
+            if kd == 0 || km < 2 || kr != dim || kr > km || !(gamma.is_finite() && gamma > 0.0) {
+                return Err(bad("kernel map shape"));
+            }
+            let nl = km.checked_mul(kd).ok_or_else(|| bad("kernel size"))?;
+            let nw = km.checked_mul(kr).ok_or_else(|| bad("kernel size"))?;
+            if nl.saturating_add(nw).saturating_mul(4) > r.buf.len() - r.pos {
+                return Err(bad("kernel map exceeds data"));
+            }
+            let mut v = Vec::with_capacity(nl + nw);
+            for _ in 0..nl + nw {
+                let x = r.f32()?;
+                if !x.is_finite() {
+                    return Err(bad("non-finite kernel value"));
+                }
+                v.push(x);
+            }
+            let w = v.split_off(nl);
+            Some((
+                params,
+                RbfMap {
+                    dim: kd,
+                    m: km,
+                    r: kr,
+                    gamma,
+                    landmarks: v,
+                    w,
+                },
+            ))
+        } else {
+            None
+        };
         if r.pos != r.buf.len() {
             return Err(bad("trailing bytes"));
+        }
+        let mut config = config;
+        if let Some((p, _)) = &kernel {
+            config.kernel = Some(*p);
+            config
+                .check()
+                .map_err(|_| bad("configuration out of range"))?;
         }
         let mut m = Model::assemble(
             config,
@@ -840,12 +958,17 @@ impl Model {
         )?;
         m.factored = factored;
         m.names = names;
+        if let Some((_, map)) = kernel {
+            m.input_dim = map.dim;
+            m.kernel = Some(map);
+        }
         Ok(m)
     }
 }
 
 const MAGIC: &[u8; 8] = b"BUYOFUMD";
-const VERSION: u32 = 3;
+/// 4 added the RBF kernel map.
+const VERSION: u32 = 4;
 
 fn fnv1a(b: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;

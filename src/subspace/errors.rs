@@ -53,4 +53,7 @@ pub enum SubspaceError {
     /// The eigen solver did not converge.
     #[error("eigendecomposition failed for class {0}")]
     Eigen(usize),
+    /// An RBF-kernel parameter or training set the map cannot be fitted with.
+    #[error("RBF kernel map: {0}")]
+    InvalidKernel(&'static str),
 }

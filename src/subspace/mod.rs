@@ -13,10 +13,12 @@ pub mod clafic;
 pub mod errors;
 pub mod factor_space;
 pub mod gram;
+pub mod kernel;
 pub mod params;
 
 pub use clafic::{Subspace, check_features};
 pub use errors::SubspaceError;
 pub use factor_space::{FactorSpace, SharedBasis, SharedFit};
 pub use gram::Route;
+pub use kernel::{RbfMap, RbfParams};
 pub use params::{ClaficParams, ClaficValidParams, DimRule, Scaling};

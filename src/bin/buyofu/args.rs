@@ -430,6 +430,15 @@ pub enum ScalingArg {
     Raw,
 }
 
+/// Subspace kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum KernelArg {
+    /// RBF-kernel CLAFIC through a Nystrom map (the default preset).
+    Rbf,
+    /// Linear CLAFIC on the features themselves (the paper).
+    Linear,
+}
+
 /// `buyofu train`.
 #[derive(Debug, Args)]
 pub struct TrainArgs {
@@ -448,9 +457,14 @@ pub struct TrainArgs {
     /// Subspace-size rule [default: the preset's].
     #[arg(long, value_enum)]
     pub rule: Option<RuleArg>,
-    /// Scaling of x [default: the preset's].
+    /// Scaling of x [default: the preset's]. `raw` implies `--kernel linear` (the RBF
+    /// map scales its input to unit length).
     #[arg(long, value_enum)]
     pub scaling: Option<ScalingArg>,
+    /// Subspaces: `rbf` (kernel CLAFIC) or `linear` [default: rbf for the default
+    /// preset, linear for paper].
+    #[arg(long, value_enum)]
+    pub kernel: Option<KernelArg>,
     /// Parts to train (repeatable): whole, head, right-arm, left-arm, chest, legs [default: all six].
     #[arg(long)]
     pub part: Vec<buyofu::features::Part>,

@@ -2,7 +2,7 @@
 
 use crate::UsageError;
 use crate::args::{
-    ClassesArg, ExportArgs, Preset, RuleArg, ScalingArg, SearchArgs, SegmentArgs, SourceArg,
+    ClassesArg, ExportArgs, KernelArg, Preset, RuleArg, ScalingArg, SearchArgs, SegmentArgs, SourceArg,
     TrainArgs,
 };
 use crate::output;
@@ -36,6 +36,22 @@ pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
             ScalingArg::Unit => Scaling::UnitLength,
             ScalingArg::Raw => Scaling::Raw,
         });
+        if s == ScalingArg::Raw && a.kernel.is_none() {
+            config.kernel = None;
+        }
+    }
+    match a.kernel {
+        Some(KernelArg::Linear) => config.kernel = None,
+        Some(KernelArg::Rbf) => {
+            if config.clafic.scaling == Scaling::Raw {
+                return Err(UsageError(
+                    "--kernel rbf needs unit-length scaling (not --scaling raw, nor the paper preset's raw x)".into(),
+                )
+                .into());
+            }
+            config.kernel = Some(config.kernel.unwrap_or_default());
+        }
+        None => {}
     }
     let parts = crate::args::parts_or(&a.part, &Part::ALL);
     let opts = TrainOptions {

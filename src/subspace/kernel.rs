@@ -1,0 +1,284 @@
+//! RBF-kernel CLAFIC through an explicit Nystrom feature map.
+//!
+//! Kernel CLAFIC (method.md 12, "V + RBF kernel") replaces each class's subspace of
+//! the feature space by the principal subspace of its members in the RBF kernel's
+//! feature space: `S_j(x) = |A_j^T k_j(x)|^2`, with `k_j(x)` the kernel values of x
+//! against the class's members and `A_j` the kernel matrix's leading eigenvectors over
+//! `sqrt(lambda)`. Scoring that directly costs a kernel evaluation against every
+//! member of every class per row.
+//!
+//! Instead every row is mapped once to `phi(x) = W^T k_L(x)`, the kernel values
+//! against m landmark rows L times `W = A Lambda^{-1/2}` of the landmarks' own kernel
+//! matrix `K_LL = A Lambda A^T`. Then `phi(x)^T phi(y) = k_L(x)^T K_LL^+ k_L(y)`, the
+//! kernel projected onto the landmarks' span; with every training row a landmark this
+//! is exact for the training rows, every class's kernel principal subspace lies in the
+//! span, and linear CLAFIC on `phi` (raw scaling) gives exactly the kernel CLAFIC
+//! scores. With more training rows than [`RbfParams::max_landmarks`], an even spread
+//! of them stands for the rest (the Nystrom approximation).
+//!
+//! Rows are scaled to unit length first (configuration V's scaling), so
+//! `|x - l|^2 = 2 - 2 x.l` and `k(x, x) = 1`: every mapped row has length at most 1.
+//! The width `gamma = gscale / median |x_a - x_b|^2` over training pairs makes the
+//! kernel free of the features' units.
+
+use super::errors::SubspaceError;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use serde::{Deserialize, Serialize};
+
+/// Unchecked parameters of the RBF map.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RbfParams {
+    /// Kernel width as a multiple of `1 / median squared distance` (dimensionless).
+    pub gscale: f64,
+    /// Most landmark rows (an even spread of the training rows beyond that).
+    pub max_landmarks: usize,
+    /// Landmark kernel eigenvalues below `rel_floor * lambda_max` are dropped (their
+    /// directions are rounding, and W divides by `sqrt(lambda)`).
+    pub rel_floor: f64,
+}
+
+impl Default for RbfParams {
+    /// numpy's "V + RBF kernel": gscale 1; eigenvalues below 1e-10 of the largest
+    /// dropped. At most 1,024 landmarks: a cost guard (every row costs `2 m dim`
+    /// multiply-adds for its kernel values, and the model's space has up to m
+    /// dimensions), not a tuned value; no public protocol trains on more than about
+    /// 300 rows per fold, so there the map is exact.
+    fn default() -> Self {
+        RbfParams {
+            gscale: 1.0,
+            max_landmarks: 1024,
+            rel_floor: 1e-6,
+        }
+    }
+}
+
+impl RbfParams {
+    /// Validates the parameters.
+    pub fn check(&self) -> Result<(), SubspaceError> {
+        if !(self.gscale.is_finite() && self.gscale > 0.0) {
+            return Err(SubspaceError::InvalidKernel("gscale must be finite and > 0"));
+        }
+        if self.max_landmarks < 2 {
+            return Err(SubspaceError::InvalidKernel("max_landmarks must be >= 2"));
+        }
+        if !(self.rel_floor > 0.0 && self.rel_floor < 1.0) {
+            return Err(SubspaceError::InvalidKernel("rel_floor must be in (0, 1)"));
+        }
+        Ok(())
+    }
+
+    /// Validates and fits the map on the training rows `features` (row-major, `dim`
+    /// per row).
+    pub fn fit(&self, features: &[f32], dim: usize) -> Result<RbfMap, SubspaceError> {
+        self.check()?;
+        if dim == 0 || features.len() % dim != 0 {
+            return Err(SubspaceError::DimensionMismatch {
+                len: features.len(),
+                dim,
+            });
+        }
+        let n = features.len() / dim;
+        // A zero row has no direction (it scores 0 everywhere, as in linear CLAFIC
+        // with unit-length scaling), so it is never a landmark.
+        let directed: Vec<&[f32]> = features
+            .chunks_exact(dim)
+            .filter(|r| r.iter().any(|&v| v != 0.0))
+            .collect();
+        if directed.is_empty() {
+            return Err(SubspaceError::InvalidKernel(
+                "no training row has a direction (all are zero vectors)",
+            ));
+        }
+        let step = directed.len().div_ceil(self.max_landmarks).max(1);
+        let mut landmarks: Vec<f32> = Vec::with_capacity(directed.len().div_ceil(step) * dim);
+        for row in directed.iter().step_by(step) {
+            push_unit(&mut landmarks, row);
+        }
+        let m = landmarks.len() / dim;
+        // Gram of the unit landmarks in f64: the kernel matrix must be positive
+        // semi-definite to the precision W is built with.
+        let l64: Vec<f64> = landmarks.iter().map(|&v| v as f64).collect();
+        let lm = MatRef::from_row_major_slice(&l64, m, dim);
+        let lt = MatRef::from_column_major_slice(&l64, dim, m);
+        let mut g = Mat::<f64>::zeros(m, m);
+        matmul(&mut g, Accum::Replace, lm, lt, 1.0, Par::rayon(0));
+        let mut d2: Vec<f64> = Vec::with_capacity(m * (m - 1) / 2);
+        for a in 0..m {
+            for b in 0..a {
+                d2.push((g[(a, a)] + g[(b, b)] - 2.0 * g[(a, b)]).max(0.0));
+            }
+        }
+        let gamma = self.gscale / kernel_scale(&mut d2);
+        let k = Mat::<f64>::from_fn(m, m, |a, b| {
+            (-gamma * (g[(a, a)] + g[(b, b)] - 2.0 * g[(a, b)]).max(0.0)).exp()
+        });
+        let evd = k
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|_| SubspaceError::Eigen(0))?;
+        let s: Vec<f64> = (0..m).map(|i| evd.S().column_vector()[i]).collect();
+        let top = s.iter().cloned().fold(0.0, f64::max);
+        let keep: Vec<usize> = (0..m)
+            .rev()
+            .filter(|&i| s[i] > top * self.rel_floor)
+            .collect();
+        let r = keep.len();
+        // W: m x r, column-major, column k = a_k / sqrt(lambda_k) (descending lambda).
+        let mut w = vec![0.0f32; m * r];
+        for (c, &i) in keep.iter().enumerate() {
+            let sc = 1.0 / s[i].sqrt();
+            for a in 0..m {
+                w[c * m + a] = (evd.U()[(a, i)] * sc) as f32;
+            }
+        }
+        Ok(RbfMap {
+            dim,
+            m,
+            r,
+            gamma,
+            landmarks,
+            w,
+        })
+    }
+}
+
+/// Smallest squared distance the width is relative to (unit rows, so distances lie in
+/// [0, 4]). Rows are mapped in f32 as `2 - 2 x.l`, which carries about `5e-6` of
+/// rounding at 1,755 dimensions; with the width relative to `1e-3` at least, that
+/// rounding moves a kernel value's exponent by at most 0.5 %. (Real training sets have
+/// medians near 0.7; near-duplicate rows had medians of 1e-12, and the rounding alone
+/// then sent every kernel value to 0.)
+const MIN_SCALE: f64 = 1e-3;
+
+/// The squared distance the width is relative to: the median over the pairs `d2`;
+/// when most pairs are duplicates (median 0) the median of the distinct ones; when
+/// every row is the same direction, 1 (the kernel is then constant whatever the width).
+/// Never below [`MIN_SCALE`].
+fn kernel_scale(d2: &mut Vec<f64>) -> f64 {
+    raw_scale(d2).max(MIN_SCALE)
+}
+
+fn raw_scale(d2: &mut Vec<f64>) -> f64 {
+    let median = |v: &mut [f64]| -> f64 {
+        if v.is_empty() {
+            return 0.0;
+        }
+        let mid = v.len() / 2;
+        *v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
+    };
+    let m = median(d2);
+    if m.is_finite() && m > 0.0 {
+        return m;
+    }
+    d2.retain(|&v| v > 0.0);
+    let m = median(d2);
+    if m.is_finite() && m > 0.0 { m } else { 1.0 }
+}
+
+fn push_unit(out: &mut Vec<f32>, row: &[f32]) {
+    let n2: f64 = row.iter().map(|&a| a as f64 * a as f64).sum();
+    let s = if n2 > 0.0 { 1.0 / n2.sqrt() } else { 0.0 };
+    out.extend(row.iter().map(|&a| (a as f64 * s) as f32));
+}
+
+/// A fitted Nystrom map `x -> W^T k_L(x / |x|)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RbfMap {
+    /// Input feature dimension.
+    pub dim: usize,
+    /// Landmark rows.
+    pub m: usize,
+    /// Output dimension (landmark kernel eigenvalues kept).
+    pub r: usize,
+    /// Kernel width, 1 / (squared unit-feature distance).
+    pub gamma: f64,
+    /// `m x dim`, row-major, unit length.
+    pub landmarks: Vec<f32>,
+    /// `m x r`, column-major.
+    pub w: Vec<f32>,
+}
+
+impl RbfMap {
+    /// Maps the rows of `features` (row-major, `dim` per row) into `out` (row-major,
+    /// `r` per row). A zero row has no direction and maps to zero (it scores 0
+    /// everywhere, as with linear unit-length CLAFIC); a non-finite value is an error
+    /// naming its row.
+    pub fn map_into(&self, features: &[f32], out: &mut [f32]) -> Result<(), SubspaceError> {
+        let dim = self.dim;
+        if features.len() % dim != 0 {
+            return Err(SubspaceError::DimensionMismatch {
+                len: features.len(),
+                dim,
+            });
+        }
+        let n = features.len() / dim;
+        if out.len() != n * self.r {
+            return Err(SubspaceError::DimensionMismatch {
+                len: out.len(),
+                dim: self.r,
+            });
+        }
+        const BLOCK: usize = 512;
+        let mut k = vec![0.0f32; BLOCK.min(n) * self.m];
+        let mut x = Vec::with_capacity(BLOCK.min(n) * dim);
+        for (bi, (blk, o)) in features
+            .chunks(BLOCK * dim)
+            .zip(out.chunks_mut(BLOCK * self.r))
+            .enumerate()
+        {
+            let b = blk.len() / dim;
+            let done = bi * BLOCK;
+            x.clear();
+            for (i, row) in blk.chunks_exact(dim).enumerate() {
+                // A NaN would vanish in the clamp below (`max` ignores NaN) and score
+                // as a row on a landmark: report it instead.
+                if !row.iter().all(|v| v.is_finite()) {
+                    return Err(SubspaceError::NonFinite {
+                        row: done + i,
+                    });
+                }
+                push_unit(&mut x, row);
+            }
+            let kb = &mut k[..b * self.m];
+            // k = X L^T (b x m, row-major = column-major m x b of L X^T).
+            matmul(
+                MatMut::from_column_major_slice_mut(kb, self.m, b),
+                Accum::Replace,
+                MatRef::from_row_major_slice(&self.landmarks, self.m, dim),
+                MatRef::from_column_major_slice(&x, dim, b),
+                1.0f32,
+                Par::Seq,
+            );
+            for (i, col) in kb.chunks_exact_mut(self.m).enumerate() {
+                let xx: f32 = x[i * dim..(i + 1) * dim].iter().map(|v| v * v).sum();
+                if xx == 0.0 {
+                    // No direction: no kernel value, so the mapped row is zero.
+                    col.fill(0.0);
+                    continue;
+                }
+                for v in col.iter_mut() {
+                    // |x - l|^2 = |x|^2 + 1 - 2 x.l for a unit landmark.
+                    let d2 = (xx + 1.0 - 2.0 * *v).max(0.0) as f64;
+                    *v = (-self.gamma * d2).exp() as f32;
+                }
+            }
+            // phi = W^T k: (r x b) column-major = row-major b x r.
+            matmul(
+                MatMut::from_column_major_slice_mut(o, self.r, b),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&self.w, self.m, self.r).transpose(),
+                MatRef::from_column_major_slice(kb, self.m, b),
+                1.0f32,
+                Par::Seq,
+            );
+        }
+        Ok(())
+    }
+
+    /// [`RbfMap::map_into`] into a new vector.
+    pub fn map(&self, features: &[f32]) -> Result<Vec<f32>, SubspaceError> {
+        let mut out = vec![0.0f32; features.len() / self.dim.max(1) * self.r];
+        self.map_into(features, &mut out)?;
+        Ok(out)
+    }
+}
