@@ -1,6 +1,7 @@
 //! Candidates per second: segmentation candidates of synthetic long takes -> dictionary
 //! rows through the shared per-frame projections (`index::candidate_rows`), compared with
-//! cutting every vector and `Dictionary::compute`. Model: `Config::default_v()` trained on
+//! cutting every vector and `Dictionary::compute`, and with linear CLAFIC (the peer of the
+//! RBF kernel's map). Model: `Config::default_v()` trained on
 //! the synthetic labelled segments (names from the synth set), `FeatureParams::default()`.
 use buyofu::features::{FeatureParams, Part, PartFrames};
 use buyofu::index::{Config, Dictionary, Model, Route, candidate_columns};
@@ -41,6 +42,12 @@ fn bench(c: &mut Criterion) {
         let dim = frames[0].dim();
         let (names, x) = common::synth_rows::labelled_rows(&set, &frames);
         let model = Model::train(&Config::default_v(), &names, &x, dim).unwrap();
+        // The peer in the same run: linear CLAFIC (the default before the RBF kernel).
+        let linear_cfg = Config {
+            kernel: None,
+            ..Config::default_v()
+        };
+        let linear = Model::train(&linear_cfg, &names, &x, dim).unwrap();
         let cands: Vec<Vec<Candidate>> = long
             .iter()
             .map(|&i| segment_take(&st[i], part, &seg))
@@ -88,14 +95,25 @@ fn bench(c: &mut Criterion) {
         let t_fact = common::median_s(runs, || {
             drop(candidate_columns(&model, &takes, Route::Factored).unwrap())
         });
+        let t_linear = common::median_s(runs, || {
+            drop(candidate_columns(&linear, &takes, Route::Auto).unwrap())
+        });
         let t_pipe = common::median_s(runs, || drop(pipeline()));
         let t_old = common::median_s(5, || drop(old()));
         eprintln!(
-            "candidates[{part}]: {} takes, {frames_total} frames, {n} candidates, dim {dim}, {} classes, sum d {}, factor rank {:?}",
+            "candidates[{part}]: {} takes, {frames_total} frames, {n} candidates, dim {dim}, {} classes, kernel landmarks {:?}, space dim {}, sum d {}, factor rank {:?}",
             long.len(),
             model.classes().len(),
+            model.kernel().map(|k| k.m),
+            model.space_dim(),
             model.total_d(),
             model.factor_rank()
+        );
+        eprintln!(
+            "  rows (auto) against linear CLAFIC in the same run: {:.0}/s against {:.0}/s = {:.2}x the time",
+            n as f64 / t_rows,
+            n as f64 / t_linear,
+            t_rows / t_linear
         );
         eprintln!(
             "  medians of {runs}: rows (auto) {:.0}/s, direct {:.0}/s, factored {:.0}/s; frames+segmentation+rows {:.0}/s; cut vectors + Dictionary::compute {:.0}/s; loadavg {}",

@@ -94,11 +94,7 @@ fn worst_error(
     let mut worst = 0.0f64;
     for (i, p) in probe.chunks_exact(dim).enumerate() {
         let n2: f64 = p.iter().map(|&a| a as f64 * a as f64).sum();
-        let scale = if unit {
-            1.0 / n2
-        } else {
-            1.0
-        };
+        let scale = if unit { 1.0 / n2 } else { 1.0 };
         let want: Vec<f64> = (0..model.classes().len())
             .map(|j| {
                 model

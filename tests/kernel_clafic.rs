@@ -9,7 +9,9 @@ use faer::{Mat, Side};
 fn rows(n: usize, dim: usize, k: usize, seed: u64) -> Vec<f32> {
     let mut s = seed;
     let mut next = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((s >> 33) as f64 / (1u64 << 31) as f64) as f32 - 0.5
     };
     let centres: Vec<f32> = (0..k * dim).map(|_| 2.0 * next()).collect();
@@ -112,7 +114,10 @@ fn kernel_clafic_through_the_map_equals_the_direct_formula() {
     let mut checked = 0;
     for (j, class) in model.classes().iter().enumerate() {
         let key = class.key.to_string();
-        let parts: Vec<&str> = key.split(['+', ' ', '-']).filter(|s| !s.is_empty()).collect();
+        let parts: Vec<&str> = key
+            .split(['+', ' ', '-'])
+            .filter(|s| !s.is_empty())
+            .collect();
         let members: Vec<Vec<f64>> = (0..n)
             .filter(|&i| parts.iter().all(|w| tokens[i].contains(w)))
             .map(|i| u[i].clone())

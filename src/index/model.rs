@@ -3,7 +3,9 @@
 use super::dictionary::Dictionary;
 use super::{IndexError, check_rows};
 use crate::subspace::factor_space::{coordinates, scaled_rows, shared_basis};
-use crate::subspace::{ClaficParams, DimRule, FactorSpace, RbfMap, RbfParams, Scaling, SharedBasis};
+use crate::subspace::{
+    ClaficParams, DimRule, FactorSpace, RbfMap, RbfParams, Scaling, SharedBasis,
+};
 use crate::words::{ClassKey, ClassMode, Side, Term, Vocabulary, classes_of, tokenize_with};
 use std::collections::{BTreeMap, HashMap};
 
@@ -578,7 +580,9 @@ impl Model {
     pub fn n_train(&self) -> usize {
         self.n_train
     }
-    /// Feature dimension of the rows the model takes.
+    /// Feature dimension of the rows the model takes. (The field `dim` is the bases'
+    /// space, [`Model::space_dim`]; they differ with a kernel map.)
+    #[allow(clippy::misnamed_getters)]
     pub fn dim(&self) -> usize {
         self.input_dim
     }

@@ -57,7 +57,9 @@ impl RbfParams {
     /// Validates the parameters.
     pub fn check(&self) -> Result<(), SubspaceError> {
         if !(self.gscale.is_finite() && self.gscale > 0.0) {
-            return Err(SubspaceError::InvalidKernel("gscale must be finite and > 0"));
+            return Err(SubspaceError::InvalidKernel(
+                "gscale must be finite and > 0",
+            ));
         }
         if self.max_landmarks < 2 {
             return Err(SubspaceError::InvalidKernel("max_landmarks must be >= 2"));
@@ -72,13 +74,12 @@ impl RbfParams {
     /// per row).
     pub fn fit(&self, features: &[f32], dim: usize) -> Result<RbfMap, SubspaceError> {
         self.check()?;
-        if dim == 0 || features.len() % dim != 0 {
+        if dim == 0 || !features.len().is_multiple_of(dim) {
             return Err(SubspaceError::DimensionMismatch {
                 len: features.len(),
                 dim,
             });
         }
-        let n = features.len() / dim;
         // A zero row has no direction (it scores 0 everywhere, as in linear CLAFIC
         // with unit-length scaling), so it is never a landmark.
         let directed: Vec<&[f32]> = features
@@ -205,7 +206,7 @@ impl RbfMap {
     /// naming its row.
     pub fn map_into(&self, features: &[f32], out: &mut [f32]) -> Result<(), SubspaceError> {
         let dim = self.dim;
-        if features.len() % dim != 0 {
+        if !features.len().is_multiple_of(dim) {
             return Err(SubspaceError::DimensionMismatch {
                 len: features.len(),
                 dim,
@@ -233,9 +234,7 @@ impl RbfMap {
                 // A NaN would vanish in the clamp below (`max` ignores NaN) and score
                 // as a row on a landmark: report it instead.
                 if !row.iter().all(|v| v.is_finite()) {
-                    return Err(SubspaceError::NonFinite {
-                        row: done + i,
-                    });
+                    return Err(SubspaceError::NonFinite { row: done + i });
                 }
                 push_unit(&mut x, row);
             }

@@ -2,8 +2,8 @@
 
 use crate::UsageError;
 use crate::args::{
-    ClassesArg, ExportArgs, KernelArg, Preset, RuleArg, ScalingArg, SearchArgs, SegmentArgs, SourceArg,
-    TrainArgs,
+    ClassesArg, ExportArgs, KernelArg, Preset, RuleArg, ScalingArg, SearchArgs, SegmentArgs,
+    SourceArg, TrainArgs,
 };
 use crate::output;
 use buyofu::engine::{self, SearchOptions, SegmentOptions, TrainOptions};
