@@ -9,7 +9,7 @@ use std::path::Path;
 const ALLOWED: &[(&str, &str)] = &[
     ("linalg", ""),
     ("words", ""),
-    ("subspace", ""),
+    ("subspace", "linalg"),
     ("skeleton", ""),
     ("formats", "skeleton"),
     ("standardise", "formats skeleton"),

@@ -455,12 +455,13 @@ impl CandidatePlan {
                 }
                 let (xx, sc) = (1.0f32, inv.sqrt());
                 let y = &s.y[ci * mp..ci * mp + m];
+                let gamma = map.gamma as f32;
                 for (kv, &yv) in krow.iter_mut().zip(y) {
-                    // Clamp rounding below zero, keeping a NaN (reported by the scoring).
-                    let d = xx + 1.0 - 2.0 * yv * sc;
-                    let d2 = if d < 0.0 { 0.0 } else { d as f64 };
-                    *kv = (-map.gamma * d2).exp() as f32;
+                    // Clamp rounding below zero (a candidate's norm is finite here:
+                    // a non-finite one has inv 0 above).
+                    *kv = -gamma * (xx + 1.0 - 2.0 * yv * sc).max(0.0);
                 }
+                crate::linalg::exp::exp_in_place(krow);
             }
             s.phi.resize(nc * map.r, 0.0);
             matmul(

@@ -58,8 +58,9 @@ pub struct Scratch {
     proj: Vec<f32>,
     y: Vec<f32>,
     inv_norm2: Vec<f32>,
-    /// Kernel-mapped rows (`Config::kernel`).
+    /// Kernel-mapped rows and the map's scratch (`Config::kernel`).
     phi: Vec<f32>,
+    kernel: crate::subspace::KernelScratch,
     tiles: TileScratch,
     product: RowProduct,
 }
@@ -113,7 +114,7 @@ fn similarities_block(
         // non-finite input row.
         let mut phi = std::mem::take(&mut scratch.phi);
         phi.resize(n * map.r, 0.0);
-        let r = match map.map_into(features, &mut phi) {
+        let r = match map.map_into_with(features, &mut phi, &mut scratch.kernel) {
             Err(crate::subspace::SubspaceError::NonFinite { row }) => {
                 Err(IndexError::NonFinite { row })
             }

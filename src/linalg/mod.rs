@@ -13,6 +13,7 @@
 
 pub mod amx;
 pub mod bf16;
+pub mod exp;
 pub mod simd;
 pub mod tile_gemm;
 

@@ -22,6 +22,8 @@
 //! kernel free of the features' units.
 
 use super::errors::SubspaceError;
+use crate::linalg::exp::exp_in_place;
+use crate::linalg::simd::norm2_f64;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 use serde::{Deserialize, Serialize};
@@ -182,6 +184,13 @@ fn push_unit(out: &mut Vec<f32>, row: &[f32]) {
     out.extend(row.iter().map(|&a| (a as f64 * s) as f32));
 }
 
+/// Caller-owned scratch of [`RbfMap::map_into_with`].
+#[derive(Debug, Clone, Default)]
+pub struct KernelScratch {
+    k: Vec<f32>,
+    inv: Vec<f32>,
+}
+
 /// A fitted Nystrom map `x -> W^T k_L(x / |x|)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RbfMap {
@@ -205,6 +214,17 @@ impl RbfMap {
     /// everywhere, as with linear unit-length CLAFIC); a non-finite value is an error
     /// naming its row.
     pub fn map_into(&self, features: &[f32], out: &mut [f32]) -> Result<(), SubspaceError> {
+        self.map_into_with(features, out, &mut KernelScratch::default())
+    }
+
+    /// [`RbfMap::map_into`] with caller-owned scratch (reused across calls in a hot
+    /// loop: the kernel values of a block are `512 m` floats).
+    pub fn map_into_with(
+        &self,
+        features: &[f32],
+        out: &mut [f32],
+        scratch: &mut KernelScratch,
+    ) -> Result<(), SubspaceError> {
         let dim = self.dim;
         if !features.len().is_multiple_of(dim) {
             return Err(SubspaceError::DimensionMismatch {
@@ -220,46 +240,53 @@ impl RbfMap {
             });
         }
         const BLOCK: usize = 512;
-        let mut k = vec![0.0f32; BLOCK.min(n) * self.m];
-        let mut x = Vec::with_capacity(BLOCK.min(n) * dim);
+        let gamma = self.gamma as f32;
+        scratch.k.resize(BLOCK.min(n) * self.m, 0.0);
         for (bi, (blk, o)) in features
             .chunks(BLOCK * dim)
             .zip(out.chunks_mut(BLOCK * self.r))
             .enumerate()
         {
             let b = blk.len() / dim;
-            let done = bi * BLOCK;
-            x.clear();
+            // 1 / |x| per row, which also finds non-finite rows: a sum of squared
+            // finite f32 values is finite in f64. (A NaN would otherwise vanish in the
+            // clamp below and score as a row on a landmark.)
+            scratch.inv.clear();
             for (i, row) in blk.chunks_exact(dim).enumerate() {
-                // A NaN would vanish in the clamp below (`max` ignores NaN) and score
-                // as a row on a landmark: report it instead.
-                if !row.iter().all(|v| v.is_finite()) {
-                    return Err(SubspaceError::NonFinite { row: done + i });
+                let n2 = norm2_f64(row);
+                if !n2.is_finite() {
+                    return Err(SubspaceError::NonFinite {
+                        row: bi * BLOCK + i,
+                    });
                 }
-                push_unit(&mut x, row);
+                scratch.inv.push(if n2 > 0.0 {
+                    (1.0 / n2.sqrt()) as f32
+                } else {
+                    0.0
+                });
             }
-            let kb = &mut k[..b * self.m];
-            // k = X L^T (b x m, row-major = column-major m x b of L X^T).
+            let kb = &mut scratch.k[..b * self.m];
+            // x.l for every landmark (m x b, column-major), on the unscaled rows.
             matmul(
                 MatMut::from_column_major_slice_mut(kb, self.m, b),
                 Accum::Replace,
                 MatRef::from_row_major_slice(&self.landmarks, self.m, dim),
-                MatRef::from_column_major_slice(&x, dim, b),
+                MatRef::from_column_major_slice(blk, dim, b),
                 1.0f32,
                 Par::Seq,
             );
-            for (i, col) in kb.chunks_exact_mut(self.m).enumerate() {
-                let xx: f32 = x[i * dim..(i + 1) * dim].iter().map(|v| v * v).sum();
-                if xx == 0.0 {
+            for (col, &inv) in kb.chunks_exact_mut(self.m).zip(&scratch.inv) {
+                if inv == 0.0 {
                     // No direction: no kernel value, so the mapped row is zero.
                     col.fill(0.0);
                     continue;
                 }
                 for v in col.iter_mut() {
-                    // |x - l|^2 = |x|^2 + 1 - 2 x.l for a unit landmark.
-                    let d2 = (xx + 1.0 - 2.0 * *v).max(0.0) as f64;
-                    *v = (-self.gamma * d2).exp() as f32;
+                    // |x/|x| - l|^2 = 2 - 2 x.l / |x| for a unit landmark; rounding
+                    // below zero is clamped.
+                    *v = -gamma * (2.0 - 2.0 * *v * inv).max(0.0);
                 }
+                exp_in_place(col);
             }
             // phi = W^T k: (r x b) column-major = row-major b x r.
             matmul(

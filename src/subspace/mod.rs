@@ -20,5 +20,5 @@ pub use clafic::{Subspace, check_features};
 pub use errors::SubspaceError;
 pub use factor_space::{FactorSpace, SharedBasis, SharedFit};
 pub use gram::Route;
-pub use kernel::{RbfMap, RbfParams};
+pub use kernel::{KernelScratch, RbfMap, RbfParams};
 pub use params::{ClaficParams, ClaficValidParams, DimRule, Scaling};
