@@ -240,3 +240,33 @@ fn bad_kernel_parameters_are_rejected() {
     let names = vec!["a b"; 10];
     assert!(Model::train(&config, &names, &x, 4).is_err());
 }
+
+/// Regression (landmark spread): above the cap the map took every
+/// `ceil(n / cap)`-th row, so 300 rows under a cap of 256 kept only 150 landmarks.
+/// Now exactly `min(n, cap)` rows, evenly spread, the first and a late one included.
+#[test]
+fn a_landmark_cap_takes_exactly_that_many_rows_evenly_spread() {
+    let dim = 6;
+    let x = rows(300, dim, 3, 11);
+    for (cap, want) in [(256, 256), (299, 299), (300, 300), (1024, 300), (7, 7)] {
+        let p = RbfParams {
+            max_landmarks: cap,
+            ..Default::default()
+        };
+        let map = p.fit(&x, dim).unwrap();
+        assert_eq!(map.m, want, "cap {cap}");
+        let unit = |r: &[f32]| {
+            let n = r.iter().map(|v| v * v).sum::<f32>().sqrt();
+            r.iter().map(|v| v / n).collect::<Vec<_>>()
+        };
+        // The first landmark is the first row; the last is within the last n / m rows.
+        let close = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-6);
+        assert!(close(&map.landmarks[..dim], &unit(&x[..dim])), "cap {cap}");
+        let last = &map.landmarks[(want - 1) * dim..want * dim];
+        let from = 300 - 300_usize.div_ceil(want);
+        assert!(
+            (from..300).any(|i| close(last, &unit(&x[i * dim..(i + 1) * dim]))),
+            "cap {cap}: the last landmark is not among the last rows"
+        );
+    }
+}

@@ -19,7 +19,7 @@
 //! kill leaves nothing behind; the old dictionary stays as it was until the
 //! transaction that finishes the new one commits ([`Store::atomically`]).
 
-use super::{Store, StoreError};
+use super::{Store, StoreError, row_map};
 use crate::features::Part;
 use crate::index::stored::BlobKey;
 use rusqlite::params;
@@ -46,6 +46,9 @@ pub struct DictionarySink {
     blobs: Vec<(BlobKey, u64, usize)>,
     /// Offset of the row map (8 bytes per row) in the scratch file.
     ids_at: u64,
+    /// Whether every id written so far fits the narrow stored map
+    /// ([`super::row_map`]).
+    ids_narrow: bool,
     /// Blobs written as given.
     fixed: Vec<(BlobKey, Vec<u8>)>,
     file: std::fs::File,
@@ -84,6 +87,7 @@ impl Store {
             rows,
             blobs,
             ids_at,
+            ids_narrow: true,
             fixed: fixed.to_vec(),
             file,
             path,
@@ -164,7 +168,7 @@ impl Store {
             .execute("DELETE FROM dict_columns WHERE part = ?1", params![name])?;
         self.conn
             .execute("DELETE FROM dict_rows WHERE part = ?1", params![name])?;
-        let ids = sink.read(sink.ids_at, sink.rows * 8)?;
+        let ids = sink.stored_ids()?;
         self.conn.execute(
             "INSERT INTO dict_rows(part, rows, ids) VALUES (?1, ?2, ?3)",
             params![name, sink.rows as i64, ids],
@@ -229,13 +233,40 @@ impl Store {
     /// The part's stored row map (motion id of each dictionary row), read
     /// straight into the vector (`None` when the part has none).
     pub(crate) fn dictionary_ids_direct(&self, part: Part) -> Result<Option<Vec<i64>>, StoreError> {
-        let rowid = self.blob_rowid(
-            "SELECT rowid FROM dict_rows WHERE part = ?1",
-            params![part.name()],
-        )?;
-        self.blob_words(c"dict_rows", c"ids", rowid, None, || {
-            format!("dictionary ids of part {part}")
-        })
+        let Some((rowid, width)) = self.row_map_at(part)? else {
+            return Ok(None);
+        };
+        let what = || format!("dictionary ids of part {part}");
+        if width == row_map::WIDE {
+            return self.blob_words::<i64>(c"dict_rows", c"ids", Some(rowid), None, what);
+        }
+        Ok(self
+            .blob_words::<u32>(c"dict_rows", c"ids", Some(rowid), None, what)?
+            .map(|v| v.into_iter().map(i64::from).collect()))
+    }
+
+    /// The rowid and width (bytes a row) of the part's stored row map (`None`
+    /// when the part has none); a damaged length is [`StoreError::Corrupt`].
+    fn row_map_at(&self, part: Part) -> Result<Option<(i64, usize)>, StoreError> {
+        use rusqlite::OptionalExtension;
+        let found: Option<(i64, i64, i64)> = self
+            .conn
+            .query_row(
+                "SELECT rowid, rows, length(ids) FROM dict_rows WHERE part = ?1",
+                params![part.name()],
+                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
+            )
+            .optional()?;
+        let Some((rowid, rows, bytes)) = found else {
+            return Ok(None);
+        };
+        let what = format!("dictionary ids of part {part}");
+        let (Ok(rows), Ok(bytes)) = (usize::try_from(rows), usize::try_from(bytes)) else {
+            return Err(StoreError::Corrupt(format!(
+                "{what}: {bytes} bytes for {rows} rows"
+            )));
+        };
+        Ok(Some((rowid, row_map::width(bytes, rows, &what)?)))
     }
 
     /// The little-endian words of the blob in `table.column` at `rowid` (its
@@ -268,7 +299,7 @@ impl Store {
         let n = limit.map_or(n, |l| n.min(l.saturating_mul(size)));
         let mut v = vec![W::default(); n / size];
         // SAFETY: the byte view covers exactly `v`'s initialised memory, and
-        // every bit pattern is a valid `W` (f32 or i64, see `LeWord`).
+        // every bit pattern is a valid `W` (f32, u32 or i64, see `LeWord`).
         let bytes = unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<u8>(), n) };
         b.read_at_exact(bytes, 0)?;
         if cfg!(target_endian = "big") {
@@ -284,19 +315,13 @@ impl Store {
         part: Part,
         n: usize,
     ) -> Result<Option<Vec<i64>>, StoreError> {
-        let rowid = self.blob_rowid(
-            "SELECT rowid FROM dict_rows WHERE part = ?1",
-            params![part.name()],
-        )?;
-        let Some(bytes) = self.blob_range(c"dict_rows", c"ids", rowid, 0, n * 8)? else {
+        let Some((rowid, width)) = self.row_map_at(part)? else {
             return Ok(None);
         };
-        Ok(Some(
-            bytes
-                .chunks_exact(8)
-                .map(|c| i64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
-                .collect(),
-        ))
+        let Some(bytes) = self.blob_range(c"dict_rows", c"ids", Some(rowid), 0, n * width)? else {
+            return Ok(None);
+        };
+        Ok(Some(row_map::decode(&bytes, width)))
     }
 
     /// The rowid of the one row `sql` selects (`None` when there is none).
@@ -366,6 +391,7 @@ impl DictionarySink {
         }
         let bytes: Vec<u8> = ids.iter().flat_map(|x| x.to_le_bytes()).collect();
         self.write_at(self.ids_at + first as u64 * 8, &bytes)?;
+        self.ids_narrow &= ids.iter().all(|&id| row_map::fits_narrow(id));
         for (key, data) in pieces {
             let Some(&(_, at, per_row)) = self.blobs.iter().find(|b| b.0 == *key) else {
                 return Err(bad(format!("no blob {key:?} was allocated")));
@@ -380,6 +406,39 @@ impl DictionarySink {
         }
         self.written += n;
         Ok(())
+    }
+
+    /// The row map's stored bytes ([`super::row_map`]): narrow when every id
+    /// fits, converted a chunk of the scratch file at a time (memory: the
+    /// narrow map and one chunk, 40 MB at 10^7 rows), else the wide map as
+    /// written.
+    fn stored_ids(&mut self) -> Result<Vec<u8>, StoreError> {
+        if !self.ids_narrow {
+            return self.read(self.ids_at, self.rows * row_map::WIDE);
+        }
+        const CHUNK: usize = 1 << 16;
+        let mut out = Vec::with_capacity(self.rows * row_map::NARROW);
+        let mut first = 0;
+        while first < self.rows {
+            let n = CHUNK.min(self.rows - first);
+            let wide = self.read(
+                self.ids_at + (first * row_map::WIDE) as u64,
+                n * row_map::WIDE,
+            )?;
+            for id in row_map::decode(&wide, row_map::WIDE) {
+                // Checked as written; a scratch file changed under us is refused.
+                let narrow = u32::try_from(id).map_err(|_| {
+                    StoreError::Corrupt(format!(
+                        "dictionary of part {}: scratch row map changed while written ({})",
+                        self.part,
+                        self.path.display()
+                    ))
+                })?;
+                out.extend_from_slice(&narrow.to_le_bytes());
+            }
+            first += n;
+        }
+        Ok(out)
     }
 
     fn spill(&self, source: std::io::Error) -> StoreError {
@@ -418,6 +477,12 @@ trait LeWord: Copy + Default {
 impl LeWord for f32 {
     fn le_to_native(self) -> Self {
         f32::from_bits(u32::from_le(self.to_bits()))
+    }
+}
+
+impl LeWord for u32 {
+    fn le_to_native(self) -> Self {
+        u32::from_le(self)
     }
 }
 

@@ -2,7 +2,8 @@
 //!
 //! A dictionary is stored as the keyed blobs the index gives
 //! ([`Dictionary::to_blobs`]; table `dict_columns`, one row per blob under
-//! [`BlobKey::code`]) with the row -> motion id map (`dict_rows.ids`, i64), so
+//! [`BlobKey::code`]) with the row -> motion id map (`dict_rows.ids`, u32 or
+//! i64: [`super::row_map`]), so
 //! that a query loads only the blobs of its own classes. What a blob holds is the
 //! index's business ([`crate::index::stored`]); the store keeps bytes.
 
@@ -48,10 +49,6 @@ pub struct StoredIndex {
     pub dictionary: Dictionary,
 }
 
-fn i64s_to_bytes(v: &[i64]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
-
 /// A part's model with its training description, to be written.
 pub type ModelToWrite<'a> = (Part, &'a TrainingInfo, &'a Model);
 
@@ -90,7 +87,7 @@ fn write_dictionary(
     )?;
     tx.execute(
         "INSERT OR REPLACE INTO dict_rows(part, rows, ids) VALUES (?1, ?2, ?3)",
-        params![part.name(), ids.len() as i64, i64s_to_bytes(ids)],
+        params![part.name(), ids.len() as i64, super::row_map::encode(ids)],
     )?;
     let mut ins = tx.prepare("INSERT INTO dict_columns(part, col, data) VALUES (?1, ?2, ?3)")?;
     for (key, bytes) in dict.to_blobs() {

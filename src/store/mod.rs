@@ -16,6 +16,7 @@ pub mod index_tables;
 mod maintenance;
 mod motion_snapshot;
 pub mod records;
+mod row_map;
 pub mod schema;
 mod sensor_fits;
 mod snapshot;

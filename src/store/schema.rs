@@ -4,8 +4,10 @@ use super::StoreError;
 use rusqlite::{Connection, OptionalExtension};
 use std::path::Path;
 
-/// The schema version this build writes.
-pub const SCHEMA_VERSION: i64 = 1;
+/// The schema version this build writes. 2: a dictionary's row map may be
+/// stored as u32 ([`super::row_map`]), which a schema-1 reader would misread;
+/// schema 1 files are read as they are and marked 2 on the first writable open.
+pub const SCHEMA_VERSION: i64 = 2;
 
 const SCHEMA_V1: &str = "
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -131,10 +133,18 @@ pub fn ensure(conn: &Connection, path: &Path) -> Result<(), StoreError> {
         tx.commit()?;
         return Ok(());
     }
-    check_version(conn, path)?;
+    let version = check_version(conn, path)?;
     // Tables added without a version bump are created when missing.
     let tx = conn.unchecked_transaction()?;
     crate::store::writes::create_later_tables(&tx)?;
+    if version < SCHEMA_VERSION {
+        // Schema 1 -> 2 changes no stored bytes (a wide row map stays readable);
+        // the mark keeps an older buyofu from misreading a narrow map written later.
+        tx.execute(
+            "UPDATE meta SET value = ?1 WHERE key = 'schema_version'",
+            [SCHEMA_VERSION.to_string()],
+        )?;
+    }
     tx.commit()?;
     Ok(())
 }

@@ -14,7 +14,7 @@
 //! is exact for the training rows, every class's kernel principal subspace lies in the
 //! span, and linear CLAFIC on `phi` (raw scaling) gives exactly the kernel CLAFIC
 //! scores. With more training rows than [`RbfParams::max_landmarks`], an even spread
-//! of them stands for the rest (the Nystrom approximation).
+//! of exactly that many stands for the rest (the Nystrom approximation).
 //!
 //! Rows are scaled to unit length first (configuration V's scaling), so
 //! `|x - l|^2 = 2 - 2 x.l` and `k(x, x) = 1`: every mapped row has length at most 1.
@@ -41,15 +41,20 @@ pub struct RbfParams {
 }
 
 impl Default for RbfParams {
-    /// numpy's "V + RBF kernel": gscale 1; eigenvalues below 1e-10 of the largest
-    /// dropped. At most 1,024 landmarks: a cost guard (every row costs `2 m dim`
-    /// multiply-adds for its kernel values, and the model's space has up to m
-    /// dimensions), not a tuned value; no public protocol trains on more than about
-    /// 300 rows per fold, so there the map is exact.
+    /// numpy's "V + RBF kernel": gscale 1; eigenvalues below 1e-6 of the largest
+    /// dropped. At most 256 landmarks: a cost guard, chosen by cost (every row costs
+    /// `2 m dim` multiply-adds for its kernel values plus `m r` for W, and the model's
+    /// space has up to m dimensions, so training and indexing grow with m). Issue 15
+    /// bounds the kernel's dictionary cost at 2x linear CLAFIC's and issue 12 training
+    /// at 10 s for 10^4 labelled motions; at that size (synth 33 x 60, one run each)
+    /// 1,024 landmarks took 42.4 s to train and segmented 5.6x slower than linear
+    /// CLAFIC, 256 took 8.9 s and 1.96x. Public folds of more than 256 training rows
+    /// (up to about 300) use 256 of them: the rule of docs/experiments.md moved 0.8606
+    /// -> 0.8583.
     fn default() -> Self {
         RbfParams {
             gscale: 1.0,
-            max_landmarks: 1024,
+            max_landmarks: 256,
             rel_floor: 1e-6,
         }
     }
@@ -93,10 +98,12 @@ impl RbfParams {
                 "no training row has a direction (all are zero vectors)",
             ));
         }
-        let step = directed.len().div_ceil(self.max_landmarks).max(1);
-        let mut landmarks: Vec<f32> = Vec::with_capacity(directed.len().div_ceil(step) * dim);
-        for row in directed.iter().step_by(step) {
-            push_unit(&mut landmarks, row);
+        // Exactly min(n, max_landmarks) rows, evenly spread: row floor(i n / m).
+        let n = directed.len();
+        let want = n.min(self.max_landmarks);
+        let mut landmarks: Vec<f32> = Vec::with_capacity(want * dim);
+        for i in 0..want {
+            push_unit(&mut landmarks, directed[i * n / want]);
         }
         let m = landmarks.len() / dim;
         // Gram of the unit landmarks in f64: the kernel matrix must be positive

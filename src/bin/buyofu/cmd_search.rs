@@ -53,6 +53,15 @@ pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
         }
         None => {}
     }
+    if let Some(n) = a.landmarks {
+        let Some(k) = config.kernel.as_mut() else {
+            return Err(UsageError(
+                "--landmarks sets the RBF map's landmarks: not with --kernel linear, --scaling raw or the paper preset".into(),
+            )
+            .into());
+        };
+        k.max_landmarks = n as usize;
+    }
     let parts = crate::args::parts_or(&a.part, &Part::ALL);
     let opts = TrainOptions {
         from: a.from.clone(),
