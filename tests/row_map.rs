@@ -205,9 +205,11 @@ fn train_landmarks_caps_the_kernel_map() {
     let rows = t["training_motions"].as_u64().unwrap() as usize;
     assert!(rows > 40, "{t}");
     assert_eq!(m(&db), Some(rows.min(256)), "{rows} training motions");
-    Cli::new()
+    assert_eq!(t["landmarks"].as_u64(), Some(rows.min(256) as u64), "{t}");
+    let t = Cli::new()
         .db(&db)
-        .args(["train", "--part", "whole", "--kernel", "linear"])
-        .ok();
+        .args(["train", "--part", "whole", "--kernel", "linear", "--json"])
+        .json();
     assert_eq!(m(&db), None);
+    assert!(t.get("landmarks").is_none(), "{t}");
 }

@@ -43,6 +43,10 @@ pub struct TrainSummary {
     pub training_motions: usize,
     /// Motions indexed (dictionary rows of the reported part).
     pub indexed_motions: usize,
+    /// Landmark rows of the reported part's RBF map (absent for linear CLAFIC):
+    /// the training rows, or an even spread of `--landmarks` of them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub landmarks: Option<usize>,
     /// Wall time, milliseconds.
     pub took_ms: f64,
 }
@@ -88,6 +92,7 @@ pub fn train_with_progress(
         words: 0,
         training_motions: training.len(),
         indexed_motions: 0,
+        landmarks: None,
         took_ms: 0.0,
     };
     for (done, &part) in opts.parts.iter().enumerate() {
@@ -107,6 +112,7 @@ pub fn train_with_progress(
         if part == Part::Whole || summary.pairs == 0 {
             summary.pairs = pairs;
             summary.words = model.vocabulary().len();
+            summary.landmarks = model.kernel().map(|k| k.m);
         }
         let info = TrainingInfo {
             version: TrainingInfo::VERSION,

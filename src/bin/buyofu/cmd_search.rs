@@ -73,10 +73,7 @@ pub fn train(db: &Path, a: TrainArgs) -> anyhow::Result<()> {
     let s = engine::train_with_progress(&mut store, &opts, &|d, _| pb.set_position(d as u64))?;
     pb.finish_and_clear();
     if a.json {
-        return output::json(&serde_json::json!({
-            "pairs": s.pairs, "words": s.words, "training_motions": s.training_motions,
-            "indexed_motions": s.indexed_motions, "took_ms": s.took_ms,
-        }));
+        return output::json(&s);
     }
     crate::outln!(
         "trained {} parts on {} labelled motions: {} word pairs, {} words; indexed {} motions in {:.0} ms",
