@@ -442,36 +442,15 @@ impl CandidatePlan {
             };
         }
         if let Some(map) = &model.kernel {
-            // y = x.l per landmark and inv = 1 / |x|^2, so for the unit row x / |x|:
-            // |x/|x| - l|^2 = |x/|x||^2 + 1 - 2 y / |x|.
+            // y = x.l per landmark; the map takes 1 / |x| where inv holds 1 / |x|^2
+            // (0 for a zero or non-finite candidate: its mapped row is zero).
             s.k.resize(nc * m, 0.0);
             for ci in 0..nc {
-                let inv = s.inv[ci];
-                let krow = &mut s.k[ci * m..(ci + 1) * m];
-                if inv <= 0.0 {
-                    // A zero vector has no direction: its mapped row is zero.
-                    krow.fill(0.0);
-                    continue;
-                }
-                let (xx, sc) = (1.0f32, inv.sqrt());
-                let y = &s.y[ci * mp..ci * mp + m];
-                let gamma = map.gamma as f32;
-                for (kv, &yv) in krow.iter_mut().zip(y) {
-                    // Clamp rounding below zero (a candidate's norm is finite here:
-                    // a non-finite one has inv 0 above).
-                    *kv = -gamma * (xx + 1.0 - 2.0 * yv * sc).max(0.0);
-                }
-                crate::linalg::exp::exp_in_place(krow);
+                s.k[ci * m..(ci + 1) * m].copy_from_slice(&s.y[ci * mp..ci * mp + m]);
+                s.inv[ci] = s.inv[ci].sqrt();
             }
             s.phi.resize(nc * map.r, 0.0);
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut s.phi, map.r, nc),
-                Accum::Replace,
-                MatRef::from_column_major_slice(&map.w, map.m, map.r).transpose(),
-                MatRef::from_column_major_slice(&s.k, map.m, nc),
-                1.0f32,
-                Par::Seq,
-            );
+            map.phi_from_dots(&mut s.k, &s.inv[..nc], &mut s.phi);
             return super::dictionary::space_similarities(model, &s.phi, out, stride, &mut s.dict);
         }
         if self.factored {

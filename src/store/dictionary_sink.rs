@@ -425,17 +425,16 @@ impl DictionarySink {
                 self.ids_at + (first * row_map::WIDE) as u64,
                 n * row_map::WIDE,
             )?;
-            for id in row_map::decode(&wide, row_map::WIDE) {
+            let narrow = row_map::encode(&row_map::decode(&wide, row_map::WIDE));
+            if narrow.len() != n * row_map::NARROW {
                 // Checked as written; a scratch file changed under us is refused.
-                let narrow = u32::try_from(id).map_err(|_| {
-                    StoreError::Corrupt(format!(
-                        "dictionary of part {}: scratch row map changed while written ({})",
-                        self.part,
-                        self.path.display()
-                    ))
-                })?;
-                out.extend_from_slice(&narrow.to_le_bytes());
+                return Err(StoreError::Corrupt(format!(
+                    "dictionary of part {}: scratch row map changed while written ({})",
+                    self.part,
+                    self.path.display()
+                )));
             }
+            out.extend_from_slice(&narrow);
             first += n;
         }
         Ok(out)

@@ -247,7 +247,6 @@ impl RbfMap {
             });
         }
         const BLOCK: usize = 512;
-        let gamma = self.gamma as f32;
         scratch.k.resize(BLOCK.min(n) * self.m, 0.0);
         for (bi, (blk, o)) in features
             .chunks(BLOCK * dim)
@@ -282,30 +281,42 @@ impl RbfMap {
                 1.0f32,
                 Par::Seq,
             );
-            for (col, &inv) in kb.chunks_exact_mut(self.m).zip(&scratch.inv) {
-                if inv == 0.0 {
-                    // No direction: no kernel value, so the mapped row is zero.
-                    col.fill(0.0);
-                    continue;
-                }
-                for v in col.iter_mut() {
-                    // |x/|x| - l|^2 = 2 - 2 x.l / |x| for a unit landmark; rounding
-                    // below zero is clamped.
-                    *v = -gamma * (2.0 - 2.0 * *v * inv).max(0.0);
-                }
-                exp_in_place(col);
-            }
-            // phi = W^T k: (r x b) column-major = row-major b x r.
-            matmul(
-                MatMut::from_column_major_slice_mut(o, self.r, b),
-                Accum::Replace,
-                MatRef::from_column_major_slice(&self.w, self.m, self.r).transpose(),
-                MatRef::from_column_major_slice(kb, self.m, b),
-                1.0f32,
-                Par::Seq,
-            );
+            self.phi_from_dots(kb, &scratch.inv, o);
         }
         Ok(())
+    }
+
+    /// The mapped rows of b rows from their landmark dot products: `dots` holds
+    /// `x.l` (m x b, column-major, on the unscaled rows) and is overwritten by the
+    /// kernel values; `inv_norm` is `1 / |x|` per row (0: no direction, the mapped
+    /// row is zero); `out` receives `phi` (b x r, row-major). Shared by
+    /// [`RbfMap::map_into_with`] and the candidates' per-frame route, which gets
+    /// its dot products from its own tables.
+    pub(crate) fn phi_from_dots(&self, dots: &mut [f32], inv_norm: &[f32], out: &mut [f32]) {
+        let b = inv_norm.len();
+        let gamma = self.gamma as f32;
+        for (col, &inv) in dots.chunks_exact_mut(self.m).zip(inv_norm) {
+            if inv.is_nan() || inv <= 0.0 {
+                // No direction: no kernel value, so the mapped row is zero.
+                col.fill(0.0);
+                continue;
+            }
+            for v in col.iter_mut() {
+                // |x/|x| - l|^2 = 2 - 2 x.l / |x| for a unit landmark; rounding
+                // below zero is clamped.
+                *v = -gamma * (2.0 - 2.0 * *v * inv).max(0.0);
+            }
+            exp_in_place(col);
+        }
+        // phi = W^T k: (r x b) column-major = row-major b x r.
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut out[..b * self.r], self.r, b),
+            Accum::Replace,
+            MatRef::from_column_major_slice(&self.w, self.m, self.r).transpose(),
+            MatRef::from_column_major_slice(&dots[..b * self.m], self.m, b),
+            1.0f32,
+            Par::Seq,
+        );
     }
 
     /// [`RbfMap::map_into`] into a new vector.

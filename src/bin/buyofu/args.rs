@@ -467,7 +467,7 @@ pub struct TrainArgs {
     pub kernel: Option<KernelArg>,
     /// Most landmark rows of the RBF map, 2 or more: above it an even spread of the
     /// training rows stands for the rest (a cost guard: dictionary and candidate
-    /// rows cost about `landmarks x dimensions` each) [default: 1024].
+    /// rows cost about `landmarks x dimensions` each) [default: 256].
     #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
     pub landmarks: Option<u32>,
     /// Parts to train (repeatable): whole, head, right-arm, left-arm, chest, legs [default: all six].
