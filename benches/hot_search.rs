@@ -6,7 +6,8 @@
 //! BUYOFU_BENCH_DB names the database (e.g. the one `benches/scale.sh`
 //! builds: 10^4 labelled motions, about 10^6 candidates); without it a small
 //! one is built (synth 4 x 6, import, train, segment). BUYOFU_BENCH_REPEAT
-//! sets the searches per query and filter (default 20).
+//! sets the searches per query and filter (default 20); BUYOFU_BENCH_FILTER runs
+//! one filter only (`all sources`, `source auto`, `source manual`, `collection`).
 //!
 //! Run: `cargo bench --bench hot_search` (numpy from `pip install numpy`; its
 //! row is skipped, with a message, when python3 has no numpy).
@@ -100,7 +101,12 @@ fn main() {
         ("collection", None, vec![collection]),
     ];
     let mut columns = 0usize;
-    for (name, source, collections) in &filters {
+    // BUYOFU_BENCH_FILTER: only the filter of that name (e.g. for a profile).
+    let only = std::env::var("BUYOFU_BENCH_FILTER").ok();
+    for (name, source, collections) in filters
+        .iter()
+        .filter(|f| only.as_deref().is_none_or(|o| o == f.0))
+    {
         let opts = SearchOptions {
             top: 10,
             source: *source,

@@ -8,9 +8,9 @@ mod common;
 use buyofu::index::TopK;
 use buyofu::linalg::bf16::split;
 use buyofu::linalg::simd::{
-    self, ColumnScan, Isa, IsaError, PenaltyPrior, TNorm, TileRows, accumulate_on,
-    any_non_finite_on, fuse_block_on, max_ordered_on, moments8_on, norm2_f64_on, ordered_f32,
-    pack_lhs_tiles_on, scan_on, score_into_on,
+    self, BlockPart, BlockSink, ColumnScan, FusedBlock, Isa, IsaError, PenaltyPrior, TNorm,
+    TileRows, accumulate_on, any_non_finite_on, fuse_block_on, fused_block_on, max_ordered_on,
+    moments8_on, norm2_f64_on, ordered_f32, pack_lhs_tiles_on, scan_on, score_into_on,
 };
 use proptest::prelude::*;
 
@@ -80,8 +80,8 @@ proptest! {
                     t += w * b[i];
                 }
                 if let Some(p) = prior {
-                    let z = (ln[i] as f64 - p.mean) / p.sd;
-                    t -= p.strength * (0.5 * z * z) as f32;
+                    let z = (ln[i] - p.mean as f32) * (1.0 / p.sd) as f32;
+                    t -= p.strength * (0.5 * z * z);
                 }
                 t.to_bits()
             })
@@ -277,6 +277,164 @@ proptest! {
             score_into_on(isa, &scan_k, from, &mut out);
             let got: Vec<u32> = out.iter().map(|s| s.to_bits()).collect();
             prop_assert_eq!(&got, &want, "score_into on {}", isa);
+        }
+    }
+}
+
+/// A top-k sink for the fused block: its bound rises as rows enter (so a bound
+/// changes inside a vector step), and it remembers the best score it turned away.
+struct TestTop {
+    k: usize,
+    kept: Vec<(u32, u32)>,
+    rejected: Option<u32>,
+    /// A bound that never moves (and no limit on the rows kept).
+    fixed: Option<u32>,
+}
+
+impl TestTop {
+    fn new(k: usize) -> TestTop {
+        TestTop {
+            k,
+            kept: Vec::new(),
+            rejected: None,
+            fixed: None,
+        }
+    }
+    /// Kept rows best first: (ordered score, row).
+    fn sorted(&self) -> Vec<(u32, u32)> {
+        let mut v = self.kept.clone();
+        v.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        v
+    }
+}
+
+impl BlockSink for TestTop {
+    fn bound(&self) -> Option<u32> {
+        if self.fixed.is_some() {
+            return self.fixed;
+        }
+        (self.kept.len() >= self.k).then(|| self.sorted()[self.k - 1].0)
+    }
+    fn enter(&mut self, row: u32, score: f32) {
+        self.kept.push((ordered_f32(score), row));
+        if self.fixed.is_none() && self.kept.len() > self.k {
+            let v = self.sorted();
+            let out = v[self.k];
+            self.reject(out.0);
+            self.kept = v[..self.k].to_vec();
+        }
+    }
+    fn reject(&mut self, ordered: u32) {
+        self.rejected = Some(self.rejected.map_or(ordered, |r| r.max(ordered)));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// The fused block (regression for the fused candidates' pass): on every
+    /// instruction set the same top k, best rejected score and moments' bits as the
+    /// scalar version, which are those of a brute-force ranking of
+    /// `FusedBlock::score_one`; with one to three T-normed parts (a part without
+    /// T-norm goes row by row), fused or not, with or without the prior, from any
+    /// first row (so the moments' lanes start anywhere).
+    #[test]
+    fn fused_block_equals_a_brute_force_ranking_on_every_isa(
+        len in 0usize..400,
+        nparts in 1usize..4,
+        fused in any::<bool>(),
+        with_prior in any::<bool>(),
+        linear_part in any::<bool>(),
+        first in 0usize..20,
+        k in 1usize..30,
+        seed in any::<u64>(),
+    ) {
+        let mut rng = buyofu::synth::rng::Rng::new(seed);
+        let rows = first + len + 40;
+        fn draw_in(rng: &mut buyofu::synth::rng::Rng, n: usize, lo: f64, hi: f64) -> Vec<f32> {
+            (0..n).map(|_| rng.uniform(lo, hi) as f32).collect()
+        }
+        let mut draw = |n: usize, lo: f64, hi: f64| draw_in(&mut rng, n, lo, hi);
+        let cols: Vec<Vec<Vec<f32>>> = (0..nparts).map(|_| (0..2).map(|_| draw(rows, 0.0, 1.0)).collect()).collect();
+        let stats: Vec<(Vec<f32>, Vec<f32>)> = (0..nparts).map(|_| (draw(rows, -1.0, 1.0), draw(rows, 0.0, 12.0))).collect();
+        let consts: Vec<[Vec<f32>; 4]> = (0..nparts).map(|_| [draw(2, 0.1, 5.0), draw(2, 0.5, 5.0), draw(2, -3.0, 0.0), draw(2, 0.1, 5.0)]).collect();
+        let weights = draw(nparts, 0.0, 2.0);
+        let ln = draw(len, -2.0, 2.0);
+        let offsets: Vec<usize> = (0..nparts).map(|_| (rng.uniform(0.0, 40.0) as usize).min(40)).collect();
+        let prior = with_prior.then(|| PenaltyPrior {
+            strength: rng.uniform(0.1, 1.0) as f32,
+            mean: rng.uniform(-1.0, 1.0),
+            sd: rng.uniform(0.1, 1.0),
+        });
+        let scans: Vec<ColumnScan<'_>> = (0..nparts)
+            .map(|p| {
+                let [w, alpha, beta, lw] = consts[p].clone();
+                let n_cohort = 1;
+                let n = 5.0f32;
+                ColumnScan {
+                    cols: cols[p].iter().map(|c| c.as_slice()).collect(),
+                    w: w.clone(),
+                    alpha,
+                    beta,
+                    n_cohort,
+                    inv_nw: 0.5,
+                    lw,
+                    loff: 0.25,
+                    zt: (!(linear_part && p == nparts - 1)).then(|| TNorm {
+                        mean: &stats[p].0,
+                        m2: &stats[p].1,
+                        n,
+                        np: n - 1.0,
+                        inv_np: 1.0 / (n - 1.0),
+                        sum_w: w.iter().sum(),
+                        std_floor: 1e-6,
+                    }),
+                }
+            })
+            .collect();
+        let parts: Vec<BlockPart<'_, '_>> = (0..nparts)
+            .map(|p| BlockPart { weight: weights[p], scan: &scans[p], first: offsets[p] })
+            .collect();
+        let block = FusedBlock { parts: &parts, fused, prior, ln: &ln, first, len };
+        let run = |isa: Isa| {
+            let (mut sum, mut sq) = ([0.0f64; 8], [0.0f64; 8]);
+            let mut top = TestTop::new(k);
+            fused_block_on(isa, &block, &mut sum, &mut sq, &mut top);
+            (top.sorted(), top.rejected, sum.map(f64::to_bits), sq.map(f64::to_bits))
+        };
+        let scores: Vec<f32> = (0..len).map(|i| block.score_one(i)).collect();
+        let mut all: Vec<(u32, u32)> = scores.iter().enumerate().map(|(i, &x)| (ordered_f32(x), (first + i) as u32)).collect();
+        all.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        let (mut sum, mut sq) = ([0.0f64; 8], [0.0f64; 8]);
+        for (i, &x) in scores.iter().enumerate() {
+            sum[(first + i) % 8] += x as f64;
+            sq[(first + i) % 8] += (x as f64) * (x as f64);
+        }
+        let want = (
+            all[..k.min(len)].to_vec(),
+            all.get(k).map(|e| e.0),
+            sum.map(f64::to_bits),
+            sq.map(f64::to_bits),
+        );
+        prop_assert_eq!(run(Isa::Scalar), want.clone());
+        for isa in vector_isas() {
+            prop_assert_eq!(run(isa), want.clone(), "{}", isa);
+        }
+        // A fixed bound (a middle score): exactly the rows above it enter, and the
+        // best of the others is the best rejected.
+        if let Some(&(bound, _)) = all.get(len / 2) {
+            let fixed = |isa: Isa| {
+                let (mut sum, mut sq) = ([0.0f64; 8], [0.0f64; 8]);
+                let mut top = TestTop::new(k);
+                top.fixed = Some(bound);
+                fused_block_on(isa, &block, &mut sum, &mut sq, &mut top);
+                (top.sorted(), top.rejected)
+            };
+            let above: Vec<(u32, u32)> = all.iter().copied().filter(|e| e.0 > bound).collect();
+            let best_out = all.iter().map(|e| e.0).filter(|&o| o <= bound).max();
+            for isa in Isa::host() {
+                prop_assert_eq!(fixed(isa), (above.clone(), best_out), "fixed bound on {}", isa);
+            }
         }
     }
 }

@@ -103,10 +103,17 @@ impl DurationPrior {
 
     /// [`DurationPrior::penalty`] of a duration given as [`ln_seconds`] (a
     /// ranking over many rows takes each row's logarithm once, not per query).
+    /// The candidates' pass's own arithmetic (f32,
+    /// [`crate::linalg::simd::PenaltyPrior::penalty`]), so every path that shows
+    /// or checks a penalty gets the bits the ranking used.
     #[inline]
     pub fn penalty_ln(&self, ln_s: f64) -> f64 {
-        let z = (ln_s - self.mean) / self.sd;
-        0.5 * z * z
+        let p = crate::linalg::simd::PenaltyPrior {
+            strength: 1.0,
+            mean: self.mean,
+            sd: self.sd,
+        };
+        p.penalty(ln_s as f32) as f64
     }
 }
 

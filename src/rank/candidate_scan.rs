@@ -16,9 +16,12 @@ use super::ranker::{ordered_score, rank_key};
 use super::rows::RowInfo;
 use crate::index::duration::{DurationPrior, ln_seconds};
 use crate::index::query::{Hit, RowScorer};
-use crate::linalg::simd::{PenaltyPrior, fuse_block, max_ordered, moments8};
+use crate::linalg::simd::{
+    BlockPart, BlockSink, FusedBlock, PenaltyPrior, fuse_block, fused_block, max_ordered, moments8,
+};
 use rayon::prelude::*;
 use std::ops::Range;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Rows per block: one buffer of this many f32 per fused part stays in cache.
 const BLOCK: usize = 2048;
@@ -80,6 +83,14 @@ impl Moments {
     pub(super) fn add(&mut self, first: usize, scores: &[f32]) {
         moments8(first, scores, &mut self.sum, &mut self.sq);
         self.n += scores.len();
+    }
+
+    /// Scores `block` in one fused pass, adding its scores and offering its rows
+    /// to `top` (the same as scoring it into a buffer, [`Moments::add`] and
+    /// [`Top::offer_block`]).
+    fn add_fused(&mut self, block: &FusedBlock<'_, '_, '_>, top: &mut Top) {
+        fused_block(block, &mut self.sum, &mut self.sq, top);
+        self.n += block.len;
     }
 
     /// Adds `other`'s lanes to these (chunks combined in row order).
@@ -144,10 +155,17 @@ impl CandidateScorer<'_> {
                 a = b;
             }
         }
+        let shared = SharedBound::default();
         let parts: Vec<Result<(Top, Moments), BadMap>> = if chunks.len() > 1 {
-            chunks.par_iter().map(|c| self.pass_chunk(c, k)).collect()
+            chunks
+                .par_iter()
+                .map(|c| self.pass_chunk(c, k, &shared))
+                .collect()
         } else {
-            chunks.iter().map(|c| self.pass_chunk(c, k)).collect()
+            chunks
+                .iter()
+                .map(|c| self.pass_chunk(c, k, &shared))
+                .collect()
         };
         let mut moments = Moments::default();
         let mut tops = Vec::with_capacity(parts.len());
@@ -160,11 +178,18 @@ impl CandidateScorer<'_> {
     }
 
     /// One chunk's rows.
-    fn pass_chunk(&self, ranges: &[Range<u32>], k: usize) -> Result<(Top, Moments), BadMap> {
+    fn pass_chunk<'s>(
+        &self,
+        ranges: &[Range<u32>],
+        k: usize,
+        shared: &'s SharedBound,
+    ) -> Result<(Top<'s>, Moments), BadMap> {
         let mut bufs = vec![vec![0.0f32; BLOCK]; self.parts.len()];
         let mut fused = vec![0.0f32; BLOCK];
         let mut ln_buf = Vec::new();
+        let mut block_parts: Vec<BlockPart<'_, '_>> = Vec::with_capacity(self.parts.len());
         let mut top = Top::new(k);
+        top.shared = Some(shared);
         let mut moments = Moments::default();
         let prior = self.prior.map(|(strength, p)| PenaltyPrior {
             strength,
@@ -177,22 +202,47 @@ impl CandidateScorer<'_> {
             while s < end {
                 let e = (s + BLOCK).min(end);
                 let len = e - s;
+                let ln: &[f32] = match (prior, self.ln_seconds) {
+                    (Some(_), Some(ln)) if self.fused => &ln[s..e],
+                    (Some(_), None) if self.fused => {
+                        ln_buf.clear();
+                        ln_buf.extend(self.rows[s..e].iter().map(|r| ln_seconds(r.seconds) as f32));
+                        &ln_buf
+                    }
+                    _ => &[],
+                };
+                // The usual block: every part's rows consecutive and scored by one
+                // column scan, so the fused kernel reads each column once.
+                let n_read = if self.fused { self.parts.len() } else { 1 };
+                block_parts.clear();
+                for part in &self.parts[..n_read] {
+                    match (part.scorer.column_scan(), part.first_row(s, len)?) {
+                        (Some(scan), Some(first)) => block_parts.push(BlockPart {
+                            weight: part.weight,
+                            scan,
+                            first,
+                        }),
+                        _ => break,
+                    }
+                }
+                if block_parts.len() == n_read {
+                    let block = FusedBlock {
+                        parts: &block_parts,
+                        fused: self.fused,
+                        prior,
+                        ln,
+                        first: s,
+                        len,
+                    };
+                    moments.add_fused(&block, &mut top);
+                    s = e;
+                    continue;
+                }
                 for (part, buf) in self.parts.iter().zip(bufs.iter_mut()) {
                     part.score_block(s, &mut buf[..len])?;
                 }
                 let out = &mut fused[..len];
                 if self.fused {
-                    let ln: &[f32] = match (prior, self.ln_seconds) {
-                        (None, _) => &[],
-                        (Some(_), Some(ln)) => &ln[s..e],
-                        (Some(_), None) => {
-                            ln_buf.clear();
-                            ln_buf.extend(
-                                self.rows[s..e].iter().map(|r| ln_seconds(r.seconds) as f32),
-                            );
-                            &ln_buf
-                        }
-                    };
                     let weighted: Vec<(f32, &[f32])> = self
                         .parts
                         .iter()
@@ -213,19 +263,18 @@ impl CandidateScorer<'_> {
 }
 
 impl FusedPart<'_> {
-    /// This part's scores of ranked rows `first..first + out.len()`.
-    fn score_block(&self, first: usize, out: &mut [f32]) -> Result<(), BadMap> {
+    /// This part's row of ranked row `first` when ranked rows `first..first + len`
+    /// are consecutive rows of its dictionary (`None`: they are not).
+    fn first_row(&self, first: usize, len: usize) -> Result<Option<usize>, BadMap> {
         let Some(map) = self.map else {
-            self.scorer.score_into(first, out);
-            return Ok(());
+            return Ok(Some(first));
         };
-        let m = map.get(first..first + out.len()).ok_or(BadMap)?;
-        let rows = self.scorer.rows();
-        let m0 = m[0];
-        // The usual case: the block's rows are consecutive in this part too
-        // (one read of the runs when they are known).
+        let m = map.get(first..first + len).ok_or(BadMap)?;
+        let Some(&m0) = m.first() else {
+            return Ok(None);
+        };
         let consecutive = m0 != u32::MAX
-            && m0 as usize + m.len() <= rows
+            && m0 as usize + m.len() <= self.scorer.rows()
             && match self.runs.and_then(|r| r.get(first)) {
                 Some(&run) => run as usize >= m.len(),
                 None => m
@@ -233,10 +282,23 @@ impl FusedPart<'_> {
                     .enumerate()
                     .fold(true, |ok, (i, &x)| ok & (x == m0.wrapping_add(i as u32))),
             };
-        if consecutive {
-            self.scorer.score_into(m0 as usize, out);
+        Ok(consecutive.then_some(m0 as usize))
+    }
+
+    /// This part's scores of ranked rows `first..first + out.len()`.
+    fn score_block(&self, first: usize, out: &mut [f32]) -> Result<(), BadMap> {
+        let Some(map) = self.map else {
+            self.scorer.score_into(first, out);
+            return Ok(());
+        };
+        // The usual case: the block's rows are consecutive in this part too
+        // (one read of the runs when they are known).
+        if let Some(m0) = self.first_row(first, out.len())? {
+            self.scorer.score_into(m0, out);
             return Ok(());
         }
+        let m = map.get(first..first + out.len()).ok_or(BadMap)?;
+        let rows = self.scorer.rows();
         for (o, &x) in out.iter_mut().zip(m) {
             *o = match x {
                 u32::MAX => 0.0,
@@ -252,7 +314,7 @@ impl FusedPart<'_> {
 /// away: entrants go to a buffer, and when it holds `2k` the `k` best are
 /// selected and the rest dropped (linear time overall, where a binary heap
 /// paid a pop and a push for each of many early entrants).
-struct Top {
+struct Top<'s> {
     k: usize,
     /// `(key, score bits)`; once `k` are kept, only better than `worst` enter.
     buf: Vec<(u64, u32)>,
@@ -260,15 +322,27 @@ struct Top {
     worst: u64,
     /// [`ordered_score`] of the best score turned away (`None`: none).
     rejected: Option<u32>,
+    /// The pass's bound shared by its chunks (the fused blocks read and raise it).
+    shared: Option<&'s SharedBound>,
 }
 
-impl Top {
-    fn new(k: usize) -> Top {
+/// The best k-th kept score any chunk of a pass has reached, as an
+/// [`ordered_score`] (0: none yet). A row scoring strictly below it is beaten by
+/// that chunk's k kept rows, so no chunk needs to keep it; a tie may still belong
+/// (rows of an earlier chunk win ties), so ties are offered. Which rows were kept
+/// along the way depends on the threads' timing, the pass's result does not: its
+/// top k are the exact k best and its best rejected score the best of the rest.
+#[derive(Debug, Default)]
+struct SharedBound(AtomicU32);
+
+impl Top<'_> {
+    fn new(k: usize) -> Self {
         Top {
             k,
             buf: Vec::with_capacity((2 * k).min(1 << 20) + 1),
             worst: u64::MAX,
             rejected: None,
+            shared: None,
         }
     }
 
@@ -296,6 +370,11 @@ impl Top {
             self.reject(!((b >> 32) as u32));
         }
         self.worst = self.buf.iter().map(|e| e.0).max().unwrap_or(u64::MAX);
+        if let (Some(shared), true) = (self.shared, self.worst != u64::MAX) {
+            shared
+                .0
+                .fetch_max(!((self.worst >> 32) as u32), Ordering::Relaxed);
+        }
     }
 
     /// Offers rows `first..first + scores.len()` (after every row offered
@@ -364,7 +443,7 @@ impl Top {
 
     /// The `k` best of several chunks' buffers, with the best score any of
     /// them (or this merge) turned away.
-    fn merge(tops: Vec<Top>, k: usize) -> Top {
+    fn merge<'s>(tops: Vec<Top<'s>>, k: usize) -> Top<'s> {
         let mut out = Top::new(k);
         for t in tops {
             if let Some(r) = t.rejected {
@@ -388,6 +467,36 @@ impl Top {
             best_rejected: self.rejected.map(score_of_ordered),
             moments,
         }
+    }
+}
+
+impl BlockSink for Top<'_> {
+    fn bound(&self) -> Option<u32> {
+        let own = (self.worst != u64::MAX).then_some(!((self.worst >> 32) as u32));
+        // Strictly below the shared bound: at or below one less.
+        let shared = self
+            .shared
+            .map_or(0, |s| s.0.load(Ordering::Relaxed))
+            .checked_sub(1);
+        match (own, shared) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    fn enter(&mut self, row: u32, score: f32) {
+        let h = Hit { row, score };
+        self.buf.push((rank_key(&h), score.to_bits()));
+        if self.buf.len() >= self.k.max(1) * 2 {
+            self.compact();
+            if self.k == 0 {
+                self.worst = 0;
+            }
+        }
+    }
+
+    fn reject(&mut self, ordered: u32) {
+        Top::reject(self, ordered)
     }
 }
 

@@ -202,3 +202,18 @@ pub(super) fn fuse_block(
 pub(super) fn moments8(first: usize, scores: &[f32], sum: &mut [f64; 8], sq: &mut [f64; 8]) {
     scalar::moments8(first, scores, sum, sq)
 }
+
+/// [`super::avx2::fused_block`]: the pass is bound by its loads, and every CPU with
+/// AVX-512 has AVX2 and FMA.
+///
+/// # Safety
+/// The CPU has AVX-512 (so AVX2 and FMA); `b` is in range.
+pub(super) unsafe fn fused_block<S: super::BlockSink>(
+    b: &super::FusedBlock<'_, '_, '_>,
+    sum: &mut [f64; 8],
+    sq: &mut [f64; 8],
+    sink: &mut S,
+) {
+    // SAFETY: the caller's contract.
+    unsafe { super::avx2::fused_block(b, sum, sq, sink) }
+}

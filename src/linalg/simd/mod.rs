@@ -27,9 +27,11 @@
 mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
+mod fused;
 mod scalar;
 mod scan;
 
+pub use fused::{BlockPart, BlockSink, FusedBlock};
 pub use scan::{ColumnScan, LANES, TNorm, TopSink};
 
 use std::fmt;
@@ -337,7 +339,7 @@ pub fn pack_lhs_tiles_on(isa: Isa, rows: &TileRows<'_>, dst: &mut [u16], sumsq: 
 }
 
 /// The duration prior of [`fuse_block`]: a score loses `strength x z^2 / 2`,
-/// `z = (ln seconds - mean) / sd`.
+/// `z = (ln seconds - mean) / sd`, in f32 ([`PenaltyPrior::penalty`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PenaltyPrior {
     /// Strength (the fusion's duration prior).
@@ -346,6 +348,26 @@ pub struct PenaltyPrior {
     pub mean: f64,
     /// Standard deviation of ln(seconds).
     pub sd: f64,
+}
+
+impl PenaltyPrior {
+    /// `z^2 / 2` of one row's ln seconds, the definition every kernel follows: f32
+    /// arithmetic, `z = (ln - mean as f32) * (1 / sd) as f32`, then `(0.5 z) z`.
+    /// (It was f64 with a division per row, a third of the fused pass's cost on
+    /// a CPU without AVX-512; the difference is f32 rounding of a term scaled by
+    /// the prior's strength.)
+    #[inline(always)]
+    pub fn penalty(&self, ln: f32) -> f32 {
+        let (mean, inv_sd) = self.f32_terms();
+        let z = (ln - mean) * inv_sd;
+        0.5 * z * z
+    }
+
+    /// `(mean as f32, (1 / sd) as f32)`.
+    #[inline(always)]
+    pub(crate) fn f32_terms(&self) -> (f32, f32) {
+        (self.mean as f32, (1.0 / self.sd) as f32)
+    }
 }
 
 /// A block of fused candidate scores: `out = sum_p w_p b_p` (parts in order,
@@ -386,6 +408,35 @@ pub fn moments8(first: usize, scores: &[f32], sum: &mut [f64; 8], sq: &mut [f64;
 /// [`moments8`] on the given instruction set.
 pub fn moments8_on(isa: Isa, first: usize, scores: &[f32], sum: &mut [f64; 8], sq: &mut [f64; 8]) {
     dispatch!(isa, moments8(first, scores, sum, sq))
+}
+
+/// One block of the candidates' fused pass ([`FusedBlock`]): every row's score
+/// ([`FusedBlock::score_one`]) added to lane `row % 8` of the moments `sum` and
+/// `sq` (as [`moments8`] adds them) and offered to `sink` in ascending row order
+/// (it enters unless its [`ordered_f32`] is at or below [`BlockSink::bound`]). The
+/// same scores, moments, entries and best rejected score on every [`Isa`].
+///
+/// Panics if a part's columns or statistics, or the ln seconds the prior needs, are
+/// shorter than the block.
+pub fn fused_block<S: BlockSink>(
+    b: &FusedBlock<'_, '_, '_>,
+    sum: &mut [f64; 8],
+    sq: &mut [f64; 8],
+    sink: &mut S,
+) {
+    fused_block_on(Isa::active(), b, sum, sq, sink)
+}
+
+/// [`fused_block`] on the given instruction set.
+pub fn fused_block_on<S: BlockSink>(
+    isa: Isa,
+    b: &FusedBlock<'_, '_, '_>,
+    sum: &mut [f64; 8],
+    sq: &mut [f64; 8],
+    sink: &mut S,
+) {
+    assert!(b.in_range(), "fused_block: a column shorter than the block");
+    dispatch!(isa, fused_block(b, sum, sq, sink))
 }
 
 /// The scores of rows `from..to` of `k` into `out` (`out.len()` = `to - from`),

@@ -4,6 +4,7 @@
 //! results.
 
 use super::TileRows;
+use super::fused::{BlockSink, FusedBlock, offer};
 use super::scan::{ColumnScan, LANES, TopSink};
 use crate::linalg::bf16::{KG, MT, split};
 
@@ -176,9 +177,8 @@ pub(super) fn scan<S: TopSink>(k: &ColumnScan<'_>, from: usize, to: usize, top: 
 }
 
 /// `out = sum_p w_p b_p` (parts in order, from 0), then minus `strength x z^2 / 2`
-/// with `z = (ln - mean) / sd` per row: the fused candidates' score of a block
-/// (`rank::Fusion::combine` and `index::duration::DurationPrior::penalty_ln`,
-/// the same operations in the same order).
+/// per row ([`super::PenaltyPrior::penalty`]): the fused candidates' score of a
+/// block.
 #[inline(always)]
 pub(super) fn fuse_block(
     parts: &[(f32, &[f32])],
@@ -194,8 +194,7 @@ pub(super) fn fuse_block(
     }
     if let Some(p) = prior {
         for (t, &l) in out.iter_mut().zip(ln) {
-            let z = (l as f64 - p.mean) / p.sd;
-            *t -= p.strength * (0.5 * z * z) as f32;
+            *t -= p.strength * p.penalty(l);
         }
     }
 }
@@ -224,5 +223,36 @@ pub(super) fn moments8(first: usize, scores: &[f32], sum: &mut [f64; 8], sq: &mu
         let x = x as f64;
         sum[l] += x;
         sq[l] += x * x;
+    }
+}
+
+/// One fused block row by row ([`FusedBlock::score_one`]), each score added to
+/// lane `row % 8` of the moments and offered to `sink`.
+#[inline(always)]
+pub(super) fn fused_block<S: BlockSink>(
+    b: &FusedBlock<'_, '_, '_>,
+    sum: &mut [f64; 8],
+    sq: &mut [f64; 8],
+    sink: &mut S,
+) {
+    fused_rows(b, 0..b.len, sum, sq, sink)
+}
+
+/// Block rows `range` of [`fused_block`].
+#[inline(always)]
+pub(super) fn fused_rows<S: BlockSink>(
+    b: &FusedBlock<'_, '_, '_>,
+    range: std::ops::Range<usize>,
+    sum: &mut [f64; 8],
+    sq: &mut [f64; 8],
+    sink: &mut S,
+) {
+    for i in range {
+        let x = b.score_one(i);
+        let r = b.first + i;
+        let xd = x as f64;
+        sum[r % 8] += xd;
+        sq[r % 8] += xd * xd;
+        offer(sink, r as u32, x);
     }
 }
