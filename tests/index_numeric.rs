@@ -499,3 +499,32 @@ fn linear_v() -> Config {
         ..Config::default_v()
     }
 }
+
+/// A query parsed without rivals is the query parsed with them, rivals then
+/// dropped: the candidates' parts skip building name kernels they never read.
+#[test]
+fn a_query_parsed_without_rivals_equals_one_whose_rivals_are_dropped() {
+    let syn = buyofu::words::Synonyms::default();
+    for (seed, mode) in [(21u64, ClassMode::Pairs), (22, ClassMode::DirectedPairs)] {
+        let (model, _, _) = random_model(seed, true, mode);
+        let opts = QueryOptions::from_config(model.config());
+        let words: Vec<String> = model
+            .vocabulary()
+            .iter()
+            .take(3)
+            .map(|(w, _)| w.to_string())
+            .collect();
+        for text in [
+            words.join(" "),
+            format!("{} nosuchword", words[0]),
+            String::new(),
+        ] {
+            let full = Weight::with_synonyms(&model, &text, &opts, &syn);
+            let plain = Weight::with_synonyms_no_rivals(&model, &text, &opts, &syn);
+            assert_eq!(plain, full.clone().without_rivals(), "{text:?}");
+            if !full.classes.is_empty() && words.len() > 1 {
+                assert!(full.columns().len() >= plain.columns().len());
+            }
+        }
+    }
+}

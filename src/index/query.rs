@@ -178,6 +178,28 @@ impl Weight {
         options: &QueryOptions,
         synonyms: &Synonyms,
     ) -> Self {
+        Self::parsed(model, text, options, synonyms, true)
+    }
+
+    /// [`Weight::with_synonyms`] without sub-query rivals: the same as
+    /// `with_synonyms(..).without_rivals()`, without building the name kernels
+    /// first (the candidates' parts parse every query this way).
+    pub fn with_synonyms_no_rivals(
+        model: &Model,
+        text: &str,
+        options: &QueryOptions,
+        synonyms: &Synonyms,
+    ) -> Self {
+        Self::parsed(model, text, options, synonyms, false)
+    }
+
+    fn parsed(
+        model: &Model,
+        text: &str,
+        options: &QueryOptions,
+        synonyms: &Synonyms,
+        rivals: bool,
+    ) -> Self {
         let parsed = parse_query(text, model.vocabulary(), synonyms);
         let mut w = Self::from_words(model, parsed.words, options);
         w.corrections = parsed.corrections;
@@ -186,7 +208,7 @@ impl Weight {
             .into_iter()
             .filter(|x| !w.unknown_words.contains(x))
             .collect();
-        if !w.classes.is_empty() {
+        if rivals && !w.classes.is_empty() {
             w.specific = super::specific::build(model, &known, options).map(Box::new);
         }
         w

@@ -115,8 +115,24 @@ pub fn parse_query(
     let qo = params
         .query
         .apply(QueryOptions::from_config(model.config()));
-    let w = Weight::with_synonyms(model, text, &qo, synonyms);
-    if params.rivals { w } else { w.without_rivals() }
+    if params.rivals {
+        Weight::with_synonyms(model, text, &qo, synonyms)
+    } else {
+        Weight::with_synonyms_no_rivals(model, text, &qo, synonyms)
+    }
+}
+
+/// [`parse_query`] without sub-query rivals (how candidates are scored).
+fn parse_query_no_rivals(
+    model: &Model,
+    text: &str,
+    params: &ValidRankParams,
+    synonyms: &Synonyms,
+) -> Weight {
+    let qo = params
+        .query
+        .apply(QueryOptions::from_config(model.config()));
+    Weight::with_synonyms_no_rivals(model, text, &qo, synonyms)
 }
 
 /// The allowed rows of each source: labelled motions listed (they are few and
@@ -341,7 +357,7 @@ fn candidate_scorer<'a>(
     let fusion = &params.fusion;
     let find = |p: Part| parts.iter().find(|x| x.part == p);
     let plain = |pi: &PartIndex<'a>, weight: f32| -> Result<FusedPart<'a>, RankError> {
-        let w = parse_query(pi.model, query, params, input.synonyms).without_rivals();
+        let w = parse_query_no_rivals(pi.model, query, params, input.synonyms);
         if pi.rows.is_some_and(|m| m.len() != n) {
             return Err(RankError::Input("a part's row map: one entry per row"));
         }
