@@ -62,6 +62,9 @@ struct ZtConsts {
     inv_nw: std::arch::x86_64::__m256,
     zero: std::arch::x86_64::__m256,
     floor: std::arch::x86_64::__m256,
+    /// The first column's Z-norm scale, offset and weight, broadcast (a
+    /// one-class query, the usual pair, reads them from registers).
+    first: [std::arch::x86_64::__m256; 3],
 }
 
 impl ZtConsts {
@@ -76,6 +79,8 @@ impl ZtConsts {
             inv_nw: _mm256_set1_ps(k.inv_nw),
             zero: _mm256_setzero_ps(),
             floor: _mm256_set1_ps(zt.std_floor as f32),
+            first: [&k.alpha, &k.beta, &k.w]
+                .map(|v| _mm256_set1_ps(v.first().copied().unwrap_or(0.0))),
         }
     }
 }
@@ -107,11 +112,15 @@ unsafe fn zt_num_var(
     let (mut wz0, mut wz1, mut sz0, mut sz1, mut sq0, mut sq1) = (z, z, z, z, z, z);
     for (j, col) in k.cols.iter().enumerate() {
         let p = col.as_ptr();
-        let (a, b, w) = (
-            _mm256_set1_ps(k.alpha[j]),
-            _mm256_set1_ps(k.beta[j]),
-            _mm256_set1_ps(k.w[j]),
-        );
+        let (a, b, w) = if j == 0 {
+            (c.first[0], c.first[1], c.first[2])
+        } else {
+            (
+                _mm256_set1_ps(k.alpha[j]),
+                _mm256_set1_ps(k.beta[j]),
+                _mm256_set1_ps(k.w[j]),
+            )
+        };
         let (s0, s1) = unsafe { (_mm256_loadu_ps(p.add(i)), _mm256_loadu_ps(p.add(i + W))) };
         let z0 = _mm256_add_ps(_mm256_mul_ps(s0, a), b);
         let z1 = _mm256_add_ps(_mm256_mul_ps(s1, a), b);
