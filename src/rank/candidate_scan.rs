@@ -8,7 +8,13 @@
 //! source's moments, so memory traffic is the columns read once and nothing
 //! allocated grows with the number of rows.
 //!
-//! The arithmetic per row is the one [`super::Fusion::combine`] defines (parts
+//! A block whose rows are consecutive in every part (stored candidates' blocks
+//! are) goes through `linalg::simd::fused_block`, which does all of that in
+//! registers a few rows at a time; any other block through the buffers. The
+//! chunks of the parallel pass share the best k-th kept score ([`SharedBound`]),
+//! so a chunk turns away rows another chunk has already beaten k times.
+//!
+//! The arithmetic per row is the one `linalg::simd::fuse_block` defines (parts
 //! summed in listed order from 0, then the duration prior subtracted), so the
 //! scores are those of scoring every row into vectors first.
 
