@@ -549,31 +549,9 @@ impl Weight {
         }
         let mut out = vec![0.0f32; rows.len()];
         // Runs of consecutive rows (candidates are indexed take by take) are
-        // scored a block at a time, blocks in parallel when there are many rows
-        // (each row's score is the same bits however the rows are split).
-        let mut blocks: Vec<(usize, &mut [f32])> = Vec::new();
-        let mut rest: &mut [f32] = &mut out;
+        // scored a block at a time.
         for (a, b) in runs(rows) {
-            let mut first = rows[a] as usize;
-            let (mut run, tail) = std::mem::take(&mut rest).split_at_mut(b - a);
-            rest = tail;
-            while !run.is_empty() {
-                let (block, after) = run.split_at_mut(run.len().min(SCORE_ROWS_BLOCK));
-                let len = block.len();
-                blocks.push((first, block));
-                first += len;
-                run = after;
-            }
-        }
-        if rows.len() >= 2 * SCORE_ROWS_BLOCK {
-            use rayon::prelude::*;
-            blocks
-                .into_par_iter()
-                .for_each(|(first, block)| scorer.score_into(first, block));
-        } else {
-            for (first, block) in blocks {
-                scorer.score_into(first, block);
-            }
+            scorer.score_into(rows[a] as usize, &mut out[a..b]);
         }
         Ok(out)
     }
@@ -758,9 +736,6 @@ impl RowScorer<'_> {
         }
     }
 }
-
-/// Rows per parallel block of [`Weight::score_rows`].
-const SCORE_ROWS_BLOCK: usize = 2048;
 
 /// Rows per block of the sub-query ranking's scans.
 const SPECIFIC_BLOCK: usize = 2048;

@@ -112,27 +112,26 @@ pub fn parse_query(
     params: &ValidRankParams,
     synonyms: &Synonyms,
 ) -> Weight {
-    let qo = params
-        .query
-        .apply(QueryOptions::from_config(model.config()));
-    if params.rivals {
-        Weight::with_synonyms(model, text, &qo, synonyms)
-    } else {
-        Weight::with_synonyms_no_rivals(model, text, &qo, synonyms)
-    }
+    parse_with(model, text, params, synonyms, params.rivals)
 }
 
-/// [`parse_query`] without sub-query rivals (how candidates are scored).
-fn parse_query_no_rivals(
+/// [`parse_query`], with sub-query rivals only when `rivals` (candidates are
+/// scored without them, so their parts never build the name kernels).
+fn parse_with(
     model: &Model,
     text: &str,
     params: &ValidRankParams,
     synonyms: &Synonyms,
+    rivals: bool,
 ) -> Weight {
     let qo = params
         .query
         .apply(QueryOptions::from_config(model.config()));
-    Weight::with_synonyms_no_rivals(model, text, &qo, synonyms)
+    if rivals {
+        Weight::with_synonyms(model, text, &qo, synonyms)
+    } else {
+        Weight::with_synonyms_no_rivals(model, text, &qo, synonyms)
+    }
 }
 
 /// The allowed rows of each source: labelled motions listed (they are few and
@@ -357,7 +356,7 @@ fn candidate_scorer<'a>(
     let fusion = &params.fusion;
     let find = |p: Part| parts.iter().find(|x| x.part == p);
     let plain = |pi: &PartIndex<'a>, weight: f32| -> Result<FusedPart<'a>, RankError> {
-        let w = parse_query_no_rivals(pi.model, query, params, input.synonyms);
+        let w = parse_with(pi.model, query, params, input.synonyms, false);
         if pi.rows.is_some_and(|m| m.len() != n) {
             return Err(RankError::Input("a part's row map: one entry per row"));
         }
