@@ -10,7 +10,8 @@ mod common;
 
 use buyofu::features::Part;
 use buyofu::index::duration::DurationPrior;
-use buyofu::index::{Dictionary, Hit, Model};
+use buyofu::index::{BlockBounds, Dictionary, Hit, Model};
+use buyofu::rank::block_skip::{in_sample, moment_stride};
 use buyofu::rank::{
     self, MotionSource, PartIndex, RankInput, RankParams, RowIndex, RowInfo, RowSet, Scorer,
     TrainingSet, ValidRankParams,
@@ -141,10 +142,22 @@ fn reference(
         return manual;
     }
     if !manual.is_empty() {
-        for list in [&mut manual, &mut auto] {
-            let n = list.len() as f64;
-            let sum: f64 = list.iter().map(|h| h.score as f64).sum();
-            let sq: f64 = list.iter().map(|h| (h.score as f64).powi(2)).sum();
+        // The candidates' moments come from their sample (every row up to
+        // 2 x MOMENT_SAMPLE), the labelled motions' from all of them.
+        let stride = moment_stride(auto.len());
+        let mut sample: Vec<Hit> = auto
+            .iter()
+            .filter(|h| in_sample(h.row as usize, stride))
+            .copied()
+            .collect();
+        if sample.len() * 4 < auto.len() / stride {
+            sample = auto.clone();
+        }
+        for (list, of) in [(&mut manual, None), (&mut auto, Some(&sample))] {
+            let from: &[Hit] = of.map_or(&list[..], |s| &s[..]);
+            let n = from.len() as f64;
+            let sum: f64 = from.iter().map(|h| h.score as f64).sum();
+            let sq: f64 = from.iter().map(|h| (h.score as f64).powi(2)).sum();
             let mean = sum / n;
             let sd = (sq / n - mean * mean).max(0.0).sqrt().max(1e-6);
             for h in list.iter_mut() {
@@ -179,18 +192,36 @@ fn input<'a>(
     runs: Option<&'a [u32]>,
     synonyms: &'a Synonyms,
 ) -> RankInput<'a> {
+    bounded_input(f, allowed, index, map, runs, synonyms, None)
+}
+
+/// [`input`] with both parts' block bounds.
+fn bounded_input<'a>(
+    f: &'a Fixture,
+    allowed: RowSet<'a>,
+    index: Option<&'a RowIndex>,
+    map: &'a [u32],
+    runs: Option<&'a [u32]>,
+    synonyms: &'a Synonyms,
+    bounds: Option<&'a (BlockBounds, BlockBounds)>,
+) -> RankInput<'a> {
     RankInput {
         rows: &f.rows,
         allowed,
         index,
-        scorer: scorer(f, map, runs),
+        scorer: scorer(f, map, runs, bounds),
         training: &f.training,
         synonyms,
     }
 }
 
 /// Whole (the ranked rows) and legs (through `map`).
-fn scorer<'a>(f: &'a Fixture, map: &'a [u32], runs: Option<&'a [u32]>) -> Scorer<'a> {
+fn scorer<'a>(
+    f: &'a Fixture,
+    map: &'a [u32],
+    runs: Option<&'a [u32]>,
+    bounds: Option<&'a (BlockBounds, BlockBounds)>,
+) -> Scorer<'a> {
     Scorer::Clafic(vec![
         PartIndex {
             part: Part::Whole,
@@ -198,6 +229,7 @@ fn scorer<'a>(f: &'a Fixture, map: &'a [u32], runs: Option<&'a [u32]>) -> Scorer
             dict: &f.whole.1,
             rows: None,
             runs: None,
+            bounds: bounds.map(|b| &b.0),
         },
         PartIndex {
             part: Part::Legs,
@@ -205,6 +237,7 @@ fn scorer<'a>(f: &'a Fixture, map: &'a [u32], runs: Option<&'a [u32]>) -> Scorer
             dict: &f.legs.1,
             rows: Some(map),
             runs,
+            bounds: bounds.map(|b| &b.1),
         },
     ])
 }
@@ -325,4 +358,85 @@ fn bad_filters_and_row_maps_are_errors() {
     }
     let input = input(&f, RowSet::All, None, &bad_map, None, &syn);
     assert!(rank::rank("kick", &input, &params, 5).is_err());
+}
+
+/// With both parts' block bounds the candidates' pass turns whole blocks away
+/// unscored, and the ranking is the same bits: candidates alone (no moments
+/// needed, so blocks are skipped), candidates with holes, labelled motions
+/// with candidates (standardised per source: every row is scored up to
+/// 131,072 candidates) and every row of 150,000 (the moments from a sample,
+/// and blocks outside it skipped).
+#[test]
+fn block_bounds_skip_rows_and_keep_the_ranking() {
+    let params = RankParams::default().check().unwrap();
+    let syn = Synonyms::default();
+    let (mut skipping, mut compared) = (0, 0);
+    for (seed, n) in [(31u64, 3000usize), (32, 150_000), (33, 150_000)] {
+        let f = fixture(seed, n);
+        let bounds = (
+            BlockBounds::build(&f.whole.0, &f.whole.1),
+            BlockBounds::build(&f.legs.0, &f.legs.1),
+        );
+        let index = RowIndex::new(&f.rows);
+        let runs = rank::consecutive_runs(&f.map);
+        let auto_only: Vec<u32> = (MANUAL as u32..n as u32).collect();
+        let holes: Vec<u32> = (MANUAL as u32..n as u32)
+            .filter(|r| r % 1000 < 700)
+            .collect();
+        let mixed: Vec<u32> = (0..n as u32).filter(|r| r % 5 != 1).collect();
+        let every: Vec<u32> = (0..n as u32).collect();
+        for (name, list) in [
+            ("candidates", &auto_only),
+            ("holes", &holes),
+            ("mixed", &mixed),
+            ("every row", &every),
+        ] {
+            let ranges = ranges_of(list);
+            for q in ["walk left arm", "kick", "run punch leg", "walk left"] {
+                for top in [1usize, 10, 40] {
+                    let plain = input(
+                        &f,
+                        RowSet::Ranges(&ranges),
+                        Some(&index),
+                        &f.map,
+                        Some(&runs),
+                        &syn,
+                    );
+                    let want = rank::rank(q, &plain, &params, top).unwrap();
+                    let b = bounded_input(
+                        &f,
+                        RowSet::Ranges(&ranges),
+                        Some(&index),
+                        &f.map,
+                        Some(&runs),
+                        &syn,
+                        Some(&bounds),
+                    );
+                    let got = rank::rank(q, &b, &params, top).unwrap();
+                    let bits = |v: &[Hit]| {
+                        v.iter()
+                            .map(|h| (h.row, h.score.to_bits()))
+                            .collect::<Vec<_>>()
+                    };
+                    assert_eq!(bits(&got.hits), bits(&want.hits), "{name} {q} top {top}");
+                    assert!(got.scored <= want.scored, "{name} {q}");
+                    let n_auto = list.iter().filter(|&&r| r as usize >= MANUAL).count();
+                    if name == "mixed" || (name == "every row" && moment_stride(n_auto) == 1) {
+                        // Standardised per source over every candidate's score.
+                        assert_eq!(
+                            got.scored, want.scored,
+                            "{name} {q}: moments need every row"
+                        );
+                    } else if got.scored < want.scored {
+                        skipping += 1;
+                    }
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(compared, 3 * 4 * 4 * 3);
+    // The bounds must actually turn blocks away somewhere.
+    println!("{skipping} of {compared} rankings skipped blocks");
+    assert!(skipping >= 8, "only {skipping} rankings skipped a block");
 }

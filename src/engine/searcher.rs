@@ -14,10 +14,10 @@ use super::search::{
     ClassUsed, ExplainItem, NamesUsed, PriorUsed, Ranked, SearchOptions, SearchOutput, key_words,
 };
 use crate::features::Part;
-use crate::index::Dictionary;
 use crate::index::model::Model;
 use crate::index::query::Weight;
 use crate::index::stored::Needed;
+use crate::index::{BlockBounds, Dictionary};
 use crate::rank::rows::{intersect_ranges, push_row};
 use crate::rank::{
     self, MotionSource, PartIndex, RankInput, RowIndex, RowInfo, RowSet, Scorer, ValidRankParams,
@@ -46,6 +46,9 @@ struct LoadedPart {
     /// The rows of each collection (by catalogue collection index) as ranges:
     /// a collection filter reads these, not a row at a time.
     collections: Vec<Vec<Range<u32>>>,
+    /// Per-block score bounds of `dict` (a loaded searcher's; `None` for a
+    /// one-query load, which would spend more building them than they save).
+    bounds: Option<BlockBounds>,
 }
 
 /// What [`LoadedPart::read`] loads of a dictionary: these columns for every
@@ -113,6 +116,7 @@ impl LoadedPart {
             index: RowIndex::new(&rows),
             rows,
             collections,
+            bounds: None,
         }))
     }
 }
@@ -152,6 +156,11 @@ impl Searcher {
                 if let Some(p) = LoadedPart::read(s, &me.catalogue, part, true, |_| None)? {
                     me.parts.insert(part, p);
                 }
+            }
+            // Kept loaded: each part's block bounds let the candidates' pass
+            // skip blocks that cannot reach the top.
+            for p in me.parts.values_mut() {
+                p.bounds = Some(BlockBounds::build(&p.model, &p.dict));
             }
             me.load_ms = ms(t0);
             Ok(me)
@@ -365,6 +374,7 @@ impl Searcher {
             dict: &primary.dict,
             rows: None,
             runs: None,
+            bounds: primary.bounds.as_ref(),
         }];
         parts.extend(maps.iter().map(|(p, map)| {
             let lp = &self.parts[p];
@@ -374,6 +384,7 @@ impl Searcher {
                 dict: &lp.dict,
                 rows: Some(&map.rows[..]),
                 runs: Some(&map.runs[..]),
+                bounds: lp.bounds.as_ref(),
             }
         }));
         let input = RankInput {

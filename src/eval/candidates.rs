@@ -394,6 +394,7 @@ impl FoldIndex {
                             dict: d,
                             rows: None,
                             runs: None,
+                            bounds: None,
                         }),
                         _ => None,
                     })

@@ -256,6 +256,7 @@ impl Trained {
                 dict: d,
                 rows: None,
                 runs: None,
+                bounds: None,
             }])),
             (Trained::Baseline(b), _) => Some(Scorer::Baseline {
                 baseline: b,

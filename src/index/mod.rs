@@ -17,6 +17,7 @@
 //! ```
 
 pub mod baseline;
+pub mod block_bounds;
 pub mod candidate_rows;
 pub mod dictionary;
 pub mod duration;
@@ -31,6 +32,7 @@ pub mod topk;
 pub mod znorm;
 
 pub use baseline::{Baseline, BaselineParams, VarThreshold};
+pub use block_bounds::{BOUND_ROWS, BlockBounds, ScanBound};
 pub use candidate_rows::{
     CandidatePlan, CandidateScratch, Route, TakeTables, candidate_columns, candidate_rows,
 };

@@ -380,12 +380,17 @@ impl Weight {
         Ok(())
     }
 
-    fn kernel<'a>(&self, dict: &'a Dictionary) -> ColumnScan<'a> {
-        let zt = self.options.zt_norm;
-        // Cohort members first, so the scan's cohort loop needs no 0/1 factor.
+    /// The classes in the column scan's order: cohort members first, so the scan's
+    /// cohort loop needs no 0/1 factor.
+    fn kernel_order(&self) -> Vec<&QueryClass> {
         let mut order: Vec<&QueryClass> = self.classes.iter().collect();
         order.sort_by_key(|c| !c.in_cohort);
-        let classes = order;
+        order
+    }
+
+    fn kernel<'a>(&self, dict: &'a Dictionary) -> ColumnScan<'a> {
+        let zt = self.options.zt_norm;
+        let classes = self.kernel_order();
         let mut k = ColumnScan {
             n_cohort: classes.iter().filter(|c| c.in_cohort).count(),
             cols: classes.iter().map(|c| dict.column(c.column)).collect(),
@@ -565,12 +570,16 @@ impl Weight {
                 kern: None,
                 specific: None,
                 rows: dict.rows(),
+                columns: Vec::new(),
+                mode: self.cohort_mode,
             });
         }
         Ok(RowScorer {
             kern: Some(self.kernel(dict)),
             specific: self.specific_kernels(dict)?,
             rows: dict.rows(),
+            columns: self.kernel_order().iter().map(|c| c.column).collect(),
+            mode: self.cohort_mode,
         })
     }
 
@@ -698,6 +707,10 @@ pub struct RowScorer<'a> {
     /// Sub-query ranking's name kernels.
     specific: Option<(NameKernels<'a>, NameKernels<'a>)>,
     rows: usize,
+    /// The dictionary column of each of the column scan's columns, in its order.
+    columns: Vec<usize>,
+    /// The class mode whose T-norm statistics the scan reads.
+    mode: ClassMode,
 }
 
 impl RowScorer<'_> {
@@ -723,6 +736,17 @@ impl RowScorer<'_> {
             (Some(k), None) => Some(k),
             _ => None,
         }
+    }
+
+    /// The dictionary column of each of [`RowScorer::column_scan`]'s columns, in
+    /// the scan's order.
+    pub fn scan_columns(&self) -> &[usize] {
+        &self.columns
+    }
+
+    /// The class mode of the scan's T-norm statistics.
+    pub fn cohort_mode(&self) -> ClassMode {
+        self.mode
     }
 
     /// The scores of rows `from..from + out.len()` into `out` (a row past the

@@ -18,8 +18,10 @@
 //! summed in listed order from 0, then the duration prior subtracted), so the
 //! scores are those of scoring every row into vectors first.
 
+use super::block_skip::{PassPlan, Piece, RUN, SEED_MAX_K, in_sample, plan_block};
 use super::ranker::{ordered_score, rank_key};
 use super::rows::RowInfo;
+use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
 use crate::index::duration::{DurationPrior, ln_seconds};
 use crate::index::query::{Hit, RowScorer};
 use crate::linalg::simd::{
@@ -30,7 +32,7 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Rows per block: one buffer of this many f32 per fused part stays in cache.
-const BLOCK: usize = 2048;
+pub(super) const BLOCK: usize = 2048;
 
 /// Rows screened together by [`Top::offer_block`] once its heap is full.
 const SCREEN: usize = 32;
@@ -54,6 +56,8 @@ pub(super) struct FusedPart<'a> {
     pub map: Option<&'a [u32]>,
     /// `ranker::consecutive_runs` of `map`, when known.
     pub runs: Option<&'a [u32]>,
+    /// Upper bounds of the part's score per block of its dictionary's rows.
+    pub bound: Option<ScanBound<'a>>,
 }
 
 /// How candidates are scored: the fused parts (or the first part alone) minus
@@ -99,6 +103,76 @@ impl Moments {
         self.n += block.len;
     }
 
+    /// [`Moments::add_fused`] of `block`'s rows except its pieces (`pieces`:
+    /// [`plan_block`] of this block) whose bound cannot enter `top`: those are
+    /// rejected with their bound. `sampled`: only the sample pieces add to the
+    /// moments, and they are never skipped. Returns the rows scored.
+    fn add_fused_skipping<'p, 's, 'a>(
+        &mut self,
+        block: &FusedBlock<'p, 's, 'a>,
+        pieces: &[Piece],
+        sampled: bool,
+        sub_parts: &mut Vec<BlockPart<'s, 'a>>,
+        top: &mut Top,
+    ) -> usize {
+        let mut unsampled = Moments::default();
+        let mut scored = 0;
+        // The rows scored next (all sample pieces or none, when `sampled`).
+        let mut run = 0..0;
+        let mut run_sample = true;
+        let mut flush = |run: &mut Range<usize>, sample: bool, top: &mut Top| {
+            if run.start < run.end {
+                let m = if sample || !sampled {
+                    &mut *self
+                } else {
+                    &mut unsampled
+                };
+                m.add_fused(&block.rows(run.start, run.end, sub_parts), top);
+                scored += run.end - run.start;
+            }
+            *run = run.end..run.end;
+        };
+        for piece in pieces {
+            let a = piece.start as usize - block.first;
+            let b = piece.end as usize - block.first;
+            let keep = piece.sample && sampled;
+            if !keep
+                && top
+                    .bound()
+                    .is_some_and(|bound| ordered_score(piece.ub) <= bound)
+            {
+                flush(&mut run, run_sample, top);
+                top.reject(ordered_score(piece.ub));
+                run = b..b;
+                continue;
+            }
+            if run.start < run.end && (keep != run_sample || (run.end - run.start) >= RUN) {
+                flush(&mut run, run_sample, top);
+            }
+            if run.start >= run.end {
+                run = a..a;
+                run_sample = keep;
+            }
+            run.end = b;
+        }
+        flush(&mut run, run_sample, top);
+        scored
+    }
+
+    /// [`Moments::add`] of the rows among `first..first + scores.len()` in
+    /// the sample of `stride` ([`moment_stride`]).
+    fn add_sample(&mut self, first: usize, scores: &[f32], stride: usize) {
+        let mut a = 0;
+        while a < scores.len() {
+            let r = first + a;
+            let b = ((r / BOUND_ROWS + 1) * BOUND_ROWS - first).min(scores.len());
+            if in_sample(r, stride) {
+                self.add(r, &scores[a..b]);
+            }
+            a = b;
+        }
+    }
+
     /// Adds `other`'s lanes to these (chunks combined in row order).
     fn merge(&mut self, other: &Moments) {
         for l in 0..LANES {
@@ -106,6 +180,11 @@ impl Moments {
             self.sq[l] += other.sq[l];
         }
         self.n += other.n;
+    }
+
+    /// Scores added.
+    pub(super) fn count(&self) -> usize {
+        self.n
     }
 
     /// Mean and population standard deviation (at least 1e-6), as the
@@ -129,13 +208,15 @@ pub(super) struct Pass {
     pub best_rejected: Option<f32>,
     /// Moments of every scored row's score.
     pub moments: Moments,
+    /// Rows scored (the others' blocks were turned away by their bounds).
+    pub scored: usize,
 }
 
 /// Why a pass could not score a row.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) struct BadMap;
 
-impl CandidateScorer<'_> {
+impl<'a> CandidateScorer<'a> {
     /// Scores every row of `ranges` (ascending, disjoint, within the rows) and
     /// keeps the `k` best. Errors when a part's row map points past its
     /// dictionary.
@@ -143,7 +224,20 @@ impl CandidateScorer<'_> {
     /// The rows are cut into fixed chunks of [`CHUNK`] row numbers, scored in
     /// parallel, each with its own heap and moments, and merged in chunk
     /// order: the result does not depend on the number of threads.
-    pub(super) fn pass(&self, ranges: &[Range<u32>], k: usize) -> Result<Pass, BadMap> {
+    ///
+    /// `moments`: `None` when no moment is needed; `Some(stride)`: the moments
+    /// of the rows in every `stride`-th block of [`BOUND_ROWS`] ranked rows
+    /// ([`moment_stride`]; 1: every row). A block of [`BOUND_ROWS`] rows outside
+    /// that sample whose score bound (every read part's [`FusedPart::bound`])
+    /// cannot enter the top goes unscored. The top k are the same either way;
+    /// the best rejected score is then an upper bound of the rest's (a skipped
+    /// block counts with its bound).
+    pub(super) fn pass(
+        &self,
+        ranges: &[Range<u32>],
+        k: usize,
+        moments: Option<usize>,
+    ) -> Result<Pass, BadMap> {
         let mut chunks: Vec<Vec<Range<u32>>> = Vec::new();
         let mut last_chunk = usize::MAX;
         for r in ranges {
@@ -162,25 +256,158 @@ impl CandidateScorer<'_> {
             }
         }
         let shared = SharedBound::default();
-        let parts: Vec<Result<(Top, Moments), BadMap>> = if chunks.len() > 1 {
+        // Every row's moments: no block may go unscored.
+        let bounds = if moments == Some(1) {
+            None
+        } else {
+            self.skip_bounds()
+        };
+        let plan = PassPlan {
+            bounds: bounds.as_deref(),
+            stride: moments.unwrap_or(0),
+        };
+        let parts: Vec<Result<(Top, Moments, usize), BadMap>> = if chunks.len() > 1 {
             chunks
                 .par_iter()
-                .map(|c| self.pass_chunk(c, k, &shared))
+                .map(|c| self.pass_chunk(c, k, &shared, &plan))
                 .collect()
         } else {
             chunks
                 .iter()
-                .map(|c| self.pass_chunk(c, k, &shared))
+                .map(|c| self.pass_chunk(c, k, &shared, &plan))
                 .collect()
         };
         let mut moments = Moments::default();
         let mut tops = Vec::with_capacity(parts.len());
+        let mut scored = 0;
         for p in parts {
-            let (top, m) = p?;
+            let (top, m, n) = p?;
             moments.merge(&m);
+            scored += n;
             tops.push(top);
         }
-        Ok(Top::merge(tops, k).finish(moments))
+        Ok(Top::merge(tops, k).finish(moments, scored))
+    }
+
+    /// Each read part's block bounds, when every read part has them and their
+    /// weighted sum bounds the score (weights and the prior's strength not
+    /// negative: the prior only lowers a score).
+    fn skip_bounds(&self) -> Option<Vec<&ScanBound<'a>>> {
+        let parts = &self.parts[..self.n_read()];
+        if self.fused
+            && (parts.iter().any(|p| p.weight.is_nan() || p.weight < 0.0)
+                || self.prior.is_some_and(|(s, _)| s.is_nan() || s < 0.0))
+        {
+            return None;
+        }
+        parts.iter().map(|p| p.bound.as_ref()).collect()
+    }
+
+    /// Parts whose scores a row reads: every fused part, else the first.
+    fn n_read(&self) -> usize {
+        if self.fused { self.parts.len() } else { 1 }
+    }
+
+    /// The read parts of ranked rows `s..s + len` into `out` when the rows are
+    /// consecutive in every read part and each has a column scan (`false`: not).
+    fn read_parts<'s>(
+        &'s self,
+        s: usize,
+        len: usize,
+        out: &mut Vec<BlockPart<'s, 's>>,
+    ) -> Result<bool, BadMap> {
+        out.clear();
+        for part in &self.parts[..self.n_read()] {
+            match (part.scorer.column_scan(), part.first_row(s, len)?) {
+                (Some(scan), Some(first)) => out.push(BlockPart {
+                    weight: part.weight,
+                    scan,
+                    first,
+                }),
+                _ => return Ok(false),
+            }
+        }
+        Ok(true)
+    }
+
+    /// Each row's ln seconds of ranked rows `s..e` when the prior needs them.
+    fn ln_of<'b>(&'b self, s: usize, e: usize, buf: &'b mut Vec<f32>) -> &'b [f32] {
+        match (self.prior, self.ln_seconds) {
+            (Some(_), Some(ln)) if self.fused => &ln[s..e],
+            (Some(_), None) if self.fused => {
+                buf.clear();
+                buf.extend(self.rows[s..e].iter().map(|r| ln_seconds(r.seconds) as f32));
+                buf
+            }
+            _ => &[],
+        }
+    }
+
+    /// The pieces of every block of `ranges` that the fused kernel scores, in
+    /// the pass's order.
+    fn plan(&self, ranges: &[Range<u32>], pp: &PassPlan<'_, '_>) -> Result<Vec<Piece>, BadMap> {
+        let mut plan = Vec::new();
+        let mut parts = Vec::with_capacity(self.parts.len());
+        let mut scratch = Vec::new();
+        for range in ranges {
+            let mut s = range.start as usize;
+            let end = range.end as usize;
+            while s < end {
+                let e = (s + BLOCK).min(end);
+                if self.read_parts(s, e - s, &mut parts)? {
+                    plan_block(&parts, self.fused, s, e - s, pp, &mut scratch, &mut plan);
+                }
+                s = e;
+            }
+        }
+        Ok(plan)
+    }
+
+    /// Scores the pieces of `plan` with the best bounds (enough rows for `k`)
+    /// and raises `shared` to their k-th best score: those rows are scored
+    /// again in order by their chunk, so any row below them is beaten k times.
+    /// The rest of the pass then skips from its first block on.
+    fn seed(&self, plan: &[Piece], k: usize, shared: &SharedBound) -> Result<(), BadMap> {
+        if k == 0 || k > SEED_MAX_K || plan.is_empty() {
+            return Ok(());
+        }
+        let want = (2 * k).div_ceil(BOUND_ROWS).max(4).min(plan.len());
+        let mut order: Vec<usize> = (0..plan.len()).collect();
+        let by_bound = |a: &usize, b: &usize| plan[*b].ub.total_cmp(&plan[*a].ub);
+        order.select_nth_unstable_by(want - 1, by_bound);
+        let mut top = Top::new(k);
+        let (mut sum, mut sq) = ([0.0f64; LANES], [0.0f64; LANES]);
+        let mut parts = Vec::with_capacity(self.parts.len());
+        let mut ln_buf = Vec::new();
+        let prior = self.penalty_prior();
+        for &i in &order[..want] {
+            let (s, e) = (plan[i].start as usize, plan[i].end as usize);
+            if !self.read_parts(s, e - s, &mut parts)? {
+                continue;
+            }
+            let block = FusedBlock {
+                parts: &parts,
+                fused: self.fused,
+                prior,
+                ln: self.ln_of(s, e, &mut ln_buf),
+                first: s,
+                len: e - s,
+            };
+            fused_block(&block, &mut sum, &mut sq, &mut top);
+        }
+        if let Some(o) = top.kth_ordered() {
+            shared.0.fetch_max(o, Ordering::Relaxed);
+        }
+        Ok(())
+    }
+
+    /// The duration prior as the kernels take it.
+    fn penalty_prior(&self) -> Option<PenaltyPrior> {
+        self.prior.map(|(strength, p)| PenaltyPrior {
+            strength,
+            mean: p.mean,
+            sd: p.sd,
+        })
     }
 
     /// One chunk's rows.
@@ -189,49 +416,38 @@ impl CandidateScorer<'_> {
         ranges: &[Range<u32>],
         k: usize,
         shared: &'s SharedBound,
-    ) -> Result<(Top<'s>, Moments), BadMap> {
+        pp: &PassPlan<'_, '_>,
+    ) -> Result<(Top<'s>, Moments, usize), BadMap> {
+        // Pieces when a block may be skipped or only a sample adds to the moments.
+        let plan = if pp.bounds.is_some() || pp.stride > 1 {
+            Some(self.plan(ranges, pp)?)
+        } else {
+            None
+        };
+        if let (Some(plan), Some(_)) = (&plan, pp.bounds) {
+            self.seed(plan, k, shared)?;
+        }
+        let mut scored = 0;
+        let mut next_piece = 0;
         let mut bufs = vec![vec![0.0f32; BLOCK]; self.parts.len()];
         let mut fused = vec![0.0f32; BLOCK];
         let mut ln_buf = Vec::new();
         let mut block_parts: Vec<BlockPart<'_, '_>> = Vec::with_capacity(self.parts.len());
+        let mut sub_parts: Vec<BlockPart<'_, '_>> = Vec::with_capacity(self.parts.len());
         let mut top = Top::new(k);
         top.shared = Some(shared);
         let mut moments = Moments::default();
-        let prior = self.prior.map(|(strength, p)| PenaltyPrior {
-            strength,
-            mean: p.mean,
-            sd: p.sd,
-        });
+        let prior = self.penalty_prior();
         for range in ranges {
             let mut s = range.start as usize;
             let end = range.end as usize;
             while s < end {
                 let e = (s + BLOCK).min(end);
                 let len = e - s;
-                let ln: &[f32] = match (prior, self.ln_seconds) {
-                    (Some(_), Some(ln)) if self.fused => &ln[s..e],
-                    (Some(_), None) if self.fused => {
-                        ln_buf.clear();
-                        ln_buf.extend(self.rows[s..e].iter().map(|r| ln_seconds(r.seconds) as f32));
-                        &ln_buf
-                    }
-                    _ => &[],
-                };
+                let ln = self.ln_of(s, e, &mut ln_buf);
                 // The usual block: every part's rows consecutive and scored by one
                 // column scan, so the fused kernel reads each column once.
-                let n_read = if self.fused { self.parts.len() } else { 1 };
-                block_parts.clear();
-                for part in &self.parts[..n_read] {
-                    match (part.scorer.column_scan(), part.first_row(s, len)?) {
-                        (Some(scan), Some(first)) => block_parts.push(BlockPart {
-                            weight: part.weight,
-                            scan,
-                            first,
-                        }),
-                        _ => break,
-                    }
-                }
-                if block_parts.len() == n_read {
+                if self.read_parts(s, len, &mut block_parts)? {
                     let block = FusedBlock {
                         parts: &block_parts,
                         fused: self.fused,
@@ -240,7 +456,27 @@ impl CandidateScorer<'_> {
                         first: s,
                         len,
                     };
-                    moments.add_fused(&block, &mut top);
+                    match &plan {
+                        Some(plan) => {
+                            let n = plan[next_piece..]
+                                .iter()
+                                .take_while(|p| (p.start as usize) < e)
+                                .count();
+                            let pieces = &plan[next_piece..next_piece + n];
+                            next_piece += n;
+                            scored += moments.add_fused_skipping(
+                                &block,
+                                pieces,
+                                pp.stride > 1,
+                                &mut sub_parts,
+                                &mut top,
+                            );
+                        }
+                        None => {
+                            moments.add_fused(&block, &mut top);
+                            scored += len;
+                        }
+                    }
                     s = e;
                     continue;
                 }
@@ -259,12 +495,17 @@ impl CandidateScorer<'_> {
                 } else {
                     out.copy_from_slice(&bufs[0][..len]);
                 }
-                moments.add(s, out);
+                if pp.stride > 1 {
+                    moments.add_sample(s, out, pp.stride);
+                } else {
+                    moments.add(s, out);
+                }
                 top.offer_block(s, out);
+                scored += len;
                 s = e;
             }
         }
-        Ok((top, moments))
+        Ok((top, moments, scored))
     }
 }
 
@@ -354,6 +595,16 @@ impl Top<'_> {
 
     fn reject(&mut self, ordered: u32) {
         self.rejected = Some(self.rejected.map_or(ordered, |r| r.max(ordered)));
+    }
+
+    /// The [`ordered_score`] of the k-th best row offered, once `k` (> 0) were.
+    fn kth_ordered(&mut self) -> Option<u32> {
+        self.compact();
+        if self.k == 0 || self.buf.len() < self.k {
+            return None;
+        }
+        let worst = self.buf.iter().map(|e| e.0).max()?;
+        Some(!((worst >> 32) as u32))
     }
 
     /// Keeps the `k` best of the buffer.
@@ -461,7 +712,7 @@ impl Top<'_> {
         out
     }
 
-    fn finish(mut self, moments: Moments) -> Pass {
+    fn finish(mut self, moments: Moments, scored: usize) -> Pass {
         self.compact();
         self.buf.sort_unstable();
         let hit = |&(key, bits): &(u64, u32)| Hit {
@@ -471,6 +722,7 @@ impl Top<'_> {
         Pass {
             top: self.buf.iter().map(hit).collect(),
             best_rejected: self.rejected.map(score_of_ordered),
+            scored,
             moments,
         }
     }
@@ -533,7 +785,7 @@ mod tests {
             for (c, block) in scores.chunks(97).enumerate() {
                 top.offer_block(c * 97, block);
             }
-            let pass = top.finish(Moments::default());
+            let pass = top.finish(Moments::default(), 0);
             let mut all: Vec<Hit> = scores
                 .iter()
                 .enumerate()

@@ -9,11 +9,13 @@
 //! - how labelled motions are scored (the primary part, with sub-query ranking)
 //!   and how automatic candidates are scored (the parts of [`Fusion`] without
 //!   sub-query ranking, minus the [`DurationPrior`](crate::index::duration::DurationPrior));
-//! - the per-source standardisation when both kinds are searched together;
+//! - the per-source standardisation when both kinds are searched together
+//!   (candidates' moments from a fixed sample above 131,072 of them, [`block_skip`]);
 //! - temporal suppression of near-copy candidates.
 //!
 //! Layering: below `eval`, `store` and `engine`; above `index` and `segment`.
 
+pub mod block_skip;
 mod candidate_scan;
 pub mod error;
 pub mod fusion;

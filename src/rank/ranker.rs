@@ -1,5 +1,6 @@
 //! The ranking itself: scores per row, by source, then best first with suppression.
 
+use super::block_skip::moment_stride;
 use super::candidate_scan::{CandidateScorer, FusedPart, Moments};
 use super::error::RankError;
 use super::params::{Method, ValidRankParams};
@@ -9,6 +10,7 @@ use super::rows::{
 use super::training::TrainingSet;
 use crate::features::Part;
 use crate::index::baseline::Baseline;
+use crate::index::block_bounds::BlockBounds;
 use crate::index::dictionary::Dictionary;
 use crate::index::duration::DurationPrior;
 use crate::index::model::Model;
@@ -34,6 +36,11 @@ pub struct PartIndex<'a> {
     /// candidates' pass see in one read that a block's rows are consecutive
     /// here too (`None`: it checks the block's map entries).
     pub runs: Option<&'a [u32]>,
+    /// Per-block score bounds of `dict` ([`BlockBounds::build`] of this model
+    /// and dictionary), when the caller keeps them: the candidates' pass then
+    /// turns away blocks that cannot reach the top without scoring them
+    /// (`None`: every row is scored; the ranking is the same).
+    pub bounds: Option<&'a BlockBounds>,
 }
 
 /// For each entry of a row map, how many entries from it on are consecutive
@@ -102,6 +109,9 @@ pub struct Ranking {
     pub fused: Vec<Part>,
     /// The duration prior applied to candidates, when one was.
     pub prior: Option<DurationPrior>,
+    /// Candidate rows the candidates' pass scored, over every pass it made
+    /// (the rest were turned away whole by their blocks' score bounds).
+    pub scored: usize,
 }
 
 /// Parses `text` for `model` with the ranking's query options over the model's
@@ -202,6 +212,7 @@ pub fn rank(
         per_source: manual && auto,
         fused: Vec::new(),
         prior: None,
+        scored: 0,
     };
     match &input.scorer {
         Scorer::Baseline {
@@ -270,23 +281,39 @@ pub fn rank(
             // candidates), candidates in one fused pass over their ranges.
             // (No labelled motion allowed: their rival names' columns are
             // never read, and may not be loaded.)
-            let mut ms: Vec<Hit> = if manual_rows.is_empty() {
-                Vec::new()
-            } else {
-                manual_rows
+            let cs = candidate_scorer(query, parts, input, params, &mut out)?;
+            let per_source = out.per_source;
+            let total = manual_rows.len() + n_auto;
+            let mut scored = 0;
+            let score_manual = || -> Result<Vec<Hit>, RankError> {
+                let mut ms: Vec<Hit> = manual_rows
                     .iter()
                     .zip(weight.score_rows(primary.dict, &manual_rows)?)
                     .map(|(&row, score)| Hit { row, score })
-                    .collect()
+                    .collect();
+                if per_source {
+                    standardise(&mut ms);
+                }
+                Ok(ms)
             };
-            if out.per_source {
-                standardise(&mut ms);
-            }
-            let cs = candidate_scorer(query, parts, input, params, &mut out)?;
-            let per_source = out.per_source;
-            let total = ms.len() + n_auto;
+            // The two sources are independent until they merge: the labelled
+            // motions are scored while the candidates' first pass runs.
+            let first_k = first_fetch(params, top, total);
+            let (ms, mut first) = if manual_rows.is_empty() {
+                (Vec::new(), None)
+            } else {
+                let mut n = 0;
+                let (ms, first) = rayon::join(score_manual, || {
+                    best_candidates(&cs, &auto_ranges, first_k, per_source, &mut n)
+                });
+                scored += n;
+                (ms?, Some(first?))
+            };
             out.hits = finish(input, params, top, total, |k| {
-                let auto = best_candidates(&cs, &auto_ranges, k, per_source)?;
+                let auto = match first.take() {
+                    Some(hits) if k == first_k => hits,
+                    _ => best_candidates(&cs, &auto_ranges, k, per_source, &mut scored)?,
+                };
                 if ms.is_empty() {
                     return Ok(auto);
                 }
@@ -294,6 +321,7 @@ pub fn rank(
                 union.extend(auto);
                 Ok(select_top(&mut union, k))
             })?;
+            out.scored = scored;
             out.weight = Some(weight);
             Ok(out)
         }
@@ -309,11 +337,24 @@ fn best_candidates(
     ranges: &[Range<u32>],
     k: usize,
     per_source: bool,
+    scored: &mut usize,
 ) -> Result<Vec<Hit>, RankError> {
     let bad = |_| RankError::Input("a part's row map points past its dictionary");
+    let n: usize = ranges.iter().map(|r| r.len()).sum();
+    // The moments' sample (every row up to 2 x MOMENT_SAMPLE candidates);
+    // outside it, blocks that cannot reach the top may go unscored.
+    let mut stride = per_source.then(|| moment_stride(n));
     let mut want = k;
     loop {
-        let pass = cs.pass(ranges, want).map_err(bad)?;
+        let pass = cs.pass(ranges, want, stride).map_err(bad)?;
+        *scored += pass.scored;
+        if let Some(st) = stride.filter(|&st| st > 1)
+            && pass.moments.count() * 4 < n / st
+        {
+            // A filter that mostly misses the sampled blocks: every row.
+            stride = Some(1);
+            continue;
+        }
         if !per_source {
             return Ok(pass.top);
         }
@@ -368,11 +409,14 @@ fn candidate_scorer<'a>(
                 "a part's map runs: one entry per map entry",
             ));
         }
+        let scorer = w.scorer(pi.dict)?;
+        let bound = pi.bounds.and_then(|b| b.scan_bound(&scorer));
         Ok(FusedPart {
             weight,
-            scorer: w.scorer(pi.dict)?,
+            scorer,
             map: pi.rows,
             runs: pi.runs,
+            bound,
         })
     };
     let mut cs = CandidateScorer {
@@ -421,6 +465,15 @@ fn standardise(hits: &mut [Hit]) {
     }
 }
 
+/// How many rows [`finish`] asks for first: `top`, or with suppression 20 x
+/// `top` (at least 100), at most `total`.
+fn first_fetch(params: &ValidRankParams, top: usize, total: usize) -> usize {
+    match params.suppress {
+        None => top.min(total),
+        Some(_) => top.saturating_mul(20).max(100).min(total),
+    }
+}
+
 /// Best first (ties by lower row), then suppression of near-copy candidates,
 /// widening the best prefix until `top` survive or all `total` rows are in it.
 /// `best(k)` gives the `k` best of the rows in rank order.
@@ -432,9 +485,9 @@ fn finish(
     mut best: impl FnMut(usize) -> Result<Vec<Hit>, RankError>,
 ) -> Result<Vec<Hit>, RankError> {
     let Some(t) = params.suppress else {
-        return best(top.min(total));
+        return best(first_fetch(params, top, total));
     };
-    let mut fetch = top.saturating_mul(20).max(100).min(total);
+    let mut fetch = first_fetch(params, top, total);
     loop {
         let sorted = best(fetch)?;
         let spans: Vec<(i64, usize, usize)> = sorted

@@ -54,6 +54,38 @@ pub struct FusedBlock<'p, 's, 'a> {
     pub len: usize,
 }
 
+impl<'p, 's, 'a> FusedBlock<'p, 's, 'a> {
+    /// Block rows `from..to` (`from <= to <= len`) as a block of their own, its
+    /// parts written to `parts`.
+    pub fn rows<'q>(
+        &self,
+        from: usize,
+        to: usize,
+        parts: &'q mut Vec<BlockPart<'s, 'a>>,
+    ) -> FusedBlock<'q, 's, 'a>
+    where
+        'p: 'q,
+    {
+        parts.clear();
+        parts.extend(self.parts.iter().map(|p| BlockPart {
+            first: p.first + from,
+            ..*p
+        }));
+        FusedBlock {
+            parts,
+            fused: self.fused,
+            prior: self.prior,
+            ln: if self.ln.len() >= to {
+                &self.ln[from..to]
+            } else {
+                &[]
+            },
+            first: self.first + from,
+            len: to - from,
+        }
+    }
+}
+
 impl FusedBlock<'_, '_, '_> {
     /// The score of block row `i`, scalar: the definition every version follows.
     #[inline(always)]

@@ -1,0 +1,113 @@
+//! How the candidates' pass may leave rows unscored: its pieces (blocks of
+//! [`BOUND_ROWS`] ranked rows) with an upper bound of their scores, and which
+//! of them form the sample the per-source moments are taken from.
+//!
+//! Why a sample: the per-source standardisation needs the mean and standard
+//! deviation of every candidate's score, which meant scoring every row even
+//! when the block bounds show that almost none can reach the top. Above
+//! `2 x` [`MOMENT_SAMPLE`] candidates the moments are those of a fixed
+//! systematic sample of at least [`MOMENT_SAMPLE`] rows (every
+//! [`moment_stride`]-th block of ranked rows): its mean and deviation are
+//! within about 0.5 % of a deviation of the whole's, it does not depend on the
+//! threads or the bounds, and every block outside it may be skipped.
+
+use super::candidate_scan::BLOCK;
+use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
+use crate::linalg::simd::BlockPart;
+
+/// Rows a skipping pass scores in one call of the fused kernel at most, so
+/// its bound is checked again that often (and the kernel's set-up amortised).
+pub(super) const RUN: usize = 512;
+
+/// Largest k for which a skipping pass seeds its bound (the seed scores about
+/// `2k` rows per chunk).
+pub(super) const SEED_MAX_K: usize = 4096;
+
+/// Rows the moments' sample holds at least (when the candidates number
+/// `2 x` this or more; below, every row is in it).
+pub const MOMENT_SAMPLE: usize = 1 << 16;
+
+/// The sample of `n` candidates: every `stride`-th block of [`BOUND_ROWS`]
+/// ranked rows (1: every row).
+pub fn moment_stride(n: usize) -> usize {
+    (n / MOMENT_SAMPLE).max(1)
+}
+
+/// Whether ranked row `row` is in the sample of `stride`.
+#[inline]
+pub fn in_sample(row: usize, stride: usize) -> bool {
+    stride <= 1 || (row / BOUND_ROWS).is_multiple_of(stride)
+}
+
+/// What a pass may skip and which rows its moments take.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PassPlan<'b, 'a> {
+    /// Each read part's block bounds (`None`: nothing is skipped).
+    pub bounds: Option<&'b [&'b ScanBound<'a>]>,
+    /// The moments' sample ([`moment_stride`]); 0: no moment is needed.
+    pub stride: usize,
+}
+
+/// Ranked rows `start..end` (within one [`BOUND_ROWS`]-aligned block of ranked
+/// rows and one block of the pass) and an upper bound of their scores.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Piece {
+    pub start: u32,
+    pub end: u32,
+    /// `inf` when there are no bounds.
+    pub ub: f32,
+    /// In the moments' sample.
+    pub sample: bool,
+}
+
+/// The pieces of ranked rows `s..s + len`, whose rows are consecutive in every
+/// read part (`parts`, with the plan's bounds in the same order): each part's
+/// bound of the dictionary blocks a piece's rows fall in, weighted and summed
+/// (the first part's alone when not `fused`), rounded up.
+pub(super) fn plan_block(
+    parts: &[BlockPart<'_, '_>],
+    fused: bool,
+    s: usize,
+    len: usize,
+    pp: &PassPlan<'_, '_>,
+    scratch: &mut Vec<f32>,
+    out: &mut Vec<Piece>,
+) {
+    let width = BLOCK / BOUND_ROWS + 2;
+    scratch.clear();
+    scratch.resize(width * parts.len(), f32::INFINITY);
+    if let Some(bounds) = pp.bounds {
+        for (i, (p, b)) in parts.iter().zip(bounds).enumerate() {
+            let lo = p.first / BOUND_ROWS;
+            let hi = (p.first + len - 1) / BOUND_ROWS;
+            b.upper_range(lo, &mut scratch[i * width..i * width + hi - lo + 1]);
+        }
+    }
+    let mut a = 0;
+    while a < len {
+        let b = (((s + a) / BOUND_ROWS + 1) * BOUND_ROWS - s).min(len);
+        let mut sum = 0.0f64;
+        for (i, p) in parts.iter().enumerate() {
+            let lo = p.first / BOUND_ROWS;
+            let x = (p.first + a) / BOUND_ROWS - lo;
+            let y = (p.first + b - 1) / BOUND_ROWS - lo;
+            let m = scratch[i * width + x..=i * width + y]
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max) as f64;
+            sum += if fused { p.weight as f64 * m } else { m };
+        }
+        let ub = sum + 1e-6 * sum.abs();
+        out.push(Piece {
+            start: (s + a) as u32,
+            end: (s + b) as u32,
+            ub: if ub.is_nan() {
+                f32::INFINITY
+            } else {
+                (ub as f32).next_up()
+            },
+            sample: in_sample(s + a, pp.stride),
+        });
+        a = b;
+    }
+}
