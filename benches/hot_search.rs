@@ -7,7 +7,8 @@
 //! builds: 10^4 labelled motions, about 10^6 candidates); without it a small
 //! one is built (synth 4 x 6, import, train, segment). BUYOFU_BENCH_REPEAT
 //! sets the searches per query and filter (default 20); BUYOFU_BENCH_FILTER runs
-//! one filter only (`all sources`, `source auto`, `source manual`, `collection`).
+//! one filter only (`all sources`, `source auto`, `source manual`, `collection`);
+//! BUYOFU_BENCH_QUERIES the number of most frequent pairs queried (default 8).
 //!
 //! Run: `cargo bench --bench hot_search` (numpy from `pip install numpy`; its
 //! row is skipped, with a message, when python3 has no numpy).
@@ -83,7 +84,7 @@ fn main() {
     let queries: Vec<String> = vocab
         .pairs
         .iter()
-        .take(8)
+        .take(env_usize("BUYOFU_BENCH_QUERIES", 8))
         .map(|p| format!("{} {}", p.pair[0], p.pair[1]))
         .collect();
     assert!(!queries.is_empty(), "no trained pairs");

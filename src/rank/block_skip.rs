@@ -6,10 +6,15 @@
 //! deviation of every candidate's score, which meant scoring every row even
 //! when the block bounds show that almost none can reach the top. Above
 //! `2 x` [`MOMENT_SAMPLE`] candidates the moments are those of a fixed
-//! systematic sample of at least [`MOMENT_SAMPLE`] rows (every
-//! [`moment_stride`]-th block of ranked rows): its mean and deviation are
-//! within about 0.5 % of a deviation of the whole's, it does not depend on the
-//! threads or the bounds, and every block outside it may be skipped.
+//! systematic sample of at least [`MOMENT_SAMPLE`] rows: every
+//! [`moment_stride`]-th group of [`SAMPLE_ROWS`] ranked rows. It does not
+//! depend on the threads or the bounds, and every row outside it may be
+//! skipped. Neighbouring candidates (cuts of one take) score alike, so the
+//! sample is worth fewer rows than it holds: at 10^6 candidates (stride 15,
+//! about 1,040 groups of 64) the 24 queries of the README moved standardised
+//! scores by at most 0.093 against every row's moments, with the same top 10.
+//! Groups of 32 and 16 rows halved that (0.054, 0.037) but cost 0.15-0.35 ms
+//! a query in the fused kernel's calls, a quarter of it; see the README.
 
 use super::candidate_scan::BLOCK;
 use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
@@ -23,11 +28,15 @@ pub(super) const RUN: usize = 512;
 /// `2k` rows per chunk).
 pub(super) const SEED_MAX_K: usize = 4096;
 
+/// Consecutive ranked rows in one group of the moments' sample (one block of
+/// the bounds: smaller groups split the pieces, measured slower).
+pub const SAMPLE_ROWS: usize = BOUND_ROWS;
+
 /// Rows the moments' sample holds at least (when the candidates number
 /// `2 x` this or more; below, every row is in it).
 pub const MOMENT_SAMPLE: usize = 1 << 16;
 
-/// The sample of `n` candidates: every `stride`-th block of [`BOUND_ROWS`]
+/// The sample of `n` candidates: every `stride`-th group of [`SAMPLE_ROWS`]
 /// ranked rows (1: every row).
 pub fn moment_stride(n: usize) -> usize {
     (n / MOMENT_SAMPLE).max(1)
@@ -36,7 +45,7 @@ pub fn moment_stride(n: usize) -> usize {
 /// Whether ranked row `row` is in the sample of `stride`.
 #[inline]
 pub fn in_sample(row: usize, stride: usize) -> bool {
-    stride <= 1 || (row / BOUND_ROWS).is_multiple_of(stride)
+    stride <= 1 || (row / SAMPLE_ROWS).is_multiple_of(stride)
 }
 
 /// What a pass may skip and which rows its moments take.
@@ -49,7 +58,8 @@ pub(super) struct PassPlan<'b, 'a> {
 }
 
 /// Ranked rows `start..end` (within one [`BOUND_ROWS`]-aligned block of ranked
-/// rows and one block of the pass) and an upper bound of their scores.
+/// rows, one block of the pass, and all in the moments' sample or none) and
+/// an upper bound of their scores.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Piece {
     pub start: u32,
@@ -98,16 +108,28 @@ pub(super) fn plan_block(
             sum += if fused { p.weight as f64 * m } else { m };
         }
         let ub = sum + 1e-6 * sum.abs();
-        out.push(Piece {
-            start: (s + a) as u32,
-            end: (s + b) as u32,
-            ub: if ub.is_nan() {
-                f32::INFINITY
-            } else {
-                (ub as f32).next_up()
-            },
-            sample: in_sample(s + a, pp.stride),
-        });
+        let ub = if ub.is_nan() {
+            f32::INFINITY
+        } else {
+            (ub as f32).next_up()
+        };
+        // Split where the sample starts or ends (groups of SAMPLE_ROWS).
+        let mut c = a;
+        while c < b {
+            let sample = in_sample(s + c, pp.stride);
+            let mut d = c;
+            while d < b && in_sample(s + d, pp.stride) == sample {
+                d = ((s + d) / SAMPLE_ROWS + 1) * SAMPLE_ROWS - s;
+            }
+            let d = d.min(b);
+            out.push(Piece {
+                start: (s + c) as u32,
+                end: (s + d) as u32,
+                ub,
+                sample,
+            });
+            c = d;
+        }
         a = b;
     }
 }
