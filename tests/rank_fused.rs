@@ -440,3 +440,58 @@ fn block_bounds_skip_rows_and_keep_the_ranking() {
     println!("{skipping} of {compared} rankings skipped blocks");
     assert!(skipping >= 8, "only {skipping} rankings skipped a block");
 }
+
+/// A filter of candidates that misses every block of the moments' sample
+/// (above 131,072 candidates the sample is every `stride`-th block of 64 rows):
+/// the standardisation falls back to every row's moments, as the reference
+/// computes them, instead of standardising by an empty sample.
+#[test]
+fn a_filter_that_misses_the_moments_sample_falls_back_to_every_row() {
+    let params = RankParams::default().check().unwrap();
+    let syn = Synonyms::default();
+    let n = 280_000;
+    let f = fixture(41, n);
+    let index = RowIndex::new(&f.rows);
+    let runs = rank::consecutive_runs(&f.map);
+    // Labelled motions, and the candidates of odd blocks only.
+    let list: Vec<u32> = (0..n as u32)
+        .filter(|&r| (r as usize) < MANUAL || (r / 64) % 2 == 1)
+        .collect();
+    let n_auto = list.iter().filter(|&&r| r as usize >= MANUAL).count();
+    let stride = moment_stride(n_auto);
+    assert_eq!(stride, 2, "{n_auto} candidates");
+    assert!(
+        list.iter()
+            .all(|&r| (r as usize) < MANUAL || !in_sample(r as usize, stride))
+    );
+    let bounds = (
+        BlockBounds::build(&f.whole.0, &f.whole.1),
+        BlockBounds::build(&f.legs.0, &f.legs.1),
+    );
+    let ranges = ranges_of(&list);
+    for q in ["walk left arm", "kick"] {
+        let want = reference(&f, q, &list, &params, 10);
+        for b in [None, Some(&bounds)] {
+            let input = bounded_input(
+                &f,
+                RowSet::Ranges(&ranges),
+                Some(&index),
+                &f.map,
+                Some(&runs),
+                &syn,
+                b,
+            );
+            let got = rank::rank(q, &input, &params, 10).unwrap().hits;
+            let rows = |v: &[Hit]| v.iter().map(|h| h.row).collect::<Vec<_>>();
+            assert_eq!(rows(&got), rows(&want), "{q}");
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    (g.score - w.score).abs() <= 1e-5 * w.score.abs().max(1.0),
+                    "{q}: {} vs {}",
+                    g.score,
+                    w.score
+                );
+            }
+        }
+    }
+}
