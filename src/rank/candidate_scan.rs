@@ -160,7 +160,7 @@ impl Moments {
     }
 
     /// [`Moments::add`] of the rows among `first..first + scores.len()` in
-    /// the sample of `stride` ([`moment_stride`]).
+    /// the sample of `stride` ([`super::block_skip::moment_stride`]).
     fn add_sample(&mut self, first: usize, scores: &[f32], stride: usize) {
         let mut a = 0;
         while a < scores.len() {
@@ -204,9 +204,11 @@ impl Moments {
 pub(super) struct Pass {
     /// The best rows by score, at most the number asked for, in rank order.
     pub top: Vec<Hit>,
-    /// The best score of the rows not in `top` (`None`: every row is there).
+    /// The best score of the rows not in `top`, or an upper bound of it when
+    /// blocks were skipped (`None`: every row is there).
     pub best_rejected: Option<f32>,
-    /// Moments of every scored row's score.
+    /// Moments of the scores of the rows in the pass's moments sample (every
+    /// scored row when no sample was asked for).
     pub moments: Moments,
     /// Rows scored (the others' blocks were turned away by their bounds).
     pub scored: usize,
@@ -227,11 +229,11 @@ impl<'a> CandidateScorer<'a> {
     ///
     /// `moments`: `None` when no moment is needed; `Some(stride)`: the moments
     /// of the rows in every `stride`-th block of [`BOUND_ROWS`] ranked rows
-    /// ([`moment_stride`]; 1: every row). A block of [`BOUND_ROWS`] rows outside
-    /// that sample whose score bound (every read part's [`FusedPart::bound`])
-    /// cannot enter the top goes unscored. The top k are the same either way;
-    /// the best rejected score is then an upper bound of the rest's (a skipped
-    /// block counts with its bound).
+    /// ([`super::block_skip::moment_stride`]; 1: every row). A block of
+    /// [`BOUND_ROWS`] rows outside that sample whose score bound (every read
+    /// part's [`FusedPart::bound`]) cannot enter the top goes unscored. The top
+    /// k are the same either way; the best rejected score is then an upper
+    /// bound of the rest's (a skipped block counts with its bound).
     pub(super) fn pass(
         &self,
         ranges: &[Range<u32>],
