@@ -183,20 +183,9 @@ fn reference(
         .collect()
 }
 
-/// The ranking's input over the fixture's rows.
+/// The ranking's input over the fixture's rows (`bounds`: both parts' block
+/// bounds, or none).
 fn input<'a>(
-    f: &'a Fixture,
-    allowed: RowSet<'a>,
-    index: Option<&'a RowIndex>,
-    map: &'a [u32],
-    runs: Option<&'a [u32]>,
-    synonyms: &'a Synonyms,
-) -> RankInput<'a> {
-    bounded_input(f, allowed, index, map, runs, synonyms, None)
-}
-
-/// [`input`] with both parts' block bounds.
-fn bounded_input<'a>(
     f: &'a Fixture,
     allowed: RowSet<'a>,
     index: Option<&'a RowIndex>,
@@ -293,7 +282,7 @@ fn fused_pass_equals_the_previous_ranking() {
                             };
                             // The map's runs known or not: the same bits.
                             for r in [None, Some(&runs[..])] {
-                                let input = input(&f, allowed, ix, &f.map, r, &syn);
+                                let input = input(&f, allowed, ix, &f.map, r, &syn, None);
                                 got_all.push(rank::rank(q, &input, &params, top).unwrap().hits);
                             }
                         }
@@ -350,13 +339,13 @@ fn bad_filters_and_row_maps_are_errors() {
         RowSet::Ranges(&past),
         RowSet::Ranges(&overlapping),
     ] {
-        let input = input(&f, allowed, None, &f.map, None, &syn);
+        let input = input(&f, allowed, None, &f.map, None, &syn, None);
         assert!(
             rank::rank("kick", &input, &params, 5).is_err(),
             "{allowed:?}"
         );
     }
-    let input = input(&f, RowSet::All, None, &bad_map, None, &syn);
+    let input = input(&f, RowSet::All, None, &bad_map, None, &syn, None);
     assert!(rank::rank("kick", &input, &params, 5).is_err());
 }
 
@@ -401,9 +390,10 @@ fn block_bounds_skip_rows_and_keep_the_ranking() {
                         &f.map,
                         Some(&runs),
                         &syn,
+                        None,
                     );
                     let want = rank::rank(q, &plain, &params, top).unwrap();
-                    let b = bounded_input(
+                    let b = input(
                         &f,
                         RowSet::Ranges(&ranges),
                         Some(&index),
@@ -472,7 +462,7 @@ fn a_filter_that_misses_the_moments_sample_falls_back_to_every_row() {
     for q in ["walk left arm", "kick"] {
         let want = reference(&f, q, &list, &params, 10);
         for b in [None, Some(&bounds)] {
-            let input = bounded_input(
+            let input = input(
                 &f,
                 RowSet::Ranges(&ranges),
                 Some(&index),

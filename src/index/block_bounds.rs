@@ -206,15 +206,6 @@ impl BlockBounds {
         self.rows
     }
 
-    /// Bytes held.
-    pub fn memory_bytes(&self) -> usize {
-        self.modes
-            .iter()
-            .flatten()
-            .map(|m| m.ratio.len() * 4 + m.cols.iter().map(|c| c.max.len() * 12).sum::<usize>())
-            .sum()
-    }
-
     /// The bounds of `scorer`'s T-normed column scan, when it reads this
     /// dictionary's columns and statistics with the kernel's Z-norm constants
     /// (`None` otherwise: no T-norm, a sub-query ranking, another dictionary).
@@ -297,12 +288,10 @@ impl ScanBound<'_> {
         out[0]
     }
 
-    /// [`ScanBound::upper`] of every block, in parallel.
+    /// [`ScanBound::upper`] of every block.
     pub fn upper_all(&self) -> Vec<f32> {
         let mut out = vec![0.0f32; self.blocks()];
-        out.par_chunks_mut(STEP)
-            .enumerate()
-            .for_each(|(c, o)| self.upper_into(c * STEP, o));
+        self.upper_range(0, &mut out);
         out
     }
 

@@ -7,7 +7,9 @@
 //! when the block bounds show that almost none can reach the top. Above
 //! `2 x` [`MOMENT_SAMPLE`] candidates the moments are those of a fixed
 //! systematic sample of at least [`MOMENT_SAMPLE`] rows: every
-//! [`moment_stride`]-th group of [`SAMPLE_ROWS`] ranked rows. It does not
+//! [`moment_stride`]-th block of [`BOUND_ROWS`] ranked rows (a piece is in
+//! the sample or not; groups of 32 and 16 rows, which split the pieces, were
+//! measured slower). It does not
 //! depend on the threads or the bounds, and every row outside it may be
 //! skipped. Neighbouring candidates (cuts of one take) score alike, so the
 //! sample is worth fewer rows than it holds: at 10^6 candidates (stride 15,
@@ -28,15 +30,11 @@ pub(super) const RUN: usize = 512;
 /// `2k` rows per chunk).
 pub(super) const SEED_MAX_K: usize = 4096;
 
-/// Consecutive ranked rows in one group of the moments' sample (one block of
-/// the bounds: smaller groups split the pieces, measured slower).
-pub const SAMPLE_ROWS: usize = BOUND_ROWS;
-
 /// Rows the moments' sample holds at least (when the candidates number
 /// `2 x` this or more; below, every row is in it).
 pub const MOMENT_SAMPLE: usize = 1 << 16;
 
-/// The sample of `n` candidates: every `stride`-th group of [`SAMPLE_ROWS`]
+/// The sample of `n` candidates: every `stride`-th block of [`BOUND_ROWS`]
 /// ranked rows (1: every row).
 pub fn moment_stride(n: usize) -> usize {
     (n / MOMENT_SAMPLE).max(1)
@@ -45,7 +43,7 @@ pub fn moment_stride(n: usize) -> usize {
 /// Whether ranked row `row` is in the sample of `stride`.
 #[inline]
 pub fn in_sample(row: usize, stride: usize) -> bool {
-    stride <= 1 || (row / SAMPLE_ROWS).is_multiple_of(stride)
+    stride <= 1 || (row / BOUND_ROWS).is_multiple_of(stride)
 }
 
 /// What a pass may skip and which rows its moments take.
@@ -58,8 +56,7 @@ pub(super) struct PassPlan<'b, 'a> {
 }
 
 /// Ranked rows `start..end` (within one [`BOUND_ROWS`]-aligned block of ranked
-/// rows, one block of the pass, and all in the moments' sample or none) and
-/// an upper bound of their scores.
+/// rows and one block of the pass) and an upper bound of their scores.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Piece {
     pub start: u32,
@@ -113,23 +110,12 @@ pub(super) fn plan_block(
         } else {
             (ub as f32).next_up()
         };
-        // Split where the sample starts or ends (groups of SAMPLE_ROWS).
-        let mut c = a;
-        while c < b {
-            let sample = in_sample(s + c, pp.stride);
-            let mut d = c;
-            while d < b && in_sample(s + d, pp.stride) == sample {
-                d = ((s + d) / SAMPLE_ROWS + 1) * SAMPLE_ROWS - s;
-            }
-            let d = d.min(b);
-            out.push(Piece {
-                start: (s + c) as u32,
-                end: (s + d) as u32,
-                ub,
-                sample,
-            });
-            c = d;
-        }
+        out.push(Piece {
+            start: (s + a) as u32,
+            end: (s + b) as u32,
+            ub,
+            sample: in_sample(s + a, pp.stride),
+        });
         a = b;
     }
 }

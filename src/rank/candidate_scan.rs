@@ -18,7 +18,7 @@
 //! summed in listed order from 0, then the duration prior subtracted), so the
 //! scores are those of scoring every row into vectors first.
 
-use super::block_skip::{PassPlan, Piece, RUN, SAMPLE_ROWS, SEED_MAX_K, in_sample, plan_block};
+use super::block_skip::{PassPlan, Piece, RUN, SEED_MAX_K, in_sample, plan_block};
 use super::ranker::{ordered_score, rank_key};
 use super::rows::RowInfo;
 use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
@@ -165,7 +165,7 @@ impl Moments {
         let mut a = 0;
         while a < scores.len() {
             let r = first + a;
-            let b = ((r / SAMPLE_ROWS + 1) * SAMPLE_ROWS - first).min(scores.len());
+            let b = ((r / BOUND_ROWS + 1) * BOUND_ROWS - first).min(scores.len());
             if in_sample(r, stride) {
                 self.add(r, &scores[a..b]);
             }
