@@ -472,6 +472,25 @@ fn a_panicking_handler_is_a_500_and_the_server_stays_up() {
     assert_eq!(get(s.addr, "/api/search?q=walk+left").status, 200);
 }
 
+/// A word search panicking in its lane is a 500, and the lanes go on: more
+/// panics than there are lanes, each followed by a search that answers.
+#[test]
+fn a_panicking_search_is_a_500_and_its_lane_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained(dir.path());
+    let s = serve_with(&db, &[], &[("BUYOFU_FAILPOINT", "serve-search-panic=7")]);
+    let lanes = get(s.addr, "/api/status").json()["search_lanes"]
+        .as_u64()
+        .expect("search_lanes");
+    assert!(lanes >= 1);
+    for _ in 0..lanes + 2 {
+        assert_error(s.addr, "/api/search?q=walk+left&top=7", 500, "panic");
+        let r = get(s.addr, "/api/search?q=walk+left&top=5");
+        assert_eq!(r.status, 200, "{}", r.text());
+        assert_eq!(r.json()["hits"].as_array().map(Vec::len), Some(5));
+    }
+}
+
 /// "More like this" loads the part's gallery once per committed state and
 /// answers later queries from it, exactly as the CLI answers them; after
 /// another process commits, the next query loads the new state's gallery and

@@ -24,3 +24,9 @@ pub const MAX_FPS: f64 = 1000.0;
 pub const CONNECTIONS: usize = 4;
 /// Most async worker threads.
 pub const WORKERS: usize = 4;
+/// Most search lanes (one per core up to this; see [`super::lanes`]).
+pub const LANES: usize = 4;
+/// Most word searches queued or running at once; one more is answered 503.
+/// At about 2 ms a search on one core, a full queue on two cores waits about
+/// a quarter of a second.
+pub const MAX_QUEUED_SEARCHES: usize = 256;

@@ -16,6 +16,7 @@
 
 pub mod error;
 pub mod frames;
+pub mod lanes;
 pub mod limits;
 pub mod page;
 pub mod params;
@@ -92,7 +93,7 @@ pub fn bind(opts: &ServeOptions) -> Result<Bound, ServeError> {
             opts.db.clone(),
             limits::CONNECTIONS,
             opts.request_timeout,
-        )),
+        )?),
     })
 }
 

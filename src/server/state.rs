@@ -10,6 +10,7 @@
 //! page starts explaining what to run and works once the data is there.
 
 use super::error::ApiError;
+use super::lanes::{LaneError, Lanes};
 use crate::engine::like::{LikeExample, LikeGallery};
 use crate::engine::vocabulary::Vocabulary;
 use crate::engine::{EngineError, SearchOptions, SearchOutput, Searcher};
@@ -83,12 +84,27 @@ pub struct AppState {
     /// Galleries loaded so far (`/api/status` reports it).
     like_loads: AtomicUsize,
     request_timeout: Duration,
+    /// Where word searches run, in arrival order (see [`super::lanes`]).
+    lanes: Lanes,
 }
 
 impl AppState {
-    /// State over `db` with `connections` pooled connections (at least one).
-    pub fn new(db: PathBuf, connections: usize, request_timeout: Duration) -> Self {
-        AppState {
+    /// State over `db` with `connections` pooled connections (at least one)
+    /// and one search lane per core (at most [`super::limits::LANES`]).
+    /// Fails only when the OS refuses the lanes' threads.
+    pub fn new(
+        db: PathBuf,
+        connections: usize,
+        request_timeout: Duration,
+    ) -> std::io::Result<Self> {
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(2);
+        let lanes = Lanes::new(
+            cores.min(super::limits::LANES),
+            super::limits::MAX_QUEUED_SEARCHES,
+        )?;
+        Ok(AppState {
             db,
             slots: (0..connections.max(1))
                 .map(|_| Mutex::new(Slot::default()))
@@ -98,7 +114,8 @@ impl AppState {
             like: Mutex::new(None),
             like_loads: AtomicUsize::new(0),
             request_timeout,
-        }
+            lanes,
+        })
     }
 
     /// The database file served.
@@ -180,6 +197,33 @@ impl AppState {
             Ok(Err(_)) => Err(ApiError::internal(
                 "the request failed inside the server (a panic); the server goes on",
             )),
+            Ok(Ok(r)) => r,
+        }
+    }
+
+    /// Runs `work` in a search lane (queued behind every search asked
+    /// before it; see [`super::lanes`]), with the same answers as
+    /// [`AppState::blocking`] for a time-out and a panic, and 503 when the
+    /// queue is full.
+    pub async fn in_lane<T: Send + 'static>(
+        self: &Arc<Self>,
+        work: impl FnOnce(&AppState) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let st = Arc::clone(self);
+        let task = self.lanes.run(move || work(&st));
+        match tokio::time::timeout(self.request_timeout, task).await {
+            Err(_) => Err(ApiError::unavailable(format!(
+                "the request took longer than the server's limit of {} ms; try a narrower query",
+                self.request_timeout.as_millis()
+            ))),
+            Ok(Err(LaneError::Full)) => Err(ApiError::unavailable(format!(
+                "the server already has {} searches waiting; try again in a moment",
+                super::limits::MAX_QUEUED_SEARCHES
+            ))),
+            Ok(Err(LaneError::Panicked)) => Err(ApiError::internal(
+                "the request failed inside the server (a panic); the server goes on",
+            )),
+            Ok(Err(LaneError::Closed)) => Err(ApiError::unavailable("the server is stopping")),
             Ok(Ok(r)) => r,
         }
     }
@@ -290,6 +334,11 @@ impl AppState {
             crate::index::refine::DEFAULT_REFINE,
             load_ms,
         )
+    }
+
+    /// How many search lanes answer word searches (one per core).
+    pub fn search_lanes(&self) -> usize {
+        self.lanes.lanes()
     }
 
     /// How many "more like this" galleries were loaded since the start (one

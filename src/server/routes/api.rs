@@ -125,14 +125,28 @@ fn search_options(p: &mut Params) -> Result<SearchOptions, ApiError> {
 /// `search --like ID --json` object: the motion itself left out of its hits).
 pub async fn search(State(st): Shared, RawQuery(raw): RawQuery) -> Answer {
     let (asked, opts) = search_request(raw.as_deref())?;
-    let out = st
-        .blocking(move |s| {
-            s.read(|store, _| match &asked {
-                Asked::Words(q) => Ok(s.search(store, q, &opts)?),
-                Asked::Like(id) => Ok(s.like(store, *id, &opts)?),
-            })
+    // Word searches of the loaded searcher queue in the search lanes (first
+    // come, first served, one core each); "more like this" (a gallery load
+    // of about a second after a commit) and the baseline (it re-trains) keep
+    // a blocking thread of their own, so they never hold a lane.
+    let in_lane =
+        matches!(asked, Asked::Words(_)) && opts.rank.method == crate::rank::Method::Clafic;
+    let work = move |s: &AppState| {
+        // Crash tests of a search lane: `BUYOFU_FAILPOINT=serve-search-panic=TOP`
+        // panics every search asking for that `top`.
+        if failpoint::armed("serve-search-panic") == Some(opts.top as u64) {
+            panic!("failpoint serve-search-panic at top {}", opts.top);
+        }
+        s.read(|store, _| match &asked {
+            Asked::Words(q) => Ok(s.search(store, q, &opts)?),
+            Asked::Like(id) => Ok(s.like(store, *id, &opts)?),
         })
-        .await?;
+    };
+    let out = if in_lane {
+        st.in_lane(work).await?
+    } else {
+        st.blocking(work).await?
+    };
     Ok(Json(out).into_response())
 }
 
@@ -278,12 +292,14 @@ pub async fn status(State(st): Shared, RawQuery(raw): RawQuery) -> Answer {
                 "database": db, "ready": message.is_none(), "message": message,
                 "collections": cols.len(), "takes": takes, "motions": motions,
                 "trained_parts": parts, "like_galleries_loaded": st.like_loads(),
+                "search_lanes": st.search_lanes(),
             })
         }
         Err(e) => serde_json::json!({
             "database": db, "ready": false, "message": e.message,
             "collections": 0, "takes": 0, "motions": 0, "trained_parts": [],
             "like_galleries_loaded": st.like_loads(),
+            "search_lanes": st.search_lanes(),
         }),
     };
     Ok(Json(v).into_response())
