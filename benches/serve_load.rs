@@ -5,7 +5,8 @@
 //! The database is built here: `buyofu synth --performers P --takes T`, import,
 //! train, segment (P, T from BUYOFU_BENCH_PERFORMERS / BUYOFU_BENCH_TAKES,
 //! default 4 and 6: the demo's size), or BUYOFU_BENCH_DB names an existing one.
-//! BUYOFU_BENCH_REQUESTS sets the number of searches (default 96).
+//! BUYOFU_BENCH_REQUESTS sets the number of searches (default 96),
+//! BUYOFU_BENCH_CLIENTS the concurrent clients (default 8, the issue's).
 //!
 //! Run: `cargo bench --bench serve_load`.
 
@@ -23,6 +24,7 @@ use std::net::SocketAddr;
 
 use std::time::Instant;
 
+/// Concurrent clients unless BUYOFU_BENCH_CLIENTS says otherwise.
 const CLIENTS: usize = 8;
 
 fn main() {
@@ -55,17 +57,18 @@ fn main() {
         .collect();
     assert!(!queries.is_empty(), "no trained pairs");
     let requests = env_usize("BUYOFU_BENCH_REQUESTS", 96);
+    let clients = env_usize("BUYOFU_BENCH_CLIENTS", CLIENTS).max(1);
     for q in queries.iter().take(4) {
         let r = http::get(server, &format!("/api/search?q={}", http::enc(q)));
         assert_eq!(r.status, 200, "{}", r.text());
     }
     let t0 = Instant::now();
-    let handles: Vec<_> = (0..CLIENTS)
+    let handles: Vec<_> = (0..clients)
         .map(|c| {
             let queries = queries.clone();
             std::thread::spawn(move || {
                 let mut lat = Vec::new();
-                for i in (c..requests).step_by(CLIENTS) {
+                for i in (c..requests).step_by(clients) {
                     let q = &queries[i % queries.len()];
                     let t = Instant::now();
                     let r = http::get(server, &format!("/api/search?q={}&top=12", http::enc(q)));
@@ -83,7 +86,7 @@ fn main() {
     let wall = t0.elapsed().as_secs_f64();
     lat.sort_by(|a, b| a.total_cmp(b));
     println!(
-        "serve_load: database {} takes, {} motions; {} searches by {CLIENTS} clients in {wall:.2} s ({:.1}/s)",
+        "serve_load: database {} takes, {} motions; {} searches by {clients} clients in {wall:.2} s ({:.1}/s)",
         status["takes"],
         status["motions"],
         lat.len(),

@@ -15,7 +15,12 @@
 //!
 //! Each lane is the one worker of its own rayon pool, so the ranking's
 //! `rayon::join` and parallel iterators run inline on it instead of reaching
-//! for the other lanes' cores.
+//! for the other lanes' cores, and a lane waiting on its own search's join
+//! never picks up another search (in one shared pool a worker waiting for a
+//! stolen half may start a newer search and finish it first). A search that
+//! is alone in the server (nothing queued, no other lane busy) runs on a
+//! pool of one thread per lane instead: a lone user gets every core (at
+//! 10^6 candidates one search took 2.8 ms on one thread, 1.7 ms on two).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -56,6 +61,14 @@ impl Lanes {
         let lanes = lanes.max(1);
         let (tx, rx) = mpsc::channel::<Job>();
         let rx = Arc::new(Mutex::new(rx));
+        let in_flight = Arc::new(AtomicUsize::new(0));
+        let wide = Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(lanes)
+                .thread_name(|k| format!("buyofu-search-wide-{k}"))
+                .build()
+                .map_err(std::io::Error::other)?,
+        );
         let mut pools = Vec::with_capacity(lanes);
         for k in 0..lanes {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -63,7 +76,8 @@ impl Lanes {
                 .thread_name(move |_| format!("buyofu-search-{k}"))
                 .build()
                 .map_err(std::io::Error::other)?;
-            let rx = Arc::clone(&rx);
+            let (rx, in_flight, wide) =
+                (Arc::clone(&rx), Arc::clone(&in_flight), Arc::clone(&wide));
             pool.spawn(move || {
                 loop {
                     // The lock is held only while taking one job: the channel
@@ -73,6 +87,9 @@ impl Lanes {
                         Err(p) => p.into_inner().recv(),
                     };
                     match job {
+                        // Alone in the server (nothing queued, no other lane
+                        // busy): the search may use every core.
+                        Ok(job) if in_flight.load(Ordering::Acquire) <= 1 => wide.install(job),
                         Ok(job) => job(),
                         Err(_) => return,
                     }
@@ -82,7 +99,7 @@ impl Lanes {
         }
         Ok(Lanes {
             sender: Mutex::new(Some(tx)),
-            in_flight: Arc::new(AtomicUsize::new(0)),
+            in_flight,
             capacity: capacity.max(1),
             _pools: pools,
             lanes,
@@ -237,10 +254,25 @@ mod tests {
     }
 
     #[test]
-    fn a_lane_ranks_on_its_own_thread_alone() {
+    fn a_search_alone_uses_every_lane_and_one_among_others_its_own() {
         let lanes = Lanes::new(2, 8).expect("lanes");
         assert_eq!(lanes.lanes(), 2);
-        let threads = block_on(lanes.run(rayon::current_num_threads));
-        assert_eq!(threads, Ok(1));
+        // Alone in the server: the wide pool, one thread per lane.
+        assert_eq!(block_on(lanes.run(rayon::current_num_threads)), Ok(2));
+        // With another search running: its lane's thread alone.
+        let (hold_tx, hold_rx) = mpsc::channel::<()>();
+        let (started_tx, started_rx) = mpsc::channel::<()>();
+        assert!(
+            lanes
+                .submit(move || {
+                    let _ = started_tx.send(());
+                    let _ = hold_rx.recv();
+                })
+                .is_ok()
+        );
+        started_rx.recv().expect("the first search started");
+        assert_eq!(block_on(lanes.run(rayon::current_num_threads)), Ok(1));
+        hold_tx.send(()).expect("release");
+        assert_eq!(settled(&lanes), 0);
     }
 }
