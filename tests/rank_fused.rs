@@ -11,7 +11,7 @@ mod common;
 use buyofu::features::Part;
 use buyofu::index::duration::DurationPrior;
 use buyofu::index::{BlockBounds, Dictionary, Hit, Model};
-use buyofu::rank::block_skip::{in_sample, moment_stride};
+use buyofu::rank::block_skip::{SAMPLE_ROWS, in_sample, moment_stride};
 use buyofu::rank::{
     self, MotionSource, PartIndex, RankInput, RankParams, RowIndex, RowInfo, RowSet, Scorer,
     TrainingSet, ValidRankParams,
@@ -353,8 +353,8 @@ fn bad_filters_and_row_maps_are_errors() {
 /// unscored, and the ranking is the same bits: candidates alone (no moments
 /// needed, so blocks are skipped), candidates with holes, labelled motions
 /// with candidates (standardised per source: every row is scored up to
-/// 131,072 candidates) and every row of 150,000 (the moments from a sample,
-/// and blocks outside it skipped).
+/// 32,768 candidates, above that the moments come from a sample and rows
+/// outside it may be skipped) and every row of 150,000.
 #[test]
 fn block_bounds_skip_rows_and_keep_the_ranking() {
     let params = RankParams::default().check().unwrap();
@@ -411,7 +411,7 @@ fn block_bounds_skip_rows_and_keep_the_ranking() {
                     assert_eq!(bits(&got.hits), bits(&want.hits), "{name} {q} top {top}");
                     assert!(got.scored <= want.scored, "{name} {q}");
                     let n_auto = list.iter().filter(|&&r| r as usize >= MANUAL).count();
-                    if name == "mixed" || (name == "every row" && moment_stride(n_auto) == 1) {
+                    if (name == "mixed" || name == "every row") && moment_stride(n_auto) == 1 {
                         // Standardised per source over every candidate's score.
                         assert_eq!(
                             got.scored, want.scored,
@@ -431,8 +431,9 @@ fn block_bounds_skip_rows_and_keep_the_ranking() {
     assert!(skipping >= 8, "only {skipping} rankings skipped a block");
 }
 
-/// A filter of candidates that misses every block of the moments' sample
-/// (above 131,072 candidates the sample is every `stride`-th block of 64 rows):
+/// A filter of candidates that misses every group of the moments' sample
+/// (from 32,768 candidates the sample is every `stride`-th group of
+/// `SAMPLE_ROWS` rows):
 /// the standardisation falls back to every row's moments, as the reference
 /// computes them, instead of standardising by an empty sample.
 #[test]
@@ -443,13 +444,17 @@ fn a_filter_that_misses_the_moments_sample_falls_back_to_every_row() {
     let f = fixture(41, n);
     let index = RowIndex::new(&f.rows);
     let runs = rank::consecutive_runs(&f.map);
-    // Labelled motions, and the candidates of odd blocks only.
+    // Labelled motions, and the candidates of odd sample groups only.
     let list: Vec<u32> = (0..n as u32)
-        .filter(|&r| (r as usize) < MANUAL || (r / 64) % 2 == 1)
+        .filter(|&r| (r as usize) < MANUAL || (r as usize / SAMPLE_ROWS) % 2 == 1)
         .collect();
     let n_auto = list.iter().filter(|&&r| r as usize >= MANUAL).count();
     let stride = moment_stride(n_auto);
-    assert_eq!(stride, 2, "{n_auto} candidates");
+    // An even stride samples even groups only.
+    assert!(
+        stride > 1 && stride % 2 == 0,
+        "{n_auto} candidates, stride {stride}"
+    );
     assert!(
         list.iter()
             .all(|&r| (r as usize) < MANUAL || !in_sample(r as usize, stride))

@@ -7,16 +7,20 @@
 //! when the block bounds show that almost none can reach the top. Above
 //! `2 x` [`MOMENT_SAMPLE`] candidates the moments are those of a fixed
 //! systematic sample of at least [`MOMENT_SAMPLE`] rows: every
-//! [`moment_stride`]-th block of [`BOUND_ROWS`] ranked rows (a piece is in
-//! the sample or not; groups of 32 and 16 rows, which split the pieces, were
-//! measured slower). It does not
+//! [`moment_stride`]-th group of [`SAMPLE_ROWS`] ranked rows. It does not
 //! depend on the threads or the bounds, and every row outside it may be
-//! skipped. Neighbouring candidates (cuts of one take) score alike, so the
-//! sample is worth fewer rows than it holds: at 10^6 candidates (stride 15,
-//! about 1,040 groups of 64) the 24 queries of the README moved standardised
-//! scores by at most 0.093 against every row's moments, with the same top 10.
-//! Groups of 32 and 16 rows halved that (0.054, 0.037) but cost 0.15-0.35 ms
-//! a query in the fused kernel's calls, a quarter of it; see the README.
+//! skipped. A piece that holds a sampled group is split there, the group
+//! scored and the rest skipped when its bound allows.
+//!
+//! Why these sizes: neighbouring candidates (cuts of one take) score alike,
+//! so a sample is worth about as many rows as it has groups, not rows. At
+//! 10^6 candidates the first sample, 1,040 groups of 64 rows (65,536 rows),
+//! moved standardised scores by up to 0.093-0.110 against every row's
+//! moments; groups of 16 rows at the same row count halved that (0.037) but
+//! scored as many rows. 1,024 groups of 16 rows (16,384 rows) keep the
+//! groups, so about the same error, and score a quarter of the rows: at
+//! 10^6 the sample had been about 45 % of the rows a query scored. See the
+//! README (Serve, Hot query).
 
 use super::candidate_scan::BLOCK;
 use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
@@ -32,9 +36,15 @@ pub(super) const SEED_MAX_K: usize = 4096;
 
 /// Rows the moments' sample holds at least (when the candidates number
 /// `2 x` this or more; below, every row is in it).
-pub const MOMENT_SAMPLE: usize = 1 << 16;
+pub const MOMENT_SAMPLE: usize = 1 << 14;
 
-/// The sample of `n` candidates: every `stride`-th block of [`BOUND_ROWS`]
+/// Ranked rows in one group of the moments' sample (a divisor of
+/// [`BOUND_ROWS`], and a multiple of the fused kernel's 16-row step).
+pub const SAMPLE_ROWS: usize = 64;
+
+const _: () = assert!(BOUND_ROWS.is_multiple_of(SAMPLE_ROWS));
+
+/// The sample of `n` candidates: every `stride`-th group of [`SAMPLE_ROWS`]
 /// ranked rows (1: every row).
 pub fn moment_stride(n: usize) -> usize {
     (n / MOMENT_SAMPLE).max(1)
@@ -43,7 +53,7 @@ pub fn moment_stride(n: usize) -> usize {
 /// Whether ranked row `row` is in the sample of `stride`.
 #[inline]
 pub fn in_sample(row: usize, stride: usize) -> bool {
-    stride <= 1 || (row / BOUND_ROWS).is_multiple_of(stride)
+    stride <= 1 || (row / SAMPLE_ROWS).is_multiple_of(stride)
 }
 
 /// What a pass may skip and which rows its moments take.
@@ -110,12 +120,23 @@ pub(super) fn plan_block(
         } else {
             (ub as f32).next_up()
         };
-        out.push(Piece {
-            start: (s + a) as u32,
-            end: (s + b) as u32,
-            ub,
-            sample: in_sample(s + a, pp.stride),
-        });
+        // Split where the sample starts or ends (only with a sample: else
+        // every row is in it, one piece).
+        let mut c = a;
+        while c < b {
+            let sample = in_sample(s + c, pp.stride);
+            let mut d = c;
+            while d < b && in_sample(s + d, pp.stride) == sample {
+                d = (((s + d) / SAMPLE_ROWS + 1) * SAMPLE_ROWS - s).min(b);
+            }
+            out.push(Piece {
+                start: (s + c) as u32,
+                end: (s + d) as u32,
+                ub,
+                sample,
+            });
+            c = d;
+        }
         a = b;
     }
 }

@@ -18,7 +18,7 @@
 //! summed in listed order from 0, then the duration prior subtracted), so the
 //! scores are those of scoring every row into vectors first.
 
-use super::block_skip::{PassPlan, Piece, RUN, SEED_MAX_K, in_sample, plan_block};
+use super::block_skip::{PassPlan, Piece, RUN, SAMPLE_ROWS, SEED_MAX_K, in_sample, plan_block};
 use super::ranker::{ordered_score, rank_key};
 use super::rows::RowInfo;
 use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
@@ -165,7 +165,7 @@ impl Moments {
         let mut a = 0;
         while a < scores.len() {
             let r = first + a;
-            let b = ((r / BOUND_ROWS + 1) * BOUND_ROWS - first).min(scores.len());
+            let b = ((r / SAMPLE_ROWS + 1) * SAMPLE_ROWS - first).min(scores.len());
             if in_sample(r, stride) {
                 self.add(r, &scores[a..b]);
             }
@@ -228,9 +228,9 @@ impl<'a> CandidateScorer<'a> {
     /// order: the result does not depend on the number of threads.
     ///
     /// `moments`: `None` when no moment is needed; `Some(stride)`: the moments
-    /// of the rows in every `stride`-th block of [`BOUND_ROWS`] ranked rows
+    /// of the rows in every `stride`-th group of [`SAMPLE_ROWS`] ranked rows
     /// ([`super::block_skip::moment_stride`]; 1: every row). A block of
-    /// [`BOUND_ROWS`] rows outside that sample whose score bound (every read
+    /// [`BOUND_ROWS`] rows (or its part outside that sample) whose score bound (every read
     /// part's [`FusedPart::bound`]) cannot enter the top goes unscored. The top
     /// k are the same either way; the best rejected score is then an upper
     /// bound of the rest's (a skipped block counts with its bound).

@@ -10,7 +10,7 @@
 //!   and how automatic candidates are scored (the parts of [`Fusion`] without
 //!   sub-query ranking, minus the [`DurationPrior`](crate::index::duration::DurationPrior));
 //! - the per-source standardisation when both kinds are searched together
-//!   (candidates' moments from a fixed sample above 131,072 of them, [`block_skip`]);
+//!   (candidates' moments from a fixed sample from 32,768 of them, [`block_skip`]);
 //! - temporal suppression of near-copy candidates.
 //!
 //! Layering: below `eval`, `store` and `engine`; above `index` and `segment`.
