@@ -452,7 +452,7 @@ fn a_filter_that_misses_the_moments_sample_falls_back_to_every_row() {
     let stride = moment_stride(n_auto);
     // An even stride samples even groups only.
     assert!(
-        stride > 1 && stride % 2 == 0,
+        stride > 1 && stride.is_multiple_of(2),
         "{n_auto} candidates, stride {stride}"
     );
     assert!(
