@@ -370,7 +370,11 @@ impl<'a> CandidateScorer<'a> {
     /// again in order by their chunk, so any row below them is beaten k times.
     /// The rest of the pass then skips from its first block on.
     fn seed(&self, plan: &[Piece], k: usize, shared: &SharedBound) -> Result<(), BadMap> {
-        if k == 0 || k > SEED_MAX_K || plan.is_empty() {
+        // A bound already shared (a chunk scored before this one) is the k-th
+        // of every row scored so far, which a seed of this chunk's best
+        // pieces seldom beats: with one thread every chunk after the first
+        // had seeded for nothing.
+        if k == 0 || k > SEED_MAX_K || plan.is_empty() || shared.0.load(Ordering::Relaxed) != 0 {
             return Ok(());
         }
         let want = (2 * k).div_ceil(BOUND_ROWS).max(4).min(plan.len());
