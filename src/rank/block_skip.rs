@@ -40,7 +40,7 @@ pub const MOMENT_SAMPLE: usize = 1 << 14;
 
 /// Ranked rows in one group of the moments' sample (a divisor of
 /// [`BOUND_ROWS`], and a multiple of the fused kernel's 16-row step).
-pub const SAMPLE_ROWS: usize = 64;
+pub const SAMPLE_ROWS: usize = 16;
 
 const _: () = assert!(BOUND_ROWS.is_multiple_of(SAMPLE_ROWS));
 
