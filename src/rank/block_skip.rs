@@ -15,12 +15,13 @@
 //! Why these sizes: neighbouring candidates (cuts of one take) score alike,
 //! so a sample is worth about as many rows as it has groups, not rows. At
 //! 10^6 candidates the first sample, 1,040 groups of 64 rows (65,536 rows),
-//! moved standardised scores by up to 0.093-0.110 against every row's
-//! moments; groups of 16 rows at the same row count halved that (0.037) but
-//! scored as many rows. 1,024 groups of 16 rows (16,384 rows) keep the
-//! groups, so about the same error, and score a quarter of the rows: at
-//! 10^6 the sample had been about 45 % of the rows a query scored. See the
-//! README (Serve, Hot query).
+//! moved the top hit's standardised score by 0.038 on average (at most
+//! 0.110) against every row's moments, over 49 queries. 1,024 groups of 16
+//! rows (16,384 rows) keep the groups and so about the error (0.039, at most
+//! 0.143) with a quarter of the rows; 256 blocks of 64 rows, the same rows in
+//! a quarter of the groups, moved it by up to 0.236. At 10^6 the first
+//! sample had been about 45 % of the rows a query scored. See the README
+//! (Serve, Hot query).
 
 use super::candidate_scan::BLOCK;
 use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
