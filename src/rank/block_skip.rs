@@ -121,8 +121,18 @@ pub(super) fn plan_block(
         } else {
             (ub as f32).next_up()
         };
-        // Split where the sample starts or ends (only with a sample: else
-        // every row is in it, one piece).
+        // Split where the sample starts or ends (with no sample, every row
+        // is in it: one piece).
+        if pp.stride <= 1 {
+            out.push(Piece {
+                start: (s + a) as u32,
+                end: (s + b) as u32,
+                ub,
+                sample: true,
+            });
+            a = b;
+            continue;
+        }
         let mut c = a;
         while c < b {
             let sample = in_sample(s + c, pp.stride);

@@ -374,7 +374,7 @@ impl<'a> CandidateScorer<'a> {
         // of every row scored so far, which a seed of this chunk's best
         // pieces seldom beats: with one thread every chunk after the first
         // had seeded for nothing.
-        if k == 0 || k > SEED_MAX_K || plan.is_empty() || shared.0.load(Ordering::Relaxed) != 0 {
+        if k == 0 || k > SEED_MAX_K || plan.is_empty() || shared.is_set() {
             return Ok(());
         }
         let want = (2 * k).div_ceil(BOUND_ROWS).max(4).min(plan.len());
@@ -587,6 +587,13 @@ struct Top<'s> {
 /// top k are the exact k best and its best rejected score the best of the rest.
 #[derive(Debug, Default)]
 struct SharedBound(AtomicU32);
+
+impl SharedBound {
+    /// Whether a chunk has shared a bound yet (0: none, every row enters).
+    fn is_set(&self) -> bool {
+        self.0.load(Ordering::Relaxed) != 0
+    }
+}
 
 impl Top<'_> {
     fn new(k: usize) -> Self {

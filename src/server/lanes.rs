@@ -8,10 +8,9 @@
 //! next was left to the OS scheduler and the work stealer, and the slowest
 //! requests were not the dearest queries (every one of the 16 bench queries
 //! had a median of 6-10 ms and a maximum of 20-52 ms). Splitting one search
-//! across cores also buys little when every core already has a search (one
-//! search: 1.86 ms on two threads, 1.87-1.95 ms on one). So a search waits
-//! in one first-in first-out queue, and a lane ranks it on one thread: its
-//! latency is the searches ahead of it plus its own.
+//! across cores buys nothing when every core already has a search. So a
+//! search waits in one first-in first-out queue, and a lane ranks it on one
+//! thread: its latency is the searches ahead of it plus its own.
 //!
 //! Each lane is the one worker of its own rayon pool, so the ranking's
 //! `rayon::join` and parallel iterators run inline on it instead of reaching

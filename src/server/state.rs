@@ -71,6 +71,11 @@ fn file_id(path: &Path) -> Option<(u64, u64)> {
     }
 }
 
+/// The answer to a request whose handler panicked (the server goes on).
+fn panicked() -> ApiError {
+    ApiError::internal("the request failed inside the server (a panic); the server goes on")
+}
+
 /// Shared by every handler.
 #[derive(Debug)]
 pub struct AppState {
@@ -190,15 +195,18 @@ impl AppState {
         let st = Arc::clone(self);
         let task = tokio::task::spawn_blocking(move || work(&st));
         match tokio::time::timeout(self.request_timeout, task).await {
-            Err(_) => Err(ApiError::unavailable(format!(
-                "the request took longer than the server's limit of {} ms; try a narrower query",
-                self.request_timeout.as_millis()
-            ))),
-            Ok(Err(_)) => Err(ApiError::internal(
-                "the request failed inside the server (a panic); the server goes on",
-            )),
+            Err(_) => Err(self.over_time()),
+            Ok(Err(_)) => Err(panicked()),
             Ok(Ok(r)) => r,
         }
+    }
+
+    /// The answer to a request that took longer than the time limit.
+    fn over_time(&self) -> ApiError {
+        ApiError::unavailable(format!(
+            "the request took longer than the server's limit of {} ms; try a narrower query",
+            self.request_timeout.as_millis()
+        ))
     }
 
     /// Runs `work` in a search lane (queued behind every search asked
@@ -212,17 +220,12 @@ impl AppState {
         let st = Arc::clone(self);
         let task = self.lanes.run(move || work(&st));
         match tokio::time::timeout(self.request_timeout, task).await {
-            Err(_) => Err(ApiError::unavailable(format!(
-                "the request took longer than the server's limit of {} ms; try a narrower query",
-                self.request_timeout.as_millis()
-            ))),
+            Err(_) => Err(self.over_time()),
             Ok(Err(LaneError::Full)) => Err(ApiError::unavailable(format!(
                 "the server already has {} searches waiting; try again in a moment",
                 super::limits::MAX_QUEUED_SEARCHES
             ))),
-            Ok(Err(LaneError::Panicked)) => Err(ApiError::internal(
-                "the request failed inside the server (a panic); the server goes on",
-            )),
+            Ok(Err(LaneError::Panicked)) => Err(panicked()),
             Ok(Err(LaneError::Closed)) => Err(ApiError::unavailable("the server is stopping")),
             Ok(Ok(r)) => r,
         }
