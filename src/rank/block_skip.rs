@@ -64,6 +64,10 @@ pub(super) struct PassPlan<'b, 'a> {
     pub bounds: Option<&'b [&'b ScanBound<'a>]>,
     /// The moments' sample ([`moment_stride`]); 0: no moment is needed.
     pub stride: usize,
+    /// The sample's rows are scored (and offered to the top) by a pass of
+    /// their own, in row order and from memory they alone occupy: this pass
+    /// leaves them out and takes no moments.
+    pub sample_apart: bool,
 }
 
 /// Ranked rows `start..end` (within one [`BOUND_ROWS`]-aligned block of ranked
@@ -101,6 +105,15 @@ pub(super) fn plan_block(
             b.upper_range(lo, &mut scratch[i * width..i * width + hi - lo + 1]);
         }
     }
+    // The first sampled group at or after the block's first row: one division
+    // a block, then a step of `stride` groups (a sampled group is never next
+    // to another when `stride > 1`, so each is a piece of its own).
+    let stride = pp.stride;
+    let mut next_sample = if stride > 1 {
+        (s / SAMPLE_ROWS).div_ceil(stride) * stride
+    } else {
+        0
+    };
     let mut a = 0;
     while a < len {
         let b = (((s + a) / BOUND_ROWS + 1) * BOUND_ROWS - s).min(len);
@@ -109,10 +122,12 @@ pub(super) fn plan_block(
             let lo = p.first / BOUND_ROWS;
             let x = (p.first + a) / BOUND_ROWS - lo;
             let y = (p.first + b - 1) / BOUND_ROWS - lo;
-            let m = scratch[i * width + x..=i * width + y]
-                .iter()
-                .copied()
-                .fold(f32::NEG_INFINITY, f32::max) as f64;
+            // A piece of at most BOUND_ROWS rows meets one or two of the part's blocks.
+            let mut m = f32::NEG_INFINITY;
+            for &v in &scratch[i * width + x..=i * width + y] {
+                m = m.max(v);
+            }
+            let m = m as f64;
             sum += if fused { p.weight as f64 * m } else { m };
         }
         let ub = sum + 1e-6 * sum.abs();
@@ -123,7 +138,7 @@ pub(super) fn plan_block(
         };
         // Split where the sample starts or ends (with no sample, every row
         // is in it: one piece).
-        if pp.stride <= 1 {
+        if stride <= 1 {
             out.push(Piece {
                 start: (s + a) as u32,
                 end: (s + b) as u32,
@@ -133,21 +148,86 @@ pub(super) fn plan_block(
             a = b;
             continue;
         }
-        let mut c = a;
-        while c < b {
-            let sample = in_sample(s + c, pp.stride);
-            let mut d = c;
-            while d < b && in_sample(s + d, pp.stride) == sample {
-                d = (((s + d) / SAMPLE_ROWS + 1) * SAMPLE_ROWS - s).min(b);
-            }
+        split_at_sample(s + a, s + b, stride, &mut next_sample, |c, d, sample| {
             out.push(Piece {
-                start: (s + c) as u32,
-                end: (s + d) as u32,
+                start: c as u32,
+                end: d as u32,
                 ub,
                 sample,
-            });
+            })
+        });
+        a = b;
+    }
+}
+
+/// Cuts ranked rows `start..end` where the sample of `stride` (> 1) starts or
+/// ends, calling `piece(a, b, sampled)` for each part in order. `next` is the
+/// first sampled group at or after some earlier row of the same ascending
+/// walk (it only moves forward, so a block needs one division, not one a
+/// group): each sampled group is a piece of its own, since two never touch.
+#[inline]
+fn split_at_sample(
+    start: usize,
+    end: usize,
+    stride: usize,
+    next: &mut usize,
+    mut piece: impl FnMut(usize, usize, bool),
+) {
+    let mut c = start;
+    while c < end {
+        let g = c / SAMPLE_ROWS;
+        while *next < g {
+            *next += stride;
+        }
+        let (d, sample) = if *next == g {
+            (((g + 1) * SAMPLE_ROWS).min(end), true)
+        } else {
+            ((*next * SAMPLE_ROWS).min(end), false)
+        };
+        piece(c, d, sample);
+        c = d;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The group-by-group walk with [`in_sample`] that [`split_at_sample`] replaced.
+    fn reference(start: usize, end: usize, stride: usize) -> Vec<(usize, usize, bool)> {
+        let mut out = Vec::new();
+        let mut c = start;
+        while c < end {
+            let sample = in_sample(c, stride);
+            let mut d = c;
+            while d < end && in_sample(d, stride) == sample {
+                d = ((d / SAMPLE_ROWS + 1) * SAMPLE_ROWS).min(end);
+            }
+            out.push((c, d, sample));
             c = d;
         }
-        a = b;
+        out
+    }
+
+    proptest! {
+        /// Regression test for the per-group division of the pass's plan
+        /// (`split_at_sample_equals_the_group_walk`): the same pieces, for
+        /// walks of several consecutive ranges as a block's pieces make them.
+        #[test]
+        fn split_at_sample_equals_the_group_walk(
+            first in 0usize..200_000,
+            lens in proptest::collection::vec(0usize..300, 1..12),
+            stride in 2usize..80,
+        ) {
+            let mut next = (first / SAMPLE_ROWS).div_ceil(stride) * stride;
+            let mut s = first;
+            for len in lens {
+                let mut got = Vec::new();
+                split_at_sample(s, s + len, stride, &mut next, |a, b, x| got.push((a, b, x)));
+                prop_assert_eq!(got, reference(s, s + len, stride));
+                s += len;
+            }
+        }
     }
 }

@@ -20,7 +20,7 @@
 
 use super::block_skip::{PassPlan, Piece, RUN, SAMPLE_ROWS, SEED_MAX_K, in_sample, plan_block};
 use super::ranker::{ordered_score, rank_key};
-use super::rows::RowInfo;
+use super::rows::{RowIndex, RowInfo};
 use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
 use crate::index::duration::{DurationPrior, ln_seconds};
 use crate::index::query::{Hit, RowScorer};
@@ -74,6 +74,8 @@ pub(super) struct CandidateScorer<'a> {
     pub rows: &'a [RowInfo],
     /// Each row's [`ln_seconds`], precomputed.
     pub ln_seconds: Option<&'a [f32]>,
+    /// The rows' precomputed index (their takes as runs), when there is one.
+    pub index: Option<&'a RowIndex>,
 }
 
 /// Sum and sum of squares of scores in f64, in [`LANES`] accumulators by row
@@ -112,6 +114,7 @@ impl Moments {
         block: &FusedBlock<'p, 's, 'a>,
         pieces: &[Piece],
         sampled: bool,
+        apart: bool,
         sub_parts: &mut Vec<BlockPart<'s, 'a>>,
         top: &mut Top,
     ) -> usize {
@@ -135,7 +138,20 @@ impl Moments {
         for piece in pieces {
             let a = piece.start as usize - block.first;
             let b = piece.end as usize - block.first;
+            if piece.sample && apart {
+                // Scored and offered by the sample's own pass.
+                flush(&mut run, run_sample, top);
+                run = b..b;
+                continue;
+            }
             let keep = piece.sample && sampled;
+            if !keep && top.floor().is_some_and(|f| ordered_score(piece.ub) < f) {
+                // Below the suppression floor: not needed, and not a rejection.
+                flush(&mut run, run_sample, top);
+                top.prune(ordered_score(piece.ub));
+                run = b..b;
+                continue;
+            }
             if !keep
                 && top
                     .bound()
@@ -212,6 +228,32 @@ pub(super) struct Pass {
     pub moments: Moments,
     /// Rows scored (the others' blocks were turned away by their bounds).
     pub scored: usize,
+    /// With a suppression floor ([`Diverse`]): an upper bound of the scores of
+    /// the rows left out below it (`None`: none was). Those rows are not in
+    /// `top` and not counted in `best_rejected`.
+    pub pruned: Option<f32>,
+}
+
+/// What a ranking that suppresses near-copies needs of the pass: its first
+/// `n` survivors ([`crate::segment::suppress_overlaps`] keeps a candidate
+/// unless a better one of the same take overlaps it).
+///
+/// Why a floor: the best candidate of a take always survives, so once `n`
+/// different takes each have a row scoring at least `f`, the `n`-th survivor
+/// scores at least `f` too, and a row below `f` can neither be among the
+/// first `n` nor suppress one of them (only better rows suppress). Blocks
+/// whose bound is below the floor are left out. The floor is the `n`-th best
+/// of the takes' best scores seen so far, shared by the pass's chunks; the
+/// caller checks that the rows it keeps rank strictly above
+/// [`Pass::pruned`] (the standardisation could tie them) and passes again
+/// without a floor when they do not. Without it the pass had to find the
+/// `20 x top` best rows that suppression looks through.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Diverse<'s> {
+    /// Survivors the caller keeps.
+    pub n: usize,
+    /// The floor as an [`ordered_score`] (0: none yet).
+    pub floor: &'s AtomicU32,
 }
 
 /// Why a pass could not score a row.
@@ -239,6 +281,7 @@ impl<'a> CandidateScorer<'a> {
         ranges: &[Range<u32>],
         k: usize,
         moments: Option<usize>,
+        survivors: Option<usize>,
     ) -> Result<Pass, BadMap> {
         let mut chunks: Vec<Vec<Range<u32>>> = Vec::new();
         let mut last_chunk = usize::MAX;
@@ -258,29 +301,44 @@ impl<'a> CandidateScorer<'a> {
             }
         }
         let shared = SharedBound::default();
+        let floor = AtomicU32::new(0);
+        let diverse = survivors.map(|n| Diverse { n, floor: &floor });
         // Every row's moments: no block may go unscored.
         let bounds = if moments == Some(1) {
             None
         } else {
             self.skip_bounds()
         };
+        let stride = moments.unwrap_or(0);
         let plan = PassPlan {
             bounds: bounds.as_deref(),
-            stride: moments.unwrap_or(0),
+            stride,
+            // Blocks may be skipped, so the sample would be scattered calls
+            // of SAMPLE_ROWS rows among skipped blocks: score it apart.
+            sample_apart: bounds.is_some() && stride > 1,
         };
-        let parts: Vec<Result<(Top, Moments, usize), BadMap>> = if chunks.len() > 1 {
-            chunks
-                .par_iter()
-                .map(|c| self.pass_chunk(c, k, &shared, &plan))
-                .collect()
+        let chunk_pass = || -> Vec<Result<(Top, Moments, usize), BadMap>> {
+            if chunks.len() > 1 {
+                chunks
+                    .par_iter()
+                    .map(|c| self.pass_chunk(c, k, &shared, diverse, &plan))
+                    .collect()
+            } else {
+                chunks
+                    .iter()
+                    .map(|c| self.pass_chunk(c, k, &shared, diverse, &plan))
+                    .collect()
+            }
+        };
+        let (sample, parts) = if plan.sample_apart {
+            let (sample, parts) =
+                rayon::join(|| self.sample_pass(&chunks, k, stride, diverse), chunk_pass);
+            (Some(sample?), parts)
         } else {
-            chunks
-                .iter()
-                .map(|c| self.pass_chunk(c, k, &shared, &plan))
-                .collect()
+            (None, chunk_pass())
         };
         let mut moments = Moments::default();
-        let mut tops = Vec::with_capacity(parts.len());
+        let mut tops = Vec::with_capacity(parts.len() + 1);
         let mut scored = 0;
         for p in parts {
             let (top, m, n) = p?;
@@ -288,7 +346,90 @@ impl<'a> CandidateScorer<'a> {
             scored += n;
             tops.push(top);
         }
+        if let Some((top, m, n)) = sample {
+            moments = m;
+            scored += n;
+            tops.push(top);
+        }
         Ok(Top::merge(tops, k).finish(moments, scored))
+    }
+
+    /// The moments' sample of `chunks` (every `stride`-th group of
+    /// [`SAMPLE_ROWS`] ranked rows, within the ranges), scored and offered to a
+    /// top of its own: each chunk's moments from zero, merged in chunk order,
+    /// with its rows in ascending order, as [`CandidateScorer::pass_chunk`]
+    /// adds them when the sample is not apart (the same bits).
+    ///
+    /// Why apart: inside the pass, each sampled group split its piece in
+    /// three (a division per group to find them, a quarter of the pass's own
+    /// time in `perf`), and the sample's rows had to be scored there even in a
+    /// piece the bounds would skip. Apart, the pieces are cut without a
+    /// division, and the sample's top (every chunk's rows) gives the
+    /// suppression floor ([`Diverse`]) its first takes before the pass starts.
+    fn sample_pass<'s>(
+        &'s self,
+        chunks: &[Vec<Range<u32>>],
+        k: usize,
+        stride: usize,
+        diverse: Option<Diverse<'s>>,
+    ) -> Result<(Top<'s>, Moments, usize), BadMap> {
+        let mut top = Top::diverse(k, diverse, self);
+        let mut total = Moments::default();
+        let mut scored = 0;
+        let prior = self.penalty_prior();
+        let mut parts = Vec::with_capacity(self.parts.len());
+        let mut bufs = vec![vec![0.0f32; SAMPLE_ROWS]; self.parts.len()];
+        let mut fused = [0.0f32; SAMPLE_ROWS];
+        let mut ln_buf = Vec::new();
+        for chunk in chunks {
+            let mut m = Moments::default();
+            for range in chunk {
+                let (start, end) = (range.start as usize, range.end as usize);
+                let mut g = (start / SAMPLE_ROWS).div_ceil(stride) * stride;
+                loop {
+                    let a = (g * SAMPLE_ROWS).max(start);
+                    if a >= end {
+                        break;
+                    }
+                    let b = ((g + 1) * SAMPLE_ROWS).min(end);
+                    let len = b - a;
+                    scored += len;
+                    g += stride;
+                    let ln = self.ln_of(a, b, &mut ln_buf);
+                    if self.read_parts(a, len, &mut parts)? {
+                        let block = FusedBlock {
+                            parts: &parts,
+                            fused: self.fused,
+                            prior,
+                            ln,
+                            first: a,
+                            len,
+                        };
+                        m.add_fused(&block, &mut top);
+                        continue;
+                    }
+                    for (part, buf) in self.parts.iter().zip(bufs.iter_mut()) {
+                        part.score_block(a, &mut buf[..len])?;
+                    }
+                    let out = &mut fused[..len];
+                    if self.fused {
+                        let weighted: Vec<(f32, &[f32])> = self
+                            .parts
+                            .iter()
+                            .zip(&bufs)
+                            .map(|(p, b)| (p.weight, &b[..len]))
+                            .collect();
+                        fuse_block(&weighted, prior, ln, out);
+                    } else {
+                        out.copy_from_slice(&bufs[0][..len]);
+                    }
+                    m.add(a, out);
+                    top.offer_block(a, out);
+                }
+            }
+            total.merge(&m);
+        }
+        Ok((top, total, scored))
     }
 
     /// Each read part's block bounds, when every read part has them and their
@@ -369,7 +510,13 @@ impl<'a> CandidateScorer<'a> {
     /// and raises `shared` to their k-th best score: those rows are scored
     /// again in order by their chunk, so any row below them is beaten k times.
     /// The rest of the pass then skips from its first block on.
-    fn seed(&self, plan: &[Piece], k: usize, shared: &SharedBound) -> Result<(), BadMap> {
+    fn seed<'s>(
+        &'s self,
+        plan: &[Piece],
+        k: usize,
+        shared: &SharedBound,
+        diverse: Option<Diverse<'s>>,
+    ) -> Result<(), BadMap> {
         // A bound already shared (a chunk scored before this one) is the k-th
         // of every row scored so far, which a seed of this chunk's best
         // pieces seldom beats: with one thread every chunk after the first
@@ -380,13 +527,36 @@ impl<'a> CandidateScorer<'a> {
         let want = (2 * k).div_ceil(BOUND_ROWS).max(4).min(plan.len());
         let mut order: Vec<usize> = (0..plan.len()).collect();
         let by_bound = |a: &usize, b: &usize| plan[*b].ub.total_cmp(&plan[*a].ub);
-        order.select_nth_unstable_by(want - 1, by_bound);
-        let mut top = Top::new(k);
+        let chosen = match diverse {
+            None => {
+                order.select_nth_unstable_by(want - 1, by_bound);
+                order.truncate(want);
+                order
+            }
+            // The suppression floor needs `n` takes: the best piece of each of
+            // the takes with the best bounds, twice as many as it needs.
+            Some(d) => {
+                let takes = want.max(2 * d.n);
+                let pool = (4 * takes).min(plan.len());
+                order.select_nth_unstable_by(pool - 1, by_bound);
+                order.truncate(pool);
+                order.sort_unstable_by(by_bound);
+                let mut seen = std::collections::HashSet::new();
+                order.retain(|&i| {
+                    self.rows
+                        .get(plan[i].start as usize)
+                        .is_some_and(|r| seen.insert(r.take))
+                });
+                order.truncate(takes);
+                order
+            }
+        };
+        let mut top = Top::diverse(k, diverse, self);
         let (mut sum, mut sq) = ([0.0f64; LANES], [0.0f64; LANES]);
         let mut parts = Vec::with_capacity(self.parts.len());
         let mut ln_buf = Vec::new();
         let prior = self.penalty_prior();
-        for &i in &order[..want] {
+        for &i in &chosen {
             let (s, e) = (plan[i].start as usize, plan[i].end as usize);
             if !self.read_parts(s, e - s, &mut parts)? {
                 continue;
@@ -418,10 +588,11 @@ impl<'a> CandidateScorer<'a> {
 
     /// One chunk's rows.
     fn pass_chunk<'s>(
-        &self,
+        &'s self,
         ranges: &[Range<u32>],
         k: usize,
         shared: &'s SharedBound,
+        diverse: Option<Diverse<'s>>,
         pp: &PassPlan<'_, '_>,
     ) -> Result<(Top<'s>, Moments, usize), BadMap> {
         // Pieces when a block may be skipped or only a sample adds to the moments.
@@ -431,7 +602,7 @@ impl<'a> CandidateScorer<'a> {
             None
         };
         if let (Some(plan), Some(_)) = (&plan, pp.bounds) {
-            self.seed(plan, k, shared)?;
+            self.seed(plan, k, shared, diverse)?;
         }
         let mut scored = 0;
         let mut next_piece = 0;
@@ -440,7 +611,7 @@ impl<'a> CandidateScorer<'a> {
         let mut ln_buf = Vec::new();
         let mut block_parts: Vec<BlockPart<'_, '_>> = Vec::with_capacity(self.parts.len());
         let mut sub_parts: Vec<BlockPart<'_, '_>> = Vec::with_capacity(self.parts.len());
-        let mut top = Top::new(k);
+        let mut top = Top::diverse(k, diverse, self);
         top.shared = Some(shared);
         let mut moments = Moments::default();
         let prior = self.penalty_prior();
@@ -474,6 +645,7 @@ impl<'a> CandidateScorer<'a> {
                                 &block,
                                 pieces,
                                 pp.stride > 1,
+                                pp.sample_apart,
                                 &mut sub_parts,
                                 &mut top,
                             );
@@ -500,6 +672,21 @@ impl<'a> CandidateScorer<'a> {
                     fuse_block(&weighted, prior, ln, out);
                 } else {
                     out.copy_from_slice(&bufs[0][..len]);
+                }
+                if pp.sample_apart {
+                    // The sample's rows were offered by its own pass.
+                    let mut a = 0;
+                    while a < len {
+                        let r = s + a;
+                        let b = ((r / SAMPLE_ROWS + 1) * SAMPLE_ROWS - s).min(len);
+                        if !in_sample(r, pp.stride) {
+                            top.offer_block(r, &out[a..b]);
+                            scored += b - a;
+                        }
+                        a = b;
+                    }
+                    s = e;
+                    continue;
                 }
                 if pp.stride > 1 {
                     moments.add_sample(s, out, pp.stride);
@@ -577,6 +764,117 @@ struct Top<'s> {
     rejected: Option<u32>,
     /// The pass's bound shared by its chunks (the fused blocks read and raise it).
     shared: Option<&'s SharedBound>,
+    /// Each take's best entrant, for the suppression floor.
+    takes: Option<TakeBests<'s>>,
+    /// Entries of `buf` already noted in `takes`.
+    noted: usize,
+    /// [`ordered_score`] of the best bound of a block left out below the floor.
+    pruned: Option<u32>,
+}
+
+/// The best score of each take among a top's entrants, raising the
+/// suppression floor ([`Diverse`]) to the `n`-th best of them.
+struct TakeBests<'s> {
+    diverse: Diverse<'s>,
+    rows: &'s [RowInfo],
+    index: Option<&'s RowIndex>,
+    best: std::collections::HashMap<i64, u32, TakeHash>,
+    /// The run of rows the last entrant lay in (`start..end`, its take), so
+    /// that entrants of one take, which arrive together, look it up once.
+    run: (u32, u32, i64),
+    scratch: Vec<u32>,
+}
+
+/// A multiplicative hash of a take number (the default SipHash was a tenth
+/// of a query's time in a first version).
+#[derive(Debug, Clone, Copy, Default)]
+struct TakeHash;
+
+impl std::hash::BuildHasher for TakeHash {
+    type Hasher = TakeHasher;
+    fn build_hasher(&self) -> TakeHasher {
+        TakeHasher(0)
+    }
+}
+
+/// The hasher of [`TakeHash`].
+struct TakeHasher(u64);
+
+impl std::hash::Hasher for TakeHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_i64(&mut self, x: i64) {
+        self.0 = (self.0 ^ x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+impl<'s> TakeBests<'s> {
+    fn new(diverse: Diverse<'s>, rows: &'s [RowInfo], index: Option<&'s RowIndex>) -> Self {
+        TakeBests {
+            diverse,
+            rows,
+            index,
+            best: std::collections::HashMap::with_hasher(TakeHash),
+            run: (0, 0, 0),
+            scratch: Vec::new(),
+        }
+    }
+
+    /// The take of ranked row `row`.
+    fn take(&mut self, row: u32) -> Option<i64> {
+        let (start, end, take) = self.run;
+        if (start..end).contains(&row) {
+            return Some(take);
+        }
+        match self.index.filter(|ix| ix.len() == self.rows.len()) {
+            Some(ix) => {
+                let i = ix
+                    .take_starts
+                    .partition_point(|&s| s <= row)
+                    .checked_sub(1)?;
+                let take = *ix.takes.get(i)?;
+                let end = ix
+                    .take_starts
+                    .get(i + 1)
+                    .copied()
+                    .unwrap_or(ix.len() as u32);
+                self.run = (ix.take_starts[i], end, take);
+                Some(take)
+            }
+            None => self.rows.get(row as usize).map(|r| r.take),
+        }
+    }
+
+    /// Ranked row `row` scored `ordered` (an [`ordered_score`]).
+    fn note(&mut self, row: u32, ordered: u32) {
+        // A score under the floor cannot raise it.
+        if ordered < self.diverse.floor.load(Ordering::Relaxed) {
+            return;
+        }
+        let Some(take) = self.take(row) else {
+            return;
+        };
+        let e = self.best.entry(take).or_insert(0);
+        *e = (*e).max(ordered);
+    }
+
+    /// Raises the floor to the `n`-th best take's best, once `n` takes are seen.
+    fn publish(&mut self) {
+        let n = self.diverse.n;
+        if n == 0 || self.best.len() < n {
+            return;
+        }
+        self.scratch.clear();
+        self.scratch.extend(self.best.values().copied());
+        let (_, nth, _) = self.scratch.select_nth_unstable_by(n - 1, |a, b| b.cmp(a));
+        self.diverse.floor.fetch_max(*nth, Ordering::Relaxed);
+    }
 }
 
 /// The best k-th kept score any chunk of a pass has reached, as an
@@ -595,7 +893,7 @@ impl SharedBound {
     }
 }
 
-impl Top<'_> {
+impl<'s> Top<'s> {
     fn new(k: usize) -> Self {
         Top {
             k,
@@ -603,7 +901,43 @@ impl Top<'_> {
             worst: u64::MAX,
             rejected: None,
             shared: None,
+            takes: None,
+            noted: 0,
+            pruned: None,
         }
+    }
+
+    /// A top that notes its entrants' takes for the suppression floor.
+    fn diverse(k: usize, diverse: Option<Diverse<'s>>, cs: &'s CandidateScorer<'_>) -> Self {
+        let mut t = Top::new(k);
+        t.takes = diverse.map(|d| TakeBests::new(d, cs.rows, cs.index));
+        t
+    }
+
+    /// The suppression floor as an [`ordered_score`], once there is one.
+    fn floor(&self) -> Option<u32> {
+        let f = self.takes.as_ref()?.diverse.floor.load(Ordering::Relaxed);
+        (f != 0).then_some(f)
+    }
+
+    /// A block whose bound has [`ordered_score`] `ordered` was left out below the floor.
+    fn prune(&mut self, ordered: u32) {
+        self.pruned = Some(self.pruned.map_or(ordered, |r| r.max(ordered)));
+    }
+
+    /// Notes the entrants since the last call in `takes` and raises the floor.
+    fn note_entrants(&mut self) {
+        let Some(t) = self.takes.as_mut() else {
+            return;
+        };
+        if self.noted >= self.buf.len() {
+            return;
+        }
+        for &(key, _) in &self.buf[self.noted..] {
+            t.note(key as u32, !((key >> 32) as u32));
+        }
+        self.noted = self.buf.len();
+        t.publish();
     }
 
     fn reject(&mut self, ordered: u32) {
@@ -622,12 +956,14 @@ impl Top<'_> {
 
     /// Keeps the `k` best of the buffer.
     fn compact(&mut self) {
+        self.note_entrants();
         if self.buf.len() <= self.k {
             return;
         }
         if self.k == 0 {
             let best = self.buf.iter().map(|e| e.0).min();
             self.buf.clear();
+            self.noted = 0;
             if let Some(b) = best {
                 self.reject(!((b >> 32) as u32));
             }
@@ -636,6 +972,7 @@ impl Top<'_> {
         self.buf.select_nth_unstable(self.k - 1);
         let best_out = self.buf[self.k..].iter().map(|e| e.0).min();
         self.buf.truncate(self.k);
+        self.noted = self.buf.len();
         if let Some(b) = best_out {
             self.reject(!((b >> 32) as u32));
         }
@@ -713,11 +1050,15 @@ impl Top<'_> {
 
     /// The `k` best of several chunks' buffers, with the best score any of
     /// them (or this merge) turned away.
-    fn merge<'s>(tops: Vec<Top<'s>>, k: usize) -> Top<'s> {
+    fn merge(tops: Vec<Top<'s>>, k: usize) -> Top<'s> {
         let mut out = Top::new(k);
-        for t in tops {
+        for mut t in tops {
+            t.note_entrants();
             if let Some(r) = t.rejected {
                 out.reject(r);
+            }
+            if let Some(p) = t.pruned {
+                out.prune(p);
             }
             out.buf.extend(t.buf);
         }
@@ -735,6 +1076,7 @@ impl Top<'_> {
         Pass {
             top: self.buf.iter().map(hit).collect(),
             best_rejected: self.rejected.map(score_of_ordered),
+            pruned: self.pruned.map(score_of_ordered),
             scored,
             moments,
         }
@@ -816,6 +1158,56 @@ mod tests {
             assert_eq!(bits(&pass.top), bits(&all[..k.min(all.len())]), "k {k}");
             let want = all.get(k).map(|h| h.score.to_bits());
             assert_eq!(pass.best_rejected.map(f32::to_bits), want, "k {k}");
+        }
+    }
+
+    /// The suppression floor is the `n`-th best of the takes' best entrants:
+    /// rows of 6 takes (runs of the row index, one take twice) enter a top,
+    /// and the floor is the 3rd best take's best, looked up by runs and by
+    /// rows alike; below 3 takes there is none, and a later worse row does
+    /// not lower it.
+    #[test]
+    fn the_suppression_floor_is_the_nth_best_takes_best() {
+        let takes = [10i64, 10, 11, 11, 11, 12, 13, 13, 14, 10, 15];
+        let scores = [0.5f32, 2.0, 1.0, 3.0, -1.0, 0.25, 1.5, 1.75, -2.0, 0.0, 2.5];
+        let rows: Vec<RowInfo> = takes
+            .iter()
+            .map(|&take| RowInfo {
+                source: crate::store::MotionSource::Auto,
+                take,
+                start: 0,
+                end: 1,
+                seconds: 1.0,
+            })
+            .collect();
+        let index = RowIndex::new(&rows);
+        for with_index in [false, true] {
+            let cs = CandidateScorer {
+                parts: Vec::new(),
+                fused: false,
+                prior: None,
+                rows: &rows,
+                ln_seconds: None,
+                index: with_index.then_some(&index),
+            };
+            let floor = AtomicU32::new(0);
+            let d = Diverse {
+                n: 3,
+                floor: &floor,
+            };
+            let mut top = Top::diverse(100, Some(d), &cs);
+            top.offer_block(0, &scores[..3]);
+            top.compact();
+            // Takes 10 and 11 only.
+            assert_eq!(top.floor(), None);
+            top.offer_block(3, &scores[3..]);
+            top.compact();
+            // Bests: 10 -> 2.0, 11 -> 3.0, 12 -> 0.25, 13 -> 1.75, 14 -> -2.0, 15 -> 2.5.
+            assert_eq!(top.floor(), Some(ordered_score(2.0)), "index {with_index}");
+            let mut worse = Top::diverse(100, Some(d), &cs);
+            worse.offer_block(5, &[-5.0, -5.0, -5.0, -5.0]);
+            worse.compact();
+            assert_eq!(floor.load(Ordering::Relaxed), ordered_score(2.0));
         }
     }
 

@@ -248,7 +248,9 @@ pub fn rank(
                 })
                 .collect();
             let total = hits.len();
-            out.hits = finish(input, params, top, total, |k| Ok(select_top(&mut hits, k)))?;
+            out.hits = finish(input, params, top, total, |k, _| {
+                Ok((select_top(&mut hits, k), None))
+            })?;
             Ok(out)
         }
         Scorer::Clafic(parts) => {
@@ -299,27 +301,44 @@ pub fn rank(
             // The two sources are independent until they merge: the labelled
             // motions are scored while the candidates' first pass runs.
             let first_k = first_fetch(params, top, total);
+            // With suppression, the pass may leave out rows below the floor
+            // its first `top` survivors cannot fall under ([`Diverse`]).
+            let survivors = |prune: bool| params.suppress.and(prune.then_some(top));
             let (ms, mut first) = if manual_rows.is_empty() {
                 (Vec::new(), None)
             } else {
                 let mut n = 0;
                 let (ms, first) = rayon::join(score_manual, || {
-                    best_candidates(&cs, &auto_ranges, first_k, per_source, &mut n)
+                    best_candidates(
+                        &cs,
+                        &auto_ranges,
+                        first_k,
+                        per_source,
+                        survivors(true),
+                        &mut n,
+                    )
                 });
                 scored += n;
                 (ms?, Some(first?))
             };
-            out.hits = finish(input, params, top, total, |k| {
-                let auto = match first.take() {
-                    Some(hits) if k == first_k => hits,
-                    _ => best_candidates(&cs, &auto_ranges, k, per_source, &mut scored)?,
+            out.hits = finish(input, params, top, total, |k, prune| {
+                let (auto, pruned) = match first.take() {
+                    Some(found) if k == first_k && prune => found,
+                    _ => best_candidates(
+                        &cs,
+                        &auto_ranges,
+                        k,
+                        per_source,
+                        survivors(prune),
+                        &mut scored,
+                    )?,
                 };
                 if ms.is_empty() {
-                    return Ok(auto);
+                    return Ok((auto, pruned));
                 }
                 let mut union = ms.clone();
                 union.extend(auto);
-                Ok(select_top(&mut union, k))
+                Ok((select_top(&mut union, k), pruned))
             })?;
             out.scored = scored;
             out.weight = Some(weight);
@@ -332,13 +351,19 @@ pub fn rank(
 /// standardised among all of `ranges` when `per_source`. Exact: when the
 /// standardisation could tie the k-th kept candidate with a better one left
 /// out (they map to the same f32), the pass keeps more and looks again.
+///
+/// `survivors`: the pass may leave out rows below the suppression floor of
+/// that many survivors ([`Diverse`]); then the hits are the exact best among
+/// the rows at or above it, and the second value bounds the scores (in the
+/// hits' scale) of the rows left out.
 fn best_candidates(
     cs: &CandidateScorer<'_>,
     ranges: &[Range<u32>],
     k: usize,
     per_source: bool,
+    survivors: Option<usize>,
     scored: &mut usize,
-) -> Result<Vec<Hit>, RankError> {
+) -> Result<(Vec<Hit>, Option<f32>), RankError> {
     let bad = |_| RankError::Input("a part's row map points past its dictionary");
     let n: usize = ranges.iter().map(|r| r.len()).sum();
     // The moments' sample (every row up to 2 x MOMENT_SAMPLE candidates);
@@ -346,7 +371,7 @@ fn best_candidates(
     let mut stride = per_source.then(|| moment_stride(n));
     let mut want = k;
     loop {
-        let pass = cs.pass(ranges, want, stride).map_err(bad)?;
+        let pass = cs.pass(ranges, want, stride, survivors).map_err(bad)?;
         *scored += pass.scored;
         if let Some(st) = stride.filter(|&st| st > 1)
             && pass.moments.count() * 4 < n / st
@@ -356,7 +381,7 @@ fn best_candidates(
             continue;
         }
         if !per_source {
-            return Ok(pass.top);
+            return Ok((pass.top, pass.pruned));
         }
         let (mean, sd) = pass.moments.mean_sd();
         let f = |x: f32| ((x as f64 - mean) / sd) as f32;
@@ -376,7 +401,7 @@ fn best_candidates(
                 .collect();
             hits.sort_by(rank_order);
             hits.truncate(k);
-            return Ok(hits);
+            return Ok((hits, pass.pruned.map(f)));
         }
         want = want.saturating_mul(4).max(want + 1);
     }
@@ -425,6 +450,7 @@ fn candidate_scorer<'a>(
         prior: None,
         rows: input.rows,
         ln_seconds: input.index.map(|ix| &ix.ln_seconds[..]),
+        index: input.index,
     };
     if fusion.primary() != primary.part {
         cs.parts.push(plain(&primary, 1.0)?);
@@ -476,20 +502,24 @@ fn first_fetch(params: &ValidRankParams, top: usize, total: usize) -> usize {
 
 /// Best first (ties by lower row), then suppression of near-copy candidates,
 /// widening the best prefix until `top` survive or all `total` rows are in it.
-/// `best(k)` gives the `k` best of the rows in rank order.
+/// `best(k, prune)` gives the `k` best of the rows in rank order; with
+/// `prune` it may instead give the best of the rows at or above a floor the
+/// first `top` survivors cannot fall under, and a bound of the rows it left
+/// out, which is then checked against the last survivor.
 fn finish(
     input: &RankInput<'_>,
     params: &ValidRankParams,
     top: usize,
     total: usize,
-    mut best: impl FnMut(usize) -> Result<Vec<Hit>, RankError>,
+    mut best: impl FnMut(usize, bool) -> Result<(Vec<Hit>, Option<f32>), RankError>,
 ) -> Result<Vec<Hit>, RankError> {
     let Some(t) = params.suppress else {
-        return best(first_fetch(params, top, total));
+        return Ok(best(first_fetch(params, top, total), false)?.0);
     };
     let mut fetch = first_fetch(params, top, total);
+    let mut prune = true;
     loop {
-        let sorted = best(fetch)?;
+        let (sorted, pruned) = best(fetch, prune)?;
         let spans: Vec<(i64, usize, usize)> = sorted
             .iter()
             .map(|h| {
@@ -502,6 +532,17 @@ fn finish(
             })
             .collect();
         let keep = suppress_overlaps(&spans, t, top);
+        if let Some(p) = pruned {
+            // Rows below the suppression floor were left out: the survivors
+            // stand when there are `top` of them and the last ranks strictly
+            // above every row left out (else the same fetch without a floor).
+            let last = keep.last().map(|&i| sorted[i].score);
+            if keep.len() >= top && (top == 0 || last.is_some_and(|s| s.total_cmp(&p).is_gt())) {
+                return Ok(keep.into_iter().map(|i| sorted[i]).collect());
+            }
+            prune = false;
+            continue;
+        }
         if keep.len() >= top || fetch >= total {
             return Ok(keep.into_iter().map(|i| sorted[i]).collect());
         }

@@ -77,6 +77,14 @@ pub struct RowIndex {
     pub auto: Vec<std::ops::Range<u32>>,
     /// `ln(max(seconds, 1e-9))` of each row (the duration prior's argument).
     pub ln_seconds: Vec<f32>,
+    /// The rows as runs of one take: run `i` starts at row `take_starts[i]`
+    /// (ascending, the first 0) and its rows lie in take `takes[i]`, so the
+    /// take of a row is a binary search in a few kilobytes instead of a read
+    /// of its [`RowInfo`] (the suppression floor of a ranking looks up the
+    /// take of every row that enters its top).
+    pub take_starts: Vec<u32>,
+    /// The take of each run of `take_starts`.
+    pub takes: Vec<i64>,
 }
 
 impl RowIndex {
@@ -92,8 +100,21 @@ impl RowIndex {
                 MotionSource::Auto => &mut ix.auto,
             };
             push_row(list, r as u32);
+            if ix.takes.last() != Some(&info.take) {
+                ix.take_starts.push(r as u32);
+                ix.takes.push(info.take);
+            }
         }
         ix
+    }
+
+    /// The take of row `row` (`None`: past the rows).
+    pub fn take_of(&self, row: u32) -> Option<i64> {
+        if row as usize >= self.len() {
+            return None;
+        }
+        let i = self.take_starts.partition_point(|&s| s <= row);
+        self.takes.get(i.checked_sub(1)?).copied()
     }
 
     /// Rows this index was made for.
@@ -163,5 +184,41 @@ mod tests {
         assert!(intersect_ranges(&a, &[]).is_empty());
         assert!(ranges_are_valid(&a, 30) && !ranges_are_valid(&a, 29));
         assert!(!ranges_are_valid(&[0..5, 4..6], 10) && !ranges_are_valid(&[3..3, 4..5], 10));
+    }
+
+    /// The runs of takes give every row's own take, with runs of one row, a
+    /// take that comes back after another, labelled motions and candidates.
+    #[test]
+    fn take_of_is_each_rows_take() {
+        let mut rows = Vec::new();
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        for i in 0..3000 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let take = if (s >> 60) == 0 {
+                (s >> 40) as i64 % 7
+            } else {
+                i / 37
+            };
+            rows.push(RowInfo {
+                source: if i % 5 == 0 {
+                    MotionSource::Manual
+                } else {
+                    MotionSource::Auto
+                },
+                take,
+                start: 0,
+                end: 10,
+                seconds: 1.0,
+            });
+        }
+        let ix = RowIndex::new(&rows);
+        assert!(ix.take_starts.len() < rows.len() && ix.take_starts.first() == Some(&0));
+        for (r, info) in rows.iter().enumerate() {
+            assert_eq!(ix.take_of(r as u32), Some(info.take), "row {r}");
+        }
+        assert_eq!(ix.take_of(rows.len() as u32), None);
+        assert_eq!(RowIndex::new(&[]).take_of(0), None);
     }
 }
