@@ -408,21 +408,8 @@ impl<'a> CandidateScorer<'a> {
                         m.add_fused(&block, &mut top);
                         continue;
                     }
-                    for (part, buf) in self.parts.iter().zip(bufs.iter_mut()) {
-                        part.score_block(a, &mut buf[..len])?;
-                    }
                     let out = &mut fused[..len];
-                    if self.fused {
-                        let weighted: Vec<(f32, &[f32])> = self
-                            .parts
-                            .iter()
-                            .zip(&bufs)
-                            .map(|(p, b)| (p.weight, &b[..len]))
-                            .collect();
-                        fuse_block(&weighted, prior, ln, out);
-                    } else {
-                        out.copy_from_slice(&bufs[0][..len]);
-                    }
+                    self.score_buffered(a, &mut bufs, prior, ln, out)?;
                     m.add(a, out);
                     top.offer_block(a, out);
                 }
@@ -577,6 +564,36 @@ impl<'a> CandidateScorer<'a> {
         Ok(())
     }
 
+    /// The scores of ranked rows `s..s + out.len()` through a buffer per part
+    /// (`bufs`, one per part, each at least that long), for rows that are not
+    /// consecutive in every part: each part scored, then fused with the prior
+    /// (the first part's alone when not `fused`).
+    fn score_buffered(
+        &self,
+        s: usize,
+        bufs: &mut [Vec<f32>],
+        prior: Option<PenaltyPrior>,
+        ln: &[f32],
+        out: &mut [f32],
+    ) -> Result<(), BadMap> {
+        let len = out.len();
+        for (part, buf) in self.parts.iter().zip(bufs.iter_mut()) {
+            part.score_block(s, &mut buf[..len])?;
+        }
+        if self.fused {
+            let weighted: Vec<(f32, &[f32])> = self
+                .parts
+                .iter()
+                .zip(bufs.iter())
+                .map(|(p, b)| (p.weight, &b[..len]))
+                .collect();
+            fuse_block(&weighted, prior, ln, out);
+        } else {
+            out.copy_from_slice(&bufs[0][..len]);
+        }
+        Ok(())
+    }
+
     /// The duration prior as the kernels take it.
     fn penalty_prior(&self) -> Option<PenaltyPrior> {
         self.prior.map(|(strength, p)| PenaltyPrior {
@@ -658,21 +675,8 @@ impl<'a> CandidateScorer<'a> {
                     s = e;
                     continue;
                 }
-                for (part, buf) in self.parts.iter().zip(bufs.iter_mut()) {
-                    part.score_block(s, &mut buf[..len])?;
-                }
                 let out = &mut fused[..len];
-                if self.fused {
-                    let weighted: Vec<(f32, &[f32])> = self
-                        .parts
-                        .iter()
-                        .zip(&bufs)
-                        .map(|(p, b)| (p.weight, &b[..len]))
-                        .collect();
-                    fuse_block(&weighted, prior, ln, out);
-                } else {
-                    out.copy_from_slice(&bufs[0][..len]);
-                }
+                self.score_buffered(s, &mut bufs, prior, ln, out)?;
                 if pp.sample_apart {
                     // The sample's rows were offered by its own pass.
                     let mut a = 0;
