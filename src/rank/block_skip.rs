@@ -9,8 +9,10 @@
 //! systematic sample of at least [`MOMENT_SAMPLE`] rows: every
 //! [`moment_stride`]-th group of [`SAMPLE_ROWS`] ranked rows. It does not
 //! depend on the threads or the bounds, and every row outside it may be
-//! skipped. A piece that holds a sampled group is split there, the group
-//! scored and the rest skipped when its bound allows.
+//! skipped. A piece that holds a sampled group is split there; when blocks
+//! may be skipped the sample's groups are scored by a pass of their own
+//! (`CandidateScorer::sample_pass`) and the rest of the piece skipped when its
+//! bound allows, else the group is scored in its place.
 //!
 //! Why these sizes: neighbouring candidates (cuts of one take) score alike,
 //! so a sample is worth about as many rows as it has groups, not rows. At
