@@ -535,11 +535,22 @@ fn finish(
         if let Some(p) = pruned {
             // Rows below the suppression floor were left out: the survivors
             // stand when there are `top` of them and the last ranks strictly
-            // above every row left out (else the same fetch without a floor).
+            // above every row left out.
+            let above = |s: f32| s.total_cmp(&p).is_gt();
             let last = keep.last().map(|&i| sorted[i].score);
-            if keep.len() >= top && (top == 0 || last.is_some_and(|s| s.total_cmp(&p).is_gt())) {
+            if keep.len() >= top && (top == 0 || last.is_some_and(above)) {
                 return Ok(keep.into_iter().map(|i| sorted[i]).collect());
             }
+            // A full list wholly above them is the exact best `fetch` (a take's
+            // near-copies filled it): look further, with the floor.
+            if sorted.len() >= fetch
+                && fetch < total
+                && sorted.last().is_some_and(|h| above(h.score))
+            {
+                fetch = fetch.saturating_mul(4).min(total);
+                continue;
+            }
+            // Else the same fetch without a floor.
             prune = false;
             continue;
         }
