@@ -112,7 +112,7 @@ pub(super) fn plan_block(
     // to another when `stride > 1`, so each is a piece of its own).
     let stride = pp.stride;
     let mut next_sample = if stride > 1 {
-        (s / SAMPLE_ROWS).div_ceil(stride) * stride
+        first_sample_group(s, stride)
     } else {
         0
     };
@@ -162,13 +162,20 @@ pub(super) fn plan_block(
     }
 }
 
+/// The first group of the sample of `stride` (> 1) at or after the group of
+/// ranked row `row` (a group index: rows `g * SAMPLE_ROWS ..`).
+#[inline]
+pub(super) fn first_sample_group(row: usize, stride: usize) -> usize {
+    (row / SAMPLE_ROWS).div_ceil(stride) * stride
+}
+
 /// Cuts ranked rows `start..end` where the sample of `stride` (> 1) starts or
 /// ends, calling `piece(a, b, sampled)` for each part in order. `next` is the
 /// first sampled group at or after some earlier row of the same ascending
 /// walk (it only moves forward, so a block needs one division, not one a
 /// group): each sampled group is a piece of its own, since two never touch.
 #[inline]
-fn split_at_sample(
+pub(super) fn split_at_sample(
     start: usize,
     end: usize,
     stride: usize,
@@ -222,7 +229,7 @@ mod tests {
             lens in proptest::collection::vec(0usize..300, 1..12),
             stride in 2usize..80,
         ) {
-            let mut next = (first / SAMPLE_ROWS).div_ceil(stride) * stride;
+            let mut next = first_sample_group(first, stride);
             let mut s = first;
             for len in lens {
                 let mut got = Vec::new();

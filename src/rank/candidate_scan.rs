@@ -18,7 +18,10 @@
 //! summed in listed order from 0, then the duration prior subtracted), so the
 //! scores are those of scoring every row into vectors first.
 
-use super::block_skip::{PassPlan, Piece, RUN, SAMPLE_ROWS, SEED_MAX_K, in_sample, plan_block};
+use super::block_skip::{
+    PassPlan, Piece, RUN, SAMPLE_ROWS, SEED_MAX_K, first_sample_group, in_sample, plan_block,
+    split_at_sample,
+};
 use super::ranker::{ordered_score, rank_key};
 use super::rows::{RowIndex, RowInfo};
 use crate::index::block_bounds::{BOUND_ROWS, ScanBound};
@@ -244,10 +247,11 @@ pub(super) struct Pass {
 /// first `n` nor suppress one of them (only better rows suppress). Blocks
 /// whose bound is below the floor are left out. The floor is the `n`-th best
 /// of the takes' best scores seen so far, shared by the pass's chunks; the
-/// caller checks that the rows it keeps rank strictly above
-/// [`Pass::pruned`] (the standardisation could tie them) and passes again
-/// without a floor when they do not. Without it the pass had to find the
-/// `20 x top` best rows that suppression looks through.
+/// caller keeps the survivors only when the last ranks strictly above
+/// [`Pass::pruned`] (the standardisation could tie them), asks for more rows
+/// when a full list lies wholly above it, and else passes again without a
+/// floor. Without it the pass had to find the `20 x top` best rows that
+/// suppression looks through.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Diverse<'s> {
     /// Survivors the caller keeps.
@@ -385,7 +389,7 @@ impl<'a> CandidateScorer<'a> {
             let mut m = Moments::default();
             for range in chunk {
                 let (start, end) = (range.start as usize, range.end as usize);
-                let mut g = (start / SAMPLE_ROWS).div_ceil(stride) * stride;
+                let mut g = first_sample_group(start, stride);
                 loop {
                     let a = (g * SAMPLE_ROWS).max(start);
                     if a >= end {
@@ -679,16 +683,13 @@ impl<'a> CandidateScorer<'a> {
                 self.score_buffered(s, &mut bufs, prior, ln, out)?;
                 if pp.sample_apart {
                     // The sample's rows were offered by its own pass.
-                    let mut a = 0;
-                    while a < len {
-                        let r = s + a;
-                        let b = ((r / SAMPLE_ROWS + 1) * SAMPLE_ROWS - s).min(len);
-                        if !in_sample(r, pp.stride) {
-                            top.offer_block(r, &out[a..b]);
+                    let mut next = first_sample_group(s, pp.stride);
+                    split_at_sample(s, e, pp.stride, &mut next, |a, b, sample| {
+                        if !sample {
+                            top.offer_block(a, &out[a - s..b - s]);
                             scored += b - a;
                         }
-                        a = b;
-                    }
+                    });
                     s = e;
                     continue;
                 }
@@ -783,9 +784,9 @@ struct TakeBests<'s> {
     rows: &'s [RowInfo],
     index: Option<&'s RowIndex>,
     best: std::collections::HashMap<i64, u32, TakeHash>,
-    /// The run of rows the last entrant lay in (`start..end`, its take), so
-    /// that entrants of one take, which arrive together, look it up once.
-    run: (u32, u32, i64),
+    /// The run of rows the last entrant lay in and its take, so that
+    /// entrants of one take, which arrive together, look it up once.
+    run: (Range<u32>, i64),
     scratch: Vec<u32>,
 }
 
@@ -825,31 +826,20 @@ impl<'s> TakeBests<'s> {
             rows,
             index,
             best: std::collections::HashMap::with_hasher(TakeHash),
-            run: (0, 0, 0),
+            run: (0..0, 0),
             scratch: Vec::new(),
         }
     }
 
     /// The take of ranked row `row`.
     fn take(&mut self, row: u32) -> Option<i64> {
-        let (start, end, take) = self.run;
-        if (start..end).contains(&row) {
-            return Some(take);
+        if self.run.0.contains(&row) {
+            return Some(self.run.1);
         }
         match self.index.filter(|ix| ix.len() == self.rows.len()) {
             Some(ix) => {
-                let i = ix
-                    .take_starts
-                    .partition_point(|&s| s <= row)
-                    .checked_sub(1)?;
-                let take = *ix.takes.get(i)?;
-                let end = ix
-                    .take_starts
-                    .get(i + 1)
-                    .copied()
-                    .unwrap_or(ix.len() as u32);
-                self.run = (ix.take_starts[i], end, take);
-                Some(take)
+                self.run = ix.take_run(row)?;
+                Some(self.run.1)
             }
             None => self.rows.get(row as usize).map(|r| r.take),
         }

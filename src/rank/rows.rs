@@ -110,11 +110,25 @@ impl RowIndex {
 
     /// The take of row `row` (`None`: past the rows).
     pub fn take_of(&self, row: u32) -> Option<i64> {
+        self.take_run(row).map(|(_, take)| take)
+    }
+
+    /// The run of rows of one take that holds row `row`, and that take
+    /// (`None`: past the rows).
+    pub fn take_run(&self, row: u32) -> Option<(std::ops::Range<u32>, i64)> {
         if row as usize >= self.len() {
             return None;
         }
-        let i = self.take_starts.partition_point(|&s| s <= row);
-        self.takes.get(i.checked_sub(1)?).copied()
+        let i = self
+            .take_starts
+            .partition_point(|&s| s <= row)
+            .checked_sub(1)?;
+        let end = self
+            .take_starts
+            .get(i + 1)
+            .copied()
+            .unwrap_or(self.len() as u32);
+        Some((self.take_starts[i]..end, *self.takes.get(i)?))
     }
 
     /// Rows this index was made for.
@@ -217,6 +231,13 @@ mod tests {
         assert!(ix.take_starts.len() < rows.len() && ix.take_starts.first() == Some(&0));
         for (r, info) in rows.iter().enumerate() {
             assert_eq!(ix.take_of(r as u32), Some(info.take), "row {r}");
+            let (run, _) = ix.take_run(r as u32).unwrap();
+            assert!(run.contains(&(r as u32)), "row {r}: {run:?}");
+            assert!(
+                rows[run.start as usize..run.end as usize]
+                    .iter()
+                    .all(|x| x.take == info.take)
+            );
         }
         assert_eq!(ix.take_of(rows.len() as u32), None);
         assert_eq!(RowIndex::new(&[]).take_of(0), None);
