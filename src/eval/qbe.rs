@@ -24,8 +24,11 @@
 //! Methods: the three similarities of [`crate::index::similar`] exact, the same
 //! through the compact table that `buyofu search --like` uses, DTW
 //! ([`crate::features::dtw`]), and the compact scans' best hits re-ordered by
-//! DTW ([`crate::index::refine`]). The shipped default is chosen by a rule
-//! fixed before any measurement: the method with the highest mean AP over the
+//! DTW ([`crate::index::refine`]); and, measured after the default was chosen,
+//! pose statistics ([`crate::features::pose_stats`]) as a view of their own,
+//! the union of the profile's and their best hits under fused keys, and DTW
+//! fused with each exact view over the whole gallery. The shipped default is
+//! chosen by a rule fixed before any measurement: the method with the highest mean AP over the
 //! three protocols among the shipped-speed ones ([`DEFAULT_METHOD`] and
 //! [`DEFAULT_REFINE`] record the outcome; the README gives the tables).
 
@@ -36,13 +39,14 @@ use super::protocols::{self, Protocol};
 use super::report::Report;
 use super::run::{FoldMetrics, ResultRow, aggregate};
 use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
+use crate::features::pose_stats::{POSE_STATS, pose_stats};
 use crate::features::{FeatureParams, Part};
 use crate::index::IndexError;
 use crate::index::dictionary::Dictionary;
 use crate::index::model::{Config, Model};
 use crate::index::query::{Hit, RowFilter};
 use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine, refine};
-use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views};
+use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views, dot, standardised};
 use crate::ingest::IngestError;
 use crate::segment::{SegmentParams, agreement, segment_take};
 use rayon::prelude::*;
@@ -314,12 +318,140 @@ fn row_specs() -> Vec<(String, String, serde_json::Value)> {
                    "pieces": "the example's candidates, each one's best hits added to the refined set"}),
         ));
     }
+    for (m, compact, kind) in pose_rows() {
+        let table = if compact { "compact" } else { "exact" };
+        out.push((
+            "ablation".to_string(),
+            match kind {
+                None => format!("{} ({table})", pose_name(m)),
+                Some((how, top)) => format!(
+                    "{} ({table}) {} DTW top {top}",
+                    pose_name(m),
+                    match how {
+                        Refine::Dtw => "->",
+                        Refine::Sum => "+",
+                    }
+                ),
+            },
+            json!({"similarity": pose_name(m), "table": table,
+                   "pose_stats": "mean and sd of each DTW pose value over the motion",
+                   "refine": kind.map(|k| k.0.name()), "refine_top": kind.map(|k| k.1)}),
+        ));
+    }
+    for terms in fusion_rows() {
+        out.push((
+            "ablation".to_string(),
+            format!(
+                "profile top {REFINE_TOP} and poses top {REFINE_TOP}: {}",
+                Term::joined(&terms)
+            ),
+            json!({"first_stage": "union of the compact profile and pose-statistics scans' best",
+                   "refine_top": REFINE_TOP,
+                   "key": terms.iter().map(|t| t.name()).collect::<Vec<_>>(),
+                   "combination": "each term standardised over the union, added"}),
+        ));
+    }
+    for terms in DTW_FUSIONS {
+        out.push((
+            "ablation".to_string(),
+            format!(
+                "DTW + {} over the whole gallery (exact views)",
+                Term::joined(terms)
+            ),
+            json!({"key": terms.iter().map(|t| t.name()).chain(["DTW"]).collect::<Vec<_>>(),
+                   "combination": "each term standardised over the gallery, added",
+                   "fps": DTW_FPS, "band": BAND}),
+        ));
+    }
     out.push((
         "dtw".to_string(),
         "DTW".to_string(),
         json!({"fps": DTW_FPS, "band": BAND, "frame_distance": "euclidean, 20 points, waist-relative, facing frame"}),
     ));
     out
+}
+
+/// The pose-statistics view's name for a method over the pose views (the
+/// feature half holds [`pose_stats`]).
+fn pose_name(m: LikeMethod) -> &'static str {
+    match m {
+        LikeMethod::Profile => "profile",
+        LikeMethod::Features => "poses",
+        LikeMethod::Combined => "profile + poses",
+    }
+}
+
+/// A refinement and how many of the scan's best hits it re-orders.
+type Refined = Option<(Refine, usize)>;
+
+/// The pose-statistics rows, in order: (method over the pose views, compact
+/// table, refinement).
+fn pose_rows() -> Vec<(LikeMethod, bool, Refined)> {
+    let mut out = Vec::new();
+    for compact in [false, true] {
+        for m in [LikeMethod::Features, LikeMethod::Combined] {
+            out.push((m, compact, None));
+        }
+    }
+    for m in [LikeMethod::Features, LikeMethod::Combined] {
+        for how in [Refine::Dtw, Refine::Sum] {
+            out.push((m, true, Some((how, REFINE_TOP))));
+        }
+    }
+    out
+}
+
+/// A term of the fused key of the `profile top .. and poses top ..` rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Term {
+    /// The compact profile score.
+    Profile,
+    /// The compact pose-statistics score.
+    Poses,
+    /// Minus the DTW cost to the example.
+    Dtw,
+    /// The exact feature-vector score (the hits' full feature vectors).
+    Features,
+}
+
+impl Term {
+    /// The names of `terms`, joined by " + " (a row's label).
+    fn joined(terms: &[Term]) -> String {
+        terms
+            .iter()
+            .map(|t| t.name())
+            .collect::<Vec<_>>()
+            .join(" + ")
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Term::Profile => "profile",
+            Term::Poses => "poses",
+            Term::Dtw => "DTW",
+            Term::Features => "features (exact)",
+        }
+    }
+}
+
+/// The exact views fused with DTW over the whole gallery, after DTW's row:
+/// each view's score standardised over the gallery, added to DTW's (minus
+/// the cost, standardised). They show whether any view adds to DTW itself.
+const DTW_FUSIONS: [&[Term]; 4] = [
+    &[Term::Profile],
+    &[Term::Features],
+    &[Term::Poses],
+    &[Term::Features, Term::Poses],
+];
+
+/// The fused rows' keys (fixed before measuring them).
+fn fusion_rows() -> Vec<Vec<Term>> {
+    vec![
+        vec![Term::Profile, Term::Dtw],
+        vec![Term::Profile, Term::Poses, Term::Dtw],
+        vec![Term::Profile, Term::Dtw, Term::Features],
+        vec![Term::Profile, Term::Poses, Term::Dtw, Term::Features],
+    ]
 }
 
 /// How many of the scan's best hits a report's refined rows re-order: the
@@ -439,6 +571,24 @@ fn run_fold(
     };
     let take = |s: &Span| pose_sequence(&set.takes[s.0].frames, s.1, s.2, DTW_FPS);
     let gseq: Vec<PoseSeq> = f.gallery.iter().map(|g| take(&g.0)).collect();
+    // The pose-statistics views: the same profiles, the feature half holding
+    // each motion's pose statistics standardised by the gallery's.
+    let stats = |seqs: &[PoseSeq]| -> Vec<f32> { seqs.iter().flat_map(pose_stats).collect() };
+    let qseq: Vec<PoseSeq> = f.queries.iter().map(|q| take(&q.0)).collect();
+    let (gp, qp) = (stats(&gseq), stats(&qseq));
+    let pscale = FeatureScale::fit(&gp, POSE_STATS);
+    let pose_views = |v: &Views, x: &[f32]| Views {
+        n: v.n,
+        profiles: v.profiles.clone(),
+        c: v.c,
+        shapes: pscale.shapes(x),
+        dim: POSE_STATS,
+    };
+    let (gpose, qpose) = (pose_views(&gallery, &gp), pose_views(&queries, &qp));
+    let ptable = CompactTable::build(&gpose)?;
+    let dtw_base = n_rows - 1 - DTW_FUSIONS.len();
+    let fusion_base = dtw_base - fusion_rows().len();
+    let pose_base = fusion_base - pose_rows().len();
     for (q, (span, key)) in f.queries.iter().enumerate() {
         // The shipped scan, its best hits re-ordered by DTW.
         for (k, (m, how, top)) in refines().into_iter().enumerate() {
@@ -476,11 +626,85 @@ fn run_fold(
                 .map(|h| h.row as usize);
             let order = refined_order(&chosen, rest, &qs, &gseq, how);
             record(
-                n_rows - 3 + k,
+                pose_base - 2 + k,
                 &order,
                 key,
                 t0.elapsed().as_secs_f64() * 1e3,
             );
+        }
+        // The union of two first stages, refined by a fused key.
+        {
+            let t0 = Instant::now();
+            let wp = table.query(queries.profile(q), queries.shape(q), LikeMethod::Profile);
+            let wo = ptable.query(qpose.profile(q), qpose.shape(q), LikeMethod::Features);
+            let sp = table.score_all(&wp)?;
+            let so = ptable.score_all(&wo)?;
+            let hp = table.search(&wp, gallery.n, &RowFilter::All)?;
+            let ho = ptable.search(&wo, REFINE_TOP, &RowFilter::All)?;
+            let mut union: Vec<usize> =
+                hp.iter().take(REFINE_TOP).map(|h| h.row as usize).collect();
+            for h in &ho {
+                if !union.contains(&(h.row as usize)) {
+                    union.push(h.row as usize);
+                }
+            }
+            let cost: Vec<f64> = union
+                .iter()
+                .map(|&i| -dtw(&qseq[q], &gseq[i], BAND))
+                .collect();
+            let feat: Vec<f64> = union
+                .iter()
+                .map(|&i| dot(queries.shape(q), gallery.shape(i)) as f64)
+                .collect();
+            let z = |v: Vec<f64>| crate::index::refine::standardised(&v);
+            let zp = z(union.iter().map(|&i| sp[i] as f64).collect());
+            let zo = z(union.iter().map(|&i| so[i] as f64).collect());
+            let (zc, zf) = (z(cost), z(feat));
+            let base_ms = t0.elapsed().as_secs_f64() * 1e3;
+            for (k, terms) in fusion_rows().into_iter().enumerate() {
+                let fused: Vec<f64> = (0..union.len())
+                    .map(|u| {
+                        terms
+                            .iter()
+                            .map(|t| match t {
+                                Term::Profile => zp[u],
+                                Term::Poses => zo[u],
+                                Term::Dtw => zc[u],
+                                Term::Features => zf[u],
+                            })
+                            .sum()
+                    })
+                    .collect();
+                let mut idx: Vec<usize> = (0..union.len()).collect();
+                idx.sort_by(|&a, &b| fused[b].total_cmp(&fused[a]).then(a.cmp(&b)));
+                let mut order: Vec<usize> = idx.iter().map(|&u| union[u]).collect();
+                let inside: HashSet<usize> = union.iter().copied().collect();
+                order.extend(
+                    hp.iter()
+                        .map(|h| h.row as usize)
+                        .filter(|i| !inside.contains(i)),
+                );
+                record(fusion_base + k, &order, key, base_ms);
+            }
+        }
+        for (k, (m, compact, kind)) in pose_rows().into_iter().enumerate() {
+            let t0 = Instant::now();
+            let order = if !compact {
+                order_of(&gpose.scores(&qpose, q, m))
+            } else {
+                let w = ptable.query(qpose.profile(q), qpose.shape(q), m);
+                let hits = ptable.search(&w, gallery.n, &RowFilter::All)?;
+                match kind {
+                    None => hits.iter().map(|h| h.row as usize).collect(),
+                    Some((how, top)) => {
+                        let top = hits.len().min(top);
+                        let chosen: Vec<&Hit> = hits[..top].iter().collect();
+                        let rest = hits[top..].iter().map(|h| h.row as usize);
+                        refined_order(&chosen, rest, &qseq[q], &gseq, how)
+                    }
+                }
+            };
+            record(pose_base + k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
         }
         for (k, &m) in methods.iter().enumerate() {
             let t0 = Instant::now();
@@ -513,18 +737,50 @@ fn run_fold(
         .map(|m| nq.div_ceil(m.max(1)).max(1))
         .unwrap_or(1);
     let picked: Vec<usize> = (0..nq).step_by(stride).collect();
-    let ranked: Vec<(usize, Vec<usize>, f64)> = picked
+    // (query, DTW's order, ms, the fused orders).
+    type Ranked = (usize, Vec<usize>, f64, Vec<Vec<usize>>);
+    let ranked: Vec<Ranked> = picked
         .par_iter()
         .map(|&q| {
             let t0 = Instant::now();
             let qs = take(&f.queries[q].0);
             let cost: Vec<f32> = gseq.iter().map(|g| -(dtw(&qs, g, BAND) as f32)).collect();
             let order = order_of(&cost);
-            (q, order, t0.elapsed().as_secs_f64() * 1e3)
+            let ms = t0.elapsed().as_secs_f64() * 1e3;
+            // DTW fused with each exact view over the whole gallery.
+            let zc = standardised(&cost);
+            let fused: Vec<Vec<usize>> = DTW_FUSIONS
+                .iter()
+                .map(|terms| {
+                    let zs: Vec<Vec<f32>> = terms
+                        .iter()
+                        .map(|t| match t {
+                            Term::Profile => {
+                                standardised(&gallery.scores(&queries, q, LikeMethod::Profile))
+                            }
+                            Term::Features => {
+                                standardised(&gallery.scores(&queries, q, LikeMethod::Features))
+                            }
+                            Term::Poses => {
+                                standardised(&gpose.scores(&qpose, q, LikeMethod::Features))
+                            }
+                            Term::Dtw => zc.clone(),
+                        })
+                        .collect();
+                    let key: Vec<f32> = (0..cost.len())
+                        .map(|i| zc[i] + zs.iter().map(|z| z[i]).sum::<f32>())
+                        .collect();
+                    order_of(&key)
+                })
+                .collect();
+            (q, order, ms, fused)
         })
         .collect();
-    for (q, order, ms) in ranked {
+    for (q, order, ms, fused) in ranked {
         record(n_rows - 1, &order, &f.queries[q].1, ms);
+        for (k, o) in fused.iter().enumerate() {
+            record(dtw_base + k, o, &f.queries[q].1, ms);
+        }
     }
     Ok(out)
 }

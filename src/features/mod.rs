@@ -18,6 +18,7 @@ pub mod frames;
 pub mod frames_linear;
 pub mod params;
 pub mod part;
+pub mod pose_stats;
 pub mod resample;
 pub mod rotation;
 pub mod span;

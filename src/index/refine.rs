@@ -32,7 +32,7 @@ impl Refine {
 
 /// Values standardised to mean 0 and sd 1 over their finite members (sd 1
 /// when they are all equal); infinities stay infinite.
-fn standardised(v: &[f64]) -> Vec<f64> {
+pub fn standardised(v: &[f64]) -> Vec<f64> {
     let fin: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
     let n = fin.len().max(1) as f64;
     let mean = fin.iter().sum::<f64>() / n;
