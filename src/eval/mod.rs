@@ -12,6 +12,7 @@ pub mod methods;
 pub mod metrics;
 pub mod protocols;
 pub mod qbe;
+mod qbe_rows;
 pub mod report;
 pub mod run;
 

@@ -27,15 +27,18 @@
 //! DTW ([`crate::index::refine`]); and, measured after the default was chosen,
 //! pose statistics ([`crate::features::pose_stats`]) as a view of their own,
 //! the union of the profile's and their best hits under fused keys, and DTW
-//! fused with each exact view over the whole gallery. The shipped default is
-//! chosen by a rule fixed before any measurement: the method with the highest mean AP over the
-//! three protocols among the shipped-speed ones ([`DEFAULT_METHOD`] and
-//! [`DEFAULT_REFINE`] record the outcome; the README gives the tables).
+//! fused with each exact view over the whole gallery (the rows' list:
+//! `qbe_rows`). The shipped default is chosen by a rule fixed before any
+//! measurement: the method with the highest mean AP over the three protocols
+//! among the shipped-speed ones ([`DEFAULT_METHOD`] and
+//! [`DEFAULT_REFINE`](crate::index::refine::DEFAULT_REFINE) record the
+//! outcome; the README gives the tables).
 
 use super::clips::{Clip, EvalSet};
 use super::methods::{Algo, MethodSpec};
 use super::metrics::evaluate;
 use super::protocols::{self, Protocol};
+use super::qbe_rows::{DTW_FUSIONS, Term, fusion_rows, pose_rows, refines, row_specs};
 use super::report::Report;
 use super::run::{FoldMetrics, ResultRow, aggregate};
 use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
@@ -45,12 +48,11 @@ use crate::index::IndexError;
 use crate::index::dictionary::Dictionary;
 use crate::index::model::{Config, Model};
 use crate::index::query::{Hit, RowFilter};
-use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine, refine};
+use crate::index::refine::{REFINE_TOP, Refine, refine};
 use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views, dot, standardised};
 use crate::ingest::IngestError;
 use crate::segment::{SegmentParams, agreement, segment_take};
 use rayon::prelude::*;
-use serde_json::json;
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 use std::path::Path;
 use std::time::Instant;
@@ -63,7 +65,7 @@ pub const DEFAULT_PIECES: bool = false;
 
 /// Best hits of each piece of the example added to the refined set, in the
 /// `... and pieces' top` rows (fixed before measuring them).
-const PIECE_TOP: usize = 20;
+pub(super) const PIECE_TOP: usize = 20;
 
 /// Agreement (eq 15) above which a candidate belongs to a labelled segment.
 pub const AGREE: f64 = 0.5;
@@ -236,245 +238,6 @@ fn order_of(scores: &[f32]) -> Vec<usize> {
     o
 }
 
-/// The rows a report has, in order: (method, label, kind).
-fn row_specs() -> Vec<(String, String, serde_json::Value)> {
-    let mut out = Vec::new();
-    for m in [
-        LikeMethod::Profile,
-        LikeMethod::Features,
-        LikeMethod::Combined,
-    ] {
-        out.push((
-            "ablation".to_string(),
-            format!("{} (exact)", m.name()),
-            json!({"similarity": m.name(), "table": "exact"}),
-        ));
-    }
-    for m in [
-        LikeMethod::Profile,
-        LikeMethod::Features,
-        LikeMethod::Combined,
-    ] {
-        out.push((
-            if m == DEFAULT_METHOD && !DEFAULT_PIECES && DEFAULT_REFINE.is_none() {
-                "default"
-            } else {
-                "ablation"
-            }
-            .to_string(),
-            format!("{} (compact)", m.name()),
-            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK}),
-        ));
-    }
-    for m in [
-        LikeMethod::Profile,
-        LikeMethod::Features,
-        LikeMethod::Combined,
-    ] {
-        out.push((
-            if m == DEFAULT_METHOD && DEFAULT_PIECES {
-                "default"
-            } else {
-                "ablation"
-            }
-            .to_string(),
-            format!("{} + pieces (compact)", m.name()),
-            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK, "pieces": "the example's candidates, best of them and the example"}),
-        ));
-    }
-    for (m, how, top) in refines() {
-        out.push((
-            if m == DEFAULT_METHOD
-                && DEFAULT_REFINE == Some(how)
-                && top == REFINE_TOP
-                && !DEFAULT_PIECES
-            {
-                "default"
-            } else {
-                "ablation"
-            }
-            .to_string(),
-            format!(
-                "{} (compact) {} DTW top {top}",
-                m.name(),
-                match how {
-                    Refine::Dtw => "->",
-                    Refine::Sum => "+",
-                }
-            ),
-            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK,
-                   "refine": how.name(), "refine_top": top, "fps": DTW_FPS, "band": BAND}),
-        ));
-    }
-    for (how, name) in [("->", "dtw"), ("+", "sum")] {
-        out.push((
-            "ablation".to_string(),
-            format!(
-                "{} (compact) top {REFINE_TOP} and pieces' top {PIECE_TOP} {how} DTW",
-                DEFAULT_METHOD.name()
-            ),
-            json!({"similarity": DEFAULT_METHOD.name(), "table": "compact", "refine": name,
-                   "refine_top": REFINE_TOP, "piece_top": PIECE_TOP,
-                   "pieces": "the example's candidates, each one's best hits added to the refined set"}),
-        ));
-    }
-    for (m, compact, kind) in pose_rows() {
-        let table = if compact { "compact" } else { "exact" };
-        out.push((
-            "ablation".to_string(),
-            match kind {
-                None => format!("{} ({table})", pose_name(m)),
-                Some((how, top)) => format!(
-                    "{} ({table}) {} DTW top {top}",
-                    pose_name(m),
-                    match how {
-                        Refine::Dtw => "->",
-                        Refine::Sum => "+",
-                    }
-                ),
-            },
-            json!({"similarity": pose_name(m), "table": table,
-                   "pose_stats": "mean and sd of each DTW pose value over the motion",
-                   "refine": kind.map(|k| k.0.name()), "refine_top": kind.map(|k| k.1)}),
-        ));
-    }
-    for terms in fusion_rows() {
-        out.push((
-            "ablation".to_string(),
-            format!(
-                "profile top {REFINE_TOP} and poses top {REFINE_TOP}: {}",
-                Term::joined(&terms)
-            ),
-            json!({"first_stage": "union of the compact profile and pose-statistics scans' best",
-                   "refine_top": REFINE_TOP,
-                   "key": terms.iter().map(|t| t.name()).collect::<Vec<_>>(),
-                   "combination": "each term standardised over the union, added"}),
-        ));
-    }
-    for terms in DTW_FUSIONS {
-        out.push((
-            "ablation".to_string(),
-            format!(
-                "DTW + {} over the whole gallery (exact views)",
-                Term::joined(terms)
-            ),
-            json!({"key": terms.iter().map(|t| t.name()).chain(["DTW"]).collect::<Vec<_>>(),
-                   "combination": "each term standardised over the gallery, added",
-                   "fps": DTW_FPS, "band": BAND}),
-        ));
-    }
-    out.push((
-        "dtw".to_string(),
-        "DTW".to_string(),
-        json!({"fps": DTW_FPS, "band": BAND, "frame_distance": "euclidean, 20 points, waist-relative, facing frame"}),
-    ));
-    out
-}
-
-/// The pose-statistics view's name for a method over the pose views (the
-/// feature half holds [`pose_stats`]).
-fn pose_name(m: LikeMethod) -> &'static str {
-    match m {
-        LikeMethod::Profile => "profile",
-        LikeMethod::Features => "poses",
-        LikeMethod::Combined => "profile + poses",
-    }
-}
-
-/// A refinement and how many of the scan's best hits it re-orders.
-type Refined = Option<(Refine, usize)>;
-
-/// The pose-statistics rows, in order: (method over the pose views, compact
-/// table, refinement).
-fn pose_rows() -> Vec<(LikeMethod, bool, Refined)> {
-    let mut out = Vec::new();
-    for compact in [false, true] {
-        for m in [LikeMethod::Features, LikeMethod::Combined] {
-            out.push((m, compact, None));
-        }
-    }
-    for m in [LikeMethod::Features, LikeMethod::Combined] {
-        for how in [Refine::Dtw, Refine::Sum] {
-            out.push((m, true, Some((how, REFINE_TOP))));
-        }
-    }
-    out
-}
-
-/// A term of the fused key of the `profile top .. and poses top ..` rows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Term {
-    /// The compact profile score.
-    Profile,
-    /// The compact pose-statistics score.
-    Poses,
-    /// Minus the DTW cost to the example.
-    Dtw,
-    /// The exact feature-vector score (the hits' full feature vectors).
-    Features,
-}
-
-impl Term {
-    /// The names of `terms`, joined by " + " (a row's label).
-    fn joined(terms: &[Term]) -> String {
-        terms
-            .iter()
-            .map(|t| t.name())
-            .collect::<Vec<_>>()
-            .join(" + ")
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            Term::Profile => "profile",
-            Term::Poses => "poses",
-            Term::Dtw => "DTW",
-            Term::Features => "features (exact)",
-        }
-    }
-}
-
-/// The exact views fused with DTW over the whole gallery, after DTW's row:
-/// each view's score standardised over the gallery, added to DTW's (minus
-/// the cost, standardised). They show whether any view adds to DTW itself.
-const DTW_FUSIONS: [&[Term]; 4] = [
-    &[Term::Profile],
-    &[Term::Features],
-    &[Term::Poses],
-    &[Term::Features, Term::Poses],
-];
-
-/// The fused rows' keys (fixed before measuring them).
-fn fusion_rows() -> Vec<Vec<Term>> {
-    vec![
-        vec![Term::Profile, Term::Dtw],
-        vec![Term::Profile, Term::Poses, Term::Dtw],
-        vec![Term::Profile, Term::Dtw, Term::Features],
-        vec![Term::Profile, Term::Poses, Term::Dtw, Term::Features],
-    ]
-}
-
-/// How many of the scan's best hits a report's refined rows re-order: the
-/// shipped [`REFINE_TOP`] and larger ones, to show the trend.
-const REFINE_TOPS: [usize; 3] = [REFINE_TOP, 300, 1000];
-
-/// The refinements every report measures, in row order: (how, top).
-fn refines() -> Vec<(LikeMethod, Refine, usize)> {
-    let firsts = [LikeMethod::Features, LikeMethod::Combined]
-        .into_iter()
-        .flat_map(|m| [(m, Refine::Dtw, REFINE_TOP), (m, Refine::Sum, REFINE_TOP)]);
-    REFINE_TOPS
-        .iter()
-        .flat_map(|&t| {
-            [
-                (DEFAULT_METHOD, Refine::Dtw, t),
-                (DEFAULT_METHOD, Refine::Sum, t),
-            ]
-        })
-        .chain(firsts)
-        .collect()
-}
-
 /// Gallery rows, best first: the `chosen` hits (in scan order) re-ordered by
 /// `how` with their DTW cost to `example` (gallery poses `gseq`), then `rest`.
 fn refined_order(
@@ -494,6 +257,47 @@ fn refined_order(
         .collect();
     order.extend(rest);
     order
+}
+
+/// Each [`Term`]'s score of the members of a union of first stages,
+/// standardised over the union (mean 0, sd 1).
+struct TermScores {
+    profile: Vec<f64>,
+    poses: Vec<f64>,
+    dtw: Vec<f64>,
+    features: Vec<f64>,
+}
+
+impl TermScores {
+    fn of(&self, t: Term) -> &[f64] {
+        match t {
+            Term::Profile => &self.profile,
+            Term::Poses => &self.poses,
+            Term::Dtw => &self.dtw,
+            Term::Features => &self.features,
+        }
+    }
+}
+
+/// Gallery rows, best first: the `union`'s rows by the sum of `terms`'
+/// standardised scores (ties by union position), then the other rows in
+/// `scan_order`.
+fn fused_order(
+    union: &[usize],
+    scores: &TermScores,
+    terms: &[Term],
+    scan_order: &[usize],
+) -> Vec<usize> {
+    let key: Vec<f64> = (0..union.len())
+        .map(|u| terms.iter().map(|&t| scores.of(t)[u]).sum())
+        .collect();
+    let mut idx: Vec<usize> = (0..union.len()).collect();
+    idx.sort_by(|&a, &b| key[b].total_cmp(&key[a]).then(a.cmp(&b)));
+    let inside: HashSet<usize> = union.iter().copied().collect();
+    idx.iter()
+        .map(|&u| union[u])
+        .chain(scan_order.iter().copied().filter(|i| !inside.contains(i)))
+        .collect()
 }
 
 /// Per-row metrics and query times of one fold.
@@ -657,33 +461,16 @@ fn run_fold(
                 .map(|&i| dot(queries.shape(q), gallery.shape(i)) as f64)
                 .collect();
             let z = |v: Vec<f64>| crate::index::refine::standardised(&v);
-            let zp = z(union.iter().map(|&i| sp[i] as f64).collect());
-            let zo = z(union.iter().map(|&i| so[i] as f64).collect());
-            let (zc, zf) = (z(cost), z(feat));
+            let scores = TermScores {
+                profile: z(union.iter().map(|&i| sp[i] as f64).collect()),
+                poses: z(union.iter().map(|&i| so[i] as f64).collect()),
+                dtw: z(cost),
+                features: z(feat),
+            };
             let base_ms = t0.elapsed().as_secs_f64() * 1e3;
+            let scan_order: Vec<usize> = hp.iter().map(|h| h.row as usize).collect();
             for (k, terms) in fusion_rows().into_iter().enumerate() {
-                let fused: Vec<f64> = (0..union.len())
-                    .map(|u| {
-                        terms
-                            .iter()
-                            .map(|t| match t {
-                                Term::Profile => zp[u],
-                                Term::Poses => zo[u],
-                                Term::Dtw => zc[u],
-                                Term::Features => zf[u],
-                            })
-                            .sum()
-                    })
-                    .collect();
-                let mut idx: Vec<usize> = (0..union.len()).collect();
-                idx.sort_by(|&a, &b| fused[b].total_cmp(&fused[a]).then(a.cmp(&b)));
-                let mut order: Vec<usize> = idx.iter().map(|&u| union[u]).collect();
-                let inside: HashSet<usize> = union.iter().copied().collect();
-                order.extend(
-                    hp.iter()
-                        .map(|h| h.row as usize)
-                        .filter(|i| !inside.contains(i)),
-                );
+                let order = fused_order(&union, &scores, &terms, &scan_order);
                 record(fusion_base + k, &order, key, base_ms);
             }
         }
