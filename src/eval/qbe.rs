@@ -683,6 +683,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_fused_key_orders_the_union_then_the_scan_continues() {
+        // Union rows 5, 2, 9 (profile's first, then the poses'); the scan's
+        // order over the whole gallery is 2, 5, 0, 9, 1.
+        let union = [5, 2, 9];
+        let scores = TermScores {
+            profile: vec![1.0, 0.0, -1.0],
+            poses: vec![-1.0, 0.0, 1.0],
+            dtw: vec![0.0, 2.0, 0.5],
+            features: vec![0.0, 0.0, 0.0],
+        };
+        let scan = [2, 5, 0, 9, 1];
+        assert_eq!(
+            fused_order(&union, &scores, &[Term::Profile], &scan),
+            vec![5, 2, 9, 0, 1]
+        );
+        assert_eq!(
+            fused_order(&union, &scores, &[Term::Poses, Term::Dtw], &scan),
+            vec![2, 9, 5, 0, 1]
+        );
+        // Profile + poses ties all three: the union's order decides.
+        assert_eq!(
+            fused_order(&union, &scores, &[Term::Profile, Term::Poses], &scan),
+            vec![5, 2, 9, 0, 1]
+        );
+    }
+
+    #[test]
     fn ranking_judges_each_segment_once() {
         let g: Vec<(Span, Option<(usize, String)>)> = vec![
             ((0, 0, 9), Some((1, "jump".into()))),
