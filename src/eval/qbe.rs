@@ -259,17 +259,18 @@ fn refined_order(
     order
 }
 
-/// Each [`Term`]'s score of the members of a union of first stages,
-/// standardised over the union (mean 0, sd 1).
-struct TermScores {
-    profile: Vec<f64>,
-    poses: Vec<f64>,
-    dtw: Vec<f64>,
-    features: Vec<f64>,
+/// Each [`Term`]'s standardised score (mean 0, sd 1) of a set of gallery
+/// rows: the members of a union of first stages (f64), or the whole gallery
+/// (f32, the DTW fusions).
+struct TermScores<T> {
+    profile: Vec<T>,
+    poses: Vec<T>,
+    dtw: Vec<T>,
+    features: Vec<T>,
 }
 
-impl TermScores {
-    fn of(&self, t: Term) -> &[f64] {
+impl<T> TermScores<T> {
+    fn of(&self, t: Term) -> &[T] {
         match t {
             Term::Profile => &self.profile,
             Term::Poses => &self.poses,
@@ -284,7 +285,7 @@ impl TermScores {
 /// `scan_order`.
 fn fused_order(
     union: &[usize],
-    scores: &TermScores,
+    scores: &TermScores<f64>,
     terms: &[Term],
     scan_order: &[usize],
 ) -> Vec<usize> {
@@ -441,15 +442,15 @@ fn run_fold(
             let t0 = Instant::now();
             let wp = table.query(queries.profile(q), queries.shape(q), LikeMethod::Profile);
             let wo = ptable.query(qpose.profile(q), qpose.shape(q), LikeMethod::Features);
+            // Every row's scores once; the scans' orders are theirs sorted
+            // (`search` ranks by the same bits, ties by row).
             let sp = table.score_all(&wp)?;
             let so = ptable.score_all(&wo)?;
-            let hp = table.search(&wp, gallery.n, &RowFilter::All)?;
-            let ho = ptable.search(&wo, REFINE_TOP, &RowFilter::All)?;
-            let mut union: Vec<usize> =
-                hp.iter().take(REFINE_TOP).map(|h| h.row as usize).collect();
-            for h in &ho {
-                if !union.contains(&(h.row as usize)) {
-                    union.push(h.row as usize);
+            let scan_order = order_of(&sp);
+            let mut union: Vec<usize> = scan_order.iter().take(REFINE_TOP).copied().collect();
+            for &i in order_of(&so).iter().take(REFINE_TOP) {
+                if !union.contains(&i) {
+                    union.push(i);
                 }
             }
             let cost: Vec<f64> = union
@@ -468,7 +469,6 @@ fn run_fold(
                 features: z(feat),
             };
             let base_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let scan_order: Vec<usize> = hp.iter().map(|h| h.row as usize).collect();
             for (k, terms) in fusion_rows().into_iter().enumerate() {
                 let order = fused_order(&union, &scores, &terms, &scan_order);
                 record(fusion_base + k, &order, key, base_ms);
@@ -535,27 +535,17 @@ fn run_fold(
             let order = order_of(&cost);
             let ms = t0.elapsed().as_secs_f64() * 1e3;
             // DTW fused with each exact view over the whole gallery.
-            let zc = standardised(&cost);
+            let views = TermScores {
+                profile: standardised(&gallery.scores(&queries, q, LikeMethod::Profile)),
+                poses: standardised(&gpose.scores(&qpose, q, LikeMethod::Features)),
+                dtw: standardised(&cost),
+                features: standardised(&gallery.scores(&queries, q, LikeMethod::Features)),
+            };
             let fused: Vec<Vec<usize>> = DTW_FUSIONS
                 .iter()
                 .map(|terms| {
-                    let zs: Vec<Vec<f32>> = terms
-                        .iter()
-                        .map(|t| match t {
-                            Term::Profile => {
-                                standardised(&gallery.scores(&queries, q, LikeMethod::Profile))
-                            }
-                            Term::Features => {
-                                standardised(&gallery.scores(&queries, q, LikeMethod::Features))
-                            }
-                            Term::Poses => {
-                                standardised(&gpose.scores(&qpose, q, LikeMethod::Features))
-                            }
-                            Term::Dtw => zc.clone(),
-                        })
-                        .collect();
                     let key: Vec<f32> = (0..cost.len())
-                        .map(|i| zc[i] + zs.iter().map(|z| z[i]).sum::<f32>())
+                        .map(|i| views.dtw[i] + terms.iter().map(|&t| views.of(t)[i]).sum::<f32>())
                         .collect();
                     order_of(&key)
                 })
