@@ -286,10 +286,10 @@ pub fn standardise_with_centres(
 ) -> Result<SensorStandardised, SensorStandardiseError> {
     let axes = *axes;
     let mut raw = body_points(take, &centres, &axes);
-    smooth::smooth_points(
-        &mut raw,
-        smooth::kernel_frames(smooth::noise_mm(take), take.fps),
-    );
+    let noise = smooth::noise_mm(take);
+    if noise >= smooth::MIN_NOISE_MM {
+        smooth::smooth_points_adaptive(&mut raw, noise / 1000.0, take.fps, smooth::ICI_GAMMA);
+    }
     let s = size_factor(&centres);
     let w = Point::Waist.standard_position();
     let rest: [DVec3; N_POINTS] =
