@@ -58,6 +58,10 @@ pub const ICI_GAMMA: f64 = 2.0;
 /// half-width h weights frame offsets i by h - |i|; h = 1 is the raw sample).
 const LADDER_30FPS: [f64; 10] = [1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0];
 
+/// Frames smoothed per block: the prefix sums restart in each block, relative to
+/// its first frame, so their rounding does not grow with the take's length.
+const BLOCK_FRAMES: usize = 4096;
+
 /// Noise-adaptive smoothing: each point's trajectory, frame by frame, takes the
 /// widest triangular kernel of the ladder whose local mean still agrees with
 /// every narrower one within `gamma` standard errors (the ICI rule of
@@ -70,8 +74,10 @@ const LADDER_30FPS: [f64; 10] = [1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0,
 /// frame or two. `noise_m` is the position noise's standard deviation per axis,
 /// metres; at or below zero nothing changes. The ends are padded by odd
 /// reflection (a straight line continues).
-// `p` indexes the inner array of every frame, not `points` itself.
-#[allow(clippy::needless_range_loop)]
+///
+/// Cost: a triangle of any width is three reads of the second prefix sum
+/// (`P[c+h+1] - 2 P[c+1] + P[c+1-h]`), so each frame pays only for the levels the
+/// rule visits; memory is one block's sums.
 pub fn smooth_points_adaptive(
     points: &mut [[DVec3; N_POINTS]],
     noise_m: f64,
@@ -89,78 +95,71 @@ pub fn smooth_points_adaptive(
             ladder.push(h);
         }
     }
-    let pad = (*ladder.last().unwrap()).min(n - 1);
-    let ladder: Vec<usize> = ladder.into_iter().filter(|&h| h <= pad + 1).collect();
-    let se: Vec<f64> = ladder
+    let pad = ladder.last().map_or(0, |&h| h - 1).min(n - 1);
+    ladder.retain(|&h| h <= pad + 1);
+    // Per level: half-width, 1 / (sum of weights) = 1 / h^2, and the
+    // interval's half-length gamma * se.
+    let inv: Vec<f64> = ladder.iter().map(|&h| 1.0 / (h * h) as f64).collect();
+    let half: Vec<f64> = ladder
         .iter()
         .map(|&h| {
             let h = h as f64;
-            noise_m * ((2.0 * h * h + 1.0) / (3.0 * h * h * h)).sqrt()
+            gamma * noise_m * ((2.0 * h * h + 1.0) / (3.0 * h * h * h)).sqrt()
         })
         .collect();
-    let m = n + 2 * pad;
-    let nl = ladder.len();
-    let mut y = vec![0.0f64; m];
-    let mut s1 = vec![0.0f64; m + 1];
-    let mut s2 = vec![0.0f64; m + 1];
-    // est[(axis * nl + k) * n + f]: level k's local mean of one axis at frame f.
-    let mut est = vec![0.0f64; 3 * nl * n];
-    let mut level = vec![0usize; n];
-    for p in 0..N_POINTS {
-        level.iter_mut().for_each(|l| *l = nl - 1);
-        for axis in 0..3 {
-            let x = |f: usize| points[f][p].to_array()[axis];
-            for (i, v) in y.iter_mut().enumerate() {
-                *v = if i < pad {
-                    2.0 * x(0) - x(pad - i)
-                } else if i >= pad + n {
-                    2.0 * x(n - 1) - x(2 * (n - 1) + pad - i)
-                } else {
-                    x(i - pad)
-                };
-            }
-            for i in 0..m {
-                s1[i + 1] = s1[i] + y[i];
-            }
-            for (k, &h) in ladder.iter().enumerate() {
-                // b[i]: the box of length h ending at i; s2: the prefix of b.
-                for i in 0..m {
-                    let b = if i + 1 >= h {
-                        s1[i + 1] - s1[i + 1 - h]
-                    } else {
-                        0.0
-                    };
-                    s2[i + 1] = s2[i] + b;
-                }
-                let inv = 1.0 / (h * h) as f64;
-                let row = &mut est[(axis * nl + k) * n..(axis * nl + k + 1) * n];
-                for (f, e) in row.iter_mut().enumerate() {
-                    let c = f + pad;
-                    *e = (s2[c + h] - s2[c]) * inv;
+    let block = BLOCK_FRAMES.min(n);
+    let src = points.to_vec();
+    let x = |e: isize, p: usize| -> DVec3 {
+        // Point p at frame e of the trajectory extended by odd reflection.
+        let last = n as isize - 1;
+        if e < 0 {
+            2.0 * src[0][p] - src[(-e) as usize][p]
+        } else if e > last {
+            2.0 * src[n - 1][p] - src[(2 * last - e) as usize][p]
+        } else {
+            src[e as usize][p]
+        }
+    };
+    // prefix[axis][k + 1] = sum of s1[0..=k], s1[t + 1] = sum of y[0..=t], y the
+    // block's extended trajectory minus its first frame.
+    let mut prefix = [(); 3].map(|_| vec![0.0f64; block + 2 * pad + 2]);
+    let mut a = 0;
+    while a < n {
+        let b = (a + block).min(n);
+        let w = b - a + 2 * pad;
+        for p in 0..N_POINTS {
+            let origin = src[a][p];
+            let mut s1 = DVec3::ZERO;
+            for t in 0..w {
+                s1 += x((a + t) as isize - pad as isize, p) - origin;
+                for (axis, pre) in prefix.iter_mut().enumerate() {
+                    pre[t + 2] = pre[t + 1] + s1[axis];
                 }
             }
-            for (f, l) in level.iter_mut().enumerate() {
-                let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-                let mut chosen = 0;
-                for k in 0..nl {
-                    let e = est[(axis * nl + k) * n + f];
-                    lo = lo.max(e - gamma * se[k]);
-                    hi = hi.min(e + gamma * se[k]);
-                    if lo > hi {
-                        break;
+            for (f, out) in points[a..b].iter_mut().enumerate() {
+                let c = f + pad;
+                let mut lo = [f64::NEG_INFINITY; 3];
+                let mut hi = [f64::INFINITY; 3];
+                let mut kept = [0.0f64; 3];
+                'levels: for (k, (&h, (&scale, &r))) in
+                    ladder.iter().zip(inv.iter().zip(&half)).enumerate()
+                {
+                    let mut e = [0.0f64; 3];
+                    for axis in 0..3 {
+                        let pre = &prefix[axis];
+                        e[axis] = (pre[c + h + 1] - 2.0 * pre[c + 1] + pre[c + 1 - h]) * scale;
+                        lo[axis] = lo[axis].max(e[axis] - r);
+                        hi[axis] = hi[axis].min(e[axis] + r);
+                        if lo[axis] > hi[axis] && k > 0 {
+                            break 'levels;
+                        }
                     }
-                    chosen = k;
+                    kept = e;
                 }
-                *l = (*l).min(chosen);
+                out[p] = origin + DVec3::from_array(kept);
             }
         }
-        for (f, &l) in level.iter().enumerate() {
-            points[f][p] = DVec3::new(
-                est[l * n + f],
-                est[(nl + l) * n + f],
-                est[(2 * nl + l) * n + f],
-            );
-        }
+        a = b;
     }
 }
 
@@ -222,6 +221,36 @@ mod tests {
         for (a, b) in pts.iter().zip(&before) {
             assert!((a[3] - b[3]).length() < 1e-9, "{:?} vs {:?}", a[3], b[3]);
         }
+    }
+
+    /// Blocks restart their sums: a take longer than a block is smoothed as
+    /// the same frames are when they fit in one.
+    #[test]
+    fn a_take_longer_than_a_block_is_smoothed_the_same() {
+        let n = BLOCK_FRAMES + 700;
+        let clean = track(n, |f| {
+            let t = f as f64 / 30.0;
+            DVec3::new(
+                (0.7 * t).sin() * 0.3,
+                1.0 + 0.05 * (2.1 * t).cos(),
+                0.001 * f as f64,
+            )
+        });
+        let raw = noisy(&clean, 0.005, 5);
+        let mut long = raw.clone();
+        smooth_points_adaptive(&mut long, 0.005, 30.0, ICI_GAMMA);
+        // The frames around the block boundary, smoothed within a short take
+        // cut well inside: only rounding may differ.
+        let (lo, hi) = (BLOCK_FRAMES - 300, BLOCK_FRAMES + 300);
+        let mut short = raw[lo - 100..hi + 100].to_vec();
+        smooth_points_adaptive(&mut short, 0.005, 30.0, ICI_GAMMA);
+        for f in lo..hi {
+            let d = (long[f][2] - short[f - lo + 100][2]).length();
+            assert!(d < 1e-9, "frame {f}: {d}");
+        }
+        let e = rms(&long, &clean, 2);
+        // Measured 0.0048 m (the raw samples 0.0087 m).
+        assert!(e < 0.006, "rms {e}");
     }
 
     #[test]
