@@ -11,7 +11,7 @@
 //! (what is left when the offsets are right: the smoothing and the clock).
 //!
 //! Check: the noisy mean stays at most [`NOISY_MEAN_TOL`]. Measured 2026-12-23:
-//! the noise-adaptive smoothing 0.197 (clean 0.159; with the clean offsets 0.174);
+//! the noise-adaptive smoothing 0.197 (clean 0.159; with the clean offsets 0.171);
 //! the fixed Gaussian it replaced 0.207 (0.184), no smoothing 0.264 (0.243).
 //! `--nocapture` prints the table.
 
