@@ -139,6 +139,11 @@ pub fn smooth_points_adaptive(
                     pre[t + 2] = pre[t + 1] + s1[axis];
                 }
             }
+            if !prefix.iter().all(|pre| pre[w + 1].is_finite()) {
+                // A non-finite sample would spread through every sum after it:
+                // this point keeps its raw samples in this block.
+                continue;
+            }
             for (f, out) in points[a..b].iter_mut().enumerate() {
                 let c = f + pad;
                 let mut lo = [f64::NEG_INFINITY; 3];
@@ -254,6 +259,19 @@ mod tests {
         let e = rms(&long, &clean, 2);
         // Measured 0.0048 m (the raw samples 0.0087 m).
         assert!(e < 0.006, "rms {e}");
+    }
+
+    #[test]
+    fn a_non_finite_sample_leaves_its_point_raw_and_the_others_smoothed() {
+        let clean = track(120, |_| DVec3::new(0.0, 1.0, 0.0));
+        let mut pts = noisy(&clean, 0.005, 9);
+        pts[50][4].x = f64::NAN;
+        let raw = pts.clone();
+        smooth_points_adaptive(&mut pts, 0.005, 30.0, ICI_GAMMA);
+        assert!(pts[50][4].x.is_nan());
+        assert_eq!(pts[10][4], raw[10][4]);
+        assert!(pts.iter().all(|f| f[5].is_finite()));
+        assert!(rms(&pts, &clean, 5) < rms(&raw, &clean, 5) / 2.0);
     }
 
     #[test]
