@@ -387,3 +387,38 @@ fn joints_prints_the_centres_of_the_session_calibration() {
         "the take alone gives other centres: {to_alone} m"
     );
 }
+
+/// Import JSON reports each take's measured position noise (what the points
+/// were smoothed for): about the simulated 5 mm on a noisy take; a clean take
+/// of the synthetic karate performer measures 1.8 mm, its waist, chest and
+/// head's own acceleration (the estimate's floor on a busy take).
+#[test]
+fn import_reports_each_takes_measured_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, written) = synth_set(dir.path(), 1);
+    let bvh = written.bvh_files[0].to_str().unwrap().to_string();
+    let db = dir.path().join("x.db");
+    let clean = dir.path().join("clean.tsv");
+    let noisy = dir.path().join("noisy.tsv");
+    simulate_to(&db, &bvh, &clean, &[]);
+    simulate_to(&db, &bvh, &noisy, &["--noise-mm", "5", "--noise-seed", "3"]);
+    let v = import_sensors(
+        &db,
+        &[
+            "--per-take",
+            clean.to_str().unwrap(),
+            noisy.to_str().unwrap(),
+        ],
+    );
+    let noise: Vec<f64> = v["take_noise_mm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(noise.len(), 2, "{v}");
+    eprintln!("measured noise, mm: {noise:?}");
+    assert!(noise[0] < 2.5, "{noise:?}");
+    assert!((4.0..7.0).contains(&noise[1]), "{noise:?}");
+    assert!(noise[1] - noise[0] > 3.0, "{noise:?}");
+}

@@ -37,6 +37,11 @@ pub struct SensorImportSummary {
     pub joint_residuals_mm: Residuals,
     /// The same per take, in the order of `take_ids`.
     pub take_residuals_mm: Vec<Residuals>,
+    /// Per take, in the order of `take_ids`, the position noise measured in
+    /// the file, mm per axis ([`crate::standardise::smooth::noise_mm`]): the
+    /// standardised points were smoothed for it (none below
+    /// [`crate::standardise::smooth::MIN_NOISE_MM`]).
+    pub take_noise_mm: Vec<f64>,
     /// All calibrations of the import in one (takes and frames summed,
     /// residuals averaged, observability the worst).
     pub calibration: CalibrationSummary,
@@ -264,6 +269,8 @@ pub struct PreparedSensors {
     pub takes: Vec<NewTake>,
     /// Per take, the joint residuals (mm) of the offsets applied to it.
     pub residuals: Vec<Residuals>,
+    /// Per take, the measured position noise, mm per axis.
+    pub noise_mm: Vec<f64>,
     /// Every calibration made (one per session, or one per take).
     pub calibrations: Vec<CalibrationSummary>,
     /// Undetermined joints, named with the motion that would fix them.
@@ -515,6 +522,8 @@ pub fn prepare_sessions(
         }
         out.takes.push(t);
         out.residuals.push(r);
+        out.noise_mm
+            .push(crate::standardise::smooth::noise_mm(&takes[i]));
     }
     Ok(out)
 }
@@ -603,6 +612,7 @@ pub fn import_sessions_with(
         summary,
         joint_residuals_mm: mean,
         take_residuals_mm: residuals,
+        take_noise_mm: prepared.noise_mm,
         calibration: CalibrationSummary::merge(&prepared.calibrations),
         sessions: prepared.calibrations,
         warnings: prepared.warnings,
