@@ -38,7 +38,7 @@ use buyofu::standardise::joint_centres::{
 use buyofu::standardise::reference_pose::{PoseHands, STILL_SPREAD_DEG, hand_axes_from_pose};
 use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::pose::reference_pose;
-use buyofu::synth::sensors::{SimParams, Simulated, simulate};
+use buyofu::synth::sensors::{Simulated, simulate};
 use std::path::{Path, PathBuf};
 
 /// Allowed mean error of the shoulders (chest - upper arm is not a ball joint:
@@ -71,18 +71,8 @@ fn load(d: &Path, name: &str) -> Take {
     read_bvh(&p, &ReadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// One placement for the session (`seed`), independent noise per take.
-fn sim_params(noisy: bool, take_index: u64) -> SimParams {
-    SimParams {
-        seed: 16,
-        offset_m: 0.08,
-        offset_min_m: 0.03,
-        noise_seed: Some(take_index),
-        noise_mm: if noisy { 5.0 } else { 0.0 },
-        noise_deg: if noisy { 1.0 } else { 0.0 },
-        ..Default::default()
-    }
-}
+// One placement for the session (`seed`), independent noise per take.
+use common::session_sim as sim_params;
 
 use common::sensors_through_text as through_text;
 

@@ -26,7 +26,8 @@ use buyofu::standardise::joint_centres::{JointCentres, centres_from_fits};
 use buyofu::standardise::reference_pose::hand_axes_from_pose;
 use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::pose::reference_pose;
-use buyofu::synth::sensors::{SimParams, simulate};
+use buyofu::synth::sensors::simulate;
+use common::session_sim as sim;
 
 const TAKES: [&str; 4] = [
     "dataset-1_dance-short_normal_001",
@@ -37,18 +38,6 @@ const TAKES: [&str; 4] = [
 
 /// The targets: clean, noisy.
 const TOL: [f64; 2] = [0.15, 0.25];
-
-fn sim(noisy: bool, noise_seed: u64) -> SimParams {
-    SimParams {
-        seed: 16,
-        offset_m: 0.08,
-        offset_min_m: 0.03,
-        noise_seed: Some(noise_seed),
-        noise_mm: if noisy { 5.0 } else { 0.0 },
-        noise_deg: if noisy { 1.0 } else { 0.0 },
-        ..Default::default()
-    }
-}
 
 #[test]
 fn a_dataset1_session_with_the_pose_holds_every_take() {

@@ -369,6 +369,21 @@ pub fn synth_db(dir: &Path, seed: u64) -> (PathBuf, buyofu::synth::SynthSet) {
     (db, set)
 }
 
+/// The sensor placement of the session tests (`seed` 16, offsets 3-8 cm, as
+/// on the skin beside the bone), with take `noise_seed`'s own noise, 5 mm / 1
+/// degree when `noisy`.
+pub fn session_sim(noisy: bool, noise_seed: u64) -> buyofu::synth::sensors::SimParams {
+    buyofu::synth::sensors::SimParams {
+        seed: 16,
+        offset_m: 0.08,
+        offset_min_m: 0.03,
+        noise_seed: Some(noise_seed),
+        noise_mm: if noisy { 5.0 } else { 0.0 },
+        noise_deg: if noisy { 1.0 } else { 0.0 },
+        ..Default::default()
+    }
+}
+
 /// A simulated sensor take written to the text format and read back, as an
 /// import would see it.
 pub fn sensors_through_text(
