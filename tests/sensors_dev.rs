@@ -17,13 +17,12 @@
 
 mod common;
 
-use buyofu::features::{FeatureParams, Part, feature_vector};
 use buyofu::formats::{ReadOptions, read_amc, read_asf, read_bvh};
 use buyofu::skeleton::Take;
+use buyofu::standardise::StandardiseParams;
 use buyofu::standardise::calibration::{CalibrationParams, calibrate};
 use buyofu::standardise::from_sensors::{ExtremityAxes, extremity_axes, standardise_with_centres};
 use buyofu::standardise::joint_centres::centres_from_fits;
-use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::sensors::{SimParams, simulate};
 use std::path::Path;
 
@@ -87,17 +86,19 @@ fn takes(d: &Path) -> Vec<(String, Take)> {
 /// offsets fitted on `fit` (the take itself, or its clean twin).
 fn difference(take: &Take, sim: &SimParams, fit: &SimParams) -> f64 {
     let read = common::sensors_through_text(&simulate(take, None, sim).expect("simulate"));
-    let fit_read = common::sensors_through_text(&simulate(take, None, fit).expect("simulate"));
-    let cal = calibrate(&[&fit_read], &CalibrationParams::default()).expect("calibrate");
+    let twin;
+    let fit_read = if fit == sim {
+        &read
+    } else {
+        twin = common::sensors_through_text(&simulate(take, None, fit).expect("simulate"));
+        &twin
+    };
+    let cal = calibrate(&[fit_read], &CalibrationParams::default()).expect("calibrate");
     let c = centres_from_fits(&read, &cal.fits).expect("centres");
     let axes = extremity_axes(&read, &c, ExtremityAxes::Calibrated);
     let st = standardise_with_centres(&read, c, &axes, &StandardiseParams::default())
         .expect("standardise");
-    let sk = standardise(take, &StandardiseParams::default(), None).expect("skeletal");
-    let p = FeatureParams::default();
-    let a = feature_vector(&sk, 0, sk.n_frames - 1, Part::Whole, &p).expect("features");
-    let b = feature_vector(&st.take, 0, st.take.n_frames - 1, Part::Whole, &p).expect("features");
-    common::relative_l2_f32(&a, &b)
+    common::sensor_feature_difference(take, &st.take)
 }
 
 /// Largest mean noisy difference over the development takes.

@@ -16,14 +16,13 @@
 
 mod common;
 
-use buyofu::features::{FeatureParams, Part, feature_vector};
 use buyofu::formats::{ReadOptions, read_bvh};
 use buyofu::skeleton::Take;
+use buyofu::standardise::StandardiseParams;
 use buyofu::standardise::calibration::{CalibrationParams, calibrate};
 use buyofu::standardise::from_sensors::{ExtremityAxes, extremity_axes, standardise_with_centres};
 use buyofu::standardise::joint_centres::centres_from_fits;
 use buyofu::standardise::reference_pose::hand_axes_from_pose;
-use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::pose::reference_pose;
 use buyofu::synth::sensors::{SimParams, simulate};
 
@@ -74,11 +73,7 @@ fn difference(take: &Take, sim: &SimParams, pose: bool) -> f64 {
     }
     let st = standardise_with_centres(&read, c, &axes, &StandardiseParams::default())
         .expect("standardise");
-    let sk = standardise(take, &StandardiseParams::default(), None).expect("skeletal");
-    let p = FeatureParams::default();
-    let a = feature_vector(&sk, 0, sk.n_frames - 1, Part::Whole, &p).expect("features");
-    let b = feature_vector(&st.take, 0, st.take.n_frames - 1, Part::Whole, &p).expect("features");
-    common::relative_l2_f32(&a, &b)
+    common::sensor_feature_difference(take, &st.take)
 }
 
 #[test]

@@ -24,10 +24,10 @@
 
 mod common;
 
-use buyofu::features::{FeatureParams, Part, feature_vector};
 use buyofu::formats::sensors::SensorTake;
 use buyofu::formats::{ReadOptions, read_bvh};
 use buyofu::skeleton::Take;
+use buyofu::standardise::StandardiseParams;
 use buyofu::standardise::calibration::{CalibrationParams, calibrate};
 use buyofu::standardise::from_sensors::{
     ExtremityAxes, extremity_axes_session, standardise_with_centres,
@@ -36,7 +36,6 @@ use buyofu::standardise::joint_centres::{
     JointCentres, JointFit, N_JOINTS, SensorJoint, centres_from_fits,
 };
 use buyofu::standardise::reference_pose::{PoseHands, STILL_SPREAD_DEG, hand_axes_from_pose};
-use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::pose::reference_pose;
 use buyofu::synth::sensors::{Simulated, simulate};
 use std::path::{Path, PathBuf};
@@ -106,8 +105,6 @@ fn feature_diff(
     axes_from: &[&SensorTake],
     pose: Option<&PoseHands>,
 ) -> f64 {
-    let p = FeatureParams::default();
-    let sk = standardise(skel, &StandardiseParams::default(), None).expect("skeletal");
     let c = centres_from_fits(take, fits).expect("centres");
     let all: Vec<JointCentres> = axes_from
         .iter()
@@ -119,9 +116,7 @@ fn feature_diff(
     let axes = pose.map_or(axes, |p| p.apply(&axes));
     let st = standardise_with_centres(take, c, &axes, &StandardiseParams::default())
         .expect("sensor standardise");
-    let a = feature_vector(&sk, 0, sk.n_frames - 1, Part::Whole, &p).expect("features");
-    let b = feature_vector(&st.take, 0, st.take.n_frames - 1, Part::Whole, &p).expect("features");
-    common::relative_l2_f32(&a, &b)
+    common::sensor_feature_difference(skel, &st.take)
 }
 
 fn limb(j: SensorJoint) -> bool {

@@ -16,15 +16,14 @@
 
 mod common;
 
-use buyofu::features::{FeatureParams, Part, feature_vector};
 use buyofu::formats::{ReadOptions, read_bvh};
+use buyofu::standardise::StandardiseParams;
 use buyofu::standardise::calibration::{CalibrationParams, calibrate};
 use buyofu::standardise::from_sensors::{
     ExtremityAxes, extremity_axes_session, standardise_with_centres,
 };
 use buyofu::standardise::joint_centres::{JointCentres, centres_from_fits};
 use buyofu::standardise::reference_pose::hand_axes_from_pose;
-use buyofu::standardise::{StandardiseParams, standardise};
 use buyofu::synth::pose::reference_pose;
 use buyofu::synth::sensors::simulate;
 use common::session_sim as sim;
@@ -77,7 +76,6 @@ fn a_dataset1_session_with_the_pose_holds_every_take() {
         let pairs: Vec<_> = read.iter().zip(centres.iter()).collect();
         let axes = hands.apply(&extremity_axes_session(&pairs, ExtremityAxes::Calibrated));
         for (i, take) in takes.iter().enumerate() {
-            let sk = standardise(take, &StandardiseParams::default(), None).expect("skeletal");
             let st = standardise_with_centres(
                 &read[i],
                 centres[i].clone(),
@@ -85,11 +83,7 @@ fn a_dataset1_session_with_the_pose_holds_every_take() {
                 &StandardiseParams::default(),
             )
             .expect("sensor standardise");
-            let p = FeatureParams::default();
-            let a = feature_vector(&sk, 0, sk.n_frames - 1, Part::Whole, &p).expect("features");
-            let b = feature_vector(&st.take, 0, st.take.n_frames - 1, Part::Whole, &p)
-                .expect("features");
-            let diff = common::relative_l2_f32(&a, &b);
+            let diff = common::sensor_feature_difference(take, &st.take);
             let kind = if noisy { "noisy" } else { "clean" };
             eprintln!("{:36} {kind} {diff:.3}", TAKES[i]);
             if diff > TOL[k] {

@@ -452,7 +452,7 @@ pub fn prepare_sessions(
             pose.as_ref().map_or(axes, |p| p.apply(&axes))
         })
         .collect();
-    let per_take: Vec<(NewTake, Residuals)> = centres
+    let per_take: Vec<(NewTake, Residuals, f64)> = centres
         .into_par_iter()
         .enumerate()
         .map(|(i, centres)| {
@@ -474,6 +474,7 @@ pub fn prepare_sessions(
             };
             let st = standardise_with_centres(take, centres, &axes, &opts.standardise)
                 .map_err(|e| standardise_error(&file, e))?;
+            let noise_mm = st.noise_mm;
             let mut t = cut_take(
                 path,
                 &infos[i],
@@ -484,7 +485,7 @@ pub fn prepare_sessions(
             )?;
             t.sensor_fits = Some(fits_to_json(&cal.fits));
             progress();
-            Ok((t, residuals))
+            Ok((t, residuals, noise_mm))
         })
         .collect::<Result<_, IngestError>>()?;
     let mut out = PreparedSensors::default();
@@ -510,7 +511,9 @@ pub fn prepare_sessions(
         out.calibrations
             .push(CalibrationSummary::new(performer, c).with_pose(pose.as_ref()));
     }
-    for (i, (((t, r), own), pose)) in per_take.into_iter().zip(own).zip(&own_pose).enumerate() {
+    for (i, (((t, r, noise), own), pose)) in
+        per_take.into_iter().zip(own).zip(&own_pose).enumerate()
+    {
         if let Some(c) = own {
             let who = format!("take {}", files[i].display());
             out.warnings
@@ -522,8 +525,7 @@ pub fn prepare_sessions(
         }
         out.takes.push(t);
         out.residuals.push(r);
-        out.noise_mm
-            .push(crate::standardise::smooth::noise_mm(&takes[i]));
+        out.noise_mm.push(noise);
     }
     Ok(out)
 }

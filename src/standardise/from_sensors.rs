@@ -258,6 +258,9 @@ pub struct SensorStandardised {
     pub centres: JointCentres,
     /// The extremity axes used.
     pub axes: ExtremityAxesFit,
+    /// The take's measured position noise, mm per axis ([`smooth::noise_mm`]),
+    /// that the body points were smoothed for.
+    pub noise_mm: f64,
 }
 
 /// Joint centres -> body points -> [`standardise_points`], exactly as for
@@ -306,5 +309,6 @@ pub fn standardise_with_centres(
         take: st,
         centres,
         axes,
+        noise_mm: noise,
     })
 }

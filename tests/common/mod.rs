@@ -319,6 +319,22 @@ pub fn whole_take_features(st: &buyofu::standardise::StandardisedTake) -> Vec<f6
     out
 }
 
+/// The sensor tests' measure: relative L2 difference of the whole-body feature
+/// vector of the whole take (default parameters) between `skel` imported as a
+/// skeleton and `sensor`, its sensor import.
+pub fn sensor_feature_difference(
+    skel: &buyofu::skeleton::Take,
+    sensor: &buyofu::standardise::StandardisedTake,
+) -> f64 {
+    use buyofu::features::{FeatureParams, Part, feature_vector};
+    use buyofu::standardise::{StandardiseParams, standardise};
+    let sk = standardise(skel, &StandardiseParams::default(), None).expect("skeletal");
+    let p = FeatureParams::default();
+    let a = feature_vector(&sk, 0, sk.n_frames - 1, Part::Whole, &p).expect("features");
+    let b = feature_vector(sensor, 0, sensor.n_frames - 1, Part::Whole, &p).expect("features");
+    relative_l2_f32(&a, &b)
+}
+
 /// `|a - b| / |a|` (L2).
 pub fn relative_l2(a: &[f64], b: &[f64]) -> f64 {
     let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
