@@ -201,6 +201,7 @@ fn input<'a>(
         scorer: scorer(f, map, runs, bounds),
         training: &f.training,
         synonyms,
+        names: None,
     }
 }
 

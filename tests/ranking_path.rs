@@ -104,6 +104,7 @@ fn eval_fold_ranking_equals_engine_search_on_mocap6() {
     queries.dedup();
     assert!(queries.len() >= 3);
     let top = 200;
+    let mut ranked = 0;
     for q in &queries {
         let eval_order: Vec<(usize, usize, usize)> = index
             .rank(q, &rp, top)
@@ -131,10 +132,18 @@ fn eval_fold_ranking_equals_engine_search_on_mocap6() {
                 (ti, h.start_frame as usize, h.end_frame as usize)
             })
             .collect();
-        assert!(!eval_order.is_empty(), "`{q}`: no ranking");
+        if eval_order.is_empty() {
+            // No word of the query is known to this fold's model: no hits,
+            // here and in search alike.
+            assert!(out.classes.is_empty(), "`{q}`: no ranking");
+            assert!(search_order.is_empty(), "`{q}`: junk hits");
+            continue;
+        }
+        ranked += 1;
         assert_eq!(
             eval_order, search_order,
             "`{q}`: eval and search rank differently"
         );
     }
+    assert!(ranked >= 3, "{ranked} of {} queries ranked", queries.len());
 }

@@ -206,6 +206,11 @@ impl Catalogue {
             .map(|k| &*self.names[k].1)
     }
 
+    /// The stored name of motion `id`, if it has one.
+    pub(crate) fn name_of(&self, id: i64) -> Option<&str> {
+        self.name_at(self.by_id.get(id)?)
+    }
+
     /// The catalogue index of motion `id` (dense: `0..len`).
     pub(crate) fn index_of(&self, id: i64) -> Option<u32> {
         self.by_id.get(id)
@@ -320,6 +325,9 @@ impl Catalogue {
                 source: m.source,
                 score,
                 explain,
+                strength: None,
+                tier: None,
+                candidate: None,
             });
         }
         out

@@ -571,6 +571,8 @@ pub fn search_like_in(
         duration_prior: None,
         took_ms,
         load_ms,
+        matched_names: Vec::new(),
+        matched_names_total: 0,
         like: Some(ex.used),
         refine: refine_how.map(|how| RefineUsed {
             how: how.name(),

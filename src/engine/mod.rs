@@ -10,6 +10,7 @@ mod catalogue;
 pub mod export;
 pub mod like;
 pub mod maintenance;
+pub mod reading;
 pub mod register;
 pub mod search;
 pub mod searcher;

@@ -114,6 +114,29 @@ pub struct SearchHit {
     /// Per-class shares, with `--explain`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub explain: Option<Vec<ExplainItem>>,
+    /// Match strength, 0 to 100, comparable across queries
+    /// ([`super::reading`]); absent when the library has no labelled motion
+    /// on either side of the query's words (and for query by example).
+    pub strength: Option<f64>,
+    /// Its name tier (`specific`, `holds`, `unnamed`, `other`), when the
+    /// ranking knew the rows' names (null otherwise).
+    pub tier: Option<crate::rank::Tier>,
+    /// The best automatic candidate inside this labelled motion, folded into
+    /// it instead of listed on its own (null: none, or not a labelled motion).
+    pub candidate: Option<FoldedCandidate>,
+}
+
+/// An automatic candidate folded into the labelled motion it lies within.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FoldedCandidate {
+    /// Its motion id.
+    pub motion: i64,
+    /// First frame.
+    pub start_frame: i64,
+    /// Last frame, inclusive.
+    pub end_frame: i64,
+    /// Its score among candidates (fused parts, duration prior).
+    pub score: f64,
 }
 
 /// A query's answer.
@@ -152,6 +175,12 @@ pub struct SearchOutput {
     pub took_ms: f64,
     /// Milliseconds spent loading the query's columns from the database.
     pub load_ms: f64,
+    /// The stored names the query's known words matched (every word a word
+    /// of the name), most motions first, at most 10, with their collections:
+    /// what `--in` can narrow to.
+    pub matched_names: Vec<super::reading::MatchedName>,
+    /// How many distinct stored names matched in all.
+    pub matched_names_total: usize,
     /// Hits, best first.
     pub hits: Vec<SearchHit>,
     /// Query by example (`search --like`): the example; absent for a word query.
@@ -186,7 +215,7 @@ pub struct ClassUsed {
 /// The training names of sub-query ranking.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct NamesUsed {
-    /// Names holding every query word with the fewest words.
+    /// Names holding every query word and no other such name (the most specific).
     pub own: usize,
     /// Other names a hit may look more like.
     pub rivals: usize,
@@ -296,6 +325,7 @@ fn baseline(
         },
         training: &info.units,
         synonyms: &synonyms,
+        names: None,
     };
     let ranking = rank::rank(query, &input, params, opts.top)?;
     let took_ms = t0.elapsed().as_secs_f64() * 1e3;

@@ -10,8 +10,10 @@
 
 use super::EngineError;
 use super::catalogue::Catalogue;
+use super::reading::{StrengthScale, matched_names};
 use super::search::{
-    ClassUsed, ExplainItem, NamesUsed, PriorUsed, Ranked, SearchOptions, SearchOutput, key_words,
+    ClassUsed, ExplainItem, FoldedCandidate, NamesUsed, PriorUsed, Ranked, SearchOptions,
+    SearchOutput, key_words,
 };
 use crate::features::Part;
 use crate::index::model::Model;
@@ -20,8 +22,8 @@ use crate::index::stored::Needed;
 use crate::index::{BlockBounds, Dictionary};
 use crate::rank::rows::{intersect_ranges, push_row};
 use crate::rank::{
-    self, MotionSource, PartIndex, RankInput, RowIndex, RowInfo, RowSet, Scorer, ValidRankParams,
-    training::TrainingInfo,
+    self, MotionSource, PartIndex, RankInput, RowIndex, RowInfo, RowNames, RowSet, Scorer,
+    ValidRankParams, training::TrainingInfo,
 };
 use crate::store::Store;
 use crate::words::{ClassMode, Synonyms};
@@ -43,6 +45,8 @@ struct LoadedPart {
     rows: Vec<RowInfo>,
     /// The rows of each source as ranges, and their log durations.
     index: RowIndex,
+    /// The rows' stored names (name tiers, folded candidates).
+    names: RowNames,
     /// The rows of each collection (by catalogue collection index) as ranges:
     /// a collection filter reads these, not a row at a time.
     collections: Vec<Vec<Range<u32>>>,
@@ -108,11 +112,25 @@ impl LoadedPart {
                 push_row(list, r as u32);
             }
         }
+        let names = if ranked {
+            RowNames::new(
+                &rows,
+                // Candidates have no name: no look-up for them.
+                ids.iter().zip(&rows).map(|(&id, r)| match r.source {
+                    MotionSource::Manual => cat.name_of(id),
+                    MotionSource::Auto => None,
+                }),
+                model.vocabulary(),
+            )
+        } else {
+            RowNames::default()
+        };
         Ok(Some(LoadedPart {
             model,
             info,
             dict,
             ids,
+            names,
             index: RowIndex::new(&rows),
             rows,
             collections,
@@ -394,6 +412,7 @@ impl Searcher {
             scorer: Scorer::Clafic(parts),
             training: &primary.info.units,
             synonyms: &self.synonyms,
+            names: Some(&primary.names),
         };
         let ranking = rank::rank(query, &input, params, opts.top)?;
         // The ranking parsed the query for the primary part already.
@@ -421,24 +440,71 @@ impl Searcher {
             };
             ranked.push((primary.ids[h.row as usize], h.score as f64, ex));
         }
+        // How a person reads the hits: strength, tiers, folded candidates.
+        let known = weight.known_words();
+        let scale = StrengthScale::of(
+            &plain,
+            &primary.dict,
+            &primary.names,
+            &primary.index.manual,
+            &known,
+        );
+        let raw: Vec<u32> = ranking.hits.iter().map(|h| h.row).collect();
+        let raw = plain.score_rows(&primary.dict, &raw)?;
+        let mut hits = self.catalogue.hits(ranked);
+        for (i, hit) in hits.iter_mut().enumerate() {
+            let h = &ranking.hits[i];
+            hit.strength = scale.map(|s| s.strength(raw[i] as f64));
+            hit.tier = ranking.tiers.get(i).copied();
+            hit.candidate = ranking
+                .folded
+                .iter()
+                .find(|f| f.0 == h.row)
+                .and_then(|(_, c)| {
+                    let id = primary.ids[c.row as usize];
+                    let row = &primary.rows[c.row as usize];
+                    (self.catalogue.index_of(id).is_some()).then_some(FoldedCandidate {
+                        motion: id,
+                        start_frame: row.start as i64,
+                        end_frame: row.end as i64,
+                        score: c.score as f64,
+                    })
+                });
+        }
         let took_ms = ms(t0);
         let prior = ranking.prior.map(|p| PriorUsed {
             strength: params.fusion.duration_prior,
             mean_ln_s: p.mean,
             sd_ln_s: p.sd,
         });
-        Ok(output(
+        let mut out = output(
             query,
             &weight,
             Answer {
-                hits: self.catalogue.hits(ranked),
+                hits,
                 per_source: ranking.per_source,
                 fused_parts: ranking.fused,
                 prior,
                 took_ms,
                 load_ms,
             },
-        ))
+        );
+        let named = primary
+            .index
+            .manual
+            .iter()
+            .cloned()
+            .flatten()
+            .filter_map(|r| {
+                let id = primary.ids[r as usize];
+                let words = primary.names.words(r)?;
+                let name = self.catalogue.name_of(id)?;
+                let c = self.catalogue.collection_of(id)?;
+                let coll = self.catalogue.collection_names().get(c as usize)?;
+                Some((name, words, coll.as_str()))
+            });
+        (out.matched_names, out.matched_names_total) = matched_names(named, &known, 10);
+        Ok(out)
     }
 }
 
@@ -499,6 +565,8 @@ pub(crate) fn output(query: &str, weight: &Weight, a: Answer) -> SearchOutput {
         duration_prior: a.prior,
         took_ms: a.took_ms,
         load_ms: a.load_ms,
+        matched_names: Vec::new(),
+        matched_names_total: 0,
         hits: a.hits,
         like: None,
         refine: None,

@@ -409,6 +409,7 @@ impl FoldIndex {
             scorer,
             training: &self.training,
             synonyms: &synonyms,
+            names: None,
         };
         Ok(rank::rank(query, &input, params, top)?
             .hits

@@ -110,6 +110,22 @@ pub struct ResultRow {
     /// Clip protocols: AP of each query text, averaged over the folds it was asked in.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub per_query_ap: BTreeMap<String, f64>,
+    /// The `mixed` protocol: its worst queries by `per_query_ap`, lowest first.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub worst: Vec<QueryAp>,
+    /// The `mixed` protocol: queries (over all folds) whose training names come
+    /// from at least two collections.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cross_collection_queries: Option<usize>,
+}
+
+/// One query's AP.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct QueryAp {
+    /// The query text.
+    pub query: String,
+    /// Its AP.
+    pub ap: f64,
 }
 
 /// Per-fold metrics of one configuration, before averaging.
@@ -173,6 +189,8 @@ pub fn aggregate(spec: &MethodSpec, part: Part, folds: &[FoldMetrics]) -> Result
             }
             m.into_iter().map(|(n, (s, c))| (n, s / c as f64)).collect()
         },
+        worst: Vec::new(),
+        cross_collection_queries: None,
     }
 }
 
@@ -359,6 +377,7 @@ pub fn run_clip_protocol(
             scorer,
             training: &training,
             synonyms: &synonyms,
+            names: None,
         };
         for (q, n_rel) in &queries {
             let order: Vec<u32> = rank::rank(q, &input, &rp, test_idx.len())?

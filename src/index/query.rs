@@ -303,6 +303,15 @@ impl Weight {
         }
     }
 
+    /// The query's known words: its distinct words the model has a class of
+    /// (sorted).
+    pub fn known_words(&self) -> Vec<String> {
+        distinct_words(&self.words)
+            .into_iter()
+            .filter(|x| !self.unknown_words.contains(x))
+            .collect()
+    }
+
     /// The same query without sub-query ranking: for automatic candidates, whose
     /// arbitrary cuts match no training name's length (the rival-name penalty lowered
     /// concat-bandai's AP from 0.653 to 0.594).

@@ -19,6 +19,7 @@ pub mod block_skip;
 mod candidate_scan;
 pub mod error;
 pub mod fusion;
+pub mod names;
 pub mod params;
 pub mod ranker;
 pub mod rows;
@@ -26,6 +27,7 @@ pub mod training;
 
 pub use error::RankError;
 pub use fusion::Fusion;
+pub use names::{RowNames, Tier};
 pub use params::{Method, QueryOverrides, RankParams, ValidRankParams};
 pub use ranker::{PartIndex, RankInput, Ranking, Scorer, consecutive_runs, parse_query, rank};
 pub use rows::{MotionSource, RowIndex, RowInfo, RowSet};

@@ -3,6 +3,7 @@
 use super::block_skip::moment_stride;
 use super::candidate_scan::{CandidateScorer, FusedPart, Moments};
 use super::error::RankError;
+use super::names::{RowNames, Tier};
 use super::params::{Method, ValidRankParams};
 use super::rows::{
     MotionSource, RowIndex, RowInfo, RowSet, intersect_ranges, push_row, ranges_are_valid,
@@ -94,6 +95,10 @@ pub struct RankInput<'a> {
     pub training: &'a TrainingSet,
     /// User synonyms (query normalisation).
     pub synonyms: &'a Synonyms,
+    /// The rows' stored names, when the caller knows them: labelled motions
+    /// then rank in name tiers ([`super::names`]) and candidates inside them
+    /// fold into them (`None`: the scores alone rank every row).
+    pub names: Option<&'a RowNames>,
 }
 
 /// A query's ranking.
@@ -112,6 +117,11 @@ pub struct Ranking {
     /// Candidate rows the candidates' pass scored, over every pass it made
     /// (the rest were turned away whole by their blocks' score bounds).
     pub scored: usize,
+    /// Each hit's name tier, in `hits` order (empty: ranked without names).
+    pub tiers: Vec<Tier>,
+    /// The best candidate folded into each labelled hit that has one:
+    /// (the hit's row, the candidate), scored as a candidate alone.
+    pub folded: Vec<(u32, Hit)>,
 }
 
 /// Parses `text` for `model` with the ranking's query options over the model's
@@ -192,11 +202,195 @@ fn split<'b>(input: &'b RankInput<'_>) -> Result<Split<'b>, RankError> {
 
 /// Ranks the allowed rows of `input` for `query`, returning at most `top`.
 ///
+/// With the rows' names ([`RankInput::names`]) the rows rank in name tiers,
+/// each tier by its scores ([`super::names`]): labelled motions named with
+/// every query word first, then the rows without a name, then the other
+/// labelled motions; a candidate inside a labelled motion that may be
+/// returned is folded into it. A query with no known word returns no hits.
+pub fn rank(
+    query: &str,
+    input: &RankInput<'_>,
+    params: &ValidRankParams,
+    top: usize,
+) -> Result<Ranking, RankError> {
+    let (Some(names), Scorer::Clafic(parts)) = (input.names, &input.scorer) else {
+        return rank_scores(query, input, params, top);
+    };
+    if names.len() != input.rows.len() {
+        return Err(RankError::Input("row names: one entry per row"));
+    }
+    let Some(primary) = parts.first() else {
+        return Err(RankError::Input("no part to score"));
+    };
+    let weight = parse_query(primary.model, query, params, input.synonyms);
+    let (manual_rows, auto_ranges) = split(input)?;
+    if weight.classes.is_empty() || !manual_rows.iter().any(|&r| names.is_named(r)) {
+        return rank_scores(query, input, params, top);
+    }
+    let known: Vec<String> = crate::words::distinct_words(&weight.words)
+        .into_iter()
+        .filter(|w| !weight.unknown_words.contains(w))
+        .collect();
+    let tiers = names.tiers(&manual_rows, &known);
+    // The unnamed tier: unnamed labelled rows and candidates, less those
+    // folded into a labelled motion that may be returned.
+    let mut unnamed: Vec<Range<u32>> = Vec::new();
+    for &r in manual_rows.iter().filter(|&&r| !names.is_named(r)) {
+        push_row(&mut unnamed, r);
+    }
+    let unnamed = union_ranges(&unnamed, &auto_ranges);
+    let folds: Vec<Range<u32>> = names
+        .folded()
+        .iter()
+        .filter(|(_, m)| manual_rows.binary_search(m).is_ok())
+        .map(|(r, _)| r.clone())
+        .collect();
+    let unnamed = subtract_ranges(&unnamed, &folds);
+    let mut out = Ranking {
+        weight: None,
+        hits: Vec::new(),
+        per_source: false,
+        fused: Vec::new(),
+        prior: None,
+        scored: 0,
+        tiers: Vec::new(),
+        folded: Vec::new(),
+    };
+    for tier in Tier::ALL {
+        if out.hits.len() >= top {
+            break;
+        }
+        let rows: Vec<u32>;
+        let allowed = if tier == Tier::Unnamed {
+            if unnamed.is_empty() {
+                continue;
+            }
+            RowSet::Ranges(&unnamed)
+        } else {
+            rows = tiers.iter().filter(|t| t.1 == tier).map(|t| t.0).collect();
+            if rows.is_empty() {
+                continue;
+            }
+            RowSet::Rows(&rows)
+        };
+        let sub = RankInput {
+            allowed,
+            names: None,
+            ..input.clone()
+        };
+        let r = rank_scores(query, &sub, params, top - out.hits.len())?;
+        out.per_source |= r.per_source;
+        if !r.fused.is_empty() {
+            out.fused = r.fused;
+            out.prior = r.prior;
+        }
+        out.scored += r.scored;
+        out.tiers.extend(std::iter::repeat_n(tier, r.hits.len()));
+        out.hits.extend(r.hits);
+    }
+    out.folded = best_folded(query, input, params, names, &out.hits, &manual_rows)?;
+    out.weight = Some(weight);
+    Ok(out)
+}
+
+/// The best candidate folded into each labelled hit, scored among candidates.
+fn best_folded(
+    query: &str,
+    input: &RankInput<'_>,
+    params: &ValidRankParams,
+    names: &RowNames,
+    hits: &[Hit],
+    manual_rows: &[u32],
+) -> Result<Vec<(u32, Hit)>, RankError> {
+    let mut hit_rows: Vec<u32> = hits
+        .iter()
+        .map(|h| h.row)
+        .filter(|r| names.is_named(*r))
+        .collect();
+    hit_rows.sort_unstable();
+    let mut rows: Vec<u32> = names
+        .folded()
+        .iter()
+        .filter(|(_, m)| hit_rows.binary_search(m).is_ok() && manual_rows.binary_search(m).is_ok())
+        .flat_map(|(r, _)| r.clone())
+        .collect();
+    if rows.is_empty() {
+        return Ok(Vec::new());
+    }
+    rows.sort_unstable();
+    let container: std::collections::HashMap<u32, u32> = names
+        .folded()
+        .iter()
+        .flat_map(|(r, m)| r.clone().map(move |x| (x, *m)))
+        .filter(|(x, _)| rows.binary_search(x).is_ok())
+        .collect();
+    let sub = RankInput {
+        allowed: RowSet::Rows(&rows),
+        names: None,
+        ..input.clone()
+    };
+    let ranked = rank_scores(query, &sub, params, rows.len())?;
+    let mut best: Vec<(u32, Hit)> = Vec::new();
+    for h in ranked.hits {
+        let m = container[&h.row];
+        if !best.iter().any(|b| b.0 == m) {
+            best.push((m, h));
+        }
+    }
+    Ok(best)
+}
+
+/// The rows in `a` or `b` (each ascending and disjoint, and disjoint from
+/// each other), as ascending ranges.
+fn union_ranges(a: &[Range<u32>], b: &[Range<u32>]) -> Vec<Range<u32>> {
+    let mut all: Vec<Range<u32>> = a.iter().chain(b).cloned().collect();
+    all.sort_by_key(|r| r.start);
+    let mut out: Vec<Range<u32>> = Vec::with_capacity(all.len());
+    for r in all {
+        match out.last_mut() {
+            Some(last) if last.end >= r.start => last.end = last.end.max(r.end),
+            _ => out.push(r),
+        }
+    }
+    out
+}
+
+/// The rows of `a` not in `b` (each ascending and disjoint), as ranges.
+fn subtract_ranges(a: &[Range<u32>], b: &[Range<u32>]) -> Vec<Range<u32>> {
+    let mut out = Vec::with_capacity(a.len());
+    let mut j = 0;
+    for r in a {
+        let mut lo = r.start;
+        while j < b.len() && b[j].end <= lo {
+            j += 1;
+        }
+        let mut k = j;
+        while lo < r.end {
+            match b.get(k) {
+                Some(x) if x.start < r.end => {
+                    if x.start > lo {
+                        out.push(lo..x.start);
+                    }
+                    lo = lo.max(x.end);
+                    k += 1;
+                }
+                _ => {
+                    out.push(lo..r.end);
+                    break;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// [`rank`] by the scores alone (no name tiers).
+///
 /// Labelled motions score by the primary part's eq 11 (with sub-query ranking
 /// when `params.rivals`); candidates by the fused parts without it, minus the
 /// duration prior; when both are ranked, each score is standardised within its
 /// source. Ties go to the lower row.
-pub fn rank(
+fn rank_scores(
     query: &str,
     input: &RankInput<'_>,
     params: &ValidRankParams,
@@ -213,6 +407,8 @@ pub fn rank(
         fused: Vec::new(),
         prior: None,
         scored: 0,
+        tiers: Vec::new(),
+        folded: Vec::new(),
     };
     match &input.scorer {
         Scorer::Baseline {
@@ -263,6 +459,11 @@ pub fn rank(
                 ));
             }
             let weight = parse_query(primary.model, query, params, input.synonyms);
+            if weight.classes.is_empty() {
+                // No query word is known: nothing matches it.
+                out.weight = Some(weight);
+                return Ok(out);
+            }
             if !auto && manual_rows.is_empty() && !matches!(input.allowed, RowSet::All) {
                 // Nothing allowed: nothing scored (a caller may have loaded
                 // no column of this query's rival names).

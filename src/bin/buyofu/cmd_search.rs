@@ -185,25 +185,43 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
+    // Word queries show the match strength (0-100, comparable across
+    // queries); query by example and a library without the references, the score.
+    let strength = out.like.is_none() && out.hits.iter().all(|h| h.strength.is_some());
     crate::outln!(
-        "{:>3}  {:<30} {:<10} {:<24} {:>16} {:>7}",
+        "{:>3} {:>7}  {:<28} {:<10} {:<22} {:>16} {:>7}",
         "#",
+        "motion",
         "name",
         "collection",
         "take",
         "frames (s)",
-        "score"
+        if strength { "match" } else { "score" }
     );
     for h in &out.hits {
+        let shown = match h.strength.filter(|_| strength) {
+            Some(m) => format!("{m:.0}"),
+            None => output::score(h.score),
+        };
         crate::outln!(
-            "{:>3}  {:<30} {:<10} {:<24} {:>16} {:>7}",
+            "{:>3} {:>7}  {:<28} {:<10} {:<22} {:>16} {:>7}",
             h.rank,
-            output::fit(&h.label, 30),
+            h.motion,
+            output::fit(&h.label, 28),
             output::fit(&h.collection, 10),
-            output::fit(&h.take_stem, 24),
+            output::fit_middle(&h.take_stem, 22),
             format!("{}-{} ({:.1})", h.start_frame, h.end_frame, h.seconds),
-            output::score(h.score)
+            shown
         );
+        if let Some(c) = &h.candidate {
+            crate::outln!(
+                "{:>11}  candidate {} inside: frames {}-{}",
+                "",
+                c.motion,
+                c.start_frame,
+                c.end_frame
+            );
+        }
         if a.verbose {
             crate::outln!(
                 "     motion {}, take {}: {} [performer {}]",
@@ -286,7 +304,25 @@ fn what_happened(out: &engine::SearchOutput, part: Part) -> String {
             .collect();
         s.push_str(&format!("; ignored unknown {}", u.join(", ")));
     }
-    if let Some(n) = &out.names {
+    if out.matched_names_total > 1 {
+        let shown: Vec<String> = out
+            .matched_names
+            .iter()
+            .take(4)
+            .map(|m| format!("{} ({}, {})", m.name, m.count, m.collections.join("+")))
+            .collect();
+        let more = out.matched_names_total - shown.len();
+        s.push_str(&format!(
+            "; names matched: {}{}",
+            shown.join(", "),
+            if more > 0 {
+                format!(" and {more} more (--json lists 10)")
+            } else {
+                String::new()
+            }
+        ));
+    }
+    if let (Some(n), 0) = (&out.names, out.matched_names_total) {
         s.push_str(&format!("; {} own names first", n.own));
     }
     if out.score_scale == "per-source" {

@@ -107,11 +107,33 @@ pub fn joined_or(items: &[String], none: &str) -> String {
 
 /// `s` cut to at most `width` characters (an ellipsis marks the cut).
 pub fn fit(s: &str, width: usize) -> String {
+    if width == 0 {
+        return String::new();
+    }
     if s.chars().count() <= width {
         return s.to_string();
     }
     let mut t: String = s.chars().take(width.saturating_sub(1)).collect();
     t.push('…');
+    t
+}
+
+/// `s` in at most `width` characters, shortened in the middle (its start and
+/// its end kept: take stems differ at the end as often as at the start, as in
+/// `HDM_bd_kickLFront1Reps_001_120` and `..._002_120`).
+pub fn fit_middle(s: &str, width: usize) -> String {
+    let n = s.chars().count();
+    if n <= width {
+        return s.to_string();
+    }
+    if width < 5 {
+        return fit(s, width);
+    }
+    let tail = (width - 1) / 2;
+    let head = width - 1 - tail;
+    let mut t: String = s.chars().take(head).collect();
+    t.push('…');
+    t.extend(s.chars().skip(n - tail));
     t
 }
 
