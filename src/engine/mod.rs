@@ -8,7 +8,9 @@
 
 mod catalogue;
 pub mod export;
+pub mod frames;
 pub mod like;
+pub mod listing;
 pub mod maintenance;
 pub mod reading;
 pub mod register;

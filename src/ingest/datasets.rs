@@ -31,6 +31,21 @@ pub enum Dataset {
     Synth,
 }
 
+impl Dataset {
+    /// Every dataset with its name (the CLI's `--dataset` value).
+    pub const ALL: [(Dataset, &'static str); 4] = [
+        (Dataset::Bandai, "bandai"),
+        (Dataset::Hdm05, "hdm05"),
+        (Dataset::Mocap6, "mocap6"),
+        (Dataset::Synth, "synth"),
+    ];
+
+    /// The dataset of this name (`bandai`, `hdm05`, `mocap6`, `synth`).
+    pub fn from_name(name: &str) -> Option<Dataset> {
+        Dataset::ALL.iter().find(|d| d.1 == name).map(|d| d.0)
+    }
+}
+
 /// What an adapter knows of one file.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TakeInfo {

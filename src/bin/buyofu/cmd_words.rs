@@ -4,10 +4,9 @@
 use crate::output;
 use anyhow::Context;
 use buyofu::features::Part;
-use buyofu::store::{MotionFilter, Store};
+use buyofu::store::Store;
 use buyofu::words::Synonyms;
 use clap::{Args, Subcommand};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// `buyofu words`.
@@ -126,38 +125,15 @@ fn print_wrapped(indent: &str, cells: &[String]) -> anyhow::Result<()> {
 
 pub fn motions(db: &Path, a: MotionsArgs) -> anyhow::Result<()> {
     let store = Store::open_with(db, buyofu::store::OpenMode::ReadOnly)?;
-    let f = MotionFilter {
-        collections: a.collection.iter().cloned().collect(),
-        source: (!a.auto).then_some(buyofu::store::MotionSource::Manual),
-        take: a.take,
-    };
-    let needle = a.name.as_ref().map(|n| n.to_lowercase());
-    let mut takes: HashMap<i64, Option<buyofu::store::TakeRecord>> = HashMap::new();
-    let mut rows = Vec::new();
-    for m in store.motions(&f)? {
-        if let Some(n) = &needle
-            && !m
-                .name
-                .as_deref()
-                .is_some_and(|x| x.to_lowercase().contains(n))
-        {
-            continue;
-        }
-        if let std::collections::hash_map::Entry::Vacant(e) = takes.entry(m.take) {
-            e.insert(store.take(m.take)?);
-        }
-        let t = takes[&m.take].as_ref();
-        let fps = t.map(|t| t.fps).filter(|f| *f > 0.0).unwrap_or(30.0);
-        let frames = m.end_frame + 1 - m.start_frame;
-        rows.push(serde_json::json!({
-            "motion": m.id, "take": m.take, "collection": m.collection,
-            "take_stem": t.map(|t| t.stem.clone()).unwrap_or_default(),
-            "take_path": m.take_path, "name": m.name, "source": m.source,
-            "label": buyofu::engine::motion_label(m.name.as_deref(), m.source, None),
-            "start_frame": m.start_frame, "end_frame": m.end_frame,
-            "frames": frames, "seconds": frames as f64 / fps, "part": m.part,
-        }));
-    }
+    let rows = buyofu::engine::listing::list_motions(
+        &store,
+        &buyofu::engine::listing::ListOptions {
+            collections: a.collection.iter().cloned().collect(),
+            name: a.name.clone(),
+            take: a.take,
+            auto: a.auto,
+        },
+    )?;
     if a.json {
         return output::json(&serde_json::json!({ "motions": rows }));
     }
@@ -177,12 +153,12 @@ pub fn motions(db: &Path, a: MotionsArgs) -> anyhow::Result<()> {
     for r in &rows {
         crate::outln!(
             "{:>6}  {:<30} {:<10} {:<26} {:>13} {:>7.2}",
-            r["motion"],
-            output::fit(r["label"].as_str().unwrap_or(""), 30),
-            output::fit(r["collection"].as_str().unwrap_or(""), 10),
-            output::fit(r["take_stem"].as_str().unwrap_or(""), 26),
-            format!("{}-{}", r["start_frame"], r["end_frame"]),
-            r["seconds"].as_f64().unwrap_or(0.0)
+            r.motion,
+            output::fit(&r.label, 30),
+            output::fit(&r.collection, 10),
+            output::fit_middle(&r.take_stem, 26),
+            format!("{}-{}", r.start_frame, r.end_frame),
+            r.seconds
         );
     }
     crate::outln!("{} motions", rows.len());

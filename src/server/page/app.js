@@ -279,7 +279,10 @@ class Card {
     this.title.textContent = m.label;
     const frames = m.end_frame - m.start_frame + 1;
     this.meta.replaceChildren(`${m.collection} · ${m.take_stem} (take ${m.take}) · frames ${m.start_frame}–${m.end_frame} (${frames}) · ${fmt(m.seconds, 1)} s · `,
-      hit ? el('span', { class: 'score', text: `score ${fmt(m.score)}` }) : el('span', { class: 'muted', text: 'not a hit of this query' }));
+      hit ? el('span', { class: 'score', title: `raw score ${fmt(m.score)}`, text: m.strength == null ? `score ${fmt(m.score)}` : `match ${fmt(m.strength, 0)}` })
+        : el('span', { class: 'muted', text: 'not a hit of this query' }),
+      ` · motion ${id}`,
+      hit && hit.candidate ? ` · candidate ${hit.candidate.motion} inside (frames ${hit.candidate.start_frame}–${hit.candidate.end_frame})` : '');
     this.explain.replaceChildren(hit ? explainBars(hit) : '');
     this.download.href = `/api/motions/${id}/export.bvh${skeleton === 'source' ? '?skeleton=source' : ''}`;
     this.download.setAttribute('download', `motion_${id}.bvh`);
@@ -348,9 +351,19 @@ function describe(out) {
   for (const c of out.corrections) parts.push(`read ${c.from} → ${c.to}`);
   for (const w of out.unknown_words) {
     const s = out.suggestions[w];
-    parts.push(s ? `unknown ${w} (did you mean ${s.join(', ')}?)` : `unknown ${w}`);
+    const r = (out.related || {})[w];
+    if (s) parts.push(`unknown ${w} (did you mean ${s.join(', ')}?)`);
+    else if (r) parts.push(`no motion is named “${w}”; closest in meaning: ${r.join(', ')}`);
+    else parts.push(`no motion is named “${w}”`);
   }
-  return `${out.hits.length} hits for “${out.query}”: ${parts.join('; ')} · ${fmt(out.took_ms, 1)} ms`;
+  if ((out.matched_names_total || 0) > 1) {
+    const shown = out.matched_names.slice(0, 4).map((m) => `${m.name} (${m.count}, ${m.collections.join('+')})`);
+    const more = out.matched_names_total - shown.length;
+    parts.push(`names matched: ${shown.join(', ')}${more > 0 ? ` and ${more} more` : ''}`);
+  }
+  const n = out.hits.length;
+  const what = n ? `${n} hits for “${out.query}”` : `no hits for “${out.query}”`;
+  return `${what}: ${parts.join('; ')} · ${fmt(out.took_ms, 1)} ms`;
 }
 
 /** The selectors' search parameters, with `q` or `like` first. */
