@@ -53,6 +53,7 @@ pub mod ingest;
 pub mod linalg;
 pub mod rank;
 pub mod segment;
+#[cfg(feature = "server")]
 pub mod server;
 pub mod skeleton;
 pub mod standardise;

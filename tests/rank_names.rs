@@ -48,7 +48,7 @@ fn rows(n: usize) -> Vec<RowInfo> {
                 RowInfo {
                     source: MotionSource::Auto,
                     // Takes 0..20 hold labelled motions too; 100.. do not.
-                    take: if c % 3 == 0 {
+                    take: if c.is_multiple_of(3) {
                         100 + (c / 90) as i64
                     } else {
                         ((c / 90) % 20) as i64

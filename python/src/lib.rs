@@ -241,6 +241,7 @@ impl Database {
 
     /// A word query; returns the search JSON.
     #[pyo3(signature = (query, top=10, source=None, part=None, collections=None, explain=false))]
+    #[allow(clippy::too_many_arguments)]
     fn search(
         &self,
         py: Python<'_>,

@@ -565,6 +565,7 @@ pub fn search_like_in(
         classes: Vec::new(),
         corrections: Vec::new(),
         suggestions: BTreeMap::new(),
+        related: BTreeMap::new(),
         names: None,
         score_scale: "raw".to_string(),
         fused_parts: Vec::new(),

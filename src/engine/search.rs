@@ -156,8 +156,11 @@ pub struct SearchOutput {
     /// Changes made to the query text (`{"from","to","reason"}`: synonym,
     /// inflection, joined, split, typo).
     pub corrections: Vec<Correction>,
-    /// Unknown word -> close known words ("did you mean").
+    /// Unknown word -> known words it is plausibly a typo of ("did you mean").
     pub suggestions: BTreeMap<String, Vec<String>>,
+    /// Unknown word -> known words of the same meaning ("no motion is named
+    /// `jump`; closest in meaning: hop"), from the built-in motion synonyms.
+    pub related: BTreeMap<String, Vec<String>>,
     /// Training names that reordered the ranking (sub-query ranking): the query's own
     /// names and their rivals; null when the query is no part of a training name.
     pub names: Option<NamesUsed>,

@@ -556,6 +556,7 @@ pub(crate) fn output(query: &str, weight: &Weight, a: Answer) -> SearchOutput {
         classes,
         corrections: weight.corrections.clone(),
         suggestions: weight.suggestions.clone(),
+        related: weight.related.clone(),
         names: weight.specific.as_ref().map(|s| NamesUsed {
             own: s.own.len(),
             rivals: s.rivals.len(),

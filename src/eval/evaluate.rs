@@ -73,7 +73,9 @@ pub fn run(
         }
     };
     let specs = params.methods.specs(&params);
-    let report = if protocol.is_candidates() {
+    let report = if protocol == Protocol::Mixed {
+        super::mixed::run(data, &params)?
+    } else if protocol.is_candidates() {
         super::candidates::run(protocol, data, &specs, &params, params.seed)?
     } else {
         let set = protocols::load(protocol, data).map_err(|source| EvalError::Load {

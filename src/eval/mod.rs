@@ -2,14 +2,15 @@
 //!
 //! `protocols` says which clips, folds, queries and relevance; `methods` which
 //! configurations; `run` trains and ranks per fold; `candidates` runs the
-//! automatic-segmentation protocols; `metrics` scores rankings; `report`
-//! writes Markdown and JSON.
+//! automatic-segmentation protocols; `mixed` the three datasets in one library;
+//! `metrics` scores rankings; `report` writes Markdown and JSON.
 
 pub mod candidates;
 pub mod clips;
 pub mod evaluate;
 pub mod methods;
 pub mod metrics;
+pub mod mixed;
 pub mod protocols;
 pub mod qbe;
 mod qbe_rows;

@@ -33,6 +33,9 @@ pub enum Protocol {
     BandaiQbe,
     /// Query by example on mocap6: one subject's segments against the other's candidates.
     Mocap6Qbe,
+    /// HDM05, Bandai and mocap6 in one library: 5 folds by performer across them;
+    /// queries = the training names' shared words and word pairs (`eval::mixed`).
+    Mixed,
 }
 
 impl Protocol {
@@ -56,7 +59,7 @@ impl Protocol {
     }
 
     /// Every protocol with its CLI name and a one-line summary, in CLI order.
-    pub const TABLE: [(Protocol, &'static str, &'static str); 11] = [
+    pub const TABLE: [(Protocol, &'static str, &'static str); 12] = [
         (
             Protocol::Hdm05,
             "hdm05",
@@ -112,14 +115,22 @@ impl Protocol {
             "mocap6-qbe",
             "Query by example on mocap6: a labelled segment against the other subject's candidates",
         ),
+        (
+            Protocol::Mixed,
+            "mixed",
+            "HDM05, Bandai and mocap6 together: 5 folds by performer; queries = words and pairs of \
+             2+ training names; held-out motions without and with labels (--quick: 2 folds)",
+        ),
     ];
 
     /// The paper's query rule: each pair of a query must occur this often in
     /// the training names. mocap6 has one labelled segment per class and
-    /// subject, so there it is 1; 5 elsewhere.
+    /// subject, so there it is 1; 5 elsewhere. For `mixed` it is the number of
+    /// distinct training names a query's words must occur in: 2.
     pub fn min_pair_count(self) -> usize {
         match self {
             Protocol::Mocap6 => 1,
+            Protocol::Mixed => 2,
             _ => 5,
         }
     }
@@ -130,8 +141,8 @@ impl Protocol {
     }
 
     /// Every protocol, in CLI order.
-    pub const ALL: [Protocol; 11] = {
-        let mut all = [Protocol::Hdm05; 11];
+    pub const ALL: [Protocol; 12] = {
+        let mut all = [Protocol::Hdm05; 12];
         let mut i = 0;
         while i < all.len() {
             all[i] = Protocol::TABLE[i].0;
@@ -191,7 +202,17 @@ pub struct Fold {
     pub test: Vec<usize>,
 }
 
-fn pick(data: &Path, sub: &str) -> PathBuf {
+/// `data/sub` when it exists, else `data` (a dataset's own folder was given).
+impl Fold {
+    /// The fold named `name` over clips `0..n` holding out those `held`
+    /// selects; `None` when it would train on or test nothing.
+    pub fn held_out(name: String, n: usize, held: impl Fn(usize) -> bool) -> Option<Fold> {
+        let (test, train): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| held(i));
+        (!test.is_empty() && !train.is_empty()).then_some(Fold { name, train, test })
+    }
+}
+
+pub(super) fn pick(data: &Path, sub: &str) -> PathBuf {
     let d = data.join(sub);
     if d.exists() { d } else { data.to_path_buf() }
 }
@@ -212,6 +233,7 @@ pub fn load(protocol: Protocol, data: &Path) -> Result<EvalSet, IngestError> {
             Some(Dataset::Mocap6),
         ),
         Protocol::Synthetic => EvalSet::load(&[data.to_path_buf()], Some(Dataset::Synth)),
+        Protocol::Mixed => super::mixed::load(data),
         _ => unreachable!("clip_base returns a clip protocol"),
     }
 }
@@ -220,8 +242,12 @@ fn take_number(stem: &str) -> String {
     stem.rsplit('_').next().unwrap_or("").to_string()
 }
 
-/// The folds of a protocol over `set`.
+/// The folds of a protocol over `set` (`mixed`: its folds at seed 1,
+/// [`super::mixed::folds`] for another seed).
 pub fn folds(protocol: Protocol, set: &EvalSet) -> Vec<Fold> {
+    if protocol == Protocol::Mixed {
+        return super::mixed::folds(set, super::mixed::FOLDS, 1);
+    }
     let group_of = |c: &Clip| -> String {
         match protocol {
             Protocol::BandaiTake | Protocol::BandaiContent => take_number(&set.takes[c.take].stem),
@@ -241,16 +267,11 @@ pub fn folds(protocol: Protocol, set: &EvalSet) -> Vec<Fold> {
         };
     fold_sets
         .into_iter()
-        .map(|held| {
-            let (test, train): (Vec<usize>, Vec<usize>) =
-                (0..set.clips.len()).partition(|&i| held.contains(&group_of(&set.clips[i])));
-            Fold {
-                name: held.join("+"),
-                train,
-                test,
-            }
+        .filter_map(|held| {
+            Fold::held_out(held.join("+"), set.clips.len(), |i| {
+                held.contains(&group_of(&set.clips[i]))
+            })
         })
-        .filter(|f| !f.test.is_empty() && !f.train.is_empty())
         .collect()
 }
 

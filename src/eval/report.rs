@@ -110,6 +110,24 @@ impl Report {
             }
             let _ = writeln!(s);
         }
+        for r in self.results.iter().filter(|r| !r.worst.is_empty()) {
+            let worst: Vec<String> = r
+                .worst
+                .iter()
+                .map(|q| format!("`{}` {:.3}", q.query, q.ap))
+                .collect();
+            let _ = write!(
+                s,
+                "\nWorst {} queries, {}: {}",
+                worst.len(),
+                r.label,
+                worst.join(", ")
+            );
+            if let Some(n) = r.cross_collection_queries {
+                let _ = write!(s, " ({n} of {} queries span 2+ collections)", r.queries);
+            }
+            let _ = writeln!(s);
+        }
         if self.dataset == "bandai-content" {
             for r in self.results.iter().filter(|r| r.part == "whole") {
                 let _ = writeln!(s, "\nAP per content, {}:\n", r.label);

@@ -302,6 +302,80 @@ pub fn rank_params(spec: &MethodSpec, base: &RankParams) -> RankParams {
     }
 }
 
+/// A fold's training names and feature rows, and its held-out clips (those
+/// of at least `min_frames` frames) with theirs.
+pub(super) struct FoldRows<'a> {
+    /// Training clips' names.
+    pub names: Vec<&'a str>,
+    /// Training clips' features, row-major.
+    pub train: Vec<f32>,
+    /// Held-out clips searched.
+    pub test_idx: Vec<usize>,
+    /// Their features, row-major.
+    pub test: Vec<f32>,
+}
+
+impl<'a> FoldRows<'a> {
+    /// The rows of `fold` from `all` (`dim` per clip of `set`).
+    pub fn of(set: &'a EvalSet, fold: &Fold, all: &[f32], dim: usize, min_frames: usize) -> Self {
+        let rows = |idx: &[usize]| -> Vec<f32> {
+            idx.iter()
+                .flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied())
+                .collect()
+        };
+        let test_idx: Vec<usize> = fold
+            .test
+            .iter()
+            .copied()
+            .filter(|&i| set.clips[i].frames() >= min_frames)
+            .collect();
+        FoldRows {
+            names: fold
+                .train
+                .iter()
+                .map(|&i| set.clips[i].name.as_str())
+                .collect(),
+            train: rows(&fold.train),
+            test: rows(&test_idx),
+            test_idx,
+        }
+    }
+}
+
+/// The ranking's view of clips `idx` of `set`: labelled motions of their takes.
+pub(super) fn clip_rows(set: &EvalSet, idx: &[usize]) -> Vec<RowInfo> {
+    idx.iter()
+        .map(|&i| {
+            let c = &set.clips[i];
+            RowInfo {
+                source: MotionSource::Manual,
+                take: c.take as i64,
+                start: c.start,
+                end: c.end,
+                seconds: c.frames() as f64 / set.takes[c.take].frames.fps,
+            }
+        })
+        .collect()
+}
+
+/// The ranking's input over clip rows: every row allowed, no names.
+pub(super) fn clip_input<'a>(
+    rows: &'a [RowInfo],
+    scorer: Scorer<'a>,
+    training: &'a TrainingSet,
+    synonyms: &'a Synonyms,
+) -> RankInput<'a> {
+    RankInput {
+        rows,
+        allowed: rank::RowSet::All,
+        index: None,
+        scorer,
+        training,
+        synonyms,
+        names: None,
+    }
+}
+
 /// Runs one method and part of a clip protocol.
 pub fn run_clip_protocol(
     protocol: Protocol,
@@ -316,26 +390,12 @@ pub fn run_clip_protocol(
     let (all, dim) = cache.get(set, part, spec);
     let mut per_fold = Vec::new();
     for fold in folds {
-        let names: Vec<&str> = fold
-            .train
-            .iter()
-            .map(|&i| set.clips[i].name.as_str())
-            .collect();
-        let train: Vec<f32> = fold
-            .train
-            .iter()
-            .flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied())
-            .collect();
-        let test_idx: Vec<usize> = fold
-            .test
-            .iter()
-            .copied()
-            .filter(|&i| set.clips[i].frames() >= params.min_frames)
-            .collect();
-        let test: Vec<f32> = test_idx
-            .iter()
-            .flat_map(|&i| all[i * dim..(i + 1) * dim].iter().copied())
-            .collect();
+        let FoldRows {
+            names,
+            train,
+            test_idx,
+            test,
+        } = FoldRows::of(set, fold, all, dim, params.min_frames);
         let counts = class_counts(names.iter().copied());
         let mut queries: BTreeMap<String, usize> = BTreeMap::new();
         for &i in &test_idx {
@@ -355,30 +415,10 @@ pub fn run_clip_protocol(
             per_fold.push(fm);
             continue;
         };
-        let rows: Vec<RowInfo> = test_idx
-            .iter()
-            .map(|&i| {
-                let c = &set.clips[i];
-                RowInfo {
-                    source: MotionSource::Manual,
-                    take: c.take as i64,
-                    start: c.start,
-                    end: c.end,
-                    seconds: c.frames() as f64 / set.takes[c.take].frames.fps,
-                }
-            })
-            .collect();
+        let rows = clip_rows(set, &test_idx);
         let training = TrainingSet::default();
         let synonyms = Synonyms::default();
-        let input = RankInput {
-            rows: &rows,
-            allowed: rank::RowSet::All,
-            index: None,
-            scorer,
-            training: &training,
-            synonyms: &synonyms,
-            names: None,
-        };
+        let input = clip_input(&rows, scorer, &training, &synonyms);
         for (q, n_rel) in &queries {
             let order: Vec<u32> = rank::rank(q, &input, &rp, test_idx.len())?
                 .hits

@@ -154,8 +154,11 @@ pub struct Weight {
     pub unknown_classes: Vec<ClassKey>,
     /// What normalisation changed in the query text (inflections, typos, synonyms).
     pub corrections: Vec<Correction>,
-    /// Unknown word -> known words close to it.
+    /// Unknown word -> known words close to it (plausible typos only).
     pub suggestions: BTreeMap<String, Vec<String>>,
+    /// Unknown word -> known words of the same meaning (the built-in motion
+    /// synonyms, [`crate::words::related`]); offered, never substituted.
+    pub related: BTreeMap<String, Vec<String>>,
     /// Sub-query ranking: the query's own and rival training names.
     pub specific: Option<Box<Specific>>,
     cohort_mode: ClassMode,
@@ -204,6 +207,7 @@ impl Weight {
         let mut w = Self::from_words(model, parsed.words, options);
         w.corrections = parsed.corrections;
         w.suggestions = parsed.suggestions;
+        w.related = parsed.related;
         let known: Vec<String> = distinct_words(&w.words)
             .into_iter()
             .filter(|x| !w.unknown_words.contains(x))
@@ -296,6 +300,7 @@ impl Weight {
             unknown_classes,
             corrections: Vec::new(),
             suggestions: BTreeMap::new(),
+            related: BTreeMap::new(),
             specific: None,
             cohort_mode,
             cohort_n: cohort.len(),

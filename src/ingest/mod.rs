@@ -167,7 +167,7 @@ pub struct ImportOptions {
 }
 
 /// Which files an import reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum InputFormat {
     /// BVH and ASF/AMC files (default).
     #[default]

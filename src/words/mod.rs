@@ -10,6 +10,7 @@
 
 pub mod pairs;
 pub mod query;
+pub mod related;
 pub mod spelling;
 pub mod stem;
 pub mod synonyms;
@@ -21,6 +22,7 @@ pub use pairs::{
     term_pairs, word_pairs,
 };
 pub use query::{Correction, ParsedQuery, Reason, parse_query};
+pub use related::{Groups, GroupsError, describe_unknown, related_words};
 pub use stem::stem;
 pub use synonyms::{SynonymError, Synonyms};
 pub use tokenize::{Side, Word, tokenize, tokenize_with};

@@ -4,10 +4,14 @@
 //! two adjacent words whose concatenation is a known word are joined (`bye bye` ->
 //! `byebye`); inflections become the known word of their stem (`kicks` -> `kick`);
 //! an unknown word that is two known words run together is split (`jumpingjack`);
-//! an unknown word with one clearly closest known word is corrected (`wlak` ->
-//! `walk`), others get suggestions. Every change is reported, so a search never
-//! silently answers a different question.
+//! an unknown word of the built-in motion synonyms ([`super::related`]) is a real
+//! word, not a typo: it stays unknown and is offered the known words closest in
+//! meaning (`jump` -> related `hop`); any other unknown word with one clearly
+//! closest plausible typo target is corrected (`wlak` -> `walk`), others get
+//! suggestions ([`super::spelling`] says when a word is plausibly a typo). Every
+//! change is reported, so a search never silently answers a different question.
 
+use super::related::{is_listed, related_words};
 use super::spelling::{correction, suggestions};
 use super::synonyms::Synonyms;
 use super::tokenize::{Side, Word, normalise, raw_pieces};
@@ -48,8 +52,18 @@ pub struct ParsedQuery {
     pub words: Vec<Word>,
     /// What was changed.
     pub corrections: Vec<Correction>,
-    /// Unknown word -> known words close to it (closest first).
+    /// Unknown word -> known words it is plausibly a typo of (closest first), when
+    /// no single one was clearly meant. Typos only: a real word (one of the
+    /// built-in motion synonyms) never gets suggestions, it gets [`Self::related`].
     pub suggestions: BTreeMap<String, Vec<String>>,
+    /// Unknown word -> known words of the same meaning by the built-in motion
+    /// synonyms (WordNet 3.0 groups), best first, at most
+    /// [`super::related::MAX_RELATED`] (order: [`super::Groups::related`]). Only
+    /// offered: the word is not replaced, so it still matches no motion. A word
+    /// that the user's synonyms file has a key for is replaced before this, so it
+    /// never appears here (a user entry overrides the built-in list). Empty lists
+    /// are not stored.
+    pub related: BTreeMap<String, Vec<String>>,
 }
 
 /// Normalises `text` against a training vocabulary and user synonyms.
@@ -137,6 +151,14 @@ pub fn parse_query(text: &str, vocab: &Vocabulary, synonyms: &Synonyms) -> Parse
             });
             push(&a);
             push(&b);
+            continue;
+        }
+        if is_listed(w) {
+            let r = related_words(w, vocab);
+            if !r.is_empty() {
+                out.related.insert(w.clone(), r);
+            }
+            push(w);
             continue;
         }
         if let Some(k) = correction(w, vocab) {

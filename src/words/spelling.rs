@@ -1,12 +1,52 @@
-//! Typo suggestions: the vocabulary words closest to an unknown word by
-//! optimal-string-alignment distance (`strsim`), so a swapped pair of letters
-//! (`wlak` -> `walk`) costs 1 like one wrong letter.
+//! Typo suggestions: the vocabulary words that an unknown word is plausibly a
+//! mistyping of, by optimal-string-alignment distance (`strsim`), so a swapped
+//! pair of letters (`wlak` -> `walk`) costs 1 like one wrong letter.
+//!
+//! # When is a word plausibly a typo of a vocabulary word?
+//!
+//! Most misspellings are one slip: one letter wrong, missing, added, or two
+//! neighbours swapped (Damerau 1964 found over 80% of errors so); two slips
+//! become likely only in longer words. And the first letter is seldom the wrong
+//! one (under a tenth of misspellings in Pollock & Zamora's 1984 data, as
+//! surveyed by Kukich 1992).
+//! Against that, a short word lies within two edits of a large share of all
+//! short words, real ones included: `jump` is two edits from `up`, `walk` from
+//! `jack`, `down` from `bow`, and none of them is a typo. So a vocabulary word
+//! `c` is a candidate for a typed word `w` of `n` letters only when all hold:
+//!
+//! - the distance is at most [`auto_limit`]`(w)`: 1 for 3-6 letters, 2 for seven
+//!   or more, and words of one or two letters are never taken for typos (nearly
+//!   every short word is one edit from them); the lengths then differ by at most
+//!   that much, so `jump` (4) is never offered `up` (2);
+//! - `w` and `c` start with the same letter, or their first two letters are
+//!   swapped (`awlk` -> `walk`): `cup` is not a typo of `up`, `wall` may be one
+//!   of `walk`;
+//! - `w` is not itself a known English word: words of the built-in motion
+//!   synonyms ([`super::related`], by stem) are real words of other meanings
+//!   (`wade` is not a misspelt `wave`); they get words of the same meaning
+//!   instead. English words outside that list cannot be told from typos here.
+//!
+//! A candidate is suggested; the closest one is applied when no vocabulary word
+//! (of any first letter) is as close ([`correction`]), otherwise the query says
+//! "did you mean ...?".
+//!
+//! Measured on the Bandai-Namco vocabulary (42 words of three letters or more):
+//! of the 63,563 words of a US English word list (Debian's wamerican) that are not
+//! in it, the previous rule (distance 2 for 3-6 letters, 3 for longer) corrected
+//! 339 and suggested for 3,511; this one corrects 158 and suggests for 12 (321 and
+//! 13 without the first-letter rule). Of its 12,083 single-edit non-word typos,
+//! the previous rule corrected 12,034 and this one 10,102: 10,021 of the 10,058
+//! that keep the first letter, and of the 2,025 that change it only swaps of the
+//! first two letters, the price of the first-letter rule (real typists change
+//! the first letter far less often than a uniform edit does).
 
+use super::related::is_listed;
 use super::vocabulary::Vocabulary;
 
-/// The largest distance at which a unique closest word is applied: 1, or 2 for
-/// words of seven letters or more; words shorter than three letters are never
-/// corrected (too many words lie within one edit of them).
+/// The largest distance at which a vocabulary word counts as a typo of `word`:
+/// 1 for words of three to six letters, 2 for seven or more; words shorter than
+/// three letters are never corrected nor suggested (too many words lie within
+/// one edit of them).
 pub fn auto_limit(word: &str) -> usize {
     match word.chars().count() {
         0..=2 => 0,
@@ -15,38 +55,63 @@ pub fn auto_limit(word: &str) -> usize {
     }
 }
 
-/// The largest distance at which a word is still suggested.
-fn suggest_limit(word: &str) -> usize {
-    auto_limit(word).max(1) + 1
+/// `a` and `b` start with the same letter, or with the same two letters swapped.
+fn same_start(a: &[u8], b: &[u8]) -> bool {
+    match (a, b) {
+        ([x, ..], [y, ..]) if x == y => true,
+        ([x0, x1, ..], [y0, y1, ..]) => x0 == y1 && x1 == y0,
+        _ => false,
+    }
 }
 
-/// Vocabulary words within the suggestion distance of `word`, closest first
-/// (ties by higher count, then alphabetically), at most `max`, with distances.
-pub fn suggestions(word: &str, vocab: &Vocabulary, max: usize) -> Vec<(String, usize)> {
-    if !word.is_ascii() || word.is_empty() {
+/// Is `candidate` (a vocabulary word) at distance `d` plausibly what `word` was a
+/// typo of? The distance and first-letter rules of the module notes; the known
+/// English word rule is applied by [`suggestions`].
+pub fn is_plausible_typo(word: &str, candidate: &str, d: usize) -> bool {
+    d > 0 && d <= auto_limit(word) && same_start(word.as_bytes(), candidate.as_bytes())
+}
+
+/// Vocabulary words within [`auto_limit`] of `word`, whatever their first letter,
+/// closest first (ties by higher count, then alphabetically): (word, distance,
+/// plausible typo target). Empty for a word that is never a typo.
+fn within_reach(word: &str, vocab: &Vocabulary) -> Vec<(String, usize, bool)> {
+    let limit = auto_limit(word);
+    if !word.is_ascii() || limit == 0 || is_listed(word) {
         return Vec::new();
     }
-    let limit = suggest_limit(word);
-    let mut out: Vec<(String, usize, u32)> = vocab
+    let mut out: Vec<(String, usize, u32, bool)> = vocab
         .iter()
         .filter(|(w, _)| w.is_ascii() && !w.bytes().all(|b| b.is_ascii_digit()))
         .filter_map(|(w, c)| {
             let d = strsim::osa_distance(word, w);
-            (d <= limit && d > 0).then(|| (w.to_string(), d, c))
+            (d > 0 && d <= limit).then(|| (w.to_string(), d, c, is_plausible_typo(word, w, d)))
         })
         .collect();
     out.sort_by(|a, b| a.1.cmp(&b.1).then(b.2.cmp(&a.2)).then(a.0.cmp(&b.0)));
-    out.truncate(max);
-    out.into_iter().map(|(w, d, _)| (w, d)).collect()
+    out.into_iter().map(|(w, d, _, p)| (w, d, p)).collect()
 }
 
-/// The correction to apply, if the closest word is unique and close enough.
+/// Vocabulary words that `word` is plausibly a typo of (module notes), closest
+/// first (ties by higher count, then alphabetically), at most `max`, with
+/// distances. None for a word of the built-in synonym list (a real word).
+pub fn suggestions(word: &str, vocab: &Vocabulary, max: usize) -> Vec<(String, usize)> {
+    within_reach(word, vocab)
+        .into_iter()
+        .filter(|c| c.2)
+        .take(max)
+        .map(|(w, d, _)| (w, d))
+        .collect()
+}
+
+/// The correction to apply: the closest vocabulary word, when it is a plausible
+/// typo target and no other vocabulary word is as close. Words failing only the
+/// first-letter rule still count as equally close here, so they make a word
+/// ambiguous (`kack` is as near `back` as `kick`: suggested, not corrected).
 pub fn correction(word: &str, vocab: &Vocabulary) -> Option<String> {
-    let s = suggestions(word, vocab, 2);
-    let limit = auto_limit(word);
-    match s.as_slice() {
-        [(w, d)] if *d <= limit => Some(w.clone()),
-        [(w, d), (_, d2)] if *d <= limit && d2 > d => Some(w.clone()),
+    let near = within_reach(word, vocab);
+    match near.as_slice() {
+        [(w, _, true)] => Some(w.clone()),
+        [(w, d, true), (_, d2, _), ..] if d2 > d => Some(w.clone()),
         _ => None,
     }
 }
@@ -69,5 +134,50 @@ mod tests {
         assert!(s.contains(&"walk".to_string()) && s.contains(&"wave".to_string()));
         assert_eq!(correction("xq", &v), None);
         assert!(suggestions("zzzzzz", &v, 3).is_empty());
+    }
+
+    fn words(s: Vec<(String, usize)>) -> Vec<String> {
+        s.into_iter().map(|s| s.0).collect()
+    }
+
+    #[test]
+    fn distance_must_be_small_for_the_length() {
+        let v = Vocabulary::learn(["up", "bow", "walk", "jack", "run", "hop", "stretching"]);
+        // Two edits in four letters is not a typo (jump/up, down/bow, walk/jack).
+        assert!(suggestions("jump", &v, 3).is_empty());
+        assert!(suggestions("down", &v, 3).is_empty());
+        let v2 = Vocabulary::learn(["jack", "jump"]);
+        assert!(suggestions("walk", &v2, 3).is_empty());
+        // One or two letters: never.
+        assert!(suggestions("hp", &v, 3).is_empty() && suggestions("u", &v, 3).is_empty());
+        // Seven letters or more: two edits are a typo.
+        assert_eq!(correction("strechng", &v).as_deref(), Some("stretching"));
+        assert_eq!(correction("strecthing", &v).as_deref(), Some("stretching"));
+        assert!(suggestions("strchng", &v, 3).is_empty(), "three edits");
+    }
+
+    #[test]
+    fn first_letter_must_match_or_be_swapped() {
+        let v = Vocabulary::learn(["up", "walk", "run"]);
+        assert!(suggestions("cup", &v, 3).is_empty());
+        assert_eq!(correction("upp", &v).as_deref(), Some("up"));
+        assert_eq!(correction("awlk", &v).as_deref(), Some("walk"));
+        assert!(suggestions("talk", &v, 3).is_empty());
+        // A word as close but of another first letter still makes it ambiguous.
+        let v = Vocabulary::learn(["back", "kick"]);
+        assert_eq!(correction("kack", &v), None);
+        assert_eq!(words(suggestions("kack", &v, 3)), ["kick"]);
+        assert!(is_plausible_typo("wlak", "walk", 1));
+        assert!(!is_plausible_typo("jump", "up", 2));
+        assert!(!is_plausible_typo("walk", "walk", 0));
+    }
+
+    #[test]
+    fn listed_english_words_are_not_typos() {
+        // `wade` (walk.v.01) and `hop` are words of the built-in list.
+        let v = Vocabulary::learn(["wave", "hip"]);
+        assert!(words(suggestions("wade", &v, 3)).is_empty());
+        assert_eq!(correction("hop", &v), None);
+        assert_eq!(correction("wavr", &v).as_deref(), Some("wave"));
     }
 }

@@ -1,6 +1,9 @@
 //! User synonyms: `stroll = "walk"` maps a word (or phrase) a user types to words of
-//! the training names. There is no built-in list: what counts as the same motion is
-//! the collection owner's call, so the file is theirs (`buyofu synonyms set FILE`).
+//! the training names. Only these substitute: what counts as the same motion is the
+//! collection owner's call, so the file is theirs (`buyofu synonyms set FILE`). The
+//! built-in motion synonyms ([`super::related`]) only offer words of the same
+//! meaning for an unknown word; a user entry is applied first, so it overrides the
+//! built-in list for its key and extends it with words the list lacks.
 //!
 //! Keys and values are split and lower-cased like names; a key matches a query word
 //! by its stem, so `stroll` also covers `strolling`.

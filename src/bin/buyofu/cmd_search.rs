@@ -293,16 +293,14 @@ fn what_happened(out: &engine::SearchOutput, part: Part) -> String {
             .collect();
         s.push_str(&format!("; read {}", c.join(", ")));
     }
-    if !out.unknown_words.is_empty() {
-        let u: Vec<String> = out
-            .unknown_words
-            .iter()
-            .map(|w| match out.suggestions.get(w) {
-                Some(sg) => format!("{w} (did you mean {}?)", sg.join(", ")),
-                None => w.clone(),
-            })
-            .collect();
-        s.push_str(&format!("; ignored unknown {}", u.join(", ")));
+    for w in &out.unknown_words {
+        let none = Vec::new();
+        s.push_str("; ");
+        s.push_str(&buyofu::words::describe_unknown(
+            w,
+            out.related.get(w).unwrap_or(&none),
+            out.suggestions.get(w).unwrap_or(&none),
+        ));
     }
     if out.matched_names_total > 1 {
         let shown: Vec<String> = out
