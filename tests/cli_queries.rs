@@ -206,3 +206,64 @@ fn sub_queries_rank_the_plain_motion_first_on_real_data() {
         "{left:?}"
     );
 }
+
+/// A query with no known word lists nothing (it listed every motion at score
+/// 0.00), exits 0 and says that no motion is named with it.
+#[test]
+fn a_query_of_unknown_words_lists_no_hits() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let v = search(&db, "somersault", &[]);
+    assert_eq!(v["hits"].as_array().unwrap().len(), 0);
+    assert_eq!(v["classes"].as_array().unwrap().len(), 0);
+    let out = Cli::new().db(&db).args(["search", "somersault"]).ok();
+    assert!(out.contains("no motion is named `somersault`"), "{out}");
+    assert!(out.contains("no hits"), "{out}");
+}
+
+/// `jump` is a word of `jump jack`, not a typo of it; `hop` is no typo of
+/// `up`-like words but offers `jump` by meaning.
+#[test]
+fn an_unknown_real_word_offers_words_of_its_meaning() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let v = search(&db, "leap", &[]);
+    assert_eq!(v["hits"].as_array().unwrap().len(), 0);
+    assert_eq!(v["related"]["leap"][0], "jump", "{}", v["related"]);
+    assert!(
+        v["suggestions"].get("leap").is_none(),
+        "{}",
+        v["suggestions"]
+    );
+}
+
+/// Result lines show each hit's motion id (what `show`, `export` and
+/// `--like` take), and `--collection` / `--limit` are accepted for `--in`
+/// and `--top`.
+#[test]
+fn result_lines_show_motion_ids_and_flags_have_their_other_spellings() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let v = search(&db, "walk", &["--collection", "default", "--limit", "3"]);
+    let hits = v["hits"].as_array().unwrap();
+    assert_eq!(hits.len(), 3);
+    let out = Cli::new()
+        .db(&db)
+        .args(["search", "walk", "--top", "3"])
+        .ok();
+    let first = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("1 "))
+        .unwrap();
+    let id = hits[0]["motion"].as_i64().unwrap().to_string();
+    assert!(
+        first.split_whitespace().nth(1) == Some(id.as_str()),
+        "{first}"
+    );
+    // Every hit holds the query word first: the name tiers.
+    assert!(
+        hits.iter()
+            .all(|h| h["name"].as_str().unwrap().contains("walk"))
+    );
+    assert!(hits.iter().all(|h| h["strength"].as_f64().is_some()));
+}

@@ -356,8 +356,8 @@ pub struct ImportArgs {
 /// `buyofu list`.
 #[derive(Debug, Args)]
 pub struct ListArgs {
-    /// Only this collection [default: all].
-    #[arg(long)]
+    /// Only this collection (also spelled `--in`) [default: all].
+    #[arg(long, visible_alias = "in")]
     pub collection: Option<String>,
     /// Print JSON [default: off].
     #[arg(long)]
@@ -517,14 +517,14 @@ pub struct SearchArgs {
     /// With `--like FILE`: the clip's frames `A..B`, 0-based, inclusive [default: all].
     #[arg(long, requires = "like", value_parser = parse_frame_range)]
     pub frames: Option<(usize, usize)>,
-    /// Only motions of these collections (repeatable) [default: all].
-    #[arg(long = "in")]
+    /// Only motions of these collections (repeatable; also spelled `--collection`) [default: all].
+    #[arg(long = "in", visible_alias = "collection")]
     pub collections: Vec<String>,
     /// Body part: whole, head, right-arm, left-arm, chest, legs [default: whole].
     #[arg(long, default_value = "whole")]
     pub part: buyofu::features::Part,
-    /// Number of hits, 1 to 100000 [default: 10].
-    #[arg(long, default_value = "10", value_parser = parse_top)]
+    /// Number of hits, 1 to 100000 (also spelled `--limit`) [default: 10].
+    #[arg(long, visible_alias = "limit", default_value = "10", value_parser = parse_top)]
     pub top: usize,
     /// Ranking method [default: clafic].
     #[arg(long, value_enum, default_value = "clafic")]
@@ -573,8 +573,8 @@ pub struct SearchArgs {
 /// `buyofu segment`.
 #[derive(Debug, Args)]
 pub struct SegmentArgs {
-    /// Segment the takes of these collections (repeatable) [default: all].
-    #[arg(long = "in")]
+    /// Segment the takes of these collections (repeatable; also spelled `--collection`) [default: all].
+    #[arg(long = "in", visible_alias = "collection")]
     pub collections: Vec<String>,
     /// Parts whose focus joint cuts candidates (repeatable): whole, head, right-arm, left-arm, chest, legs [default: whole].
     #[arg(long)]

@@ -23,8 +23,8 @@ pub struct WordsArgs {
 /// `buyofu motions`.
 #[derive(Debug, Args)]
 pub struct MotionsArgs {
-    /// Only this collection [default: all].
-    #[arg(long)]
+    /// Only this collection (also spelled `--in`) [default: all].
+    #[arg(long, visible_alias = "in")]
     pub collection: Option<String>,
     /// Only motions whose name contains this text, case-insensitive [default: all].
     #[arg(long)]

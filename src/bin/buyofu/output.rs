@@ -80,10 +80,13 @@ fn location(e: &anyhow::Error) -> (Option<String>, Option<usize>) {
 pub fn error(e: &anyhow::Error, json: bool) {
     let mut msg = message(e);
     // The library names what is missing; the CLI says which command makes it.
-    if let Some(buyofu::EngineError::NoModel(_) | buyofu::EngineError::NoTraining(_)) =
-        e.downcast_ref::<buyofu::EngineError>()
-    {
-        msg.push_str(" (run `buyofu train`)");
+    match e.downcast_ref::<buyofu::EngineError>() {
+        Some(buyofu::EngineError::NoModel(_)) => msg.push_str(" (run `buyofu train`)"),
+        Some(buyofu::EngineError::NoTraining(_)) => msg.push_str(
+            " (import named motions first: `buyofu import --labels FILE.tsv TAKES...`, or \
+             `--dataset bandai|hdm05|mocap6|synth` for a known dataset's names; then `buyofu train`)",
+        ),
+        _ => {}
     }
     if json {
         let (file, line) = location(e);
