@@ -267,3 +267,35 @@ fn result_lines_show_motion_ids_and_flags_have_their_other_spellings() {
     );
     assert!(hits.iter().all(|h| h["strength"].as_f64().is_some()));
 }
+
+/// A query of 2,000 unknown words, or of one 100,000-letter word, answers
+/// quickly with no hits (every pair of the 2,000 words was formed, and every
+/// cut of the long word looked up: seconds to minutes).
+#[test]
+fn long_queries_of_unknown_words_answer_without_hits() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let mut words = Vec::new();
+    let mut s = 7u64;
+    for _ in 0..2000 {
+        let w: String = (0..6)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (b'a' + ((s >> 33) % 26) as u8) as char
+            })
+            .collect();
+        words.push(w);
+    }
+    for q in [words.join(" "), "q".repeat(100_000)] {
+        let run = Cli::new()
+            .db(&db)
+            .args(["search", &q, "--json"])
+            .run_with_deadline(60)
+            .expect("the query finished within 60 s");
+        assert_eq!(run.code(), 0);
+        let v: serde_json::Value = serde_json::from_str(&run.stdout_text()).unwrap();
+        assert_eq!(v["hits"].as_array().unwrap().len(), 0);
+    }
+}

@@ -229,7 +229,15 @@ impl Weight {
             .collect();
         unknown_words.sort();
         unknown_words.dedup();
-        let mut keys = query_classes(&words, options.mode);
+        // Classes come from the known words only: a pair with an unknown word
+        // is never trained, and pairing every word of a long query with every
+        // other made its cost quadratic (1,000 unknown words took seconds).
+        let known: Vec<Word> = words
+            .iter()
+            .filter(|w| unknown_words.binary_search(&w.text).is_err())
+            .cloned()
+            .collect();
+        let mut keys = query_classes(&known, options.mode);
         if options.mode != ClassMode::Words {
             let mut covered = std::collections::HashSet::new();
             for k in keys.iter().filter(|k| model.class_index(k).is_some()) {

@@ -182,6 +182,11 @@ pub fn parse_query(text: &str, vocab: &Vocabulary, synonyms: &Synonyms) -> Parse
 /// `w` as two known words (each at least two letters), the longest first part winning.
 fn split_known(w: &str, vocab: &Vocabulary) -> Option<(String, String)> {
     let n = w.len();
+    // Two known words are at most twice the longest one (each cut hashes
+    // both halves: a 100,000-letter word would cost 10^10 steps).
+    if n > 2 * vocab.max_chars() {
+        return None;
+    }
     (2..n.saturating_sub(1)).rev().find_map(|cut| {
         let a = vocab.canonical(&w[..cut])?;
         let b = vocab.canonical(&w[cut..])?;

@@ -76,7 +76,9 @@ pub fn is_plausible_typo(word: &str, candidate: &str, d: usize) -> bool {
 /// plausible typo target). Empty for a word that is never a typo.
 fn within_reach(word: &str, vocab: &Vocabulary) -> Vec<(String, usize, bool)> {
     let limit = auto_limit(word);
-    if !word.is_ascii() || limit == 0 || is_listed(word) {
+    // A word longer than every vocabulary word by more than the limit is no
+    // typo of any (and its distances would cost length x vocabulary steps).
+    if !word.is_ascii() || limit == 0 || word.len() > vocab.max_chars() + limit || is_listed(word) {
         return Vec::new();
     }
     let mut out: Vec<(String, usize, u32, bool)> = vocab

@@ -116,6 +116,11 @@ impl Vocabulary {
         self.counts.len()
     }
 
+    /// Letters of the longest word.
+    pub fn max_chars(&self) -> usize {
+        self.max_chars
+    }
+
     /// No word known.
     pub fn is_empty(&self) -> bool {
         self.counts.is_empty()

@@ -176,10 +176,25 @@ pub fn run_with_deadline(
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    // The streams are drained while it runs: output past a pipe's buffer
+    // would otherwise block the child until the deadline.
+    let drain = |mut r: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut v = Vec::new();
+            let _ = r.read_to_end(&mut v);
+            v
+        })
+    };
+    let out = drain(Box::new(child.stdout.take().unwrap()));
+    let err = drain(Box::new(child.stderr.take().unwrap()));
     let t0 = std::time::Instant::now();
     loop {
-        if child.try_wait().unwrap().is_some() {
-            return Some(child.wait_with_output().unwrap());
+        if let Some(status) = child.try_wait().unwrap() {
+            return Some(std::process::Output {
+                status,
+                stdout: out.join().unwrap(),
+                stderr: err.join().unwrap(),
+            });
         }
         if t0.elapsed().as_secs() >= secs {
             let _ = child.kill();
