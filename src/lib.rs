@@ -8,7 +8,7 @@
 //! -> `segment` (candidates in long takes) -> `rank` (the one ranking path) ->
 //! `eval` (the paper's protocols) -> `store` (one SQLite file) -> `engine` (the
 //! library API over a store). `synth` makes synthetic performers for tests and
-//! the demo. The README's "Architecture" section says which module may use which.
+//! the demo. docs/architecture.md says which module may use which.
 //!
 //! Method: Yukawa & Tamamoto, IPSJ Journal 2009.
 //!

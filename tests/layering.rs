@@ -1,11 +1,11 @@
-//! The architecture of the README, enforced: a module uses only the modules
+//! The architecture of docs/architecture.md, enforced: a module uses only the modules
 //! below it (`use crate::X` / `crate::X::` in its non-test code).
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Each library module and the modules it may use, space-separated (the
-/// README's "Architecture" table, bottom-up).
+/// docs/architecture.md's layer table, bottom-up).
 const ALLOWED: &[(&str, &str)] = &[
     ("linalg", ""),
     ("words", ""),
@@ -101,4 +101,47 @@ fn every_module_uses_only_the_modules_below_it() {
             );
         }
     }
+}
+
+/// The command line's and the server's crates stay in the binary and the
+/// server: the library (and the Python package built on it) uses no clap, and
+/// only `server` uses axum, tokio and tower-http.
+#[test]
+fn clap_axum_and_tokio_stay_in_the_binary_and_the_server() {
+    fn files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut all = Vec::new();
+    files(&src, &mut all);
+    let mut bad = Vec::new();
+    for p in &all {
+        let rel = p
+            .strip_prefix(&src)
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
+        if rel.starts_with("bin/") {
+            continue;
+        }
+        let text = std::fs::read_to_string(p).unwrap();
+        let body = code(&text);
+        let mut crates = vec!["clap::"];
+        if !rel.starts_with("server/") {
+            crates.extend(["axum::", "tokio::", "tower_http::"]);
+        }
+        for c in crates {
+            if body.contains(c) {
+                bad.push(format!("{rel} uses {c}"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
 }

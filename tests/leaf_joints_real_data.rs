@@ -5,7 +5,7 @@
 //! head-top points are extrapolated along the incoming bone, and
 //!
 //! - the standardised points and whole-take features stay within a stated
-//!   tolerance of the original import's (measured: identical, see the README);
+//!   tolerance of the original import's (measured: identical, see docs/formats.md);
 //! - the `bandai-performer` protocol on a stripped copy of a subset gives the
 //!   same AP as on the original subset.
 

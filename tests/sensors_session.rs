@@ -17,7 +17,7 @@
 //!   frame of the walk with straight wrists, `synth::pose`, held 2 s, same
 //!   placement) for the hand axes. Without the pose the hand axes come from the
 //!   hanging forearms and raise-up-both-hands, whose wrists stay bent in every
-//!   take, is held only to 0.23 / 0.33 (README).
+//!   take, is held only to 0.23 / 0.33 (docs/performance.md).
 //!
 //! `../shared/data` absent: skipped with a printed reason; with `CI=true` the
 //! test fails instead. Run with `--nocapture` for the measured table.
@@ -214,7 +214,7 @@ fn session_calibration_holds_every_joint_of_every_take() {
             // Without the pose, the raise-both-hands take keeps its hands bent
             // the whole take: the hand axes (extrapolated hand points) are off
             // and so are its features (measured 0.213 clean, 0.251 noisy with
-            // the axes weighted to hanging forearms; README).
+            // the axes weighted to hanging forearms; docs/formats.md).
             let loose = if k == 2 { feat_tol + 0.08 } else { feat_tol };
             if f_ses > loose {
                 failures.push(format!("{name} {tag} session features {f_ses:.3}"));

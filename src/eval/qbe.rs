@@ -32,7 +32,7 @@
 //! measurement: the method with the highest mean AP over the three protocols
 //! among the shipped-speed ones ([`DEFAULT_METHOD`] and
 //! [`DEFAULT_REFINE`](crate::index::refine::DEFAULT_REFINE) record the
-//! outcome; the README gives the tables).
+//! outcome; docs/query-by-example.md gives the tables).
 
 use super::clips::{Clip, EvalSet};
 use super::methods::{Algo, MethodSpec};
@@ -409,7 +409,7 @@ fn run_fold(
         }
         // The example's best hits and each of its pieces' best, re-ordered by
         // DTW against the whole example (measured after the default was
-        // chosen; README "Query by example").
+        // chosen; docs/query-by-example.md).
         for (k, how) in [Refine::Dtw, Refine::Sum].into_iter().enumerate() {
             let t0 = Instant::now();
             let w = table.query(queries.profile(q), queries.shape(q), DEFAULT_METHOD);

@@ -42,7 +42,7 @@ pub struct Config {
     /// on the training set). 0 keeps the factor exact. Rows cost `2 r (dim + sum d)`
     /// flops on the factored route, and r = the number of training motions is far more
     /// directions than the data needs: on HDM05 whole-body the default keeps about half
-    /// of the 225 (see the dictionary bench and the README for the AP check).
+    /// of the 225 (see the dictionary bench and docs/performance.md for the AP check).
     pub factor_tol: f64,
     /// RBF-kernel CLAFIC ([`crate::subspace::kernel`]): rows are mapped by a Nystrom
     /// map fitted on the training rows (unit-length scaled before the map), and the

@@ -1,7 +1,7 @@
 //! The refining stage of query by example: the compact scan's best hits
 //! re-ordered with their DTW cost to the example ([`crate::features::dtw`]).
 //! Which combination ships and how many hits it re-orders were fixed before
-//! measuring (README "Query by example").
+//! measuring (docs/query-by-example.md).
 
 /// Hits of the compact scan that DTW re-orders (fixed before measuring).
 pub const REFINE_TOP: usize = 100;

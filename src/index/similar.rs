@@ -41,7 +41,7 @@ pub const PCA_SAMPLE: usize = 2048;
 
 /// The shipped `search --like` similarity: the outcome of the rule fixed before
 /// measuring (the compact method with the highest mean AP over the three
-/// query-by-example protocols of `eval`; README "Query by example").
+/// query-by-example protocols of `eval`; docs/query-by-example.md).
 pub const DEFAULT_METHOD: LikeMethod = LikeMethod::Profile;
 
 /// How two motions are compared.

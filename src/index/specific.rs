@@ -30,7 +30,7 @@
 //! those names (the ranking's `names` module); this penalty orders rows within a tier and
 //! ranks rows whose name is unknown.
 //!
-//! Measured on `eval --dataset bandai-content` (README): the weight 16 puts `walk`
+//! Measured on `eval --dataset bandai-content` (docs/evaluation.md): the weight 16 puts `walk`
 //! at AP 0.855 (0.22 without); 8 gives 0.830, 64 gives 0.867 but lowers
 //! bandai-take.
 

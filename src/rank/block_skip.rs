@@ -22,7 +22,7 @@
 //! rows (16,384 rows) keep the groups and so about the error (0.039, at most
 //! 0.143) with a quarter of the rows; 256 blocks of 64 rows, the same rows in
 //! a quarter of the groups, moved it by up to 0.236. At 10^6 the first
-//! sample had been about 45 % of the rows a query scored. See the README
+//! sample had been about 45 % of the rows a query scored. See docs/performance.md
 //! (Serve, Hot query).
 
 use super::candidate_scan::BLOCK;

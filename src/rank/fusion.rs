@@ -5,7 +5,7 @@
 //! `duration_prior` x the query's duration-prior penalty (the arithmetic is
 //! `linalg::simd::fuse_block`, which the candidates' pass runs). The default (whole
 //! weighted 1, legs 0.5, prior 0.4) is the configuration the candidates
-//! protocols measured best (README, Evaluation).
+//! protocols measured best (docs/evaluation.md).
 
 use crate::features::Part;
 

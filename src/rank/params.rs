@@ -81,7 +81,7 @@ impl std::ops::Deref for ValidRankParams {
 }
 
 impl Default for RankParams {
-    /// The shipped ranking, as measured (README, "Evaluation").
+    /// The shipped ranking, as measured (docs/evaluation.md).
     fn default() -> Self {
         RankParams {
             method: Method::Clafic,

@@ -15,7 +15,7 @@
 //! averaged over up to a second either side, a waving hand over a frame or two. (Before
 //! 2026-12-23 one Gaussian of 0.4 frames per mm of noise, at most 0.1 s, for
 //! every point: it halved a 3 Hz wave and still left a slow take's jitter to
-//! the clock; measured in the README, "Sensor sessions".)
+//! the clock; measured in docs/performance.md, "Sensor sessions".)
 
 use crate::formats::sensors::{Segment, SensorTake};
 use crate::skeleton::standard_body::N_POINTS;

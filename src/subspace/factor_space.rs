@@ -14,7 +14,7 @@
 //! problem, and their difference is the class's *residual*. d_j is chosen against the
 //! exact energy (so a(d) is never overstated), and a class whose residual exceeds
 //! [`FactorSpace::max_residual`] of its energy is solved on the exact route instead.
-//! The measured comparison with the exact routes is in the README ("Scale").
+//! The measured comparison with the exact routes is in docs/performance.md ("Scale").
 
 use super::clafic::{Subspace, check_features, gather};
 use super::errors::SubspaceError;
@@ -38,7 +38,7 @@ pub struct FactorSpace {
 }
 
 impl Default for FactorSpace {
-    /// Measured on the synthetic 10,000-motion library (README "Scale"): leaving out
+    /// Measured on the synthetic 10,000-motion library (docs/performance.md, "Scale"): leaving out
     /// 1e-3 of the rows' energy keeps 243 of 1755 whole-body directions (1e-4 keeps
     /// 580 and costs 3x the time); no class of 512 or more rows then exceeds 5e-3.
     fn default() -> Self {
