@@ -713,3 +713,79 @@ fn read_only_search_of_a_database_without_newer_tables() {
     }
     cli(&db, &["search", "walk left", "--json"]).ok();
 }
+
+/// `export --force` to a symbolic link or a FIFO put a regular file in its
+/// place (as root, `/dev/full` became a BVH). They are refused, untouched.
+#[test]
+fn export_force_never_replaces_a_link_or_a_special_file() {
+    let (dir, db) = trained();
+    let target = dir.path().join("kept.txt");
+    std::fs::write(&target, "keep me").unwrap();
+    let link = dir.path().join("link.bvh");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let err = cli(&db, &["export", "1", link.to_str().unwrap(), "--force"]).fails(1);
+    assert!(err.contains("symbolic link"), "{err}");
+    let kind = |p: &Path| std::fs::symlink_metadata(p).unwrap().file_type();
+    assert!(kind(&link).is_symlink());
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
+    let fifo = dir.path().join("pipe.bvh");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let err = cli(&db, &["export", "1", fifo.to_str().unwrap(), "--force"]).fails(1);
+        assert!(err.contains("not a regular file"), "{err}");
+        use std::os::unix::fs::FileTypeExt;
+        assert!(kind(&fifo).is_fifo());
+    }
+    let err = cli(&db, &["export", "1", "/dev/null", "--force"]).fails(1);
+    assert!(err.contains("not a regular file"), "{err}");
+}
+
+/// `sensors-sim --out DB` and `eval --json DB` replaced the database without
+/// `--force`. The database (any SQLite file) is refused with or without it,
+/// before any work, and any other existing file needs `--force`.
+#[test]
+fn sensors_sim_and_eval_json_never_replace_the_database() {
+    let (dir, db) = trained();
+    let before = fingerprint(&db);
+    let take = dir.path().join("base/take_000.bvh");
+    let sim = |out: &Path, force: bool| {
+        let mut args = vec!["sensors-sim", "--from", take.to_str().unwrap(), "--out"];
+        args.push(out.to_str().unwrap());
+        if force {
+            args.push("--force");
+        }
+        cli(&db, &args)
+    };
+    for force in [false, true] {
+        let err = sim(&db, force).fails(1);
+        assert!(err.contains("database"), "{err}");
+        let mut args = vec![
+            "eval",
+            "--dataset",
+            "hdm05",
+            "--data",
+            "/nonexistent",
+            "--json",
+        ];
+        args.push(db.to_str().unwrap());
+        if force {
+            args.push("--force");
+        }
+        let err = cli(&db, &args).fails(1);
+        assert!(err.contains("database"), "{err}");
+    }
+    assert_eq!(fingerprint(&db), before);
+    // Another database, not the open one: refused as a SQLite file.
+    let other = dir.path().join("other.db");
+    std::fs::copy(&db, &other).unwrap();
+    let err = sim(&other, true).fails(1);
+    assert!(err.contains("SQLite"), "{err}");
+    // An ordinary existing file: only with --force.
+    let out = dir.path().join("s.tsv");
+    std::fs::write(&out, "keep me").unwrap();
+    let err = sim(&out, false).fails(1);
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
+    sim(&out, true).ok();
+    assert_ne!(std::fs::read_to_string(&out).unwrap(), "keep me");
+}

@@ -9,6 +9,7 @@
 //! clip re-imports with the built-in `buyofu` body map.
 
 use super::EngineError;
+use super::output::{Protected, check_output, resolved, write_output};
 use crate::features::rotation::swing;
 use crate::formats::{ReadOptions, bvh_write::write_bvh_frames, read_amc, read_asf, read_bvh};
 use crate::skeleton::standard_body::{N_POINTS, Point};
@@ -135,62 +136,25 @@ pub struct ExportOptions {
     pub overwrite: bool,
 }
 
-/// The path as it will be resolved on disk: canonical for an existing file,
-/// else the canonical parent joined with the name.
-fn resolved(p: &Path) -> std::path::PathBuf {
-    if let Ok(c) = std::fs::canonicalize(p) {
-        return c;
-    }
-    let parent = p
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    match (std::fs::canonicalize(parent), p.file_name()) {
-        (Ok(d), Some(n)) => d.join(n),
-        _ => p.to_path_buf(),
-    }
-}
-
-/// Refuses a target that would destroy data: the database (and its `-wal`,
-/// `-shm`), a stored take's source or skeleton file, or (unless `overwrite`) any
-/// existing file.
-fn check_target(store: &Store, out: &Path, overwrite: bool) -> Result<(), EngineError> {
-    let refuse = |message: String| EngineError::File {
-        file: out.display().to_string(),
-        message,
-    };
-    let target = resolved(out);
-    if target.is_dir() {
-        return Err(refuse("is a folder; give a .bvh file name".into()));
-    }
-    let db = resolved(store.path());
-    for suffix in ["", "-wal", "-shm", "-journal"] {
-        let mut side = db.clone().into_os_string();
-        side.push(suffix);
-        if target == Path::new(&side) {
-            return Err(refuse(
-                "is the open buyofu database (or one of its side files); choose another output file"
-                    .into(),
-            ));
-        }
-    }
+/// Refuses a target that would destroy data ([`super::output`]): the
+/// database and its side files, a stored take's source or skeleton file, a
+/// special file or link, or (unless `overwrite`) any existing file.
+fn check_target(store: &Store, out: &Path, overwrite: bool) -> Result<Protected, EngineError> {
+    let mut protected = Protected::database(store.path());
     for t in store.takes(&[])? {
         let sources = std::iter::once(t.source_path.as_str()).chain(t.skeleton.as_deref());
-        for src in sources {
-            if resolved(Path::new(src)) == target {
-                return Err(refuse(format!(
-                    "is the source file of take {} ({}); export never overwrites a stored take's files, choose another output file",
-                    t.id, src
-                )));
-            }
-        }
+        protected.files.extend(sources.map(|src| {
+            (
+                resolved(Path::new(src)),
+                format!(
+                    "is the source file of take {} ({src}); export never overwrites a stored take's files",
+                    t.id
+                ),
+            )
+        }));
     }
-    if !overwrite && std::fs::symlink_metadata(out).is_ok() {
-        return Err(refuse(
-            "already exists; choose another name or pass --force to replace it".into(),
-        ));
-    }
-    Ok(())
+    check_output(out, overwrite, &protected)?;
+    Ok(protected)
 }
 
 /// A motion's clip, ready to write: the take (re-read source or standard
@@ -211,29 +175,12 @@ pub fn export_with(
     out: &Path,
     opts: &ExportOptions,
 ) -> Result<ExportSummary, EngineError> {
-    check_target(store, out, opts.overwrite)?;
+    let protected = check_target(store, out, opts.overwrite)?;
     let Clip { take, range, kind } = clip(store, motion_id, opts.from_source)?;
-    let file_err = |message: String| EngineError::File {
-        file: out.display().to_string(),
-        message,
-    };
     let range_len = range.len();
-    let mut tmp = out.as_os_str().to_owned();
-    tmp.push(format!(".buyofu-tmp-{}", std::process::id()));
-    let tmp = std::path::PathBuf::from(tmp);
-    let written = std::fs::File::create(&tmp)
-        .map_err(|e| e.to_string())
-        .and_then(|f| {
-            let mut w = std::io::BufWriter::new(f);
-            write_bvh_frames(&take, range, &mut w).map_err(|e| e.to_string())?;
-            use std::io::Write;
-            w.flush().map_err(|e| e.to_string())
-        })
-        .and_then(|_| std::fs::rename(&tmp, out).map_err(|e| e.to_string()));
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(file_err(e));
-    }
+    write_output(out, opts.overwrite, &protected, |w| {
+        write_bvh_frames(&take, range, w)
+    })?;
     Ok(ExportSummary {
         file: out.display().to_string(),
         frames: range_len,

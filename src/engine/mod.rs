@@ -12,6 +12,7 @@ pub mod frames;
 pub mod like;
 pub mod listing;
 pub mod maintenance;
+pub mod output;
 pub mod reading;
 pub mod register;
 pub mod search;

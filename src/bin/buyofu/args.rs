@@ -256,9 +256,12 @@ pub struct EvalArgs {
     /// evenly strided, 1 to 100000 [default: all].
     #[arg(long, value_parser = parse_top)]
     pub dtw_queries: Option<usize>,
-    /// Write the JSON report here [default: none].
+    /// Write the JSON report here (never over a database or a special file) [default: none].
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Replace an existing `--json` file [default: off].
+    #[arg(long)]
+    pub force: bool,
     /// Minimum training count of each query pair [default: 5; 1 for mocap6].
     #[arg(long)]
     pub min_pair_count: Option<usize>,

@@ -2,12 +2,16 @@
 
 use crate::UsageError;
 use crate::args::EvalArgs;
-use anyhow::Context;
 use buyofu::eval::{EvalParams, MethodSet, Protocol};
 use buyofu::features::Part;
 use buyofu::index::baseline::{BaselineParams, VarThreshold};
+use std::path::Path;
 
-pub fn run(a: EvalArgs) -> anyhow::Result<()> {
+pub fn run(db: &Path, a: EvalArgs) -> anyhow::Result<()> {
+    if let Some(f) = &a.json {
+        // The output is checked before the evaluation runs.
+        buyofu::engine::output::check_output(f, a.force, &crate::cmd_sensors::protected(db))?;
+    }
     let threshold: VarThreshold = a
         .threshold
         .parse()
@@ -71,8 +75,13 @@ pub fn run(a: EvalArgs) -> anyhow::Result<()> {
     };
     crate::outln!("{}", md.trim_end());
     if let Some(f) = &a.json {
-        std::fs::write(f, serde_json::to_string_pretty(&report)?)
-            .with_context(|| format!("writing {}", f.display()))?;
+        let text = serde_json::to_string_pretty(&report)?;
+        buyofu::engine::output::write_output(
+            f,
+            a.force,
+            &crate::cmd_sensors::protected(db),
+            |w| w.write_all(text.as_bytes()),
+        )?;
     }
     Ok(())
 }

@@ -56,9 +56,12 @@ pub struct SensorsSimArgs {
     /// ASF skeleton of an AMC take [default: a lone .asf beside the AMC].
     #[arg(long)]
     pub skeleton: Option<PathBuf>,
-    /// Output sensor file (.tsv).
+    /// Output sensor file (.tsv; never over a database or a special file).
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace an existing `--out` file [default: off].
+    #[arg(long)]
+    pub force: bool,
     /// Random seed of the attachments and noise [default: 1].
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -233,7 +236,9 @@ pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
     }
 }
 
-pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
+pub fn sim(db: &Path, a: SensorsSimArgs) -> anyhow::Result<()> {
+    // The output is checked before any work.
+    buyofu::engine::output::check_output(&a.out, a.force, &protected(db))?;
     let opts = ReadOptions {
         amc_fps: a.amc_fps,
         ..Default::default()
@@ -286,8 +291,10 @@ pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
         metres_per_unit: None,
     };
     let s = simulate(&take, None, &params).with_context(|| a.from.display().to_string())?;
-    std::fs::write(&a.out, write_sensors(&s.sensors))
-        .with_context(|| format!("writing {}", a.out.display()))?;
+    let text = write_sensors(&s.sensors);
+    buyofu::engine::output::write_output(&a.out, a.force, &protected(db), |w| {
+        w.write_all(text.as_bytes())
+    })?;
     let dropped = s.sensors.interpolated.iter().filter(|d| **d).count();
     crate::outln!(
         "wrote {} frames ({} dropped) of 15 sensors to {}",
@@ -296,4 +303,9 @@ pub fn sim(a: SensorsSimArgs) -> anyhow::Result<()> {
         a.out.display()
     );
     Ok(())
+}
+
+/// What an output file may never be: the `--db` database and its side files.
+pub fn protected(db: &Path) -> buyofu::engine::output::Protected {
+    buyofu::engine::output::Protected::database(db)
 }
