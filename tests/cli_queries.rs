@@ -299,3 +299,20 @@ fn long_queries_of_unknown_words_answer_without_hits() {
         assert_eq!(v["hits"].as_array().unwrap().len(), 0);
     }
 }
+
+/// `search ""` exited 0 with ten arbitrary hits, and `motions --collection
+/// nosuch` exited 0 while `list` exits 1: an empty query is a usage error
+/// (2), an unknown collection a failed command (1) naming the known ones.
+#[test]
+fn an_empty_query_and_an_unknown_collection_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained_db(dir.path());
+    let err = Cli::new().db(&db).args(["search", ""]).fails(2);
+    assert!(err.contains("empty"), "{err}");
+    Cli::new().db(&db).args(["search", "   "]).fails(2);
+    let err = Cli::new()
+        .db(&db)
+        .args(["motions", "--collection", "nosuch"])
+        .fails(1);
+    assert!(err.contains("nosuch") && err.contains("default"), "{err}");
+}

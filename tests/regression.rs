@@ -335,6 +335,33 @@ fn a_foreign_sqlite_file_is_refused_untouched() {
     }
 }
 
+/// A foreign SQLite file with application id 0 and a table of its own named
+/// `meta` was switched to WAL (header bytes 18-19 from 1 to 2) before being
+/// refused. It is refused with every byte unchanged.
+#[test]
+fn a_foreign_file_with_a_meta_table_is_refused_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let foreign = dir.path().join("meta.db");
+    {
+        let c = rusqlite::Connection::open(&foreign).unwrap();
+        c.execute_batch("CREATE TABLE meta(k TEXT, v TEXT); INSERT INTO meta VALUES ('a', 'b');")
+            .unwrap();
+    }
+    let bytes = std::fs::read(&foreign).unwrap();
+    let more = write_takes(&dir.path().join("in"), 1, 30);
+    for args in [
+        vec!["import", more[0].to_str().unwrap()],
+        vec!["list"],
+        vec!["train"],
+        vec!["segment"],
+        vec!["search", "walk"],
+    ] {
+        let err = cli(&foreign, &args).note(format!("{args:?}")).fails(1);
+        assert!(err.contains("not a buyofu database"), "{err}");
+        assert_eq!(std::fs::read(&foreign).unwrap(), bytes, "{args:?}");
+    }
+}
+
 /// Defect 9: `buyofu list | head -0` exited 101 with a backtrace. A closed
 /// output pipe is now a quiet exit 0.
 #[test]

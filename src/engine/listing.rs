@@ -52,7 +52,10 @@ pub struct MotionListing {
 }
 
 /// The motions `opts` selects, by id.
+/// An unknown collection is [`EngineError::UnknownCollection`] (a typo would
+/// otherwise list nothing).
 pub fn list_motions(store: &Store, opts: &ListOptions) -> Result<Vec<MotionListing>, EngineError> {
+    super::check_collections(store, &opts.collections)?;
     let f = MotionFilter {
         collections: opts.collections.clone(),
         source: (!opts.auto).then_some(MotionSource::Manual),

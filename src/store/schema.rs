@@ -79,6 +79,25 @@ pub fn check_ours(conn: &Connection, path: &Path) -> Result<bool, StoreError> {
                 .into(),
         ));
     }
+    if tables > 0 {
+        // A table named `meta` is not enough (application id 0 and a `meta`
+        // table of its own): the file is ours only with a readable schema
+        // version, checked before anything (the WAL switch included) writes.
+        let version: Result<Option<String>, _> = conn
+            .query_row(
+                "SELECT value FROM meta WHERE key='schema_version'",
+                [],
+                |r| r.get(0),
+            )
+            .optional();
+        if !matches!(version, Ok(Some(v)) if v.parse::<i64>().is_ok()) {
+            return Err(foreign(
+                "is an SQLite file but not a buyofu database (its meta table holds no \
+                 schema_version); choose another --db"
+                    .into(),
+            ));
+        }
+    }
     Ok(tables == 0)
 }
 

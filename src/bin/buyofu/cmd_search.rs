@@ -159,6 +159,12 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
             };
             engine::search_like(&store, &example, &opts)?
         }
+        (None, Some(q)) if q.trim().is_empty() => {
+            return Err(UsageError(
+                "the query is empty: give words (`buyofu words` lists them) or --like".into(),
+            )
+            .into());
+        }
         (None, Some(q)) => engine::search(&store, q, &opts)?,
         (None, None) => return Err(UsageError("give a query text or --like".into()).into()),
     };
