@@ -312,18 +312,8 @@ fn a_foreign_sqlite_file_is_refused_untouched() {
         c.execute_batch("CREATE TABLE notes(x TEXT); INSERT INTO notes VALUES ('mine');")
             .unwrap();
     }
-    let bytes = std::fs::read(&foreign).unwrap();
     let more = write_takes(&dir.path().join("in"), 1, 30);
-    for args in [
-        vec!["import", more[0].to_str().unwrap()],
-        vec!["list"],
-        vec!["train"],
-        vec!["search", "walk"],
-    ] {
-        let err = cli(&foreign, &args).note(format!("{args:?}")).fails(1);
-        assert!(err.contains("not a buyofu database"), "{err}");
-        assert_eq!(std::fs::read(&foreign).unwrap(), bytes, "{args:?}");
-    }
+    refused_untouched(&foreign, &more[0]);
     // Not SQLite at all: refused naming the file, bytes unchanged.
     let junk = dir.path().join("junk.db");
     let bytes: Vec<u8> = (0..8192u32).map(|i| (i * 7 % 251) as u8).collect();
@@ -347,18 +337,23 @@ fn a_foreign_file_with_a_meta_table_is_refused_untouched() {
         c.execute_batch("CREATE TABLE meta(k TEXT, v TEXT); INSERT INTO meta VALUES ('a', 'b');")
             .unwrap();
     }
-    let bytes = std::fs::read(&foreign).unwrap();
     let more = write_takes(&dir.path().join("in"), 1, 30);
+    refused_untouched(&foreign, &more[0]);
+}
+
+/// Every command refuses `foreign` as not a buyofu database, every byte kept.
+fn refused_untouched(foreign: &Path, take: &Path) {
+    let bytes = std::fs::read(foreign).unwrap();
     for args in [
-        vec!["import", more[0].to_str().unwrap()],
+        vec!["import", take.to_str().unwrap()],
         vec!["list"],
         vec!["train"],
         vec!["segment"],
         vec!["search", "walk"],
     ] {
-        let err = cli(&foreign, &args).note(format!("{args:?}")).fails(1);
+        let err = cli(foreign, &args).note(format!("{args:?}")).fails(1);
         assert!(err.contains("not a buyofu database"), "{err}");
-        assert_eq!(std::fs::read(&foreign).unwrap(), bytes, "{args:?}");
+        assert_eq!(std::fs::read(foreign).unwrap(), bytes, "{args:?}");
     }
 }
 
