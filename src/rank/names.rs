@@ -253,15 +253,10 @@ mod tests {
             "walk turn left normal",
             "elbowToKnee",
         ]);
-        let rows = vec![
-            row(Manual, 1, 0, 10),
-            row(Manual, 2, 0, 10),
-            row(Manual, 3, 0, 10),
-            row(Manual, 4, 0, 10),
-            row(Manual, 5, 0, 10),
-            row(Manual, 6, 0, 10),
-            row(Auto, 7, 0, 10),
-        ];
+        // One motion a take; the last row a candidate.
+        let rows: Vec<RowInfo> = (1..=7)
+            .map(|t| row(if t < 7 { Manual } else { Auto }, t, 0, 10))
+            .collect();
         let names = [
             Some("kick normal"),
             Some("kickLFront1Reps"),
@@ -310,17 +305,9 @@ mod tests {
             row(Auto, 2, 10, 20),
             row(Auto, 3, 10, 20),
         ];
-        let names = [
-            Some("walk"),
-            Some("run"),
-            None,
-            None,
-            None,
-            None,
-            None,
-            None,
-            None,
-        ];
+        let mut names = [None; 9];
+        names[0] = Some("walk");
+        names[1] = Some("run");
         let rn = RowNames::new(&rows, names, &vocab);
         // 60..120: 40 of 61 frames in the walk; 90..130: 31 of 41 in the run;
         // 150..400 only 50 of 251 in the run; take 2's motion has no name.
