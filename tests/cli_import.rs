@@ -316,3 +316,39 @@ fn earlier_rows(db: &std::path::Path) -> String {
     }
     out
 }
+
+/// Re-importing a folder after adding files to it refused the whole folder
+/// (its first file was already stored). With `--skip-existing` the new files
+/// come in, the stored ones are listed as skipped, and without it the refusal
+/// names the flag.
+#[test]
+fn reimporting_a_folder_with_skip_existing_imports_only_the_new_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("takes");
+    let first = write_takes(&folder, 2, 40);
+    let db = dir.path().join("r.db");
+    Cli::new().db(&db).arg("import").arg(&folder).ok();
+    // Two more files beside the first two.
+    let more = write_takes(&dir.path().join("more"), 4, 40);
+    for (i, f) in more.iter().enumerate().skip(2) {
+        std::fs::copy(f, folder.join(format!("added_{i}.bvh"))).unwrap();
+    }
+    let err = Cli::new().db(&db).arg("import").arg(&folder).fails(1);
+    assert!(err.contains("--skip-existing"), "{err}");
+    let v = Cli::new()
+        .db(&db)
+        .args(["import", "--skip-existing", "--json"])
+        .arg(&folder)
+        .json();
+    assert_eq!(v["takes_added"], 2, "{v}");
+    let skipped = v["skipped"].as_array().unwrap();
+    assert_eq!(skipped.len(), first.len(), "{v}");
+    assert!(skipped.iter().all(|s| {
+        s["reason"]
+            .as_str()
+            .unwrap()
+            .contains("already in collection")
+    }));
+    let v = Cli::new().db(&db).args(["list", "--json"]).json();
+    assert_eq!(v["collections"][0]["takes"], 4);
+}

@@ -196,10 +196,14 @@ class Database:
         performer: Optional[str] = None,
         skeleton: Optional[PathLike] = None,
         skip_bad: bool = False,
+        skip_existing: bool = False,
         progress: Progress = None,
     ) -> Dict[str, Any]:
         """Imports files or folders (recursive) as one transaction; a bad file
-        raises :class:`FormatError` and nothing is imported."""
+        raises :class:`FormatError` and nothing is imported (``skip_bad``: the
+        readable ones are). ``skip_existing`` leaves out files already in the
+        collection, so a folder can be imported again after files were added.
+        A trained database indexes the new motions at once."""
         return json.loads(
             self._native.import_takes(
                 _paths(paths),
@@ -209,6 +213,7 @@ class Database:
                 performer=performer,
                 skeleton=None if skeleton is None else os.fspath(skeleton),
                 skip_bad=skip_bad,
+                skip_existing=skip_existing,
                 progress=progress,
             )
         )

@@ -26,6 +26,7 @@ class Database:
         performer: Optional[str] = ...,
         skeleton: Optional[str] = ...,
         skip_bad: bool = ...,
+        skip_existing: bool = ...,
         progress: _Progress = ...,
     ) -> str: ...
     def train(

@@ -10,7 +10,7 @@ use buyofu::engine::{
     self, EngineError, LikeExample, SearchOptions, SegmentOptions, TrainOptions, listing,
 };
 use buyofu::features::Part;
-use buyofu::ingest::{self, ImportOptions, IngestError, datasets::Dataset};
+use buyofu::ingest::{ImportOptions, IngestError, datasets::Dataset};
 use buyofu::store::{MotionSource, OpenMode, Store, StoreError};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
@@ -140,7 +140,7 @@ impl Database {
     }
 
     /// Imports files or folders as one transaction; returns the import JSON.
-    #[pyo3(signature = (paths, collection=None, labels=None, dataset=None, performer=None, skeleton=None, skip_bad=false, progress=None))]
+    #[pyo3(signature = (paths, collection=None, labels=None, dataset=None, performer=None, skeleton=None, skip_bad=false, skip_existing=false, progress=None))]
     #[allow(clippy::too_many_arguments)]
     fn import_takes(
         &self,
@@ -152,6 +152,7 @@ impl Database {
         performer: Option<String>,
         skeleton: Option<PathBuf>,
         skip_bad: bool,
+        skip_existing: bool,
         progress: Option<Py<PyAny>>,
     ) -> PyResult<String> {
         if paths.is_empty() {
@@ -173,6 +174,7 @@ impl Database {
             performer,
             skeleton,
             skip_bad,
+            skip_existing,
             ..Default::default()
         };
         if let Some(c) = collection {
@@ -186,7 +188,9 @@ impl Database {
                 let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 report(&progress, d, 0);
             };
-            let s = ingest::import(&mut store, &paths, &opts, &tick).map_err(ingest_err)?;
+            // Imported and, when the database is trained, indexed at once.
+            let s = engine::register::import_and_index(&mut store, &paths, &opts, &tick)
+                .map_err(ingest_err)?;
             json(&s)
         })
     }

@@ -318,7 +318,8 @@ pub fn import_and_index(
         opts.features = stored;
     }
     // Reading and standardising needs no lock: only the writes are serialised.
-    let prepared = crate::ingest::prepare_report(paths, &opts, progress)?;
+    let mut prepared = crate::ingest::prepare_report(paths, &opts, progress)?;
+    crate::ingest::leave_out_existing(store, &mut prepared, &opts)?;
     let mut summary = import_prepared_and_index(store, &prepared.takes, &opts)?;
     crate::ingest::annotate(&mut summary, prepared);
     Ok(summary)

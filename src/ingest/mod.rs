@@ -164,6 +164,9 @@ pub struct ImportOptions {
     pub allow_unmatched_labels: bool,
     /// Import the readable files and list the others instead of failing (default false).
     pub skip_bad: bool,
+    /// Leave out files already in the collection and import the rest (default
+    /// false: such a file fails the import). Every file is still read.
+    pub skip_existing: bool,
 }
 
 /// Which files an import reads.
@@ -192,6 +195,7 @@ impl Default for ImportOptions {
             sensor_map: None,
             allow_unmatched_labels: false,
             skip_bad: false,
+            skip_existing: false,
         }
     }
 }
@@ -506,10 +510,38 @@ pub fn import(
         // Vectors already stored decide: every motion of a database is comparable.
         opts.features = stored;
     }
-    let prepared = prepare_report(paths, &opts, progress)?;
+    let mut prepared = prepare_report(paths, &opts, progress)?;
+    leave_out_existing(store, &mut prepared, &opts)?;
     let mut summary = store.atomically(|store| store_takes(store, &prepared.takes, &opts))?;
     annotate(&mut summary, prepared);
     Ok(summary)
+}
+
+/// With [`ImportOptions::skip_existing`], moves the prepared takes already in
+/// the collection (same source path) to the skipped files.
+pub fn leave_out_existing(
+    store: &Store,
+    prepared: &mut Prepared,
+    opts: &ImportOptions,
+) -> Result<(), IngestError> {
+    if !opts.skip_existing {
+        return Ok(());
+    }
+    let mut kept = Vec::with_capacity(prepared.takes.len());
+    for t in std::mem::take(&mut prepared.takes) {
+        match store.take_in_collection(&opts.collection, &t.source_path)? {
+            Some(id) => prepared.skipped.push(crate::store::SkippedFile {
+                file: t.source_path.clone(),
+                reason: format!(
+                    "{}: already in collection `{}` (take {id})",
+                    t.source_path, opts.collection
+                ),
+            }),
+            None => kept.push(t),
+        }
+    }
+    prepared.takes = kept;
+    Ok(())
 }
 
 /// Adds what the preparation passed over (skipped files) and noticed (reader

@@ -59,7 +59,7 @@ pub enum StoreError {
     NoSuchMotion(i64),
     /// A take is already in the collection.
     #[error(
-        "{path} is already in collection `{collection}` (take {take}); remove it first or import into another collection"
+        "{path} is already in collection `{collection}` (take {take}); remove it first, import into another collection, or pass --skip-existing to import only the new files"
     )]
     Duplicate {
         /// Source path.

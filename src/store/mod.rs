@@ -303,6 +303,23 @@ impl Store {
         Ok(out)
     }
 
+    /// The take of `collection` read from `source_path`, if there is one.
+    pub fn take_in_collection(
+        &self,
+        collection: &str,
+        source_path: &str,
+    ) -> Result<Option<i64>, StoreError> {
+        Ok(self
+            .conn
+            .query_row(
+                "SELECT t.id FROM takes t JOIN collections c ON c.id = t.collection_id \
+                 WHERE c.name = ?1 AND t.source_path = ?2",
+                params![collection, source_path],
+                |r| r.get(0),
+            )
+            .optional()?)
+    }
+
     /// The id of a collection by name.
     pub fn collection_id(&self, name: &str) -> Result<Option<i64>, StoreError> {
         Ok(self

@@ -331,6 +331,10 @@ pub struct ImportArgs {
     /// Import the readable files and list the others (with why) instead of failing [default: off].
     #[arg(long)]
     pub skip_bad: bool,
+    /// Leave out files already in the collection and import the new ones (re-importing a
+    /// folder after adding files to it) [default: off: such a file fails the import].
+    #[arg(long)]
+    pub skip_existing: bool,
     /// Accept a frame count that differs from the header (use the frames present) [default: off].
     #[arg(long)]
     pub lenient: bool,

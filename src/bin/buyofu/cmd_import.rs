@@ -40,6 +40,7 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
         );
     }
     opts.skip_bad = a.skip_bad;
+    opts.skip_existing = a.skip_existing;
     opts.format = a.format.into();
     opts.sensor_map = a.sensor_map.clone();
     if opts.format == ingest::InputFormat::Sensors {

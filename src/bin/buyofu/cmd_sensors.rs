@@ -237,8 +237,6 @@ pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
 }
 
 pub fn sim(db: &Path, a: SensorsSimArgs) -> anyhow::Result<()> {
-    // The output is checked before any work.
-    buyofu::engine::output::check_output(&a.out, a.force, &protected(db))?;
     let opts = ReadOptions {
         amc_fps: a.amc_fps,
         ..Default::default()
