@@ -1,4 +1,4 @@
-//! The `mixed` protocol (issue 35 item 3) on the real data sets, quick: HDM05,
+//! The `mixed` protocol on the real data sets, quick: HDM05,
 //! Bandai and mocap6 in one library, folds by performer across them, the
 //! held-out motions ranked without and with their labels. Skipped with a
 //! reason when the shared data is absent; fails then when CI=true.

@@ -88,37 +88,66 @@ fn container(rows: &[RowInfo], r: usize) -> Option<usize> {
         .map(|b| b.1)
 }
 
-#[test]
-fn name_tiers_are_the_score_rankings_of_each_tier_concatenated() {
-    let params = RankParams::default().check().unwrap();
-    let syn = Synonyms::default();
-    let training = TrainingSet::default();
-    let mut compared = 0;
-    for (seed, n) in [(31u64, 2000usize), (32, 6000)] {
+/// A seeded random model over `n` rows of [`rows`], with the rows' names.
+struct Fixture {
+    model: buyofu::index::Model,
+    dict: buyofu::index::Dictionary,
+    rows: Vec<RowInfo>,
+    names: RowNames,
+    synonyms: Synonyms,
+    training: TrainingSet,
+}
+
+impl Fixture {
+    fn new(seed: u64, n: usize) -> Fixture {
         let (model, dict, _) = random_model_rows(seed, true, ClassMode::Pairs, n);
         let rows = rows(n);
         let names = RowNames::new(&rows, (0..n).map(name_of), model.vocabulary());
+        Fixture {
+            model,
+            dict,
+            rows,
+            names,
+            synonyms: Synonyms::default(),
+            training: TrainingSet::default(),
+        }
+    }
+
+    /// The ranking's input over `allowed`, with the rows' names or without.
+    fn input<'a>(&'a self, allowed: RowSet<'a>, with_names: bool) -> RankInput<'a> {
+        RankInput {
+            rows: &self.rows,
+            allowed,
+            index: None,
+            scorer: Scorer::Clafic(vec![PartIndex {
+                part: Part::Whole,
+                model: &self.model,
+                dict: &self.dict,
+                rows: None,
+                runs: None,
+                bounds: None,
+            }]),
+            training: &self.training,
+            synonyms: &self.synonyms,
+            names: with_names.then_some(&self.names),
+        }
+    }
+}
+
+#[test]
+fn name_tiers_are_the_score_rankings_of_each_tier_concatenated() {
+    let params = RankParams::default().check().unwrap();
+    let mut compared = 0;
+    for (seed, n) in [(31u64, 2000usize), (32, 6000)] {
+        let f = Fixture::new(seed, n);
+        let (model, rows) = (&f.model, &f.rows);
         let words = |r: usize| {
             name_of(r).map(|t| distinct_words(&tokenize_with(t, Some(model.vocabulary()))))
         };
         let input = |query: &str, allowed: RowSet<'_>, with_names: bool| -> Vec<Hit> {
-            let ri = RankInput {
-                rows: &rows,
-                allowed,
-                index: None,
-                scorer: Scorer::Clafic(vec![PartIndex {
-                    part: Part::Whole,
-                    model: &model,
-                    dict: &dict,
-                    rows: None,
-                    runs: None,
-                    bounds: None,
-                }]),
-                training: &training,
-                synonyms: &syn,
-                names: with_names.then_some(&names),
-            };
-            rank::rank(query, &ri, &params, TOP).unwrap().hits
+            rank::rank(query, &f.input(allowed, with_names), &params, TOP)
+                .unwrap()
+                .hits
         };
         for query in ["walk", "walk left", "kick", "punch run", "leg"] {
             let mut q: Vec<String> =
@@ -147,7 +176,7 @@ fn name_tiers_are_the_score_rankings_of_each_tier_concatenated() {
                                 if r < MANUAL {
                                     name_of(r).is_none()
                                 } else {
-                                    container(&rows, r).is_none()
+                                    container(rows, r).is_none()
                                 }
                             }
                             Tier::Other => r < MANUAL && name_of(r).is_some() && !holds(r),
@@ -168,7 +197,7 @@ fn name_tiers_are_the_score_rankings_of_each_tier_concatenated() {
             assert_eq!(got, want, "seed {seed}, query `{query}`");
             assert!(
                 got.iter()
-                    .all(|h| h.row < MANUAL as u32 || container(&rows, h.row as usize).is_none()),
+                    .all(|h| h.row < MANUAL as u32 || container(rows, h.row as usize).is_none()),
                 "a folded candidate was listed on its own"
             );
             compared += got.len();
@@ -182,30 +211,11 @@ fn name_tiers_are_the_score_rankings_of_each_tier_concatenated() {
 #[test]
 fn candidates_alone_rank_as_without_names() {
     let params = RankParams::default().check().unwrap();
-    let syn = Synonyms::default();
-    let training = TrainingSet::default();
     let n = 3000;
-    let (model, dict, _) = random_model_rows(41, true, ClassMode::Pairs, n);
-    let rows = rows(n);
-    let names = RowNames::new(&rows, (0..n).map(name_of), model.vocabulary());
+    let f = Fixture::new(41, n);
     let auto: Vec<u32> = (MANUAL as u32..n as u32).collect();
     let run = |with: bool| {
-        let ri = RankInput {
-            rows: &rows,
-            allowed: RowSet::Rows(&auto),
-            index: None,
-            scorer: Scorer::Clafic(vec![PartIndex {
-                part: Part::Whole,
-                model: &model,
-                dict: &dict,
-                rows: None,
-                runs: None,
-                bounds: None,
-            }]),
-            training: &training,
-            synonyms: &syn,
-            names: with.then_some(&names),
-        };
+        let ri = f.input(RowSet::Rows(&auto), with);
         rank::rank("walk left", &ri, &params, 50).unwrap().hits
     };
     let with = run(true);
@@ -219,29 +229,9 @@ fn candidates_alone_rank_as_without_names() {
 #[test]
 fn unknown_words_only_return_no_hits() {
     let params = RankParams::default().check().unwrap();
-    let syn = Synonyms::default();
-    let training = TrainingSet::default();
-    let n = 1500;
-    let (model, dict, _) = random_model_rows(43, true, ClassMode::Pairs, n);
-    let rows = rows(n);
-    let names = RowNames::new(&rows, (0..n).map(name_of), model.vocabulary());
+    let f = Fixture::new(43, 1500);
     for with in [false, true] {
-        let ri = RankInput {
-            rows: &rows,
-            allowed: RowSet::All,
-            index: None,
-            scorer: Scorer::Clafic(vec![PartIndex {
-                part: Part::Whole,
-                model: &model,
-                dict: &dict,
-                rows: None,
-                runs: None,
-                bounds: None,
-            }]),
-            training: &training,
-            synonyms: &syn,
-            names: with.then_some(&names),
-        };
+        let ri = f.input(RowSet::All, with);
         let r = rank::rank("somersault", &ri, &params, 10).unwrap();
         assert!(r.hits.is_empty(), "with names {with}: {:?}", r.hits);
         assert!(

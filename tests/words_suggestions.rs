@@ -1,4 +1,4 @@
-//! Issue 35, item 7 ("Suggestions that help"): a query word is corrected or
+//! Suggestions that help: a query word is corrected or
 //! suggested only when it is plausibly a typo of a vocabulary word; an unknown
 //! real word says that no motion is named with it and offers the vocabulary words
 //! closest in meaning (built-in WordNet 3.0 motion synonyms), without replacing it.

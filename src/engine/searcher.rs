@@ -20,7 +20,7 @@ use crate::index::model::Model;
 use crate::index::query::Weight;
 use crate::index::stored::Needed;
 use crate::index::{BlockBounds, Dictionary};
-use crate::rank::rows::{intersect_ranges, push_row};
+use crate::rank::rows::{intersect_ranges, merge_ranges, push_row};
 use crate::rank::{
     self, MotionSource, PartIndex, RankInput, RowIndex, RowInfo, RowNames, RowSet, Scorer,
     ValidRankParams, training::TrainingInfo,
@@ -313,7 +313,7 @@ impl Searcher {
         let allowed: Option<Cow<'p, [Range<u32>]>> = if opts.collections.is_empty() {
             by_source.map(Cow::Borrowed)
         } else {
-            let mut rows: Vec<Range<u32>> = self
+            let rows: Vec<Range<u32>> = self
                 .catalogue
                 .collection_indices(&opts.collections)
                 .into_iter()
@@ -321,7 +321,6 @@ impl Searcher {
                 .flatten()
                 .cloned()
                 .collect();
-            rows.sort_by_key(|r| r.start);
             let rows = merge_ranges(rows);
             Some(Cow::Owned(match by_source {
                 Some(src) => intersect_ranges(&rows, src),
@@ -613,18 +612,6 @@ fn merge_rows(primary: &[i64], other: &[i64]) -> Option<Vec<u32>> {
         });
     }
     Some(out)
-}
-
-/// `ranges` sorted by start, overlapping or touching ones joined.
-fn merge_ranges(ranges: Vec<Range<u32>>) -> Vec<Range<u32>> {
-    let mut out: Vec<Range<u32>> = Vec::with_capacity(ranges.len());
-    for r in ranges {
-        match out.last_mut() {
-            Some(last) if r.start <= last.end => last.end = last.end.max(r.end),
-            _ => out.push(r),
-        }
-    }
-    out
 }
 
 fn ms(t0: std::time::Instant) -> f64 {

@@ -1,4 +1,4 @@
-//! The `mixed` protocol (issue 35 item 3): the three public datasets in one
+//! The `mixed` protocol: the three public datasets in one
 //! library, searched with the words their names share.
 //!
 //! - **Data**: HDM05 (`hdm05/amc`), Bandai-Namco dataset-1 and dataset-2

@@ -231,7 +231,7 @@ impl Weight {
         unknown_words.dedup();
         // Classes come from the known words only: a pair with an unknown word
         // is never trained, and pairing every word of a long query with every
-        // other made its cost quadratic (1,000 unknown words took seconds).
+        // other would make its cost quadratic in the query's length.
         let known: Vec<Word> = words
             .iter()
             .filter(|w| unknown_words.binary_search(&w.text).is_err())

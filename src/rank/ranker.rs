@@ -7,6 +7,7 @@ use super::names::{RowNames, Tier};
 use super::params::{Method, ValidRankParams};
 use super::rows::{
     MotionSource, RowIndex, RowInfo, RowSet, intersect_ranges, push_row, ranges_are_valid,
+    subtract_ranges, union_ranges,
 };
 use super::training::TrainingSet;
 use crate::features::Part;
@@ -214,7 +215,7 @@ pub fn rank(
     top: usize,
 ) -> Result<Ranking, RankError> {
     let (Some(names), Scorer::Clafic(parts)) = (input.names, &input.scorer) else {
-        return rank_scores(query, input, params, top);
+        return rank_scores(query, input, params, top, None);
     };
     if names.len() != input.rows.len() {
         return Err(RankError::Input("row names: one entry per row"));
@@ -225,13 +226,9 @@ pub fn rank(
     let weight = parse_query(primary.model, query, params, input.synonyms);
     let (manual_rows, auto_ranges) = split(input)?;
     if weight.classes.is_empty() || !manual_rows.iter().any(|&r| names.is_named(r)) {
-        return rank_scores(query, input, params, top);
+        return rank_scores(query, input, params, top, Some(weight));
     }
-    let known: Vec<String> = crate::words::distinct_words(&weight.words)
-        .into_iter()
-        .filter(|w| !weight.unknown_words.contains(w))
-        .collect();
-    let tiers = names.tiers(&manual_rows, &known);
+    let tiers = names.tiers(&manual_rows, &weight.known_words());
     // The unnamed tier: unnamed labelled rows and candidates, less those
     // folded into a labelled motion that may be returned.
     let mut unnamed: Vec<Range<u32>> = Vec::new();
@@ -247,7 +244,7 @@ pub fn rank(
         .collect();
     let unnamed = subtract_ranges(&unnamed, &folds);
     let mut out = Ranking {
-        weight: None,
+        weight: Some(weight),
         hits: Vec::new(),
         per_source: false,
         fused: Vec::new(),
@@ -278,7 +275,9 @@ pub fn rank(
             names: None,
             ..input.clone()
         };
-        let r = rank_scores(query, &sub, params, top - out.hits.len())?;
+        // Each tier's pass takes the parsed query and hands it back.
+        let mut r = rank_scores(query, &sub, params, top - out.hits.len(), out.weight.take())?;
+        out.weight = r.weight.take();
         out.per_source |= r.per_source;
         if !r.fused.is_empty() {
             out.fused = r.fused;
@@ -288,100 +287,56 @@ pub fn rank(
         out.tiers.extend(std::iter::repeat_n(tier, r.hits.len()));
         out.hits.extend(r.hits);
     }
-    out.folded = best_folded(query, input, params, names, &out.hits, &manual_rows)?;
-    out.weight = Some(weight);
+    best_folded(query, input, params, names, &manual_rows, &mut out)?;
     Ok(out)
 }
 
-/// The best candidate folded into each labelled hit, scored among candidates.
+/// Sets `out.folded`: the best candidate folded into each labelled hit of
+/// `out.hits`, scored among candidates (with the parsed query of
+/// `out.weight`, handed back there).
 fn best_folded(
     query: &str,
     input: &RankInput<'_>,
     params: &ValidRankParams,
     names: &RowNames,
-    hits: &[Hit],
     manual_rows: &[u32],
-) -> Result<Vec<(u32, Hit)>, RankError> {
-    let mut hit_rows: Vec<u32> = hits
+    out: &mut Ranking,
+) -> Result<(), RankError> {
+    let mut hit_rows: Vec<u32> = out
+        .hits
         .iter()
         .map(|h| h.row)
         .filter(|r| names.is_named(*r))
         .collect();
     hit_rows.sort_unstable();
-    let mut rows: Vec<u32> = names
+    // The folded runs of the labelled hits, each candidate row with its motion.
+    let mut rows: Vec<(u32, u32)> = names
         .folded()
         .iter()
         .filter(|(_, m)| hit_rows.binary_search(m).is_ok() && manual_rows.binary_search(m).is_ok())
-        .flat_map(|(r, _)| r.clone())
+        .flat_map(|(r, m)| r.clone().map(move |x| (x, *m)))
         .collect();
     if rows.is_empty() {
-        return Ok(Vec::new());
+        return Ok(());
     }
     rows.sort_unstable();
-    let container: std::collections::HashMap<u32, u32> = names
-        .folded()
-        .iter()
-        .flat_map(|(r, m)| r.clone().map(move |x| (x, *m)))
-        .filter(|(x, _)| rows.binary_search(x).is_ok())
-        .collect();
+    let only: Vec<u32> = rows.iter().map(|r| r.0).collect();
     let sub = RankInput {
-        allowed: RowSet::Rows(&rows),
+        allowed: RowSet::Rows(&only),
         names: None,
         ..input.clone()
     };
-    let ranked = rank_scores(query, &sub, params, rows.len())?;
+    let mut ranked = rank_scores(query, &sub, params, only.len(), out.weight.take())?;
+    out.weight = ranked.weight.take();
     let mut best: Vec<(u32, Hit)> = Vec::new();
     for h in ranked.hits {
-        let m = container[&h.row];
+        let m = rows[only.partition_point(|&x| x < h.row)].1;
         if !best.iter().any(|b| b.0 == m) {
             best.push((m, h));
         }
     }
-    Ok(best)
-}
-
-/// The rows in `a` or `b` (each ascending and disjoint, and disjoint from
-/// each other), as ascending ranges.
-fn union_ranges(a: &[Range<u32>], b: &[Range<u32>]) -> Vec<Range<u32>> {
-    let mut all: Vec<Range<u32>> = a.iter().chain(b).cloned().collect();
-    all.sort_by_key(|r| r.start);
-    let mut out: Vec<Range<u32>> = Vec::with_capacity(all.len());
-    for r in all {
-        match out.last_mut() {
-            Some(last) if last.end >= r.start => last.end = last.end.max(r.end),
-            _ => out.push(r),
-        }
-    }
-    out
-}
-
-/// The rows of `a` not in `b` (each ascending and disjoint), as ranges.
-fn subtract_ranges(a: &[Range<u32>], b: &[Range<u32>]) -> Vec<Range<u32>> {
-    let mut out = Vec::with_capacity(a.len());
-    let mut j = 0;
-    for r in a {
-        let mut lo = r.start;
-        while j < b.len() && b[j].end <= lo {
-            j += 1;
-        }
-        let mut k = j;
-        while lo < r.end {
-            match b.get(k) {
-                Some(x) if x.start < r.end => {
-                    if x.start > lo {
-                        out.push(lo..x.start);
-                    }
-                    lo = lo.max(x.end);
-                    k += 1;
-                }
-                _ => {
-                    out.push(lo..r.end);
-                    break;
-                }
-            }
-        }
-    }
-    out
+    out.folded = best;
+    Ok(())
 }
 
 /// [`rank`] by the scores alone (no name tiers).
@@ -390,11 +345,15 @@ fn subtract_ranges(a: &[Range<u32>], b: &[Range<u32>]) -> Vec<Range<u32>> {
 /// when `params.rivals`); candidates by the fused parts without it, minus the
 /// duration prior; when both are ranked, each score is standardised within its
 /// source. Ties go to the lower row.
+///
+/// `parsed`: the primary part's parsed query when the caller has it (else it
+/// is parsed here); the ranking hands it back in [`Ranking::weight`].
 fn rank_scores(
     query: &str,
     input: &RankInput<'_>,
     params: &ValidRankParams,
     top: usize,
+    parsed: Option<Weight>,
 ) -> Result<Ranking, RankError> {
     let n = input.rows.len();
     let (manual_rows, auto_ranges) = split(input)?;
@@ -458,7 +417,10 @@ fn rank_scores(
                     "the primary part's dictionary rows are the ranked rows",
                 ));
             }
-            let weight = parse_query(primary.model, query, params, input.synonyms);
+            let weight = match parsed {
+                Some(w) => w,
+                None => parse_query(primary.model, query, params, input.synonyms),
+            };
             if weight.classes.is_empty() {
                 // No query word is known: nothing matches it.
                 out.weight = Some(weight);

@@ -172,6 +172,59 @@ pub fn intersect_ranges(
     out
 }
 
+/// `ranges` sorted by start, overlapping or touching ones joined.
+pub fn merge_ranges(mut ranges: Vec<std::ops::Range<u32>>) -> Vec<std::ops::Range<u32>> {
+    ranges.sort_by_key(|r| r.start);
+    let mut out: Vec<std::ops::Range<u32>> = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        match out.last_mut() {
+            Some(last) if r.start <= last.end => last.end = last.end.max(r.end),
+            _ => out.push(r),
+        }
+    }
+    out
+}
+
+/// The rows in `a` or `b` (each ascending and disjoint), as ascending ranges.
+pub fn union_ranges(
+    a: &[std::ops::Range<u32>],
+    b: &[std::ops::Range<u32>],
+) -> Vec<std::ops::Range<u32>> {
+    merge_ranges(a.iter().chain(b).cloned().collect())
+}
+
+/// The rows of `a` not in `b` (each ascending and disjoint), as ranges.
+pub fn subtract_ranges(
+    a: &[std::ops::Range<u32>],
+    b: &[std::ops::Range<u32>],
+) -> Vec<std::ops::Range<u32>> {
+    let mut out = Vec::with_capacity(a.len());
+    let mut j = 0;
+    for r in a {
+        let mut lo = r.start;
+        while j < b.len() && b[j].end <= lo {
+            j += 1;
+        }
+        let mut k = j;
+        while lo < r.end {
+            match b.get(k) {
+                Some(x) if x.start < r.end => {
+                    if x.start > lo {
+                        out.push(lo..x.start);
+                    }
+                    lo = lo.max(x.end);
+                    k += 1;
+                }
+                _ => {
+                    out.push(lo..r.end);
+                    break;
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Whether `ranges` are non-empty, ascending, disjoint and end at most at `n`.
 pub fn ranges_are_valid(ranges: &[std::ops::Range<u32>], n: usize) -> bool {
     ranges.iter().all(|r| r.start < r.end)
@@ -198,6 +251,24 @@ mod tests {
         assert!(intersect_ranges(&a, &[]).is_empty());
         assert!(ranges_are_valid(&a, 30) && !ranges_are_valid(&a, 29));
         assert!(!ranges_are_valid(&[0..5, 4..6], 10) && !ranges_are_valid(&[3..3, 4..5], 10));
+    }
+
+    /// Union and difference of ranges are those of their rows.
+    #[test]
+    fn union_and_difference_of_ranges_are_those_of_their_rows() {
+        let rows = |v: &[std::ops::Range<u32>]| v.iter().cloned().flatten().collect::<Vec<_>>();
+        let a = [0..5, 8..12, 20..30];
+        let b = [3..9, 11..25, 29..31];
+        let minus: Vec<u32> = rows(&a)
+            .into_iter()
+            .filter(|r| !rows(&b).contains(r))
+            .collect();
+        let got = subtract_ranges(&a, &b);
+        assert_eq!(rows(&got), minus);
+        assert!(ranges_are_valid(&got, 30));
+        let c = [5..8, 12..13];
+        assert_eq!(union_ranges(&a, &c), vec![0..13, 20..30]);
+        assert_eq!(merge_ranges(vec![4..6, 0..2, 1..3]), vec![0..3, 4..6]);
     }
 
     /// The runs of takes give every row's own take, with runs of one row, a

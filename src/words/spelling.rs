@@ -32,10 +32,10 @@
 //!
 //! Measured on the Bandai-Namco vocabulary (42 words of three letters or more):
 //! of the 63,563 words of a US English word list (Debian's wamerican) that are not
-//! in it, the previous rule (distance 2 for 3-6 letters, 3 for longer) corrected
-//! 339 and suggested for 3,511; this one corrects 158 and suggests for 12 (321 and
+//! in it, a looser rule (distance 2 for 3-6 letters, 3 for longer) corrects
+//! 339 and suggests for 3,511; this one corrects 158 and suggests for 12 (321 and
 //! 13 without the first-letter rule). Of its 12,083 single-edit non-word typos,
-//! the previous rule corrected 12,034 and this one 10,102: 10,021 of the 10,058
+//! the looser rule corrects 12,034 and this one 10,102: 10,021 of the 10,058
 //! that keep the first letter, and of the 2,025 that change it only swaps of the
 //! first two letters, the price of the first-letter rule (real typists change
 //! the first letter far less often than a uniform edit does).
