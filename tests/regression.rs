@@ -1,6 +1,6 @@
-//! One regression test per defect of the hardening review (issue 10): each is
-//! named after the defect and says what it guards against. Every test drives
-//! the real binary, as a user would.
+//! One regression test per defect found: each is named after the input that
+//! failed and says what it guards against. Every test drives the real binary,
+//! as a user would.
 
 mod common;
 
@@ -519,6 +519,28 @@ fn every_usage_error_exits_2() {
     ] {
         cli(&db, &args).note(format!("{args:?}")).fails(2);
     }
+}
+
+/// `demo` deletes and rewrites its own database under `--dir`: its help offered
+/// the global `--db`, which it refuses, wherever `--db` stands.
+#[test]
+fn demo_help_does_not_offer_the_db_it_refuses() {
+    let help = bin().args(["demo", "--help"]).output().unwrap();
+    assert_eq!(code(&help), 0);
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert!(text.contains("--dir") && !text.contains("--db"), "{text}");
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("mine.db").display().to_string();
+    let unused = dir.path().join("unused").display().to_string();
+    for args in [
+        vec!["demo", "--db", &db, "--dir", &unused],
+        vec!["--db", &db, "demo", "--dir", &unused],
+    ] {
+        let o = bin().args(&args).output().unwrap();
+        assert_eq!(code(&o), 2, "{args:?}");
+        assert!(stderr(&o).contains("drop --db"), "{}", stderr(&o));
+    }
+    assert!(!dir.path().join("unused").exists());
 }
 
 /// Also seen: `--in nosuch` returned 0 hits with exit 0.

@@ -20,15 +20,27 @@ pub struct Cli {
 /// Parses the command line. Every option's doc already states its default, so
 /// clap's own `[default: ..]` is hidden (it printed each default twice).
 pub fn parse() -> Result<Cli, clap::Error> {
-    let m = hide_defaults(Cli::command()).try_get_matches()?;
-    // `--db` is global (so it can stand anywhere); `demo` writes its own
-    // database under `--dir`, so a `--db` there would be silently ignored.
-    // (Commands that read no database at all accept it, so that scripts can
-    // pass one `--db` to every command.)
-    if m.value_source("db") == Some(clap::parser::ValueSource::CommandLine)
-        && let Some(sub) = m.subcommand_name()
-        && sub == "demo"
+    // `--db` is global (so it can stand anywhere); `demo` writes (and first
+    // deletes) its own database under `--dir`, so it refuses a `--db` rather
+    // than ignore it or delete the user's database, and its help does not offer
+    // one: it has a hidden `--db` of its own, which the global one does not
+    // replace. (Commands that read no database at all accept it, so that
+    // scripts can pass one `--db` to every command.)
+    let cmd = hide_defaults(Cli::command()).mut_subcommand("demo", |c| {
+        c.arg(
+            clap::Arg::new("db")
+                .long("db")
+                .hide(true)
+                .value_parser(clap::value_parser!(PathBuf)),
+        )
+    });
+    let m = cmd.try_get_matches()?;
+    let given =
+        |m: &clap::ArgMatches| m.value_source("db") == Some(clap::parser::ValueSource::CommandLine);
+    if let Some(("demo", sub)) = m.subcommand()
+        && (given(&m) || given(sub))
     {
+        let sub = "demo";
         return Err(Cli::command().error(
             clap::error::ErrorKind::ArgumentConflict,
             format!("`buyofu {sub}` writes its database under --dir: drop --db"),
