@@ -102,7 +102,11 @@ fn flops_per_row(model: &Model) -> f64 {
     }
 }
 
+/// The route the rows take: AMX unless the CPU lacks it or `BUYOFU_NO_AMX` is set.
 fn route() -> &'static str {
+    if std::env::var_os("BUYOFU_NO_AMX").is_some() {
+        buyofu::linalg::amx::set_enabled(false);
+    }
     if buyofu::linalg::amx::available() {
         "AMX bf16x3 route"
     } else {

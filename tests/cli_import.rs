@@ -242,6 +242,7 @@ fn newer_schema_is_refused() {
 /// A crash inside the import transaction (failpoint abort, like kill -9) leaves
 /// the earlier import whole and nothing of the interrupted one.
 #[test]
+#[cfg_attr(not(feature = "failpoints"), ignore = "needs --features failpoints")]
 fn crash_during_import_keeps_earlier_takes() {
     let dir = tempfile::tempdir().unwrap();
     let (db, _) = imported(dir.path(), "first", 2, 30);

@@ -53,6 +53,7 @@ fn copy_image(db: &Path, to: &Path) {
 }
 
 #[test]
+#[cfg_attr(not(feature = "failpoints"), ignore = "needs --features failpoints")]
 fn crash_images_during_an_import_are_whole_or_absent() {
     let dir = tempfile::tempdir().unwrap();
     let db = base_db(dir.path());
@@ -102,6 +103,7 @@ fn crash_images_during_an_import_are_whole_or_absent() {
 }
 
 #[test]
+#[cfg_attr(not(feature = "failpoints"), ignore = "needs --features failpoints")]
 fn kills_during_imports_and_segmentation_lose_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let db = base_db(dir.path());

@@ -107,7 +107,7 @@ fn every_module_uses_only_the_modules_below_it() {
 /// server: the library (and the Python package built on it) uses no clap, and
 /// only `server` uses axum, tokio and tower-http.
 #[test]
-fn clap_axum_and_tokio_stay_in_the_binary_and_the_server() {
+fn clap_axum_tokio_and_the_environment_stay_in_the_binary_and_the_server() {
     fn files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
@@ -133,6 +133,11 @@ fn clap_axum_and_tokio_stay_in_the_binary_and_the_server() {
         }
         let text = std::fs::read_to_string(p).unwrap();
         let body = code(&text);
+        // The environment is the binary's to read: the library and the Python
+        // package get typed settings (`Isa::set_active`, `amx::set_enabled`...).
+        if body.contains("env::var") {
+            bad.push(format!("{rel} reads the environment"));
+        }
         let mut crates = vec!["clap::"];
         if !rel.starts_with("server/") {
             crates.extend(["axum::", "tokio::", "tower_http::"]);

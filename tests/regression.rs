@@ -146,6 +146,7 @@ fn absurd_asf_unit_is_refused() {
 /// searchable. Now takes and dictionary rows commit together: a kill right
 /// before the commit leaves the database exactly as it was, and a retry works.
 #[test]
+#[cfg_attr(not(feature = "failpoints"), ignore = "needs --features failpoints")]
 fn import_and_index_commit_together_or_not_at_all() {
     let (dir, db) = trained();
     let before = fingerprint(&db);

@@ -408,7 +408,7 @@ fn errors_are_json_with_400_404_and_503() {
 }
 
 #[test]
-fn limits_on_query_top_size_time_and_malformed_requests() {
+fn limits_on_query_top_size_and_malformed_requests() {
     let dir = tempfile::tempdir().unwrap();
     let db = trained(dir.path());
     let s = serve(&db);
@@ -439,8 +439,14 @@ fn limits_on_query_top_size_time_and_malformed_requests() {
     let r = raw(s.addr, b"HELLO\r\n\r\n").unwrap();
     assert_eq!(r.status, 400);
     assert_eq!(get(s.addr, "/api/status").status, 200);
+}
 
-    // A request slower than the time limit is a JSON 503.
+/// A request slower than the time limit is a JSON 503 (a pause point holds the read).
+#[test]
+#[cfg_attr(not(feature = "failpoints"), ignore = "needs --features failpoints")]
+fn a_request_slower_than_the_time_limit_is_a_json_503() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained(dir.path());
     let slow = serve_with(
         &db,
         &["--timeout-ms", "300"],
@@ -461,6 +467,7 @@ fn limits_on_query_top_size_time_and_malformed_requests() {
 }
 
 #[test]
+#[cfg_attr(not(feature = "failpoints"), ignore = "needs --features failpoints")]
 fn a_panicking_handler_is_a_500_and_the_server_stays_up() {
     let dir = tempfile::tempdir().unwrap();
     let db = trained(dir.path());
@@ -475,6 +482,7 @@ fn a_panicking_handler_is_a_500_and_the_server_stays_up() {
 /// A word search panicking in its lane is a 500, and the lanes go on: more
 /// panics than there are lanes, each followed by a search that answers.
 #[test]
+#[cfg_attr(not(feature = "failpoints"), ignore = "needs --features failpoints")]
 fn a_panicking_search_is_a_500_and_its_lane_goes_on() {
     let dir = tempfile::tempdir().unwrap();
     let db = trained(dir.path());

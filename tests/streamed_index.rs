@@ -52,9 +52,8 @@ fn assert_stored_equals_reference(store: &Store) {
 
 #[test]
 fn streamed_dictionaries_equal_the_in_memory_ones_in_small_batches() {
-    // SAFETY of the test: the variable is read by the indexing of this process;
-    // every test in this file sets the same value.
-    unsafe { std::env::set_var("BUYOFU_INDEX_BATCH_ROWS", "700") };
+    // Every test of this process indexes in batches of 700 candidates.
+    engine::register::set_batch_rows(700);
     let dir = tempfile::tempdir().unwrap();
     let db = synth_db(dir.path());
     let mut store = Store::open(&db).unwrap();
@@ -106,6 +105,7 @@ fn streamed_dictionaries_equal_the_in_memory_ones_in_small_batches() {
 /// A kill between two batches of the indexing (the failpoint `index-batch`
 /// aborts like kill -9) leaves the database as it was; the retry completes.
 #[test]
+#[cfg_attr(not(feature = "failpoints"), ignore = "needs --features failpoints")]
 fn a_kill_between_index_batches_loses_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let db = synth_db(dir.path());

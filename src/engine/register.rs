@@ -11,6 +11,7 @@ use crate::segment::Candidate;
 use crate::standardise::StandardisedTake;
 use crate::store::{MotionRecord, MotionSource, Store};
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Calls `f` once per take of `motions` with its standardised frames (read
 /// once) and the indices into `motions` of the motions in it.
@@ -140,13 +141,21 @@ pub fn build_dictionary(
 /// plus one batch of takes' frames), whatever the number of candidates.
 pub const BATCH_ROWS: usize = 65_536;
 
-/// [`BATCH_ROWS`], or `BUYOFU_INDEX_BATCH_ROWS` (at least 1) when set: tests
+/// Candidates a batch holds when not [`BATCH_ROWS`] (0: [`BATCH_ROWS`]).
+static BATCH_ROWS_SET: AtomicUsize = AtomicUsize::new(0);
+
+/// Sets the candidates an indexing batch holds in this process (at least 1): tests
 /// make batches small to index a small library in many pieces.
+pub fn set_batch_rows(rows: usize) {
+    BATCH_ROWS_SET.store(rows.max(1), Ordering::Relaxed);
+}
+
+/// [`BATCH_ROWS`], or what [`set_batch_rows`] chose.
 fn batch_rows() -> usize {
-    std::env::var("BUYOFU_INDEX_BATCH_ROWS")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-        .map_or(BATCH_ROWS, |n| n.max(1))
+    match BATCH_ROWS_SET.load(Ordering::Relaxed) {
+        0 => BATCH_ROWS,
+        n => n,
+    }
 }
 
 /// Labelled motions whose features are computed at once (as [`build_dictionary`]).

@@ -42,7 +42,7 @@ pub struct RowStats {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RowProduct {
     /// The AMX tile product where [`amx::available`] (the CPU and OS allow it and
-    /// `BUYOFU_NO_AMX` is unset), else f32.
+    /// it is not turned off), else f32.
     #[default]
     Auto,
     /// faer's f32 product.

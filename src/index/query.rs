@@ -8,7 +8,7 @@
 //! The scan reads only the |W| columns (plus two per-row statistics with ZT-norm) once,
 //! in chunks of [`LANES`] rows with fixed-size arrays so the loops vectorise; the scan
 //! is a kernel of [`crate::linalg::simd`] (one version per instruction set, picked at
-//! run time or by `BUYOFU_ISA`). Arithmetic is plain f32 without fused multiply-add, so
+//! run time or by `Isa::set_active`). Arithmetic is plain f32 without fused multiply-add, so
 //! the vector, scalar and filtered paths give identical scores.
 //! Memory beyond the dictionary: O(|W| + k).
 

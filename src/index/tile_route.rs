@@ -1,7 +1,7 @@
 //! The model's bases packed for the AMX tile product (`linalg::tile_gemm`), built on
 //! first use and cached in the model. Dictionary rows take this route when the CPU
 //! and OS allow AMX and the caller's `RowProduct` asks for it (by default unless
-//! `BUYOFU_NO_AMX` is set); elsewhere they use faer's f32 product. Both give the same
+//! `linalg::amx::set_enabled(false)` turned it off); elsewhere they use faer's f32 product. Both give the same
 //! similarities within about 2^-14 of a row's largest one (see the tests in
 //! `tests/dictionary_routes.rs`).
 

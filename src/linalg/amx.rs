@@ -4,12 +4,13 @@
 //! AMX needs three things: the CPU (CPUID leaf 7: AMX-TILE and AMX-BF16), the OS
 //! saving tile state, and, on Linux, a per-process permission requested once with
 //! `arch_prctl(ARCH_REQ_XCOMP_PERM, XFEATURE_XTILEDATA)`. [`supported`] checks all
-//! three once per process. Setting the environment variable
-//! `BUYOFU_NO_AMX` (to any value) turns the route off as the default ([`available`]);
-//! a caller can still ask for either route per call (`index::dictionary::RowProduct`),
+//! three once per process. [`set_enabled`] turns the route off as the default
+//! ([`available`]; the command line tool does so when its environment variable
+//! `BUYOFU_NO_AMX` is set); a caller can still ask for either route per call (`index::dictionary::RowProduct`),
 //! so one process can compare both.
 
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// True when the CPU and OS let this process run AMX tiles (checked once, then cached).
 pub fn supported() -> bool {
@@ -17,10 +18,19 @@ pub fn supported() -> bool {
     *SUPPORTED.get_or_init(detect)
 }
 
-/// True when the AMX route is the default here: [`supported`] and `BUYOFU_NO_AMX` unset.
+/// Whether the AMX route may be the default (see [`set_enabled`]).
+static ENABLED: AtomicBool = AtomicBool::new(true);
+
+/// True when the AMX route is the default here: [`supported`] and not turned off
+/// by [`set_enabled`].
 pub fn available() -> bool {
-    static AVAILABLE: OnceLock<bool> = OnceLock::new();
-    *AVAILABLE.get_or_init(|| std::env::var_os("BUYOFU_NO_AMX").is_none() && supported())
+    ENABLED.load(Ordering::Relaxed) && supported()
+}
+
+/// Lets the AMX route be the default (`true`, the default) or not (`false`: faer's
+/// f32 product, e.g. to compare both routes' end-to-end times).
+pub fn set_enabled(enabled: bool) {
+    ENABLED.store(enabled, Ordering::Relaxed);
 }
 
 #[cfg(all(target_arch = "x86_64", target_os = "linux"))]

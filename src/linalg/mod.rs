@@ -1,7 +1,7 @@
 //! Dense kernels the index needs beyond faer: the hand-vectorised kernels with an
-//! explicit instruction set (`simd`: scalar, AVX2, AVX-512; `BUYOFU_ISA`), and an
+//! explicit instruction set (`simd`: scalar, AVX2, AVX-512; `simd::Isa::set_active`), and an
 //! f32-accurate matrix product on Intel AMX tiles (`tile_gemm`), used for dictionary
-//! rows when the CPU and OS allow it (`BUYOFU_NO_AMX`, or per call).
+//! rows when the CPU and OS allow it (`amx::set_enabled`, or per call).
 //!
 //! Why: a dictionary row costs `2 r (dim + sum d)` flops (about 0.7 Mflop for the
 //! whole body), which at the machine's f32 FMA peak caps rows per second well below

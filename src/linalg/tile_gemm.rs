@@ -32,7 +32,7 @@ pub struct PackedRhs {
 
 impl PackedRhs {
     /// Packs `b`, `k x m` column-major (`b[j * k + i]`). `None` when the CPU or OS
-    /// lacks AMX ([`amx::supported`]; `BUYOFU_NO_AMX` does not matter here, it only
+    /// lacks AMX ([`amx::supported`]; [`amx::set_enabled`] does not matter here, it only
     /// sets the default route), or the shapes do not match.
     pub fn from_column_major(b: &[f32], k: usize, m: usize) -> Option<Self> {
         if !amx::supported() || k == 0 || m == 0 || b.len() != k * m {

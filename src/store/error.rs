@@ -27,7 +27,7 @@ pub enum StoreError {
     Sql(#[source] rusqlite::Error),
     /// Another process holds the write lock past the busy timeout.
     #[error(
-        "the database is busy: another buyofu process is writing to it (waited the busy timeout, 10 s unless BUYOFU_BUSY_TIMEOUT_MS says otherwise); wait for that import, train or segment to finish (or stop it), then run this again"
+        "the database is busy: another buyofu process is writing to it (waited the busy timeout, 10 s unless set otherwise, e.g. with BUYOFU_BUSY_TIMEOUT_MS); wait for that import, train or segment to finish (or stop it), then run this again"
     )]
     Busy,
     /// A command that reads found no database file.

@@ -32,14 +32,18 @@ pub use records::*;
 use rusqlite::{Connection, OptionalExtension, params};
 use std::path::{Path, PathBuf};
 
-/// How long a command waits for another process's write lock before it says
-/// [`StoreError::Busy`]: 10 s, or `BUYOFU_BUSY_TIMEOUT_MS`.
+/// Milliseconds a store waits for another process's write lock (see [`set_busy_timeout`]).
+static BUSY_TIMEOUT_MS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(10_000);
+
+/// How long the stores this process opens from now on wait for another process's
+/// write lock before they say [`StoreError::Busy`] (10 s unless set).
+pub fn set_busy_timeout(wait: std::time::Duration) {
+    let ms = u64::try_from(wait.as_millis()).unwrap_or(u64::MAX);
+    BUSY_TIMEOUT_MS.store(ms, std::sync::atomic::Ordering::Relaxed);
+}
+
 fn busy_timeout() -> std::time::Duration {
-    let ms = std::env::var("BUYOFU_BUSY_TIMEOUT_MS")
-        .ok()
-        .and_then(|v| v.parse::<u64>().ok())
-        .unwrap_or(10_000);
-    std::time::Duration::from_millis(ms)
+    std::time::Duration::from_millis(BUSY_TIMEOUT_MS.load(std::sync::atomic::Ordering::Relaxed))
 }
 
 /// `path` percent-encoded for an SQLite `file:` URI.

@@ -14,6 +14,7 @@ mod cmd_search;
 mod cmd_sensors;
 mod cmd_serve;
 mod cmd_words;
+mod environment;
 mod output;
 
 use args::{Cli, Command};
@@ -46,9 +47,8 @@ fn main() -> ExitCode {
         }
     };
     let json = cli.command.wants_json();
-    // A BUYOFU_ISA the CPU cannot honour is a usage error, not a silent fallback.
-    if let Err(e) = buyofu::linalg::simd::Isa::from_env() {
-        output::error(&anyhow::Error::new(e), json);
+    if let Err(e) = environment::apply() {
+        output::error(&e, json);
         return ExitCode::from(2);
     }
     match run(cli) {

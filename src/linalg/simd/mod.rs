@@ -8,10 +8,10 @@
 //! instruction set in one process) and the simple call `kernel(..)` that uses
 //! [`Isa::active`].
 //!
-//! [`Isa::active`] is the best instruction set the CPU has, unless the environment
-//! variable `BUYOFU_ISA` (`scalar`, `avx2` or `avx512`) asks for a lower one; an
-//! unknown value, or one the CPU lacks, is refused by [`Isa::from_env`] (the command
-//! line tool exits with a usage error). `BUYOFU_NO_AMX` (see [`super::amx`]) is the
+//! [`Isa::active`] is the best instruction set the CPU has, unless the program chose
+//! a lower one at start with [`Isa::set_active`] (the command line tool does so from
+//! its environment variable `BUYOFU_ISA`: `scalar`, `avx2` or `avx512`; [`Isa::require`]
+//! refuses an unknown name or one the CPU lacks). [`super::amx::set_enabled`] is the
 //! separate switch of the AMX matrix unit.
 //!
 //! What each kernel promises across instruction sets (checked by the property tests in
@@ -36,6 +36,9 @@ pub use scan::{ColumnScan, LANES, TNorm, TopSink};
 
 use std::fmt;
 use std::sync::OnceLock;
+
+/// The instruction set of the simple kernel calls (see [`Isa::active`]).
+static ACTIVE: OnceLock<Isa> = OnceLock::new();
 use thiserror::Error;
 
 /// An instruction set a kernel can be compiled for, lowest first.
@@ -49,14 +52,14 @@ pub enum Isa {
     Avx512,
 }
 
-/// Why `BUYOFU_ISA` was refused.
+/// Why an instruction set asked for by name was refused.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum IsaError {
     /// The value names no instruction set.
-    #[error("BUYOFU_ISA={0:?} is not an instruction set: expected scalar, avx2 or avx512")]
+    #[error("{0:?} is not an instruction set: expected scalar, avx2 or avx512")]
     Unknown(String),
     /// The CPU lacks the instruction set asked for.
-    #[error("BUYOFU_ISA={isa}: this CPU lacks {needs} (best here: {best})")]
+    #[error("{isa}: this CPU lacks {needs} (best here: {best})")]
     Unsupported {
         /// Asked for.
         isa: Isa,
@@ -71,7 +74,7 @@ impl Isa {
     /// Every instruction set, lowest first.
     pub const ALL: [Isa; 3] = [Isa::Scalar, Isa::Avx2, Isa::Avx512];
 
-    /// The lowercase name `BUYOFU_ISA` takes.
+    /// The lowercase name [`Isa::require`] takes.
     pub fn name(self) -> &'static str {
         match self {
             Isa::Scalar => "scalar",
@@ -131,39 +134,32 @@ impl Isa {
         Isa::ALL.into_iter().filter(|i| i.supported()).collect()
     }
 
-    /// The instruction set `BUYOFU_ISA` asks for ([`Isa::detect`] when unset); an error
-    /// when the value is unknown or the CPU lacks it.
-    pub fn from_env() -> Result<Isa, IsaError> {
-        match std::env::var_os("BUYOFU_ISA") {
-            None => Ok(Isa::detect()),
-            Some(v) => {
-                let isa = Isa::parse(&v.to_string_lossy())?;
-                if isa.supported() {
-                    Ok(isa)
-                } else {
-                    Err(IsaError::Unsupported {
-                        isa,
-                        needs: isa.needs(),
-                        best: Isa::detect(),
-                    })
-                }
-            }
+    /// The instruction set named `name`; an error when the name is unknown or the
+    /// CPU lacks it.
+    pub fn require(name: &str) -> Result<Isa, IsaError> {
+        let isa = Isa::parse(name)?;
+        if isa.supported() {
+            Ok(isa)
+        } else {
+            Err(IsaError::Unsupported {
+                isa,
+                needs: isa.needs(),
+                best: Isa::detect(),
+            })
         }
     }
 
-    /// The instruction set the simple kernel calls use in this process: [`Isa::from_env`],
-    /// read once. A refused `BUYOFU_ISA` is reported once on stderr and the best
-    /// instruction set is used (programs that want to stop instead call
-    /// [`Isa::from_env`] at start, as the command line tool does).
+    /// Makes `isa` the instruction set of the simple kernel calls in this process,
+    /// before the first of them runs (a choice made later is refused: kernels that
+    /// ran already would disagree with the ones to come). Returns whether it took.
+    pub fn set_active(isa: Isa) -> bool {
+        ACTIVE.set(isa.usable()).is_ok()
+    }
+
+    /// The instruction set the simple kernel calls use in this process: the one
+    /// [`Isa::set_active`] chose, else [`Isa::detect`], decided once.
     pub fn active() -> Isa {
-        static ACTIVE: OnceLock<Isa> = OnceLock::new();
-        *ACTIVE.get_or_init(|| {
-            Isa::from_env().unwrap_or_else(|e| {
-                let best = Isa::detect();
-                eprintln!("warning: {e}; using {best}");
-                best
-            })
-        })
+        *ACTIVE.get_or_init(Isa::detect)
     }
 
     /// `self` if the CPU has it, else the best it has below it: what a `_on` entry
