@@ -42,8 +42,8 @@ fn format_error(py: Python<'_>, message: String, file: &str, pos: Option<(usize,
     err
 }
 
-fn ingest_err(e: IngestError) -> PyErr {
-    Python::attach(|py| match &e {
+fn ingest_err(e: &IngestError) -> PyErr {
+    Python::attach(|py| match e {
         IngestError::Format(f) => format_error(
             py,
             e.to_string(),
@@ -67,7 +67,18 @@ fn engine_err(e: EngineError) -> PyErr {
         | EngineError::Rank(_)
         | EngineError::Features(_)
         | EngineError::Segment(_) => PyValueError::new_err(e.to_string()),
-        EngineError::File { file, .. } => {
+        EngineError::Format(f) => Python::attach(|py| {
+            format_error(
+                py,
+                e.to_string(),
+                f.file(),
+                f.pos().map(|p| (p.line, p.column)),
+            )
+        }),
+        EngineError::Import(i) => ingest_err(i),
+        EngineError::File { file, .. }
+        | EngineError::Span { file, .. }
+        | EngineError::Io { file, .. } => {
             Python::attach(|py| format_error(py, e.to_string(), file, None))
         }
         _ => BuyofuError::new_err(e.to_string()),
@@ -190,7 +201,7 @@ impl Database {
             };
             // Imported and, when the database is trained, indexed at once.
             let s = engine::register::import_and_index(&mut store, &paths, &opts, &tick)
-                .map_err(ingest_err)?;
+                .map_err(|e| ingest_err(&e))?;
             json(&s)
         })
     }

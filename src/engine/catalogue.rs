@@ -333,17 +333,16 @@ impl Catalogue {
         out
     }
 
-    /// The group and span by which suppression compares motion `id`: an auto
-    /// candidate's (take, first, last frame); anything else a group of its own
-    /// (`own` must differ between rows).
-    pub(crate) fn span(&self, id: i64, own: i64) -> (i64, usize, usize) {
+    /// The span by which suppression compares motion `id`: an auto candidate's
+    /// (take, first, last frame); `None` for anything else (never suppressed).
+    pub(crate) fn span(&self, id: i64) -> Option<(i64, usize, usize)> {
         match self.entry(id) {
-            Some(m) if m.source == MotionSource::Auto => (
+            Some(m) if m.source == MotionSource::Auto => Some((
                 self.takes[m.take as usize].id,
                 m.start.max(0) as usize,
                 m.end.max(0) as usize,
-            ),
-            _ => (i64::MIN + own, 0, 0),
+            )),
+            _ => None,
         }
     }
 }

@@ -233,9 +233,9 @@ pub fn export_bytes(
     let Clip { take, range, kind } = clip(store, motion_id, from_source)?;
     let frames = range.len();
     let mut bytes = Vec::new();
-    write_bvh_frames(&take, range, &mut bytes).map_err(|e| EngineError::File {
-        file: format!("motion {motion_id}.bvh"),
-        message: e.to_string(),
+    write_bvh_frames(&take, range, &mut bytes).map_err(|source| EngineError::Io {
+        file: format!("motion_{motion_id}.bvh"),
+        source,
     })?;
     Ok((
         bytes,
@@ -256,19 +256,15 @@ pub fn source_take(t: &crate::store::TakeRecord) -> Result<Take, EngineError> {
         amc_fps: t.fps,
         ..Default::default()
     };
-    let src_err = |e: crate::formats::FormatError| EngineError::File {
-        file: t.source_path.clone(),
-        message: e.to_string(),
-    };
     Ok(match t.format {
-        SourceFormat::Bvh => read_bvh(Path::new(&t.source_path), &read).map_err(src_err)?,
+        SourceFormat::Bvh => read_bvh(Path::new(&t.source_path), &read)?,
         SourceFormat::Amc => {
             let sk = t.skeleton.as_deref().ok_or_else(|| EngineError::File {
                 file: t.source_path.clone(),
                 message: "no ASF skeleton recorded for this take".into(),
             })?;
-            let asf = read_asf(Path::new(sk), &read).map_err(src_err)?;
-            read_amc(Path::new(&t.source_path), &asf, &read).map_err(src_err)?
+            let asf = read_asf(Path::new(sk), &read)?;
+            read_amc(Path::new(&t.source_path), &asf, &read)?
         }
         other @ SourceFormat::Sensors => {
             return Err(EngineError::File {

@@ -30,7 +30,11 @@ pub fn motion_points(store: &Store, id: i64) -> Result<MotionPoints, EngineError
         return Err(EngineError::Motion {
             motion: id,
             take: m.take,
-            message: format!("ends at frame {end}; its take has {} frames", take.n_frames),
+            source: crate::features::FeatureError::Range {
+                start,
+                end,
+                n_frames: take.n_frames,
+            },
         });
     }
     let mut data = Vec::with_capacity((end + 1 - start) * Point::ALL.len() * 3);

@@ -15,10 +15,11 @@ use super::register::{for_each_take, motion_features};
 use super::search::{ExplainItem, SearchOptions, SearchOutput, finish_in};
 use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use crate::features::{FeatureParams, PartFrames};
+use crate::index::by_example::{Refining, rank_by_example};
 use crate::index::dictionary::Dictionary;
 use crate::index::model::Model;
 use crate::index::query::RowFilter;
-use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine, keys_past_refined, refine};
+use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine};
 use crate::index::similar::{
     CompactTable, FeatureScale, LikeMethod, Views, block_name, joint_differences, profile_classes,
     profile_of, shared_classes,
@@ -131,12 +132,7 @@ fn file_example(
         skeleton: skeleton.clone(),
         ..Default::default()
     };
-    let takes = ingest::prepare(std::slice::from_ref(path), &opts, &|| {}).map_err(|e| {
-        EngineError::File {
-            file: file.clone(),
-            message: e.to_string(),
-        }
-    })?;
+    let takes = ingest::prepare(std::slice::from_ref(path), &opts, &|| {}).map_err(Box::new)?;
     let take = takes.into_iter().next().ok_or_else(|| EngineError::File {
         file: file.clone(),
         message: "no motion read (expected a .bvh or .amc clip)".into(),
@@ -155,9 +151,9 @@ fn file_example(
     let pf = PartFrames::new(&take.frames, part, params);
     let mut x = vec![0f32; pf.dim()];
     pf.vector_into(a, b, &mut x)
-        .map_err(|e| EngineError::File {
+        .map_err(|source| EngineError::Span {
             file: file.clone(),
-            message: e.to_string(),
+            source,
         })?;
     let used = LikeUsed {
         motion: None,
@@ -477,22 +473,20 @@ pub fn search_like_in(
     // DTW costs of the refined rows, kept across fetches (row -> cost).
     let mut costs: BTreeMap<usize, f64> = BTreeMap::new();
     let mut refine_ms = 0.0;
+    let refining = refine_how.map(|how| Refining {
+        how,
+        top: top_refined,
+    });
     let hits = loop {
-        let found = table.search(&w, fetch, &RowFilter::Sorted(&rows))?;
-        // (row, key): the refined order's keys, then the rest of the scan's.
-        let mut keyed: Vec<(usize, f64)> = found
-            .iter()
-            .map(|h| (h.row as usize, h.score as f64))
-            .collect();
-        if let Some(how) = refine_how {
+        // The DTW costs of the refined rows, from the stored poses of the rows
+        // not costed by an earlier fetch (only their records are read).
+        let refined_costs = |asked: &[usize]| -> Result<Vec<f64>, EngineError> {
             let t_refine = std::time::Instant::now();
-            let n = found.len().min(top_refined);
-            let missing: Vec<usize> = found[..n]
+            let missing: Vec<usize> = asked
                 .iter()
-                .map(|h| h.row as usize)
+                .copied()
                 .filter(|r| !costs.contains_key(r))
                 .collect();
-            // Only the refined rows' full records are read (100 point queries).
             let records: Vec<MotionRecord> = missing
                 .iter()
                 .map(|&r| {
@@ -506,25 +500,17 @@ pub fn search_like_in(
             for (r, poses) in missing.iter().zip(stored_poses(store, &motions)?) {
                 costs.insert(*r, dtw(&ex.poses, &poses, BAND));
             }
-            let scored: Vec<(f32, f64)> = found[..n]
-                .iter()
-                .map(|h| (h.score, costs[&(h.row as usize)]))
-                .collect();
-            let keys = refine(&scored, how);
-            let rest: Vec<f32> = found[n..].iter().map(|h| h.score).collect();
-            let past = keys_past_refined(&scored, &keys, &rest);
-            keyed = keys
-                .iter()
-                .map(|&(i, k)| (found[i].row as usize, k))
-                .chain(
-                    found[n..]
-                        .iter()
-                        .zip(past)
-                        .map(|(h, k)| (h.row as usize, k)),
-                )
-                .collect();
             refine_ms += t_refine.elapsed().as_secs_f64() * 1e3;
-        }
+            Ok(asked.iter().map(|r| costs[r]).collect())
+        };
+        let keyed = rank_by_example(
+            table,
+            &w,
+            fetch,
+            &RowFilter::Sorted(&rows),
+            refining,
+            refined_costs,
+        )?;
         let ranked: Vec<(i64, f64, Option<Vec<ExplainItem>>)> = keyed
             .iter()
             .map(|&(r, key)| {

@@ -67,15 +67,16 @@ pub enum EngineError {
     /// No model for the part: nothing was trained yet (or not this part).
     #[error("no trained model for part `{0}`; train first")]
     NoModel(crate::features::Part),
-    /// One stored motion could not be turned into a dictionary row.
-    #[error("motion {motion} (take {take}): {message}")]
+    /// One stored motion's span does not fit its take's frames.
+    #[error("motion {motion} (take {take}): {source}")]
     Motion {
         /// The motion id.
         motion: i64,
         /// Its take id.
         take: i64,
-        /// Why.
-        message: String,
+        /// The span and the frames there are.
+        #[source]
+        source: crate::features::FeatureError,
     },
     /// A collection named in a filter does not exist.
     #[error("no collection named `{name}`; the database has: {}", if known.is_empty() { "none (import takes first)".to_string() } else { known.join(", ") })]
@@ -105,7 +106,32 @@ pub enum EngineError {
     /// Stored synonyms do not parse.
     #[error("stored synonyms: {0}")]
     Synonyms(#[from] crate::words::SynonymError),
-    /// A file could not be read or written.
+    /// A motion file (a take's source, its skeleton, a clip) did not parse; the
+    /// error names the file and the position.
+    #[error(transparent)]
+    Format(#[from] crate::formats::FormatError),
+    /// A clip file could not be read as a take.
+    #[error(transparent)]
+    Import(#[from] Box<crate::ingest::IngestError>),
+    /// A file could not be written.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A span of a clip file does not fit its frames.
+    #[error("{file}: {source}")]
+    Span {
+        /// The file.
+        file: String,
+        /// The span and the frames there are.
+        #[source]
+        source: crate::features::FeatureError,
+    },
+    /// A file is not what the command needs (no cause beyond this).
     #[error("{file}: {message}")]
     File {
         /// The file.

@@ -49,10 +49,10 @@ pub fn motion_features(
                 m.end_frame.max(0) as usize,
                 &mut out[i * dim..(i + 1) * dim],
             )
-            .map_err(|e| EngineError::Motion {
+            .map_err(|source| EngineError::Motion {
                 motion: m.id,
                 take: m.take,
-                message: e.to_string(),
+                source,
             })?;
         }
         Ok(())

@@ -352,23 +352,17 @@ fn baseline(
 }
 
 /// Ranked (motion id, score, explanation), best first, as at most `opts.top`
-/// hits, near-copy auto candidates suppressed as the ranking path does (query
-/// by example ranks outside [`crate::rank`]).
-/// `cat` is the motions' metadata of the state the ranking read.
+/// hits, near-copy auto candidates suppressed by the rule every ranking uses
+/// ([`crate::segment::survivors`]; query by example ranks outside
+/// [`crate::rank`]). `cat` is the motions' metadata of the state the ranking read.
 pub(crate) fn finish_in(
     cat: &Catalogue,
     ranked: Vec<Ranked>,
     opts: &SearchOptions,
 ) -> Vec<SearchHit> {
-    let spans: Vec<(i64, usize, usize)> = ranked
-        .iter()
-        .enumerate()
-        .map(|(i, (id, _, _))| cat.span(*id, i as i64))
-        .collect();
-    let keep = match opts.rank.suppress {
-        Some(t) => crate::segment::suppress_overlaps(&spans, t, opts.top),
-        None => (0..ranked.len().min(opts.top)).collect(),
-    };
+    let spans: Vec<Option<(i64, usize, usize)>> =
+        ranked.iter().map(|(id, _, _)| cat.span(*id)).collect();
+    let keep = crate::segment::survivors(&spans, opts.rank.suppress, opts.top);
     let mut slots: Vec<Option<Ranked>> = ranked.into_iter().map(Some).collect();
     let kept: Vec<Ranked> = keep.into_iter().filter_map(|i| slots[i].take()).collect();
     cat.hits(kept)

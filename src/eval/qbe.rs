@@ -34,6 +34,7 @@
 //! [`DEFAULT_REFINE`](crate::index::refine::DEFAULT_REFINE) record the
 //! outcome; docs/query-by-example.md gives the tables).
 
+use super::EvalError;
 use super::clips::{Clip, EvalSet};
 use super::methods::{Algo, MethodSpec};
 use super::metrics::evaluate;
@@ -45,12 +46,12 @@ use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use crate::features::pose_stats::{POSE_STATS, pose_stats};
 use crate::features::{FeatureParams, Part};
 use crate::index::IndexError;
+use crate::index::by_example::{Refining, rank_by_example};
 use crate::index::dictionary::Dictionary;
 use crate::index::model::{Config, Model};
 use crate::index::query::{Hit, RowFilter};
 use crate::index::refine::{REFINE_TOP, Refine, refine};
 use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views, dot, standardised};
-use crate::ingest::IngestError;
 use crate::segment::{SegmentParams, agreement, segment_take};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, BTreeSet, HashSet};
@@ -259,6 +260,29 @@ fn refined_order(
     order
 }
 
+/// Every gallery row, best first, as `search --like` ranks them
+/// ([`rank_by_example`]): `table`'s scan for `w`, its first `refining.top` hits
+/// re-ordered with their DTW cost to `example` (gallery poses `gseq`).
+fn ranked_rows(
+    table: &CompactTable,
+    w: &[f32],
+    refining: Refining,
+    example: &PoseSeq,
+    gseq: &[PoseSeq],
+) -> Result<Vec<usize>, IndexError> {
+    let ranked = rank_by_example(
+        table,
+        w,
+        table.rows(),
+        &RowFilter::All,
+        Some(refining),
+        |rows: &[usize]| -> Result<Vec<f64>, IndexError> {
+            Ok(rows.iter().map(|&r| dtw(example, &gseq[r], BAND)).collect())
+        },
+    )?;
+    Ok(ranked.into_iter().map(|(r, _)| r).collect())
+}
+
 /// Each [`Term`]'s standardised score (mean 0, sd 1) of a set of gallery
 /// rows: the members of a union of first stages (f64), or the whole gallery
 /// (f32, the DTW fusions).
@@ -395,16 +419,13 @@ fn run_fold(
     let fusion_base = dtw_base - fusion_rows().len();
     let pose_base = fusion_base - pose_rows().len();
     for (q, (span, key)) in f.queries.iter().enumerate() {
-        // The shipped scan, its best hits re-ordered by DTW.
+        // The shipped scan, its best hits re-ordered by DTW: the ranking of
+        // `search --like` itself.
         for (k, (m, how, top)) in refines().into_iter().enumerate() {
             let t0 = Instant::now();
             let w = table.query(queries.profile(q), queries.shape(q), m);
             let qs = take(span);
-            let hits = table.search(&w, gallery.n, &RowFilter::All)?;
-            let top = hits.len().min(top);
-            let chosen: Vec<&Hit> = hits[..top].iter().collect();
-            let rest = hits[top..].iter().map(|h| h.row as usize);
-            let order = refined_order(&chosen, rest, &qs, &gseq, how);
+            let order = ranked_rows(&table, &w, Refining { how, top }, &qs, &gseq)?;
             record(9 + k, &order, key, t0.elapsed().as_secs_f64() * 1e3);
         }
         // The example's best hits and each of its pieces' best, re-ordered by
@@ -484,10 +505,7 @@ fn run_fold(
                 match kind {
                     None => hits.iter().map(|h| h.row as usize).collect(),
                     Some((how, top)) => {
-                        let top = hits.len().min(top);
-                        let chosen: Vec<&Hit> = hits[..top].iter().collect();
-                        let rest = hits[top..].iter().map(|h| h.row as usize);
-                        refined_order(&chosen, rest, &qseq[q], &gseq, how)
+                        ranked_rows(&ptable, &w, Refining { how, top }, &qseq[q], &gseq)?
                     }
                 }
             };
@@ -562,17 +580,13 @@ fn run_fold(
     Ok(out)
 }
 
-fn adapter_error(protocol: Protocol, e: impl std::fmt::Display) -> IngestError {
-    IngestError::Adapter {
-        file: protocol.name().into(),
-        message: e.to_string(),
-    }
-}
-
 /// Runs a query-by-example protocol on a data folder.
-pub fn run(protocol: Protocol, data: &Path, p: &QbeParams) -> Result<Report, IngestError> {
+pub fn run(protocol: Protocol, data: &Path, p: &QbeParams) -> Result<Report, EvalError> {
     let t0 = Instant::now();
-    let set = protocols::load(protocol, data)?;
+    let set = protocols::load(protocol, data).map_err(|e| EvalError::Load {
+        protocol: protocol.name(),
+        source: Box::new(e),
+    })?;
     run_on(protocol, &set, p).map(|mut r| {
         r.seconds = t0.elapsed().as_secs_f64();
         r
@@ -580,24 +594,24 @@ pub fn run(protocol: Protocol, data: &Path, p: &QbeParams) -> Result<Report, Ing
 }
 
 /// Runs a query-by-example protocol on loaded data.
-pub fn run_on(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Result<Report, IngestError> {
+pub fn run_on(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Result<Report, EvalError> {
     let t0 = Instant::now();
     let cands = take_candidates(set, p);
     let folds = match protocol {
         Protocol::Mocap6Qbe => mocap6_folds(set, &cands),
         Protocol::Hdm05Qbe | Protocol::BandaiQbe => clip_folds(protocol, set, p),
         other => {
-            return Err(adapter_error(
-                other,
-                "not a query-by-example protocol (hdm05-qbe, bandai-qbe, mocap6-qbe)",
-            ));
+            return Err(EvalError::Unsupported {
+                protocol: other.name(),
+                message: "not a query-by-example protocol (hdm05-qbe, bandai-qbe, mocap6-qbe)",
+            });
         }
     };
     let specs = row_specs();
     let mut per_row: Vec<Vec<FoldMetrics>> = vec![Vec::new(); specs.len()];
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); specs.len()];
     for f in &folds {
-        let out = run_fold(set, f, &cands, p).map_err(|e| adapter_error(protocol, e))?;
+        let out = run_fold(set, f, &cands, p)?;
         for (k, (m, t)) in out.metrics.into_iter().zip(out.times).enumerate() {
             per_row[k].push(m);
             times[k].extend(t);

@@ -18,6 +18,7 @@
 
 pub mod baseline;
 pub mod block_bounds;
+pub mod by_example;
 pub mod candidate_rows;
 pub mod dictionary;
 pub mod duration;
@@ -93,6 +94,14 @@ pub enum IndexError {
         expected: usize,
         /// Dictionary columns.
         got: usize,
+    },
+    /// A query by example's DTW costs do not match its refined rows.
+    #[error("{got} DTW costs for {rows} refined rows")]
+    Costs {
+        /// Costs given.
+        got: usize,
+        /// Rows refined.
+        rows: usize,
     },
     /// A row filter refers to rows past the end, or is not sorted.
     #[error("invalid row filter: {0}")]

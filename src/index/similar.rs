@@ -735,7 +735,7 @@ pub fn shared_classes(a: &[f32], b: &[f32]) -> Vec<(usize, f64)> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A seeded stream of values in [-0.5, 0.5) (a linear congruential generator).
@@ -763,7 +763,7 @@ mod tests {
     }
 
     /// `n` random rows of 6 profile classes and 12 feature values, unit length.
-    fn random_views(seed: u64, n: usize) -> Views {
+    pub(crate) fn random_views(seed: u64, n: usize) -> Views {
         let mut r = uniform(seed);
         let p: Vec<f32> = (0..n * 6).map(|_| r()).collect();
         let f: Vec<f32> = (0..n * 12).map(|_| r()).collect();

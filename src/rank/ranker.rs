@@ -17,7 +17,7 @@ use crate::index::dictionary::Dictionary;
 use crate::index::duration::DurationPrior;
 use crate::index::model::Model;
 use crate::index::query::{Hit, QueryOptions, RowFilter, Weight};
-use crate::segment::suppress_overlaps;
+use crate::segment::survivors;
 use crate::words::Synonyms;
 use std::borrow::Cow;
 use std::ops::Range;
@@ -683,18 +683,14 @@ fn finish(
     let mut prune = true;
     loop {
         let (sorted, pruned) = best(fetch, prune)?;
-        let spans: Vec<(i64, usize, usize)> = sorted
+        let spans: Vec<Option<(i64, usize, usize)>> = sorted
             .iter()
             .map(|h| {
                 let r = &input.rows[h.row as usize];
-                match r.source {
-                    MotionSource::Auto => (r.take, r.start, r.end),
-                    // A group of its own (no take number is this low): never suppressed.
-                    MotionSource::Manual => (i64::MIN + h.row as i64, 0, 0),
-                }
+                (r.source == MotionSource::Auto).then_some((r.take, r.start, r.end))
             })
             .collect();
-        let keep = suppress_overlaps(&spans, t, top);
+        let keep = survivors(&spans, Some(t), top);
         if let Some(p) = pruned {
             // Rows below the suppression floor were left out: the survivors
             // stand when there are `top` of them and the last ranks strictly

@@ -17,7 +17,7 @@ pub mod suppress;
 pub use boundaries::{boundaries, focus_rotation_series};
 pub use candidates::{Candidate, candidates};
 pub use params::{SegmentParams, SegmentParamsError};
-pub use suppress::suppress_overlaps;
+pub use suppress::{suppress_overlaps, survivors};
 
 use crate::features::Part;
 use crate::standardise::StandardisedTake;

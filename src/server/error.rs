@@ -49,9 +49,10 @@ impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
         let status = match &e {
             StoreError::NoSuchMotion(_) | StoreError::NoSuchTake(_) => StatusCode::NOT_FOUND,
-            StoreError::Missing { .. } | StoreError::Schema { .. } | StoreError::Busy => {
-                StatusCode::SERVICE_UNAVAILABLE
-            }
+            StoreError::Missing { .. }
+            | StoreError::Schema { .. }
+            | StoreError::File { .. }
+            | StoreError::Busy => StatusCode::SERVICE_UNAVAILABLE,
             _ => StatusCode::INTERNAL_SERVER_ERROR,
         };
         ApiError::new(status, e.to_string())

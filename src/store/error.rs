@@ -22,6 +22,15 @@ pub enum StoreError {
         /// What is wrong.
         message: String,
     },
+    /// SQLite failed while opening or committing the file.
+    #[error("database {}: {source}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// SQLite's error.
+        #[source]
+        source: rusqlite::Error,
+    },
     /// Any other SQLite error.
     #[error("database error: {0}")]
     Sql(#[source] rusqlite::Error),
@@ -104,9 +113,9 @@ impl StoreError {
     /// An SQLite error met while opening or committing `path`.
     pub(crate) fn from_sql(path: &Path, e: rusqlite::Error) -> Self {
         match StoreError::from(e) {
-            StoreError::Sql(e) => StoreError::Schema {
+            StoreError::Sql(source) => StoreError::File {
                 path: path.to_path_buf(),
-                message: e.to_string(),
+                source,
             },
             other => other,
         }
@@ -115,9 +124,9 @@ impl StoreError {
     /// Names the file in a bare SQLite error.
     pub(crate) fn with_path(self, path: &Path) -> Self {
         match self {
-            StoreError::Sql(e) => StoreError::Schema {
+            StoreError::Sql(source) => StoreError::File {
                 path: path.to_path_buf(),
-                message: e.to_string(),
+                source,
             },
             other => other,
         }
