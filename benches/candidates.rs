@@ -42,7 +42,7 @@ fn bench(c: &mut Criterion) {
         let dim = frames[0].dim();
         let (names, x) = common::synth_rows::labelled_rows(&set, &frames);
         let model = Model::train(&Config::default_v(), &names, &x, dim).unwrap();
-        // The peer in the same run: linear CLAFIC (the default before the RBF kernel).
+        // The peer in the same run: linear CLAFIC (`train --kernel linear`).
         let linear_cfg = Config {
             kernel: None,
             ..Config::default_v()

@@ -1,7 +1,8 @@
-//! The hot query (issue 12, target 3): a loaded [`Searcher`] answering word
-//! queries from memory, with ZT-norm, the fused legs part, the duration prior,
-//! suppression and filters, beside numpy's naive weighted sum + top-10 over the
-//! same number of rows and as many columns, measured in the same run.
+//! The hot query (docs/performance.md, "Hot query", with its target): a
+//! loaded [`Searcher`] answering word queries from memory, with ZT-norm, the
+//! fused legs part, the duration prior, suppression and filters, beside numpy's
+//! naive weighted sum + top-10 over the same number of rows and as many
+//! columns, measured in the same run.
 //!
 //! BUYOFU_BENCH_DB names the database (e.g. the one `benches/scale.sh`
 //! builds: 10^4 labelled motions, about 10^6 candidates); without it a small

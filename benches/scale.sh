@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Scale script (issue 12), run by hand, not in CI: builds the synthetic library
+# Scale script, run by hand, not in CI: builds the synthetic library
 # (synth 33 performers x 60 takes = 10^4 labelled motions), then times import,
 # train and segment with /usr/bin/time -v, and prints wall time, CPU time, peak
 # memory (max RSS), file size and bytes per candidate.

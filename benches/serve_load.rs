@@ -6,7 +6,7 @@
 //! train, segment (P, T from BUYOFU_BENCH_PERFORMERS / BUYOFU_BENCH_TAKES,
 //! default 4 and 6: the demo's size), or BUYOFU_BENCH_DB names an existing one.
 //! BUYOFU_BENCH_REQUESTS sets the number of searches (default 96),
-//! BUYOFU_BENCH_CLIENTS the concurrent clients (default 8, the issue's).
+//! BUYOFU_BENCH_CLIENTS the concurrent clients (default 8, the serve target's).
 //!
 //! Run: `cargo bench --bench serve_load`.
 

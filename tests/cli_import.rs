@@ -161,8 +161,8 @@ fn bad_inputs_leave_database_unchanged() {
         ),
         (
             "unmappable_skeleton",
-            // Renamed joints alone now map structurally (issue 18): the legs
-            // also point up, so no body is found.
+            // Renamed joints alone map structurally, so the legs also point
+            // up: no body is found.
             valid
                 .replace("Hand_L", "Paw_L")
                 .replace("UpperLeg_R", "Thigh_R")

@@ -1,4 +1,4 @@
-//! `buyofu search --like` (issue 17): a stored motion or a clip file as the query,
+//! `buyofu search --like`: a stored motion or a clip file as the query,
 //! the example left out of its hits, the hit JSON of word search plus `like`,
 //! explanations, auto candidates, and clear errors for bad input.
 

@@ -1,4 +1,4 @@
-//! Queries people type (issue 14): inflections, typos, compounds, synonyms and the
+//! Queries people type: inflections, typos, compounds, synonyms and the
 //! single-word fallback, each reported in the JSON and in the terminal line; the
 //! `words`, `motions` and `synonyms` commands; the hint for `--source auto` before
 //! `segment`.

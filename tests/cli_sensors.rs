@@ -325,9 +325,9 @@ fn reference_pose_gives_the_hand_axes() {
     assert!(err.contains("--pose-seconds"), "{err}");
 }
 
-/// Regression (issue 16): `joints` re-estimated a session take from its own
-/// frames, so it printed other centres than the ones its import used; it now
-/// reads the offsets the import stored (`"offsets":"import"`).
+/// Regression: `joints` on a session take must print the centres its import
+/// used, so it reads the offsets the import stored (`"offsets":"import"`)
+/// instead of re-estimating them from the take's own frames.
 #[test]
 fn joints_prints_the_centres_of_the_session_calibration() {
     use buyofu::formats::ReadOptions;

@@ -1,6 +1,7 @@
-//! CLI of issue 18: folders list every failing file, `--skip-bad`, JSON errors,
-//! `body-map`, `--up`, frame-row slack, and `show --json` reporting up axis and
-//! units. Fixtures are generated (`synth::families`).
+//! The CLI on skeletons the structural mapper reads: folders list every
+//! failing file, `--skip-bad`, JSON errors, `body-map`, `--up`, frame-row
+//! slack, and `show --json` reporting up axis and units. Fixtures are
+//! generated (`synth::families`).
 
 mod common;
 
@@ -42,7 +43,7 @@ fn folder_lists_every_failing_file_once_and_skip_bad_imports_the_rest() {
         err.contains("hand.bvh") && err.contains("head_and_arms.bvh"),
         "{err}"
     );
-    // Regression (issue 18): the unmappable message was printed twice per file.
+    // Regression: the unmappable message is printed once per file, not twice.
     assert_eq!(err.matches("no human body found").count(), 2, "{err}");
     assert!(err.contains("buyofu body-map"), "{err}");
     // Nothing was imported.
@@ -102,8 +103,9 @@ fn body_map_command_writes_an_editable_map_that_imports() {
         toml.contains("[points]") && toml.contains("l_wrist = \"L_Hand\""),
         "{toml}"
     );
-    // Regression (issue 18): points left out of a user map came from the best
-    // built-in map (rhand on the wrist, waist unplaced); now from the detected map.
+    // Regression: points left out of a user map come from the detected map,
+    // not from the best built-in map (which puts rhand on the wrist and leaves
+    // the waist unplaced).
     let map = dir.path().join("map.toml");
     std::fs::write(
         &map,
@@ -135,7 +137,8 @@ fn body_map_command_writes_an_editable_map_that_imports() {
 fn frame_rows_beyond_the_declared_count_warn_and_fewer_name_lenient() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("a.bvh");
-    // Regression (issue 18): 3,069 declared with 3,070 rows was refused.
+    // Regression: one frame row beyond the declared count (3,069 declared,
+    // 3,070 rows) must be accepted, not refused.
     let src = humanoid_bvh(11, 0.0).replace("Frames: 11", "Frames: 10");
     std::fs::write(&p, &src).unwrap();
     let db = dir.path().join("t.db");

@@ -93,7 +93,7 @@ fn search_json_contract_and_ranking() {
         .fails(2);
     let empty = dir.path().join("empty.db");
     let err = Cli::new().db(&empty).args(["search", "x"]).fails(1);
-    // A missing database is not created by a search (issue 10).
+    // A missing database is not created by a search.
     assert!(err.contains("no database"), "{err}");
     assert!(!empty.exists());
 }

@@ -71,7 +71,7 @@ fn clip_protocol_targets_on_real_data() {
         assert_eq!(d0.queries, queries, "{}", p.name());
         assert!(d0.ap >= target, "{}: AP {} below {target}", p.name(), d0.ap);
         assert!(d0.ap > b.ap && d0.rr > b.rr);
-        // Sub-queries (issue 14): no content below 0.85, `walk` included.
+        // Sub-query ranking: no content below 0.85, `walk` included.
         if p == Protocol::BandaiContent {
             for (q, ap) in &d0.per_query_ap {
                 assert!(*ap >= 0.85, "bandai-content `{q}`: AP {ap}");

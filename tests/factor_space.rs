@@ -74,10 +74,10 @@ proptest! {
         let exact = p.fit(&x, dim, &classes).unwrap();
         // Tolerances near the noise level of these rows (per-axis noise 1e-4: a noise
         // direction holds about 1e-8 of the rows' energy): what is tested is the
-        // solver, not how much a library may leave out. With 1e-5 / 1e-4 (before) a
-        // class could leave out, within the tolerance, a direction of 6e-6 of its
-        // energy, and its subspace tilted by 2e-3: the failure that CI met on
-        // 2026-12-23, persisted in `factor_space.proptest-regressions`. 1e-7 / 1e-6
+        // solver, not how much a library may leave out. With 1e-5 / 1e-4 a class can
+        // leave out, within the tolerance, a direction of 6e-6 of its energy, and
+        // its subspace tilts by 2e-3: the failing case is kept in
+        // `factor_space.proptest-regressions`. 1e-7 / 1e-6
         // passed 12,000 random cases; tighter, classes fall back to the exact route.
         let space = FactorSpace { min_rows: 1, global_residual: 1e-7, max_residual: 1e-6 };
         let shared = p.fit_shared(&x, dim, &classes, &space).unwrap();

@@ -22,7 +22,7 @@ fn through_bvh(t: &buyofu::skeleton::Take) -> StandardisedTake {
 fn t_pose_and_arms_down_skeletons_give_the_same_features() {
     let [(ta, segs), (tt, _)] = common::synth_rows::rest_pose_twins(11, 3, 6, 4);
     let (sa, st) = (through_bvh(&ta), through_bvh(&tt));
-    // Written in cm; units come from the leg (issue 18): snapped to cm within
+    // Written in cm; units come from the leg: snapped to cm within
     // 10 % of the standard leg, else the measured scale (a short or tall
     // performer), which standardises to the same body.
     assert!(
@@ -102,11 +102,11 @@ fn turned(st: &StandardisedTake, angle: f64) -> StandardisedTake {
     out
 }
 
-/// Regression (parity with the numpy reference, issue 15): the swing of head and
-/// arm joints was taken in the world frame and then turned by the facing, so a
-/// performer facing another way gave other rotation channels for the same pose.
-/// Now (`SwingFrame::Facing`, the default) the per-frame parts do not change when
-/// the whole take is turned; the old frame (`SwingFrame::World`) still does.
+/// Regression (parity with the numpy reference): the swing of head and arm
+/// joints taken in the world frame and then turned by the facing gives a
+/// performer facing another way other rotation channels for the same pose.
+/// With `SwingFrame::Facing` (the default) the per-frame parts do not change
+/// when the whole take is turned; with `SwingFrame::World` they do.
 #[test]
 fn head_and_arm_rotations_do_not_depend_on_the_facing() {
     use buyofu::features::SwingFrame;

@@ -461,10 +461,10 @@ fn score_rows_equals_score_row_bit_for_bit() {
     }
 }
 
-/// Regression (parity with the numpy reference, issue 15): a one-word query in a
-/// pairs model fell back to its single-word class and was T-normed against the
-/// other single words; method.md 12 T-norms against the training pairs (>= 5
-/// members), and so does the query now.
+/// Regression (parity with the numpy reference): a one-word query in a pairs
+/// model falls back to its single-word class and must still be T-normed against
+/// the training pairs (>= 5 members), as method.md 12 says, not against the
+/// other single words.
 #[test]
 fn a_one_word_query_is_t_normed_against_the_pairs_cohort() {
     let (model, dict, _) = random_model(9, true, ClassMode::Pairs);

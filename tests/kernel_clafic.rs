@@ -241,9 +241,9 @@ fn bad_kernel_parameters_are_rejected() {
     assert!(Model::train(&config, &names, &x, 4).is_err());
 }
 
-/// Regression (landmark spread): above the cap the map took every
-/// `ceil(n / cap)`-th row, so 300 rows under a cap of 256 kept only 150 landmarks.
-/// Now exactly `min(n, cap)` rows, evenly spread, the first and a late one included.
+/// Regression (landmark spread): above the cap the map takes exactly
+/// `min(n, cap)` rows, evenly spread, the first and a late one included; a step
+/// of `ceil(n / cap)` rows would keep only 150 landmarks of 300 under a cap of 256.
 #[test]
 fn a_landmark_cap_takes_exactly_that_many_rows_evenly_spread() {
     let dim = 6;

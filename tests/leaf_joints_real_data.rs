@@ -1,4 +1,4 @@
-//! Leaf hands, feet and heads without End Sites (issue 15, item 4) on real
+//! Leaf hands, feet and heads without End Sites on real
 //! Bandai takes (skipped with a reason when the shared data is absent): the
 //! takes stripped of every End Site (so `Hand_L`, `Toes_L` and `Head` are bare
 //! leaf joints, as many exporters write them) map structurally, their hand and

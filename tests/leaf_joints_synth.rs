@@ -1,10 +1,10 @@
-//! Leaf hands and feet without End Sites (issue 15, item 4) on a generated
-//! skeleton in the issue's own naming (`Hips, LeftThigh, LeftLeg, LeftFoot,
+//! Leaf hands and feet without End Sites on a generated
+//! skeleton named as many exporters name it (`Hips, LeftThigh, LeftLeg, LeftFoot,
 //! SpineLow, SpineMid, Chest, LeftShoulder, LeftArm, LeftForearm, LeftHand,
 //! Neck, Head`, only `Head` with an End Site), written as BVH and read back:
 //! the structural mapper extrapolates the hands along the forearm and the toes
 //! forward from the ankle, a body map may say the same explicitly, and a body
-//! map naming the wrist joint as the hand no longer makes a zero-length bone.
+//! map naming the wrist joint as the hand does not make a zero-length bone.
 
 mod common;
 

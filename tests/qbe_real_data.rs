@@ -1,4 +1,4 @@
-//! Query by example on real data (issue 17): the three protocols of `eval::qbe`
+//! Query by example on real data: the three protocols of `eval::qbe`
 //! with floors set from the measured figures (docs/query-by-example.md) minus a
 //! margin. DTW runs on a strided subset of the queries to keep the test short
 //! (over every mocap6 query it takes minutes; the default refines only the

@@ -1,5 +1,5 @@
 //! The candidates' ranking in one fused pass ([`rank::rank`]) equals the
-//! ranking it replaced: every row scored into vectors (each part, the other
+//! plain ranking written row by row: every row scored into vectors (each part, the other
 //! part's rows gathered through its row map), summed, the duration prior
 //! subtracted, each source standardised, sorted, suppressed. Checked on seeded
 //! random models with labelled motions and candidates, a second part whose
@@ -101,8 +101,9 @@ fn fixture(seed: u64, n: usize) -> Fixture {
     }
 }
 
-/// The previous ranking, row by row: scores into vectors, fused, each source
-/// standardised (sequential f64 sums), sorted, suppressed over the whole list.
+/// The reference ranking, row by row, that the one-pass ranking must equal:
+/// scores into vectors, fused, each source standardised (sequential f64 sums),
+/// sorted, suppressed over the whole list.
 fn reference(
     f: &Fixture,
     query: &str,
@@ -248,7 +249,7 @@ fn ranges_of(rows: &[u32]) -> Vec<Range<u32>> {
 }
 
 #[test]
-fn fused_pass_equals_the_previous_ranking() {
+fn fused_pass_equals_the_row_by_row_reference() {
     let params = RankParams::default().check().unwrap();
     let syn = Synonyms::default();
     let mut compared = 0;

@@ -1,5 +1,5 @@
-//! One regression test per defect found: each is named after the input that
-//! failed and says what it guards against. Every test drives the real binary,
+//! One regression test per input that once failed: each is named after what
+//! must happen with that input and says what it guards against. Every test drives the real binary,
 //! as a user would.
 
 mod common;
@@ -80,9 +80,9 @@ fn poisoned_bvh(frames: usize, frame_line: usize, value: &str) -> String {
     format!("{}{}\n", &text[..head_end], lines.join("\n"))
 }
 
-/// Defect 1: a finite but absurd value (1e300) was committed, then poisoned
-/// every later import, train and segment. Now the reader refuses it with the
-/// file and line, nothing is committed, and later imports work.
+/// A BVH with a finite but absurd value (1e300), which once stored would poison
+/// every later import, train and segment: the reader refuses it with the file
+/// and line, nothing is committed, and later imports work.
 #[test]
 fn absurd_values_are_refused_with_file_and_line_and_commit_nothing() {
     let (dir, db) = trained();
@@ -116,7 +116,7 @@ fn absurd_values_are_refused_with_file_and_line_and_commit_nothing() {
     cli(&db, &["segment"]).ok();
 }
 
-/// Defect 1 (ASF): `:units length 1e-308` makes a leg 10^306 m long.
+/// An ASF with `:units length 1e-308`, which makes a leg 10^306 m long: refused.
 #[test]
 fn absurd_asf_unit_is_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -142,9 +142,10 @@ fn absurd_asf_unit_is_refused() {
     assert!(!err.contains("panicked"), "{err}");
 }
 
-/// Defect 2: a kill after the takes committed left them listed but not
-/// searchable. Now takes and dictionary rows commit together: a kill right
-/// before the commit leaves the database exactly as it was, and a retry works.
+/// An import killed between storing the takes and indexing them must not leave
+/// takes listed but not searchable: takes and dictionary rows commit together,
+/// a kill right before the commit leaves the database exactly as it was, and a
+/// retry works.
 #[test]
 fn import_and_index_commit_together_or_not_at_all() {
     let (dir, db) = trained();
@@ -170,9 +171,9 @@ fn import_and_index_commit_together_or_not_at_all() {
     cli(&db, &["check"]).ok();
 }
 
-/// Defect 3: `--top 1000000000` aborted on a 320 GB allocation and
-/// `--top 18446744073709551615` panicked. Absurd values are usage errors and
-/// the largest allowed one runs in memory proportional to the hits.
+/// `--top 1000000000` (a 320 GB allocation if taken as asked) and
+/// `--top 18446744073709551615` (an overflow): absurd values are usage errors
+/// and the largest allowed one runs in memory proportional to the hits.
 #[test]
 fn huge_top_is_a_usage_error_and_the_largest_allowed_runs() {
     let (_dir, db) = trained();
@@ -192,9 +193,9 @@ fn huge_top_is_a_usage_error_and_the_largest_allowed_runs() {
     assert!(out.hits.len() <= 8);
 }
 
-/// Defect 4: `export 1 my.db` destroyed the database and export overwrote a
-/// take's own source file. The database and sources are refused even with
-/// --force; any other existing file needs --force.
+/// `export 1 my.db` (the database as the target) and an export onto a take's
+/// own source file: the database and sources are refused even with --force;
+/// any other existing file needs --force.
 #[test]
 fn export_never_overwrites_the_database_or_a_source_file() {
     let (dir, db) = trained();
@@ -240,8 +241,8 @@ fn import_within_a_minute(db: &Path, folder: &Path) -> (String, serde_json::Valu
     (err, o.json())
 }
 
-/// Defect 5: a folder linking to itself imported one file 41 times, and two
-/// self-links made the walk exponential. Links are followed once, each real
+/// A folder linking to itself (one file imported 41 times if followed blindly)
+/// and two self-links (an exponential walk): links are followed once, each real
 /// file is imported once.
 #[test]
 fn symlink_loops_import_each_real_file_once() {
@@ -257,8 +258,8 @@ fn symlink_loops_import_each_real_file_once() {
     assert!(err.contains("note:"), "{err}");
 }
 
-/// Defect 6: a FIFO named `x.bvh` blocked the import forever and a link to
-/// /dev/zero was read without bound. Non-regular files are skipped with a note.
+/// A FIFO named `x.bvh` (a read blocks forever) and a link to /dev/zero (a
+/// read never ends): non-regular files are skipped with a note.
 #[test]
 fn fifos_and_devices_are_skipped_not_read() {
     let dir = tempfile::tempdir().unwrap();
@@ -286,8 +287,9 @@ fn fifos_and_devices_are_skipped_not_read() {
     }
 }
 
-/// Defect 7: "database is locked" reached the user raw after the busy
-/// timeout. It now says another buyofu process holds the database.
+/// A database locked by another process past the busy timeout: the message
+/// says another buyofu process holds the database, not SQLite's raw
+/// "database is locked".
 #[test]
 fn a_locked_database_says_another_process_holds_it() {
     let (dir, db) = trained();
@@ -301,8 +303,8 @@ fn a_locked_database_says_another_process_holds_it() {
     conn.execute_batch("ROLLBACK").unwrap();
 }
 
-/// Defect 8: a foreign SQLite file was switched to WAL (header bytes 18-19)
-/// before being refused. Now it is refused with every byte unchanged.
+/// A foreign SQLite file: refused with every byte unchanged (not switched to
+/// WAL, header bytes 18-19, before the refusal).
 #[test]
 fn a_foreign_sqlite_file_is_refused_untouched() {
     let dir = tempfile::tempdir().unwrap();
@@ -326,8 +328,8 @@ fn a_foreign_sqlite_file_is_refused_untouched() {
 }
 
 /// A foreign SQLite file with application id 0 and a table of its own named
-/// `meta` was switched to WAL (header bytes 18-19 from 1 to 2) before being
-/// refused. It is refused with every byte unchanged.
+/// `meta`: refused with every byte unchanged (not switched to WAL, header
+/// bytes 18-19 from 1 to 2, before the refusal).
 #[test]
 fn a_foreign_file_with_a_meta_table_is_refused_untouched() {
     let dir = tempfile::tempdir().unwrap();
@@ -357,8 +359,8 @@ fn refused_untouched(foreign: &Path, take: &Path) {
     }
 }
 
-/// Defect 9: `buyofu list | head -0` exited 101 with a backtrace. A closed
-/// output pipe is now a quiet exit 0.
+/// `buyofu list | head -0`: a closed output pipe is a quiet exit 0, not exit
+/// 101 with a backtrace.
 #[test]
 fn a_closed_output_pipe_is_a_quiet_exit() {
     let (_dir, db) = trained();
@@ -373,8 +375,8 @@ fn a_closed_output_pipe_is_a_quiet_exit() {
     }
 }
 
-/// Defect 10: non-UTF-8 file names were stored lossily, so `export
-/// --from-source` failed later. They are refused at import, clearly.
+/// Non-UTF-8 file names, which stored lossily would make `export
+/// --from-source` fail later: refused at import, clearly.
 #[test]
 fn non_utf8_file_names_are_refused_at_import() {
     use std::os::unix::ffi::OsStrExt;
@@ -389,8 +391,8 @@ fn non_utf8_file_names_are_refused_at_import() {
     assert!(!db.exists() || fingerprint(&db).contains("takes=0"));
 }
 
-/// Defect 11: labels that matched no take were dropped silently. They are
-/// listed and the import fails, unless --allow-unmatched-labels.
+/// Labels that match no take: listed, and the import fails unless
+/// --allow-unmatched-labels (never dropped silently).
 #[test]
 fn labels_matching_no_take_fail_the_import() {
     let dir = tempfile::tempdir().unwrap();
@@ -415,7 +417,7 @@ fn labels_matching_no_take_fail_the_import() {
     cli(&db, &allowed).ok();
 }
 
-/// Also seen: a UTF-8 byte-order mark made a BVH fail to parse.
+/// A BVH starting with a UTF-8 byte-order mark: it imports.
 #[test]
 fn a_bvh_with_a_byte_order_mark_imports() {
     let dir = tempfile::tempdir().unwrap();
@@ -426,7 +428,7 @@ fn a_bvh_with_a_byte_order_mark_imports() {
     cli(&dir.path().join("t.db"), &["import", p.to_str().unwrap()]).ok();
 }
 
-/// Also seen: SQLite errors repeated their text
+/// A damaged database: SQLite's error is said once, not repeated
 /// (`database disk image is malformed: database disk image is malformed`).
 #[test]
 fn a_damaged_database_error_is_said_once() {
@@ -451,8 +453,8 @@ fn a_damaged_database_error_is_said_once() {
     }
 }
 
-/// Also seen: `--db missing.db search walk` created `missing.db`; read
-/// commands on a missing database are an error and create nothing.
+/// `--db missing.db search walk`: read commands on a missing database are an
+/// error and create nothing.
 #[test]
 fn read_commands_never_create_a_database() {
     let dir = tempfile::tempdir().unwrap();
@@ -470,8 +472,8 @@ fn read_commands_never_create_a_database() {
     }
 }
 
-/// Also seen: read commands opened the database for writing (failing in a
-/// read-only folder). They open it read-only: the file is not modified.
+/// Read commands on a database: they open it read-only (a writable open fails
+/// in a read-only folder), and the file is not modified.
 #[test]
 fn read_commands_leave_the_file_unmodified() {
     let (_dir, db) = trained();
@@ -488,7 +490,7 @@ fn read_commands_leave_the_file_unmodified() {
     assert_eq!(std::fs::read(&db).unwrap(), bytes);
 }
 
-/// Also seen: range errors exited 1 while other usage errors exited 2.
+/// Usage errors of every kind, range errors included: all exit 2.
 #[test]
 fn every_usage_error_exits_2() {
     let (dir, db) = trained();
@@ -521,8 +523,9 @@ fn every_usage_error_exits_2() {
     }
 }
 
-/// `demo` deletes and rewrites its own database under `--dir`: its help offered
-/// the global `--db`, which it refuses, wherever `--db` stands.
+/// `demo --help`: `demo` deletes and rewrites its own database under `--dir`,
+/// so its help does not offer the global `--db`, which it refuses wherever
+/// `--db` stands.
 #[test]
 fn demo_help_does_not_offer_the_db_it_refuses() {
     let help = bin().args(["demo", "--help"]).output().unwrap();
@@ -543,7 +546,7 @@ fn demo_help_does_not_offer_the_db_it_refuses() {
     assert!(!dir.path().join("unused").exists());
 }
 
-/// Also seen: `--in nosuch` returned 0 hits with exit 0.
+/// `--in nosuch`: an error naming the known collections, not 0 hits with exit 0.
 #[test]
 fn an_unknown_collection_is_an_error_naming_the_known_ones() {
     let (_dir, db) = trained();
@@ -559,7 +562,7 @@ fn an_unknown_collection_is_an_error_naming_the_known_ones() {
     }
 }
 
-/// Also seen: errors under --json were plain text.
+/// Errors under --json: JSON on stderr, not plain text.
 #[test]
 fn errors_under_json_are_json_on_stderr() {
     let dir = tempfile::tempdir().unwrap();
@@ -576,8 +579,8 @@ fn errors_under_json_are_json_on_stderr() {
     assert_eq!(v["line"], 4);
 }
 
-/// Also seen: 100,000 labels on one take took 20 s and 1.4 GB: import no
-/// longer holds per-motion feature vectors, so labels cost only their rows.
+/// 100,000 labels on one take (20 s and 1.4 GB if import held per-motion
+/// feature vectors): import holds none, so labels cost only their rows.
 #[test]
 fn many_labels_on_one_take_import() {
     let dir = tempfile::tempdir().unwrap();
@@ -650,8 +653,8 @@ fn remove_and_check_keep_and_verify_a_whole_database() {
     assert!(v["problems"][0].as_str().unwrap().contains("legs"), "{v}");
 }
 
-/// Also seen: a read-only folder made even `list` and `search` fail (SQLite
-/// could not create the WAL side files). Read commands open the file
+/// A database in a read-only folder, where SQLite cannot create the WAL side
+/// files: `list` and `search` work, because read commands open the file
 /// read-only, and immutable where no side file can exist. Run as `nobody`
 /// (root ignores folder permissions); skipped with a reason where that is not
 /// possible.
@@ -714,9 +717,9 @@ fn read_commands_work_in_a_read_only_folder() {
     std::fs::set_permissions(&share, std::fs::Permissions::from_mode(0o755)).unwrap();
 }
 
-/// Found while hardening: sensor takes imported after `train` were stored
-/// without dictionary rows (never searchable, `check` reports it). They are
-/// now indexed in the import's own transaction.
+/// Sensor takes imported after `train`: indexed in the import's own
+/// transaction, so they are searchable (stored without dictionary rows they
+/// would never be, and `check` would report it).
 #[test]
 fn sensor_takes_imported_after_training_are_indexed() {
     let (dir, db) = trained();
@@ -745,9 +748,8 @@ fn sensor_takes_imported_after_training_are_indexed() {
     assert_eq!(v["hits"].as_array().unwrap().len(), 1, "{v}");
 }
 
-/// Found while merging: a table added in this release (`synonyms`) is created
-/// on a read-write open only; a database written before it, opened read-only
-/// by `search`, must still answer.
+/// A database without the `synonyms` table (which is created on a read-write
+/// open only), opened read-only by `search`: it must still answer.
 #[test]
 fn read_only_search_of_a_database_without_newer_tables() {
     let (_dir, db) = trained();
@@ -758,8 +760,9 @@ fn read_only_search_of_a_database_without_newer_tables() {
     cli(&db, &["search", "walk left", "--json"]).ok();
 }
 
-/// `export --force` to a symbolic link or a FIFO put a regular file in its
-/// place (as root, `/dev/full` became a BVH). They are refused, untouched.
+/// `export --force` to a symbolic link or a FIFO (replaced, it would put a
+/// regular file in its place; as root, `/dev/full` would become a BVH): refused,
+/// untouched.
 #[test]
 fn export_force_never_replaces_a_link_or_a_special_file() {
     let (dir, db) = trained();
@@ -784,9 +787,9 @@ fn export_force_never_replaces_a_link_or_a_special_file() {
     assert!(err.contains("not a regular file"), "{err}");
 }
 
-/// `sensors-sim --out DB` and `eval --json DB` replaced the database without
-/// `--force`. The database (any SQLite file) is refused with or without it,
-/// before any work, and any other existing file needs `--force`.
+/// `sensors-sim --out DB` and `eval --json DB`: the database (any SQLite file)
+/// is refused with or without `--force`, before any work, and any other
+/// existing file needs `--force`.
 #[test]
 fn sensors_sim_and_eval_json_never_replace_the_database() {
     let (dir, db) = trained();

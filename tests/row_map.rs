@@ -182,7 +182,7 @@ fn a_row_map_of_a_damaged_length_is_an_error_naming_the_part() {
     assert!(err.contains("legs"), "{err}");
 }
 
-/// `train --landmarks N` caps the RBF map's landmarks (the cost guard of issue 12);
+/// `train --landmarks N` caps the RBF map's landmarks (the cost guard of training at scale);
 /// the default cap is 256.
 #[test]
 fn train_landmarks_caps_the_kernel_map() {

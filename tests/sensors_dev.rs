@@ -1,4 +1,4 @@
-//! Development takes of the sensor path's noise handling (issue 16): takes that no
+//! Development takes of the sensor path's noise handling: takes that no
 //! other sensor test uses, chosen by a rule fixed before any measurement (Bandai
 //! contents and styles the other tests do not use, two HDM05 performers they do not
 //! use, one long CMU take). The sensor path's parameters are chosen here, never on
@@ -10,9 +10,9 @@
 //! import: clean, with 5 mm / 1 degree noise, and noisy with the clean twin's offsets
 //! (what is left when the offsets are right: the smoothing and the clock).
 //!
-//! Check: the noisy mean stays at most [`NOISY_MEAN_TOL`]. Measured 2026-12-23:
-//! the noise-adaptive smoothing 0.197 (clean 0.159; with the clean offsets 0.171);
-//! the fixed Gaussian it replaced 0.207 (0.184), no smoothing 0.264 (0.243).
+//! Check: the noisy mean stays at most [`NOISY_MEAN_TOL`]. Measured: the
+//! noise-adaptive smoothing 0.197 (clean 0.159; with the clean offsets 0.171);
+//! one fixed Gaussian 0.207 (0.184), no smoothing 0.264 (0.243).
 //! `--nocapture` prints the table.
 
 mod common;

@@ -1,5 +1,5 @@
 //! The reference pose on Bandai takes that no other sensor test uses and that
-//! nothing was chosen on (issue 16): twelve takes of both datasets, each imported
+//! nothing was chosen on: twelve takes of both datasets, each imported
 //! alone (the paper's per-take offsets, virtual sensors as in
 //! `sensors_real_data.rs`: seed 7, attachment offsets in a 3 cm ball), with the
 //! hand axes from the take's hanging forearms and from a reference pose (the

@@ -1,4 +1,4 @@
-//! Session calibration on real takes (issue 16): virtual sensors at random
+//! Session calibration on real takes: virtual sensors at random
 //! 3-8 cm offsets with random mounting rotations, one placement (seed) for all
 //! takes of a Bandai performer, written to the text format and read back.
 //!

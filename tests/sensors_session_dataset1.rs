@@ -1,13 +1,13 @@
 //! A session of the four dataset-1 takes that `sensors_real_data.rs` imports one
 //! by one (dance-short, slash, kick and walk: one Bandai skeleton), calibrated
-//! once with the reference pose (issue 16), clean and with 5 mm / 1 degree
+//! once with the reference pose, clean and with 5 mm / 1 degree
 //! noise: one sensor placement (`seed` 16, 3-8 cm offsets), independent noise
 //! per take, the pose the walk's first frame held 2 s.
 //!
 //! Check: every take's whole-body features within 0.15 of its BVH import clean
-//! and 0.25 noisy (the issue's target). Measured 2026-12-23: dance-short 0.139
-//! / 0.148, slash 0.104 / 0.127, kick 0.102 / 0.132, walk 0.060 / 0.067. The
-//! previous build (the fixed Gaussian smoothing) fails it: noisy dance-short
+//! and 0.25 noisy (the target). Measured: dance-short 0.139 / 0.148, slash
+//! 0.104 / 0.127, kick 0.102 / 0.132, walk 0.060 / 0.067. One fixed Gaussian
+//! smoothing instead of the noise-adaptive one fails it: noisy dance-short
 //! 0.325, slash 0.126, kick 0.153, walk 0.077 (clean the same). Alone,
 //! dance-short is 0.174 / 0.178 (`sensors_real_data.rs`): its head and feet are
 //! rarely neutral, and the session's other takes give their axes.

@@ -70,8 +70,9 @@ fn bandai_keeps_its_map_units_and_up_axis_and_stripped_end_sites_map_structurall
         "{} Bandai takes: bandai map, cm, +y ({warned} with warnings); stripped of End Sites: {mapped} of {stripped} map structurally, features within {worst:.2e}",
         files.len()
     );
-    // Regression (issue 15): run takes failed (the root stays at the origin
-    // while the body runs away; strides hide parallel legs): 55 of 60 mapped.
+    // Regression: run takes must map too (the root stays at the origin while
+    // the body runs away; strides hide parallel legs): a mapper misled by
+    // them maps 55 of the 60.
     assert_eq!(
         mapped, stripped,
         "only {mapped} of {stripped} stripped takes mapped"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Parity of the ZT-normed pair scores with the numpy reference (issue 15, must-do 1), by
+# Parity of the ZT-normed pair scores with the numpy reference, by
 # hand, not in CI: HDM05 fold 0 (performer bd held out, 225 training clips, 62 test clips),
 # configuration V with linear CLAFIC and with the RBF kernel, on both sides. numpy's
 # Scorer (explore.py, imported unchanged) gives each query pair's ZT-normed score of every

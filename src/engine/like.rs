@@ -229,7 +229,7 @@ pub struct LikeGallery {
     /// The span of each dictionary row.
     rows: Vec<GalleryRow>,
     /// The motions' metadata of the same state, for the hits (loading it
-    /// was about 50 ms of each query at 10^6).
+    /// per query costs about 50 ms at 10^6).
     catalogue: Catalogue,
     /// Each take's collection (for `--in`).
     collection_of_take: HashMap<i64, String>,

@@ -132,7 +132,7 @@ mod tests {
 
     /// Regression: a like query compares the example with up to 100 hits by
     /// DTW, and an unnamed take's motion spans the whole take, so an hour at
-    /// 10 fps would have been 36,000 poses a side.
+    /// 10 fps would be 36,000 poses a side uncapped.
     #[test]
     fn long_spans_are_capped_short_ones_kept() {
         let n_frames = 120 * 60 * 10; // ten minutes at 120 fps

@@ -21,9 +21,10 @@ pub enum SwingFrame {
     /// +z and then each joint's rotation is the one that turns q into v. The same
     /// pose gives the same rotation whatever way the performer faces.
     Facing,
-    /// The swing in the world frame, then turned by the facing rotation (builds
-    /// before 2026-12-22, and models they trained): a hanging arm read as the
-    /// facing's yaw, so the rotation channels still carried the facing.
+    /// The swing in the world frame, then turned by the facing rotation (what a
+    /// stored model whose parameters lack the field was trained with, so it keeps
+    /// scoring as trained): a hanging arm reads as the facing's yaw, so the
+    /// rotation channels carry the facing.
     World,
 }
 
@@ -150,8 +151,8 @@ impl FeatureParams {
 mod swing_frame_tests {
     use super::*;
 
-    /// Parameters stored by builds before `swing` existed read as the world frame,
-    /// so a model they trained keeps computing the features its dictionary holds.
+    /// Parameters stored without `swing` read as the world frame, so a model
+    /// trained with them keeps computing the features its dictionary holds.
     #[test]
     fn stored_parameters_without_the_swing_frame_read_as_world() {
         let mut v = serde_json::to_value(FeatureParams::default()).expect("to json");

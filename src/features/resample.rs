@@ -73,7 +73,7 @@ fn between(f: usize, uf: f64, un: f64, target: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// The linear scan the binary search replaced.
+    /// A linear scan, the reference the binary search must equal.
     fn reference(start: usize, end: usize, arc: &[f32], mix: f64, out: &mut [f64]) {
         let n = out.len();
         let span = (end - start) as f64;

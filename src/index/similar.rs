@@ -810,9 +810,9 @@ mod tests {
         assert!(a.iter().all(|h| h.row % 3 == 0));
     }
 
-    /// Regression (`search --like` at 10^6 motions took 74 s and 21 GB: it
-    /// computed every motion's feature vector for a profile ranking that never
-    /// reads them): a gallery whose shapes are one zero value a row gives the
+    /// Regression (computing every motion's feature vector for a profile
+    /// ranking that never reads them makes `search --like` at 10^6 motions take
+    /// 74 s and 21 GB): a gallery whose shapes are one zero value a row gives the
     /// profile method the same hits, bit for bit, as one with real shapes.
     #[test]
     fn like_profile_ranking_needs_no_feature_vectors() {

@@ -1,8 +1,8 @@
 //! `exp` over a slice of f32, in a form the compiler vectorises.
 //!
 //! The RBF kernel map evaluates `m` exponentials per row (a few hundred); libm's
-//! `expf`, one call per value, took about 120 ns each on this machine's build and
-//! made the kernel values cost three times the landmark product itself. This is the
+//! `expf`, one call per value, takes about 120 ns each on this machine's build and
+//! makes the kernel values cost three times the landmark product itself. This is the
 //! classic reduction `exp(x) = 2^n e^r`, `n = round(x log2 e)`, `r = x - n ln 2` with
 //! ln 2 split in two parts so `r` is exact to f32 rounding (Cody and Waite), `2^n`
 //! built directly in the exponent bits and `e^r` for `|r| <= 0.35` by its degree-6

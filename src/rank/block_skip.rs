@@ -203,7 +203,7 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// The group-by-group walk with [`in_sample`] that [`split_at_sample`] replaced.
+    /// A group-by-group walk with [`in_sample`], the reference [`split_at_sample`] must equal.
     fn reference(start: usize, end: usize, stride: usize) -> Vec<(usize, usize, bool)> {
         let mut out = Vec::new();
         let mut c = start;

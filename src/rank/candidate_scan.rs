@@ -790,8 +790,8 @@ struct TakeBests<'s> {
     scratch: Vec<u32>,
 }
 
-/// A multiplicative hash of a take number (the default SipHash was a tenth
-/// of a query's time in a first version).
+/// A multiplicative hash of a take number (the default SipHash costs about a
+/// tenth of a query's time).
 #[derive(Debug, Clone, Copy, Default)]
 struct TakeHash;
 

@@ -639,7 +639,7 @@ fn candidate_scorer<'a>(
 }
 
 /// Scores of one source's rows (ascending) standardised among themselves:
-/// thousands of candidate fragments no longer outrank the labelled motions
+/// thousands of candidate fragments do not outrank the labelled motions
 /// merely by being many; a candidate comes first only when it stands out among
 /// the candidates more than the labelled motion does among its own. The
 /// moments are those of the candidates' pass ([`Moments`]).

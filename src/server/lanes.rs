@@ -2,12 +2,12 @@
 //! core, each ranking on its own thread alone, taken strictly in arrival
 //! order.
 //!
-//! Why: before, every search ran on its own blocking thread and split its
-//! ranking across the one shared rayon pool. With 8 clients at 10^6
-//! candidates that gave p50 9.4-10.1 ms but p99 42-44 ms: which search ran
-//! next was left to the OS scheduler and the work stealer, and the slowest
-//! requests were not the dearest queries (every one of the 16 bench queries
-//! had a median of 6-10 ms and a maximum of 20-52 ms). Splitting one search
+//! Why: with every search on its own blocking thread, splitting its ranking
+//! across one shared rayon pool, 8 clients at 10^6 candidates measure p50
+//! 9.4-10.1 ms but p99 42-44 ms: which search runs next is left to the OS
+//! scheduler and the work stealer, and the slowest requests are not the
+//! dearest queries (every one of the 16 bench queries has a median of 6-10 ms
+//! and a maximum of 20-52 ms). Splitting one search
 //! across cores buys nothing when every core already has a search. So a
 //! search waits in one first-in first-out queue, and a lane ranks it on one
 //! thread: its latency is the searches ahead of it plus its own.
@@ -19,7 +19,7 @@
 //! stolen half may start a newer search and finish it first). A search that
 //! is alone in the server (nothing queued, no other lane busy) runs on a
 //! pool of one thread per lane instead: a lone user gets every core (at
-//! 10^6 candidates one search took 2.8 ms on one thread, 1.7 ms on two).
+//! 10^6 candidates one search takes 2.8 ms on one thread, 1.7 ms on two).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -1,4 +1,4 @@
-//! The hand axes from a reference-pose take (session calibration, issue 16).
+//! The hand axes from a reference-pose take (part of a session's calibration).
 //!
 //! A hand is a leaf segment: no joint centre lies beyond it, so the direction
 //! from the wrist centre to the hand point, fixed in the hand sensor's frame,

@@ -12,10 +12,10 @@
 //! that median is `0.6745 * sqrt(6) * sigma`. Smoothing
 //! ([`smooth_points_adaptive`]) picks, per point and frame, the widest kernel
 //! whose estimate the noise cannot tell from the narrower ones': a still limb is
-//! averaged over up to a second either side, a waving hand over a frame or two. (Before
-//! 2026-12-23 one Gaussian of 0.4 frames per mm of noise, at most 0.1 s, for
-//! every point: it halved a 3 Hz wave and still left a slow take's jitter to
-//! the clock; measured in docs/performance.md, "Sensor sessions".)
+//! averaged over up to a second either side, a waving hand over a frame or two. (One
+//! Gaussian of 0.4 frames per mm of noise, at most 0.1 s, for every point
+//! halves a 3 Hz wave and still leaves a slow take's jitter; measured in
+//! docs/performance.md, "Sensor sessions".)
 
 use crate::formats::sensors::{Segment, SensorTake};
 use crate::skeleton::standard_body::N_POINTS;
@@ -287,8 +287,9 @@ mod tests {
         assert_eq!(two, before[..2]);
     }
 
-    /// The bug this smoother fixes: a slow take's jitter ran its arc-length
-    /// clock (dance-short's noisy features 0.328 from its BVH import).
+    /// Regression: a slow take's jitter must not run its arc-length clock
+    /// (where it does, dance-short's noisy features are 0.328 from its BVH
+    /// import).
     #[test]
     fn a_slow_noisy_point_keeps_its_arc_length() {
         // 10 cm over 10 s at 30 fps, 5 mm noise per axis: the raw arc is about
@@ -312,8 +313,8 @@ mod tests {
         });
         let mut pts = noisy(&clean, 0.005, 11);
         smooth_points_adaptive(&mut pts, 0.005, 30.0, ICI_GAMMA);
-        // The wave is not flattened: a Gaussian of 2 frames (the smoothing this
-        // replaced) halves it, about 0.04 m rms off. Measured 0.010 m (the raw
+        // The wave is not flattened: a fixed Gaussian of 2 frames (one width for
+        // every point) halves it, about 0.04 m rms off. Measured 0.010 m (the raw
         // samples: 0.0087 m, so the peaks' bias is about the noise).
         let after = rms(&pts, &clean, 0);
         assert!(after < 0.015, "rms {after}");

@@ -105,7 +105,7 @@ mod tests {
 
     #[test]
     fn odd_scales_are_measured() {
-        // Regression (issue 18): a Mixamo file with a 164.5-unit leg was read as cm.
+        // Regression: a Mixamo file with a 164.5-unit leg must be measured, not read as cm.
         let d = detect_unit(164.5);
         assert_eq!(d.name, "measured");
         assert!((d.metres_per_unit * 164.5 - standard_leg_length()).abs() < 1e-9);

@@ -1,5 +1,5 @@
 //! Writing a part's dictionary in pieces, so that indexing holds one batch of
-//! rows at a time, never the whole dictionary (issue 12: peak memory bounded
+//! rows at a time, never the whole dictionary (peak memory bounded
 //! independently of the number of candidates).
 //!
 //! [`Store::begin_dictionary`] makes a scratch file laid out like the stored

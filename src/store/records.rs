@@ -212,7 +212,7 @@ pub struct MotionFilter {
 
 /// A basic motion to add. Its feature vectors are not stored: every index
 /// computes them from the take's standardised frames, with the parameters of
-/// its own model (the `features` table of schema 1 is no longer written).
+/// its own model (the `features` table of schema 1 stays empty).
 #[derive(Debug, Clone)]
 pub struct NewMotion {
     /// First frame, 0-based.

@@ -1,7 +1,7 @@
 //! The stored row map of a dictionary (`dict_rows.ids`): the motion id of
 //! each dictionary row, in row order.
 //!
-//! Why two widths: issue 12's disk target (at most 64 bytes a candidate beyond
+//! Why two widths: the disk target (at most 64 bytes a candidate beyond
 //! its 4-byte dictionary cells). Every candidate is a row of two parts' dictionaries
 //! (whole body and legs), so an i64 map costs 16 bytes a candidate; motion ids
 //! are SQLite rowids, far below 2^32 in any library one machine holds, so

@@ -44,13 +44,13 @@ impl Default for RbfParams {
     /// numpy's "V + RBF kernel": gscale 1; eigenvalues below 1e-6 of the largest
     /// dropped. At most 256 landmarks: a cost guard, chosen by cost (every row costs
     /// `2 m dim` multiply-adds for its kernel values plus `m r` for W, and the model's
-    /// space has up to m dimensions, so training and indexing grow with m). Issue 15
-    /// bounds the kernel's dictionary cost at 2x linear CLAFIC's and issue 12 training
-    /// at 10 s for 10^4 labelled motions; at that size (synth 33 x 60, one run each)
+    /// space has up to m dimensions, so training and indexing grow with m). The cost
+    /// targets are a dictionary within 2x linear CLAFIC's and training within 10 s
+    /// for 10^4 labelled motions; at that size (synth 33 x 60, one run each)
     /// 1,024 landmarks took 42.4 s to train and segmented 5.6x slower than linear
     /// CLAFIC, 256 took 8.9 s and 1.96x. Public folds of more than 256 training rows
-    /// (up to about 300) use 256 of them: the rule of docs/experiments.md moved 0.8606
-    /// -> 0.8583.
+    /// (up to about 300) use 256 of them: the rule of docs/evaluation.md gives 0.8583
+    /// with 256 landmarks against 0.8606 with 1,024.
     fn default() -> Self {
         RbfParams {
             gscale: 1.0,

@@ -1,6 +1,6 @@
 //! AVX2 (with FMA) versions of every kernel: the portable loops of `scalar.rs`
 //! recompiled for 256-bit vectors, and explicit intrinsics where the compiler's own
-//! vectorisation was poor. Callers must have checked that the CPU has AVX2 and FMA
+//! vectorisation is poor. Callers must have checked that the CPU has AVX2 and FMA
 //! (`Isa::usable`).
 
 use super::fused::{BlockSink, FusedBlock, offer};
@@ -172,7 +172,7 @@ fn zt_score(
 /// The T-norm scan with explicit 8-float vectors, 16 rows per step with the
 /// accumulators in registers (the portable 32-row chunk keeps its three accumulator
 /// arrays on the stack and reloads them for every column: on a CPU without AVX-512
-/// that loop was 43 % of a hot query). Same operations in the same order as
+/// that loop is 43 % of a hot query). Same operations in the same order as
 /// [`ColumnScan::score_one`] (separate multiply and add, IEEE sqrt and division, and
 /// `max` that maps NaN to the other operand like `f32::max`), so scores are identical.
 ///

@@ -1,5 +1,5 @@
 //! AVX-512 versions of every kernel: the portable loops of `scalar.rs` recompiled for
-//! 512-bit vectors, and explicit intrinsics where the compiler's own vectorisation was
+//! 512-bit vectors, and explicit intrinsics where the compiler's own vectorisation is
 //! poor. Callers must have checked that the CPU has AVX-512F/BW, AVX2 and FMA
 //! (`Isa::usable`).
 

@@ -3,12 +3,13 @@
 //! prior, added to the scores' f64 moments and offered to a top-k bound, in one
 //! pass over the columns.
 //!
-//! Why: the block-at-a-time pass scored each part into a buffer, fused the buffers
-//! with the prior in f64, added the moments and screened the block with two more
-//! passes over it; on a CPU without AVX-512 those extra passes were as costly as the
-//! scans themselves. [`FusedBlock::score_one`] defines the score (the operations of
-//! `fuse_block` over `score_into`'s scores, in the same order), so every instruction
-//! set's version gives the same bits, the same moments and the same top k.
+//! Why: a block-at-a-time pass that scores each part into a buffer, fuses the
+//! buffers with the prior in f64, adds the moments and screens the block with two
+//! more passes over it spends, on a CPU without AVX-512, as much on those extra
+//! passes as on the scans themselves. [`FusedBlock::score_one`] defines the
+//! score (the operations of `fuse_block` over `score_into`'s scores, in the
+//! same order), so every instruction set's version gives the same bits, the
+//! same moments and the same top k.
 
 use super::PenaltyPrior;
 use super::scan::ColumnScan;

@@ -1,8 +1,9 @@
 //! Every hand-vectorised kernel of the crate, with an explicit instruction set.
 //!
-//! Why one place: the kernels used to pick their instruction set themselves (six
-//! `is_x86_feature_detected!` sites), so on an AVX-512 machine the AVX2 and portable
-//! versions never ran in tests. Here each kernel has one version per [`Isa`] in one
+//! Why one place: a kernel that picks its instruction set itself (an
+//! `is_x86_feature_detected!` at each call site) runs only the best version on
+//! the test machine, so on an AVX-512 machine the AVX2 and portable versions
+//! would never run in tests. Here each kernel has one version per [`Isa`] in one
 //! file per instruction set (`scalar.rs`, `avx2.rs`, `avx512.rs`), a low-level entry
 //! `kernel_on(isa, ..)` that runs exactly the version asked for (tests call every
 //! instruction set in one process) and the simple call `kernel(..)` that uses
@@ -353,8 +354,8 @@ pub struct PenaltyPrior {
 impl PenaltyPrior {
     /// `z^2 / 2` of one row's ln seconds, the definition every kernel follows: f32
     /// arithmetic, `z = (ln - mean as f32) * (1 / sd) as f32`, then `(0.5 z) z`.
-    /// (It was f64 with a division per row, a third of the fused pass's cost on
-    /// a CPU without AVX-512; the difference is f32 rounding of a term scaled by
+    /// (In f64 with a division per row it costs a third of the fused pass on a
+    /// CPU without AVX-512; the difference is f32 rounding of a term scaled by
     /// the prior's strength.)
     #[inline(always)]
     pub fn penalty(&self, ln: f32) -> f32 {
