@@ -41,7 +41,7 @@ const TAKES: [&str; 12] = [
     "dataset-2_run_elderly_002",
 ];
 
-/// Largest clean whole-body feature difference with the pose (the target).
+/// Largest clean whole-body feature difference with the pose (the target).
 const CLEAN_TOL: f64 = 0.15;
 
 use common::sensors_through_text as through_text;

@@ -1,7 +1,7 @@
 //! The candidates protocols (Table 7): train on labelled clips or segments,
 //! segment held-out long takes automatically, search the candidates.
 //!
-//! Judging (method.md section 10 and the issue): a candidate is judged by the
+//! Judging (method.md section 10): a candidate is judged by the
 //! labelled segment it overlaps most. Walking the ranking, the first candidate
 //! to reach a segment is relevant when that segment's name is the query; later
 //! candidates reaching the same segment are skipped (neither relevant nor
