@@ -1,5 +1,5 @@
 //! Hot query by example: one example against 10^6 candidate rows of the compact
-//! table (`index::similar::CompactTable`, the `search --like` path), exact top-10,
+//! table (`index::like::CompactTable`, the `search --like` path), exact top-10,
 //! one thread, for the scan of the default method (profile) and the combination;
 //! the shipped default then re-orders the scan's best 100 by DTW against the
 //! example (`index::refine`; poses in memory, their reading from the store
@@ -9,8 +9,8 @@
 //! (200 classes) of the same rows.
 use buyofu::features::dtw::{BAND, POSE, PoseSeq, dtw};
 use buyofu::index::RowFilter;
+use buyofu::index::like::{CompactTable, LikeMethod, Views, WIDTH, dot, unit_rows};
 use buyofu::index::refine::{REFINE_TOP, Refine, refine};
-use buyofu::index::similar::{CompactTable, LikeMethod, Views, WIDTH, dot, unit_rows};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 mod common;

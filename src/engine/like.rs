@@ -2,9 +2,9 @@
 //!
 //! The example is a stored basic motion (its id) or a clip file read and
 //! standardised in memory (never stored). Both are turned into the two views of
-//! [`crate::index::similar`] with the part's stored model, every indexed motion
+//! [`crate::index::like`] with the part's stored model, every indexed motion
 //! is ranked through the compact table with the shipped method
-//! ([`crate::index::similar::DEFAULT_METHOD`], chosen by the query-by-example
+//! ([`crate::index::like::DEFAULT_METHOD`], chosen by the query-by-example
 //! protocols of `eval`), and hits are built and suppressed exactly as for words.
 //! The example itself, and auto candidates of its take that agree with it by
 //! more than the suppression threshold, are left out of its hits.
@@ -15,15 +15,15 @@ use super::register::{for_each_take, motion_features};
 use super::search::{ExplainItem, SearchOptions, SearchOutput, finish_in};
 use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use crate::features::{FeatureParams, PartFrames};
-use crate::index::by_example::{Refining, rank_by_example};
 use crate::index::dictionary::Dictionary;
-use crate::index::model::Model;
-use crate::index::query::RowFilter;
-use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine};
-use crate::index::similar::{
+use crate::index::like::{
     CompactTable, FeatureScale, LikeMethod, Views, block_name, joint_differences, profile_classes,
     profile_of, shared_classes,
 };
+use crate::index::like_rank::{Refining, rank_like_rank};
+use crate::index::model::Model;
+use crate::index::query::RowFilter;
+use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine};
 use crate::ingest::{self, ImportOptions};
 use crate::segment::agreement;
 use crate::store::{MotionFilter, MotionRecord, MotionSource, Store};
@@ -193,7 +193,7 @@ pub fn search_like(
         store,
         example,
         opts,
-        crate::index::similar::DEFAULT_METHOD,
+        crate::index::like::DEFAULT_METHOD,
         DEFAULT_REFINE,
     )
 }
@@ -503,7 +503,7 @@ pub fn search_like_in(
             refine_ms += t_refine.elapsed().as_secs_f64() * 1e3;
             Ok(asked.iter().map(|r| costs[r]).collect())
         };
-        let keyed = rank_by_example(
+        let keyed = rank_like_rank(
             table,
             &w,
             fetch,

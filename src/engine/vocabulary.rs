@@ -27,7 +27,7 @@ pub struct PairCount {
 
 /// What a part's model knows.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Vocabulary {
+pub struct TrainedWords {
     /// The part's name.
     pub part: String,
     /// Words in the model's order.
@@ -39,7 +39,7 @@ pub struct Vocabulary {
 }
 
 /// The vocabulary of `part`'s model; [`EngineError::NoModel`] when untrained.
-pub fn vocabulary(store: &Store, part: Part) -> Result<Vocabulary, EngineError> {
+pub fn vocabulary(store: &Store, part: Part) -> Result<TrainedWords, EngineError> {
     let synonyms = store.synonyms()?.into_iter().collect();
     let (model, _) = store.model(part)?.ok_or(EngineError::NoModel(part))?;
     let words = model
@@ -62,7 +62,7 @@ pub fn vocabulary(store: &Store, part: Part) -> Result<Vocabulary, EngineError> 
         })
         .collect();
     pairs.sort_by(|p, q| q.count.cmp(&p.count).then(p.pair.cmp(&q.pair)));
-    Ok(Vocabulary {
+    Ok(TrainedWords {
         part: part.name().into(),
         words,
         pairs,

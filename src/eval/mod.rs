@@ -8,12 +8,12 @@
 pub mod candidates;
 pub mod clips;
 pub mod evaluate;
+pub mod like;
+mod like_rows;
 pub mod methods;
 pub mod metrics;
 pub mod mixed;
 pub mod protocols;
-pub mod qbe;
-mod qbe_rows;
 pub mod report;
 pub mod run;
 

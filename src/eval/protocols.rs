@@ -159,7 +159,7 @@ impl Protocol {
         )
     }
 
-    /// True for the query-by-example protocols (`eval::qbe`).
+    /// True for the query-by-example protocols (`eval::like`).
     pub fn is_qbe(self) -> bool {
         matches!(
             self,

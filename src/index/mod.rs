@@ -18,16 +18,16 @@
 
 pub mod baseline;
 pub mod block_bounds;
-pub mod by_example;
 pub mod candidate_rows;
 pub mod dictionary;
 pub mod duration;
+pub mod like;
+pub mod like_rank;
 pub mod model;
 pub mod query;
 pub mod refine;
-pub mod similar;
-pub mod specific;
 pub mod stored;
+pub mod sub_query;
 mod tile_route;
 pub mod topk;
 pub mod znorm;

@@ -6,7 +6,7 @@ use crate::subspace::factor_space::{coordinates, scaled_rows, shared_basis};
 use crate::subspace::{
     ClaficParams, DimRule, FactorSpace, RbfMap, RbfParams, Scaling, SharedBasis,
 };
-use crate::words::{ClassKey, ClassMode, Side, Term, Vocabulary, classes_of, tokenize_with};
+use crate::words::{ArrowSide, ClassKey, ClassMode, Term, Vocabulary, classes_of, tokenize_with};
 use std::collections::{BTreeMap, HashMap};
 
 /// Weight of a class in the query score (eq 11).
@@ -161,7 +161,7 @@ pub struct Model {
     /// The bases packed for the AMX route, built on first use.
     pub(crate) tiles: super::tile_route::TileCache,
     /// Distinct training names as sorted distinct words, with how many motions bore
-    /// each (sub-query ranking, [`super::specific`]); empty for models written
+    /// each (sub-query ranking, [`super::sub_query`]); empty for models written
     /// before version 3.
     pub(crate) names: Vec<(Vec<String>, u32)>,
 }
@@ -827,9 +827,9 @@ impl Model {
                 1 => ClassKey::Pair(r.string()?, r.string()?),
                 2 => {
                     let a = r.string()?;
-                    let sa = Side::from_code(r.u8()?).ok_or_else(|| bad("side"))?;
+                    let sa = ArrowSide::from_code(r.u8()?).ok_or_else(|| bad("side"))?;
                     let b = r.string()?;
-                    let sb = Side::from_code(r.u8()?).ok_or_else(|| bad("side"))?;
+                    let sb = ArrowSide::from_code(r.u8()?).ok_or_else(|| bad("side"))?;
                     ClassKey::DirectedPair(Term { word: a, side: sa }, Term { word: b, side: sb })
                 }
                 _ => return Err(bad("class kind")),
@@ -859,14 +859,7 @@ impl Model {
             });
         }
         let nb = r.len(4)?;
-        let mut basis = Vec::with_capacity(nb);
-        for _ in 0..nb {
-            let v = r.f32()?;
-            if !v.is_finite() {
-                return Err(bad("non-finite basis value"));
-            }
-            basis.push(v);
-        }
+        let basis = r.finite_f32s(nb, "basis")?;
         let factored = if r.bool()? {
             let rank = r.len(4)?;
             let total_d: usize = classes.iter().map(|c| c.d as usize).sum();
@@ -874,17 +867,7 @@ impl Model {
             let nc = rank
                 .checked_mul(total_d)
                 .ok_or_else(|| bad("factor size"))?;
-            if nb.saturating_add(nc).saturating_mul(4) > r.buf.len() - r.pos {
-                return Err(bad("factor exceeds data"));
-            }
-            let mut v = Vec::with_capacity(nb + nc);
-            for _ in 0..nb + nc {
-                let x = r.f32()?;
-                if !x.is_finite() {
-                    return Err(bad("non-finite factor value"));
-                }
-                v.push(x);
-            }
+            let mut v = r.finite_f32s(nb.saturating_add(nc), "factor")?;
             let c = v.split_off(nb);
             Some(Factored { r: rank, b: v, c })
         } else {
@@ -916,17 +899,7 @@ impl Model {
             }
             let nl = km.checked_mul(kd).ok_or_else(|| bad("kernel size"))?;
             let nw = km.checked_mul(kr).ok_or_else(|| bad("kernel size"))?;
-            if nl.saturating_add(nw).saturating_mul(4) > r.buf.len() - r.pos {
-                return Err(bad("kernel map exceeds data"));
-            }
-            let mut v = Vec::with_capacity(nl + nw);
-            for _ in 0..nl + nw {
-                let x = r.f32()?;
-                if !x.is_finite() {
-                    return Err(bad("non-finite kernel value"));
-                }
-                v.push(x);
-            }
+            let mut v = r.finite_f32s(nl.saturating_add(nw), "kernel map")?;
             let w = v.split_off(nl);
             Some((
                 params,
@@ -1046,6 +1019,22 @@ impl Reader<'_> {
     }
     fn f64(&mut self) -> Result<f64, IndexError> {
         Ok(f64::from_le_bytes(self.arr()?))
+    }
+    /// `n` finite f32 values, checked against what is left before allocating (so a
+    /// corrupt count cannot trigger a huge allocation); `what` names them in errors.
+    fn finite_f32s(&mut self, n: usize, what: &str) -> Result<Vec<f32>, IndexError> {
+        if n.saturating_mul(4) > self.buf.len() - self.pos {
+            return Err(IndexError::Corrupt(format!("{what} exceeds data")));
+        }
+        let mut v = Vec::with_capacity(n);
+        for _ in 0..n {
+            let x = self.f32()?;
+            if !x.is_finite() {
+                return Err(IndexError::Corrupt(format!("non-finite {what} value")));
+            }
+            v.push(x);
+        }
+        Ok(v)
     }
     /// A count of items of at least `min_item` bytes each, checked against what is left,
     /// so a corrupt count cannot trigger a huge allocation.

@@ -15,7 +15,7 @@
 use super::IndexError;
 use super::dictionary::Dictionary;
 use super::model::{Config, Model, Weighting};
-use super::specific::{SPECIFIC_WEIGHT, Specific};
+use super::sub_query::{SPECIFIC_WEIGHT, Specific};
 use super::topk::TopK;
 use super::znorm::{T_STD_FLOOR, tnorm_excluding, znorm};
 use crate::linalg::simd::{ColumnScan, TNorm, scan};
@@ -119,7 +119,7 @@ pub struct ExplainPart {
 pub struct Explanation {
     /// Row.
     pub row: u32,
-    /// Score recomputed in f64 (the sub-query penalty of [`super::specific`]
+    /// Score recomputed in f64 (the sub-query penalty of [`super::sub_query`]
     /// included, in f32).
     pub score: f64,
     /// Per class.
@@ -174,7 +174,7 @@ impl Weight {
 
     /// Parse `text` against `model` with user `synonyms`: normalisation
     /// ([`parse_query`]), classes with the single-word fallback, sub-query ranking
-    /// ([`super::specific`]).
+    /// ([`super::sub_query`]).
     pub fn with_synonyms(
         model: &Model,
         text: &str,
@@ -213,7 +213,7 @@ impl Weight {
             .filter(|x| !w.unknown_words.contains(x))
             .collect();
         if rivals && !w.classes.is_empty() {
-            w.specific = super::specific::build(model, &known, options).map(Box::new);
+            w.specific = super::sub_query::build(model, &known, options).map(Box::new);
         }
         w
     }
@@ -709,7 +709,7 @@ fn runs(rows: &[u32]) -> impl Iterator<Item = (usize, usize)> + '_ {
 /// Name queries' kernels with their weighted-mean scale.
 type NameKernels<'a> = Vec<(ColumnScan<'a>, f32)>;
 
-/// A row's score with the sub-query penalty ([`super::specific`]).
+/// A row's score with the sub-query penalty ([`super::sub_query`]).
 fn specific_score(base: &ColumnScan<'_>, sk: &(NameKernels<'_>, NameKernels<'_>), i: usize) -> f32 {
     let best = |ks: &[(ColumnScan<'_>, f32)]| {
         ks.iter()

@@ -7,7 +7,7 @@
 pub const REFINE_TOP: usize = 100;
 
 /// The refinement the shipped query by example uses (`None`: the scan alone),
-/// chosen by the rule of [`crate::index::similar::DEFAULT_METHOD`].
+/// chosen by the rule of [`crate::index::like::DEFAULT_METHOD`].
 pub const DEFAULT_REFINE: Option<Refine> = Some(Refine::Sum);
 
 /// How a refined ranking orders the scan's best hits.

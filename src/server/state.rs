@@ -12,7 +12,7 @@
 use super::error::ApiError;
 use super::lanes::{LaneError, Lanes};
 use crate::engine::like::{LikeExample, LikeGallery};
-use crate::engine::vocabulary::Vocabulary;
+use crate::engine::vocabulary::TrainedWords;
 use crate::engine::{EngineError, SearchOptions, SearchOutput, Searcher};
 use crate::features::Part;
 use crate::store::{DataStamp, OpenMode, Store, failpoint};
@@ -26,7 +26,7 @@ use std::time::Duration;
 #[derive(Debug, Default)]
 pub struct Cache {
     /// Each part's vocabulary (the page asks for it at every load).
-    pub vocabulary: HashMap<Part, Arc<Vocabulary>>,
+    pub vocabulary: HashMap<Part, Arc<TrainedWords>>,
 }
 
 /// One pooled connection.
@@ -297,7 +297,7 @@ impl AppState {
         opts: &SearchOptions,
     ) -> Result<SearchOutput, EngineError> {
         let stamp = store.data_stamp()?;
-        let method = crate::index::similar::DEFAULT_METHOD;
+        let method = crate::index::like::DEFAULT_METHOD;
         // Held while loading: concurrent first queries wait for one load
         // instead of each holding a gallery.
         let mut guard = self.like.lock().unwrap_or_else(|p| {
@@ -357,7 +357,7 @@ impl AppState {
         store: &Store,
         cache: &mut Cache,
         part: Part,
-    ) -> Result<Arc<Vocabulary>, EngineError> {
+    ) -> Result<Arc<TrainedWords>, EngineError> {
         if let Some(v) = cache.vocabulary.get(&part) {
             return Ok(Arc::clone(v));
         }

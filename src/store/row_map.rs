@@ -67,23 +67,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ids_that_fit_are_stored_in_four_bytes_and_read_back() {
-        let ids = vec![1, 2, 3, 70_000, i64::from(u32::MAX)];
-        let b = encode(&ids);
-        assert_eq!(b.len(), ids.len() * NARROW);
-        let w = width(b.len(), ids.len(), "t").unwrap();
-        assert_eq!(w, NARROW);
-        assert_eq!(decode(&b, w), ids);
-    }
-
-    #[test]
-    fn one_id_outside_u32_makes_the_whole_map_wide() {
-        for odd in [i64::from(u32::MAX) + 1, -1] {
-            let ids = vec![5, odd];
+    fn ids_that_fit_are_stored_in_four_bytes_and_one_outside_u32_makes_the_map_wide() {
+        let cases = [
+            (vec![1, 2, 3, 70_000, i64::from(u32::MAX)], NARROW),
+            (vec![5, i64::from(u32::MAX) + 1], WIDE),
+            (vec![5, -1], WIDE),
+        ];
+        for (ids, want) in cases {
             let b = encode(&ids);
-            assert_eq!(b.len(), ids.len() * WIDE);
+            assert_eq!(b.len(), ids.len() * want, "{ids:?}");
             let w = width(b.len(), ids.len(), "t").unwrap();
-            assert_eq!(w, WIDE);
+            assert_eq!(w, want);
             assert_eq!(decode(&b, w), ids);
         }
     }

@@ -25,5 +25,5 @@ pub use query::{Correction, ParsedQuery, Reason, parse_query};
 pub use related::{Groups, GroupsError, describe_unknown, related_words};
 pub use stem::stem;
 pub use synonyms::{SynonymError, Synonyms};
-pub use tokenize::{Side, Word, tokenize, tokenize_with};
+pub use tokenize::{ArrowSide, Word, tokenize, tokenize_with};
 pub use vocabulary::Vocabulary;

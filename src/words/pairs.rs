@@ -4,7 +4,7 @@
 //! class. Pairs are ordered lexicographically so `(chair, sit)` and `(sit, chair)` are one
 //! class. A one-word name yields no pair, so single-word classes are always kept as well.
 
-use super::tokenize::{Side, Word};
+use super::tokenize::{ArrowSide, Word};
 use serde::{Deserialize, Serialize};
 
 /// A word with its side (used by direction-aware pairs).
@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 pub struct Term {
     /// Lower-case word.
     pub word: String,
-    /// Side of the arrow.
-    pub side: Side,
+    /// ArrowSide of the arrow.
+    pub side: ArrowSide,
 }
 
 /// One class of the identification dictionary.
@@ -71,10 +71,10 @@ impl ClassKey {
 
 impl std::fmt::Display for ClassKey {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let side = |s: Side| match s {
-            Side::Start => "<",
-            Side::End => ">",
-            Side::Both => "",
+        let side = |s: ArrowSide| match s {
+            ArrowSide::Start => "<",
+            ArrowSide::End => ">",
+            ArrowSide::Both => "",
         };
         match self {
             ClassKey::Word(w) => write!(f, "{w}"),

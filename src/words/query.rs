@@ -14,7 +14,7 @@
 use super::related::{is_listed, related_words};
 use super::spelling::{correction, suggestions};
 use super::synonyms::Synonyms;
-use super::tokenize::{Side, Word, normalise, raw_pieces};
+use super::tokenize::{ArrowSide, Word, normalise, raw_pieces};
 use super::vocabulary::Vocabulary;
 use std::collections::BTreeMap;
 
@@ -70,7 +70,7 @@ pub struct ParsedQuery {
 pub fn parse_query(text: &str, vocab: &Vocabulary, synonyms: &Synonyms) -> ParsedQuery {
     let mut out = ParsedQuery::default();
     // Pieces, lower-cased; separator-free non-ASCII runs cut by longest match.
-    let mut pieces: Vec<(String, Side)> = Vec::new();
+    let mut pieces: Vec<(String, ArrowSide)> = Vec::new();
     for (p, side) in raw_pieces(text) {
         if p.is_ascii() {
             pieces.push((normalise(&p), side));

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 /// Which side of the arrow a word sits on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub enum Side {
+pub enum ArrowSide {
     /// Before `->`: the start posture.
     Start,
     /// After `->`: the end posture.
@@ -21,21 +21,21 @@ pub enum Side {
     Both,
 }
 
-impl Side {
+impl ArrowSide {
     /// Stable byte code (serialisation).
     pub fn code(self) -> u8 {
         match self {
-            Side::Start => 0,
-            Side::End => 1,
-            Side::Both => 2,
+            ArrowSide::Start => 0,
+            ArrowSide::End => 1,
+            ArrowSide::Both => 2,
         }
     }
-    /// Inverse of [`Side::code`].
-    pub fn from_code(c: u8) -> Option<Side> {
+    /// Inverse of [`ArrowSide::code`].
+    pub fn from_code(c: u8) -> Option<ArrowSide> {
         match c {
-            0 => Some(Side::Start),
-            1 => Some(Side::End),
-            2 => Some(Side::Both),
+            0 => Some(ArrowSide::Start),
+            1 => Some(ArrowSide::End),
+            2 => Some(ArrowSide::Both),
             _ => None,
         }
     }
@@ -47,11 +47,11 @@ pub struct Word {
     /// Lower-case text.
     pub text: String,
     /// Start / End side of the arrow, or Both.
-    pub side: Side,
+    pub side: ArrowSide,
 }
 
 /// Split at the first arrow (`->` or `→`); further arrows count as the end side.
-fn split_sides(name: &str) -> Vec<(&str, Side)> {
+fn split_sides(name: &str) -> Vec<(&str, ArrowSide)> {
     let mut cut = None;
     for (i, c) in name.char_indices() {
         if c == '→' {
@@ -64,8 +64,8 @@ fn split_sides(name: &str) -> Vec<(&str, Side)> {
         }
     }
     match cut {
-        None => vec![(name, Side::Both)],
-        Some((a, b)) => vec![(&name[..a], Side::Start), (&name[b..], Side::End)],
+        None => vec![(name, ArrowSide::Both)],
+        Some((a, b)) => vec![(&name[..a], ArrowSide::Start), (&name[b..], ArrowSide::End)],
     }
 }
 
@@ -123,7 +123,7 @@ pub(crate) fn normalise(piece: &str) -> String {
 }
 
 /// Split a name into pieces (before vocabulary segmentation and lower-casing).
-pub(crate) fn raw_pieces(name: &str) -> Vec<(String, Side)> {
+pub(crate) fn raw_pieces(name: &str) -> Vec<(String, ArrowSide)> {
     let mut out = Vec::new();
     for (part, side) in split_sides(name) {
         for chunk in part.split(|c: char| !c.is_alphanumeric()) {
@@ -185,21 +185,21 @@ mod tests {
         assert_eq!(texts("HTTPServer_x-y"), ["http", "server", "x", "y"]);
         let w = tokenize("attention -> chair sit");
         assert_eq!(w.len(), 3);
-        assert_eq!(w[0].side, Side::Start);
+        assert_eq!(w[0].side, ArrowSide::Start);
         assert_eq!(
             w[2],
             Word {
                 text: "sit".into(),
-                side: Side::End
+                side: ArrowSide::End
             }
         );
         let w = tokenize("立つ→椅子 座る");
-        assert_eq!(w[0].side, Side::Start);
+        assert_eq!(w[0].side, ArrowSide::Start);
         assert_eq!(w[2].text, "座る");
         assert!(
             tokenize("walk R")
                 .iter()
-                .any(|w| w.text == "right" && w.side == Side::Both)
+                .any(|w| w.text == "right" && w.side == ArrowSide::Both)
         );
         assert!(tokenize("").is_empty());
         assert!(tokenize("-> ->").is_empty());

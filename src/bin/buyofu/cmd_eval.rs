@@ -59,17 +59,17 @@ pub fn run(db: &Path, a: EvalArgs) -> anyhow::Result<()> {
     }
     let report = if protocol.is_qbe() {
         let data = a.data.as_deref().unwrap_or(std::path::Path::new("."));
-        let p = buyofu::eval::qbe::QbeParams {
+        let p = buyofu::eval::like::LikeParams {
             segment: params.segment.clone(),
             dtw_queries: a.dtw_queries,
             ..Default::default()
         };
-        buyofu::eval::qbe::run(protocol, data, &p)?
+        buyofu::eval::like::run(protocol, data, &p)?
     } else {
         buyofu::eval::run(protocol, a.data.as_deref(), &params)?
     };
     let md = if protocol.is_qbe() {
-        buyofu::eval::qbe::markdown(&report)
+        buyofu::eval::like::markdown(&report)
     } else {
         report.markdown()
     };

@@ -3,10 +3,10 @@
 //! settings, in row order. The report's rows and the fold's measurements are
 //! matched by position, so both read the lists here.
 
-use super::qbe::{DEFAULT_METHOD, DEFAULT_PIECES, PIECE_TOP};
+use super::like::{DEFAULT_METHOD, DEFAULT_PIECES, PIECE_TOP};
 use crate::features::dtw::{BAND, DTW_FPS};
+use crate::index::like::LikeMethod;
 use crate::index::refine::{DEFAULT_REFINE, REFINE_TOP, Refine};
-use crate::index::similar::LikeMethod;
 use serde_json::json;
 
 /// The rows a report has, in order: (method, label, kind).
@@ -36,7 +36,7 @@ pub(super) fn row_specs() -> Vec<(String, String, serde_json::Value)> {
             }
             .to_string(),
             format!("{} (compact)", m.name()),
-            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK}),
+            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::like::RANK}),
         ));
     }
     for m in [
@@ -52,7 +52,7 @@ pub(super) fn row_specs() -> Vec<(String, String, serde_json::Value)> {
             }
             .to_string(),
             format!("{} + pieces (compact)", m.name()),
-            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK, "pieces": "the example's candidates, best of them and the example"}),
+            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::like::RANK, "pieces": "the example's candidates, best of them and the example"}),
         ));
     }
     for (m, how, top) in refines() {
@@ -75,7 +75,7 @@ pub(super) fn row_specs() -> Vec<(String, String, serde_json::Value)> {
                     Refine::Sum => "+",
                 }
             ),
-            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::similar::RANK,
+            json!({"similarity": m.name(), "table": "compact", "rank": crate::index::like::RANK,
                    "refine": how.name(), "refine_top": top, "fps": DTW_FPS, "band": BAND}),
         ));
     }

@@ -1,6 +1,6 @@
 //! The ranking of a query by example, in one place: `search --like` (a stored
 //! motion or a clip file), the page's "more like this" and eval's qbe protocols
-//! all rank through [`rank_by_example`], so the shipped ranking is the one measured.
+//! all rank through [`rank_like_rank`], so the shipped ranking is the one measured.
 //!
 //! Two stages: the compact scan ([`CompactTable::search`]) over the rows a caller
 //! allows, then its first hits re-ordered with their DTW cost to the example
@@ -8,9 +8,9 @@
 //! ([`keys_past_refined`]), so one ranking's keys never rise.
 
 use super::IndexError;
+use super::like::CompactTable;
 use super::query::RowFilter;
 use super::refine::{Refine, keys_past_refined, refine};
-use super::similar::CompactTable;
 
 /// How many of the scan's hits DTW re-orders, and how.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,7 +27,7 @@ pub struct Refining {
 /// example, which `costs(rows)` gives (one cost per row asked, lower is closer;
 /// a caller may cache them across calls), then the rest of the scan; without, the
 /// scan's order and scores.
-pub fn rank_by_example<E: From<IndexError>>(
+pub fn rank_like_rank<E: From<IndexError>>(
     table: &CompactTable,
     w: &[f32],
     fetch: usize,
@@ -66,8 +66,8 @@ pub fn rank_by_example<E: From<IndexError>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::index::similar::LikeMethod;
-    use crate::index::similar::tests::random_views;
+    use crate::index::like::LikeMethod;
+    use crate::index::like::tests::random_views;
 
     #[test]
     fn the_refined_prefix_is_reordered_by_cost_and_the_rest_follows_below_it() {
@@ -80,7 +80,7 @@ mod tests {
             .iter()
             .map(|h| h.row as usize)
             .collect();
-        let plain = rank_by_example::<IndexError>(&table, &w, 50, &RowFilter::All, None, |_| {
+        let plain = rank_like_rank::<IndexError>(&table, &w, 50, &RowFilter::All, None, |_| {
             panic!("no refinement asks no costs")
         })
         .unwrap();
@@ -90,15 +90,11 @@ mod tests {
             top: 10,
         };
         // The cost is the row number: the refined ten come lowest row first.
-        let ranked = rank_by_example::<IndexError>(
-            &table,
-            &w,
-            50,
-            &RowFilter::All,
-            Some(refining),
-            |rows| Ok(rows.iter().map(|&r| r as f64).collect()),
-        )
-        .unwrap();
+        let ranked =
+            rank_like_rank::<IndexError>(&table, &w, 50, &RowFilter::All, Some(refining), |rows| {
+                Ok(rows.iter().map(|&r| r as f64).collect())
+            })
+            .unwrap();
         let order: Vec<usize> = ranked.iter().map(|x| x.0).collect();
         let mut want = scan[..10].to_vec();
         want.sort_unstable();
@@ -106,7 +102,7 @@ mod tests {
         assert_eq!(order, want);
         assert!(ranked.windows(2).all(|p| p[0].1 >= p[1].1), "keys fall");
         let short =
-            rank_by_example::<IndexError>(&table, &w, 50, &RowFilter::All, Some(refining), |_| {
+            rank_like_rank::<IndexError>(&table, &w, 50, &RowFilter::All, Some(refining), |_| {
                 Ok(vec![0.0])
             });
         assert!(short.is_err(), "a missing cost is an error");

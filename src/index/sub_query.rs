@@ -36,7 +36,7 @@
 
 use super::model::Model;
 use super::query::{QueryOptions, Weight};
-use crate::words::{ClassMode, Side, Word};
+use crate::words::{ArrowSide, ClassMode, Word};
 
 /// Strength of the rival-name penalty (in ZT-normed eq 11 units).
 pub const SPECIFIC_WEIGHT: f32 = 16.0;
@@ -92,7 +92,7 @@ pub fn build(model: &Model, query: &[String], options: &QueryOptions) -> Option<
                     .iter()
                     .map(|w| Word {
                         text: w.clone(),
-                        side: Side::Both,
+                        side: ArrowSide::Both,
                     })
                     .collect();
                 Weight::from_words(model, words, options)

@@ -21,14 +21,14 @@
 //! where the gallery is unlabelled, the query subject's segments plus the
 //! candidates that agree with them by more than 0.5.
 //!
-//! Methods: the three similarities of [`crate::index::similar`] exact, the same
+//! Methods: the three similarities of [`crate::index::like`] exact, the same
 //! through the compact table that `buyofu search --like` uses, DTW
 //! ([`crate::features::dtw`]), and the compact scans' best hits re-ordered by
 //! DTW ([`crate::index::refine`]); and, measured after the default was chosen,
 //! pose statistics ([`crate::features::pose_stats`]) as a view of their own,
 //! the union of the profile's and their best hits under fused keys, and DTW
 //! fused with each exact view over the whole gallery (the rows' list:
-//! `qbe_rows`). The shipped default is chosen by a rule fixed before any
+//! `like_rows`). The shipped default is chosen by a rule fixed before any
 //! measurement: the method with the highest mean AP over the three protocols
 //! among the shipped-speed ones ([`DEFAULT_METHOD`] and
 //! [`DEFAULT_REFINE`](crate::index::refine::DEFAULT_REFINE) record the
@@ -36,29 +36,29 @@
 
 use super::EvalError;
 use super::clips::{Clip, EvalSet};
+use super::like_rows::{DTW_FUSIONS, Term, fusion_rows, pose_rows, refines, row_specs};
 use super::methods::{Algo, MethodSpec};
 use super::metrics::evaluate;
 use super::protocols::{self, Protocol};
-use super::qbe_rows::{DTW_FUSIONS, Term, fusion_rows, pose_rows, refines, row_specs};
 use super::report::Report;
 use super::run::{FoldMetrics, ResultRow, aggregate};
 use crate::features::dtw::{BAND, DTW_FPS, PoseSeq, dtw, pose_sequence};
 use crate::features::pose_stats::{POSE_STATS, pose_stats};
 use crate::features::{FeatureParams, Part};
 use crate::index::IndexError;
-use crate::index::by_example::{Refining, rank_by_example};
 use crate::index::dictionary::Dictionary;
+use crate::index::like::{CompactTable, FeatureScale, LikeMethod, Views, dot, standardised};
+use crate::index::like_rank::{Refining, rank_like_rank};
 use crate::index::model::{Config, Model};
 use crate::index::query::{Hit, RowFilter};
 use crate::index::refine::{REFINE_TOP, Refine, refine};
-use crate::index::similar::{CompactTable, FeatureScale, LikeMethod, Views, dot, standardised};
 use crate::segment::{SegmentParams, agreement, segment_take};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 use std::path::Path;
 use std::time::Instant;
 
-pub use crate::index::similar::DEFAULT_METHOD;
+pub use crate::index::like::DEFAULT_METHOD;
 
 /// Whether the shipped query by example also compares the example's pieces
 /// (its candidates) and keeps each gallery row's best score.
@@ -73,7 +73,7 @@ pub const AGREE: f64 = 0.5;
 
 /// Options of a query-by-example run; every default is stated.
 #[derive(Debug, Clone)]
-pub struct QbeParams {
+pub struct LikeParams {
     /// Clips shorter than this many frames are neither queries nor gallery (default 10).
     pub min_frames: usize,
     /// DTW: at most this many queries per fold, evenly strided (default: all).
@@ -84,9 +84,9 @@ pub struct QbeParams {
     pub part: Part,
 }
 
-impl Default for QbeParams {
+impl Default for LikeParams {
     fn default() -> Self {
-        QbeParams {
+        LikeParams {
             min_frames: 10,
             dtw_queries: None,
             segment: SegmentParams::default(),
@@ -100,14 +100,14 @@ type Span = (usize, usize, usize);
 
 /// One fold: training units (span, name), queries (span, key), gallery
 /// (span, judged (group, key) or a miss).
-struct QbeFold {
+struct LikeFold {
     train: Vec<(Span, String)>,
     queries: Vec<(Span, String)>,
     gallery: Vec<(Span, Option<(usize, String)>)>,
 }
 
 /// Each take's automatic candidates (the segmenter of `p`), as frame spans.
-fn take_candidates(set: &EvalSet, p: &QbeParams) -> Vec<Vec<(usize, usize)>> {
+fn take_candidates(set: &EvalSet, p: &LikeParams) -> Vec<Vec<(usize, usize)>> {
     set.takes
         .par_iter()
         .map(|t| {
@@ -131,7 +131,7 @@ fn pieces_of(cands: &[Vec<(usize, usize)>], q: Span) -> Vec<Span> {
         .collect()
 }
 
-fn clip_folds(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Vec<QbeFold> {
+fn clip_folds(protocol: Protocol, set: &EvalSet, p: &LikeParams) -> Vec<LikeFold> {
     protocols::folds(protocol.clip_base(), set)
         .into_iter()
         .map(|f| {
@@ -139,7 +139,7 @@ fn clip_folds(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Vec<QbeFold> 
             let span = |c: &Clip| (c.take, c.start, c.end);
             let key = |i: usize| protocol.clip_base().query_key(&set.clips[i].name);
             let gallery: Vec<usize> = f.train.iter().copied().filter(keep).collect();
-            QbeFold {
+            LikeFold {
                 train: gallery
                     .iter()
                     .map(|&i| (span(&set.clips[i]), set.clips[i].name.clone()))
@@ -172,12 +172,12 @@ fn judge(set: &EvalSet, take: usize, s: usize, e: usize) -> Option<(usize, Strin
         .map(|(i, _)| (i, set.clips[i].name.clone()))
 }
 
-fn mocap6_folds(set: &EvalSet, cands: &[Vec<(usize, usize)>]) -> Vec<QbeFold> {
+fn mocap6_folds(set: &EvalSet, cands: &[Vec<(usize, usize)>]) -> Vec<LikeFold> {
     let subjects: BTreeSet<&str> = set.takes.iter().map(|t| t.performer.as_str()).collect();
     subjects
         .iter()
         .map(|&subject| {
-            let mut f = QbeFold {
+            let mut f = LikeFold {
                 train: Vec::new(),
                 queries: Vec::new(),
                 gallery: Vec::new(),
@@ -261,7 +261,7 @@ fn refined_order(
 }
 
 /// Every gallery row, best first, as `search --like` ranks them
-/// ([`rank_by_example`]): `table`'s scan for `w`, its first `refining.top` hits
+/// ([`rank_like_rank`]): `table`'s scan for `w`, its first `refining.top` hits
 /// re-ordered with their DTW cost to `example` (gallery poses `gseq`).
 fn ranked_rows(
     table: &CompactTable,
@@ -270,7 +270,7 @@ fn ranked_rows(
     example: &PoseSeq,
     gseq: &[PoseSeq],
 ) -> Result<Vec<usize>, IndexError> {
-    let ranked = rank_by_example(
+    let ranked = rank_like_rank(
         table,
         w,
         table.rows(),
@@ -333,9 +333,9 @@ struct FoldOut {
 
 fn run_fold(
     set: &EvalSet,
-    f: &QbeFold,
+    f: &LikeFold,
     cands: &[Vec<(usize, usize)>],
-    p: &QbeParams,
+    p: &LikeParams,
 ) -> Result<FoldOut, IndexError> {
     let params = FeatureParams::default();
     let clips = |spans: &mut dyn Iterator<Item = Span>| -> Vec<Clip> {
@@ -581,7 +581,7 @@ fn run_fold(
 }
 
 /// Runs a query-by-example protocol on a data folder.
-pub fn run(protocol: Protocol, data: &Path, p: &QbeParams) -> Result<Report, EvalError> {
+pub fn run(protocol: Protocol, data: &Path, p: &LikeParams) -> Result<Report, EvalError> {
     let t0 = Instant::now();
     let set = protocols::load(protocol, data).map_err(|e| EvalError::Load {
         protocol: protocol.name(),
@@ -594,7 +594,7 @@ pub fn run(protocol: Protocol, data: &Path, p: &QbeParams) -> Result<Report, Eva
 }
 
 /// Runs a query-by-example protocol on loaded data.
-pub fn run_on(protocol: Protocol, set: &EvalSet, p: &QbeParams) -> Result<Report, EvalError> {
+pub fn run_on(protocol: Protocol, set: &EvalSet, p: &LikeParams) -> Result<Report, EvalError> {
     let t0 = Instant::now();
     let cands = take_candidates(set, p);
     let folds = match protocol {

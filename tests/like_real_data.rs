@@ -1,4 +1,4 @@
-//! Query by example on real data: the three protocols of `eval::qbe`
+//! Query by example on real data: the three protocols of `eval::like`
 //! with floors set from the measured figures (docs/query-by-example.md) minus a
 //! margin. DTW runs on a strided subset of the queries to keep the test short
 //! (over every mocap6 query it takes minutes; the default refines only the
@@ -7,7 +7,7 @@
 mod common;
 
 use buyofu::eval::Protocol;
-use buyofu::eval::qbe::{QbeParams, row, run};
+use buyofu::eval::like::{LikeParams, row, run};
 
 /// (protocol, DTW queries per fold, floor on the default's AP, floor on DTW's AP).
 /// Measured: default (profile scan, best 100 refined by the standardised sum
@@ -25,12 +25,12 @@ fn qbe_protocols_reach_their_floors() {
         return;
     };
     for &(protocol, dtw_queries, floor, dtw_floor) in CASES {
-        let p = QbeParams {
+        let p = LikeParams {
             dtw_queries: Some(dtw_queries),
             ..Default::default()
         };
         let r = run(protocol, &data, &p).unwrap();
-        eprint!("{}", buyofu::eval::qbe::markdown(&r));
+        eprint!("{}", buyofu::eval::like::markdown(&r));
         let default = r.results.iter().find(|x| x.method == "default").unwrap();
         assert!(
             default.queries > 10,
