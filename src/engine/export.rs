@@ -247,7 +247,30 @@ pub fn export_bytes(
     ))
 }
 
-/// Reads a take's source file again (BVH, or AMC with its ASF skeleton), as
+/// A glTF take's animation read again: its source path is the file and the
+/// animation's name joined by `#`.
+fn gltf_source(
+    t: &crate::store::TakeRecord,
+    read: &ReadOptions,
+) -> Result<Take, crate::formats::FormatError> {
+    let (file, name) = t
+        .source_path
+        .rsplit_once('#')
+        .unwrap_or((&t.source_path, ""));
+    let takes = crate::formats::read_gltf(Path::new(file), read)?;
+    takes
+        .into_iter()
+        .find(|g| g.name == name)
+        .map(|g| g.take)
+        .ok_or_else(|| crate::formats::FormatError::Missing {
+            file: file.to_string(),
+            pos: crate::formats::Pos { line: 1, column: 1 },
+            expected: format!("the animation `{name}`"),
+        })
+}
+
+/// Reads a take's source file again (BVH, AMC with its ASF skeleton, or a
+/// glTF animation), as
 /// imported: file units, the file's own up axis. Sensor takes have no skeleton
 /// to re-read ([`EngineError::File`]).
 pub fn source_take(t: &crate::store::TakeRecord) -> Result<Take, EngineError> {
@@ -270,6 +293,7 @@ pub fn source_take(t: &crate::store::TakeRecord) -> Result<Take, EngineError> {
             let asf = read_asf(Path::new(sk), &read).map_err(src_err)?;
             read_amc(Path::new(&t.source_path), &asf, &read).map_err(src_err)?
         }
+        SourceFormat::Gltf => gltf_source(t, &read).map_err(src_err)?,
         other @ SourceFormat::Sensors => {
             return Err(EngineError::File {
                 file: t.source_path.clone(),

@@ -35,3 +35,16 @@ impl Default for Limits {
         }
     }
 }
+
+/// Deepest node chain a glTF file may have (a human skeleton with fingers is
+/// under 40 deep); a deeper one is refused as `max_node_depth`.
+pub const MAX_NODE_DEPTH: usize = 256;
+
+/// Bytes of resampled frames (56 per joint and frame) a glTF take may hold per
+/// byte of its file and buffers: keys are seconds, not frames, so a tiny file
+/// could otherwise claim an hour of frames at 240 Hz.
+pub const RESAMPLE_BYTES_PER_FILE_BYTE: u64 = 64;
+
+/// Bytes of resampled frames any glTF take may hold whatever its size (a short
+/// take of sparse keys in a small file: 64 MiB is 83 s of 60 joints at 240 Hz).
+pub const RESAMPLE_MIN_BYTES: u64 = 64 << 20;

@@ -1,4 +1,4 @@
-//! File readers: BVH, ASF/AMC, and the 6-DOF sensor text format (`sensors`).
+//! File readers: BVH, ASF/AMC, glTF/GLB, and the 6-DOF sensor text format (`sensors`).
 //!
 //! Every reader returns a [`Take`](crate::skeleton::Take) in the file's own units
 //! and axes (see `skeleton`): local joint rotations (parent frame <- joint frame)
@@ -10,6 +10,7 @@ pub mod amc;
 pub mod asf;
 pub mod bvh;
 mod error;
+pub mod gltf;
 mod limits;
 mod options;
 pub mod sensors;
@@ -19,6 +20,7 @@ pub use amc::{parse_amc, read_amc};
 pub use asf::{AsfBone, AsfRoot, AsfSkeleton, Dof, parse_asf, read_asf};
 pub use bvh::{parse_bvh, read_bvh};
 pub use error::{FormatError, Pos};
+pub use gltf::{GltfTake, parse_gltf, read_gltf};
 pub use limits::Limits;
 pub use options::ReadOptions;
 

@@ -14,12 +14,18 @@ pub fn is_amc(p: &Path) -> bool {
     has_ext(p, "amc")
 }
 
-fn is_motion_file(p: &Path) -> bool {
-    has_ext(p, "bvh") || has_ext(p, "amc")
+/// True for `.gltf` and `.glb` files.
+pub fn is_gltf(p: &Path) -> bool {
+    has_ext(p, "gltf") || has_ext(p, "glb")
 }
 
-/// Every `.bvh` and `.amc` file under `paths` (folders recursively), sorted per
-/// folder. A file named explicitly must have one of those extensions.
+fn is_motion_file(p: &Path) -> bool {
+    has_ext(p, "bvh") || has_ext(p, "amc") || is_gltf(p)
+}
+
+/// Every `.bvh`, `.amc`, `.gltf` and `.glb` file under `paths` (folders
+/// recursively), sorted per folder. A file named explicitly must have one of
+/// those extensions.
 pub fn motion_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, IngestError> {
     Ok(discover_motion_files(paths)?.files)
 }
@@ -29,7 +35,7 @@ pub fn discover_motion_files(paths: &[PathBuf]) -> Result<Discovered, IngestErro
     discover(
         paths,
         &is_motion_file,
-        "expected a .bvh or .amc file (or a folder of them)",
+        "expected a .bvh, .amc, .gltf or .glb file (or a folder of them)",
     )
 }
 

@@ -105,7 +105,7 @@ pub enum IngestError {
         list: String,
     },
     /// Nothing to import.
-    #[error("no .bvh or .amc files found in {0}")]
+    #[error("no .bvh, .amc, .gltf or .glb files found in {0}")]
     NoInput(String),
     /// The store refused the batch.
     #[error(transparent)]
@@ -154,7 +154,7 @@ pub struct ImportOptions {
     pub standardise: StandardiseParams,
     /// Features stored per motion (default [`FeatureParams::default`]).
     pub features: FeatureParams,
-    /// Input format (default [`InputFormat::Skeletal`]: `.bvh` and `.amc`).
+    /// Input format (default [`InputFormat::Skeletal`]: `.bvh`, `.amc`, `.gltf`, `.glb`).
     pub format: InputFormat,
     /// Sensor-map TOML renaming sensors onto the 15 segments (default none).
     pub sensor_map: Option<PathBuf>,
@@ -172,7 +172,7 @@ pub struct ImportOptions {
 /// Which files an import reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum InputFormat {
-    /// BVH and ASF/AMC files (default).
+    /// BVH, ASF/AMC and glTF/GLB files (default).
     #[default]
     Skeletal,
     /// buyofu 6-DOF sensor files (`.tsv`, `.sensors`); see `formats::sensors`.
@@ -216,11 +216,13 @@ pub fn name_words(name: &str) -> Vec<String> {
         .collect()
 }
 
-fn read_take(
+/// The takes of one file with their names: one unnamed take for BVH and
+/// AMC, one per animation (named by it) for glTF.
+fn read_takes(
     job: &Job,
     asfs: &BTreeMap<PathBuf, Arc<crate::formats::asf::AsfSkeleton>>,
     opts: &ImportOptions,
-) -> Result<Take, IngestError> {
+) -> Result<Vec<(Option<String>, Take)>, IngestError> {
     if job.is_amc {
         let sk = job
             .info
@@ -230,20 +232,35 @@ fn read_take(
                 file: job.path.display().to_string(),
             })?;
         let asf = &asfs[sk];
-        Ok(crate::formats::amc::read_amc(&job.path, asf, &opts.read)?)
+        Ok(vec![(
+            None,
+            crate::formats::amc::read_amc(&job.path, asf, &opts.read)?,
+        )])
+    } else if discover::is_gltf(&job.path) {
+        Ok(crate::formats::gltf::read_gltf(&job.path, &opts.read)?
+            .into_iter()
+            .map(|g| (Some(g.name), g.take))
+            .collect())
     } else {
-        Ok(crate::formats::bvh::read_bvh(&job.path, &opts.read)?)
+        Ok(vec![(
+            None,
+            crate::formats::bvh::read_bvh(&job.path, &opts.read)?,
+        )])
     }
 }
 
 fn build_take(
     job: &Job,
+    name: Option<&str>,
     take: &Take,
     labels: &Labels,
     body_map_text: Option<&(String, String)>,
     opts: &ImportOptions,
 ) -> Result<NewTake, IngestError> {
-    let file = job.path.display().to_string();
+    let file = match name {
+        Some(n) => format!("{}#{n}", job.path.display()),
+        None => job.path.display().to_string(),
+    };
     let st_err = |error| IngestError::Standardise {
         file: file.clone(),
         error,
@@ -255,19 +272,32 @@ fn build_take(
         None => None,
     };
     let frames = standardise(take, &opts.standardise, map.as_ref()).map_err(st_err)?;
-    cut_take(&job.path, &job.info, take.format, frames, labels, opts)
+    cut_take(
+        &job.path,
+        name,
+        &job.info,
+        take.format,
+        frames,
+        labels,
+        opts,
+    )
 }
 
 /// Cuts a standardised take into its labelled basic motions with features.
+/// `name` is the take's name within a file of several (a glTF animation):
+/// its source path and stem are then the file's with `#name` appended, and
+/// labels name it that way (`walk.glb#Run` or `walk#Run`).
 pub(crate) fn cut_take(
     path: &Path,
+    name: Option<&str>,
     info: &datasets::TakeInfo,
     format: crate::skeleton::SourceFormat,
     frames: crate::standardise::StandardisedTake,
     labels: &Labels,
     opts: &ImportOptions,
 ) -> Result<NewTake, IngestError> {
-    let file = path.display().to_string();
+    let suffix = name.map(|n| format!("#{n}")).unwrap_or_default();
+    let file = format!("{}{suffix}", path.display());
     let job = Job {
         path: path.to_path_buf(),
         is_amc: false,
@@ -276,7 +306,7 @@ pub(crate) fn cut_take(
     let stem = job
         .path
         .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
+        .map(|s| format!("{}{suffix}", s.to_string_lossy()))
         .unwrap_or_default();
     let (segments, labels_file): (Vec<Label>, String) = match labels.for_take(&file, &stem) {
         Some(l) => (l.to_vec(), labels.file.clone()),
@@ -400,11 +430,24 @@ pub fn prepare_report(
             asfs.insert(sk.clone(), Arc::new(a));
         }
     }
-    let results: Vec<Result<NewTake, IngestError>> = jobs
+    let results: Vec<Result<Vec<NewTake>, IngestError>> = jobs
         .par_iter()
         .map(|job| {
-            let take = read_take(job, &asfs, opts)?;
-            let t = build_take(job, &take, &labels, body_map_text.as_ref(), opts);
+            let t = read_takes(job, &asfs, opts).and_then(|takes| {
+                takes
+                    .iter()
+                    .map(|(name, take)| {
+                        build_take(
+                            job,
+                            name.as_deref(),
+                            take,
+                            &labels,
+                            body_map_text.as_ref(),
+                            opts,
+                        )
+                    })
+                    .collect()
+            });
             progress();
             t
         })
@@ -414,7 +457,7 @@ pub fn prepare_report(
     let mut failed: Vec<(PathBuf, IngestError)> = Vec::new();
     for (job, r) in jobs.iter().zip(results) {
         match r {
-            Ok(t) => takes.push(t),
+            Ok(t) => takes.extend(t),
             Err(e) => failed.push((job.path.clone(), e)),
         }
     }
@@ -473,10 +516,14 @@ fn check_labels_match(labels: &Labels, files: &[PathBuf]) -> Result<(), IngestEr
             known.insert(stem.to_string_lossy().into_owned());
         }
     }
+    // A glTF take is named `file#animation`: its file part must be known.
     let unmatched: Vec<(&String, usize)> = labels
         .by_take
         .iter()
-        .filter(|(k, _)| !known.contains(k.as_str()))
+        .filter(|(k, _)| {
+            !known.contains(k.as_str())
+                && !k.rsplit_once('#').is_some_and(|(f, _)| known.contains(f))
+        })
         .map(|(k, v)| (k, v.first().map(|l| l.line).unwrap_or(0)))
         .collect();
     if unmatched.is_empty() {

@@ -477,6 +477,7 @@ pub fn prepare_sessions(
             let noise_mm = st.noise_mm;
             let mut t = cut_take(
                 path,
+                None,
                 &infos[i],
                 crate::skeleton::SourceFormat::Sensors,
                 st.take,

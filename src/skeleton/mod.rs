@@ -23,6 +23,8 @@ pub enum SourceFormat {
     Amc,
     /// buyofu 6-DOF sensor text format.
     Sensors,
+    /// glTF 2.0 (`.gltf`, `.glb`), one take per animation.
+    Gltf,
 }
 
 impl SourceFormat {
@@ -32,6 +34,7 @@ impl SourceFormat {
             SourceFormat::Bvh => "bvh",
             SourceFormat::Amc => "amc",
             SourceFormat::Sensors => "sensors",
+            SourceFormat::Gltf => "gltf",
         }
     }
 
@@ -41,6 +44,7 @@ impl SourceFormat {
             "bvh" => Some(SourceFormat::Bvh),
             "amc" => Some(SourceFormat::Amc),
             "sensors" => Some(SourceFormat::Sensors),
+            "gltf" => Some(SourceFormat::Gltf),
             _ => None,
         }
     }

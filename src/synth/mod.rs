@@ -17,6 +17,7 @@
 //! byte-identical files.
 
 pub mod families;
+pub mod gltf_write;
 pub mod labels;
 pub mod performer;
 pub mod pose;
