@@ -592,14 +592,29 @@ pub fn leave_out_existing(
 }
 
 /// Adds what the preparation passed over (skipped files) and noticed (reader
-/// warnings) to an import's summary.
+/// and standardisation warnings) to an import's summary. Every warning names
+/// its take's file (a folder's warnings would otherwise be identical lines):
+/// those that do not start with it get it in front.
 pub fn annotate(summary: &mut ImportSummary, prepared: Prepared) {
     summary.warnings = prepared
         .takes
         .iter()
-        .flat_map(|t| t.frames.warnings.iter().cloned())
+        .flat_map(|t| {
+            t.frames
+                .warnings
+                .iter()
+                .map(|w| naming_file(&t.source_path, w))
+        })
         .collect();
     summary.skipped = prepared.skipped;
+}
+
+/// `w` with `file: ` in front unless it already names the file first.
+fn naming_file(file: &str, w: &str) -> String {
+    match w.strip_prefix(file) {
+        Some(rest) if rest.starts_with(':') => w.to_string(),
+        _ => format!("{file}: {w}"),
+    }
 }
 
 /// Writes prepared takes (and, on a first import, the feature parameters) to
@@ -616,4 +631,22 @@ pub fn store_takes(
 /// Label a path for messages.
 pub fn display(p: &Path) -> String {
     p.display().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::naming_file;
+
+    #[test]
+    fn every_warning_names_its_file_once() {
+        assert_eq!(
+            naming_file("a/walk.bvh", "the rest pose says +y, the take +z"),
+            "a/walk.bvh: the rest pose says +y, the take +z"
+        );
+        assert_eq!(
+            naming_file("a/walk.bvh", "a/walk.bvh: line 9: 1 frame row(s) ignored"),
+            "a/walk.bvh: line 9: 1 frame row(s) ignored"
+        );
+        assert_eq!(naming_file("a/w", "a/walk: x"), "a/w: a/walk: x");
+    }
 }
