@@ -353,3 +353,51 @@ fn mutated_files_never_panic() {
     println!("mutations: {read} read, {refused} refused");
     assert!(refused > 0);
 }
+
+/// Every generated exporter family (names, hierarchy quirks, units, up axes)
+/// written as GLB maps to the same standard body as its BVH, with the same up
+/// axis; under a scaled `Armature` with random bone axes it keeps the BVH's
+/// joint positions.
+#[test]
+fn every_exporter_family_maps_as_its_bvh_does() {
+    use buyofu::synth::families::{families, family_take};
+    let mut worst: f32 = 0.0;
+    let all = families();
+    for f in &all {
+        let bvh = family_take(f, 40, 0.3);
+        for exporter_rig in [false, true] {
+            let w = write_gltf(
+                &[(f.name, &bvh)],
+                f.metres_per_unit,
+                &GltfWriteOptions {
+                    interp: Interp::Linear,
+                    container: Container::Glb,
+                    exporter_rig,
+                    seed: 11,
+                },
+            );
+            let got = parse_gltf(&w.file, "family.glb", None, &ReadOptions::default()).unwrap();
+            let g = &got[0].take;
+            let gap = max_joint_gap(&bvh, f.metres_per_unit, g);
+            assert!(gap < 1e-4, "{} (rig {exporter_rig}): {gap}", f.name);
+            if exporter_rig {
+                continue;
+            }
+            let sb = standardise(&bvh, &StandardiseParams::default(), None).unwrap();
+            let sg = standardise(g, &StandardiseParams::default(), None)
+                .unwrap_or_else(|e| panic!("{}: {e}", f.name));
+            assert_eq!(sg.up_axis, f.up.name(), "{}", f.name);
+            assert_eq!(sb.body_map, sg.body_map, "{}", f.name);
+            for (a, b) in sb.points.iter().zip(&sg.points) {
+                for k in 0..3 {
+                    worst = worst.max((a[k] - b[k]).abs());
+                }
+            }
+        }
+    }
+    println!(
+        "{} families, worst body-point coordinate gap {worst:.2e} m",
+        all.len()
+    );
+    assert!(worst < 1e-4, "{worst}");
+}
