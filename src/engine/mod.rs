@@ -9,6 +9,7 @@
 mod catalogue;
 pub mod export;
 pub mod frames;
+pub mod labels;
 pub mod like;
 pub mod listing;
 pub mod maintenance;
@@ -105,6 +106,18 @@ pub enum EngineError {
     /// Stored synonyms do not parse.
     #[error("stored synonyms: {0}")]
     Synonyms(#[from] crate::words::SynonymError),
+    /// A label's field is out of its limits (nothing was stored).
+    #[error("label `{field}`: {message}")]
+    Label {
+        /// The field: `take`, `start_frame`, `end_frame`, `name` or `part`.
+        field: &'static str,
+        /// What it must be.
+        message: String,
+    },
+    /// The write contradicts what is stored (a duplicate label, a candidate
+    /// edited as a label); nothing was stored.
+    #[error("{0}")]
+    Conflict(String),
     /// A file could not be read or written.
     #[error("{file}: {message}")]
     File {

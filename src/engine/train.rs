@@ -6,6 +6,7 @@ use crate::features::{FeatureParams, Part};
 use crate::index::model::{Config, Model};
 use crate::rank::{TrainingSet, training::TrainingInfo};
 use crate::store::MotionRecord;
+use crate::store::labels::label_key;
 use crate::store::{MotionFilter, MotionSource, Store};
 
 /// What to train; every default is stated.
@@ -57,7 +58,8 @@ pub fn train(store: &mut Store, opts: &TrainOptions) -> Result<TrainSummary, Eng
     train_with_progress(store, opts, &|_, _| {})
 }
 
-/// [`train`], calling `progress(done, total)` before each part (progress bars).
+/// [`train`], calling `progress(done, total)` before each part and
+/// `progress(total, total)` before the indexing (progress bars).
 pub fn train_with_progress(
     store: &mut Store,
     opts: &TrainOptions,
@@ -129,12 +131,21 @@ pub fn train_with_progress(
         };
         trained.push((part, info, model));
     }
+    progress(opts.parts.len(), opts.parts.len());
+    let learned: Vec<_> = training.iter().map(|m| label_key(m)).collect();
     // The models, then each part's dictionary written batch by batch (never
     // every row at once), all in one transaction.
-    let manual: Vec<&MotionRecord> = all.iter().collect();
     let indexed = store.atomically(|store| {
+        // The motions as they are at the commit: a label written by another
+        // connection while the models were fitted still gets its row.
+        let all = store.motions(&MotionFilter {
+            source: Some(MotionSource::Manual),
+            ..Default::default()
+        })?;
+        let manual: Vec<&MotionRecord> = all.iter().collect();
         let models: Vec<_> = trained.iter().map(|(p, i, m)| (*p, i, m)).collect();
         store.replace_models(&models)?;
+        store.set_trained_labels(&learned)?;
         let counts = store.auto_counts()?;
         let mut indexed = Vec::new();
         for (part, info, model) in &trained {

@@ -8,8 +8,9 @@ use axum::response::{IntoResponse, Response};
 /// An error answer.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ApiError {
-    /// 400 bad parameters, 404 unknown id, 503 no database or not trained,
-    /// 500 anything else.
+    /// 400 bad parameters, 401 no token, 403 a foreign Host or Origin, 404
+    /// unknown id, 409 a conflicting write, 429 too many writes, 503 no
+    /// database or not trained, 500 anything else.
     pub status: StatusCode,
     /// What went wrong, for a person.
     pub message: String,
@@ -67,7 +68,9 @@ impl From<EngineError> for ApiError {
             }
             EngineError::UnknownCollection { .. }
             | EngineError::Param { .. }
-            | EngineError::Rank(_) => ApiError::bad_request(e.to_string()),
+            | EngineError::Rank(_)
+            | EngineError::Label { .. } => ApiError::bad_request(e.to_string()),
+            EngineError::Conflict(m) => ApiError::new(StatusCode::CONFLICT, m),
             other => ApiError::internal(other.to_string()),
         }
     }

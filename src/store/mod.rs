@@ -13,6 +13,7 @@ pub mod error;
 pub mod failpoint;
 mod generation;
 pub mod index_tables;
+pub mod labels;
 mod maintenance;
 mod motion_snapshot;
 pub mod records;

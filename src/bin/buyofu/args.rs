@@ -80,6 +80,10 @@ pub enum Command {
     Motions(crate::cmd_words::MotionsArgs),
     /// User synonyms stored in the database (`buyofu synonyms set FILE.toml`).
     Synonyms(crate::cmd_words::SynonymsArgs),
+    /// Name a span of a take (`label TAKE START END NAME`) or delete a label (`label --remove MOTION`); one transaction.
+    Label(crate::cmd_label::LabelArgs),
+    /// Labels as a file: `labels export FILE.tsv` writes them in the `import --labels` format.
+    Labels(crate::cmd_label::LabelsArgs),
     /// Print a ready-to-edit body-map TOML for a BVH file (the mapper's guesses, unplaced points marked).
     BodyMap(crate::cmd_body_map::BodyMapArgs),
     /// Serve a web page to search, watch and download motions, over an HTTP API (read-only, loopback by default).
@@ -104,6 +108,8 @@ impl Command {
             Command::Words(a) => a.json,
             Command::Motions(a) => a.json,
             Command::Serve(a) => a.json,
+            Command::Label(a) => a.json,
+            Command::Labels(_) => false,
             Command::Synth(_)
             | Command::Demo(_)
             | Command::SensorsSim(_)

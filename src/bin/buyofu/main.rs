@@ -8,6 +8,7 @@ mod choices;
 mod cmd_body_map;
 mod cmd_eval;
 mod cmd_import;
+mod cmd_label;
 mod cmd_list;
 mod cmd_maintenance;
 mod cmd_search;
@@ -84,5 +85,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Synonyms(a) => cmd_words::synonyms(&db, a),
         Command::BodyMap(a) => cmd_body_map::run(a),
         Command::Serve(a) => cmd_serve::serve(&db, a),
+        Command::Label(a) => cmd_label::label(&db, a),
+        Command::Labels(a) => cmd_label::labels_cmd(&db, a),
     }
 }
