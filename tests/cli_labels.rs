@@ -8,30 +8,9 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-/// The database as a user sees it: [`fingerprint`] and every motion row.
+/// The database as a user sees it.
 fn state(db: &Path) -> String {
-    let conn = rusqlite::Connection::open(db).unwrap();
-    let mut stmt = conn
-        .prepare("SELECT id, take_id, start_frame, end_frame, part, name, words, source FROM motions ORDER BY id")
-        .unwrap();
-    let rows: Vec<String> = stmt
-        .query_map([], |r| {
-            Ok(format!(
-                "{}|{}|{}|{}|{}|{:?}|{}|{}",
-                r.get::<_, i64>(0)?,
-                r.get::<_, i64>(1)?,
-                r.get::<_, i64>(2)?,
-                r.get::<_, i64>(3)?,
-                r.get::<_, String>(4)?,
-                r.get::<_, Option<String>>(5)?,
-                r.get::<_, String>(6)?,
-                r.get::<_, String>(7)?
-            ))
-        })
-        .unwrap()
-        .map(|r| r.unwrap())
-        .collect();
-    format!("{}\n{}", fingerprint(db), rows.join("\n"))
+    fingerprint_with_motions(db)
 }
 
 /// `dir/NAME.db` with `n` unlabelled takes of `frames` frames from `dir/in`.

@@ -652,7 +652,7 @@ fn serve_arguments_loopback_warning_and_bad_addresses() {
     let mut child = bin()
         .arg("--db")
         .arg(&db)
-        .args(["serve", "--addr", "0.0.0.0:0", "--json"])
+        .args(["serve", "--addr", "0.0.0.0:0", "--public", "--json"])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -9,13 +9,15 @@
 //! states every bound; [`page`] holds the page's assets, compiled into the
 //! binary (no CDN, no build step).
 //!
-//! Safety: the caller chooses the address (the CLI binds loopback unless told
-//! otherwise); the database is opened read-only; no request names a file; query
+//! Safety: the caller chooses the address (loopback unless `public`); reads
+//! use read-only connections, and writes exist only with `allow_writes`, for
+//! the token's holder ([`guard`]); no request names a file; query
 //! length, `top`, request size and time are bounded; a panicking handler is a
 //! 500 and the server goes on.
 
 pub mod error;
 pub mod frames;
+pub mod guard;
 pub mod lanes;
 pub mod limits;
 pub mod page;
@@ -23,6 +25,7 @@ pub mod params;
 pub mod routes;
 pub mod state;
 pub mod timeline;
+pub mod training;
 
 pub use error::ApiError;
 pub use state::AppState;
@@ -41,6 +44,10 @@ pub struct ServeOptions {
     pub addr: SocketAddr,
     /// Longest time one request may take before it is answered 503.
     pub request_timeout: Duration,
+    /// Take label and training writes from the token's holder (default off).
+    pub allow_writes: bool,
+    /// Serve a non-loopback address, the token needed for reads too (default off).
+    pub public: bool,
 }
 
 impl ServeOptions {
@@ -50,6 +57,8 @@ impl ServeOptions {
             db,
             addr,
             request_timeout: limits::REQUEST_TIMEOUT,
+            allow_writes: false,
+            public: false,
         }
     }
 }
@@ -66,6 +75,11 @@ pub enum ServeError {
         /// Why.
         source: std::io::Error,
     },
+    /// A non-loopback address without `public`.
+    #[error(
+        "{0} is not a loopback address: serving it needs --public (and then every request needs the token)"
+    )]
+    NotLoopback(SocketAddr),
     /// The async runtime or the accept loop failed.
     #[error("server failed: {0}")]
     Io(#[from] std::io::Error),
@@ -77,17 +91,32 @@ pub enum ServeError {
 pub struct Bound {
     listener: std::net::TcpListener,
     state: Arc<AppState>,
+    guard: Arc<guard::Guard>,
 }
 
 /// Binds `opts.addr` and prepares the state (no database is opened yet).
 pub fn bind(opts: &ServeOptions) -> Result<Bound, ServeError> {
+    if !opts.addr.ip().is_loopback() && !opts.public {
+        return Err(ServeError::NotLoopback(opts.addr));
+    }
+    let token = match opts.allow_writes || opts.public {
+        true => Some(guard::new_token()?),
+        false => None,
+    };
     let bind_err = |source| ServeError::Bind {
         addr: opts.addr,
         source,
     };
     let listener = std::net::TcpListener::bind(opts.addr).map_err(bind_err)?;
     listener.set_nonblocking(true).map_err(bind_err)?;
+    let local = listener.local_addr()?;
     Ok(Bound {
+        guard: Arc::new(guard::Guard::new(
+            local,
+            token,
+            opts.allow_writes,
+            opts.public,
+        )),
         listener,
         state: Arc::new(AppState::new(
             opts.db.clone(),
@@ -103,6 +132,11 @@ impl Bound {
         Ok(self.listener.local_addr()?)
     }
 
+    /// The token writes (and a public server's reads) must carry.
+    pub fn token(&self) -> Option<&str> {
+        self.guard.token()
+    }
+
     /// Serves until the process ends, on a runtime of its own (one worker per
     /// core, at most [`limits::WORKERS`]; database reads run on blocking threads).
     pub fn run(self) -> Result<(), ServeError> {
@@ -116,7 +150,7 @@ impl Bound {
             .build()?;
         rt.block_on(async move {
             let listener = tokio::net::TcpListener::from_std(self.listener)?;
-            axum::serve(listener, routes::router(self.state)).await
+            axum::serve(listener, routes::router(self.state, self.guard)).await
         })?;
         Ok(())
     }

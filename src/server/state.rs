@@ -91,6 +91,8 @@ pub struct AppState {
     request_timeout: Duration,
     /// Where word searches run, in arrival order (see [`super::lanes`]).
     lanes: Lanes,
+    /// The training started from the page (see [`super::training`]).
+    training: Arc<super::training::Training>,
 }
 
 impl AppState {
@@ -120,6 +122,7 @@ impl AppState {
             like_loads: AtomicUsize::new(0),
             request_timeout,
             lanes,
+            training: Arc::default(),
         })
     }
 
@@ -371,5 +374,10 @@ impl AppState {
     /// The longest time one request may take.
     pub fn request_timeout(&self) -> Duration {
         self.request_timeout
+    }
+
+    /// The server's training job.
+    pub fn training(&self) -> &Arc<super::training::Training> {
+        &self.training
     }
 }

@@ -164,6 +164,33 @@ pub fn fingerprint(db: &Path) -> String {
     out
 }
 
+/// [`fingerprint`] and every row of `motions` (names included): what a
+/// refused label write must leave as it was.
+pub fn fingerprint_with_motions(db: &Path) -> String {
+    let conn = rusqlite::Connection::open(db).unwrap();
+    let mut stmt = conn
+        .prepare("SELECT id, take_id, start_frame, end_frame, part, name, words, source FROM motions ORDER BY id")
+        .unwrap();
+    let rows: Vec<String> = stmt
+        .query_map([], |r| {
+            Ok(format!(
+                "{}|{}|{}|{}|{}|{:?}|{}|{}",
+                r.get::<_, i64>(0)?,
+                r.get::<_, i64>(1)?,
+                r.get::<_, i64>(2)?,
+                r.get::<_, i64>(3)?,
+                r.get::<_, String>(4)?,
+                r.get::<_, Option<String>>(5)?,
+                r.get::<_, String>(6)?,
+                r.get::<_, String>(7)?
+            ))
+        })
+        .unwrap()
+        .map(|r| r.unwrap())
+        .collect();
+    format!("{}\n{}", fingerprint(db), rows.join("\n"))
+}
+
 /// Runs a command with a deadline; `None` (after killing it) when it overran.
 pub fn run_with_deadline(
     cmd: &mut std::process::Command,

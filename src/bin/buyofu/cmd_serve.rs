@@ -1,4 +1,5 @@
-//! `buyofu serve`: the web page and HTTP API over one database (read-only).
+//! `buyofu serve`: the web page and HTTP API over one database (read-only
+//! unless `--allow-writes`).
 
 use crate::UsageError;
 use buyofu::server::{ServeOptions, bind};
@@ -11,8 +12,7 @@ use std::path::Path;
 #[derive(Debug, Args)]
 pub struct ServeArgs {
     /// Address to listen on; port 0 picks a free port; an address other than
-    /// loopback is served with a warning (anyone who can reach it can read the
-    /// database) [default: 127.0.0.1:7878].
+    /// loopback needs --public [default: 127.0.0.1:7878].
     #[arg(long, default_value = "127.0.0.1:7878")]
     pub addr: String,
     /// Open the page in the desktop's browser once listening [default: off].
@@ -21,6 +21,13 @@ pub struct ServeArgs {
     /// Print `{"url": ...}` as the first stdout line once listening [default: off].
     #[arg(long)]
     pub json: bool,
+    /// Take label and training writes from the page (and from whoever holds the
+    /// token printed at start) [default: off: read-only].
+    #[arg(long)]
+    pub allow_writes: bool,
+    /// Serve a non-loopback --addr; every API request then needs the token [default: off].
+    #[arg(long)]
+    pub public: bool,
     /// Longest time one request may take, 100 to 600000 ms [default: 10000].
     #[arg(long, default_value = "10000", value_parser = parse_timeout)]
     pub timeout_ms: u64,
@@ -45,13 +52,22 @@ fn resolve(addr: &str) -> Result<SocketAddr, UsageError> {
 pub fn serve(db: &Path, a: ServeArgs) -> anyhow::Result<()> {
     let addr = resolve(&a.addr)?;
     if !addr.ip().is_loopback() {
+        if !a.public {
+            return Err(UsageError(format!(
+                "--addr {addr} is not a loopback address: pass --public to serve it (every API request then needs the token printed at start)"
+            ))
+            .into());
+        }
         eprintln!(
-            "buyofu serve: warning: listening on {addr}, which is not loopback: anyone who can reach it can read {}",
+            "buyofu serve: warning: listening on {addr}, which is not loopback: anyone who can reach it and holds the token can read{} {}",
+            if a.allow_writes { " and write" } else { "" },
             db.display()
         );
     }
     let mut opts = ServeOptions::new(db.to_path_buf(), addr);
     opts.request_timeout = std::time::Duration::from_millis(a.timeout_ms);
+    opts.allow_writes = a.allow_writes;
+    opts.public = a.public;
     let bound = bind(&opts)?;
     let local = bound.local_addr()?;
     let host = match local.ip() {
@@ -61,14 +77,30 @@ pub fn serve(db: &Path, a: ServeArgs) -> anyhow::Result<()> {
         ip => ip.to_string(),
     };
     let url = format!("http://{host}:{}", local.port());
+    let token = bound.token().map(str::to_string);
+    // The page reads the token from the fragment, which no browser sends to
+    // a server or puts in a Referer.
+    let page = match &token {
+        Some(t) => format!("{url}/#token={t}"),
+        None => url.clone(),
+    };
     let mut out = std::io::stdout().lock();
     if a.json {
-        writeln!(out, "{}", serde_json::json!({ "url": url }))?;
+        let line = match &token {
+            Some(t) => serde_json::json!({ "url": url, "token": t }),
+            None => serde_json::json!({ "url": url }),
+        };
+        writeln!(out, "{line}")?;
     } else {
         writeln!(
             out,
-            "buyofu serve: {url} (database {}, read-only); Ctrl-C stops",
-            db.display()
+            "buyofu serve: {page} (database {}, {}); Ctrl-C stops",
+            db.display(),
+            if a.allow_writes {
+                "labels and training from the page"
+            } else {
+                "read-only"
+            }
         )?;
     }
     out.flush()?;
@@ -80,12 +112,12 @@ pub fn serve(db: &Path, a: ServeArgs) -> anyhow::Result<()> {
             "xdg-open"
         };
         if let Err(e) = std::process::Command::new(opener)
-            .arg(&url)
+            .arg(&page)
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .spawn()
         {
-            eprintln!("buyofu serve: could not start {opener} ({e}); open {url} yourself");
+            eprintln!("buyofu serve: could not start {opener} ({e}); open {page} yourself");
         }
     }
     bound.run()?;

@@ -3,13 +3,14 @@
 
 pub mod api;
 pub mod assets;
+pub mod labels;
 
 use super::limits;
 use super::state::AppState;
 use axum::Router;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use std::sync::Arc;
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::compression::CompressionLayer;
@@ -24,9 +25,19 @@ fn panic_response(_: Box<dyn std::any::Any + Send + 'static>) -> Response {
     .into_response()
 }
 
-/// The whole application.
-pub fn router(state: Arc<AppState>) -> Router {
+/// The whole application behind its [`Guard`](super::guard::Guard). The
+/// writes are outside the time limit: a write is answered only once it has
+/// committed or failed.
+pub fn router(state: Arc<AppState>, guard: Arc<super::guard::Guard>) -> Router {
     let timeout = state_timeout(&state);
+    let writes = Router::new()
+        .route("/api/labels", post(labels::add))
+        .route(
+            "/api/labels/{id}",
+            axum::routing::patch(labels::change).delete(labels::remove),
+        )
+        .route("/api/train", post(labels::train).get(labels::train_status))
+        .with_state(Arc::clone(&state));
     Router::new()
         .route("/", get(assets::index))
         .route("/app.js", get(assets::js))
@@ -39,14 +50,19 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/takes/{id}/timeline", get(api::timeline))
         .route("/api/collections", get(api::collections))
         .route("/api/vocabulary", get(api::vocabulary))
-        .fallback(api::no_route)
         .with_state(state)
-        .layer(CompressionLayer::new())
-        .layer(RequestBodyLimitLayer::new(limits::MAX_BODY_BYTES))
         .layer(TimeoutLayer::with_status_code(
             StatusCode::SERVICE_UNAVAILABLE,
             timeout,
         ))
+        .merge(writes)
+        .fallback(api::no_route)
+        .layer(axum::middleware::from_fn_with_state(
+            guard,
+            super::guard::check,
+        ))
+        .layer(CompressionLayer::new())
+        .layer(RequestBodyLimitLayer::new(limits::MAX_BODY_BYTES))
         .layer(CatchPanicLayer::custom(panic_response))
 }
 
