@@ -232,3 +232,92 @@ fn labels_export_round_trips_exactly() {
         .fails(1);
     assert!(err.contains("nope") && err.contains("c"), "{err}");
 }
+
+#[test]
+fn names_from_files_name_each_whole_take() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = write_takes(&dir.path().join("raw"), 4, 50);
+    let folder = dir.path().join("named");
+    std::fs::create_dir_all(&folder).unwrap();
+    let names = ["walk_normal", "walk_happy", "run_normal", "kick-left_angry"];
+    for (i, (s, n)) in src.iter().zip(names).enumerate() {
+        std::fs::copy(s, folder.join(format!("ds-1_{n}_{i:03}.bvh"))).unwrap();
+    }
+    let db = dir.path().join("n.db");
+    let pattern = "{_}_{content}_{style}_{_}";
+    Cli::new()
+        .db(&db)
+        .args(["import", "--names-from-files", pattern])
+        .arg(&folder)
+        .ok();
+    let mut got: Vec<String> = labelled(&db)
+        .iter()
+        .map(|l| l.split('|').nth(4).unwrap().trim_matches('"').to_string())
+        .collect();
+    got.sort();
+    assert_eq!(
+        got,
+        ["kick-left angry", "run normal", "walk happy", "walk normal"]
+    );
+    Cli::new().db(&db).arg("train").ok();
+    let s = Cli::new().db(&db).args(["search", "run", "--json"]).json();
+    assert_eq!(s["hits"][0]["name"], "run normal", "{s}");
+    // A file the pattern does not fit fails the import naming it; nothing is stored.
+    let before = state(&db);
+    let odd = dir.path().join("odd");
+    std::fs::create_dir_all(&odd).unwrap();
+    std::fs::copy(&src[0], odd.join("ds-1_walk_normal_004.bvh")).unwrap();
+    std::fs::copy(&src[1], odd.join("oddname.bvh")).unwrap();
+    let err = Cli::new()
+        .db(&db)
+        .args([
+            "import",
+            "--collection",
+            "more",
+            "--names-from-files",
+            pattern,
+        ])
+        .arg(&odd)
+        .fails(1);
+    assert!(err.contains("oddname") && err.contains(pattern), "{err}");
+    assert_eq!(state(&db), before);
+    // A pattern that cannot name anything is a usage error.
+    for bad in ["{a}{b}", "{_}_{_}", "{open"] {
+        Cli::new()
+            .db(&db)
+            .args(["import", "--names-from-files", bad])
+            .arg(&odd)
+            .fails(2);
+    }
+    assert_eq!(state(&db), before);
+}
+
+#[test]
+fn names_from_files_name_bandai_takes() {
+    let Some(data) = shared_data() else {
+        return;
+    };
+    let folder = data.join("bandai-namco/dataset-2/data");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&folder)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
+        .collect();
+    files.sort();
+    files.truncate(6);
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("b.db");
+    Cli::new()
+        .db(&db)
+        .args(["import", "--names-from-files", "{_}_{content}_{style}_{_}"])
+        .args(&files)
+        .ok();
+    let got = labelled(&db);
+    assert_eq!(got.len(), 6, "{got:?}");
+    for (f, l) in files.iter().zip(&got) {
+        let stem = f.file_stem().unwrap().to_str().unwrap();
+        let mut parts = stem.split('_');
+        let (content, style) = (parts.nth(1).unwrap(), parts.next().unwrap());
+        assert!(l.contains(&format!("\"{content} {style}\"")), "{stem}: {l}");
+    }
+}

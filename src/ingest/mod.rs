@@ -3,6 +3,7 @@
 
 pub mod datasets;
 pub mod discover;
+pub mod file_names;
 pub mod labels;
 pub mod sensors;
 
@@ -167,6 +168,9 @@ pub struct ImportOptions {
     /// Leave out files already in the collection and import the rest (default
     /// false: such a file fails the import). Every file is still read.
     pub skip_existing: bool,
+    /// Name each take's whole-take motion from its file name (default none:
+    /// a take without labels is one unnamed motion, or the dataset's name).
+    pub names_from_files: Option<file_names::NamePattern>,
 }
 
 /// Which files an import reads.
@@ -196,6 +200,7 @@ impl Default for ImportOptions {
             allow_unmatched_labels: false,
             skip_bad: false,
             skip_existing: false,
+            names_from_files: None,
         }
     }
 }
@@ -335,6 +340,34 @@ pub(crate) fn cut_take(
     })
 }
 
+/// The whole-take name `pattern` gives `path`'s stem: 1 to 200 printable
+/// characters, or an error naming the file and the pattern.
+fn name_from_file(pattern: &file_names::NamePattern, path: &Path) -> Result<String, IngestError> {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let err = |message: String| IngestError::Adapter {
+        file: display(path),
+        message,
+    };
+    let name = pattern.name_of(&stem).ok_or_else(|| {
+        err(format!(
+            "file name `{stem}` does not match --names-from-files `{}` (see docs/usage.md, names from file names)",
+            pattern.as_str()
+        ))
+    })?;
+    let name = name.trim().to_string();
+    if name.is_empty() || name.chars().count() > 200 || name.chars().any(char::is_control) {
+        return Err(err(format!(
+            "--names-from-files `{}` gives `{}`, not a name of 1 to 200 printable characters",
+            pattern.as_str(),
+            name.escape_debug()
+        )));
+    }
+    Ok(name)
+}
+
 /// [`prepare`], also returning the files `skip_bad` left out.
 pub fn prepare_report(
     paths: &[PathBuf],
@@ -380,6 +413,9 @@ pub fn prepare_report(
     let mut jobs = Vec::with_capacity(files.len());
     for path in files {
         let mut info = adapter.info(&path)?;
+        if let Some(p) = &opts.names_from_files {
+            info.whole_name = Some(name_from_file(p, &path)?);
+        }
         let is_amc = discover::is_amc(&path);
         if is_amc {
             if let Some(s) = &opts.skeleton {

@@ -341,6 +341,11 @@ pub struct ImportArgs {
     /// folder after adding files to it) [default: off: such a file fails the import].
     #[arg(long)]
     pub skip_existing: bool,
+    /// Name each take's whole-take motion from its file name, e.g. '{_}_{content}_{style}_{_}'
+    /// (`{word}` kept, `{_}` dropped, the kept fields joined by spaces; docs/usage.md)
+    /// [default: off: a take without labels is one unnamed motion].
+    #[arg(long, value_name = "PATTERN", value_parser = buyofu::ingest::file_names::NamePattern::parse)]
+    pub names_from_files: Option<buyofu::ingest::file_names::NamePattern>,
     /// Accept a frame count that differs from the header (use the frames present) [default: off].
     #[arg(long)]
     pub lenient: bool,

@@ -41,6 +41,7 @@ pub fn run(db: &Path, a: ImportArgs) -> anyhow::Result<()> {
     }
     opts.skip_bad = a.skip_bad;
     opts.skip_existing = a.skip_existing;
+    opts.names_from_files = a.names_from_files.clone();
     opts.format = a.format.into();
     opts.sensor_map = a.sensor_map.clone();
     if opts.format == ingest::InputFormat::Sensors {
