@@ -63,6 +63,7 @@ fn engine_err(e: EngineError) -> PyErr {
     match &e {
         EngineError::Store(_) => StoreError_::new_err(e.to_string()),
         EngineError::Param { .. }
+        | EngineError::Label { .. }
         | EngineError::UnknownCollection { .. }
         | EngineError::Rank(_)
         | EngineError::Features(_)

@@ -289,7 +289,7 @@ pub fn source_take(t: &crate::store::TakeRecord) -> Result<Take, EngineError> {
             let asf = read_asf(Path::new(sk), &read)?;
             read_amc(Path::new(&t.source_path), &asf, &read)?
         }
-        SourceFormat::Gltf => gltf_source(t, &read).map_err(src_err)?,
+        SourceFormat::Gltf => gltf_source(t, &read)?,
         other @ SourceFormat::Sensors => {
             return Err(EngineError::File {
                 file: t.source_path.clone(),

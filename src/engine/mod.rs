@@ -9,6 +9,7 @@
 mod catalogue;
 pub mod export;
 pub mod frames;
+pub mod labels;
 pub mod like;
 pub mod listing;
 pub mod maintenance;
@@ -131,6 +132,18 @@ pub enum EngineError {
         #[source]
         source: crate::features::FeatureError,
     },
+    /// A label's field is out of its limits (nothing was stored).
+    #[error("label `{field}`: {message}")]
+    Label {
+        /// The field: `take`, `start_frame`, `end_frame`, `name` or `part`.
+        field: &'static str,
+        /// What it must be.
+        message: String,
+    },
+    /// The write contradicts what is stored (a duplicate label, a candidate
+    /// edited as a label); nothing was stored.
+    #[error("{0}")]
+    Conflict(String),
     /// A file is not what the command needs (no cause beyond this).
     #[error("{file}: {message}")]
     File {

@@ -92,6 +92,10 @@ pub enum Command {
     Motions(crate::cmd_words::MotionsArgs),
     /// User synonyms stored in the database (`buyofu synonyms set FILE.toml`).
     Synonyms(crate::cmd_words::SynonymsArgs),
+    /// Name a span of a take (`label TAKE START END NAME`) or delete a label (`label --remove MOTION`); one transaction.
+    Label(crate::cmd_label::LabelArgs),
+    /// Labels as a file: `labels export FILE.tsv` writes them in the `import --labels` format.
+    Labels(crate::cmd_label::LabelsArgs),
     /// Print a ready-to-edit body-map TOML for a BVH file (the mapper's guesses, unplaced points marked).
     BodyMap(crate::cmd_body_map::BodyMapArgs),
     /// Serve a web page to search, watch and download motions, over an HTTP API (read-only, loopback by default).
@@ -116,6 +120,8 @@ impl Command {
             Command::Words(a) => a.json,
             Command::Motions(a) => a.json,
             Command::Serve(a) => a.json,
+            Command::Label(a) => a.json,
+            Command::Labels(_) => false,
             Command::Synth(_)
             | Command::Demo(_)
             | Command::SensorsSim(_)
@@ -347,6 +353,11 @@ pub struct ImportArgs {
     /// folder after adding files to it) [default: off: such a file fails the import].
     #[arg(long)]
     pub skip_existing: bool,
+    /// Name each take's whole-take motion from its file name, e.g. '{_}_{content}_{style}_{_}'
+    /// (`{word}` kept, `{_}` dropped, the kept fields joined by spaces; docs/usage.md)
+    /// [default: off: a take without labels is one unnamed motion].
+    #[arg(long, value_name = "PATTERN", value_parser = buyofu::ingest::file_names::NamePattern::parse)]
+    pub names_from_files: Option<buyofu::ingest::file_names::NamePattern>,
     /// Accept a frame count that differs from the header (use the frames present) [default: off].
     #[arg(long)]
     pub lenient: bool,
