@@ -19,6 +19,7 @@ use std::path::Path;
 use glam::{DQuat, DVec3};
 
 use super::asf::{AsfSkeleton, Dof, JointSource};
+use super::limits::{SAMPLE_BYTES, reserve_capped};
 use super::{FormatError, ReadOptions, axis_quat, check_size, read_file_limited};
 use crate::formats::text::Lexer;
 use crate::skeleton::{Motion, SourceFormat, Take};
@@ -38,6 +39,19 @@ fn dof_rotation(dofs: &[Dof], values: &[f64], scale: f64) -> DQuat {
         }
     }
     q
+}
+
+/// The lines holding one unsigned integer and nothing else: the frame
+/// numbers, so the most frames the bytes can make.
+fn count_frame_lines(bytes: &[u8]) -> usize {
+    bytes
+        .split(|&b| b == b'\n')
+        .filter(|l| {
+            let t = l.trim_ascii();
+            let t = t.strip_prefix(b"+").unwrap_or(t);
+            !t.is_empty() && t.iter().all(u8::is_ascii_digit)
+        })
+        .count()
 }
 
 /// Parses AMC bytes; `file` names the source in errors.
@@ -103,8 +117,26 @@ pub fn parse_amc(
         lx.skip_line();
     }
 
-    let mut rotations: Vec<DQuat> = Vec::new();
-    let mut translations: Vec<DVec3> = Vec::new();
+    let input_bytes = bytes.len() as u64;
+    let budget_samples = (lim.memory_budget(input_bytes) / SAMPLE_BYTES) as usize;
+    // A frame may be a bare frame number (its bones keep their values), so
+    // few bytes can make many frames: the frames the file's frame-number
+    // lines would make are checked against the budget before any is stored,
+    // and reserved once.
+    let frames = count_frame_lines(lx.rest());
+    lim.check_memory(
+        file,
+        lx.pos(),
+        input_bytes,
+        (frames as u64).saturating_mul(n_joints as u64) * SAMPLE_BYTES,
+        &format!("{frames} frames of {n_joints} joints"),
+    )?;
+    let cap = frames
+        .min(lim.max_frames)
+        .saturating_mul(n_joints)
+        .min(budget_samples);
+    let mut rotations: Vec<DQuat> = Vec::with_capacity(cap);
+    let mut translations: Vec<DVec3> = Vec::with_capacity(cap);
     let mut n_frames = 0usize;
     let mut last_frame: Option<u64> = None;
     let mut seen = vec![false; dofs_of.len()];
@@ -166,6 +198,16 @@ pub fn parse_amc(
                     ((n_frames + 1) * n_joints) as u64,
                 ));
             }
+            let frames = n_frames as u64 + 1;
+            lim.check_memory(
+                file,
+                t.pos,
+                input_bytes,
+                frames.saturating_mul(n_joints as u64) * SAMPLE_BYTES,
+                &format!("{frames} frames of {n_joints} joints"),
+            )?;
+            reserve_capped(&mut rotations, n_joints, budget_samples);
+            reserve_capped(&mut translations, n_joints, budget_samples);
             last_frame = Some(num);
             seen.iter_mut().for_each(|s| *s = false);
             continue;

@@ -27,6 +27,7 @@ use std::path::Path;
 
 use glam::{DQuat, DVec3};
 
+use super::limits::{SAMPLE_BYTES, reserve_capped};
 use super::text::{Lexer, Token};
 use super::{FormatError, Pos, ReadOptions, axis_quat, check_size, read_file_limited};
 use crate::skeleton::{Joint, Motion, Skeleton, SourceFormat, Take};
@@ -56,7 +57,8 @@ pub fn parse_bvh(bytes: &[u8], file: &str, opts: &ReadOptions) -> Result<Take, F
     check_size(bytes, file, &opts.limits)?;
     let mut lx = Lexer::new(bytes, file, opts.limits.max_token_len);
     let (skeleton, defs) = parse_hierarchy(&mut lx, opts)?;
-    let (motion, fps, warnings) = parse_motion(&mut lx, &skeleton, &defs, opts)?;
+    let input = bytes.len() as u64;
+    let (motion, fps, warnings) = parse_motion(&mut lx, &skeleton, &defs, opts, input)?;
     Ok(Take {
         skeleton,
         motion,
@@ -295,6 +297,7 @@ fn parse_motion(
     skel: &Skeleton,
     defs: &[JointDef],
     opts: &ReadOptions,
+    input_bytes: u64,
 ) -> Result<(Motion, f64, Vec<String>), FormatError> {
     let lim = &opts.limits;
     let file = lx.file();
@@ -317,6 +320,9 @@ fn parse_motion(
     if samples > lim.max_samples as u64 {
         return Err(lx.limit(ft.pos, "max_samples", lim.max_samples, samples));
     }
+    let frames_memory = |frames: u64| frames.saturating_mul(n_joints as u64) * SAMPLE_BYTES;
+    let what = |frames: u64| format!("{frames} frames of {n_joints} joints");
+    let budget_samples = (lim.memory_budget(input_bytes) / SAMPLE_BYTES) as usize;
     let declared = declared as usize;
     let tt = labelled(lx, &["Frame", "Time"])?;
     let frame_time = lx.number(&tt, "frame time in seconds")?;
@@ -338,12 +344,24 @@ fn parse_motion(
     lx.expect_line_end("the frame time")?;
 
     let n_values: usize = defs.iter().map(|d| d.channels.len()).sum();
-    // Never reserve from the claim beyond what the bytes left could hold
-    // (each value needs at least two bytes), nor more samples than bytes left
-    // (joints without channels cost memory but no bytes).
-    let cap = declared
-        .min(lx.remaining() / (2 * n_values.max(1)) + 1)
-        .min(lx.remaining() / n_joints.max(1) + 1);
+    // The frames the rows present would make (the declared count at most,
+    // unless lenient) are checked against the memory budget before any is
+    // stored, and reserved once: never from the claim alone (a claim beyond
+    // the rows present is a cut-short file, said so), never past the budget.
+    let rows = lx.count_filled_lines();
+    let present = if opts.lenient {
+        rows
+    } else {
+        rows.min(declared)
+    };
+    lim.check_memory(
+        file,
+        ft.pos,
+        input_bytes,
+        frames_memory(present as u64),
+        &what(present as u64),
+    )?;
+    let cap = present.min(budget_samples / n_joints.max(1));
     let mut rotations: Vec<DQuat> = Vec::with_capacity(cap * n_joints);
     let mut translations: Vec<DVec3> = Vec::with_capacity(cap * n_joints);
     let mut row = vec![0.0f64; n_values];
@@ -416,6 +434,16 @@ fn parse_motion(
                 ((n_frames + 1) * n_joints) as u64,
             ));
         }
+        let frames = n_frames as u64 + 1;
+        lim.check_memory(
+            file,
+            line_pos,
+            input_bytes,
+            frames_memory(frames),
+            &what(frames),
+        )?;
+        reserve_capped(&mut rotations, n_joints, budget_samples);
+        reserve_capped(&mut translations, n_joints, budget_samples);
         let mut v = row.iter();
         for (j, d) in skel.joints.iter().zip(defs) {
             let mut q = DQuat::IDENTITY;

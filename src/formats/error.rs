@@ -98,6 +98,29 @@ pub enum FormatError {
         /// The claimed or present amount.
         found: u64,
     },
+    /// The frames would need more memory than the input's budget (see
+    /// [`super::Limits::memory_budget`]); refused before they are allocated.
+    #[error(
+        "{file}: {pos}: {what} would need {need_bytes} bytes of memory, over the budget of {budget_bytes} bytes for a {input_bytes}-byte input ({per_input_byte} x its bytes + {base_bytes}; limits `memory_per_input_byte`, `memory_base_bytes`)"
+    )]
+    Budget {
+        /// The file.
+        file: String,
+        /// Where the claim or the frame that passes the budget is.
+        pos: Pos,
+        /// What the memory is for, e.g. "48000 frames of 4096 joints".
+        what: String,
+        /// Bytes the frames would need.
+        need_bytes: u64,
+        /// The budget, bytes.
+        budget_bytes: u64,
+        /// The input's size, bytes.
+        input_bytes: u64,
+        /// `Limits::memory_per_input_byte`.
+        per_input_byte: u64,
+        /// `Limits::memory_base_bytes`.
+        base_bytes: u64,
+    },
     /// A name was used that is not defined (unknown bone or joint).
     #[error("{file}: {pos}: expected {expected}, found unknown {kind} `{name}`")]
     Unknown {
@@ -169,6 +192,7 @@ impl FormatError {
             | FormatError::ValueCount { file, pos, .. }
             | FormatError::FrameCount { file, pos, .. }
             | FormatError::Limit { file, pos, .. }
+            | FormatError::Budget { file, pos, .. }
             | FormatError::Unknown { file, pos, .. }
             | FormatError::Duplicate { file, pos, .. }
             | FormatError::Invalid { file, pos, .. }

@@ -3,6 +3,17 @@
 //! Header claims (`Frames: 999999999`, huge joint counts) are checked against
 //! these before anything is allocated, and buffers are never reserved from a
 //! claim beyond what the remaining bytes of the file could possibly hold.
+//!
+//! Besides the counts, every reader keeps to a memory budget proportional to
+//! its input: the frames it builds may take at most
+//! [`Limits::memory_per_input_byte`] bytes per byte of the file plus
+//! [`Limits::memory_base_bytes`] (64 x the file + 64 MiB by default). A few
+//! bytes of text can claim many bytes of frames (a joint without channels
+//! costs no text but [`SAMPLE_BYTES`] a frame; an AMC frame may be a bare
+//! frame number; a sensor gap is interpolated), so the budget is checked
+//! before the frames are allocated, from what the frames would cost.
+
+use super::{FormatError, Pos};
 
 /// Upper bounds a reader enforces; exceeding one is a [`super::FormatError::Limit`]
 /// naming the field.
@@ -21,6 +32,52 @@ pub struct Limits {
     /// Most frame x joint samples in one take (each costs 56 bytes of memory).
     /// Guards against tiny files with many channel-less joints. Default 200,000,000.
     pub max_samples: usize,
+    /// Bytes of frame memory a reader may use per byte of its input. Default 64.
+    pub memory_per_input_byte: u64,
+    /// Bytes of frame memory a reader may use whatever its input's size. Default 64 MiB.
+    pub memory_base_bytes: u64,
+}
+
+/// Memory of one joint in one frame of a [`crate::skeleton::Motion`]: a
+/// rotation (`DQuat`, 32 bytes) and a translation (`DVec3`, 24 bytes).
+pub const SAMPLE_BYTES: u64 =
+    (std::mem::size_of::<glam::DQuat>() + std::mem::size_of::<glam::DVec3>()) as u64;
+
+impl Limits {
+    /// Bytes of frame memory a reader may use for an input of `input_bytes`
+    /// bytes: `memory_per_input_byte x input_bytes + memory_base_bytes`.
+    pub fn memory_budget(&self, input_bytes: u64) -> u64 {
+        input_bytes
+            .saturating_mul(self.memory_per_input_byte)
+            .saturating_add(self.memory_base_bytes)
+    }
+
+    /// Refuses `need_bytes` of frame memory beyond the budget of an input of
+    /// `input_bytes` bytes: a [`FormatError::Budget`] naming the file, `pos`
+    /// and `what` the memory is for.
+    pub(crate) fn check_memory(
+        &self,
+        file: &str,
+        pos: Pos,
+        input_bytes: u64,
+        need_bytes: u64,
+        what: &str,
+    ) -> Result<(), FormatError> {
+        let budget = self.memory_budget(input_bytes);
+        if need_bytes <= budget {
+            return Ok(());
+        }
+        Err(FormatError::Budget {
+            file: file.to_string(),
+            pos,
+            what: what.to_string(),
+            need_bytes,
+            budget_bytes: budget,
+            input_bytes,
+            per_input_byte: self.memory_per_input_byte,
+            base_bytes: self.memory_base_bytes,
+        })
+    }
 }
 
 impl Default for Limits {
@@ -32,6 +89,24 @@ impl Default for Limits {
             max_file_bytes: 2 * 1024 * 1024 * 1024,
             max_token_len: 4096,
             max_samples: 200_000_000,
+            memory_per_input_byte: 64,
+            memory_base_bytes: 64 << 20,
         }
     }
+}
+
+/// Makes room for `more` elements in `v` without letting its capacity pass
+/// `max_len` (the budget in elements): growth doubles as `Vec` does, but is
+/// capped, so a reader that grows its frames never holds more than its budget.
+pub(crate) fn reserve_capped<T>(v: &mut Vec<T>, more: usize, max_len: usize) {
+    let need = v.len().saturating_add(more);
+    if need <= v.capacity() {
+        return;
+    }
+    let target = v
+        .capacity()
+        .saturating_mul(2)
+        .max(need)
+        .min(max_len.max(need));
+    v.reserve_exact(target - v.len());
 }

@@ -35,6 +35,7 @@
 //! Sensor names are the 15 segment names (ASCII case-insensitive), or names that
 //! a [`SensorMap`] renames onto them.
 
+use super::limits::{SAMPLE_BYTES, reserve_capped};
 use super::text::{Lexer, Token};
 use super::{FormatError, Pos, ReadOptions};
 use glam::{DQuat, DVec3};
@@ -47,6 +48,10 @@ pub const MAX_GAP_FRAMES: u64 = 100;
 
 /// Number of sensors (segments).
 pub const N_SEGMENTS: usize = 15;
+
+/// Memory of one frame of a [`SensorTake`]: a position and an orientation per
+/// sensor and the `interpolated` flag, bytes.
+const FRAME_BYTES: u64 = N_SEGMENTS as u64 * SAMPLE_BYTES + 1;
 
 /// The body segments that carry one sensor each (the paper's 15).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -506,6 +511,27 @@ fn split_row(rest: &[u8], pos: Pos, max_token_len: usize) -> Option<([Token<'_>;
     (n == 8).then_some((toks, i))
 }
 
+/// Frames from the first row's frame number to the last row's, both
+/// included (0 when either is not a number or they are out of order): the
+/// frames the rows make once gaps are filled.
+fn frame_span(rest: &[u8]) -> usize {
+    let number = |l: &&[u8]| {
+        let t = l.trim_ascii_start();
+        let end = t
+            .iter()
+            .position(u8::is_ascii_whitespace)
+            .unwrap_or(t.len());
+        (!t.is_empty() && t[0] != b'#').then(|| super::text::parse_u64(&t[..end]))
+    };
+    let lines = rest.split(|&b| b == b'\n');
+    let first = lines.clone().find_map(|l| number(&l)).flatten();
+    let last = lines.rev().find_map(|l| number(&l)).flatten();
+    match (first, last) {
+        (Some(a), Some(b)) if b >= a => usize::try_from(b - a + 1).unwrap_or(usize::MAX),
+        _ => 0,
+    }
+}
+
 /// One frame being collected.
 struct FrameRows {
     number: u64,
@@ -537,10 +563,55 @@ pub fn parse_sensors(
     // Room for the frames the file's size allows at about 64 bytes a row (the
     // writer's rows are 60-75), so the pose arrays are not regrown; from the
     // bytes actually read, never from a header's claim.
-    let room = (bytes.len() / (64 * N_SEGMENTS)).min(max_frames as usize);
-    take.positions.reserve(room * N_SEGMENTS);
-    take.orientations.reserve(room * N_SEGMENTS);
-    take.interpolated.reserve(room);
+    // Interpolated gaps cost frames but no text: room for the frames the
+    // first and last frame numbers span, within the memory budget, so that
+    // the pose arrays are not regrown.
+    let input_bytes = bytes.len() as u64;
+    let budget_frames = (limits.memory_budget(input_bytes) / FRAME_BYTES) as usize;
+    // (No more than the gaps between the frames the rows can make allow.)
+    let most_by_rows =
+        (lx.count_filled_lines() / N_SEGMENTS + 1).saturating_mul(MAX_GAP_FRAMES as usize + 1);
+    let span = frame_span(lx.rest()).min(most_by_rows);
+    limits.check_memory(
+        file,
+        lx.pos(),
+        input_bytes,
+        (span as u64).saturating_mul(FRAME_BYTES),
+        &format!("{span} frames of {N_SEGMENTS} sensors (the first to the last frame number)"),
+    )?;
+    let room = (bytes.len() / (64 * N_SEGMENTS))
+        .max(span)
+        .min(max_frames as usize)
+        .min(budget_frames);
+    take.positions.reserve_exact(room * N_SEGMENTS);
+    take.orientations.reserve_exact(room * N_SEGMENTS);
+    take.interpolated.reserve_exact(room);
+
+    // The frames' memory is checked against the input's budget before
+    // `more` frames are stored.
+    let check_frames =
+        |take: &mut SensorTake, more: usize, pos: Pos, lx: &Lexer<'_>| -> Result<(), FormatError> {
+            let frames = take.n_frames.saturating_add(more) as u64;
+            limits.check_memory(
+                lx.file(),
+                pos,
+                input_bytes,
+                frames.saturating_mul(FRAME_BYTES),
+                &format!("{frames} frames of {N_SEGMENTS} sensors"),
+            )?;
+            reserve_capped(
+                &mut take.positions,
+                more * N_SEGMENTS,
+                budget_frames * N_SEGMENTS,
+            );
+            reserve_capped(
+                &mut take.orientations,
+                more * N_SEGMENTS,
+                budget_frames * N_SEGMENTS,
+            );
+            reserve_capped(&mut take.interpolated, more, budget_frames);
+            Ok(())
+        };
 
     // Appends a complete frame (filling any gap before it).
     let push_frame = |take: &mut SensorTake,
@@ -572,6 +643,7 @@ pub fn parse_sensors(
         let poses: [(DVec3, DQuat); N_SEGMENTS] =
             std::array::from_fn(|s| fr.poses[s].unwrap_or((DVec3::ZERO, DQuat::IDENTITY)));
         if take.n_frames == 0 {
+            check_frames(take, 1, fr.pos, lx)?;
             take.first_frame = fr.number;
         } else {
             let prev = take.first_frame + take.n_frames as u64 - 1;
@@ -589,6 +661,7 @@ pub fn parse_sensors(
             if span > max_frames {
                 return Err(lx.limit(fr.pos, "max_frames", max_frames as usize, span));
             }
+            check_frames(take, gap as usize + 1, fr.pos, lx)?;
             let base = (take.n_frames - 1) * N_SEGMENTS;
             for g in 1..=gap {
                 let t = g as f64 / (gap + 1) as f64;

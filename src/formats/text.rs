@@ -112,6 +112,16 @@ impl<'a> Lexer<'a> {
         }
     }
 
+    /// The lines left that hold anything but whitespace (one scan, nothing
+    /// consumed): a bound on the rows a reader can still find, known before
+    /// any is stored.
+    pub fn count_filled_lines(&self) -> usize {
+        self.rest()
+            .split(|&b| b == b'\n')
+            .filter(|l| l.iter().any(|&b| !is_space(b)))
+            .count()
+    }
+
     /// Skips all whitespace including line ends.
     pub fn skip_space(&mut self) {
         while let Some(&b) = self.bytes.get(self.i) {
