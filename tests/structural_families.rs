@@ -92,3 +92,75 @@ fn non_human_skeletons_are_refused_naming_the_chain() {
         assert!(msg.contains("body-map"), "{name}: {msg}");
     }
 }
+
+/// A BVH of a root with `n` sibling joints spread over a sphere (each a
+/// plausible limb: same length, many pairs mirrored and rising), 60 frames.
+fn flat_siblings(n: usize) -> Take {
+    let mut s = String::from(
+        "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n",
+    );
+    for k in 0..n {
+        // A spiral over the unit sphere.
+        let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+        let a = k as f64 * 2.399_963;
+        let r = (1.0 - z * z).sqrt();
+        let (x, y) = (r * a.cos(), r * a.sin());
+        s.push_str(&format!(
+            "JOINT j{k}\n{{\nOFFSET {:.4} {:.4} {:.4}\nCHANNELS 0\n}}\n",
+            40.0 * x,
+            40.0 * y,
+            40.0 * z
+        ));
+    }
+    s.push_str("}\nMOTION\nFrames: 60\nFrame Time: 0.01\n");
+    for f in 0..60 {
+        s.push_str(&format!("{} 0 0\n", f as f64 * 0.5));
+    }
+    parse_bvh(s.as_bytes(), "flat.bvh", &ReadOptions::default()).unwrap()
+}
+
+#[test]
+fn flat_skeleton_of_800_sibling_joints_is_mapped_or_refused_in_under_a_second() {
+    let mut times = Vec::new();
+    for n in [100, 200, 400, 800, 3200] {
+        let take = flat_siblings(n);
+        let t0 = std::time::Instant::now();
+        let r = standardise(&take, &StandardiseParams::default(), None);
+        let s = t0.elapsed().as_secs_f64();
+        eprintln!(
+            "{n} siblings: {s:.3} s ({})",
+            if r.is_ok() { "mapped" } else { "refused" }
+        );
+        times.push((n, s));
+    }
+    let at = |n: usize| times.iter().find(|t| t.0 == n).map_or(0.0, |t| t.1);
+    assert!(at(800) < 1.0, "800 siblings: {:.3} s", at(800));
+    assert!(at(3200) < 4.0, "3200 siblings: {:.3} s", at(3200));
+}
+
+/// One chain of 4,000 joints (the deepest skeleton the readers allow) under a
+/// root: refused quickly, though the mapper's reach is O(n x depth).
+#[test]
+fn chain_of_4000_joints_is_refused_in_under_a_second() {
+    let mut s = String::from(
+        "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n",
+    );
+    for k in 0..4000 {
+        s.push_str(&format!("JOINT j{k}\n{{\nOFFSET 0 1 0\n"));
+    }
+    s.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
+    for _ in 0..4001 {
+        s.push_str("}\n");
+    }
+    s.push_str("MOTION\nFrames: 60\nFrame Time: 0.01\n");
+    for f in 0..60 {
+        s.push_str(&format!("{} 0 0\n", f as f64 * 0.5));
+    }
+    let take = parse_bvh(s.as_bytes(), "chain.bvh", &ReadOptions::default()).unwrap();
+    let t0 = std::time::Instant::now();
+    let r = standardise(&take, &StandardiseParams::default(), None);
+    let secs = t0.elapsed().as_secs_f64();
+    eprintln!("chain of 4,000: {secs:.3} s");
+    assert!(r.is_err());
+    assert!(secs < 1.0, "{secs:.3} s");
+}

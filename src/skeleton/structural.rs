@@ -93,13 +93,18 @@ impl<'a> Geo<'a> {
                 depth[i] = depth[pa] + 1;
             }
         }
+        // Each joint's farthest descendant: exact among the descendants at
+        // most REACH_LEVELS joints below it (every body's limbs, fingers
+        // included), then, for longer chains, the farthest of its children's
+        // farthest (one pass from the last joint up), so the cost is
+        // O(REACH_LEVELS x n) rather than O(n x depth).
         let mut far: Vec<usize> = (0..n).collect();
         let mut reach = vec![0.0f64; n];
         for d in 0..n {
             let mut a = sk.joints[d].parent;
-            let mut guard = 0;
+            let mut levels = 0;
             while let Some(ai) = a {
-                if ai >= n || guard > n {
+                if ai >= n || levels >= REACH_LEVELS {
                     break;
                 }
                 let r = (p[d] - p[ai]).length();
@@ -108,7 +113,16 @@ impl<'a> Geo<'a> {
                     far[ai] = d;
                 }
                 a = sk.joints[ai].parent.filter(|&x| x < ai);
-                guard += 1;
+                levels += 1;
+            }
+        }
+        for d in (0..n).rev() {
+            if let Some(pa) = sk.joints[d].parent.filter(|&x| x < d) {
+                let r = (p[far[d]] - p[pa]).length();
+                if r > reach[pa] {
+                    reach[pa] = r;
+                    far[pa] = far[d];
+                }
             }
         }
         // Path length of bones from the root, pose-invariant.
@@ -118,17 +132,16 @@ impl<'a> Geo<'a> {
                 cum[i] = cum[pa] + (p[i] - p[pa]).length();
             }
         }
+        // The deepest descendant is the one of greatest `cum`: children come
+        // after their parents, so one pass from the last joint up gives it.
+        // (Ties go to the lowest index, as a walk from the first joint would.)
         let mut deep: Vec<usize> = (0..n).collect();
-        let mut deep_len = vec![0.0f64; n];
-        for d in 0..n {
-            let mut a = sk.joints[d].parent.filter(|&x| x < d);
-            while let Some(ai) = a {
-                let l = cum[d] - cum[ai];
-                if l > deep_len[ai] {
-                    deep_len[ai] = l;
-                    deep[ai] = d;
+        for d in (0..n).rev() {
+            if let Some(pa) = sk.joints[d].parent.filter(|&x| x < d) {
+                let (a, b) = (deep[pa], deep[d]);
+                if cum[b] > cum[a] || (cum[b] == cum[a] && b < a && a != pa) {
+                    deep[pa] = b;
                 }
-                a = sk.joints[ai].parent.filter(|&x| x < ai);
             }
         }
         // The body's size: the reach from its first branching joint, not from
@@ -298,6 +311,15 @@ fn parse_arm(g: &Geo<'_>, hub: usize, child: usize, leg: f64) -> Result<Arm, Str
         .copied()
         .filter(|&j| !names::is_helper(g.name(j)) && !names::is_finger(g.name(j)))
         .collect();
+    if usable.len() > MAX_ARM_JOINTS {
+        return Err(err(
+            "arm",
+            format!(
+                "{} joints along the chain, more than an arm's {MAX_ARM_JOINTS}",
+                usable.len()
+            ),
+        ));
+    }
     let (upper, fore) = (0.362 * leg, 0.323 * leg);
     let mut best: Option<(f64, usize, usize, usize)> = None;
     for a in 0..usable.len() {
@@ -364,13 +386,51 @@ fn side_votes(g: &Geo<'_>, chains: &[&[usize]]) -> i32 {
     v
 }
 
+/// Most joints the mapper takes: the readers' joint limit
+/// ([`crate::formats::Limits::max_joints`], End Sites included, times two for
+/// the ASF's End Sites). Its cost is O(n log n) in joints: each joint's
+/// reach looks at most [`REACH_LEVELS`] levels down, each hub compares at
+/// most [`MAX_BRANCHES`] branches, at most [`MAX_HUBS`] hubs are tried.
+pub const MAX_JOINTS: usize = 8192;
+
+/// Levels below a joint among which its farthest descendant is found
+/// exactly (see [`Geo::new`]); deeper chains than any body's.
+const REACH_LEVELS: usize = 64;
+
+/// Most branches of one joint compared as legs, spine or arms: those of the
+/// longest reach. A body's limbs are the longest chains at its hubs; without
+/// the cap a joint with n children costs n³ comparisons.
+const MAX_BRANCHES: usize = 16;
+
+/// Most joints with three long branches tried as the pelvis (nearest the
+/// root first).
+const MAX_HUBS: usize = 64;
+
+/// Most distinct joints along one arm chain: more is no arm (an arm is a
+/// clavicle, shoulder, elbow, wrist, twist joints and a finger chain), and the
+/// shoulder-elbow-wrist fit is cubic in them.
+const MAX_ARM_JOINTS: usize = 64;
+
+/// Keeps the `keep` entries of `v` (joint indices in increasing order) of
+/// greatest `key` (ties to the lower index), still in increasing order, so
+/// that the pairs are compared in the same order with or without the cap.
+fn longest_first(v: &mut Vec<usize>, keep: usize, key: impl Fn(usize) -> f64) {
+    if v.len() <= keep {
+        return;
+    }
+    v.sort_by(|&a, &b| key(b).total_cmp(&key(a)).then(a.cmp(&b)));
+    v.truncate(keep);
+    v.sort_unstable();
+}
+
 /// Finds the legs' hub, the two leg children and "up" (file axes).
 fn find_legs(g: &Geo<'_>) -> Result<(usize, usize, usize, DVec3, usize), StructuralError> {
     let extent = g.extent;
     let mut order: Vec<usize> = (0..g.sk.joints.len()).collect();
     order.sort_by_key(|&j| g.depth[j]);
+    let mut hubs_tried = 0;
     for &j in &order {
-        let sig: Vec<usize> = g.kids[j]
+        let mut sig: Vec<usize> = g.kids[j]
             .iter()
             .copied()
             .filter(|&c| g.chain_reach(j, c) > 0.2 * extent)
@@ -378,6 +438,13 @@ fn find_legs(g: &Geo<'_>) -> Result<(usize, usize, usize, DVec3, usize), Structu
         if sig.len() < 3 {
             continue;
         }
+        hubs_tried += 1;
+        if hubs_tried > MAX_HUBS {
+            break;
+        }
+        longest_first(&mut sig, MAX_BRANCHES, |c| g.chain_reach(j, c));
+        // Each branch's joints, once per hub rather than once per pair.
+        let below: Vec<Vec<usize>> = sig.iter().map(|&s| g.descendants(s)).collect();
         let mut best: Option<(f64, usize, usize, DVec3, usize)> = None;
         for (x, &a) in sig.iter().enumerate() {
             for &b in &sig[x + 1..] {
@@ -395,11 +462,12 @@ fn find_legs(g: &Geo<'_>) -> Result<(usize, usize, usize, DVec3, usize), Structu
                 let spine = sig
                     .iter()
                     .copied()
-                    .filter(|&s| s != a && s != b)
-                    .map(|s| {
-                        let top = g
-                            .descendants(s)
-                            .into_iter()
+                    .zip(&below)
+                    .filter(|&(s, _)| s != a && s != b)
+                    .map(|(s, joints)| {
+                        let top = joints
+                            .iter()
+                            .copied()
                             .max_by(|&u, &v| {
                                 (g.p[u] - g.p[j])
                                     .dot(up)
@@ -444,6 +512,12 @@ pub fn map_posed(
     orientations: Vec<DQuat>,
 ) -> Result<[PointSource; N_POINTS], StructuralError> {
     let n = sk.joints.len();
+    if n > MAX_JOINTS {
+        return Err(err(
+            "skeleton",
+            format!("{n} joints, more than the mapper's limit of {MAX_JOINTS}"),
+        ));
+    }
     if n < 12 {
         return Err(err(
             "skeleton",
@@ -498,22 +572,21 @@ pub fn map_posed(
         if arms.is_none() {
             // Arms compared by their length along the bones, so that arms
             // bent differently (a run's swing) still pair up.
-            let sig: Vec<usize> = kids
+            let mut sig: Vec<usize> = kids
                 .iter()
                 .copied()
                 .filter(|&c| g.chain_length(q, c) > 0.4 * leg)
                 .collect();
+            longest_first(&mut sig, MAX_BRANCHES, |c| g.chain_length(q, c));
+            let sides: Vec<f64> = sig.iter().map(|&c| side_of_chain(q, c)).collect();
             let mut best: Option<(f64, usize, usize)> = None;
-            for &a in &sig {
-                for &b in &sig {
+            for (&a, &sa) in sig.iter().zip(&sides) {
+                for (&b, &sb) in sig.iter().zip(&sides) {
                     let (ra, rb) = (g.chain_length(q, a), g.chain_length(q, b));
                     if a == b || ra.max(rb) > 1.3 * ra.min(rb) {
                         continue;
                     }
-                    if side_of_chain(q, a) > 0.0
-                        && side_of_chain(q, b) < 0.0
-                        && best.is_none_or(|x| ra.min(rb) > x.0)
-                    {
+                    if sa > 0.0 && sb < 0.0 && best.is_none_or(|x| ra.min(rb) > x.0) {
                         best = Some((ra.min(rb), a, b));
                     }
                 }
