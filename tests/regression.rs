@@ -24,6 +24,23 @@ fn code(o: &Output) -> i32 {
     o.status.code().unwrap_or(-1)
 }
 
+/// A temporary folder and its `data` folder holding one 30-frame take
+/// (`take_000.bvh`).
+fn folder_of_one_take() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    write_takes(&data, 1, 30);
+    (dir, data)
+}
+
+/// Makes a FIFO at `path`; false where `mkfifo` is missing or fails.
+fn mkfifo(path: &Path) -> bool {
+    std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
 /// Moves the WAL into the main file and empties it.
 fn checkpoint(db: &Path) {
     let c = rusqlite::Connection::open(db).unwrap();
@@ -261,15 +278,9 @@ fn symlink_loops_import_each_real_file_once() {
 /// /dev/zero was read without bound. Non-regular files are skipped with a note.
 #[test]
 fn fifos_and_devices_are_skipped_not_read() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("data");
-    write_takes(&data, 1, 30);
+    let (dir, data) = folder_of_one_take();
     let fifo = data.join("x.bvh");
-    let ok = std::process::Command::new("mkfifo")
-        .arg(&fifo)
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
+    let ok = mkfifo(&fifo);
     std::os::unix::fs::symlink("/dev/zero", data.join("zero.bvh")).unwrap();
     let db = dir.path().join("t.db");
     let (err, v) = import_within_a_minute(&db, &data);
@@ -751,8 +762,7 @@ fn export_force_never_replaces_a_link_or_a_special_file() {
     assert!(kind(&link).is_symlink());
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
     let fifo = dir.path().join("pipe.bvh");
-    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
-    if made.is_ok_and(|s| s.success()) {
+    if mkfifo(&fifo) {
         let err = cli(&db, &["export", "1", fifo.to_str().unwrap(), "--force"]).fails(1);
         assert!(err.contains("not a regular file"), "{err}");
         use std::os::unix::fs::FileTypeExt;
@@ -810,4 +820,64 @@ fn sensors_sim_and_eval_json_never_replace_the_database() {
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
     sim(&out, true).ok();
     assert_ne!(std::fs::read_to_string(&out).unwrap(), "keep me");
+}
+
+/// `--labels`, `--body-map`, `--sensor-map` and `synonyms set` read
+/// `/dev/zero` until out of memory, and a FIFO as `--labels` or `--db`
+/// blocked forever: side inputs and the database must be regular files,
+/// refused at once naming the file otherwise.
+#[test]
+fn side_inputs_and_db_given_as_dev_zero_or_a_fifo_are_refused_at_once() {
+    let (dir, data) = folder_of_one_take();
+    let take = data.join("take_000.bvh");
+    let take = take.to_str().unwrap();
+    let db = dir.path().join("t.db");
+    let fifo = dir.path().join("pipe");
+    let have_fifo = mkfifo(&fifo);
+    let fifo = fifo.to_str().unwrap();
+    let tsv = dir.path().join("s.tsv");
+    std::fs::write(&tsv, "# buyofu sensors 1\n").unwrap();
+    let tsv = tsv.to_str().unwrap();
+    let mut cases: Vec<Vec<&str>> = vec![
+        vec!["import", "--labels", "/dev/zero", take],
+        vec!["import", "--body-map", "/dev/zero", take],
+        vec![
+            "import",
+            "--format",
+            "sensors",
+            "--sensor-map",
+            "/dev/zero",
+            tsv,
+        ],
+    ];
+    if have_fifo {
+        cases.push(vec!["import", "--labels", fifo, take]);
+    }
+    for args in &cases {
+        let err = cli(&db, args)
+            .run_with_deadline(30)
+            .unwrap_or_else(|| panic!("{args:?} blocked"))
+            .fails(1);
+        assert!(err.contains("not a regular file"), "{args:?}: {err}");
+    }
+    cli(&db, &["import", take]).ok();
+    let err = cli(&db, &["synonyms", "set", "/dev/zero"])
+        .run_with_deadline(30)
+        .expect("synonyms set blocked")
+        .fails(1);
+    assert!(
+        err.contains("/dev/zero") && err.contains("not a regular file"),
+        "{err}"
+    );
+    if have_fifo {
+        for args in [vec!["list"], vec!["import", take]] {
+            let err = Cli::new()
+                .db(fifo)
+                .args(&args)
+                .run_with_deadline(30)
+                .unwrap_or_else(|| panic!("--db FIFO {args:?} blocked"))
+                .fails(1);
+            assert!(err.contains("not a regular file"), "{args:?}: {err}");
+        }
+    }
 }

@@ -210,7 +210,7 @@ impl Adapter {
 
 fn read_bandai_index(path: &Path) -> Result<BTreeMap<String, String>, IngestError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| IngestError::Io {
+    let text = super::side_file::read_side_text(path).map_err(|e| IngestError::Io {
         file: file.clone(),
         source: e,
     })?;
@@ -235,7 +235,7 @@ fn read_bandai_index(path: &Path) -> Result<BTreeMap<String, String>, IngestErro
 
 fn read_mocap6_segments(path: &Path) -> Result<Labels, IngestError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| IngestError::Io {
+    let text = super::side_file::read_side_text(path).map_err(|e| IngestError::Io {
         file: file.clone(),
         source: e,
     })?;

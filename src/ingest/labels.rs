@@ -111,7 +111,7 @@ impl Labels {
     /// Reads a labels file.
     pub fn read(path: &Path) -> Result<Labels, LabelsError> {
         let file = path.display().to_string();
-        let text = std::fs::read(path).map_err(|e| LabelsError {
+        let text = super::side_file::read_side_bytes(path).map_err(|e| LabelsError {
             file: file.clone(),
             line: 0,
             message: format!("cannot read: {e}"),

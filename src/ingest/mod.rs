@@ -5,6 +5,7 @@ pub mod datasets;
 pub mod discover;
 pub mod labels;
 pub mod sensors;
+pub mod side_file;
 
 use crate::features::{FeatureParams, Part};
 use crate::formats::{FormatError, ReadOptions};
@@ -365,7 +366,7 @@ pub fn prepare_report(
     }
     let body_map_text = match &opts.body_map {
         Some(p) => Some((
-            std::fs::read_to_string(p).map_err(|e| IngestError::Io {
+            side_file::read_side_text(p).map_err(|e| IngestError::Io {
                 file: p.display().to_string(),
                 source: e,
             })?,

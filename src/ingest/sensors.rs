@@ -74,7 +74,7 @@ pub fn load_sensor_map(opts: &ImportOptions) -> Result<SensorMap, IngestError> {
         None => Ok(SensorMap::default()),
         Some(p) => {
             let file = p.display().to_string();
-            let text = std::fs::read_to_string(p).map_err(|e| IngestError::Io {
+            let text = super::side_file::read_side_text(p).map_err(|e| IngestError::Io {
                 file: file.clone(),
                 source: e,
             })?;

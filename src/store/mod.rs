@@ -109,6 +109,16 @@ impl Store {
                 path: path.to_path_buf(),
             });
         }
+        // SQLite opening a FIFO blocks until a writer appears, and a device
+        // is no database: refused from the metadata, before any open.
+        if let Ok(meta) = std::fs::metadata(path)
+            && !meta.is_file()
+        {
+            return Err(StoreError::Schema {
+                path: path.to_path_buf(),
+                message: "not a regular file (a FIFO, device, socket or folder); a database is a regular file".into(),
+            });
+        }
         let conn = match mode {
             OpenMode::ReadOnly => Self::open_read_only(path)?,
             _ => Connection::open_with_flags(

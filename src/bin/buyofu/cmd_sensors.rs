@@ -175,8 +175,8 @@ pub fn joints(db: &Path, a: JointsArgs) -> anyhow::Result<()> {
     let map = match &a.sensor_map {
         None => SensorMap::default(),
         Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text = buyofu::ingest::side_file::read_side_text(p)
+                .with_context(|| format!("reading {}", p.display()))?;
             SensorMap::from_toml(&text, &p.display().to_string()).map_err(anyhow::Error::msg)?
         }
     };

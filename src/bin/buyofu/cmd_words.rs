@@ -169,7 +169,7 @@ pub fn synonyms(db: &Path, a: SynonymsArgs) -> anyhow::Result<()> {
     let mut store = Store::open_with(db, buyofu::store::OpenMode::Existing)?;
     match a.action {
         SynonymsAction::Set { file } => {
-            let text = std::fs::read_to_string(&file)
+            let text = buyofu::ingest::side_file::read_side_text(&file)
                 .with_context(|| format!("reading {}", file.display()))?;
             let s = Synonyms::from_toml(&text).with_context(|| file.display().to_string())?;
             store.set_synonyms(&s.pairs())?;
