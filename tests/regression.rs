@@ -881,3 +881,86 @@ fn side_inputs_and_db_given_as_dev_zero_or_a_fifo_are_refused_at_once() {
         }
     }
 }
+
+/// A hard link is another name for the same file: it was imported twice.
+#[test]
+fn a_folder_with_a_hard_link_to_a_take_imports_it_once() {
+    let (dir, data) = folder_of_one_take();
+    std::fs::hard_link(data.join("take_000.bvh"), data.join("again.bvh")).unwrap();
+    let db = dir.path().join("t.db");
+    let (err, v) = import_within_a_minute(&db, &data);
+    assert_eq!(v["takes_added"], 1, "{v}");
+    let note = err.lines().find(|l| l.contains("again.bvh"));
+    assert!(note.is_some_and(|l| l.contains("hard link")), "{err}");
+}
+
+/// Labels naming a take by a stem that two imported files share labelled
+/// both silently: refused, naming both files and the label's line.
+#[test]
+fn a_label_stem_shared_by_two_files_is_refused_naming_both() {
+    let dir = tempfile::tempdir().unwrap();
+    write_takes(&dir.path().join("data/a"), 1, 30);
+    write_takes(&dir.path().join("data/b"), 1, 30);
+    let labels = dir.path().join("labels.tsv");
+    std::fs::write(&labels, "take_000\t0\t9\twhole\twalk\n").unwrap();
+    let db = dir.path().join("t.db");
+    let data = dir.path().join("data");
+    let err = cli(&db, &["import", "--labels"])
+        .arg(&labels)
+        .arg(&data)
+        .fails(1);
+    assert!(err.contains("labels.tsv:1"), "{err}");
+    assert!(
+        err.contains("a/take_000.bvh") && err.contains("b/take_000.bvh"),
+        "{err}"
+    );
+    // Named by path, the label is one take's.
+    let path = data.join("a/take_000.bvh");
+    std::fs::write(&labels, format!("{}\t0\t9\twhole\twalk\n", path.display())).unwrap();
+    cli(&db, &["import", "--labels"])
+        .arg(&labels)
+        .arg(&data)
+        .ok();
+}
+
+/// Garbage after a BVH's declared frames was accepted as "rows ignored";
+/// one or two extra rows (an exporter's rest pose) still are.
+#[test]
+fn a_bvh_with_garbage_after_its_frames_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("g.bvh");
+    let mut src = humanoid_bvh(10, 0.0);
+    for _ in 0..1000 {
+        src.push_str("garbage that is no frame\n");
+    }
+    std::fs::write(&p, &src).unwrap();
+    let db = dir.path().join("t.db");
+    let err = cli(&db, &["import"]).arg(&p).fails(1);
+    assert!(err.contains("g.bvh") && err.contains("`garbage`"), "{err}");
+    assert!(err.contains("--lenient"), "{err}");
+}
+
+/// A large file that is no BVH was read whole before failing on its first
+/// token: a sparse 1 GiB file is refused from its head, at once.
+#[test]
+fn a_1_gib_file_that_is_no_bvh_fails_on_its_first_token_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("big.bvh");
+    let mut f = std::fs::File::create(&p).unwrap();
+    std::io::Write::write_all(&mut f, b"GARBAGE\n").unwrap();
+    f.set_len(1 << 30).unwrap();
+    drop(f);
+    let db = dir.path().join("t.db");
+    let t0 = std::time::Instant::now();
+    let err = cli(&db, &["import"])
+        .arg(&p)
+        .run_with_deadline(60)
+        .expect("must not hang")
+        .fails(1);
+    let secs = t0.elapsed().as_secs_f64();
+    assert!(
+        err.contains("big.bvh: line 1, column 1: expected `HIERARCHY`"),
+        "{err}"
+    );
+    assert!(secs < 5.0, "{secs:.2} s");
+}

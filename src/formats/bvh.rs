@@ -16,9 +16,9 @@
 //!   others stay at the OFFSET. This holds for the root and for other joints.
 //! - End Sites become joints named `<parent>_end` with identity rotation and
 //!   their OFFSET as translation.
-//! - More frame rows than `Frames:` declares: the declared count is used and
-//!   [`Take::warnings`] says how many rows were ignored; fewer rows are an error
-//!   (both read the rows present with `lenient`).
+//! - One or two frame rows more than `Frames:` declares: the declared count is
+//!   used and [`Take::warnings`] says how many rows were ignored; more rows, or
+//!   fewer, are an error (both read the rows present with `lenient`).
 //! - `fps = 1 / frame_time`, snapped to the nearest integer when within 1e-4
 //!   relative (0.0333333 s gives 30). `metres_per_unit` is `None`.
 
@@ -29,8 +29,12 @@ use glam::{DQuat, DVec3};
 
 use super::limits::{SAMPLE_BYTES, reserve_capped};
 use super::text::{Lexer, Token};
-use super::{FormatError, Pos, ReadOptions, axis_quat, check_size, read_file_limited};
+use super::{FormatError, Pos, ReadOptions, axis_quat, check_size, read_file_checked};
 use crate::skeleton::{Joint, Motion, Skeleton, SourceFormat, Take};
+
+/// Rows past the declared `Frames:` count that are ignored with a warning
+/// (an exporter's rest-pose row); more are refused.
+const EXTRA_ROWS_TOLERATED: usize = 2;
 
 /// One BVH channel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,8 +52,21 @@ struct JointDef {
 
 /// Reads a BVH file. See the module docs for conventions.
 pub fn read_bvh(path: &Path, opts: &ReadOptions) -> Result<Take, FormatError> {
-    let bytes = read_file_limited(path, &opts.limits)?;
-    parse_bvh(&bytes, &path.display().to_string(), opts)
+    let file = path.display().to_string();
+    // The first token must be `HIERARCHY`: checked on the file's head, before
+    // the rest of a large file is read.
+    let head = |head: &[u8]| {
+        let mut lx = Lexer::new(head, &file, opts.limits.max_token_len);
+        match lx.next_token()? {
+            // A token that ends inside the head is whole.
+            Some(t) if !t.is("HIERARCHY") && lx.remaining() > 0 => {
+                Err(lx.syntax(t.pos, "`HIERARCHY`", t.quoted()))
+            }
+            _ => Ok(()),
+        }
+    };
+    let bytes = read_file_checked(path, &opts.limits, &head)?;
+    parse_bvh(&bytes, &file, opts)
 }
 
 /// Parses BVH bytes; `file` names the source in errors.
@@ -348,7 +365,7 @@ fn parse_motion(
     // unless lenient) are checked against the memory budget before any is
     // stored, and reserved once: never from the claim alone (a claim beyond
     // the rows present is a cut-short file, said so), never past the budget.
-    let rows = lx.count_filled_lines();
+    let rows = lx.count_filled_lines(usize::MAX);
     let present = if opts.lenient {
         rows
     } else {
@@ -375,7 +392,22 @@ fn parse_motion(
         }
         if n_frames == declared && !opts.lenient {
             // More rows than declared: the declared count wins (exporters that
-            // write one extra row, e.g. the rest pose, are common).
+            // write one extra row, e.g. the rest pose, are common), but more
+            // than a few is not a frame count off by one: the file is
+            // something else past its frames.
+            if lx.count_filled_lines(EXTRA_ROWS_TOLERATED + 1) > EXTRA_ROWS_TOLERATED {
+                let found = match lx.peek()? {
+                    Some(t) => format!("{} and more rows", t.quoted()),
+                    None => "more rows".into(),
+                };
+                return Err(lx.invalid(
+                    lx.pos(),
+                    &format!(
+                        "the end of the file after the {declared} frames declared by `Frames:` (at most {EXTRA_ROWS_TOLERATED} rows more are ignored; --lenient reads every row as a frame)"
+                    ),
+                    found,
+                ));
+            }
             let extra = count_rows(lx);
             warnings.push(format!(
                 "{file}: {}: {extra} frame row(s) after the {declared} declared by `Frames:` were ignored (--lenient reads them)",

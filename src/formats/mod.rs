@@ -30,6 +30,20 @@ use std::path::Path;
 /// FIFO, a device, a socket) is refused before it is opened, since opening a
 /// FIFO blocks until a writer appears.
 pub(crate) fn read_file_limited(path: &Path, limits: &Limits) -> Result<Vec<u8>, FormatError> {
+    read_file_checked(path, limits, &|_| Ok(()))
+}
+
+/// Bytes read before [`read_file_checked`]'s `head` check.
+const HEAD_BYTES: usize = 64 << 10;
+
+/// [`read_file_limited`], calling `head` on the file's first
+/// [`HEAD_BYTES`] bytes before the rest is read, so that a large file that
+/// is not of the format fails on its first token, not after being read whole.
+pub(crate) fn read_file_checked(
+    path: &Path,
+    limits: &Limits,
+    head: &dyn Fn(&[u8]) -> Result<(), FormatError>,
+) -> Result<Vec<u8>, FormatError> {
     use std::io::Read;
     let file = path.display().to_string();
     let io = |source| FormatError::Io {
@@ -55,12 +69,17 @@ pub(crate) fn read_file_limited(path: &Path, limits: &Limits) -> Result<Vec<u8>,
     if meta.len() > limits.max_file_bytes {
         return Err(too_big(meta.len()));
     }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(path)
+    let mut reader = std::fs::File::open(path)
         .map_err(io)?
-        .take(limits.max_file_bytes.saturating_add(1))
+        .take(limits.max_file_bytes.saturating_add(1));
+    let mut bytes = Vec::with_capacity((meta.len() as usize).min(HEAD_BYTES));
+    (&mut reader)
+        .take(HEAD_BYTES as u64)
         .read_to_end(&mut bytes)
         .map_err(io)?;
+    head(&bytes)?;
+    bytes.reserve(meta.len() as usize - bytes.len().min(meta.len() as usize));
+    reader.read_to_end(&mut bytes).map_err(io)?;
     if bytes.len() as u64 > limits.max_file_bytes {
         return Err(too_big(bytes.len() as u64));
     }

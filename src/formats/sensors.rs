@@ -569,8 +569,8 @@ pub fn parse_sensors(
     let input_bytes = bytes.len() as u64;
     let budget_frames = (limits.memory_budget(input_bytes) / FRAME_BYTES) as usize;
     // (No more than the gaps between the frames the rows can make allow.)
-    let most_by_rows =
-        (lx.count_filled_lines() / N_SEGMENTS + 1).saturating_mul(MAX_GAP_FRAMES as usize + 1);
+    let most_by_rows = (lx.count_filled_lines(usize::MAX) / N_SEGMENTS + 1)
+        .saturating_mul(MAX_GAP_FRAMES as usize + 1);
     let span = frame_span(lx.rest()).min(most_by_rows);
     limits.check_memory(
         file,

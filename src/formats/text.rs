@@ -112,13 +112,14 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    /// The lines left that hold anything but whitespace (one scan, nothing
-    /// consumed): a bound on the rows a reader can still find, known before
-    /// any is stored.
-    pub fn count_filled_lines(&self) -> usize {
+    /// The lines left that hold anything but whitespace, counted up to
+    /// `max` (one scan, stopping there; nothing consumed): a bound on the rows
+    /// a reader can still find, known before any is stored.
+    pub fn count_filled_lines(&self, max: usize) -> usize {
         self.rest()
             .split(|&b| b == b'\n')
             .filter(|l| l.iter().any(|&b| !is_space(b)))
+            .take(max)
             .count()
     }
 

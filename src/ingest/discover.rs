@@ -61,6 +61,9 @@ pub struct Discovered {
 struct Walk {
     dirs: std::collections::HashSet<PathBuf>,
     files: std::collections::HashSet<PathBuf>,
+    /// (device, inode) of each file taken, with its path: a hard link is
+    /// another name for the same file, which canonical paths do not show.
+    inodes: std::collections::HashMap<(u64, u64), PathBuf>,
     out: Discovered,
 }
 
@@ -75,6 +78,11 @@ fn utf8_name(p: &Path) -> Result<(), IngestError> {
 }
 
 impl Walk {
+    /// Notes `p` as passed over, and why.
+    fn skip(&mut self, p: &Path, why: String) {
+        self.out.skipped.push((p.to_path_buf(), why));
+    }
+
     /// Takes a regular file once; skips special files and repeats with a note.
     fn take_file(&mut self, p: &Path, md: &std::fs::Metadata) -> Result<(), IngestError> {
         if !md.is_file() {
@@ -86,13 +94,29 @@ impl Walk {
         }
         utf8_name(p)?;
         let real = std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::MetadataExt;
+            let id = (md.dev(), md.ino());
+            if let Some(first) = self.inodes.get(&id)
+                && !self.files.contains(&real)
+            {
+                let why = format!(
+                    "the same file as {} (a hard link): read once",
+                    first.display()
+                );
+                self.skip(p, why);
+                return Ok(());
+            }
+            self.inodes.entry(id).or_insert_with(|| p.to_path_buf());
+        }
         if self.files.insert(real.clone()) {
             self.out.files.push(p.to_path_buf());
         } else {
-            self.out.skipped.push((
-                p.to_path_buf(),
+            self.skip(
+                p,
                 format!("the same file as {} (a link): read once", real.display()),
-            ));
+            );
         }
         Ok(())
     }
@@ -103,13 +127,11 @@ impl Walk {
             source: e,
         })?;
         if !self.dirs.insert(real.clone()) {
-            self.out.skipped.push((
-                dir.to_path_buf(),
-                format!(
-                    "folder {} was already walked (a link loop or repeat)",
-                    real.display()
-                ),
-            ));
+            let why = format!(
+                "folder {} was already walked (a link loop or repeat)",
+                real.display()
+            );
+            self.skip(dir, why);
             return Ok(());
         }
         let rd = std::fs::read_dir(dir).map_err(|e| IngestError::Io {

@@ -105,6 +105,22 @@ pub enum IngestError {
         /// The first few, with their first line.
         list: String,
     },
+    /// A label's take key is the stem of two imported files.
+    #[error(
+        "{labels}:{line}: take `{key}` is the stem of two imported files, {first} and {second}; name the take by its path in the labels file"
+    )]
+    AmbiguousLabel {
+        /// The labels file.
+        labels: String,
+        /// The label's line.
+        line: usize,
+        /// The take key.
+        key: String,
+        /// One file with that stem.
+        first: String,
+        /// Another.
+        second: String,
+    },
     /// Nothing to import.
     #[error("no .bvh or .amc files found in {0}")]
     NoInput(String),
@@ -126,6 +142,7 @@ impl IngestError {
             | IngestError::NoSkeleton { file } => (Some(file), None),
             IngestError::LabelRange { labels, line, .. } => (Some(labels), Some(*line)),
             IngestError::UnmatchedLabels { labels, .. } => (Some(labels), None),
+            IngestError::AmbiguousLabel { labels, line, .. } => (Some(labels), Some(*line)),
             IngestError::BadFiles { failures, .. } => {
                 (failures.first().map(|f| f.file.as_str()), None)
             }
@@ -377,6 +394,7 @@ pub fn prepare_report(
     if !opts.allow_unmatched_labels {
         check_labels_match(&labels, &files)?;
     }
+    check_label_stems_unique(&labels, &files)?;
     let mut adapter = Adapter::new(opts.dataset);
     let mut jobs = Vec::with_capacity(files.len());
     for path in files {
@@ -460,6 +478,40 @@ pub fn prepare(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<NewTake>, IngestError> {
     prepare_report(paths, opts, progress).map(|p| p.takes)
+}
+
+/// Fails when a label's take key is the stem of two of `files` and the path
+/// of neither: its labels would land on both.
+fn check_label_stems_unique(labels: &Labels, files: &[PathBuf]) -> Result<(), IngestError> {
+    if labels.by_take.is_empty() {
+        return Ok(());
+    }
+    let paths: std::collections::HashSet<String> =
+        files.iter().map(|f| f.display().to_string()).collect();
+    let mut by_stem: BTreeMap<String, Vec<&PathBuf>> = BTreeMap::new();
+    for f in files {
+        if let Some(stem) = f.file_stem() {
+            by_stem
+                .entry(stem.to_string_lossy().into_owned())
+                .or_default()
+                .push(f);
+        }
+    }
+    for (key, v) in &labels.by_take {
+        if paths.contains(key) {
+            continue;
+        }
+        if let Some(both) = by_stem.get(key).filter(|b| b.len() >= 2) {
+            return Err(IngestError::AmbiguousLabel {
+                labels: labels.file.clone(),
+                line: v.first().map(|l| l.line).unwrap_or(0),
+                key: key.clone(),
+                first: both[0].display().to_string(),
+                second: both[1].display().to_string(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Fails when a label's take key (a path as given or a stem) names none of `files`.
