@@ -674,6 +674,12 @@ fn serve_arguments_loopback_warning_and_bad_addresses() {
         err.contains("warning") && err.contains("not loopback"),
         "{err}"
     );
+    // The port bound, not the 0 asked for.
+    let port = v["url"].as_str().unwrap().rsplit(':').next().unwrap();
+    assert!(
+        port != "0" && err.contains(&format!("0.0.0.0:{port},")),
+        "{err}"
+    );
 
     for bad in ["nonsense", "127.0.0.1:99999", "127.0.0.1"] {
         let o = bin()

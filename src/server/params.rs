@@ -19,8 +19,10 @@ fn decode(s: &str) -> Result<String, ApiError> {
         match b[i] {
             b'+' => out.push(b' '),
             b'%' => {
+                // Two hex digits exactly: `from_str_radix` alone takes `+1`.
                 let hex = b
                     .get(i + 1..i + 3)
+                    .filter(|h| h.iter().all(u8::is_ascii_hexdigit))
                     .and_then(|h| std::str::from_utf8(h).ok())
                     .and_then(|h| u8::from_str_radix(h, 16).ok())
                     .ok_or_else(|| {
@@ -125,6 +127,8 @@ mod tests {
         assert!(Params::parse(Some("q=%zz")).is_err());
         assert!(Params::parse(Some("q=%ff")).is_err());
         assert!(Params::parse(Some("q=%4")).is_err());
+        assert!(Params::parse(Some("q=%+1")).is_err());
+        assert!(Params::parse(Some("q=%-1")).is_err());
         let p = Params::parse(Some("typo=1")).unwrap();
         assert!(p.finish().unwrap_err().message.contains("typo"));
         let mut p = Params::parse(Some("top=1&top=2")).unwrap();

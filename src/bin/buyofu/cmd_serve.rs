@@ -44,16 +44,17 @@ fn resolve(addr: &str) -> Result<SocketAddr, UsageError> {
 
 pub fn serve(db: &Path, a: ServeArgs) -> anyhow::Result<()> {
     let addr = resolve(&a.addr)?;
-    if !addr.ip().is_loopback() {
-        eprintln!(
-            "buyofu serve: warning: listening on {addr}, which is not loopback: anyone who can reach it can read {}",
-            db.display()
-        );
-    }
     let mut opts = ServeOptions::new(db.to_path_buf(), addr);
     opts.request_timeout = std::time::Duration::from_millis(a.timeout_ms);
     let bound = bind(&opts)?;
     let local = bound.local_addr()?;
+    // The address bound, so the port is the one picked for port 0.
+    if !local.ip().is_loopback() {
+        eprintln!(
+            "buyofu serve: warning: listening on {local}, which is not loopback: anyone who can reach it can read {}",
+            db.display()
+        );
+    }
     let host = match local.ip() {
         ip if ip.is_unspecified() && ip.is_ipv4() => "127.0.0.1".to_string(),
         ip if ip.is_unspecified() => "[::1]".to_string(),
