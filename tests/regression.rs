@@ -24,6 +24,23 @@ fn code(o: &Output) -> i32 {
     o.status.code().unwrap_or(-1)
 }
 
+/// A temporary folder and its `data` folder holding one 30-frame take
+/// (`take_000.bvh`).
+fn folder_of_one_take() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    write_takes(&data, 1, 30);
+    (dir, data)
+}
+
+/// Makes a FIFO at `path`; false where `mkfifo` is missing or fails.
+fn mkfifo(path: &Path) -> bool {
+    std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
 /// Moves the WAL into the main file and empties it.
 fn checkpoint(db: &Path) {
     let c = rusqlite::Connection::open(db).unwrap();
@@ -263,15 +280,9 @@ fn symlink_loops_import_each_real_file_once() {
 /// read never ends): non-regular files are skipped with a note.
 #[test]
 fn fifos_and_devices_are_skipped_not_read() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("data");
-    write_takes(&data, 1, 30);
+    let (dir, data) = folder_of_one_take();
     let fifo = data.join("x.bvh");
-    let ok = std::process::Command::new("mkfifo")
-        .arg(&fifo)
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
+    let ok = mkfifo(&fifo);
     std::os::unix::fs::symlink("/dev/zero", data.join("zero.bvh")).unwrap();
     let db = dir.path().join("t.db");
     let (err, v) = import_within_a_minute(&db, &data);
@@ -777,8 +788,7 @@ fn export_force_never_replaces_a_link_or_a_special_file() {
     assert!(kind(&link).is_symlink());
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
     let fifo = dir.path().join("pipe.bvh");
-    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
-    if made.is_ok_and(|s| s.success()) {
+    if mkfifo(&fifo) {
         let err = cli(&db, &["export", "1", fifo.to_str().unwrap(), "--force"]).fails(1);
         assert!(err.contains("not a regular file"), "{err}");
         use std::os::unix::fs::FileTypeExt;
@@ -836,4 +846,147 @@ fn sensors_sim_and_eval_json_never_replace_the_database() {
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
     sim(&out, true).ok();
     assert_ne!(std::fs::read_to_string(&out).unwrap(), "keep me");
+}
+
+/// `--labels`, `--body-map`, `--sensor-map` and `synonyms set` read
+/// `/dev/zero` until out of memory, and a FIFO as `--labels` or `--db`
+/// blocked forever: side inputs and the database must be regular files,
+/// refused at once naming the file otherwise.
+#[test]
+fn side_inputs_and_db_given_as_dev_zero_or_a_fifo_are_refused_at_once() {
+    let (dir, data) = folder_of_one_take();
+    let take = data.join("take_000.bvh");
+    let take = take.to_str().unwrap();
+    let db = dir.path().join("t.db");
+    let fifo = dir.path().join("pipe");
+    let have_fifo = mkfifo(&fifo);
+    let fifo = fifo.to_str().unwrap();
+    let tsv = dir.path().join("s.tsv");
+    std::fs::write(&tsv, "# buyofu sensors 1\n").unwrap();
+    let tsv = tsv.to_str().unwrap();
+    let mut cases: Vec<Vec<&str>> = vec![
+        vec!["import", "--labels", "/dev/zero", take],
+        vec!["import", "--body-map", "/dev/zero", take],
+        vec![
+            "import",
+            "--format",
+            "sensors",
+            "--sensor-map",
+            "/dev/zero",
+            tsv,
+        ],
+    ];
+    if have_fifo {
+        cases.push(vec!["import", "--labels", fifo, take]);
+    }
+    for args in &cases {
+        let err = cli(&db, args)
+            .run_with_deadline(30)
+            .unwrap_or_else(|| panic!("{args:?} blocked"))
+            .fails(1);
+        assert!(err.contains("not a regular file"), "{args:?}: {err}");
+    }
+    cli(&db, &["import", take]).ok();
+    let err = cli(&db, &["synonyms", "set", "/dev/zero"])
+        .run_with_deadline(30)
+        .expect("synonyms set blocked")
+        .fails(1);
+    assert!(
+        err.contains("/dev/zero") && err.contains("not a regular file"),
+        "{err}"
+    );
+    if have_fifo {
+        for args in [vec!["list"], vec!["import", take]] {
+            let err = Cli::new()
+                .db(fifo)
+                .args(&args)
+                .run_with_deadline(30)
+                .unwrap_or_else(|| panic!("--db FIFO {args:?} blocked"))
+                .fails(1);
+            assert!(err.contains("not a regular file"), "{args:?}: {err}");
+        }
+    }
+}
+
+/// A hard link is another name for the same file: it was imported twice.
+#[test]
+fn a_folder_with_a_hard_link_to_a_take_imports_it_once() {
+    let (dir, data) = folder_of_one_take();
+    std::fs::hard_link(data.join("take_000.bvh"), data.join("again.bvh")).unwrap();
+    let db = dir.path().join("t.db");
+    let (err, v) = import_within_a_minute(&db, &data);
+    assert_eq!(v["takes_added"], 1, "{v}");
+    let note = err.lines().find(|l| l.contains("again.bvh"));
+    assert!(note.is_some_and(|l| l.contains("hard link")), "{err}");
+}
+
+/// Labels naming a take by a stem that two imported files share labelled
+/// both silently: refused, naming both files and the label's line.
+#[test]
+fn a_label_stem_shared_by_two_files_is_refused_naming_both() {
+    let dir = tempfile::tempdir().unwrap();
+    write_takes(&dir.path().join("data/a"), 1, 30);
+    write_takes(&dir.path().join("data/b"), 1, 30);
+    let labels = dir.path().join("labels.tsv");
+    std::fs::write(&labels, "take_000\t0\t9\twhole\twalk\n").unwrap();
+    let db = dir.path().join("t.db");
+    let data = dir.path().join("data");
+    let err = cli(&db, &["import", "--labels"])
+        .arg(&labels)
+        .arg(&data)
+        .fails(1);
+    assert!(err.contains("labels.tsv:1"), "{err}");
+    assert!(
+        err.contains("a/take_000.bvh") && err.contains("b/take_000.bvh"),
+        "{err}"
+    );
+    // Named by path, the label is one take's.
+    let path = data.join("a/take_000.bvh");
+    std::fs::write(&labels, format!("{}\t0\t9\twhole\twalk\n", path.display())).unwrap();
+    cli(&db, &["import", "--labels"])
+        .arg(&labels)
+        .arg(&data)
+        .ok();
+}
+
+/// Garbage after a BVH's declared frames was accepted as "rows ignored";
+/// one or two extra rows (an exporter's rest pose) still are.
+#[test]
+fn a_bvh_with_garbage_after_its_frames_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("g.bvh");
+    let mut src = humanoid_bvh(10, 0.0);
+    for _ in 0..1000 {
+        src.push_str("garbage that is no frame\n");
+    }
+    std::fs::write(&p, &src).unwrap();
+    let db = dir.path().join("t.db");
+    let err = cli(&db, &["import"]).arg(&p).fails(1);
+    assert!(err.contains("g.bvh") && err.contains("`garbage`"), "{err}");
+    assert!(err.contains("--lenient"), "{err}");
+}
+
+/// A large file that is no BVH was read whole before failing on its first
+/// token: a sparse 1 GiB file is refused from its head, at once.
+#[test]
+fn a_1_gib_file_that_is_no_bvh_fails_on_its_first_token_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("big.bvh");
+    let mut f = std::fs::File::create(&p).unwrap();
+    std::io::Write::write_all(&mut f, b"GARBAGE\n").unwrap();
+    f.set_len(1 << 30).unwrap();
+    drop(f);
+    let db = dir.path().join("t.db");
+    let t0 = std::time::Instant::now();
+    let err = cli(&db, &["import"])
+        .arg(&p)
+        .run_with_deadline(60)
+        .expect("must not hang")
+        .fails(1);
+    let secs = t0.elapsed().as_secs_f64();
+    assert!(
+        err.contains("big.bvh: line 1, column 1: expected `HIERARCHY`"),
+        "{err}"
+    );
+    assert!(secs < 5.0, "{secs:.2} s");
 }

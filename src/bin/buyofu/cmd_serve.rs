@@ -51,18 +51,11 @@ fn resolve(addr: &str) -> Result<SocketAddr, UsageError> {
 
 pub fn serve(db: &Path, a: ServeArgs) -> anyhow::Result<()> {
     let addr = resolve(&a.addr)?;
-    if !addr.ip().is_loopback() {
-        if !a.public {
-            return Err(UsageError(format!(
-                "--addr {addr} is not a loopback address: pass --public to serve it (every API request then needs the token printed at start)"
-            ))
-            .into());
-        }
-        eprintln!(
-            "buyofu serve: warning: listening on {addr}, which is not loopback: anyone who can reach it and holds the token can read{} {}",
-            if a.allow_writes { " and write" } else { "" },
-            db.display()
-        );
+    if !addr.ip().is_loopback() && !a.public {
+        return Err(UsageError(format!(
+            "--addr {addr} is not a loopback address: pass --public to serve it (every API request then needs the token printed at start)"
+        ))
+        .into());
     }
     let mut opts = ServeOptions::new(db.to_path_buf(), addr);
     opts.request_timeout = std::time::Duration::from_millis(a.timeout_ms);
@@ -70,6 +63,14 @@ pub fn serve(db: &Path, a: ServeArgs) -> anyhow::Result<()> {
     opts.public = a.public;
     let bound = bind(&opts)?;
     let local = bound.local_addr()?;
+    // The address bound, so the port is the one picked for port 0.
+    if !local.ip().is_loopback() {
+        eprintln!(
+            "buyofu serve: warning: listening on {local}, which is not loopback: anyone who can reach it and holds the token can read{} {}",
+            if a.allow_writes { " and write" } else { "" },
+            db.display()
+        );
+    }
     let host = match local.ip() {
         ip if ip.is_unspecified() && ip.is_ipv4() => "127.0.0.1".to_string(),
         ip if ip.is_unspecified() => "[::1]".to_string(),
