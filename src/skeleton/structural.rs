@@ -387,7 +387,7 @@ fn side_votes(g: &Geo<'_>, chains: &[&[usize]]) -> i32 {
 }
 
 /// Most joints the mapper takes: the readers' joint limit
-/// ([`crate::formats::Limits::max_joints`], End Sites included, times two for
+/// (`Limits::max_joints` of the readers, End Sites included, times two for
 /// the ASF's End Sites). Its cost is O(n log n) in joints: each joint's
 /// reach looks at most [`REACH_LEVELS`] levels down, each hub compares at
 /// most [`MAX_BRANCHES`] branches, at most [`MAX_HUBS`] hubs are tried.
