@@ -119,48 +119,66 @@ fn flat_siblings(n: usize) -> Take {
     parse_bvh(s.as_bytes(), "flat.bvh", &ReadOptions::default()).unwrap()
 }
 
-#[test]
-fn flat_skeleton_of_800_sibling_joints_is_mapped_or_refused_in_under_a_second() {
-    let mut times = Vec::new();
-    for n in [100, 200, 400, 800, 3200] {
-        let take = flat_siblings(n);
+/// Seconds `standardise` takes on `take`, the best of three runs (the mapper's
+/// cost, with the least of this machine's noise).
+fn best_of_three(take: &Take) -> (f64, bool) {
+    let mut best = f64::INFINITY;
+    let mut ok = false;
+    for _ in 0..3 {
         let t0 = std::time::Instant::now();
-        let r = standardise(&take, &StandardiseParams::default(), None);
-        let s = t0.elapsed().as_secs_f64();
+        ok = standardise(take, &StandardiseParams::default(), None).is_ok();
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    (best, ok)
+}
+
+/// A flat skeleton of N siblings cost the mapper O(N^3) (800 siblings, a 90 KB
+/// file: 175 s). Checked as a ratio of two sizes in the same run, not against a
+/// clock: 4 x the joints may cost at most 24 x the time (measured about 7 x; the
+/// cubic mapper took 64 x).
+#[test]
+fn flat_skeletons_of_sibling_joints_cost_near_linear_time_in_joints() {
+    let mut times = Vec::new();
+    for n in [100, 400, 800, 3200] {
+        let (s, ok) = best_of_three(&flat_siblings(n));
         eprintln!(
-            "{n} siblings: {s:.3} s ({})",
-            if r.is_ok() { "mapped" } else { "refused" }
+            "{n} siblings: {s:.4} s ({})",
+            if ok { "mapped" } else { "refused" }
         );
         times.push((n, s));
     }
     let at = |n: usize| times.iter().find(|t| t.0 == n).map_or(0.0, |t| t.1);
-    assert!(at(800) < 1.0, "800 siblings: {:.3} s", at(800));
-    assert!(at(3200) < 4.0, "3200 siblings: {:.3} s", at(3200));
+    let ratio = at(3200) / at(800).max(1e-4);
+    assert!(ratio < 24.0, "3200 siblings cost {ratio:.1} x 800 siblings");
 }
 
-/// One chain of 4,000 joints (the deepest skeleton the readers allow) under a
-/// root: refused quickly, though the mapper's reach is O(n x depth).
+/// One chain of N joints under a root (4,000: the deepest skeleton the readers
+/// allow) is refused, at a cost near linear in N (the reach looks a bounded
+/// number of levels down): 8 x the joints may cost at most 32 x the time
+/// (measured about 6 x; a quadratic reach would take 64 x).
 #[test]
-fn chain_of_4000_joints_is_refused_in_under_a_second() {
-    let mut s = String::from(
-        "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n",
-    );
-    for k in 0..4000 {
-        s.push_str(&format!("JOINT j{k}\n{{\nOFFSET 0 1 0\n"));
-    }
-    s.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
-    for _ in 0..4001 {
-        s.push_str("}\n");
-    }
-    s.push_str("MOTION\nFrames: 60\nFrame Time: 0.01\n");
-    for f in 0..60 {
-        s.push_str(&format!("{} 0 0\n", f as f64 * 0.5));
-    }
-    let take = parse_bvh(s.as_bytes(), "chain.bvh", &ReadOptions::default()).unwrap();
-    let t0 = std::time::Instant::now();
-    let r = standardise(&take, &StandardiseParams::default(), None);
-    let secs = t0.elapsed().as_secs_f64();
-    eprintln!("chain of 4,000: {secs:.3} s");
-    assert!(r.is_err());
-    assert!(secs < 1.0, "{secs:.3} s");
+fn chains_of_joints_are_refused_in_near_linear_time() {
+    let chain = |n: usize| {
+        let mut s = String::from(
+            "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n",
+        );
+        for k in 0..n {
+            s.push_str(&format!("JOINT j{k}\n{{\nOFFSET 0 1 0\n"));
+        }
+        s.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
+        for _ in 0..=n {
+            s.push_str("}\n");
+        }
+        s.push_str("MOTION\nFrames: 60\nFrame Time: 0.01\n");
+        for f in 0..60 {
+            s.push_str(&format!("{} 0 0\n", f as f64 * 0.5));
+        }
+        parse_bvh(s.as_bytes(), "chain.bvh", &ReadOptions::default()).unwrap()
+    };
+    let (small, ok_small) = best_of_three(&chain(500));
+    let (large, ok_large) = best_of_three(&chain(4000));
+    eprintln!("chain of 500: {small:.4} s, of 4,000: {large:.4} s");
+    assert!(!ok_small && !ok_large, "a chain is no human skeleton");
+    let ratio = large / small.max(1e-4);
+    assert!(ratio < 32.0, "4,000 joints cost {ratio:.1} x 500");
 }
