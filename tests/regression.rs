@@ -530,6 +530,10 @@ fn every_usage_error_exits_2() {
         vec!["segment", "--t-min", "1e10"],
         vec!["demo", "--dir", "unused"],
         vec!["import", "--up", "sideways", f],
+        // A clip's options without a clip, and an empty collection name.
+        vec!["search", "walk", "--skeleton", "x.asf"],
+        vec!["search", "walk", "--frames", "1..5"],
+        vec!["import", "--collection", "", f],
     ] {
         cli(&db, &args).note(format!("{args:?}")).fails(2);
     }
@@ -589,6 +593,23 @@ fn errors_under_json_are_json_on_stderr() {
     assert!(v["error"].as_str().unwrap().contains("bad.bvh"), "{v}");
     assert!(v["file"].as_str().unwrap().ends_with("bad.bvh"), "{v}");
     assert_eq!(v["line"], 4);
+}
+
+/// A usage error under `--json` (an unknown flag, a value out of range) was
+/// clap's plain text: it is one JSON object on stderr, exit 2.
+#[test]
+fn usage_errors_under_json_are_json_on_stderr() {
+    let (_dir, db) = trained();
+    for args in [
+        vec!["search", "walk", "--json", "--nosuch"],
+        vec!["search", "walk", "--json", "--top", "0"],
+    ] {
+        let err = cli(&db, &args).note(format!("{args:?}")).fails(2);
+        let v: serde_json::Value = serde_json::from_str(err.trim())
+            .unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {err}"));
+        assert!(v["error"].as_str().is_some_and(|m| !m.is_empty()), "{v}");
+        assert_eq!(v["usage"], true, "{v}");
+    }
 }
 
 /// 100,000 labels on one take (20 s and 1.4 GB if import held per-motion

@@ -321,7 +321,7 @@ pub struct EvalArgs {
 #[derive(Debug, Args)]
 pub struct ImportArgs {
     /// Collection to add to [default: default].
-    #[arg(long, default_value = "default")]
+    #[arg(long, default_value = "default", value_parser = clap::builder::NonEmptyStringValueParser::new())]
     pub collection: String,
     /// Dataset conventions for names, performers, skeletons and segments [default: none].
     #[arg(long, value_enum)]

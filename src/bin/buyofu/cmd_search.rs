@@ -139,6 +139,12 @@ pub fn search(db: &Path, a: SearchArgs) -> anyhow::Result<()> {
             ..Default::default()
         },
     };
+    if a.like.is_none() && (a.skeleton.is_some() || a.frames.is_some()) {
+        return Err(UsageError(
+            "--skeleton and --frames go with --like FILE, not with words".into(),
+        )
+        .into());
+    }
     let out = match (&a.like, &a.query) {
         (Some(like), _) => {
             let example = match like.trim().parse::<i64>() {

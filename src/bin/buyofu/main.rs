@@ -42,9 +42,23 @@ fn main() -> ExitCode {
     let cli = match args::parse() {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
+            if !e.use_stderr() {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            // Under `--json` a usage error is JSON too, as every other error is.
+            if std::env::args_os().any(|a| a == "--json") {
+                let text = e.render().to_string();
+                let first = text.lines().next().unwrap_or_default();
+                let msg = first.strip_prefix("error: ").unwrap_or(first);
+                eprintln!(
+                    "{}",
+                    serde_json::json!({ "error": msg, "file": null, "line": null, "usage": true })
+                );
+            } else {
+                let _ = e.print();
+            }
+            return ExitCode::from(2);
         }
     };
     let json = cli.command.wants_json();
