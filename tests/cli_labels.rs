@@ -321,3 +321,72 @@ fn names_from_files_name_bandai_takes() {
         assert!(l.contains(&format!("\"{content} {style}\"")), "{stem}: {l}");
     }
 }
+
+/// `buyofu suggest TAKE START END`: the trained names that fit a span best. On a
+/// trained synthetic library the name a labelled motion carries is among the
+/// three offered for its own span; a span outside the take is a usage error, an
+/// unknown take or an untrained part an error.
+#[test]
+fn suggest_offers_the_trained_name_of_a_labelled_span() {
+    let dir = tempfile::tempdir().unwrap();
+    let (db, _) = synth_db(dir.path(), 3);
+    Cli::new().db(&db).args(["train"]).ok();
+    let out = Cli::new().db(&db).args(["motions", "--json"]).ok();
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let motions = v["motions"].as_array().unwrap();
+    let labelled: Vec<&serde_json::Value> = motions
+        .iter()
+        .filter(|m| m["source"] == "manual" && m["name"].is_string())
+        .step_by(5)
+        .take(30)
+        .collect();
+    assert!(labelled.len() >= 20, "{} labelled motions", labelled.len());
+    let mut found = 0;
+    for m in &labelled {
+        let span = |k: &str| m[k].as_i64().unwrap().to_string();
+        let out = Cli::new()
+            .db(&db)
+            .args([
+                "suggest",
+                &span("take"),
+                &span("start_frame"),
+                &span("end_frame"),
+            ])
+            .arg("--json")
+            .ok();
+        let s: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let names: Vec<&str> = s["names"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n["name"].as_str().unwrap())
+            .collect();
+        assert!(names.len() <= 3, "{names:?}");
+        if names.contains(&m["name"].as_str().unwrap()) {
+            found += 1;
+        }
+    }
+    eprintln!(
+        "suggest: {found} of {} labelled spans offered their own name",
+        labelled.len()
+    );
+    assert!(
+        found * 10 >= labelled.len() * 9,
+        "{found} of {}",
+        labelled.len()
+    );
+    let take = labelled[0]["take"].as_i64().unwrap().to_string();
+    Cli::new()
+        .db(&db)
+        .args(["suggest", &take, "10", "5"])
+        .fails(2);
+    Cli::new()
+        .db(&db)
+        .args(["suggest", "999999", "0", "10"])
+        .fails(1);
+    let (untrained, _) = unlabelled(dir.path(), "u", 1, 60);
+    Cli::new()
+        .db(&untrained)
+        .args(["suggest", "1", "0", "10"])
+        .fails(1);
+}

@@ -706,3 +706,50 @@ fn serve_arguments_loopback_warning_and_bad_addresses() {
     let o = bin().args(["serve", "--timeout-ms", "5"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `GET /api/takes/{id}/suggest` answers what `buyofu suggest --json` prints for
+/// the same span; a span outside the take and a missing frame are 400s.
+#[test]
+fn suggest_answers_as_the_cli_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = trained(dir.path());
+    let motions = cli_json(&db, &["motions", "--json"]);
+    let m = motions["motions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["source"] == "manual" && m["name"].is_string())
+        .unwrap()
+        .clone();
+    let (take, a, b) = (&m["take"], &m["start_frame"], &m["end_frame"]);
+    let s = serve(&db);
+    let r = get(
+        s.addr,
+        &format!("/api/takes/{take}/suggest?start_frame={a}&end_frame={b}"),
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    let cli = cli_json(
+        &db,
+        &[
+            "suggest",
+            &take.to_string(),
+            &a.to_string(),
+            &b.to_string(),
+            "--json",
+        ],
+    );
+    assert_eq!(r.json(), cli);
+    assert!(!cli["names"].as_array().unwrap().is_empty(), "{cli}");
+    assert_error(
+        s.addr,
+        &format!("/api/takes/{take}/suggest?start_frame=5&end_frame=100000"),
+        400,
+        "end_frame",
+    );
+    assert_error(
+        s.addr,
+        &format!("/api/takes/{take}/suggest?start_frame=5"),
+        400,
+        "end_frame",
+    );
+}

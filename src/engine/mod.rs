@@ -20,6 +20,7 @@ pub mod search;
 pub mod searcher;
 pub mod segment;
 pub mod show;
+pub mod suggest;
 pub mod train;
 pub mod vocabulary;
 

@@ -96,6 +96,8 @@ pub enum Command {
     Label(crate::cmd_label::LabelArgs),
     /// Labels as a file: `labels export FILE.tsv` writes them in the `import --labels` format.
     Labels(crate::cmd_label::LabelsArgs),
+    /// The trained names that fit a span of a take best (`suggest TAKE START END`), to confirm as its label.
+    Suggest(crate::cmd_label::SuggestArgs),
     /// Print a ready-to-edit body-map TOML for a BVH file (the mapper's guesses, unplaced points marked).
     BodyMap(crate::cmd_body_map::BodyMapArgs),
     /// Serve a web page to search, watch and download motions, over an HTTP API (read-only, loopback by default).
@@ -122,6 +124,7 @@ impl Command {
             Command::Serve(a) => a.json,
             Command::Label(a) => a.json,
             Command::Labels(_) => false,
+            Command::Suggest(a) => a.json,
             Command::Synth(_)
             | Command::Demo(_)
             | Command::SensorsSim(_)

@@ -126,3 +126,53 @@ pub fn labels_cmd(db: &Path, a: LabelsArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// `buyofu suggest TAKE START END`.
+#[derive(Debug, Args)]
+pub struct SuggestArgs {
+    /// The take's id.
+    pub take: i64,
+    /// First frame, 0-based.
+    pub start: usize,
+    /// Last frame, inclusive (at least START + 1).
+    pub end: usize,
+    /// The part whose model scores the span: whole, head, right-arm, left-arm, chest, legs [default: whole].
+    #[arg(long, default_value = "whole")]
+    pub part: buyofu::features::Part,
+    /// How many names [default: 3].
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u16).range(1..=1000))]
+    pub top: u16,
+    /// Print JSON: `{"take", "start_frame", "end_frame", "part", "names": [{"name", "score", "count"}]}` [default: off].
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn suggest(db: &Path, a: SuggestArgs) -> anyhow::Result<()> {
+    let store = Store::open_with(db, OpenMode::ReadOnly)?;
+    let s = buyofu::engine::suggest::suggest_names(
+        &store,
+        a.take,
+        a.start,
+        a.end,
+        a.part,
+        usize::from(a.top),
+    )
+    .map_err(|e| match e {
+        EngineError::Param { .. } => UsageError(e.to_string()).into(),
+        other => anyhow::Error::from(other),
+    })?;
+    if a.json {
+        return crate::output::json(&s);
+    }
+    crate::outln!(
+        "names for take {}, frames {}..={} (part {}), best first:",
+        s.take,
+        s.start_frame,
+        s.end_frame,
+        s.part
+    );
+    for n in &s.names {
+        crate::outln!("  {:>7.2}  {} ({} trained)", n.score, n.name, n.count);
+    }
+    Ok(())
+}

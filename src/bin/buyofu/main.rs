@@ -101,5 +101,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Serve(a) => cmd_serve::serve(&db, a),
         Command::Label(a) => cmd_label::label(&db, a),
         Command::Labels(a) => cmd_label::labels_cmd(&db, a),
+        Command::Suggest(a) => cmd_label::suggest(&db, a),
     }
 }

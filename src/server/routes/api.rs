@@ -309,3 +309,34 @@ pub async fn status(State(st): Shared, RawQuery(raw): RawQuery) -> Answer {
 pub async fn no_route(uri: axum::http::Uri) -> ApiError {
     ApiError::not_found(format!("no such page or endpoint: {}", uri.path()))
 }
+
+/// `GET /api/takes/{id}/suggest?start_frame=A&end_frame=B[&part=P][&top=N]`: the
+/// trained names that fit frames `A..=B` best, best first (`buyofu suggest
+/// --json`; `top` 1 to 1000, default 3).
+pub async fn suggest(State(st): Shared, Path(id): Path<String>, RawQuery(raw): RawQuery) -> Answer {
+    let id = id_of("take", &id)?;
+    let mut p = Params::parse(raw.as_deref())?;
+    let frame = |p: &mut Params, key: &str| -> Result<usize, ApiError> {
+        p.parsed(key, "a frame number (0-based)", |v| v.parse::<usize>().ok())?
+            .ok_or_else(|| ApiError::bad_request(format!("`{key}` is required")))
+    };
+    let start = frame(&mut p, "start_frame")?;
+    let end = frame(&mut p, "end_frame")?;
+    let part = part_param(&mut p)?;
+    let top = p
+        .parsed("top", "a number of names from 1 to 1000", |v| {
+            v.parse::<usize>().ok().filter(|n| (1..=1000).contains(n))
+        })?
+        .unwrap_or(3);
+    p.finish()?;
+    let s = st
+        .blocking(move |s| {
+            s.read(|store, _| {
+                Ok(crate::engine::suggest::suggest_names(
+                    store, id, start, end, part, top,
+                )?)
+            })
+        })
+        .await?;
+    Ok(Json(s).into_response())
+}

@@ -48,6 +48,7 @@ pub fn router(state: Arc<AppState>, guard: Arc<super::guard::Guard>) -> Router {
         .route("/api/motions/{id}/frames", get(api::frames))
         .route("/api/motions/{id}/export.bvh", get(api::export))
         .route("/api/takes/{id}/timeline", get(api::timeline))
+        .route("/api/takes/{id}/suggest", get(api::suggest))
         .route("/api/collections", get(api::collections))
         .route("/api/vocabulary", get(api::vocabulary))
         .with_state(state)
